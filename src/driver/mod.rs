@@ -4,7 +4,12 @@
 //! Each command returns its exit status (LANGUAGE.md §2) or a `Failure` with diagnostics
 //! for `main.rs` to render.
 
+pub mod build;
+pub mod cell;
+pub mod check;
 pub mod io;
+pub mod optimize;
+pub mod verify;
 
 use crate::cli::{Cli, Command};
 use crate::diag::{Diagnostic, Failure};
@@ -13,17 +18,24 @@ use crate::diag::{Diagnostic, Failure};
 /// failed a check"); `Err` for input errors to render.
 pub fn run(cli: Cli) -> Result<u8, Failure> {
     match cli.command {
-        Command::Build { .. } => not_built_yet("build"),
-        Command::Optimize { .. } => not_built_yet("optimize"),
-        Command::Cell { .. } => not_built_yet("cell"),
-        Command::Check { .. } => not_built_yet("check"),
-        Command::Ir { .. } => not_built_yet("ir"),
-        Command::Verify { .. } => not_built_yet("verify"),
-        Command::Fmt { .. } => not_built_yet("fmt"),
+        Command::Build { spec, run } => build::build(&spec, &run),
+        Command::Optimize { spec, run } => optimize::optimize(&spec, &run),
+        Command::Cell {
+            diameter,
+            size,
+            sides,
+            tolerance,
+            output,
+            json,
+        } => cell::cell(diameter, size, sides, tolerance, output.as_deref(), json),
+        Command::Check { spec } => check::check(&spec),
+        Command::Ir { spec } => check::ir(&spec),
+        Command::Verify { mesh, spec, json } => verify::verify(&mesh, spec.as_deref(), json),
+        Command::Fmt { spec, check } => check::fmt(&spec, check),
     }
 }
 
-fn not_built_yet(cmd: &str) -> Result<u8, Failure> {
+pub(crate) fn not_built_yet(cmd: &str) -> Result<u8, Failure> {
     Err(Failure::input(
         Diagnostic::error(
             "fgl::cli::not_built_yet",

@@ -1,0 +1,10 @@
+//! `fglc optimize`: front end and the topology optimizer only.
+
+use super::not_built_yet;
+use crate::cli::RunOptions;
+use crate::diag::Failure;
+use std::path::Path;
+
+pub fn optimize(_spec: &Path, _run: &RunOptions) -> Result<u8, Failure> {
+    not_built_yet("optimize")
+}
