@@ -5,4 +5,5 @@ pub mod cli;
 pub mod diag;
 pub mod driver;
 pub mod ir;
+pub mod lattice;
 pub mod mesh;

@@ -1,0 +1,7 @@
+//! The graded lattice (paper §3.2–3.4): the grading map from optimizer densities to a
+//! volume fraction and strut diameter per voxel, the central and connecting cells placed
+//! on the voxel grid, G1 joints shared by vertex identity, stubs, and trimming at the
+//! domain box — everything between the optimizer's densities and the one mesh the
+//! verifier checks.
+
+pub mod trim;

@@ -1,0 +1,599 @@
+//! The lattice stage: trimming and capping, grading, assembly, and `fglc build`.
+
+use fglc::lattice::trim::{clip_and_cap, trim_to_box, Aabb, Plane, TrimStats};
+use fglc::mesh::Mesh;
+use std::collections::BTreeMap;
+use std::f64::consts::PI;
+
+// ---------------------------------------------------------------- test meshes
+
+/// A closed prism: the convex polygon `poly` (counter-clockwise in the frame (e1, e2)) at
+/// `base`, swept along `axis` (unit, e1 × e2 = axis) by `len`. Volume = area · len.
+fn prism(poly: &[[f64; 2]], base: [f64; 3], e1: [f64; 3], e2: [f64; 3], len: f64) -> Mesh {
+    let axis = cross(e1, e2);
+    let n = poly.len() as u32;
+    let mut m = Mesh::new();
+    for h in [0.0, len] {
+        for q in poly {
+            m.positions.push(add(
+                base,
+                add(add(scale(e1, q[0]), scale(e2, q[1])), scale(axis, h)),
+            ));
+        }
+    }
+    for i in 0..n {
+        let j = (i + 1) % n;
+        m.triangles.push([i, j, n + j]);
+        m.triangles.push([i, n + j, n + i]);
+    }
+    for i in 1..n - 1 {
+        m.triangles.push([0, i + 1, i]); // bottom faces −axis
+        m.triangles.push([n, n + i, n + i + 1]); // top faces +axis
+    }
+    m
+}
+
+/// Regular polygon, counter-clockwise.
+fn ngon(n: usize, r: f64, centre: [f64; 2]) -> Vec<[f64; 2]> {
+    (0..n)
+        .map(|i| {
+            let a = 2.0 * PI * i as f64 / n as f64;
+            [centre[0] + r * a.cos(), centre[1] + r * a.sin()]
+        })
+        .collect()
+}
+
+fn polygon_area(p: &[[f64; 2]]) -> f64 {
+    let n = p.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (p[i], p[(i + 1) % n]);
+            a[0] * b[1] - a[1] * b[0]
+        })
+        .sum::<f64>()
+        / 2.0
+}
+
+/// A tube along z: annulus between radii `ri < ro` with `n` sides, from z0 to z1, centred
+/// at (cx, cy).
+fn tube(n: usize, ri: f64, ro: f64, c: [f64; 2], z0: f64, z1: f64) -> Mesh {
+    let mut m = Mesh::new();
+    let n32 = n as u32;
+    // Rings: outer bottom, outer top, inner bottom, inner top.
+    for (r, z) in [(ro, z0), (ro, z1), (ri, z0), (ri, z1)] {
+        for q in ngon(n, r, c) {
+            m.positions.push([q[0], q[1], z]);
+        }
+    }
+    let (ob, ot, ib, it) = (0, n32, 2 * n32, 3 * n32);
+    for i in 0..n32 {
+        let j = (i + 1) % n32;
+        // Outer wall faces out.
+        m.triangles.push([ob + i, ob + j, ot + j]);
+        m.triangles.push([ob + i, ot + j, ot + i]);
+        // Inner wall faces the axis.
+        m.triangles.push([ib + i, it + j, ib + j]);
+        m.triangles.push([ib + i, it + i, it + j]);
+        // Bottom annulus faces −z, top faces +z.
+        m.triangles.push([ob + i, ib + j, ob + j]);
+        m.triangles.push([ob + i, ib + i, ib + j]);
+        m.triangles.push([ot + i, ot + j, it + j]);
+        m.triangles.push([ot + i, it + j, it + i]);
+    }
+    m
+}
+
+/// A UV sphere: `nlon` meridians (vertices at azimuth 2πj/nlon), `nlat` bands, poles as
+/// single vertices.
+fn uv_sphere(nlon: usize, nlat: usize, r: f64, c: [f64; 3]) -> Mesh {
+    let mut m = Mesh::new();
+    m.positions.push([c[0], c[1], c[2] + r]);
+    for i in 1..nlat {
+        let th = PI * i as f64 / nlat as f64;
+        for j in 0..nlon {
+            let ph = 2.0 * PI * j as f64 / nlon as f64;
+            m.positions.push([
+                c[0] + r * th.sin() * ph.cos(),
+                c[1] + r * th.sin() * ph.sin(),
+                c[2] + r * th.cos(),
+            ]);
+        }
+    }
+    m.positions.push([c[0], c[1], c[2] - r]);
+    let south = (m.positions.len() - 1) as u32;
+    let ring = |i: usize, j: usize| (1 + (i - 1) * nlon + j % nlon) as u32;
+    for j in 0..nlon {
+        m.triangles.push([0, ring(1, j), ring(1, j + 1)]);
+        m.triangles
+            .push([south, ring(nlat - 1, j + 1), ring(nlat - 1, j)]);
+    }
+    for i in 1..nlat - 1 {
+        for j in 0..nlon {
+            let (a, b, cc, d) = (
+                ring(i, j),
+                ring(i, j + 1),
+                ring(i + 1, j),
+                ring(i + 1, j + 1),
+            );
+            m.triangles.push([a, cc, d]);
+            m.triangles.push([a, d, b]);
+        }
+    }
+    m
+}
+
+/// Octahedron with vertices at c ± r·e_k.
+fn octahedron(r: f64, c: [f64; 3]) -> Mesh {
+    let mut m = Mesh::new();
+    for k in 0..3 {
+        for s in [1.0, -1.0] {
+            let mut p = c;
+            p[k] += s * r;
+            m.positions.push(p);
+        }
+    }
+    // +x 0, -x 1, +y 2, -y 3, +z 4, -z 5.
+    for (a, b) in [(0, 2), (2, 1), (1, 3), (3, 0)] {
+        m.triangles.push([a, b, 4]);
+        m.triangles.push([b, a, 5]);
+    }
+    m
+}
+
+fn cube(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
+    let sq = vec![
+        [lo[0], lo[1]],
+        [hi[0], lo[1]],
+        [hi[0], hi[1]],
+        [lo[0], hi[1]],
+    ];
+    prism(
+        &sq,
+        [0.0, 0.0, lo[2]],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        hi[2] - lo[2],
+    )
+}
+
+fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn normalize(a: [f64; 3]) -> [f64; 3] {
+    let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    scale(a, 1.0 / l)
+}
+
+// ---------------------------------------------------------------- checks
+
+/// Closed, oriented 2-manifold with no unused and no coincident vertices, no degenerate
+/// triangle: every undirected edge used exactly once in each direction, every vertex's
+/// triangles one fan. (The verifier does this properly; this is the test's own check.)
+pub fn check_closed(m: &Mesh) -> Result<(), String> {
+    let mut dir: BTreeMap<(u32, u32), usize> = BTreeMap::new();
+    let mut used = vec![false; m.positions.len()];
+    for (t, tri) in m.triangles.iter().enumerate() {
+        if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
+            return Err(format!("triangle {t} repeats a vertex"));
+        }
+        let [a, b, c] = m.triangle_points(t);
+        let n = cross(
+            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+        );
+        if n == [0.0; 3] {
+            return Err(format!("triangle {t} is degenerate"));
+        }
+        for i in 0..3 {
+            used[tri[i] as usize] = true;
+            *dir.entry((tri[i], tri[(i + 1) % 3])).or_default() += 1;
+        }
+    }
+    if let Some(v) = used.iter().position(|u| !u) {
+        return Err(format!("vertex {v} unused"));
+    }
+    for (&(a, b), &n) in &dir {
+        if n != 1 {
+            return Err(format!("directed edge {a}->{b} used {n} times"));
+        }
+        if !dir.contains_key(&(b, a)) {
+            return Err(format!("edge {a}->{b} has no twin (boundary)"));
+        }
+    }
+    let mut pos: Vec<([u64; 3], usize)> = m
+        .positions
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (p.map(f64::to_bits), i))
+        .collect();
+    pos.sort();
+    for w in pos.windows(2) {
+        if w[0].0 == w[1].0 {
+            return Err(format!("vertices {} and {} coincide", w[0].1, w[1].1));
+        }
+    }
+    // Vertex fans: around each vertex, next(edge a->b) = the triangle containing b->a...
+    // Count cycles of the "outgoing edge" successor map: one cycle per vertex.
+    let mut out_next: BTreeMap<(u32, u32), u32> = BTreeMap::new();
+    for tri in &m.triangles {
+        for i in 0..3 {
+            // In triangle (v, a, b): edge v->a is followed around v by edge v->b's twin side.
+            let (v, a, b) = (tri[i], tri[(i + 1) % 3], tri[(i + 2) % 3]);
+            out_next.insert((v, a), b);
+        }
+    }
+    let mut seen: BTreeMap<(u32, u32), bool> = BTreeMap::new();
+    let mut cycles = vec![0usize; m.positions.len()];
+    for &(v, a) in out_next.keys() {
+        if seen.contains_key(&(v, a)) {
+            continue;
+        }
+        cycles[v as usize] += 1;
+        let mut cur = a;
+        loop {
+            if seen.insert((v, cur), true).is_some() {
+                break;
+            }
+            // The triangle containing v->cur has third vertex next; the next fan triangle
+            // contains v->next... (outgoing edges of v ordered by the triangles).
+            cur = out_next[&(v, cur)];
+        }
+    }
+    if let Some(v) = cycles.iter().position(|&c| c != 1) {
+        return Err(format!("vertex {v} has {} fans", cycles[v]));
+    }
+    Ok(())
+}
+
+fn close(a: f64, b: f64, rel: f64) -> bool {
+    (a - b).abs() <= rel * b.abs().max(1e-300)
+}
+
+fn inside_box(m: &Mesh, b: &Aabb) -> bool {
+    m.positions
+        .iter()
+        .all(|p| (0..3).all(|k| p[k] >= b.min[k] && p[k] <= b.max[k]))
+}
+
+fn trim_ok(m: &Mesh, b: Aabb) -> (Mesh, TrimStats) {
+    check_closed(m).expect("the test mesh itself is closed");
+    assert!(m.signed_volume() > 0.0);
+    let (t, stats) = trim_to_box(m, &b).expect("trim succeeds");
+    check_closed(&t).unwrap_or_else(|e| panic!("trimmed mesh not closed: {e}"));
+    assert!(inside_box(&t, &b));
+    (t, stats)
+}
+
+// ---------------------------------------------------------------- trimming tests
+
+#[test]
+fn trim_cylinder_through_a_face_exact_volume() {
+    let poly = ngon(16, 0.3, [1.0, 1.0]);
+    // Along +x: frame e1 = y, e2 = z (y × z = x).
+    let m = prism(
+        &poly,
+        [-1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        2.5,
+    );
+    let b = Aabb {
+        min: [0.0; 3],
+        max: [2.0; 3],
+    };
+    let (t, stats) = trim_ok(&m, b);
+    let expect = polygon_area(&poly) * 1.5;
+    assert!(
+        close(t.signed_volume(), expect, 1e-12),
+        "{} vs {expect}",
+        t.signed_volume()
+    );
+    // Each side quad is two triangles, both crossed: two cut edges per side.
+    assert_eq!(stats.cut_edges, 32);
+}
+
+#[test]
+fn trim_oblique_prism_through_two_parallel_faces() {
+    // Axis tilted against x; both ends outside the box, cut only through the side faces.
+    let axis = normalize([1.0, 0.3, 0.2]);
+    let e1 = normalize(cross(axis, [0.0, 0.0, 1.0]));
+    let e2 = cross(axis, e1);
+    let poly = ngon(12, 0.25, [0.0, 0.0]);
+    let base = add([1.0, 1.0, 1.0], scale(axis, -2.0));
+    let m = prism(&poly, base, e1, e2, 4.0);
+    let b = Aabb {
+        min: [0.5, -1.0, -1.0],
+        max: [1.5, 3.0, 3.0],
+    };
+    let (t, _) = trim_ok(&m, b);
+    // Cavalieri: volume between two parallel planes = perpendicular area × axial length.
+    let expect = polygon_area(&poly) * (1.0 / axis[0]);
+    assert!(
+        close(t.signed_volume(), expect, 1e-11),
+        "{} vs {expect}",
+        t.signed_volume()
+    );
+}
+
+#[test]
+fn trim_tube_nested_loops_by_parity() {
+    let m = tube(24, 0.3, 0.5, [1.0, 1.0], -0.5, 2.5);
+    let b = Aabb {
+        min: [0.0; 3],
+        max: [2.0; 3],
+    };
+    let (t, stats) = trim_ok(&m, b);
+    let ring = polygon_area(&ngon(24, 0.5, [0.0; 2])) - polygon_area(&ngon(24, 0.3, [0.0; 2]));
+    assert!(close(t.signed_volume(), ring * 2.0, 1e-12));
+    // Two planes, each with an outer and an inner loop of at least 24 edges.
+    assert!(stats.cut_edges >= 96, "{stats:?}");
+}
+
+#[test]
+fn trim_sphere_by_two_planes_through_vertices_is_a_quarter() {
+    // Meridians at 0°, 90°, … : the planes x = 0 and y = 0 pass through vertices (up to
+    // the rounding of cos(π/2), which the snap absorbs). The UV sphere has the quarter
+    // symmetry, so the result is exactly a quarter of its volume.
+    let m = uv_sphere(32, 16, 1.0, [0.0; 3]);
+    let b = Aabb {
+        min: [-2.0, -2.0, -2.0],
+        max: [0.0, 0.0, 2.0],
+    };
+    let (t, stats) = trim_ok(&m, b);
+    assert!(close(t.signed_volume(), m.signed_volume() / 4.0, 1e-12));
+    // The first plane runs through vertices and splits nothing; only the first cap (whose
+    // chords cross the second plane's line) is split by the second.
+    assert!(stats.split_triangles <= 16, "{stats:?}");
+}
+
+#[test]
+fn trim_sphere_hemisphere_at_the_equator_ring() {
+    let m = uv_sphere(32, 16, 1.0, [0.0; 3]);
+    let b = Aabb {
+        min: [-2.0, -2.0, 0.0],
+        max: [2.0, 2.0, 2.0],
+    };
+    let (t, _) = trim_ok(&m, b);
+    assert!(close(t.signed_volume(), m.signed_volume() / 2.0, 1e-12));
+}
+
+/// Volume of the unit ball ∩ {x ≤ a, y ≤ b}, by integrating the exact disc-segment areas
+/// over z with a fine midpoint rule.
+fn ball_quadrant_volume(a: f64, b: f64) -> f64 {
+    let nz = 4000;
+    let nx = 4000;
+    let mut v = 0.0;
+    for iz in 0..nz {
+        let z = -1.0 + (iz as f64 + 0.5) * 2.0 / nz as f64;
+        let r = (1.0 - z * z).sqrt();
+        let x1 = a.min(r);
+        if x1 <= -r {
+            continue;
+        }
+        let dx = (x1 + r) / nx as f64;
+        let mut area = 0.0;
+        for ix in 0..nx {
+            let x = -r + (ix as f64 + 0.5) * dx;
+            let h = (r * r - x * x).max(0.0).sqrt();
+            let top = h.min(b);
+            if top > -h {
+                area += (top + h) * dx;
+            }
+        }
+        v += area * 2.0 / nz as f64;
+    }
+    v
+}
+
+#[test]
+fn trim_sphere_by_two_planes_meeting_at_an_edge_off_vertices() {
+    let m = uv_sphere(96, 48, 1.0, [0.0; 3]);
+    let (a, bb) = (0.3, -0.2);
+    let b = Aabb {
+        min: [-2.0, -2.0, -2.0],
+        max: [a, bb, 2.0],
+    };
+    let (t, stats) = trim_ok(&m, b);
+    assert!(stats.split_triangles > 0);
+    // The polyhedron is a little smaller than the ball; compare fractions of the whole.
+    let got = t.signed_volume() / m.signed_volume();
+    let expect = ball_quadrant_volume(a, bb) / (4.0 / 3.0 * PI);
+    assert!((got - expect).abs() < 2e-3, "{got} vs {expect}");
+}
+
+#[test]
+fn trim_octahedron_through_its_equator_vertices() {
+    // The plane z = 0 passes exactly through four vertices and along four edges.
+    let m = octahedron(1.0, [0.0; 3]);
+    let b = Aabb {
+        min: [-1.0, -1.0, 0.0],
+        max: [1.0, 1.0, 1.0],
+    };
+    let (t, stats) = trim_ok(&m, b);
+    assert!(close(t.signed_volume(), 2.0 / 3.0, 1e-14));
+    assert_eq!(stats.split_triangles, 0);
+    assert_eq!(t.triangles.len(), 4 + 2);
+    // The apex touching the top face and the equator vertices touching the side faces
+    // leave the shape alone.
+    let b = Aabb {
+        min: [-1.0; 3],
+        max: [1.0; 3],
+    };
+    let (t, stats) = trim_ok(&m, b);
+    assert_eq!(t, m);
+    assert_eq!(stats.cut_edges, 0);
+}
+
+#[test]
+fn trim_face_lying_in_a_plane_and_grazing() {
+    // A cube whose face lies in the box's x_max plane from inside: kept whole.
+    let m = cube([1.0, 0.0, 0.0], [2.0, 1.0, 1.0]);
+    let b = Aabb {
+        min: [0.0; 3],
+        max: [2.0, 3.0, 3.0],
+    };
+    let (t, _) = trim_ok(&m, b);
+    assert!(close(t.signed_volume(), 1.0, 1e-15));
+    // The same cube touching the box from outside: nothing left.
+    let b = Aabb {
+        min: [2.0, 0.0, 0.0],
+        max: [3.0, 3.0, 3.0],
+    };
+    let (t, _) = trim_to_box(&m, &b).expect("trim succeeds");
+    assert!(t.triangles.is_empty());
+    // A diamond-section prism whose edge line lies exactly in y = 1.5 from inside: a
+    // graze along a line, no cut.
+    let diamond = vec![[0.5, 0.0], [1.0, -0.5], [1.5, 0.0], [1.0, 0.5]];
+    let d = prism(
+        &diamond,
+        [0.0, 1.0, -1.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        3.0,
+    );
+    let b = Aabb {
+        min: [0.0, 0.0, 0.0],
+        max: [2.0, 1.5, 1.0],
+    };
+    let (t, _) = trim_ok(&d, b);
+    assert!(close(t.signed_volume(), 0.5 * 1.0, 1e-14));
+}
+
+#[test]
+fn trim_a_cube_partly_sharing_a_face_with_the_box() {
+    // A cube crossing x_max with one face exactly in z_min: coplanar kept triangles and a
+    // cut through them on another plane.
+    let m = cube([1.0, 0.5, 0.0], [3.0, 1.5, 1.0]);
+    let b = Aabb {
+        min: [0.0; 3],
+        max: [2.0; 3],
+    };
+    let (t, _) = trim_ok(&m, b);
+    assert!(close(t.signed_volume(), 1.0, 1e-14));
+}
+
+#[test]
+fn trim_is_additive_over_split_boxes() {
+    // Splitting the box in two and trimming each half sums to the whole: a check that
+    // does not rely on any closed form.
+    let m = uv_sphere(40, 20, 1.0, [0.1, -0.05, 0.02]);
+    let whole = Aabb {
+        min: [-0.7, -0.8, -0.6],
+        max: [0.9, 0.6, 0.8],
+    };
+    let (t, _) = trim_ok(&m, whole);
+    for (axis, cut) in [(0, 0.13), (1, -0.31), (2, 0.0)] {
+        let mut lo = whole;
+        let mut hi = whole;
+        lo.max[axis] = cut;
+        hi.min[axis] = cut;
+        let (a, _) = trim_ok(&m, lo);
+        let (b, _) = trim_ok(&m, hi);
+        let sum = a.signed_volume() + b.signed_volume();
+        assert!(
+            close(sum, t.signed_volume(), 1e-12),
+            "{sum} vs {}",
+            t.signed_volume()
+        );
+    }
+}
+
+#[test]
+fn single_plane_clip_keeps_the_below_side() {
+    let mut m = uv_sphere(32, 16, 1.0, [0.0; 3]);
+    let full = m.signed_volume();
+    let mut stats = TrimStats::default();
+    let plane = Plane {
+        axis: 2,
+        value: 0.0,
+        keep_below: true,
+    };
+    clip_and_cap(&mut m, &plane, 1e-9, &mut stats).expect("clip succeeds");
+    let m = fglc::lattice::trim::compact(m);
+    check_closed(&m).expect("closed");
+    assert!(close(m.signed_volume(), full / 2.0, 1e-12));
+}
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// Any box against a sphere and a tube at once (two components, nested loops,
+        /// corners and edges of the box inside the solids): closed, inside, additive.
+        #[test]
+        fn random_boxes_stay_closed_and_additive(
+            lo in prop::array::uniform3(-1.2f64..0.2),
+            hi in prop::array::uniform3(0.3f64..1.6),
+            f in 0.1f64..0.9,
+            axis in 0usize..3,
+        ) {
+            let mut m = uv_sphere(24, 12, 0.8, [0.0; 3]);
+            m.append(&tube(20, 0.2, 0.35, [1.1, 1.1], -1.0, 1.5));
+            let b = Aabb { min: lo, max: hi };
+            let (t, _) = trim_to_box(&m, &b).expect("trim succeeds");
+            if !t.triangles.is_empty() {
+                prop_assert!(check_closed(&t).is_ok(), "{:?}", check_closed(&t));
+            }
+            prop_assert!(inside_box(&t, &b));
+            let cut = lo[axis] + f * (hi[axis] - lo[axis]);
+            let (mut b1, mut b2) = (b, b);
+            b1.max[axis] = cut;
+            b2.min[axis] = cut;
+            let (t1, _) = trim_to_box(&m, &b1).expect("trim succeeds");
+            let (t2, _) = trim_to_box(&m, &b2).expect("trim succeeds");
+            let sum = t1.signed_volume() + t2.signed_volume();
+            prop_assert!((sum - t.signed_volume()).abs() < 1e-12 * m.signed_volume());
+        }
+    }
+}
+
+#[test]
+fn trim_just_below_a_pole_and_within_the_snap() {
+    let m = uv_sphere(32, 16, 1.0, [0.0; 3]);
+    let b = |top: f64| Aabb {
+        min: [-2.0; 3],
+        max: [2.0, 2.0, top],
+    };
+    let snap = fglc::lattice::trim::SNAP_REL * 4.0;
+    // 3 snap distances below the pole: a tiny cap of 32 cut edges around it.
+    let (t, stats) = trim_ok(&m, b(1.0 - 3.0 * snap));
+    assert_eq!(stats.cut_edges, 32);
+    assert!(t.triangles.len() > m.triangles.len());
+    // Within the snap: the pole moves onto the plane, nothing is cut.
+    let (t, stats) = trim_ok(&m, b(1.0 - 0.5 * snap));
+    assert_eq!(stats.cut_edges, 0);
+    assert_eq!(t.triangles.len(), m.triangles.len());
+}
+
+#[test]
+fn trim_of_an_open_mesh_is_an_error_not_a_panic() {
+    let mut m = uv_sphere(32, 16, 1.0, [0.0; 3]);
+    // Remove a band triangle that the plane z = 0.05 crosses.
+    let t = m
+        .triangles
+        .iter()
+        .position(|t| {
+            let z = t.map(|v| m.positions[v as usize][2]);
+            z.iter().any(|&z| z > 0.05) && z.iter().any(|&z| z < 0.05)
+        })
+        .expect("some triangle crosses");
+    m.triangles.remove(t);
+    let b = Aabb {
+        min: [-2.0; 3],
+        max: [2.0, 2.0, 0.05],
+    };
+    let err = trim_to_box(&m, &b).expect_err("an open cut is reported");
+    assert_eq!(err.to_diagnostic().code, "fgl::lattice::trim_open");
+}
