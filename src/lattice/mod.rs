@@ -4,4 +4,5 @@
 //! domain box — everything between the optimizer's densities and the one mesh the
 //! verifier checks.
 
+pub mod skeleton;
 pub mod trim;

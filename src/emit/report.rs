@@ -1,0 +1,213 @@
+//! The build report (LANGUAGE.md §3) as serde types. The key names are a contract that CI
+//! scripts rely on: they are spelled out here once, field by field, and a golden test
+//! pins them. Optional parts are omitted when the command did not produce them (`fglc
+//! optimize` writes only `design`, `optimizer` and `timings_s`; `analyze` appears only
+//! when the spec asks for it).
+//!
+//! The `verify` and `analyze` objects are whatever the verifier's and the analysis' report
+//! types serialize to: `Report` is generic over them (defaulting to a plain JSON value), so
+//! this module does not depend on those stages and their own key order is kept.
+
+use crate::mesh::Mesh;
+use serde::{Deserialize, Serialize};
+
+/// The whole report.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Report<V = serde_json::Value, A = serde_json::Value> {
+    pub design: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimizer: Option<OptimizerReport>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lattice: Option<LatticeReport>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<MeshReport>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verify: Option<V>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub analyze: Option<A>,
+    pub timings_s: Timings,
+}
+
+impl<V: Serialize, A: Serialize> Report<V, A> {
+    pub fn new(design: impl Into<String>) -> Self {
+        Report {
+            design: design.into(),
+            optimizer: None,
+            lattice: None,
+            mesh: None,
+            verify: None,
+            analyze: None,
+            timings_s: Timings::default(),
+        }
+    }
+
+    /// Pretty JSON with a trailing newline (stable key order: the field order above).
+    pub fn to_json(&self) -> String {
+        let mut s = serde_json::to_string_pretty(self)
+            .unwrap_or_else(|e| format!("{{\"error\": \"report not serializable: {e}\"}}"));
+        s.push('\n');
+        s
+    }
+}
+
+/// `optimizer`: the SIMP run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OptimizerReport {
+    pub iterations: usize,
+    pub compliance: f64,
+    /// Mean density over the design voxels at the end.
+    pub volume_fraction: f64,
+    pub converged: bool,
+}
+
+/// `lattice`: what the grading and assembly produced.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LatticeReport {
+    pub central_cells: usize,
+    pub connecting_cells: usize,
+    /// Mesh volume / volume of the non-void voxels.
+    pub volume_fraction: f64,
+    /// Mean of the voxels' cell volume fractions over the non-void voxels.
+    pub target_volume_fraction: f64,
+    pub min_diameter_mm: f64,
+    pub max_diameter_mm: f64,
+    /// Length of a connecting strut (the central struts stop this far before the corner).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_offset_mm: Option<f64>,
+    /// Connecting struts that end in a capped stub (toward a voxel without a cell).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stubs: Option<usize>,
+    /// Shared joint rings between central and connecting struts.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joints: Option<usize>,
+    /// Whether the mesh was trimmed at the box faces (`trim = boundary`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trimmed: Option<bool>,
+}
+
+/// `mesh`: measures of the emitted mesh.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MeshReport {
+    pub vertices: usize,
+    pub triangles: usize,
+    pub volume_mm3: f64,
+    pub area_mm2: f64,
+    pub bbox_mm: [[f64; 3]; 2],
+}
+
+impl MeshReport {
+    pub fn of(mesh: &Mesh) -> Self {
+        MeshReport {
+            vertices: mesh.positions.len(),
+            triangles: mesh.triangles.len(),
+            volume_mm3: mesh.signed_volume(),
+            area_mm2: mesh.area(),
+            bbox_mm: mesh.bbox().unwrap_or([[0.0; 3]; 2]),
+        }
+    }
+}
+
+/// `timings_s`: wall time per stage, seconds. Stages that did not run are omitted.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Timings {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parse: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimize: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grade: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cells: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lattice: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verify: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub analyze: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub emit: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub total: Option<f64>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_are_the_contract() {
+        let mut r = Report::new("cantilever");
+        r.optimizer = Some(OptimizerReport {
+            iterations: 57,
+            compliance: 1.23,
+            volume_fraction: 0.3,
+            converged: true,
+        });
+        r.lattice = Some(LatticeReport {
+            central_cells: 200,
+            connecting_cells: 231,
+            volume_fraction: 0.3251,
+            target_volume_fraction: 0.326,
+            min_diameter_mm: 0.21,
+            max_diameter_mm: 0.38,
+            joint_offset_mm: None,
+            stubs: None,
+            joints: None,
+            trimmed: None,
+        });
+        r.mesh = Some(MeshReport {
+            vertices: 0,
+            triangles: 0,
+            volume_mm3: 0.0,
+            area_mm2: 0.0,
+            bbox_mm: [[0.0; 3], [20.0, 10.0, 1.0]],
+        });
+        r.timings_s.optimize = Some(0.1);
+        r.verify = Some(serde_json::json!({ "passed": true }));
+        let expect = r#"{
+  "design": "cantilever",
+  "optimizer": {
+    "iterations": 57,
+    "compliance": 1.23,
+    "volume_fraction": 0.3,
+    "converged": true
+  },
+  "lattice": {
+    "central_cells": 200,
+    "connecting_cells": 231,
+    "volume_fraction": 0.3251,
+    "target_volume_fraction": 0.326,
+    "min_diameter_mm": 0.21,
+    "max_diameter_mm": 0.38
+  },
+  "mesh": {
+    "vertices": 0,
+    "triangles": 0,
+    "volume_mm3": 0.0,
+    "area_mm2": 0.0,
+    "bbox_mm": [
+      [
+        0.0,
+        0.0,
+        0.0
+      ],
+      [
+        20.0,
+        10.0,
+        1.0
+      ]
+    ]
+  },
+  "verify": {
+    "passed": true
+  },
+  "timings_s": {
+    "optimize": 0.1
+  }
+}
+"#;
+        assert_eq!(r.to_json(), expect);
+        let back: Report = serde_json::from_str(&r.to_json()).expect("round trip");
+        assert_eq!(back, r);
+    }
+}
