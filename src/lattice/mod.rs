@@ -4,5 +4,6 @@
 //! domain box — everything between the optimizer's densities and the one mesh the
 //! verifier checks.
 
+pub mod grade;
 pub mod skeleton;
 pub mod trim;
