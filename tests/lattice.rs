@@ -268,7 +268,7 @@ fn inside_box(m: &Mesh, b: &Aabb) -> bool {
 fn trim_ok(m: &Mesh, b: Aabb) -> (Mesh, TrimStats) {
     check_closed(m).expect("the test mesh itself is closed");
     assert!(m.signed_volume() > 0.0);
-    let (t, stats) = trim_to_box(m, &b).expect("trim succeeds");
+    let (t, stats) = trim_to_box(m.clone(), &b).expect("trim succeeds");
     check_closed(&t).unwrap_or_else(|e| panic!("trimmed mesh not closed: {e}"));
     assert!(inside_box(&t, &b));
     (t, stats)
@@ -449,7 +449,7 @@ fn trim_face_lying_in_a_plane_and_grazing() {
         min: [2.0, 0.0, 0.0],
         max: [3.0, 3.0, 3.0],
     };
-    let (t, _) = trim_to_box(&m, &b).expect("trim succeeds");
+    let (t, _) = trim_to_box(m.clone(), &b).expect("trim succeeds");
     assert!(t.triangles.is_empty());
     // A diamond-section prism whose edge line lies exactly in y = 1.5 from inside: a
     // graze along a line, no cut.
@@ -542,7 +542,7 @@ mod properties {
             let mut m = uv_sphere(24, 12, 0.8, [0.0; 3]);
             m.append(&tube(20, 0.2, 0.35, [1.1, 1.1], -1.0, 1.5));
             let b = Aabb { min: lo, max: hi };
-            let (t, _) = trim_to_box(&m, &b).expect("trim succeeds");
+            let (t, _) = trim_to_box(m.clone(), &b).expect("trim succeeds");
             if !t.triangles.is_empty() {
                 prop_assert!(check_closed(&t).is_ok(), "{:?}", check_closed(&t));
             }
@@ -551,8 +551,8 @@ mod properties {
             let (mut b1, mut b2) = (b, b);
             b1.max[axis] = cut;
             b2.min[axis] = cut;
-            let (t1, _) = trim_to_box(&m, &b1).expect("trim succeeds");
-            let (t2, _) = trim_to_box(&m, &b2).expect("trim succeeds");
+            let (t1, _) = trim_to_box(m.clone(), &b1).expect("trim succeeds");
+            let (t2, _) = trim_to_box(m.clone(), &b2).expect("trim succeeds");
             let sum = t1.signed_volume() + t2.signed_volume();
             prop_assert!((sum - t.signed_volume()).abs() < 1e-12 * m.signed_volume());
         }
@@ -594,6 +594,6 @@ fn trim_of_an_open_mesh_is_an_error_not_a_panic() {
         min: [-2.0; 3],
         max: [2.0, 2.0, 0.05],
     };
-    let err = trim_to_box(&m, &b).expect_err("an open cut is reported");
+    let err = trim_to_box(m.clone(), &b).expect_err("an open cut is reported");
     assert_eq!(err.to_diagnostic().code, "fgl::lattice::trim_open");
 }

@@ -136,9 +136,9 @@ pub struct TrimStats {
 
 /// Trim a closed, outward mesh to `bbox`: keep the part inside, close every cut flat.
 /// The result is closed and outward whenever the input is (and empty if nothing is inside).
-pub fn trim_to_box(mesh: &Mesh, bbox: &Aabb) -> Result<(Mesh, TrimStats), TrimError> {
+pub fn trim_to_box(mesh: Mesh, bbox: &Aabb) -> Result<(Mesh, TrimStats), TrimError> {
     let snap = SNAP_REL * bbox.largest_edge().max(f64::MIN_POSITIVE);
-    let mut work = mesh.clone();
+    let mut work = mesh;
     let mut stats = TrimStats::default();
     for axis in 0..3 {
         for keep_below in [false, true] {
@@ -194,19 +194,28 @@ pub fn clip_and_cap(
         return Ok(());
     }
 
-    let mut out: Vec<[u32; 3]> = Vec::with_capacity(mesh.triangles.len());
+    // Kept triangles are compacted in place (no second copy of a large mesh); the pieces
+    // of split triangles, few, go to `out` and are appended at the end.
+    let mut tris = std::mem::take(&mut mesh.triangles);
+    let mut kept = 0usize;
+    let mut out: Vec<[u32; 3]> = Vec::new();
     let mut cut_vertex: HashMap<(u32, u32), u32> = HashMap::new();
-    for &t in &mesh.triangles {
+    for i in 0..tris.len() {
+        let t = tris[i];
         let sv = [s[t[0] as usize], s[t[1] as usize], s[t[2] as usize]];
         let has_in = sv.iter().any(|&x| x < 0.0);
         let has_out = sv.iter().any(|&x| x > 0.0);
         match (has_in, has_out) {
-            (true, false) => out.push(t),
+            (true, false) => {
+                tris[kept] = t;
+                kept += 1;
+            }
             (false, true) => {}
             (false, false) => {
                 // In the plane: keep it when it faces out of the box.
                 if coplanar_orientation(&mesh.positions, t, k) * sg > 0.0 {
-                    out.push(t);
+                    tris[kept] = t;
+                    kept += 1;
                 }
             }
             (true, true) => {
@@ -270,7 +279,9 @@ pub fn clip_and_cap(
             }
         }
     }
-    mesh.triangles = out;
+    tris.truncate(kept);
+    tris.extend_from_slice(&out);
+    mesh.triangles = tris;
 
     // The open edges: on the plane, net use ≠ 0. Cap edges run against them.
     let open = open_edges_on_plane(&mesh.triangles, &s);

@@ -1,0 +1,493 @@
+//! Assembly of the lattice (paper §3.4, Figs. 8–9): a central cell in every voxel that has
+//! a cell, a connecting cell at every grid node such a voxel touches, each central strut
+//! joined to the connecting strut that runs toward it, stubs where a connecting strut
+//! points at a voxel without a cell, and the whole welded into ONE indexed mesh, then
+//! trimmed at the domain box when `trim = boundary`.
+//!
+//! Joints. The central strut of voxel `v` toward its corner node `n` stops at the joint
+//! point `J = n + δ·d`, with `d` the unit diagonal from `n` toward `v`'s centre; the
+//! connecting cell at `n` runs its strut along `d` to the same `J`. `J` is computed once
+//! per joint and handed to both cells, with the central cell's diameter `D_v` as the end
+//! polygon of both and the same row spacing: the cell stage then puts mirrored end-row
+//! pairs on the two sides (G1 across the joint plane) and computes the end ring of each
+//! from the joint data only, in canonical order. Welding is therefore an index map — ring
+//! sample `k` of the connecting cell IS ring sample `k` of the central cell — and the two
+//! surfaces traverse the shared ring edges in opposite directions, as one closed surface
+//! does. No Boolean, no search, no tolerance.
+//!
+//! δ, the joint offset, is not a fixed small number: the node of the connecting cell and
+//! the node of the central cell both sit on the same half-diagonal, each needs
+//! `NodeGeom::min_cap_length` plus the end-row spacing, and the diameters can be as large
+//! as the grading's largest fraction maps to. `joint_offset` chooses δ from that largest
+//! diameter and refuses (with a diagnostic) a grading whose fattest cells could not keep
+//! both nodes clear of the joint.
+//!
+//! Determinism: cells are built in parallel (rayon) but appended in a fixed order — all
+//! central cells in voxel order, then all connecting cells in node order — so the mesh
+//! does not depend on the thread count.
+
+use super::grade::VoxelGrading;
+use super::skeleton::{Beam, Skeleton};
+use super::trim::{trim_to_box, Aabb, TrimStats};
+use crate::cell::{self, CellSpec, NodeGeom, StrutEnd};
+use crate::diag::Diagnostic;
+use crate::ir::{Grid, Trim};
+use crate::mesh::Mesh;
+use rayon::prelude::*;
+
+/// Spacing of the two end rows at a joint, in joint (end polygon) diameters. The pair is
+/// mirrored through the joint plane, so the spacing sets how far the G1 blend reaches into
+/// each side; a fifth of a diameter is a short straight stretch that reads as one strut.
+pub const SPACING_REL: f64 = 0.2;
+/// Margin on the shortest joint offset the nodes allow, relative, so that the node rows
+/// and the joint rows never touch even at the largest diameter.
+pub const JOINT_MARGIN_REL: f64 = 0.05;
+/// Cells built per parallel batch: bounds the memory held by not-yet-appended cells while
+/// keeping both cores busy.
+const BATCH: usize = 512;
+
+/// Settings of one assembly.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LatticeParams {
+    pub sides: usize,
+    pub tolerance: f64,
+    pub trim: Trim,
+    /// δ: distance from a connecting node to its joints, mm (from `joint_offset`).
+    pub joint_offset: f64,
+}
+
+/// The shortest strut a cell of diameter `d` can have that ends in a joint.
+fn min_joint_length(sides: usize, d: f64) -> f64 {
+    NodeGeom::new(sides, d).min_cap_length() + SPACING_REL * d
+}
+
+/// δ for a grid whose largest strut diameter is `d_max`: the shortest connecting strut
+/// that keeps the node of the fattest connecting cell clear of its joint, with a margin;
+/// an error if the fattest central cell's node would then not fit on the rest of the
+/// half-diagonal.
+pub fn joint_offset(voxel: f64, sides: usize, d_max: f64) -> Result<f64, Diagnostic> {
+    let need = (1.0 + JOINT_MARGIN_REL) * min_joint_length(sides, d_max);
+    let half_diagonal = cell::corner_distance(voxel);
+    if 2.0 * need > half_diagonal {
+        // The largest diameter that fits, for the help text (the bound is linear in d).
+        let per_d = (1.0 + JOINT_MARGIN_REL) * min_joint_length(sides, 1.0);
+        return Err(Diagnostic::error(
+            "fgl::lattice::nodes_do_not_fit",
+            format!(
+                "struts of {d_max:.4} mm need {need:.4} mm from each node to the joint, but two nodes share a half-diagonal of only {half_diagonal:.4} mm"
+            ),
+        )
+        .with_help(format!(
+            "the largest strut diameter this voxel size allows is {:.4} mm: lower the grading's largest volume fraction, or use larger voxels",
+            half_diagonal / (2.0 * per_d)
+        )));
+    }
+    Ok(need)
+}
+
+/// What an assembly produced.
+#[derive(Clone, Debug)]
+pub struct Assembly {
+    pub mesh: Mesh,
+    pub skeleton: Skeleton,
+    pub central_cells: usize,
+    pub connecting_cells: usize,
+    pub joints: usize,
+    pub stubs: usize,
+    /// Largest dihedral angle across a joint ring edge, degrees (measured before trimming).
+    pub max_joint_crease_deg: f64,
+    pub trim: Option<TrimStats>,
+}
+
+/// The index of the strut with the opposite direction, and each strut's octant signs.
+struct StrutTable {
+    opposite: [usize; 8],
+    sign: [[i64; 3]; 8],
+    dir: [[f64; 3]; 8],
+}
+
+impl StrutTable {
+    fn new() -> Self {
+        let dir: [[f64; 3]; 8] = std::array::from_fn(cell::strut_direction);
+        let sign = dir.map(|d| d.map(|x| if x > 0.0 { 1 } else { -1 }));
+        let opposite = std::array::from_fn(|s| {
+            (0..8)
+                .find(|&t| (0..3).all(|k| sign[t][k] == -sign[s][k]))
+                .unwrap_or(s)
+        });
+        StrutTable {
+            opposite,
+            sign,
+            dir,
+        }
+    }
+}
+
+fn cell_failure(what: String, e: cell::CellError) -> Diagnostic {
+    let d = e.to_diagnostic();
+    let help = d.help.clone().unwrap_or_default();
+    Diagnostic::error(d.code, format!("{what}: {}", d.message)).with_help(help)
+}
+
+/// Build the lattice mesh of a graded grid. `progress` is told how many cells are done.
+pub fn assemble(
+    grid: &Grid,
+    grading: &VoxelGrading,
+    params: &LatticeParams,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<Assembly, Vec<Diagnostic>> {
+    let table = StrutTable::new();
+    let h = grid.voxel;
+    let delta = params.joint_offset;
+    let spacing = |d: f64| SPACING_REL * d;
+
+    // Corner node of voxel (i, j, k) along strut s, and the voxel beyond node n along s.
+    let corner_of = |v: usize, s: usize| -> usize {
+        let (i, j, k) = grid.voxel_ijk(v);
+        let c = [i, j, k];
+        let idx: [usize; 3] = std::array::from_fn(|a| c[a] + (table.sign[s][a] > 0) as usize);
+        grid.node_index(idx[0], idx[1], idx[2])
+    };
+    let voxel_beyond = |n: usize, s: usize| -> Option<usize> {
+        let (i, j, k) = grid.node_ijk(n);
+        let c = [i as i64, j as i64, k as i64];
+        let lim = [grid.nx as i64, grid.ny as i64, grid.nz as i64];
+        let mut v = [0i64; 3];
+        for a in 0..3 {
+            v[a] = if table.sign[s][a] > 0 { c[a] } else { c[a] - 1 };
+            if v[a] < 0 || v[a] >= lim[a] {
+                return None;
+            }
+        }
+        Some(grid.voxel_index(v[0] as usize, v[1] as usize, v[2] as usize))
+    };
+    // The joint between voxel v's strut s and the node at its corner: computed ONCE, from
+    // the node side, and handed to both cells.
+    let joint_point = |v: usize, s: usize| -> [f64; 3] {
+        let n = corner_of(v, s);
+        let p = grid.node_position(n);
+        let d = table.dir[table.opposite[s]];
+        [p[0] + delta * d[0], p[1] + delta * d[1], p[2] + delta * d[2]]
+    };
+
+    let centrals: Vec<usize> = (0..grid.num_voxels())
+        .filter(|&v| grading.diameter[v].is_some())
+        .collect();
+    let nodes: Vec<usize> = (0..grid.num_nodes())
+        .filter(|&n| grading.node_diameter[n].is_some())
+        .collect();
+
+    let central_spec = |v: usize| -> CellSpec {
+        let d = grading.diameter[v].unwrap_or(0.0);
+        CellSpec {
+            centre: grid.voxel_centre(v),
+            diameter: d,
+            sides: params.sides,
+            tolerance: params.tolerance,
+            struts: std::array::from_fn(|s| StrutEnd::Joint {
+                at: joint_point(v, s),
+                diameter: d,
+                spacing: spacing(d),
+            }),
+        }
+    };
+    let node_spec = |n: usize| -> CellSpec {
+        let dn = grading.node_diameter[n].unwrap_or(0.0);
+        CellSpec {
+            centre: grid.node_position(n),
+            diameter: dn,
+            sides: params.sides,
+            tolerance: params.tolerance,
+            struts: std::array::from_fn(|s| {
+                match voxel_beyond(n, s).and_then(|w| grading.diameter[w].map(|dw| (w, dw))) {
+                    Some((w, dw)) => StrutEnd::Joint {
+                        at: joint_point(w, table.opposite[s]),
+                        diameter: dw,
+                        spacing: spacing(dw),
+                    },
+                    None => StrutEnd::Cap {
+                        length: delta,
+                        diameter: dn,
+                    },
+                }
+            }),
+        }
+    };
+
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let build = |spec: CellSpec, what: &dyn Fn() -> String| {
+        let r = cell::build(&spec)
+            .map(|c| (c.mesh, c.rings))
+            .map_err(|e| cell_failure(what(), e));
+        let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        progress(k);
+        r
+    };
+
+    let mut mesh = Mesh::new();
+    // Global ids of each central strut's joint ring, at v·8 + s.
+    let mut rings: Vec<Vec<u32>> = vec![Vec::new(); grid.num_voxels() * 8];
+    let mut errors: Vec<Diagnostic> = Vec::new();
+    const MAX_ERRORS: usize = 8;
+
+    for chunk in centrals.chunks(BATCH) {
+        let built: Vec<_> = chunk
+            .par_iter()
+            .map(|&v| {
+                build(central_spec(v), &|| {
+                    let (i, j, k) = grid.voxel_ijk(v);
+                    format!("central cell of voxel ({i}, {j}, {k})")
+                })
+            })
+            .collect();
+        for (&v, r) in chunk.iter().zip(built) {
+            match r {
+                Ok((m, cell_rings)) => {
+                    let off = mesh.positions.len() as u32;
+                    for (s, ring) in cell_rings.into_iter().enumerate().take(8) {
+                        if let Some(ring) = ring {
+                            rings[v * 8 + s] = ring.into_iter().map(|i| i + off).collect();
+                        }
+                    }
+                    mesh.append(&m);
+                }
+                Err(e) if errors.len() < MAX_ERRORS => errors.push(e),
+                Err(_) => {}
+            }
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+
+    let mut joints = 0usize;
+    let mut stubs = 0usize;
+    let mut ring_edges: Vec<[u32; 2]> = Vec::new();
+    for chunk in nodes.chunks(BATCH) {
+        let built: Vec<_> = chunk
+            .par_iter()
+            .map(|&n| {
+                build(node_spec(n), &|| {
+                    let (i, j, k) = grid.node_ijk(n);
+                    format!("connecting cell at node ({i}, {j}, {k})")
+                })
+            })
+            .collect();
+        for (&n, r) in chunk.iter().zip(built) {
+            let (m, cell_rings) = match r {
+                Ok(x) => x,
+                Err(e) => {
+                    if errors.len() < MAX_ERRORS {
+                        errors.push(e);
+                    }
+                    continue;
+                }
+            };
+            // Local → global ids: ring samples map onto the central cell's ring, every
+            // other vertex gets the next fresh id.
+            let mut map = vec![u32::MAX; m.positions.len()];
+            for s in 0..8 {
+                let Some(ring) = cell_rings.get(s).and_then(|r| r.as_ref()) else {
+                    stubs += 1;
+                    continue;
+                };
+                let w = voxel_beyond(n, s);
+                let target = w.map(|w| &rings[w * 8 + table.opposite[s]]);
+                match target {
+                    Some(t) if t.len() == ring.len() && !t.is_empty() => {
+                        for (k, &local) in ring.iter().enumerate() {
+                            map[local as usize] = t[k];
+                        }
+                        for k in 0..t.len() {
+                            ring_edges.push([t[k], t[(k + 1) % t.len()]]);
+                        }
+                        joints += 1;
+                    }
+                    _ => {
+                        let (i, j, k) = grid.node_ijk(n);
+                        if errors.len() < MAX_ERRORS {
+                            errors.push(Diagnostic::error(
+                                "fgl::lattice::joint_mismatch",
+                                format!(
+                                    "the joint ring of the connecting cell at node ({i}, {j}, {k}), strut {s}, has {} samples and its central strut's has {}",
+                                    ring.len(),
+                                    target.map_or(0, |t| t.len())
+                                ),
+                            )
+                            .with_help("this is a bug between the cell and lattice stages; please report the spec"));
+                        }
+                    }
+                }
+            }
+            let mut next = mesh.positions.len() as u32;
+            for (local, p) in m.positions.iter().enumerate() {
+                if map[local] == u32::MAX {
+                    map[local] = next;
+                    next += 1;
+                    mesh.positions.push(*p);
+                }
+            }
+            mesh.triangles
+                .extend(m.triangles.iter().map(|t| t.map(|i| map[i as usize])));
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+
+    let max_joint_crease_deg = max_dihedral_deg(&mesh, &ring_edges);
+    let skeleton = skeleton(grid, grading, &table, delta, params.trim, &centrals, &nodes);
+
+    let mut trim_stats = None;
+    if params.trim == Trim::Boundary {
+        let bbox = Aabb {
+            min: [0.0; 3],
+            max: grid.size(),
+        };
+        let (trimmed, stats) =
+            trim_to_box(mesh, &bbox).map_err(|e| vec![e.to_diagnostic()])?;
+        mesh = trimmed;
+        trim_stats = Some(stats);
+    }
+    let _ = h;
+    Ok(Assembly {
+        mesh,
+        skeleton,
+        central_cells: centrals.len(),
+        connecting_cells: nodes.len(),
+        joints,
+        stubs,
+        max_joint_crease_deg,
+        trim: trim_stats,
+    })
+}
+
+/// The node-and-beam skeleton of the lattice: voxel centres, corner nodes and joint
+/// points; a beam from each centre to each of its joints (the central strut, radius
+/// `D_v/2`), from each joint to its corner (the connecting strut, `D_v/2` → `D_n/2`), and
+/// a stub beam for each capped strut that stays inside the part.
+fn skeleton(
+    grid: &Grid,
+    grading: &VoxelGrading,
+    table: &StrutTable,
+    delta: f64,
+    trim: Trim,
+    centrals: &[usize],
+    nodes: &[usize],
+) -> Skeleton {
+    let mut sk = Skeleton::default();
+    let mut node_id = vec![u32::MAX; grid.num_nodes()];
+    for &n in nodes {
+        node_id[n] = sk.nodes.len() as u32;
+        sk.nodes.push(grid.node_position(n));
+    }
+    let size = grid.size();
+    let inside = |p: [f64; 3]| (0..3).all(|k| p[k] >= 0.0 && p[k] <= size[k]);
+    for &v in centrals {
+        let dv = grading.diameter[v].unwrap_or(0.0);
+        let c = sk.nodes.len() as u32;
+        sk.nodes.push(grid.voxel_centre(v));
+        let (i, j, k) = grid.voxel_ijk(v);
+        for s in 0..8 {
+            let ix: [usize; 3] =
+                std::array::from_fn(|a| [i, j, k][a] + (table.sign[s][a] > 0) as usize);
+            let n = grid.node_index(ix[0], ix[1], ix[2]);
+            let p = grid.node_position(n);
+            let d = table.dir[table.opposite[s]];
+            let jp = [p[0] + delta * d[0], p[1] + delta * d[1], p[2] + delta * d[2]];
+            let jid = sk.nodes.len() as u32;
+            sk.nodes.push(jp);
+            let dn = grading.node_diameter[n].unwrap_or(dv);
+            sk.beams.push(Beam {
+                a: c,
+                b: jid,
+                r1: dv / 2.0,
+                r2: dv / 2.0,
+            });
+            sk.beams.push(Beam {
+                a: jid,
+                b: node_id[n],
+                r1: dv / 2.0,
+                r2: dn / 2.0,
+            });
+        }
+    }
+    // Stubs: connecting struts toward a voxel without a cell.
+    for &n in nodes {
+        let (i, j, k) = grid.node_ijk(n);
+        let dn = grading.node_diameter[n].unwrap_or(0.0);
+        for s in 0..8 {
+            let mut w = [0i64; 3];
+            let mut exists = true;
+            for a in 0..3 {
+                w[a] = [i, j, k][a] as i64 - (table.sign[s][a] < 0) as i64;
+                exists &= w[a] >= 0 && w[a] < [grid.nx, grid.ny, grid.nz][a] as i64;
+            }
+            let has_cell = exists
+                && grading.diameter[grid.voxel_index(w[0] as usize, w[1] as usize, w[2] as usize)]
+                    .is_some();
+            if has_cell {
+                continue;
+            }
+            let p = grid.node_position(n);
+            let d = table.dir[s];
+            let e = [p[0] + delta * d[0], p[1] + delta * d[1], p[2] + delta * d[2]];
+            if trim == Trim::Boundary && !inside(e) {
+                continue;
+            }
+            let id = sk.nodes.len() as u32;
+            sk.nodes.push(e);
+            sk.beams.push(Beam {
+                a: node_id[n],
+                b: id,
+                r1: dn / 2.0,
+                r2: dn / 2.0,
+            });
+        }
+    }
+    sk
+}
+
+/// Largest dihedral angle (degrees) across the given edges: the angle between the
+/// normals of the two triangles that share each edge. Edges with other than two
+/// triangles are skipped (topology is the verifier's job).
+pub fn max_dihedral_deg(mesh: &Mesh, edges: &[[u32; 2]]) -> f64 {
+    let mut want: Vec<(u32, u32)> = edges.iter().map(|e| (e[0].min(e[1]), e[0].max(e[1]))).collect();
+    want.sort_unstable();
+    want.dedup();
+    let mut found: Vec<(u32, u32, u32)> = Vec::new();
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            let key = (a.min(b), a.max(b));
+            if want.binary_search(&key).is_ok() {
+                found.push((key.0, key.1, t as u32));
+            }
+        }
+    }
+    found.sort_unstable();
+    let normal = |t: u32| {
+        let [a, b, c] = mesh.triangle_points(t as usize);
+        let n = crate::mesh::cross(crate::mesh::sub(b, a), crate::mesh::sub(c, a));
+        let l = crate::mesh::norm(n);
+        if l > 0.0 {
+            [n[0] / l, n[1] / l, n[2] / l]
+        } else {
+            [0.0; 3]
+        }
+    };
+    let mut worst: f64 = 0.0;
+    let mut i = 0;
+    while i < found.len() {
+        let mut j = i + 1;
+        while j < found.len() && found[j].0 == found[i].0 && found[j].1 == found[i].1 {
+            j += 1;
+        }
+        if j - i == 2 {
+            let c = crate::mesh::dot(normal(found[i].2), normal(found[i + 1].2));
+            worst = worst.max(c.clamp(-1.0, 1.0).acos().to_degrees());
+        }
+        i = j;
+    }
+    worst
+}
