@@ -1,5 +1,6 @@
 //! The one integration-test binary. Each module tests one stage or command through the
 //! public library API or the `fglc` binary.
 
+mod cell;
 mod cli;
 mod common;

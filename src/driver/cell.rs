@@ -1,16 +1,77 @@
-//! `fglc cell`: one standalone BCC unit cell.
+//! `fglc cell`: one standalone BCC unit cell (LANGUAGE.md §2) — node at the centre, 8 struts
+//! to the corners, each closed by a flat cap; prints D, volume fraction (volume / L³),
+//! triangles and the largest crease angle, and writes the mesh if `-o` is given.
 
-use super::not_built_yet;
-use crate::diag::Failure;
+use crate::cell;
+use crate::diag::{Diagnostic, Failure};
 use std::path::Path;
 
 pub fn cell(
-    _diameter: f64,
-    _size: f64,
-    _sides: usize,
-    _tolerance: Option<f64>,
-    _output: Option<&Path>,
-    _json: bool,
+    diameter: f64,
+    size: f64,
+    sides: usize,
+    tolerance: Option<f64>,
+    output: Option<&Path>,
+    json: bool,
 ) -> Result<u8, Failure> {
-    not_built_yet("cell")
+    // Check the output's format before spending time on geometry.
+    if let Some(path) = output {
+        mesh_format(path)?;
+    }
+    let tol = tolerance.unwrap_or(size / 100.0);
+    let c = cell::standalone(size, diameter, sides, tol)
+        .map_err(|e| Failure::input(e.to_diagnostic()))?;
+    let s = c.summary(size, diameter);
+    if let Some(path) = output {
+        super::io::write_atomic(path, |w| {
+            crate::mesh::io::write_stl_binary(&c.mesh, &mut { w })
+        })?;
+    }
+    if json {
+        let v = serde_json::json!({
+            "diameter_mm": s.diameter_mm,
+            "volume_fraction": s.volume_fraction,
+            "triangles": s.triangles,
+            "max_crease_deg": s.max_crease_deg,
+        });
+        println!("{v}");
+    } else {
+        println!("diameter        {} mm", s.diameter_mm);
+        println!("volume fraction {:.6}", s.volume_fraction);
+        println!("triangles       {}", s.triangles);
+        println!(
+            "max crease      {:.2} deg (cap rims, sharp by design, excluded)",
+            s.max_crease_deg
+        );
+    }
+    Ok(0)
+}
+
+/// Mesh formats this command can write now. OBJ, PLY and 3MF arrive with
+/// `mesh::io::write_mesh`; until then they are refused with a clear message.
+fn mesh_format(path: &Path) -> Result<(), Failure> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("stl") => Ok(()),
+        Some(e @ ("obj" | "ply" | "3mf")) => Err(Failure::input(
+            Diagnostic::error(
+                "fgl::cell::format_not_built_yet",
+                format!("writing `.{e}` meshes is not built yet in this version"),
+            )
+            .with_help("write an `.stl` file for now"),
+        )),
+        _ => Err(Failure::input(
+            Diagnostic::error(
+                "fgl::cell::unknown_format",
+                format!(
+                    "cannot tell the mesh format of `{}` from its extension",
+                    path.display()
+                ),
+            )
+            .with_help("use a file name ending in .stl, .obj, .ply or .3mf"),
+        )),
+    }
 }

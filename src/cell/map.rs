@@ -1,0 +1,2 @@
+//! The volume-fraction ↔ diameter map (paper §3.3), measured exactly instead of fitted.
+//! (Filled in below.)

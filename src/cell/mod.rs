@@ -1,0 +1,369 @@
+//! The B-spline BCC unit cell (source paper §3.1): one degree-2 tensor-product B-spline
+//! surface — clamped along u, periodic along v — built from a control polyhedron of strut,
+//! special and stem rows, tessellated into a watertight indexed mesh at a chord tolerance.
+//! This module owns the B-spline basis (`bspline`), the control net (`net`), the
+//! tessellation (`tess`), the per-strut cell API the lattice uses (this file), and the
+//! volume-fraction ↔ diameter map (`map`).
+//!
+//! # Construction
+//!
+//! The cell centre is the origin of the net, the central axis is +z. The 8 struts run along
+//! the body diagonals, 35.26° to the horizontal; the four top struts are column blocks 0–3
+//! (azimuths 45°, −45°, −135°, 135° — clockwise seen from +z), the four bottom struts the
+//! same blocks in the bottom half of the rows. Each row holds the 4 polygons of one half as
+//! blocks `[p1 … pP, p1, p2]` (`4·(P+2)` columns, the paper's Eqs. 5–6). The first special
+//! row moves each polygon's two axis-nearest vertices onto one axis point; the second
+//! special row projects the other vertices flat into the gap between the halves (DESIGN.md:
+//! a tilted copy folds the net), with its axis pair on the axis too. Where only those two
+//! rows are nonzero (the knot u*) every block's boundary and both bridge spans between
+//! blocks collapse to the midpoint of the two axis points: four tubes on one side, one ring
+//! on the other, joined at a single pinch vertex. The tessellator builds that vertex once.
+//!
+//! T2 (the skeleton end's distance from the axis) is NOT the paper's Eq. 3: for P = 8 the
+//! paper's `(D/2)/cos(Φ/2)` = 1.31 D puts the node's top above the cell face at the volume
+//! fractions a spec asks for (the node of a D = 0.4 L cell would reach z = 0.53 L and
+//! overlap the next cell's node). We use the smallest T2 that keeps each petal in its 90°
+//! sector and leaves a gap for the stem rows (`net::NodeGeom::new`); `net::paper_t2` is
+//! kept for comparison. Non-intersection is checked by the tests over the whole map range.
+//!
+//! # The pinch (G1 at the node)
+//!
+//! Measured, not assumed — see `crease_at_apex` and the tests: the pinch as built is a cone
+//! point (the u-tangent there runs along the axis while the petals' are horizontal), so the
+//! largest crease angle around the pinch vertex does not shrink with refinement. The
+//! numbers and the decision are in ARCHITECTURE.md and the module `map` doc.
+//!
+//! # API for the lattice
+//!
+//! A cell is a `CellSpec`: centre, node diameter, sides P, chord tolerance, and for each of
+//! the 8 struts (index 0–3 top, 4–7 bottom; `strut_direction(i)` gives its unit direction
+//! from the centre) a `StrutEnd`:
+//! - `Cap { length, diameter }` — the strut ends at skeleton distance `length` from the
+//!   centre in a flat cap perpendicular to it (the paper's sandwich rows);
+//! - `Joint { at, diameter, spacing }` — the strut ends in the plane through the world
+//!   point `at` (which must lie on the strut's line) perpendicular to it, with an OPEN end
+//!   ring. The last two polygon rows are the end polygon and a copy translated `spacing`
+//!   back along the strut, both of `diameter`. A neighbour cell whose strut ends at the same
+//!   `at` with the same `diameter` and `spacing` has, as its last two rows, the mirror image
+//!   of this pair through the joint plane: the two surfaces meet with one tangent plane along
+//!   the whole ring (G1; C1 in fact, the parametrisations match).
+//!
+//! `build(&spec)` returns a `Cell`: the mesh (outward CCW winding; closed if every end is a
+//! Cap) and, per Joint strut, `rings[i]` — the end ring's vertex indices in CANONICAL order:
+//! both cells of a joint compute the ring from the same (at, line direction, diameter, P,
+//! tolerance) only, with `ring_samples_per_span(P, tolerance, diameter)` samples per polygon
+//! span, sample 0 at the midpoint of canonical vertices 0 and 1 (`tess::canonical_ring_point`),
+//! and the ring's positions are set to those canonical values. So `a.rings[i][k]` and
+//! `b.rings[j][k]` are bit-identical points for every k, and the lattice welds the two
+//! cells by mapping one ring's indices onto the other's: no Boolean, no search. The two
+//! cells traverse the shared ring edges in opposite directions, as a closed surface needs.
+
+pub mod bspline;
+pub mod map;
+pub mod net;
+pub mod tess;
+
+use crate::diag::Diagnostic;
+use crate::mesh::{cross, dot, norm, sub, Mesh};
+pub use net::{strut_direction, NodeGeom};
+pub use tess::{canonical_ring_point, ring_samples_per_span};
+
+/// How one strut ends.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StrutEnd {
+    /// Flat cap perpendicular to the strut at skeleton distance `length` from the centre.
+    Cap { length: f64, diameter: f64 },
+    /// Open ring in the plane through `at` (world coordinates, on the strut's line),
+    /// perpendicular to the strut; last two rows `spacing` apart.
+    Joint {
+        at: [f64; 3],
+        diameter: f64,
+        spacing: f64,
+    },
+}
+
+/// Everything that defines one cell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellSpec {
+    pub centre: [f64; 3],
+    /// Node (and default strut) diameter D, mm.
+    pub diameter: f64,
+    /// Sides P of the control polygons (≥ 3).
+    pub sides: usize,
+    /// Largest allowed distance between the triangles and the exact surface, mm.
+    pub tolerance: f64,
+    pub struts: [StrutEnd; 8],
+}
+
+/// A tessellated cell.
+#[derive(Clone, Debug)]
+pub struct Cell {
+    pub mesh: Mesh,
+    /// Per strut, the open end ring of a Joint, canonical order (see the module doc).
+    pub rings: Vec<Option<Vec<u32>>>,
+    /// Edges of the cap rims: sharp (90°) by design, excluded from the crease figure.
+    pub rim_edges: Vec<[u32; 2]>,
+    /// The pinch vertices (top, bottom).
+    pub apex: [u32; 2],
+    /// (u, v) of the three corners of every triangle, for checks against the exact surface.
+    pub tri_params: Vec<[[f64; 2]; 3]>,
+    /// The control net the mesh approximates.
+    pub net: net::Net,
+}
+
+/// Why a cell cannot be built.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CellError {
+    BadParameter {
+        name: &'static str,
+        value: f64,
+    },
+    BadSides {
+        sides: usize,
+    },
+    StrutTooShort {
+        strut: usize,
+        length: f64,
+        min: f64,
+    },
+    JointOffAxis {
+        strut: usize,
+        offset: f64,
+    },
+    TooManyTriangles {
+        estimate: u64,
+    },
+    OutOfRange {
+        what: &'static str,
+        value: f64,
+        min: f64,
+        max: f64,
+    },
+}
+
+impl CellError {
+    pub fn to_diagnostic(&self) -> Diagnostic {
+        match self {
+            CellError::BadParameter { name, value } => Diagnostic::error(
+                "fgl::cell::bad_parameter",
+                format!("`{name}` must be a finite number > 0, got {value}"),
+            )
+            .with_help(format!("give a positive `{name}`")),
+            CellError::BadSides { sides } => Diagnostic::error(
+                "fgl::cell::bad_sides",
+                format!("a strut polygon needs 3 to {MAX_SIDES} sides, got {sides}"),
+            )
+            .with_help("the default is 8 sides"),
+            CellError::StrutTooShort { strut, length, min } => Diagnostic::error(
+                "fgl::cell::strut_too_short",
+                format!(
+                    "strut {strut} is {length:.4} mm long from the cell centre, but the node of \
+                     this diameter needs {min:.4} mm"
+                ),
+            )
+            .with_help("use a thinner strut or a larger cell"),
+            CellError::JointOffAxis { strut, offset } => Diagnostic::error(
+                "fgl::cell::joint_off_axis",
+                format!("the joint of strut {strut} is {offset:e} mm off the strut's line"),
+            )
+            .with_help("a joint centre must lie on the body diagonal through the cell centre"),
+            CellError::TooManyTriangles { estimate } => Diagnostic::error(
+                "fgl::cell::too_many_triangles",
+                format!(
+                    "this tolerance would need about {estimate} triangles for one cell, more \
+                     than the {} fglc builds",
+                    tess::MAX_CELL_TRIANGLES
+                ),
+            )
+            .with_help("use a larger tolerance"),
+            CellError::OutOfRange {
+                what,
+                value,
+                min,
+                max,
+            } => Diagnostic::error(
+                "fgl::cell::out_of_range",
+                format!(
+                    "{what} {value} is outside the range [{min:.4}, {max:.4}] this cell covers"
+                ),
+            )
+            .with_help("choose a value inside the range"),
+        }
+    }
+}
+
+/// More sides than this buys nothing (the spline of a 64-gon is round to 1e-4 D) and only
+/// multiplies the control net.
+pub const MAX_SIDES: usize = 64;
+
+fn positive(name: &'static str, x: f64) -> Result<(), CellError> {
+    if x.is_finite() && x > 0.0 {
+        Ok(())
+    } else {
+        Err(CellError::BadParameter { name, value: x })
+    }
+}
+
+/// Build and tessellate one cell.
+pub fn build(spec: &CellSpec) -> Result<Cell, CellError> {
+    positive("diameter", spec.diameter)?;
+    positive("tolerance", spec.tolerance)?;
+    if !(3..=MAX_SIDES).contains(&spec.sides) {
+        return Err(CellError::BadSides { sides: spec.sides });
+    }
+    for c in spec.centre {
+        if !c.is_finite() {
+            return Err(CellError::BadParameter {
+                name: "centre",
+                value: c,
+            });
+        }
+    }
+    for s in &spec.struts {
+        match *s {
+            StrutEnd::Cap { length, diameter } => {
+                positive("length", length)?;
+                positive("diameter", diameter)?;
+            }
+            StrutEnd::Joint {
+                at,
+                diameter,
+                spacing,
+            } => {
+                positive("diameter", diameter)?;
+                positive("spacing", spacing)?;
+                for c in at {
+                    if !c.is_finite() {
+                        return Err(CellError::BadParameter {
+                            name: "joint",
+                            value: c,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    let net = net::build_net(spec.centre, spec.sides, spec.diameter, &spec.struts)?;
+    let t = tess::tessellate(&net, spec.tolerance)?;
+    let mut mesh = t.mesh;
+    for (s, ring) in t.rings.iter().enumerate() {
+        if let (Some(ring), StrutEnd::Joint { at, diameter, .. }) = (ring, spec.struts[s]) {
+            tess::snap_ring(&mut mesh, ring, at, s, diameter, spec.sides, spec.tolerance);
+        }
+    }
+    Ok(Cell {
+        mesh,
+        rings: t.rings,
+        rim_edges: t.rim_edges,
+        apex: t.apex,
+        tri_params: t.tri_params,
+        net,
+    })
+}
+
+/// Skeleton distance from the centre to a corner of a cell of edge `size`.
+pub fn corner_distance(size: f64) -> f64 {
+    0.5 * 3f64.sqrt() * size
+}
+
+/// The standalone cell of `fglc cell` (paper Fig. 1): centred at the origin, 8 struts of
+/// diameter D to the corners of the L-cube, each closed by a flat cap at the corner.
+pub fn standalone(
+    size: f64,
+    diameter: f64,
+    sides: usize,
+    tolerance: f64,
+) -> Result<Cell, CellError> {
+    positive("size", size)?;
+    let cap = StrutEnd::Cap {
+        length: corner_distance(size),
+        diameter,
+    };
+    build(&CellSpec {
+        centre: [0.0; 3],
+        diameter,
+        sides,
+        tolerance,
+        struts: [cap; 8],
+    })
+}
+
+/// Largest angle (degrees) between the normals of two triangles sharing an edge, over all
+/// interior edges except `exclude` (the designed cap rims). Edges are matched by vertex
+/// index; an edge with other than two triangles is skipped (topology is checked elsewhere).
+pub fn max_crease_deg(mesh: &Mesh, exclude: &[[u32; 2]]) -> f64 {
+    let mut ex: Vec<(u32, u32)> = exclude
+        .iter()
+        .map(|e| (e[0].min(e[1]), e[0].max(e[1])))
+        .collect();
+    ex.sort_unstable();
+    let normals: Vec<[f64; 3]> = (0..mesh.triangles.len())
+        .map(|t| {
+            let [a, b, c] = mesh.triangle_points(t);
+            let n = cross(sub(b, a), sub(c, a));
+            let l = norm(n);
+            if l > 0.0 {
+                [n[0] / l, n[1] / l, n[2] / l]
+            } else {
+                [0.0; 3]
+            }
+        })
+        .collect();
+    let mut edges: Vec<(u32, u32, u32)> = Vec::with_capacity(mesh.triangles.len() * 3);
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            edges.push((a.min(b), a.max(b), t as u32));
+        }
+    }
+    edges.sort_unstable();
+    let mut worst: f64 = 0.0;
+    let mut i = 0;
+    while i < edges.len() {
+        let mut j = i + 1;
+        while j < edges.len() && edges[j].0 == edges[i].0 && edges[j].1 == edges[i].1 {
+            j += 1;
+        }
+        if j - i == 2 && ex.binary_search(&(edges[i].0, edges[i].1)).is_err() {
+            let c = dot(
+                normals[edges[i].2 as usize],
+                normals[edges[i + 1].2 as usize],
+            );
+            worst = worst.max(c.clamp(-1.0, 1.0).acos().to_degrees());
+        }
+        i = j;
+    }
+    worst
+}
+
+/// Largest crease angle (degrees) among the edges that touch vertex `v`.
+pub fn crease_at_vertex(mesh: &Mesh, v: u32) -> f64 {
+    let tris: Vec<usize> = (0..mesh.triangles.len())
+        .filter(|&t| mesh.triangles[t].contains(&v))
+        .collect();
+    let sub_mesh = Mesh {
+        positions: mesh.positions.clone(),
+        triangles: tris.iter().map(|&t| mesh.triangles[t]).collect(),
+    };
+    max_crease_deg(&sub_mesh, &[])
+}
+
+/// The figures `fglc cell` prints.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellSummary {
+    pub diameter_mm: f64,
+    pub volume_fraction: f64,
+    pub triangles: usize,
+    pub max_crease_deg: f64,
+}
+
+impl Cell {
+    pub fn summary(&self, size: f64, diameter: f64) -> CellSummary {
+        CellSummary {
+            diameter_mm: diameter,
+            volume_fraction: self.mesh.signed_volume() / (size * size * size),
+            triangles: self.mesh.triangles.len(),
+            max_crease_deg: max_crease_deg(&self.mesh, &self.rim_edges),
+        }
+    }
+}
