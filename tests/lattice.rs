@@ -597,3 +597,258 @@ fn trim_of_an_open_mesh_is_an_error_not_a_panic() {
     let err = trim_to_box(m.clone(), &b).expect_err("an open cut is reported");
     assert_eq!(err.to_diagnostic().code, "fgl::lattice::trim_open");
 }
+
+// ---------------------------------------------------------------- lattice assembly
+
+mod assembly {
+    use super::check_closed;
+    use fglc::ir::{Grading, Grid, Trim, VoxelKind};
+    use fglc::lattice::assemble::{self, LatticeParams, Layout};
+    use fglc::lattice::grade::{self, VoxelGrading};
+    use fglc::lattice::map::DiameterMap;
+    use fglc::mesh::Mesh;
+    use std::sync::OnceLock;
+
+    /// The map at L = 1 mm, P = 8, default tolerance (1 % of the voxel), measured once.
+    fn map() -> &'static DiameterMap {
+        static MAP: OnceLock<DiameterMap> = OnceLock::new();
+        MAP.get_or_init(|| DiameterMap::measure(1.0, 8, 0.01).expect("map"))
+    }
+
+    fn grid(nx: usize, ny: usize, nz: usize) -> Grid {
+        Grid {
+            nx,
+            ny,
+            nz,
+            voxel: 1.0,
+        }
+    }
+
+    /// A graded 2×2×2 grid: densities 0, 1/7, …, 1 in voxel order over 5 %–33 %.
+    fn graded() -> (Grid, VoxelGrading) {
+        let g = grid(2, 2, 2);
+        let kinds = vec![VoxelKind::Design; 8];
+        let rho: Vec<f64> = (0..8).map(|i| i as f64 / 7.0).collect();
+        let gr = grade::grade(
+            &g,
+            &kinds,
+            &Grading::Density {
+                min: 0.05,
+                max: 0.33,
+            },
+            Some(&rho),
+            &|f| map().diameter(f),
+        )
+        .expect("grades");
+        (g, gr)
+    }
+
+    fn params(gr: &VoxelGrading, trim: Trim) -> LatticeParams {
+        let dmax = gr.diameter_range().expect("cells").1;
+        LatticeParams {
+            sides: 8,
+            tolerance: 0.01,
+            trim,
+            joint_offset: assemble::joint_offset(1.0, 8, dmax).expect("fits"),
+        }
+    }
+
+    fn unit(a: [f64; 3]) -> [f64; 3] {
+        let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        [a[0] / l, a[1] / l, a[2] / l]
+    }
+    fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    }
+    fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
+        let (a, b) = (unit(a), unit(b));
+        (a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees()
+    }
+    fn tri_normal(m: &Mesh, t: usize) -> [f64; 3] {
+        let [a, b, c] = m.triangle_points(t);
+        cross(
+            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+        )
+    }
+
+    /// At vertex `v` of a cell: the exact outward surface normal (from the triangle
+    /// corner parameters) and the mesh's area-weighted vertex normal over this cell's
+    /// triangles only.
+    fn normals_at(c: &fglc::cell::Cell, v: u32) -> ([f64; 3], [f64; 3]) {
+        let mut mesh_n = [0.0; 3];
+        let mut exact = None;
+        for (t, tri) in c.mesh.triangles.iter().enumerate() {
+            if let Some(corner) = tri.iter().position(|&x| x == v) {
+                let n = tri_normal(&c.mesh, t);
+                for k in 0..3 {
+                    mesh_n[k] += n[k];
+                }
+                if exact.is_none() {
+                    let [u, w] = c.tri_params[t][corner];
+                    let sp = c.net.surf.eval(u, w);
+                    let mut e = unit(cross(sp.su, sp.sv));
+                    // Orient like the mesh (the cell flips its triangles).
+                    if e[0] * n[0] + e[1] * n[1] + e[2] * n[2] < 0.0 {
+                        e = [-e[0], -e[1], -e[2]];
+                    }
+                    exact = Some(e);
+                }
+            }
+        }
+        (exact.expect("ring vertex has triangles"), mesh_n)
+    }
+
+    /// Rebuild the two cells of every joint around the centre node of a graded grid (8
+    /// different central diameters meeting a node of their mean) exactly as the lattice
+    /// does, and compare normals across each shared ring: (exact, mesh) worst angles.
+    fn joint_normal_deviation(tolerance: f64) -> (f64, f64) {
+        let (g, gr) = graded();
+        let mut p = params(&gr, Trim::None);
+        p.tolerance = tolerance;
+        let layout = Layout::new(&g, &gr, &p);
+        let n = g.node_index(1, 1, 1);
+        let node = fglc::cell::build(&layout.node_spec(n)).expect("node cell");
+        let (mut worst_exact, mut worst_mesh) = (0.0f64, 0.0f64);
+        for s in 0..8 {
+            let w = layout.voxel_beyond(n, s).expect("interior node");
+            let central = fglc::cell::build(&layout.central_spec(w)).expect("central cell");
+            let rn = node.rings[s].as_ref().expect("joint ring");
+            let rc = central.rings[layout.opposite(s)]
+                .as_ref()
+                .expect("joint ring");
+            assert_eq!(rn.len(), rc.len());
+            for k in 0..rn.len() {
+                let pn = node.mesh.positions[rn[k] as usize];
+                let pc = central.mesh.positions[rc[k] as usize];
+                let gap = (0..3).map(|i| (pn[i] - pc[i]).abs()).fold(0.0, f64::max);
+                assert!(gap < 1e-12, "ring sample {k} differs by {gap}");
+                let (en, mn) = normals_at(&node, rn[k]);
+                let (ec, mc) = normals_at(&central, rc[k]);
+                worst_exact = worst_exact.max(angle_deg(en, ec));
+                worst_mesh = worst_mesh.max(angle_deg(mn, mc));
+            }
+        }
+        (worst_exact, worst_mesh)
+    }
+
+    #[test]
+    fn joints_are_g1_exactly_and_in_the_mesh() {
+        let mut last = f64::INFINITY;
+        for tol in [0.02, 0.01, 0.005, 0.0025, 0.00125] {
+            let (exact, mesh) = joint_normal_deviation(tol);
+            eprintln!("tolerance {tol}: joint normals differ by {exact:.3e} deg exact, {mesh:.3} deg in the mesh");
+            // The construction is G1: the exact normals agree to rounding.
+            assert!(exact < 1e-5, "exact normals differ by {exact} deg");
+            if tol == 0.01 {
+                assert!(
+                    mesh < MESH_JOINT_NORMAL_DEG,
+                    "mesh normals differ by {mesh} deg"
+                );
+            }
+            // And the mesh converges to it (a kink would not shrink with refinement).
+            assert!(mesh <= last + 1e-9, "{mesh} after {last}");
+            last = mesh;
+        }
+        assert!(last < 0.6 * MESH_JOINT_NORMAL_DEG);
+    }
+
+    /// The stated bound on the one-sided mesh vertex normals at a joint ring at the default
+    /// tolerance (1 % of the voxel). Measured 13.3° on this grid: the exact normals agree
+    /// (G1), the mesh's one-sided normals differ by the turn of the tapering connecting
+    /// strut within its first sample row, and that shrinks with the tolerance (20.2°, 13.3°,
+    /// 13.3°, 9.7°, 7.8° at 2, 1, 0.5, 0.25, 0.125 % of the voxel).
+    const MESH_JOINT_NORMAL_DEG: f64 = 15.0;
+
+    #[test]
+    fn graded_lattice_is_closed_and_hits_its_target() {
+        let (g, gr) = graded();
+        for trim in [Trim::None, Trim::Boundary] {
+            let a = assemble::assemble(&g, &gr, &params(&gr, trim), &|_| {}).expect("assembles");
+            check_closed(&a.mesh).unwrap_or_else(|e| panic!("{trim:?}: not closed: {e}"));
+            assert_eq!(a.central_cells, 8);
+            assert_eq!(a.connecting_cells, 27);
+            assert_eq!(a.joints, 64);
+            assert_eq!(a.stubs, 27 * 8 - 64);
+            if trim == Trim::Boundary {
+                let vf = a.mesh.signed_volume() / 8.0;
+                let target = gr.target_volume_fraction();
+                eprintln!("graded 2x2x2: vf {vf:.4} target {target:.4}");
+                assert!((vf - target).abs() < 0.01, "vf {vf} vs target {target}");
+                let b = a.mesh.bbox().expect("triangles");
+                assert_eq!(b, [[0.0; 3], [2.0; 3]]);
+            }
+        }
+    }
+
+    #[test]
+    fn uniform_lattice_hits_the_map_and_does_not_depend_on_the_joint_offset() {
+        let g = grid(2, 2, 2);
+        let kinds = vec![VoxelKind::Design; 8];
+        let gr = grade::grade(&g, &kinds, &Grading::Uniform(0.2), None, &|f| {
+            map().diameter(f)
+        })
+        .expect("grades");
+        let d = gr.diameter_range().expect("cells").0;
+        let mut p = params(&gr, Trim::Boundary);
+        let a = assemble::assemble(&g, &gr, &p, &|_| {}).expect("assembles");
+        check_closed(&a.mesh).expect("closed");
+        let vf = a.mesh.signed_volume() / 8.0;
+        assert!((vf - 0.2).abs() < 0.002, "uniform vf {vf}");
+        // Moving the joints along the strut changes nothing but rounding and sampling.
+        p.joint_offset = 0.5 * fglc::cell::corner_distance(1.0);
+        let b = assemble::assemble(&g, &gr, &p, &|_| {}).expect("assembles");
+        let vf_b = b.mesh.signed_volume() / 8.0;
+        assert!((vf - vf_b).abs() < 5e-4, "{vf} vs {vf_b} at D = {d}");
+    }
+
+    #[test]
+    fn void_voxels_leave_capped_stubs_and_no_open_strut() {
+        // A 3×3×1 plate with the middle voxel void (example 2's hole in miniature).
+        let g = grid(3, 3, 1);
+        let mut kinds = vec![VoxelKind::Design; 9];
+        kinds[g.voxel_index(1, 1, 0)] = VoxelKind::Void;
+        let gr = grade::grade(&g, &kinds, &Grading::Uniform(0.15), None, &|f| {
+            map().diameter(f)
+        })
+        .expect("grades");
+        assert_eq!(gr.diameter[4], None);
+        for trim in [Trim::None, Trim::Boundary] {
+            let a = assemble::assemble(&g, &gr, &params(&gr, trim), &|_| {}).expect("assembles");
+            check_closed(&a.mesh).unwrap_or_else(|e| panic!("{trim:?}: {e}"));
+            // Every node touches a cell; the hole's four corners get stubs into it.
+            assert_eq!(a.connecting_cells, 32);
+            if trim == Trim::Boundary {
+                // Nothing of the lattice inside the hole's voxel beyond the stubs: the
+                // stubs are δ long from the hole's corners.
+                let vf = a.mesh.signed_volume() / 8.0;
+                assert!(vf > 0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn assembly_is_deterministic_across_thread_counts() {
+        let (g, gr) = graded();
+        let p = params(&gr, Trim::Boundary);
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool")
+                .install(|| {
+                    assemble::assemble(&g, &gr, &p, &|_| {})
+                        .expect("assembles")
+                        .mesh
+                })
+        };
+        assert_eq!(run(1), run(2));
+    }
+}

@@ -38,10 +38,10 @@ use rayon::prelude::*;
 /// Spacing of the two end rows at a joint, in joint (end polygon) diameters. The pair is
 /// mirrored through the joint plane, so the spacing sets how far the G1 blend reaches into
 /// each side; a fifth of a diameter is a short straight stretch that reads as one strut.
-pub const SPACING_REL: f64 = 0.2;
+pub const SPACING_REL: f64 = 0.1;
 /// Margin on the shortest joint offset the nodes allow, relative, so that the node rows
 /// and the joint rows never touch even at the largest diameter.
-pub const JOINT_MARGIN_REL: f64 = 0.05;
+pub const JOINT_MARGIN_REL: f64 = 0.01;
 /// Cells built per parallel batch: bounds the memory held by not-yet-appended cells while
 /// keeping both cores busy.
 const BATCH: usize = 512;
@@ -61,6 +61,13 @@ fn min_joint_length(sides: usize, d: f64) -> f64 {
     NodeGeom::new(sides, d).min_cap_length() + SPACING_REL * d
 }
 
+/// The largest strut diameter whose connecting and central nodes both fit on one
+/// half-diagonal of a voxel (the bound is linear in the diameter).
+pub fn max_diameter(voxel: f64, sides: usize) -> f64 {
+    let per_d = (1.0 + JOINT_MARGIN_REL) * min_joint_length(sides, 1.0);
+    cell::corner_distance(voxel) / (2.0 * per_d)
+}
+
 /// δ for a grid whose largest strut diameter is `d_max`: the shortest connecting strut
 /// that keeps the node of the fattest connecting cell clear of its joint, with a margin;
 /// an error if the fattest central cell's node would then not fit on the rest of the
@@ -69,8 +76,6 @@ pub fn joint_offset(voxel: f64, sides: usize, d_max: f64) -> Result<f64, Diagnos
     let need = (1.0 + JOINT_MARGIN_REL) * min_joint_length(sides, d_max);
     let half_diagonal = cell::corner_distance(voxel);
     if 2.0 * need > half_diagonal {
-        // The largest diameter that fits, for the help text (the bound is linear in d).
-        let per_d = (1.0 + JOINT_MARGIN_REL) * min_joint_length(sides, 1.0);
         return Err(Diagnostic::error(
             "fgl::lattice::nodes_do_not_fit",
             format!(
@@ -79,7 +84,7 @@ pub fn joint_offset(voxel: f64, sides: usize, d_max: f64) -> Result<f64, Diagnos
         )
         .with_help(format!(
             "the largest strut diameter this voxel size allows is {:.4} mm: lower the grading's largest volume fraction, or use larger voxels",
-            half_diagonal / (2.0 * per_d)
+            max_diameter(voxel, sides)
         )));
     }
     Ok(need)
@@ -96,7 +101,12 @@ pub struct Assembly {
     pub stubs: usize,
     /// Largest dihedral angle across a joint ring edge, degrees (measured before trimming).
     pub max_joint_crease_deg: f64,
+    /// The shared joint rings as global vertex ids (central side's ring order). Valid for
+    /// an untrimmed assembly; empty after trimming, which renumbers vertices.
+    pub joint_rings: Vec<Vec<u32>>,
     pub trim: Option<TrimStats>,
+    /// Wall time spent building cells (the rest of `assemble` is welding and trimming), s.
+    pub cells_s: f64,
 }
 
 /// The index of the strut with the opposite direction, and each strut's octant signs.
@@ -129,6 +139,131 @@ fn cell_failure(what: String, e: cell::CellError) -> Diagnostic {
     Diagnostic::error(d.code, format!("{what}: {}", d.message)).with_help(help)
 }
 
+/// Where every cell goes and how each of its struts ends: the pure layout of the lattice,
+/// shared by `assemble` and by tests that rebuild the two cells of one joint.
+pub struct Layout<'a> {
+    grid: &'a Grid,
+    grading: &'a VoxelGrading,
+    params: LatticeParams,
+    table: StrutTable,
+}
+
+impl<'a> Layout<'a> {
+    pub fn new(grid: &'a Grid, grading: &'a VoxelGrading, params: &LatticeParams) -> Self {
+        Layout {
+            grid,
+            grading,
+            params: *params,
+            table: StrutTable::new(),
+        }
+    }
+
+    /// The voxels with a central cell, in voxel order.
+    pub fn centrals(&self) -> Vec<usize> {
+        (0..self.grid.num_voxels())
+            .filter(|&v| self.grading.diameter[v].is_some())
+            .collect()
+    }
+
+    /// The grid nodes with a connecting cell, in node order.
+    pub fn nodes(&self) -> Vec<usize> {
+        (0..self.grid.num_nodes())
+            .filter(|&n| self.grading.node_diameter[n].is_some())
+            .collect()
+    }
+
+    /// The strut of the other cell of a joint (the opposite direction).
+    pub fn opposite(&self, s: usize) -> usize {
+        self.table.opposite[s]
+    }
+
+    /// Corner node of voxel `v` along its strut `s`.
+    pub fn corner_of(&self, v: usize, s: usize) -> usize {
+        let (i, j, k) = self.grid.voxel_ijk(v);
+        let c = [i, j, k];
+        let idx: [usize; 3] = std::array::from_fn(|a| c[a] + (self.table.sign[s][a] > 0) as usize);
+        self.grid.node_index(idx[0], idx[1], idx[2])
+    }
+
+    /// The voxel that node `n`'s strut `s` points at, if it is inside the grid.
+    pub fn voxel_beyond(&self, n: usize, s: usize) -> Option<usize> {
+        let g = self.grid;
+        let (i, j, k) = g.node_ijk(n);
+        let c = [i as i64, j as i64, k as i64];
+        let lim = [g.nx as i64, g.ny as i64, g.nz as i64];
+        let mut v = [0i64; 3];
+        for a in 0..3 {
+            v[a] = if self.table.sign[s][a] > 0 {
+                c[a]
+            } else {
+                c[a] - 1
+            };
+            if v[a] < 0 || v[a] >= lim[a] {
+                return None;
+            }
+        }
+        Some(g.voxel_index(v[0] as usize, v[1] as usize, v[2] as usize))
+    }
+
+    /// The joint between voxel `v`'s strut `s` and the node at its corner: computed from
+    /// the node side only, so both cells receive the same bits.
+    pub fn joint_point(&self, v: usize, s: usize) -> [f64; 3] {
+        let n = self.corner_of(v, s);
+        let p = self.grid.node_position(n);
+        let d = self.table.dir[self.table.opposite[s]];
+        let delta = self.params.joint_offset;
+        [
+            p[0] + delta * d[0],
+            p[1] + delta * d[1],
+            p[2] + delta * d[2],
+        ]
+    }
+
+    /// The central cell of voxel `v`: every strut ends in a joint of its own diameter.
+    pub fn central_spec(&self, v: usize) -> CellSpec {
+        let d = self.grading.diameter[v].unwrap_or(0.0);
+        CellSpec {
+            centre: self.grid.voxel_centre(v),
+            diameter: d,
+            sides: self.params.sides,
+            tolerance: self.params.tolerance,
+            struts: std::array::from_fn(|s| StrutEnd::Joint {
+                at: self.joint_point(v, s),
+                diameter: d,
+                spacing: SPACING_REL * d,
+            }),
+        }
+    }
+
+    /// The connecting cell at node `n`: a joint (with the central cell's end polygon) toward
+    /// every voxel with a cell, a capped stub of length δ toward every other.
+    pub fn node_spec(&self, n: usize) -> CellSpec {
+        let dn = self.grading.node_diameter[n].unwrap_or(0.0);
+        CellSpec {
+            centre: self.grid.node_position(n),
+            diameter: dn,
+            sides: self.params.sides,
+            tolerance: self.params.tolerance,
+            struts: std::array::from_fn(|s| {
+                match self
+                    .voxel_beyond(n, s)
+                    .and_then(|w| self.grading.diameter[w].map(|dw| (w, dw)))
+                {
+                    Some((w, dw)) => StrutEnd::Joint {
+                        at: self.joint_point(w, self.table.opposite[s]),
+                        diameter: dw,
+                        spacing: SPACING_REL * dw,
+                    },
+                    None => StrutEnd::Cap {
+                        length: self.params.joint_offset,
+                        diameter: dn,
+                    },
+                }
+            }),
+        }
+    }
+}
+
 /// Build the lattice mesh of a graded grid. `progress` is told how many cells are done.
 pub fn assemble(
     grid: &Grid,
@@ -136,84 +271,16 @@ pub fn assemble(
     params: &LatticeParams,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Assembly, Vec<Diagnostic>> {
+    let layout = Layout::new(grid, grading, params);
     let table = StrutTable::new();
-    let h = grid.voxel;
     let delta = params.joint_offset;
-    let spacing = |d: f64| SPACING_REL * d;
+    let centrals = layout.centrals();
+    let nodes = layout.nodes();
+    let central_spec = |v: usize| layout.central_spec(v);
+    let node_spec = |n: usize| layout.node_spec(n);
+    let voxel_beyond = |n: usize, s: usize| layout.voxel_beyond(n, s);
 
-    // Corner node of voxel (i, j, k) along strut s, and the voxel beyond node n along s.
-    let corner_of = |v: usize, s: usize| -> usize {
-        let (i, j, k) = grid.voxel_ijk(v);
-        let c = [i, j, k];
-        let idx: [usize; 3] = std::array::from_fn(|a| c[a] + (table.sign[s][a] > 0) as usize);
-        grid.node_index(idx[0], idx[1], idx[2])
-    };
-    let voxel_beyond = |n: usize, s: usize| -> Option<usize> {
-        let (i, j, k) = grid.node_ijk(n);
-        let c = [i as i64, j as i64, k as i64];
-        let lim = [grid.nx as i64, grid.ny as i64, grid.nz as i64];
-        let mut v = [0i64; 3];
-        for a in 0..3 {
-            v[a] = if table.sign[s][a] > 0 { c[a] } else { c[a] - 1 };
-            if v[a] < 0 || v[a] >= lim[a] {
-                return None;
-            }
-        }
-        Some(grid.voxel_index(v[0] as usize, v[1] as usize, v[2] as usize))
-    };
-    // The joint between voxel v's strut s and the node at its corner: computed ONCE, from
-    // the node side, and handed to both cells.
-    let joint_point = |v: usize, s: usize| -> [f64; 3] {
-        let n = corner_of(v, s);
-        let p = grid.node_position(n);
-        let d = table.dir[table.opposite[s]];
-        [p[0] + delta * d[0], p[1] + delta * d[1], p[2] + delta * d[2]]
-    };
-
-    let centrals: Vec<usize> = (0..grid.num_voxels())
-        .filter(|&v| grading.diameter[v].is_some())
-        .collect();
-    let nodes: Vec<usize> = (0..grid.num_nodes())
-        .filter(|&n| grading.node_diameter[n].is_some())
-        .collect();
-
-    let central_spec = |v: usize| -> CellSpec {
-        let d = grading.diameter[v].unwrap_or(0.0);
-        CellSpec {
-            centre: grid.voxel_centre(v),
-            diameter: d,
-            sides: params.sides,
-            tolerance: params.tolerance,
-            struts: std::array::from_fn(|s| StrutEnd::Joint {
-                at: joint_point(v, s),
-                diameter: d,
-                spacing: spacing(d),
-            }),
-        }
-    };
-    let node_spec = |n: usize| -> CellSpec {
-        let dn = grading.node_diameter[n].unwrap_or(0.0);
-        CellSpec {
-            centre: grid.node_position(n),
-            diameter: dn,
-            sides: params.sides,
-            tolerance: params.tolerance,
-            struts: std::array::from_fn(|s| {
-                match voxel_beyond(n, s).and_then(|w| grading.diameter[w].map(|dw| (w, dw))) {
-                    Some((w, dw)) => StrutEnd::Joint {
-                        at: joint_point(w, table.opposite[s]),
-                        diameter: dw,
-                        spacing: spacing(dw),
-                    },
-                    None => StrutEnd::Cap {
-                        length: delta,
-                        diameter: dn,
-                    },
-                }
-            }),
-        }
-    };
-
+    let mut cells_s = 0.0;
     let done = std::sync::atomic::AtomicUsize::new(0);
     let build = |spec: CellSpec, what: &dyn Fn() -> String| {
         let r = cell::build(&spec)
@@ -231,6 +298,7 @@ pub fn assemble(
     const MAX_ERRORS: usize = 8;
 
     for chunk in centrals.chunks(BATCH) {
+        let t = std::time::Instant::now();
         let built: Vec<_> = chunk
             .par_iter()
             .map(|&v| {
@@ -240,6 +308,7 @@ pub fn assemble(
                 })
             })
             .collect();
+        cells_s += t.elapsed().as_secs_f64();
         for (&v, r) in chunk.iter().zip(built) {
             match r {
                 Ok((m, cell_rings)) => {
@@ -263,7 +332,9 @@ pub fn assemble(
     let mut joints = 0usize;
     let mut stubs = 0usize;
     let mut ring_edges: Vec<[u32; 2]> = Vec::new();
+    let mut joint_rings: Vec<Vec<u32>> = Vec::new();
     for chunk in nodes.chunks(BATCH) {
+        let t = std::time::Instant::now();
         let built: Vec<_> = chunk
             .par_iter()
             .map(|&n| {
@@ -273,6 +344,7 @@ pub fn assemble(
                 })
             })
             .collect();
+        cells_s += t.elapsed().as_secs_f64();
         for (&n, r) in chunk.iter().zip(built) {
             let (m, cell_rings) = match r {
                 Ok(x) => x,
@@ -301,6 +373,7 @@ pub fn assemble(
                         for k in 0..t.len() {
                             ring_edges.push([t[k], t[(k + 1) % t.len()]]);
                         }
+                        joint_rings.push(t.clone());
                         joints += 1;
                     }
                     _ => {
@@ -344,12 +417,11 @@ pub fn assemble(
             min: [0.0; 3],
             max: grid.size(),
         };
-        let (trimmed, stats) =
-            trim_to_box(mesh, &bbox).map_err(|e| vec![e.to_diagnostic()])?;
+        let (trimmed, stats) = trim_to_box(mesh, &bbox).map_err(|e| vec![e.to_diagnostic()])?;
         mesh = trimmed;
         trim_stats = Some(stats);
+        joint_rings.clear();
     }
-    let _ = h;
     Ok(Assembly {
         mesh,
         skeleton,
@@ -358,7 +430,9 @@ pub fn assemble(
         joints,
         stubs,
         max_joint_crease_deg,
+        joint_rings,
         trim: trim_stats,
+        cells_s,
     })
 }
 
@@ -394,7 +468,11 @@ fn skeleton(
             let n = grid.node_index(ix[0], ix[1], ix[2]);
             let p = grid.node_position(n);
             let d = table.dir[table.opposite[s]];
-            let jp = [p[0] + delta * d[0], p[1] + delta * d[1], p[2] + delta * d[2]];
+            let jp = [
+                p[0] + delta * d[0],
+                p[1] + delta * d[1],
+                p[2] + delta * d[2],
+            ];
             let jid = sk.nodes.len() as u32;
             sk.nodes.push(jp);
             let dn = grading.node_diameter[n].unwrap_or(dv);
@@ -431,7 +509,11 @@ fn skeleton(
             }
             let p = grid.node_position(n);
             let d = table.dir[s];
-            let e = [p[0] + delta * d[0], p[1] + delta * d[1], p[2] + delta * d[2]];
+            let e = [
+                p[0] + delta * d[0],
+                p[1] + delta * d[1],
+                p[2] + delta * d[2],
+            ];
             if trim == Trim::Boundary && !inside(e) {
                 continue;
             }
@@ -452,7 +534,10 @@ fn skeleton(
 /// normals of the two triangles that share each edge. Edges with other than two
 /// triangles are skipped (topology is the verifier's job).
 pub fn max_dihedral_deg(mesh: &Mesh, edges: &[[u32; 2]]) -> f64 {
-    let mut want: Vec<(u32, u32)> = edges.iter().map(|e| (e[0].min(e[1]), e[0].max(e[1]))).collect();
+    let mut want: Vec<(u32, u32)> = edges
+        .iter()
+        .map(|e| (e[0].min(e[1]), e[0].max(e[1])))
+        .collect();
     want.sort_unstable();
     want.dedup();
     let mut found: Vec<(u32, u32, u32)> = Vec::new();

@@ -4,6 +4,8 @@
 //! domain box — everything between the optimizer's densities and the one mesh the
 //! verifier checks.
 
+pub mod assemble;
 pub mod grade;
+pub mod map;
 pub mod skeleton;
 pub mod trim;
