@@ -5,4 +5,6 @@ pub mod cli;
 pub mod diag;
 pub mod driver;
 pub mod ir;
+pub mod lower;
 pub mod mesh;
+pub mod syntax;

@@ -9,6 +9,7 @@ pub mod cell;
 pub mod check;
 pub mod io;
 pub mod optimize;
+pub mod spec;
 pub mod verify;
 
 use crate::cli::{Cli, Command};

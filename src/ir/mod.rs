@@ -10,6 +10,8 @@
 //! `i + (nx+1)·(j + (ny+1)·k)`. Voxel `(i, j, k)` spans `[i·h, (i+1)·h] × …` with `h` the
 //! voxel edge; the domain box is `[0, nx·h] × [0, ny·h] × [0, nz·h]`.
 
+mod display;
+
 use std::path::PathBuf;
 
 /// A resolved design.

@@ -1,0 +1,30 @@
+//! Reading a spec file for any command: read (UTF-8, size-limited), parse, lower. Every
+//! command that takes a spec (`check`, `ir`, `optimize`, `build`, `verify --spec`) goes
+//! through [`load_design`], so they all report the same diagnostics for the same file.
+
+use super::io;
+use crate::diag::{Failure, SourceFile};
+use crate::ir::Design;
+use crate::lower::DesignSpans;
+use std::path::Path;
+
+/// Read, parse and lower the spec at `path`. The returned `SourceFile` is what later
+/// diagnostics (e.g. DFAM checks against the cell map) point into.
+pub fn load_design(path: &Path) -> Result<(Design, SourceFile), Failure> {
+    load_design_with_spans(path).map(|(d, _, s)| (d, s))
+}
+
+/// [`load_design`], also returning the spans of the values later checks label.
+pub fn load_design_with_spans(path: &Path) -> Result<(Design, DesignSpans, SourceFile), Failure> {
+    let src = load_source(path)?;
+    match crate::lower::compile_with_spans(&src) {
+        Ok((design, spans)) => Ok((design, spans, src)),
+        Err(diags) => Err(Failure::in_source(diags, src)),
+    }
+}
+
+/// Read a spec file as a named source.
+pub fn load_source(path: &Path) -> Result<SourceFile, Failure> {
+    let text = io::read_text(path)?;
+    Ok(SourceFile::new(path.display().to_string(), text))
+}

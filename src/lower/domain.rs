@@ -1,0 +1,423 @@
+//! The `domain` block: the voxel grid (size, voxel edge, the whole-number-of-voxels rule,
+//! the size limit) and the `void` / `solid` regions resolved to a kind per voxel.
+
+use super::keys::Keys;
+use super::polygon::{self, Defect, MAX_POLYGON_VERTICES};
+use super::values::{num, Bound, Dim};
+use super::Lowerer;
+use crate::diag::{Diagnostic, Span};
+use crate::ir::{Grid, VoxelKind};
+use crate::syntax::ast::{Block, Value, ValueKind};
+use std::collections::BTreeMap;
+
+/// Most voxels a domain may have. Every later stage holds a few doubles per voxel and the
+/// optimizer three displacement unknowns per node; 50 million voxels is about 8 GB of
+/// solver state, the most a large workstation can hold. Past that, fglc refuses with this
+/// number instead of failing to allocate.
+pub const MAX_VOXELS: usize = 50_000_000;
+
+/// Relative tolerance of the whole-number-of-voxels rule (LANGUAGE.md: 1e-9), so that
+/// `size = [0.3 mm, ...]` with `voxel = 0.1 mm` passes although 0.3 / 0.1 ≠ 3 in binary.
+pub const WHOLE_VOXELS_REL_TOL: f64 = 1e-9;
+
+/// A region after lowering: which voxels it holds.
+struct Region {
+    solid: bool,
+    voxels: Vec<usize>,
+}
+
+impl Lowerer {
+    /// Lower `domain`: sets `self.voxel`, `self.grid`, `self.kinds`.
+    pub(super) fn domain(&mut self, block: &Block) {
+        self.in_domain = true;
+        let keys = self.keys(block, &["void", "solid"]);
+        let voxel = self.require(&keys, "voxel", "1 mm").and_then(|v| {
+            let h = self.quantity(v, Dim::Length, "voxel")?;
+            self.in_range(h, v, "voxel", Bound::Open(0.0), Bound::None, "mm")
+        });
+        let size_v = self.require(&keys, "size", "[20 mm, 10 mm, 1 mm]");
+        if let Some(v) = size_v {
+            self.spans.domain_size = Some(v.span);
+        }
+        let size = size_v.and_then(|v| self.size(v));
+        self.voxel = voxel;
+        if let (Some(h), Some(size), Some(sv)) = (voxel, size, size_v) {
+            self.grid = self.grid(h, size, sv);
+        }
+        if let Some(grid) = self.grid {
+            self.regions(&keys, grid);
+        }
+        self.in_domain = false;
+    }
+
+    fn size(&mut self, v: &Value) -> Option<[f64; 3]> {
+        let xs = self.vector(v, "size", 3, "[20 mm, 10 mm, 1 mm]", |s, item| {
+            let x = s.quantity(item, Dim::Length, "size")?;
+            s.in_range(x, item, "size", Bound::Open(0.0), Bound::None, "mm")
+        })?;
+        Some([xs[0], xs[1], xs[2]])
+    }
+
+    fn grid(&mut self, h: f64, size: [f64; 3], size_v: &Value) -> Option<Grid> {
+        let ValueKind::Vector(items) = &size_v.kind else {
+            return None;
+        };
+        let mut n = [0usize; 3];
+        let mut ok = true;
+        let mut total = 1.0f64;
+        for axis in 0..3 {
+            let r = size[axis] / h;
+            total *= r.max(1.0);
+            let span = items[axis].span;
+            let name = ["x", "y", "z"][axis];
+            if r < 1.0 - WHOLE_VOXELS_REL_TOL {
+                self.err(
+                    Diagnostic::error(
+                        "fgl::lower::smaller_than_voxel",
+                        format!(
+                            "the domain's {name} size {} mm is smaller than one voxel ({} mm)",
+                            num(size[axis]),
+                            num(h)
+                        ),
+                    )
+                    .with_label(span, "less than one voxel")
+                    .with_help(format!(
+                        "make the size at least one voxel ({} mm) or the voxel smaller",
+                        num(h)
+                    )),
+                );
+                ok = false;
+                continue;
+            }
+            if r > MAX_VOXELS as f64 {
+                ok = false;
+                continue; // reported below with the total
+            }
+            let k = r.round();
+            if (r - k).abs() > WHOLE_VOXELS_REL_TOL * r {
+                let lo = r.floor().max(1.0);
+                let hi = r.ceil();
+                self.err(
+                    Diagnostic::error(
+                        "fgl::lower::not_whole_voxels",
+                        format!(
+                            "the domain's {name} size {} mm is not a whole number of voxels ({} mm each): it is {} voxels",
+                            num(size[axis]),
+                            num(h),
+                            num(r)
+                        ),
+                    )
+                    .with_label(span, "not a multiple of the voxel size")
+                    .with_help(format!(
+                        "the nearest valid sizes are {} mm ({} voxels) and {} mm ({} voxels)",
+                        num(lo * h),
+                        lo,
+                        num(hi * h),
+                        hi
+                    )),
+                );
+                ok = false;
+                continue;
+            }
+            n[axis] = k as usize;
+        }
+        if total > MAX_VOXELS as f64 {
+            self.err(
+                Diagnostic::error(
+                    "fgl::lower::grid_too_large",
+                    format!(
+                        "the domain has about {:.3e} voxels; fglc handles at most {MAX_VOXELS} (50 million)",
+                        total
+                    ),
+                )
+                .with_label(size_v.span, "too many voxels for this size and voxel")
+                .with_help("use a larger `voxel` or a smaller `size`"),
+            );
+            return None;
+        }
+        if !ok {
+            return None;
+        }
+        let grid = Grid {
+            nx: n[0],
+            ny: n[1],
+            nz: n[2],
+            voxel: h,
+        };
+        self.kinds = vec![VoxelKind::Design; grid.num_voxels()];
+        Some(grid)
+    }
+
+    fn regions(&mut self, keys: &Keys<'_>, grid: Grid) {
+        let mut names: BTreeMap<&str, Span> = BTreeMap::new();
+        let mut regions = Vec::new();
+        for b in &keys.blocks {
+            let kind = b.kind.name.as_str();
+            let Some(name) = &b.name else {
+                self.err(
+                    Diagnostic::error(
+                        "fgl::lower::missing_name",
+                        format!("a `{kind}` region needs a name"),
+                    )
+                    .with_label(b.kind.span, "no name")
+                    .with_help(format!("write `{kind} hole {{ ... }}`")),
+                );
+                continue;
+            };
+            if let Some(first) = names.get(name.name.as_str()) {
+                self.err(
+                    Diagnostic::error(
+                        "fgl::lower::duplicate_name",
+                        format!("two regions are named `{}`", name.name),
+                    )
+                    .with_label(*first, "first named here")
+                    .with_label(name.span, "named again here")
+                    .with_help("give each `void` and `solid` region its own name"),
+                );
+                continue;
+            }
+            names.insert(name.name.as_str(), name.span);
+            if let Some(r) = self.region(b, grid) {
+                regions.push(r);
+            }
+        }
+        // Solid regions first, then void: where the two overlap, void wins (removing
+        // material is the stronger statement, and a solid rim around a hole is written as
+        // a solid region with a void inside it).
+        for r in regions.iter().filter(|r| r.solid) {
+            for &v in &r.voxels {
+                self.kinds[v] = VoxelKind::Solid;
+            }
+        }
+        for r in regions.iter().filter(|r| !r.solid) {
+            for &v in &r.voxels {
+                self.kinds[v] = VoxelKind::Void;
+            }
+        }
+        if !self.kinds.is_empty() && self.kinds.iter().all(|k| *k == VoxelKind::Void) {
+            self.err(
+                Diagnostic::error(
+                    "fgl::lower::all_void",
+                    "the `void` regions remove every voxel of the domain",
+                )
+                .with_label(keys.header, "nothing is left of this domain")
+                .with_help("make the void regions smaller"),
+            );
+        }
+    }
+
+    fn region(&mut self, b: &Block, grid: Grid) -> Option<Region> {
+        let keys = self.keys(b, &[]);
+        let solid = b.kind.name == "solid";
+        let what = format!(
+            "{} `{}`",
+            b.kind.name,
+            b.name.as_ref().map_or("", |n| &n.name)
+        );
+        let shape_box = keys.get("box");
+        let shape_poly = keys.get("polygon");
+        let z = keys.get("z");
+        let voxels = match (shape_box, shape_poly) {
+            (None, None) => {
+                self.err(
+                    Diagnostic::error(
+                        "fgl::lower::missing_shape",
+                        format!("the {what} region has no shape"),
+                    )
+                    .with_label(keys.header, "needs `box` or `polygon`")
+                    .with_help(
+                        "add `box = box([x0, y0, z0], [x1, y1, z1])` or `polygon = [[x, y], [x, y], [x, y]]`",
+                    ),
+                );
+                return None;
+            }
+            (Some(bv), Some(pv)) => {
+                self.err(
+                    Diagnostic::error(
+                        "fgl::lower::two_shapes",
+                        format!("the {what} region has both a `box` and a `polygon`"),
+                    )
+                    .with_label(bv.span, "a box")
+                    .with_label(pv.span, "and a polygon")
+                    .with_help("a region holds one shape; split it into two regions"),
+                );
+                return None;
+            }
+            (Some(bv), None) => {
+                if let Some(zv) = z {
+                    self.err(
+                        Diagnostic::error(
+                            "fgl::lower::z_without_polygon",
+                            "`z` limits a polygon's extrusion; a box has its own z range",
+                        )
+                        .with_label(zv.span, "not used by a box")
+                        .with_help("remove `z`, or give the box's z range in its corners"),
+                    );
+                }
+                let [lo, hi] = self.box_corners(bv, "box")?;
+                (0..grid.num_voxels())
+                    .filter(|&v| {
+                        let c = grid.voxel_centre(v);
+                        (0..3).all(|a| c[a] >= lo[a] && c[a] <= hi[a])
+                    })
+                    .collect::<Vec<_>>()
+            }
+            (None, Some(pv)) => {
+                let pts = self.polygon(pv)?;
+                let (z0, z1) = match z {
+                    None => (f64::NEG_INFINITY, f64::INFINITY),
+                    Some(zv) => {
+                        let xs = self.vector(zv, "z", 2, "[0 mm, 1 mm]", |s, item| {
+                            s.quantity(item, Dim::Length, "z")
+                        })?;
+                        (xs[0].min(xs[1]), xs[0].max(xs[1]))
+                    }
+                };
+                // Test each column of voxel centres once, then extrude.
+                let mut out = Vec::new();
+                let mut columns = vec![false; grid.nx * grid.ny];
+                for j in 0..grid.ny {
+                    for i in 0..grid.nx {
+                        let c = grid.voxel_centre(grid.voxel_index(i, j, 0));
+                        columns[i + grid.nx * j] = polygon::contains(&pts, [c[0], c[1]]);
+                    }
+                }
+                for v in 0..grid.num_voxels() {
+                    let (i, j, _) = grid.voxel_ijk(v);
+                    let cz = grid.voxel_centre(v)[2];
+                    if columns[i + grid.nx * j] && cz >= z0 && cz <= z1 {
+                        out.push(v);
+                    }
+                }
+                out
+            }
+        };
+        if voxels.is_empty() {
+            self.err(
+                Diagnostic::error(
+                    "fgl::lower::empty_region",
+                    format!("the {what} region holds no voxel"),
+                )
+                .with_label(
+                    shape_box.or(shape_poly).map_or(keys.header, |v| v.span),
+                    "no voxel centre lies inside this shape",
+                )
+                .with_help(format!(
+                    "a voxel belongs to a region when its centre is inside the shape; the domain is [0, {}] × [0, {}] × [0, {}] mm and voxel centres are at odd multiples of {} mm",
+                    num(grid.size()[0]),
+                    num(grid.size()[1]),
+                    num(grid.size()[2]),
+                    num(grid.voxel / 2.0)
+                )),
+            );
+            return None;
+        }
+        Some(Region { solid, voxels })
+    }
+
+    /// `box([x0, y0, z0], [x1, y1, z1])` → (min corner, max corner), corners in any order.
+    pub(super) fn box_corners(&mut self, v: &Value, key: &str) -> Option<[[f64; 3]; 2]> {
+        let ValueKind::Call { name, args } = &v.kind else {
+            self.wrong_type(
+                v.span,
+                key,
+                "a box",
+                v.kind.describe(),
+                "box([0 mm, 0 mm, 0 mm], [5 mm, 5 mm, 1 mm])",
+            );
+            return None;
+        };
+        if name.name != "box" || args.len() != 2 || args.iter().any(|a| a.name.is_some()) {
+            self.err(
+                Diagnostic::error(
+                    "fgl::lower::bad_box",
+                    format!("`{key}` needs `box(corner, corner)`"),
+                )
+                .with_label(v.span, "not a box with two corners")
+                .with_help("write `box([x0, y0, z0], [x1, y1, z1])`, e.g. `box([0 mm, 0 mm, 0 mm], [5 mm, 5 mm, 1 mm])`"),
+            );
+            return None;
+        }
+        let a = self.vec3(&args[0].value, Dim::Length, key);
+        let b = self.vec3(&args[1].value, Dim::Length, key);
+        let (a, b) = (a?, b?);
+        let lo = [a[0].min(b[0]), a[1].min(b[1]), a[2].min(b[2])];
+        let hi = [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])];
+        Some([lo, hi])
+    }
+
+    fn polygon(&mut self, v: &Value) -> Option<Vec<[f64; 2]>> {
+        let example = "[[5 mm, 2 mm], [9 mm, 2 mm], [7 mm, 6 mm]]";
+        let ValueKind::Vector(items) = &v.kind else {
+            self.wrong_type(
+                v.span,
+                "polygon",
+                "a list of points",
+                v.kind.describe(),
+                example,
+            );
+            return None;
+        };
+        let mut pts = Vec::with_capacity(items.len());
+        let mut spans = Vec::with_capacity(items.len());
+        let mut ok = true;
+        for item in items {
+            match self.vector(item, "polygon", 2, example, |s, c| {
+                s.quantity(c, Dim::Length, "polygon")
+            }) {
+                Some(xy) => {
+                    pts.push([xy[0], xy[1]]);
+                    spans.push(item.span);
+                }
+                None => ok = false,
+            }
+        }
+        if !ok {
+            return None;
+        }
+        // A closing vertex equal to the first one is allowed and dropped.
+        if pts.len() > 3 && pts.first() == pts.last() {
+            pts.pop();
+            spans.pop();
+        }
+        if pts.len() < 3 || pts.len() > MAX_POLYGON_VERTICES {
+            self.err(
+                Diagnostic::error(
+                    "fgl::lower::polygon_vertices",
+                    format!(
+                        "a polygon needs 3 to {MAX_POLYGON_VERTICES} vertices, found {}",
+                        pts.len()
+                    ),
+                )
+                .with_label(v.span, format!("{} vertices", pts.len()))
+                .with_help(format!("for example `polygon = {example}`")),
+            );
+            return None;
+        }
+        let n = pts.len();
+        match polygon::check_simple(&pts) {
+            Ok(()) => Some(pts),
+            Err(defect) => {
+                let d = Diagnostic::error(
+                    "fgl::lower::polygon_not_simple",
+                    "the polygon is not simple",
+                );
+                let d = match defect {
+                    Defect::RepeatedVertex(i) => d
+                        .with_label(spans[i], "this vertex")
+                        .with_label(spans[(i + 1) % n], "is repeated here")
+                        .with_help("remove the repeated vertex"),
+                    Defect::EdgesMeet(i, j) => d
+                        .with_label(spans[i].join(spans[(i + 1) % n]), "this edge")
+                        .with_label(spans[j].join(spans[(j + 1) % n]), "meets this edge")
+                        .with_help("the polygon's edges must not cross or touch; list the vertices in order around the outline"),
+                    Defect::ZeroArea => d
+                        .with_label(v.span, "all vertices lie on one line")
+                        .with_help("a polygon needs an area; move a vertex off the line"),
+                };
+                self.err(d);
+                None
+            }
+        }
+    }
+}
