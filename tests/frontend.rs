@@ -148,3 +148,268 @@ fn cli_missing_file_exits_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read"));
 }
+
+/// Every file the parser accepts, with its path.
+fn parseable_inputs() -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for dir in ["specs", "tests/ui"] {
+        let mut paths: Vec<_> = std::fs::read_dir(root().join(dir))
+            .expect("folder exists")
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e == "fgl"))
+            .collect();
+        paths.sort();
+        for p in paths {
+            let text = std::fs::read_to_string(&p).expect("UTF-8");
+            if fglc::syntax::parse(&text).is_ok() {
+                out.push((p.display().to_string(), text));
+            }
+        }
+    }
+    out
+}
+
+/// What lowering makes of a text: the IR text, or the list of diagnostic codes.
+fn meaning(text: &str) -> Result<String, Vec<&'static str>> {
+    fglc::lower::compile(&SourceFile::new("x.fgl", text))
+        .map(|d| d.to_string())
+        .map_err(|ds| ds.iter().map(|d| d.code).collect())
+}
+
+#[test]
+fn fmt_is_idempotent_keeps_comments_and_meaning() {
+    let inputs = parseable_inputs();
+    assert!(inputs.len() > 40, "only {} parseable inputs", inputs.len());
+    for (path, text) in inputs {
+        let ast = fglc::syntax::parse(&text).expect("parses");
+        let once = fglc::syntax::format::format(&ast, &text);
+        let ast2 = fglc::syntax::parse(&once)
+            .unwrap_or_else(|_| panic!("{path}: formatted text does not parse:\n{once}"));
+        let twice = fglc::syntax::format::format(&ast2, &once);
+        assert_eq!(once, twice, "{path}: fmt is not idempotent");
+        let texts = |a: &fglc::syntax::ast::Spec| {
+            a.comments
+                .iter()
+                .map(|c| c.text.trim_end().to_string())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(texts(&ast), texts(&ast2), "{path}: comments changed");
+        assert_eq!(
+            meaning(&text),
+            meaning(&once),
+            "{path}: fmt changed the meaning"
+        );
+    }
+}
+
+#[test]
+fn shipped_specs_are_canonical() {
+    for file in ["cantilever.fgl", "cantilever_hole.fgl", "uniform_block.fgl"] {
+        let p = root().join("specs").join(file);
+        let out = fglc(&["fmt", "--check", &p.to_string_lossy()]);
+        assert_eq!(out.status.code(), Some(0), "{file} is not canonical");
+    }
+}
+
+#[test]
+fn cli_fmt_rewrites_checks_and_refuses_broken_files() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let p = dir.path().join("messy.fgl");
+    let messy = "# keep me\ndesign m{domain{size=[4mm,4 mm,4 mm],voxel=1mm} # trailing\n\
+                 material{youngs_modulus=21GPa,poisson_ratio=0.3}\
+                 lattice{cell=bcc grading=uniform(30%)}}\n";
+    std::fs::write(&p, messy).expect("write");
+    let ps = p.to_string_lossy().into_owned();
+    assert_eq!(fglc(&["fmt", "--check", &ps]).status.code(), Some(1));
+    assert_eq!(
+        std::fs::read_to_string(&p).expect("read"),
+        messy,
+        "--check wrote"
+    );
+    assert_eq!(fglc(&["fmt", &ps]).status.code(), Some(0));
+    let formatted = std::fs::read_to_string(&p).expect("read");
+    assert!(formatted.contains("# keep me") && formatted.contains("  # trailing"));
+    assert!(
+        formatted.contains("    size  = [4 mm, 4 mm, 4 mm]\n"),
+        "{formatted}"
+    );
+    assert_eq!(fglc(&["fmt", "--check", &ps]).status.code(), Some(0));
+    assert_eq!(fglc(&["check", &ps]).status.code(), Some(0));
+    // No temporary files are left behind.
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .expect("dir")
+        .filter_map(|e| e.ok().map(|e| e.file_name()))
+        .collect();
+    assert_eq!(names.len(), 1, "{names:?}");
+    // A file that does not parse is an input error and is left alone.
+    let broken = "design b { domain { size = [1 mm, 1 mm, 1 mm }\n";
+    std::fs::write(&p, broken).expect("write");
+    assert_eq!(fglc(&["fmt", &ps]).status.code(), Some(2));
+    assert_eq!(std::fs::read_to_string(&p).expect("read"), broken);
+}
+
+mod no_panic {
+    //! Property tests: no input makes the front end panic, and whatever parses formats
+    //! to a fixed point. The mutations are edits a user (or a bad merge) makes: deleting,
+    //! duplicating and inserting pieces of a valid spec, and splicing in tokens.
+
+    use super::*;
+    use proptest::prelude::*;
+
+    const TOKENS: &[&str] = &[
+        "{",
+        "}",
+        "[",
+        "]",
+        "(",
+        ")",
+        ",",
+        "=",
+        "#",
+        "\"",
+        "\n",
+        " ",
+        "%",
+        "-",
+        "+z",
+        "1e999",
+        "0",
+        "-1",
+        "1.5",
+        "mm",
+        "voxel",
+        "N",
+        "GPa",
+        "deg",
+        "design",
+        "domain",
+        "void",
+        "solid",
+        "box",
+        "polygon",
+        "face(x_min)",
+        "edge(x_max, y_min)",
+        "point([1 mm, 0 mm, 0 mm])",
+        "density(min = 1 %, max = 2 %)",
+        "uniform(50 %)",
+        "optimize { }",
+        "support s { }",
+        "load l { }",
+        "\u{0}",
+        "é",
+        "1e-400",
+        "99999999999",
+        "[[0 mm, 0 mm], [1 mm, 0 mm]]",
+    ];
+
+    fn specs() -> Vec<String> {
+        ["cantilever.fgl", "cantilever_hole.fgl", "uniform_block.fgl"]
+            .iter()
+            .map(|f| std::fs::read_to_string(root().join("specs").join(f)).expect("spec"))
+            .collect()
+    }
+
+    /// Char boundary at or before `i`.
+    fn floor(s: &str, i: usize) -> usize {
+        let mut i = i.min(s.len());
+        while !s.is_char_boundary(i) {
+            i -= 1;
+        }
+        i
+    }
+
+    #[derive(Clone, Debug)]
+    enum Edit {
+        Delete(usize, usize),
+        Duplicate(usize, usize),
+        Insert(usize, usize),
+    }
+
+    fn edit() -> impl Strategy<Value = Edit> {
+        prop_oneof![
+            (any::<usize>(), 0usize..40).prop_map(|(a, n)| Edit::Delete(a, n)),
+            (any::<usize>(), 0usize..80).prop_map(|(a, n)| Edit::Duplicate(a, n)),
+            (any::<usize>(), 0..TOKENS.len()).prop_map(|(a, t)| Edit::Insert(a, t)),
+        ]
+    }
+
+    fn apply(mut s: String, edits: &[Edit]) -> String {
+        for e in edits {
+            if s.is_empty() {
+                break;
+            }
+            match *e {
+                Edit::Delete(a, n) => {
+                    let a = floor(&s, a % s.len());
+                    let b = floor(&s, a + n);
+                    s.replace_range(a..b, "");
+                }
+                Edit::Duplicate(a, n) => {
+                    let a = floor(&s, a % s.len());
+                    let b = floor(&s, a + n);
+                    let piece = s[a..b].to_string();
+                    s.insert_str(b, &piece);
+                }
+                Edit::Insert(a, t) => {
+                    let a = floor(&s, a % s.len());
+                    s.insert_str(a, TOKENS[t]);
+                }
+            }
+        }
+        s
+    }
+
+    /// The whole front end on one text: must return, never panic; a parse must format to
+    /// a fixed point; every error must have a code, a label inside the text and help.
+    fn exercise(text: &str) {
+        let src = SourceFile::new("fuzz.fgl", text);
+        match fglc::lower::compile(&src) {
+            Ok(d) => {
+                let _ = d.to_string();
+            }
+            Err(diags) => {
+                assert!(!diags.is_empty());
+                for d in &diags {
+                    assert!(d.code.starts_with("fgl::"), "{}", d.code);
+                    assert!(d.help.is_some(), "{} has no help", d.code);
+                    for l in &d.labels {
+                        assert!(l.span.start <= l.span.end && l.span.end <= text.len());
+                    }
+                }
+                let _ = render(&diags, Some(&src), false);
+            }
+        }
+        if let Ok(ast) = fglc::syntax::parse(text) {
+            let once = fglc::syntax::format::format(&ast, text);
+            let ast2 = fglc::syntax::parse(&once).expect("formatted text parses");
+            assert_eq!(once, fglc::syntax::format::format(&ast2, &once));
+        }
+    }
+
+    proptest! {
+        // 400 cases each by default (well under a second); FGLC_FUZZ_CASES=100000 for a
+        // long run.
+        #![proptest_config(ProptestConfig {
+            cases: std::env::var("FGLC_FUZZ_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(400),
+            failure_persistence: None,
+            ..ProptestConfig::default()
+        })]
+
+        #[test]
+        fn arbitrary_text(text in "\\PC{0,200}") {
+            exercise(&text);
+        }
+
+        #[test]
+        fn arbitrary_token_soup(toks in proptest::collection::vec(0..TOKENS.len(), 0..60)) {
+            let text: String = toks.iter().map(|&t| TOKENS[t]).collect::<Vec<_>>().join(" ");
+            exercise(&format!("design d {{ {text} }}"));
+        }
+
+        #[test]
+        fn mutated_specs(which in 0usize..3, edits in proptest::collection::vec(edit(), 1..6)) {
+            let text = apply(specs()[which].clone(), &edits);
+            exercise(&text);
+        }
+    }
+}

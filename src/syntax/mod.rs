@@ -5,6 +5,7 @@
 //! exist; it only knows the generic shape of blocks, assignments and values.
 
 pub mod ast;
+pub mod format;
 pub mod parser;
 
 pub use parser::parse;
