@@ -6,3 +6,4 @@ pub mod diag;
 pub mod driver;
 pub mod ir;
 pub mod mesh;
+pub mod verify;

@@ -5,6 +5,7 @@
 //! live in `io`; they produce or consume bytes, and the driver does the file I/O.
 
 pub mod io;
+pub mod weld;
 
 /// An indexed triangle mesh.
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -1,0 +1,188 @@
+//! STL, binary and ASCII. Both are triangle soups: each facet brings three fresh vertices;
+//! the stored facet normal is ignored (the verifier trusts only the vertex order).
+
+use super::text::{as_str, coord, lines, tokens};
+use super::{finite, Location, MeshError};
+use crate::mesh::Mesh;
+use std::io::Write;
+
+const HEADER: usize = 80;
+const FACET: usize = 50;
+
+/// Read STL, binary or ASCII. Binary wins when the size is exactly what the header's
+/// triangle count needs (many binary files start their header with `solid` too); otherwise a
+/// file that starts with `solid` is ASCII, and anything else is a binary file whose size
+/// does not match its count — reported as such.
+pub(crate) fn read_stl(bytes: &[u8]) -> Result<Mesh, MeshError> {
+    if let Some(n) = binary_count(bytes) {
+        if HEADER + 4 + FACET * n as usize == bytes.len() {
+            return read_binary(bytes, n);
+        }
+    }
+    let start = bytes
+        .iter()
+        .position(|b| !b.is_ascii_whitespace())
+        .unwrap_or(bytes.len());
+    // A binary file whose header happens to start with `solid` has NUL or other control
+    // bytes soon after; text does not.
+    let looks_text = bytes[..bytes.len().min(1024)]
+        .iter()
+        .all(|&b| b >= 0x20 || b.is_ascii_whitespace());
+    if bytes[start..].starts_with(b"solid") && looks_text {
+        return read_ascii(bytes);
+    }
+    match binary_count(bytes) {
+        None => Err(MeshError::at_byte(
+            format!(
+                "truncated binary STL: {} bytes, but the header and triangle count alone take {}",
+                bytes.len(),
+                HEADER + 4
+            ),
+            bytes.len() as u64,
+        )),
+        Some(n) => {
+            let need = HEADER as u64 + 4 + FACET as u64 * u64::from(n);
+            let (why, at) = if (bytes.len() as u64) < need {
+                ("the file is truncated", bytes.len() as u64)
+            } else {
+                ("the file has bytes after the last triangle", need)
+            };
+            Err(MeshError::at_byte(
+                format!(
+                    "binary STL header says {n} triangles ({need} bytes) but the file has {} bytes: {why}",
+                    bytes.len()
+                ),
+                at,
+            ))
+        }
+    }
+}
+
+fn binary_count(bytes: &[u8]) -> Option<u32> {
+    let c = bytes.get(HEADER..HEADER + 4)?;
+    Some(u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+}
+
+fn read_binary(bytes: &[u8], n: u32) -> Result<Mesh, MeshError> {
+    let n = n as usize;
+    let mut mesh = Mesh {
+        positions: Vec::with_capacity(3 * n),
+        triangles: Vec::with_capacity(n),
+    };
+    for t in 0..n {
+        let base = HEADER + 4 + FACET * t;
+        for v in 0..3 {
+            let mut p = [0.0; 3];
+            for k in 0..3 {
+                let at = base + 12 + 12 * v + 4 * k;
+                let b = &bytes[at..at + 4];
+                let x = f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64;
+                p[k] = finite(
+                    x,
+                    &format!("coordinate of vertex {} of triangle {t}", v + 1),
+                    Location::Byte(at as u64),
+                )?;
+            }
+            mesh.positions.push(p);
+        }
+        let i = (3 * t) as u32;
+        mesh.triangles.push([i, i + 1, i + 2]);
+    }
+    Ok(mesh)
+}
+
+/// ASCII STL: `solid … facet normal … outer loop vertex x y z ×3 endloop endfacet … endsolid`.
+/// Several `solid` blocks in one file are accepted (some exporters write one per body).
+/// Loops with other than three vertices are an error.
+fn read_ascii(bytes: &[u8]) -> Result<Mesh, MeshError> {
+    let mut mesh = Mesh::new();
+    let mut in_loop: Option<(usize, usize)> = None; // (line of `outer loop`, vertices so far)
+    let mut last_line = 0;
+    for (line, text) in lines(bytes) {
+        last_line = line;
+        let mut tok = tokens(text);
+        let Some(first) = tok.next() else { continue };
+        match first {
+            b"vertex" => {
+                let Some((_, seen)) = in_loop.as_mut() else {
+                    return Err(MeshError::at_line("`vertex` outside `outer loop`", line));
+                };
+                let p = [
+                    coord(tok.next(), "x coordinate", line)?,
+                    coord(tok.next(), "y coordinate", line)?,
+                    coord(tok.next(), "z coordinate", line)?,
+                ];
+                *seen += 1;
+                if *seen > 3 {
+                    return Err(MeshError::at_line(
+                        "a facet loop has more than three vertices",
+                        line,
+                    ));
+                }
+                mesh.positions.push(p);
+            }
+            b"outer" => {
+                if in_loop.is_some() {
+                    return Err(MeshError::at_line("`outer loop` inside another loop", line));
+                }
+                in_loop = Some((line, 0));
+            }
+            b"endloop" => match in_loop.take() {
+                Some((_, 3)) => {
+                    let i = mesh.positions.len() as u32 - 3;
+                    mesh.triangles.push([i, i + 1, i + 2]);
+                }
+                Some((start, seen)) => {
+                    return Err(MeshError::at_line(
+                        format!("the facet loop opened at line {start} has {seen} vertices, not 3"),
+                        line,
+                    ))
+                }
+                None => return Err(MeshError::at_line("`endloop` without `outer loop`", line)),
+            },
+            b"solid" | b"facet" | b"endfacet" | b"endsolid" => {}
+            other => {
+                return Err(MeshError::at_line(
+                    format!("unexpected `{}` in an ASCII STL", as_str(other)),
+                    line,
+                ))
+            }
+        }
+    }
+    if let Some((start, _)) = in_loop {
+        return Err(MeshError::at_line(
+            format!("the file ends inside the facet loop opened at line {start}"),
+            last_line,
+        ));
+    }
+    Ok(mesh)
+}
+
+/// Binary STL: 80-byte header, triangle count, then per triangle a normal, three vertices
+/// (f32) and a zero attribute word. Normals are computed from the (f64) vertices.
+pub fn write_stl_binary(mesh: &Mesh, out: &mut dyn Write) -> std::io::Result<()> {
+    let mut header = [0u8; 80];
+    let tag = b"fglc binary STL";
+    header[..tag.len()].copy_from_slice(tag);
+    out.write_all(&header)?;
+    out.write_all(&(mesh.triangles.len() as u32).to_le_bytes())?;
+    let mut facet = [0u8; FACET];
+    for t in 0..mesh.triangles.len() {
+        let [a, b, c] = mesh.triangle_points(t);
+        let n = crate::mesh::cross(crate::mesh::sub(b, a), crate::mesh::sub(c, a));
+        let len = crate::mesh::norm(n);
+        let n = if len > 0.0 {
+            [n[0] / len, n[1] / len, n[2] / len]
+        } else {
+            [0.0; 3]
+        };
+        for (v, p) in [n, a, b, c].into_iter().enumerate() {
+            for k in 0..3 {
+                let at = 12 * v + 4 * k;
+                facet[at..at + 4].copy_from_slice(&(p[k] as f32).to_le_bytes());
+            }
+        }
+        out.write_all(&facet)?;
+    }
+    Ok(())
+}

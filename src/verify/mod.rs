@@ -1,0 +1,290 @@
+//! The verifier: a stage that trusts nothing but the mesh in front of it. It welds the
+//! mesh by exact position, then checks that it is a closed, consistently and outwardly
+//! oriented 2-manifold without degenerate or duplicate triangles and without
+//! self-intersections, counts its components, measures its largest crease, and — given a
+//! spec's DFAM limits — checks build volume, overhangs and pore size.
+//!
+//! Topology and intersection decisions are exact (`exact`, on `robust` predicates); the BVH
+//! (`bvh`, obvhs) only narrows candidates. Each check is its own file in `checks/` with its
+//! invariant in its doc comment. Work is parallel (rayon) over fixed blocks whose results
+//! are combined in order, so the report does not depend on the thread count.
+
+pub mod bvh;
+pub mod checks;
+pub mod exact;
+pub mod topology;
+
+use crate::ir::Dfam;
+use crate::mesh::Mesh;
+use checks::*;
+use serde::Serialize;
+
+/// How many self-intersecting pairs are reported with coordinates.
+pub const SI_EXAMPLES: usize = 5;
+
+/// The report's `mesh` object (LANGUAGE.md §3), measured after welding.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MeshStats {
+    pub vertices: usize,
+    pub triangles: usize,
+    pub volume_mm3: f64,
+    pub area_mm2: f64,
+    pub bbox_mm: [[f64; 3]; 2],
+}
+
+/// One DFAM limit's outcome: the report's `verify.dfam` entries.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DfamResult {
+    pub limit: String,
+    pub passed: bool,
+    pub detail: String,
+}
+
+/// The report's `verify` object (LANGUAGE.md §3); its field names are the contract.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Report {
+    pub passed: bool,
+    pub watertight: bool,
+    pub consistently_oriented: bool,
+    pub outward: bool,
+    pub self_intersections: usize,
+    pub components: usize,
+    pub boundary_edges: usize,
+    pub nonmanifold_edges: usize,
+    pub nonmanifold_vertices: usize,
+    pub degenerate_triangles: usize,
+    pub max_crease_deg: f64,
+    pub dfam: Vec<DfamResult>,
+}
+
+/// Where a surface stands in the lattice irregular < manifold < oriented < closed: each
+/// level adds one property to the one below.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ShellCondition {
+    /// Some edge has more than two triangles or some vertex more than one fan.
+    Irregular,
+    /// A 2-manifold (with or without boundary), not consistently oriented.
+    Manifold,
+    /// An oriented 2-manifold with boundary.
+    Oriented,
+    /// An oriented 2-manifold without boundary: the surface of a solid.
+    Closed,
+}
+
+/// A self-intersecting pair with its coordinates.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PairExample {
+    pub triangles: [u32; 2],
+    pub a: [[f64; 3]; 3],
+    pub b: [[f64; 3]; 3],
+}
+
+/// What the verifier found beyond the contract's keys, for people and tools that want
+/// to know where the problems are.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Details {
+    pub condition: ShellCondition,
+    /// Vertices in the file, before welding.
+    pub input_vertices: usize,
+    pub components_by_vertex: usize,
+    pub inconsistent_edges: usize,
+    pub duplicate_triangles: usize,
+    pub zero_area_triangles: usize,
+    pub repeated_index_triangles: usize,
+    pub signed_volume_mm3: f64,
+    pub self_intersection_examples: Vec<PairExample>,
+    /// The edge of the largest crease, as its two end points.
+    pub max_crease_edge: Option<[[f64; 3]; 2]>,
+    /// DFAM limits in the spec that a bare mesh cannot show, with the reason.
+    pub dfam_not_checked: Vec<String>,
+}
+
+/// Everything `verify` measured.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Verification {
+    pub mesh: MeshStats,
+    pub verify: Report,
+    pub details: Details,
+    /// The intersecting pairs, sorted (not serialised: can be long).
+    #[serde(skip)]
+    pub self_intersecting_pairs: Vec<(u32, u32)>,
+}
+
+/// Verify a mesh, with the DFAM limits of a spec if given.
+pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
+    let mesh = crate::mesh::weld::weld(input);
+    let topo = topology::Topology::new(&mesh);
+    let boundary = boundary_edges::BoundaryEdges::check(&topo);
+    let nm_edges = nonmanifold_edges::NonmanifoldEdges::check(&topo);
+    let nm_vertices = nonmanifold_vertices::NonmanifoldVertices::check(&mesh, &topo);
+    let orient = orientation::Orientation::check(&mesh, &topo);
+    let comps = components::Components::check(&mesh, &topo);
+    let crease = crease::Crease::check(&mesh, &topo);
+    drop(topo);
+    let degenerate = degenerate::Degenerate::check(&mesh);
+    let duplicates = duplicates::Duplicates::check(&mesh);
+    let outward = outward::Outward::check(&mesh);
+    let skip = degenerate.mask(mesh.triangles.len());
+    let si = self_intersection::SelfIntersection::check(&mesh, &skip);
+
+    let watertight =
+        boundary.edges.is_empty() && nm_edges.edges.is_empty() && nm_vertices.vertices.is_empty();
+    let consistently_oriented = nm_edges.edges.is_empty() && orient.inconsistent_edges.is_empty();
+    let is_outward = watertight && consistently_oriented && outward.signed_volume > 0.0;
+    let condition = if !nm_edges.edges.is_empty() || !nm_vertices.vertices.is_empty() {
+        ShellCondition::Irregular
+    } else if !orient.inconsistent_edges.is_empty() {
+        ShellCondition::Manifold
+    } else if !boundary.edges.is_empty() {
+        ShellCondition::Oriented
+    } else {
+        ShellCondition::Closed
+    };
+    let bbox = mesh.bbox().unwrap_or([[0.0; 3]; 2]);
+    let (dfam_results, dfam_not_checked) = match dfam {
+        Some(d) => dfam_checks(&mesh, &skip, bbox, d, is_outward),
+        None => (Vec::new(), Vec::new()),
+    };
+    let passed = is_outward
+        && si.pairs.is_empty()
+        && degenerate.count() == 0
+        && duplicates.copies.is_empty()
+        && dfam_results.iter().all(|r| r.passed);
+    let examples = si
+        .pairs
+        .iter()
+        .take(SI_EXAMPLES)
+        .map(|&(a, b)| PairExample {
+            triangles: [a, b],
+            a: mesh.triangle_points(a as usize),
+            b: mesh.triangle_points(b as usize),
+        })
+        .collect();
+    let area = {
+        use rayon::prelude::*;
+        // Fixed blocks summed in order: the same bits for any thread count.
+        let parts: Vec<f64> = mesh
+            .triangles
+            .par_chunks(4096)
+            .enumerate()
+            .map(|(c, tris)| {
+                (0..tris.len())
+                    .map(|t| {
+                        let [a, b, cc] = mesh.triangle_points(c * 4096 + t);
+                        0.5 * crate::mesh::norm(crate::mesh::cross(
+                            crate::mesh::sub(b, a),
+                            crate::mesh::sub(cc, a),
+                        ))
+                    })
+                    .sum::<f64>()
+            })
+            .collect();
+        parts.iter().sum::<f64>()
+    };
+    Verification {
+        mesh: MeshStats {
+            vertices: mesh.positions.len(),
+            triangles: mesh.triangles.len(),
+            volume_mm3: outward.signed_volume,
+            area_mm2: area,
+            bbox_mm: bbox,
+        },
+        verify: Report {
+            passed,
+            watertight,
+            consistently_oriented,
+            outward: is_outward,
+            self_intersections: si.pairs.len(),
+            components: comps.by_edge,
+            boundary_edges: boundary.edges.len(),
+            nonmanifold_edges: nm_edges.edges.len(),
+            nonmanifold_vertices: nm_vertices.vertices.len(),
+            degenerate_triangles: degenerate.count(),
+            max_crease_deg: crease.max_deg,
+            dfam: dfam_results,
+        },
+        details: Details {
+            condition,
+            input_vertices: input.positions.len(),
+            components_by_vertex: comps.by_vertex,
+            inconsistent_edges: orient.inconsistent_edges.len(),
+            duplicate_triangles: duplicates.copies.len(),
+            zero_area_triangles: degenerate.zero_area.len(),
+            repeated_index_triangles: degenerate.repeated_index.len(),
+            signed_volume_mm3: outward.signed_volume,
+            self_intersection_examples: examples,
+            max_crease_edge: crease
+                .at
+                .map(|[a, b]| [mesh.positions[a as usize], mesh.positions[b as usize]]),
+            dfam_not_checked,
+        },
+        self_intersecting_pairs: si.pairs,
+    }
+}
+
+/// The DFAM limits a mesh can show, as pure functions of the (welded) mesh and the limits.
+/// `outward` says whether normals can be trusted to point out (overhang and pore checks
+/// need that). Returns the results and, separately, the limits that cannot be measured on
+/// a bare mesh (strut diameters: a mesh has no skeleton; `fglc build` checks them on the
+/// lattice's diameters).
+pub fn dfam_checks(
+    mesh: &Mesh,
+    skip: &[bool],
+    bbox: [[f64; 3]; 2],
+    dfam: &Dfam,
+    outward: bool,
+) -> (Vec<DfamResult>, Vec<String>) {
+    let mut out = Vec::new();
+    let mut not_checked = Vec::new();
+    let needs_outward = |limit: &str| {
+        DfamResult {
+        limit: limit.into(),
+        passed: false,
+        detail: "cannot be checked: the mesh is not a closed surface oriented outward, so its normals do not say which side is outside".into(),
+    }
+    };
+    if let Some(v) = dfam.build_volume {
+        let c = build_volume::BuildVolume::check(bbox, v);
+        out.push(DfamResult {
+            limit: "build_volume".into(),
+            passed: c.passed(),
+            detail: c.detail(),
+        });
+    }
+    if let Some(angle) = dfam.self_supporting_angle {
+        out.push(if outward {
+            let c = overhang::Overhang::check(mesh, dfam.build_direction.unit(), angle);
+            DfamResult {
+                limit: "self_supporting_angle".into(),
+                passed: c.passed(),
+                detail: c.detail(),
+            }
+        } else {
+            needs_outward("self_supporting_angle")
+        });
+    }
+    if let Some(pore) = dfam.min_pore {
+        out.push(if outward {
+            let c = min_pore::MinPore::check(mesh, skip, pore);
+            DfamResult {
+                limit: "min_pore".into(),
+                passed: c.passed(),
+                detail: c.detail(),
+            }
+        } else {
+            needs_outward("min_pore")
+        });
+    }
+    for (name, set) in [
+        ("min_strut_diameter", dfam.min_strut_diameter.is_some()),
+        ("max_strut_diameter", dfam.max_strut_diameter.is_some()),
+    ] {
+        if set {
+            not_checked.push(format!(
+                "{name}: a bare mesh has no strut skeleton to measure; `fglc build` checks it on the lattice's diameters"
+            ));
+        }
+    }
+    (out, not_checked)
+}
