@@ -3,8 +3,7 @@
 //! cases with known answers, malformed inputs, and a no-panic property test of the readers.
 
 use crate::common::{fglc, shared};
-use fglc::mesh::io::{read_mesh, write_mesh};
-use fglc::mesh::Mesh;
+use fglc::mesh::io::read_mesh;
 use fglc::verify::{verify, Verification};
 use std::path::PathBuf;
 
