@@ -3,7 +3,9 @@
 //! cases with known answers, malformed inputs, and a no-panic property test of the readers.
 
 use crate::common::{fglc, shared};
-use fglc::mesh::io::read_mesh;
+use fglc::ir::MeshFormat;
+use fglc::mesh::io::{read_mesh, write_mesh};
+use fglc::mesh::Mesh;
 use fglc::verify::{verify, Verification};
 use std::path::PathBuf;
 
@@ -184,4 +186,380 @@ fn cli_exit_status_and_json_keys() {
     );
     assert_eq!(j["verify"]["self_intersections"], 1248);
     assert_eq!(j["verify"]["components"], 100);
+}
+
+fn mesh(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Mesh {
+    Mesh {
+        positions: positions.to_vec(),
+        triangles: triangles.to_vec(),
+    }
+}
+
+/// An axis-aligned box, outward, 8 vertices and 12 triangles.
+fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
+    let p = |i: usize| {
+        [
+            if i & 1 == 0 { lo[0] } else { hi[0] },
+            if i & 2 == 0 { lo[1] } else { hi[1] },
+            if i & 4 == 0 { lo[2] } else { hi[2] },
+        ]
+    };
+    let positions: Vec<[f64; 3]> = (0..8).map(p).collect();
+    let quads = [
+        [0, 2, 3, 1], // z = lo
+        [4, 5, 7, 6], // z = hi
+        [0, 1, 5, 4], // y = lo
+        [2, 6, 7, 3], // y = hi
+        [0, 4, 6, 2], // x = lo
+        [1, 3, 7, 5], // x = hi
+    ];
+    let mut triangles = Vec::new();
+    for q in quads {
+        triangles.push([q[0], q[1], q[2]]);
+        triangles.push([q[0], q[2], q[3]]);
+    }
+    Mesh {
+        positions,
+        triangles,
+    }
+}
+
+/// A ring of quads around the z axis with a square cross-section: `corners` directions
+/// around the axis, the profile (radius, z) as a closed loop. Quads are split in two.
+fn ring(corners: &[[f64; 2]], profile: &[[f64; 2]]) -> Mesh {
+    let (n, m) = (corners.len(), profile.len());
+    let mut out = Mesh::new();
+    for c in corners {
+        for p in profile {
+            out.positions.push([c[0] * p[0], c[1] * p[0], p[1]]);
+        }
+    }
+    let id = |i: usize, j: usize| ((i % n) * m + (j % m)) as u32;
+    for i in 0..n {
+        for j in 0..m {
+            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+            out.triangles.push([a, b, c]);
+            out.triangles.push([a, c, d]);
+        }
+    }
+    if out.signed_volume() < 0.0 {
+        for t in &mut out.triangles {
+            t.swap(1, 2);
+        }
+    }
+    out
+}
+
+#[test]
+fn coplanar_overlapping_triangles_intersect() {
+    // No shared vertex: two overlapping triangles in z = 0.
+    let m = mesh(
+        &[
+            [0., 0., 0.],
+            [2., 0., 0.],
+            [0., 2., 0.],
+            [0.5, 0.5, 0.],
+            [3., 0.5, 0.],
+            [0.5, 3., 0.],
+        ],
+        &[[0, 1, 2], [3, 4, 5]],
+    );
+    assert_eq!(verify(&m, None).verify.self_intersections, 1);
+    // One shared vertex, coplanar wedges overlapping.
+    let m = mesh(
+        &[
+            [0., 0., 0.],
+            [2., 0., 0.],
+            [0., 2., 0.],
+            [2., 1., 0.],
+            [1., 2., 0.],
+        ],
+        &[[0, 1, 2], [0, 3, 4]],
+    );
+    assert_eq!(verify(&m, None).verify.self_intersections, 1);
+    // One shared edge, folded flat onto the same side.
+    let m = mesh(
+        &[[0., 0., 0.], [2., 0., 0.], [0., 2., 0.], [1., 0.5, 0.]],
+        &[[0, 1, 2], [1, 0, 3]],
+    );
+    assert_eq!(verify(&m, None).verify.self_intersections, 1);
+    // The same edge with the second triangle on the other side: a flat strip, no overlap.
+    let m = mesh(
+        &[[0., 0., 0.], [2., 0., 0.], [0., 2., 0.], [1., -0.5, 0.]],
+        &[[0, 1, 2], [1, 0, 3]],
+    );
+    assert_eq!(verify(&m, None).verify.self_intersections, 0);
+}
+
+#[test]
+fn touching_at_one_vertex() {
+    // Sharing the vertex (same index after welding): not an intersection.
+    let m = mesh(
+        &[
+            [0., 0., 0.],
+            [1., 0., 0.],
+            [0., 1., 0.],
+            [0., 0., 0.],
+            [-1., 0., 1.],
+            [0., -1., 1.],
+        ],
+        &[[0, 1, 2], [3, 4, 5]],
+    );
+    let v = verify(&m, None);
+    assert_eq!(v.verify.self_intersections, 0);
+    assert_eq!(v.verify.components, 2);
+    assert_eq!(v.details.components_by_vertex, 1);
+    assert_eq!(v.verify.nonmanifold_vertices, 1);
+    // A vertex of one touching the inside of the other (not shared): an intersection.
+    let m = mesh(
+        &[
+            [0., 0., 0.],
+            [1., 0., 0.],
+            [0., 1., 0.],
+            [0.25, 0.25, 0.],
+            [1., 1., 1.],
+            [0., 1., 1.],
+        ],
+        &[[0, 1, 2], [3, 4, 5]],
+    );
+    assert_eq!(verify(&m, None).verify.self_intersections, 1);
+}
+
+#[test]
+fn edge_lying_in_another_triangle() {
+    // Triangle b stands on triangle a: its bottom edge lies inside a, in a's plane.
+    let m = mesh(
+        &[
+            [0., 0., 0.],
+            [4., 0., 0.],
+            [0., 4., 0.],
+            [1., 1., 0.],
+            [2., 1., 0.],
+            [1.5, 1., 3.],
+        ],
+        &[[0, 1, 2], [3, 4, 5]],
+    );
+    assert_eq!(verify(&m, None).verify.self_intersections, 1);
+    // Lifted by the smallest amount: no contact.
+    let e = 1e-300;
+    let m = mesh(
+        &[
+            [0., 0., 0.],
+            [4., 0., 0.],
+            [0., 4., 0.],
+            [1., 1., e],
+            [2., 1., e],
+            [1.5, 1., 3.],
+        ],
+        &[[0, 1, 2], [3, 4, 5]],
+    );
+    assert_eq!(verify(&m, None).verify.self_intersections, 0);
+}
+
+#[test]
+fn sliver_of_area_1e_20_is_not_degenerate() {
+    // A closed tetrahedron of height 2e-20: its faces are slivers of area ~1e-20 but not
+    // degenerate, it encloses positive volume, and no face crosses another.
+    let m = mesh(
+        &[[0., 0., 0.], [1., 0., 0.], [0., 1., 0.], [0.3, 0.3, 2e-20]],
+        &[[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]],
+    );
+    let v = verify(&m, None);
+    assert_eq!(v.verify.degenerate_triangles, 0);
+    assert_eq!(v.verify.self_intersections, 0);
+    assert!(v.verify.watertight && v.verify.consistently_oriented && v.verify.outward);
+    assert!(v.verify.passed);
+    // A triangle whose third vertex is exactly on the line of the other two is degenerate.
+    let m = mesh(&[[0., 0., 0.], [1., 0., 0.], [0.5, 0., 0.]], &[[0, 1, 2]]);
+    assert_eq!(verify(&m, None).details.zero_area_triangles, 1);
+    let m = mesh(
+        &[[0., 0., 0.], [1., 0., 0.], [0.5, 1e-20, 0.]],
+        &[[0, 1, 2]],
+    );
+    assert_eq!(verify(&m, None).verify.degenerate_triangles, 0);
+}
+
+#[test]
+fn closed_mesh_with_one_flipped_triangle() {
+    let good = cuboid([0.; 3], [1.; 3]);
+    let v = verify(&good, None);
+    assert!(v.verify.passed, "{:?}", v.verify);
+    assert_eq!(v.details.condition, fglc::verify::ShellCondition::Closed);
+    assert_eq!(v.details.euler_characteristic, 2);
+    let mut bad = good;
+    bad.triangles[5].swap(0, 1);
+    let v = verify(&bad, None);
+    assert!(v.verify.watertight);
+    assert!(!v.verify.consistently_oriented);
+    assert!(!v.verify.outward);
+    assert!(!v.verify.passed);
+    assert_eq!(v.details.inconsistent_edges, 3);
+    assert_eq!(v.details.condition, fglc::verify::ShellCondition::Manifold);
+}
+
+#[test]
+fn two_closed_bodies_touching_at_an_edge() {
+    // Two cubes sharing the edge x = 1, y = 1 (separate vertex lists, welded by position).
+    let mut m = cuboid([0.; 3], [1.; 3]);
+    m.append(&cuboid([1., 1., 0.], [2., 2., 1.]));
+    let v = verify(&m, None);
+    assert_eq!(v.verify.nonmanifold_edges, 1);
+    assert_eq!(v.verify.boundary_edges, 0);
+    assert!(!v.verify.watertight && !v.verify.consistently_oriented);
+    assert_eq!(v.verify.self_intersections, 0);
+    assert_eq!(v.verify.components, 1);
+    assert_eq!(v.mesh.vertices, 14);
+    assert!(!v.verify.passed);
+    // Apart, they are two sound bodies.
+    let mut m = cuboid([0.; 3], [1.; 3]);
+    m.append(&cuboid([1.5, 1.5, 0.], [2., 2., 1.]));
+    let v = verify(&m, None);
+    assert!(v.verify.passed);
+    assert_eq!(v.verify.components, 2);
+}
+
+#[test]
+fn cube_with_a_tunnel_is_genus_one() {
+    // A square frame: outer half-width 2, inner 1, height 1 — a cube with a square tunnel.
+    let corners = [[1., 1.], [-1., 1.], [-1., -1.], [1., -1.]];
+    let profile = [[2., 0.], [2., 1.], [1., 1.], [1., 0.]];
+    let m = ring(&corners, &profile);
+    let v = verify(&m, None);
+    assert!(v.verify.passed, "{:?}", v.verify);
+    assert_eq!(v.verify.components, 1);
+    assert_eq!(v.details.euler_characteristic, 0);
+    assert!((v.mesh.volume_mm3 - 12.0).abs() < 1e-12);
+    // Pinching the tunnel shut (inner walls through the axis) makes it self-intersect.
+    let profile = [[2., 0.], [2., 1.], [-0.5, 1.], [-0.5, 0.]];
+    assert!(
+        verify(&ring(&corners, &profile), None)
+            .verify
+            .self_intersections
+            > 0
+    );
+}
+
+#[test]
+fn answers_do_not_depend_on_thread_count() {
+    let dir = corpus();
+    let path = dir.join("manifold/self_intersectA.obj");
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| verify_file(&path))
+    };
+    let one = run(1);
+    let two = run(3);
+    assert_eq!(one, two);
+    assert_eq!(one.self_intersecting_pairs.len(), 338);
+}
+
+/// Writes `bytes` to a temporary file called `name` and runs `fglc verify` on it.
+fn verify_bytes(name: &str, bytes: &[u8]) -> (Option<i32>, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(name);
+    std::fs::write(&path, bytes).unwrap();
+    let out = fglc(&["verify", path.to_str().unwrap()]);
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn malformed_inputs_exit_2_with_a_clear_message() {
+    let mut stl = Vec::new();
+    write_mesh(&cuboid([0.; 3], [1.; 3]), MeshFormat::Stl, &mut stl).unwrap();
+    let mut lying = stl.clone();
+    lying[80] = 13;
+    let mut nan = stl.clone();
+    nan[84 + 20..84 + 24].copy_from_slice(&f32::NAN.to_le_bytes());
+    let mut zero = vec![b' '; 84];
+    zero[80..84].copy_from_slice(&0u32.to_le_bytes());
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("truncated.stl", stl[..stl.len() - 20].to_vec(), "truncated"),
+        ("lying.stl", lying, "says 13 triangles"),
+        ("nan.stl", nan, "at byte 104"),
+        (
+            "range.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 9\n".to_vec(),
+            "at line 5",
+        ),
+        (
+            "nan.obj",
+            b"v 0 0 0\nv NaN 0 0\nv 0 1 0\nf 1 2 3\n".to_vec(),
+            "at line 2",
+        ),
+        ("empty.stl", Vec::new(), "empty"),
+        ("zero.stl", zero, "no triangle"),
+        (
+            "zero.off",
+            b"OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n".to_vec(),
+            "no triangle",
+        ),
+    ];
+    for (name, bytes, expect) in cases {
+        let (code, err) = verify_bytes(name, &bytes);
+        assert_eq!(code, Some(2), "{name}: {err}");
+        assert!(
+            err.contains(name),
+            "{name}: message does not name the file: {err}"
+        );
+        assert!(
+            err.contains(expect),
+            "{name}: expected `{expect}` in: {err}"
+        );
+        assert!(!err.contains("panicked"), "{name}: {err}");
+    }
+}
+
+#[test]
+fn verify_spec_is_a_clear_error_until_the_front_end_lands() {
+    let dir = corpus();
+    let good = dir.join("trimesh/unit_cube.STL");
+    let out = fglc(&["verify", good.to_str().unwrap(), "--spec", "x.fgl"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+mod readers_never_panic {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn valid(format: MeshFormat) -> Vec<u8> {
+        let mut b = Vec::new();
+        write_mesh(&cuboid([0.; 3], [1.; 3]), format, &mut b).unwrap();
+        b
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+        #[test]
+        fn arbitrary_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..400), ext in 0usize..5) {
+            let name = ["a.stl", "a.obj", "a.ply", "a.off", "a.3mf"][ext];
+            let _ = read_mesh(&bytes, name);
+        }
+
+        #[test]
+        fn corrupted_valid_files(fmt in 0usize..4, cut in 0.0f64..1.0, flips in proptest::collection::vec((0.0f64..1.0, any::<u8>()), 0..6)) {
+            let (format, name) = [
+                (MeshFormat::Stl, "a.stl"),
+                (MeshFormat::Obj, "a.obj"),
+                (MeshFormat::Ply, "a.ply"),
+                (MeshFormat::ThreeMf, "a.3mf"),
+            ][fmt];
+            let mut b = valid(format);
+            for (at, byte) in flips {
+                let i = ((b.len() as f64) * at) as usize % b.len();
+                b[i] = byte;
+            }
+            b.truncate(((b.len() as f64) * cut) as usize);
+            if let Ok(m) = read_mesh(&b, name) {
+                // Whatever was read is a well-formed mesh the verifier accepts.
+                prop_assert!(m.triangles.iter().flatten().all(|&i| (i as usize) < m.positions.len()));
+                let _ = verify(&m, None);
+            }
+        }
+    }
 }

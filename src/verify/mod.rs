@@ -88,6 +88,9 @@ pub struct Details {
     /// Vertices in the file, before welding.
     pub input_vertices: usize,
     pub components_by_vertex: usize,
+    /// V − E + F; for a closed orientable surface of c components and total genus g it is
+    /// 2c − 2g (a cube with a tunnel: 0).
+    pub euler_characteristic: i64,
     pub inconsistent_edges: usize,
     pub duplicate_triangles: usize,
     pub zero_area_triangles: usize,
@@ -121,6 +124,8 @@ pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
     let orient = orientation::Orientation::check(&mesh, &topo);
     let comps = components::Components::check(&mesh, &topo);
     let crease = crease::Crease::check(&mesh, &topo);
+    let euler = mesh.positions.len() as i64 - topo.edge_count() as i64
+        + topo.regular.iter().filter(|&&r| r).count() as i64;
     drop(topo);
     let degenerate = degenerate::Degenerate::check(&mesh);
     let duplicates = duplicates::Duplicates::check(&mesh);
@@ -208,6 +213,7 @@ pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
             condition,
             input_vertices: input.positions.len(),
             components_by_vertex: comps.by_vertex,
+            euler_characteristic: euler,
             inconsistent_edges: orient.inconsistent_edges.len(),
             duplicate_triangles: duplicates.copies.len(),
             zero_area_triangles: degenerate.zero_area.len(),
