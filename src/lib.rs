@@ -8,3 +8,4 @@ pub mod ir;
 pub mod lower;
 pub mod mesh;
 pub mod syntax;
+pub mod verify;
