@@ -8,4 +8,7 @@ pub mod driver;
 pub mod emit;
 pub mod ir;
 pub mod lattice;
+pub mod lower;
 pub mod mesh;
+pub mod syntax;
+pub mod verify;

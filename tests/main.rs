@@ -4,4 +4,6 @@
 mod cell;
 mod cli;
 mod common;
+mod frontend;
 mod lattice;
+mod verify;
