@@ -637,6 +637,7 @@ mod assembly {
                 max: 0.33,
             },
             Some(&rho),
+            (0.0, 1.0),
             &|f| map().diameter(f),
         )
         .expect("grades");
@@ -792,7 +793,7 @@ mod assembly {
     fn uniform_lattice_hits_the_map_and_does_not_depend_on_the_joint_offset() {
         let g = grid(2, 2, 2);
         let kinds = vec![VoxelKind::Design; 8];
-        let gr = grade::grade(&g, &kinds, &Grading::Uniform(0.2), None, &|f| {
+        let gr = grade::grade(&g, &kinds, &Grading::Uniform(0.2), None, (0.0, 1.0), &|f| {
             map().diameter(f)
         })
         .expect("grades");
@@ -815,9 +816,14 @@ mod assembly {
         let g = grid(3, 3, 1);
         let mut kinds = vec![VoxelKind::Design; 9];
         kinds[g.voxel_index(1, 1, 0)] = VoxelKind::Void;
-        let gr = grade::grade(&g, &kinds, &Grading::Uniform(0.15), None, &|f| {
-            map().diameter(f)
-        })
+        let gr = grade::grade(
+            &g,
+            &kinds,
+            &Grading::Uniform(0.15),
+            None,
+            (0.0, 1.0),
+            &|f| map().diameter(f),
+        )
         .expect("grades");
         assert_eq!(gr.diameter[4], None);
         for trim in [Trim::None, Trim::Boundary] {

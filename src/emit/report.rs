@@ -83,6 +83,16 @@ pub struct LatticeReport {
     /// Whether the mesh was trimmed at the box faces (`trim = boundary`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub trimmed: Option<bool>,
+    /// Mean of the grading's fractions as the spec asked, before clamping to what the
+    /// cell reaches (equal to `target_volume_fraction` when nothing was clamped).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub requested_volume_fraction: Option<f64>,
+    /// Voxels whose fraction was outside the cell's reach and was clamped into it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clamped_voxels: Option<usize>,
+    /// The (smallest, largest) cell volume fraction this voxel size and cell reach.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reachable_volume_fraction: Option<[f64; 2]>,
 }
 
 /// `mesh`: measures of the emitted mesh.
@@ -154,6 +164,9 @@ mod tests {
             stubs: None,
             joints: None,
             trimmed: None,
+            requested_volume_fraction: None,
+            clamped_voxels: None,
+            reachable_volume_fraction: None,
         });
         r.mesh = Some(MeshReport {
             vertices: 0,

@@ -20,7 +20,14 @@ use crate::ir::{Grading, Grid, VoxelKind};
 /// Per-voxel grading result. Entries are in voxel index order; `None` means no cell.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VoxelGrading {
+    /// The fraction each cell is built for (the grading's, clamped to what the cell
+    /// reaches).
     pub volume_fraction: Vec<Option<f64>>,
+    /// Voxels whose grading fraction lay outside the cell's reach and were clamped to it.
+    pub clamped_voxels: usize,
+    /// Mean of the grading's fractions before clamping (= the target when nothing was
+    /// clamped).
+    pub requested_volume_fraction: f64,
     pub diameter: Vec<Option<f64>>,
     /// Per grid node (node index order): the connecting cell's node diameter.
     pub node_diameter: Vec<Option<f64>>,
@@ -113,11 +120,15 @@ pub fn volume_fractions(
 
 /// Grade a grid: volume fractions, central diameters through `diameter_of` (volume
 /// fraction → diameter, mm; `None` when the fraction is outside the map), node diameters.
+/// Fractions outside `reach` (the smallest and largest the cell can be built at) are
+/// clamped into it and counted, so that the caller can say so; pass `(0, 1)` to clamp
+/// nothing.
 pub fn grade(
     grid: &Grid,
     voxels: &[VoxelKind],
     grading: &Grading,
     densities: Option<&[f64]>,
+    reach: (f64, f64),
     diameter_of: &dyn Fn(f64) -> Option<f64>,
 ) -> Result<VoxelGrading, Diagnostic> {
     if voxels.len() != grid.num_voxels() {
@@ -133,7 +144,21 @@ pub fn grade(
         )
         .with_help("this is a bug in lowering; please report the spec"));
     }
-    let volume_fraction = volume_fractions(voxels, grading, densities)?;
+    let requested = volume_fractions(voxels, grading, densities)?;
+    let requested_volume_fraction = mean(requested.iter().flatten().copied());
+    let mut clamped_voxels = 0;
+    let volume_fraction: Vec<Option<f64>> = requested
+        .iter()
+        .map(|f| {
+            f.map(|f| {
+                let c = f.clamp(reach.0, reach.1);
+                if c != f {
+                    clamped_voxels += 1;
+                }
+                c
+            })
+        })
+        .collect();
     // The map is monotone, so the distinct fractions are few only for uniform grading;
     // evaluate it per voxel anyway (it is cheap) and report the first failure.
     let mut diameter = Vec::with_capacity(volume_fraction.len());
@@ -159,6 +184,8 @@ pub fn grade(
     let node_diameter = node_diameters(grid, &diameter);
     Ok(VoxelGrading {
         volume_fraction,
+        clamped_voxels,
+        requested_volume_fraction,
         diameter,
         node_diameter,
     })
@@ -284,6 +311,7 @@ mod tests {
             &kinds,
             &Grading::Density { min: 0.1, max: 0.5 },
             Some(&[0.5, 0.0, 1.0, 0.0]),
+            (0.0, 1.0),
             &map,
         )
         .expect("grades");
@@ -295,7 +323,14 @@ mod tests {
         let (lo, hi) = r.diameter_range().expect("cells");
         assert!((lo - 0.3).abs() < 1e-15 && hi == 0.5);
         let bad = |f: f64| if f > 0.4 { None } else { Some(f) };
-        let e = grade(&g, &kinds, &Grading::Uniform(0.45), None, &bad).expect_err("out of map");
+        let e = grade(&g, &kinds, &Grading::Uniform(0.45), None, (0.0, 1.0), &bad)
+            .expect_err("out of map");
         assert_eq!(e.code, "fgl::lattice::fraction_out_of_map");
+        // Clamped into reach instead: built at 0.4, counted, the request remembered.
+        let r =
+            grade(&g, &kinds, &Grading::Uniform(0.45), None, (0.0, 0.4), &bad).expect("clamped");
+        assert_eq!(r.clamped_voxels, 3);
+        assert!((r.target_volume_fraction() - 0.4).abs() < 1e-15);
+        assert!((r.requested_volume_fraction - 0.45).abs() < 1e-15);
     }
 }
