@@ -858,3 +858,208 @@ mod assembly {
         assert_eq!(run(1), run(2));
     }
 }
+
+// ---------------------------------------------------------------- fglc build
+
+mod build {
+    use crate::common::{fglc, root};
+    use std::path::Path;
+
+    /// Round every float to 6 significant digits and redact the timings, so a golden
+    /// pins what the build produced, not the machine it ran on.
+    fn normalise(v: &mut serde_json::Value, key: Option<&str>) {
+        match v {
+            serde_json::Value::Object(m) => {
+                for (k, x) in m.iter_mut() {
+                    if key == Some("timings_s") {
+                        *x = serde_json::Value::String("[s]".into());
+                    } else {
+                        normalise(x, Some(k));
+                    }
+                }
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(|x| normalise(x, key)),
+            serde_json::Value::Number(n) if n.is_f64() => {
+                let f = n.as_f64().unwrap_or(0.0);
+                let r: f64 = format!("{f:.5e}").parse().unwrap_or(f);
+                *v = serde_json::json!(r);
+            }
+            _ => {}
+        }
+    }
+
+    fn fnv1a64(bytes: &[u8]) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for &b in bytes {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        h
+    }
+
+    fn report(dir: &Path, name: &str) -> serde_json::Value {
+        let text = std::fs::read_to_string(dir.join(name)).expect("report written");
+        serde_json::from_str(&text).expect("report is JSON")
+    }
+
+    /// The report of every shipped spec, timings redacted, floats rounded.
+    #[test]
+    fn shipped_specs_report_goldens() {
+        insta::with_settings!({snapshot_path => "../golden/report", prepend_module_to_snapshot => false}, {
+            insta::glob!("../specs", "*.fgl", |path| {
+                let dir = tempfile::tempdir().expect("temp dir");
+                let out = fglc(&["build", path.to_str().expect("utf-8 path"), "-o", dir.path().to_str().expect("utf-8"), "--quiet"]);
+                let stderr = String::from_utf8_lossy(&out.stderr);
+                // Specs that need the optimizer wait for it to be merged.
+                if out.status.code() == Some(2) && stderr.contains("fgl::cli::not_built_yet") {
+                    return;
+                }
+                assert!(matches!(out.status.code(), Some(0) | Some(1)), "{}: {stderr}", path.display());
+                let text = std::fs::read_to_string(path).expect("spec");
+                let name = text.split("design ").nth(1).and_then(|s| s.split_whitespace().next()).expect("design name");
+                let mut r = report(dir.path(), &format!("{name}.report.json"));
+                // Every build must produce a closed, outward, self-intersection-free mesh.
+                assert_eq!(r["verify"]["watertight"], true, "{}", path.display());
+                assert_eq!(r["verify"]["outward"], true);
+                assert_eq!(r["verify"]["self_intersections"], 0);
+                assert_eq!(r["verify"]["components"], 1);
+                let achieved = r["lattice"]["volume_fraction"].as_f64().expect("number");
+                let target = r["lattice"]["target_volume_fraction"].as_f64().expect("number");
+                assert!((achieved - target).abs() < 0.01, "{achieved} vs {target}");
+                normalise(&mut r, None);
+                // Never the whole mesh: a hash of the emitted file pins its bytes.
+                let mesh_file = r["design"].as_str().map(|d| format!("{d}.stl")).unwrap_or_default();
+                if let Ok(bytes) = std::fs::read(dir.path().join(&mesh_file)) {
+                    r["mesh_fnv1a64"] = serde_json::json!(format!("{:016x}", fnv1a64(&bytes)));
+                }
+                insta::assert_json_snapshot!("report", r);
+            });
+        });
+    }
+
+    /// A small spec with every output, written in a temporary folder.
+    fn small_spec(dir: &Path, mesh: &str, extra: &str) -> std::path::PathBuf {
+        let spec = format!(
+            r#"design small {{
+  domain {{
+    size  = [2 mm, 2 mm, 1 mm]
+    voxel = 1 mm
+  }}
+  material {{
+    youngs_modulus = 2 GPa
+    poisson_ratio  = 0.3
+  }}
+  lattice {{
+    cell    = bcc
+    grading = uniform(18 %)
+    {extra}
+  }}
+  output {{
+    mesh    = "{mesh}"
+    report  = "small.json"
+    preview = "small.png"
+  }}
+}}
+"#
+        );
+        let p = dir.join("small.fgl");
+        std::fs::write(&p, spec).expect("spec written");
+        p
+    }
+
+    #[test]
+    fn build_is_the_same_bytes_whatever_the_thread_count() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let spec = small_spec(dir.path(), "small.stl", "");
+        let mut outs = Vec::new();
+        for threads in ["1", "2"] {
+            let o = dir.path().join(format!("t{threads}"));
+            let out = fglc(&[
+                "build",
+                spec.to_str().expect("utf-8"),
+                "-o",
+                o.to_str().expect("utf-8"),
+                "--threads",
+                threads,
+                "--quiet",
+            ]);
+            assert_eq!(
+                out.status.code(),
+                Some(0),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            assert!(out.stdout.is_empty(), "--quiet prints nothing");
+            let mut r = report(&o, "small.json");
+            normalise(&mut r, None);
+            outs.push((
+                std::fs::read(o.join("small.stl")).expect("mesh"),
+                std::fs::read(o.join("small.png")).expect("preview"),
+                r,
+            ));
+        }
+        assert!(
+            outs[0].0 == outs[1].0,
+            "STL differs between 1 and 2 threads"
+        );
+        assert!(outs[0].1 == outs[1].1, "preview differs");
+        assert_eq!(outs[0].2, outs[1].2);
+        assert_eq!(&outs[0].1[1..4], b"PNG");
+        // The emitted file passes the verifier on its own.
+        let v = fglc(&[
+            "verify",
+            dir.path().join("t1/small.stl").to_str().expect("utf-8"),
+        ]);
+        assert_eq!(
+            v.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&v.stdout)
+        );
+    }
+
+    #[test]
+    fn every_mesh_format_is_written_and_verifies() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        for ext in ["obj", "ply", "3mf"] {
+            let spec = small_spec(dir.path(), &format!("small.{ext}"), "trim = none");
+            let out = fglc(&["build", spec.to_str().expect("utf-8")]);
+            assert_eq!(
+                out.status.code(),
+                Some(0),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            let summary = String::from_utf8_lossy(&out.stdout);
+            assert!(summary.contains("built and verified"), "{summary}");
+            let v = fglc(&[
+                "verify",
+                dir.path()
+                    .join(format!("small.{ext}"))
+                    .to_str()
+                    .expect("utf-8"),
+            ]);
+            assert_eq!(
+                v.status.code(),
+                Some(0),
+                "{ext}: {}",
+                String::from_utf8_lossy(&v.stdout)
+            );
+        }
+        // No temporary file is left behind.
+        for e in std::fs::read_dir(dir.path()).expect("dir") {
+            let name = e.expect("entry").file_name().to_string_lossy().to_string();
+            assert!(!name.ends_with(".tmp"), "left {name}");
+        }
+    }
+
+    #[test]
+    fn a_spec_error_exits_2_and_writes_nothing() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let spec = small_spec(dir.path(), "small.stl", "sides = 2");
+        let out = fglc(&["build", spec.to_str().expect("utf-8")]);
+        assert_eq!(out.status.code(), Some(2));
+        assert!(!dir.path().join("small.stl").exists());
+        let _ = root();
+    }
+}
