@@ -4,9 +4,10 @@
 //! and encoded as PNG. No GPU, no window, no randomness: the same mesh gives the same
 //! bytes.
 //!
-//! The view looks down at the part from the front-right (azimuth −45° from +x, elevation
-//! 30°) with +z up, the way a part is shown on a build plate; the mesh is scaled to fill
-//! 90 % of the frame.
+//! The view looks down at the part from the front-right (azimuth −35° from +x, elevation
+//! 28°: off the BCC body diagonals, so struts do not line up with the line of sight) with
+//! +z up, the way a part is shown on a build plate; the mesh is scaled to fill 90 % of
+//! the frame.
 
 use crate::mesh::Mesh;
 
@@ -70,7 +71,7 @@ struct Camera {
 
 impl Camera {
     fn three_quarter() -> Self {
-        let (az, el) = (-45f64.to_radians(), 30f64.to_radians());
+        let (az, el) = (-35f64.to_radians(), 28f64.to_radians());
         let toward = [el.cos() * az.cos(), el.cos() * az.sin(), el.sin()];
         let right = normalize(cross([0.0, 0.0, 1.0], toward));
         let up = cross(toward, right);
