@@ -14,6 +14,7 @@
 mod domain;
 mod keys;
 pub mod polygon;
+pub mod rigid;
 mod select;
 pub mod suggest;
 pub mod values;
@@ -164,6 +165,11 @@ impl Lowerer {
             None => Some(default_output(&spec.name.name)),
         };
         self.cross_rules(spec, &top, lattice.as_ref(), dfam.as_ref());
+        if let (Some(sup), Some(grid)) = (supports.as_ref(), self.grid) {
+            if !sup.is_empty() && (optimize.is_some() || analyze.is_some()) {
+                self.held(&top, sup, grid);
+            }
+        }
         Some(Design {
             name: spec.name.name.clone(),
             grid: self.grid?,
@@ -223,7 +229,8 @@ impl Lowerer {
                                 if kind == "support" { "root" } else { "tip" }
                             )),
                         );
-                        continue;
+                        // Still listed, so that "optimize needs a load" does not follow;
+                        // lowering the block fails quietly for want of the name.
                     }
                     let list = if kind == "support" {
                         &mut top.supports
@@ -352,9 +359,10 @@ impl Lowerer {
 
     fn support(&mut self, b: &ast::Block) -> Option<Support> {
         let keys = self.keys(b, &[]);
+        let owner = block_title(b);
         let nodes = self.require(&keys, "on", "face(x_min)").and_then(|v| {
             let grid = self.grid?;
-            self.selection(v, "on", grid)
+            self.selection(v, &owner, grid)
         });
         let fix = self.require(&keys, "fix", "all").and_then(|v| self.fix(v));
         Some(Support {
@@ -418,11 +426,12 @@ impl Lowerer {
 
     fn load(&mut self, b: &ast::Block) -> Option<Load> {
         let keys = self.keys(b, &[]);
+        let owner = block_title(b);
         let nodes = self
             .require(&keys, "on", "edge(x_max, y_min)")
             .and_then(|v| {
                 let grid = self.grid?;
-                self.selection(v, "on", grid)
+                self.selection(v, &owner, grid)
             });
         let force = self
             .require(&keys, "force", "[0 N, -10 N, 0 N]")
@@ -658,8 +667,8 @@ impl Lowerer {
                             "fgl::lower::min_above_max",
                             format!(
                                 "the grading's `min` ({}) is larger than its `max` ({})",
-                                num(lo),
-                                num(hi)
+                                crate::syntax::format::one_line(&min_a.value),
+                                crate::syntax::format::one_line(&max_a.value)
                             ),
                         )
                         .with_label(min_a.value.span, "min")
@@ -1061,6 +1070,40 @@ impl Lowerer {
         }
     }
 
+    /// The supports must hold the part against every rigid motion (see `rigid`).
+    fn held(&mut self, top: &TopBlocks<'_>, supports: &[Support], grid: Grid) {
+        let f = rigid::freedom(&grid, supports);
+        if f.free == 0 {
+            return;
+        }
+        let named: Vec<&str> = f.basis_free.iter().map(|&i| rigid::MOTIONS[i]).collect();
+        let what = match (named.len(), f.free - named.len().min(f.free)) {
+            (0, n) => format!("rotate about a fixed point ({n} free rigid motions)"),
+            (_, 0) => join_and(&named),
+            (_, n) => format!("{}, and {n} more rigid motion(s)", named.join(", ")),
+        };
+        let mut d = Diagnostic::error(
+            "fgl::lower::underconstrained",
+            "the supports do not hold the part in place",
+        )
+        .with_help(format!(
+            "the part can still {what}; fix more components (`fix = all`) or more nodes (a `face`), so that the displacements have a unique answer"
+        ));
+        for (i, b) in top.supports.iter().enumerate() {
+            let span = b
+                .name
+                .as_ref()
+                .map_or(b.kind.span, |n| b.kind.span.join(n.span));
+            let msg = if i == 0 {
+                "these supports leave the part free to move".to_string()
+            } else {
+                "also a support".to_string()
+            };
+            d = d.with_label(span, msg);
+        }
+        self.err(d);
+    }
+
     /// The keys of a block already checked once, without reporting its problems again.
     fn quiet_keys<'a>(&mut self, b: &'a ast::Block) -> Keys<'a> {
         let before = self.diags.len();
@@ -1080,6 +1123,23 @@ pub fn direction_text(d: Direction) -> String {
             Axis::Z => "z",
         }
     )
+}
+
+/// `a, b and c`.
+fn join_and(items: &[&str]) -> String {
+    match items.len() {
+        0 => String::new(),
+        1 => items[0].to_string(),
+        n => format!("{} and {}", items[..n - 1].join(", "), items[n - 1]),
+    }
+}
+
+/// "support `root`" — how messages name a named block.
+fn block_title(b: &ast::Block) -> String {
+    match &b.name {
+        Some(n) => format!("{} `{}`", b.kind.name, n.name),
+        None => format!("`{}`", b.kind.name),
+    }
 }
 
 fn default_output(design: &str) -> Output {

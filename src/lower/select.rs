@@ -23,13 +23,14 @@ struct Face {
 }
 
 impl Lowerer {
-    /// Resolve the selection `v` of key `key` to node indices, ascending.
+    /// Resolve the selection `v` of the block `key` (e.g. "support `root`") to node indices,
+    /// ascending.
     pub(super) fn selection(&mut self, v: &Value, key: &str, grid: Grid) -> Option<Vec<usize>> {
         let ValueKind::Call { name, args } = &v.kind else {
             self.err(
                 Diagnostic::error(
                     "fgl::lower::not_a_selection",
-                    format!("`{key}` needs a selection, found {}", v.kind.describe()),
+                    format!("`on` of {key} needs a selection, found {}", v.kind.describe()),
                 )
                 .with_label(v.span, "not a selection")
                 .with_help("a selection is `face(x_min)`, `edge(x_max, y_min)`, `point([x, y, z])` or `box([x0, y0, z0], [x1, y1, z1])`"),
@@ -104,7 +105,7 @@ impl Lowerer {
                 vec![grid.node_index(ijk[0], ijk[1], ijk[2])]
             }
             "box" => {
-                let [lo, hi] = self.box_corners(v, key)?;
+                let [lo, hi] = self.box_corners(v, "on")?;
                 let tol = SELECT_REL_TOL * grid.voxel;
                 let n = [grid.nx, grid.ny, grid.nz];
                 let mut ilo = [0usize; 3];
@@ -166,7 +167,7 @@ impl Lowerer {
         self.err(
             Diagnostic::error(
                 "fgl::lower::empty_selection",
-                format!("the selection of `{key}` is empty"),
+                format!("the selection of {key} is empty"),
             )
             .with_label(v.span, label)
             .with_help(help),

@@ -133,6 +133,12 @@ fn precheck(text: &str) -> Result<(), Vec<Diagnostic>> {
     Ok(())
 }
 
+/// Words that are units, for the hint about a unit on the wrong line. (Only a hint: which
+/// units exist and what they mean is `lower`'s business.)
+const UNIT_WORDS: &[&str] = &[
+    "um", "mm", "cm", "m", "voxel", "N", "kN", "Pa", "kPa", "MPa", "GPa", "deg", "rad", "%",
+];
+
 /// Literal tokens named in "expected ..." messages.
 const PUNCTUATION: &[&str] = &["=", "{", "}", "[", "]", "(", ")", ",", "design"];
 
@@ -261,6 +267,24 @@ fn syntax_help(text: &str, pos: usize, found: Option<&str>, expected: &[String])
         {
             return "a unit goes on the same line as its number, e.g. `20 mm`".into();
         }
+    }
+    // `voxel = 1` with the unit on the next line: the unit reads as the next key.
+    let last_word: String = before
+        .chars()
+        .rev()
+        .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == '%')
+        .collect::<Vec<_>>()
+        .into_iter()
+        .rev()
+        .collect();
+    if UNIT_WORDS.contains(&last_word.as_str())
+        && before[..before.len() - last_word.len()]
+            .trim_end()
+            .ends_with(|c: char| c.is_ascii_digit())
+    {
+        return format!(
+            "a unit goes on the same line as its number: move `{last_word}` up to the end of the line before"
+        );
     }
     if expected.iter().any(|e| e == "`=`") {
         return "a key is written `name = value`, a block `name { ... }` or `kind name { ... }`"
