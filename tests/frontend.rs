@@ -143,6 +143,59 @@ fn cli_check_exit_codes() {
 }
 
 #[test]
+fn cli_unreadable_inputs_exit_2() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let latin1 = dir.path().join("latin1.fgl");
+    std::fs::write(&latin1, b"design caf\xe9 { }\n").expect("write");
+    let empty = dir.path().join("empty.fgl");
+    std::fs::write(&empty, b"").expect("write");
+    for (p, says) in [
+        (latin1.as_path(), "not UTF-8"),
+        (empty.as_path(), "the spec is empty"),
+        (dir.path(), "directory"),
+    ] {
+        for cmd in ["check", "ir", "fmt"] {
+            let out = fglc(&[cmd, &p.to_string_lossy()]);
+            assert_eq!(out.status.code(), Some(2), "fglc {cmd} {}", p.display());
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(err.contains(says), "fglc {cmd} {}: {err}", p.display());
+        }
+    }
+}
+
+/// The binary end to end on mutated specs: every run ends with 0 or 2, never a panic
+/// (101) or a signal. The library-level property tests below cover many more inputs.
+#[test]
+fn cli_mutated_specs_exit_0_or_2() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let text = std::fs::read_to_string(root().join("specs/cantilever_hole.fgl")).expect("spec");
+    let n = 40;
+    for i in 0..n {
+        let mut t = text.clone();
+        let mut a = i * t.len() / n;
+        while !t.is_char_boundary(a) {
+            a -= 1;
+        }
+        let mut b = (a + 1 + i % 9).min(t.len());
+        while !t.is_char_boundary(b) {
+            b -= 1;
+        }
+        t.replace_range(a..b, if i % 2 == 0 { "" } else { "]" });
+        let p = dir.path().join(format!("m{i}.fgl"));
+        std::fs::write(&p, &t).expect("write");
+        for cmd in ["check", "ir"] {
+            let out = fglc(&[cmd, &p.to_string_lossy()]);
+            let code = out.status.code();
+            assert!(
+                code == Some(0) || code == Some(2),
+                "fglc {cmd} on mutation {i} exited {code:?}:\n{t}\n{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+    }
+}
+
+#[test]
 fn cli_missing_file_exits_2() {
     let out = fglc(&["check", "/no/such/spec.fgl"]);
     assert_eq!(out.status.code(), Some(2));
