@@ -74,6 +74,9 @@ fn invalid_specs_give_golden_diagnostics() {
                 Ok(_) => panic!("{name} lowers, but it is in tests/ui and expects {expect:?}"),
                 Err(diags) => {
                     let codes: Vec<&str> = diags.iter().map(|d| d.code).collect();
+                    if name.contains("several_errors") {
+                        assert!(diags.len() >= 3, "{name}: only {} errors reported", diags.len());
+                    }
                     for e in &expect {
                         assert!(codes.contains(&e.as_str()), "{name}: expected {e}, got {codes:?}");
                     }

@@ -26,7 +26,10 @@ pub fn parse(text: &str) -> Result<Spec, Vec<Diagnostic>> {
     // Error detail makes pest record the literal tokens it expected (`=`, `}`), which the
     // messages below name.
     pest::set_error_detail(true);
-    let mut pairs = FglParser::parse(Rule::file, text).map_err(|e| vec![parse_error(text, &e)])?;
+    let mut pairs = match FglParser::parse(Rule::file, text) {
+        Ok(p) => p,
+        Err(e) => return Err(recover(text, parse_error(text, &e))),
+    };
     let file = pairs.next().ok_or_else(|| vec![internal("no file pair")])?;
     let comments = file
         .clone()
@@ -48,6 +51,100 @@ pub fn parse(text: &str) -> Result<Spec, Vec<Diagnostic>> {
     } else {
         Err(b.diags)
     }
+}
+
+/// Most syntax errors reported for one file; past the first few, later ones are mostly
+/// consequences of earlier ones.
+pub const MAX_SYNTAX_ERRORS: usize = 10;
+
+/// Find further, independent syntax errors after the first one: blank out the line of the
+/// error (spaces of the same length, so every span still points into the original text)
+/// and parse again. This only continues while the blanked line has balanced brackets —
+/// blanking a line that opens or closes a block would make every later line look wrong —
+/// and while each new error lies on a later line than the last.
+fn recover(text: &str, first: Diagnostic) -> Vec<Diagnostic> {
+    let mut diags = vec![first];
+    let mut work = text.to_string();
+    while diags.len() < MAX_SYNTAX_ERRORS {
+        let Some(at) = diags
+            .last()
+            .and_then(|d| d.labels.first())
+            .map(|l| l.span.start)
+        else {
+            break;
+        };
+        if diags
+            .last()
+            .is_some_and(|d| d.code != "fgl::syntax::unexpected")
+            || at >= work.len()
+        {
+            break;
+        }
+        let start = work[..at].rfind('\n').map_or(0, |i| i + 1);
+        let end = work[at..].find('\n').map_or(work.len(), |i| at + i);
+        let line = &work[start..end];
+        if !balanced(line) {
+            break;
+        }
+        let blank: String = line
+            .chars()
+            .map(|c| if c == '\t' { '\t' } else { ' ' })
+            .collect();
+        // Multi-byte characters become several spaces, so byte offsets stay put.
+        let blank: String = blank
+            .chars()
+            .zip(line.chars())
+            .map(|(b, c)| b.to_string().repeat(c.len_utf8()))
+            .collect();
+        work.replace_range(start..end, &blank);
+        match FglParser::parse(Rule::file, &work) {
+            Ok(_) => break,
+            Err(e) => {
+                let d = parse_error(&work, &e);
+                let next = d.labels.first().map_or(0, |l| l.span.start);
+                if next <= end
+                    || d.code != "fgl::syntax::unexpected"
+                    || next >= work.trim_end().len()
+                {
+                    // Not on a later line, or the end of the file: a consequence of the
+                    // blanking rather than an error of its own.
+                    break;
+                }
+                diags.push(d);
+            }
+        }
+    }
+    diags
+}
+
+/// Does `line` open and close as many brackets as it closes (outside strings/comments)?
+fn balanced(line: &str) -> bool {
+    let mut depth = 0i64;
+    let mut in_string = false;
+    let mut escaped = false;
+    for c in line.chars() {
+        if in_string {
+            if escaped {
+                escaped = false;
+            } else if c == '\\' {
+                escaped = true;
+            } else if c == '"' {
+                in_string = false;
+            }
+            continue;
+        }
+        match c {
+            '#' => break,
+            '"' => in_string = true,
+            '{' | '[' | '(' => depth += 1,
+            '}' | ']' | ')' => depth -= 1,
+            _ => {}
+        }
+        if depth < 0 {
+            return false;
+        }
+    }
+    depth == 0 && !in_string
 }
 
 fn internal(what: &str) -> Diagnostic {
@@ -197,6 +294,10 @@ fn parse_error(text: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
                 }
             }
         }
+    }
+    // `[` and `(` start values; naming them beside "a value" adds nothing.
+    if expected.iter().any(|e| e == "a value") {
+        expected.retain(|e| e != "`[`" && e != "`(`");
     }
     if let ErrorVariant::CustomError { message } = &e.variant {
         // Pest's own limits (call or stack limit) end up here.
