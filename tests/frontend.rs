@@ -117,6 +117,19 @@ fn paper_example_numbers() {
             let p = d.grid.node_position(n);
             assert_eq!((p[0], p[1]), (nx as f64, 0.0));
         }
+        // The same numbers, as the IR golden file states them.
+        let golden = std::fs::read_to_string(root().join(format!("golden/ir/ir@{file}.snap")))
+            .expect("IR golden exists");
+        for line in [
+            format!("grid {nx} x {ny} x 1 voxels of 1 mm"),
+            "support root: 22 nodes".to_string(),
+            "load tip: 2 nodes".to_string(),
+            "total force [0, -10, 0] N, per node [0, -5, 0] N".to_string(),
+            "material: youngs_modulus 21000 MPa, poisson_ratio 0.3".to_string(),
+            "grading density(min 0.2, max 0.62)".to_string(),
+        ] {
+            assert!(golden.contains(&line), "{file}: golden lacks `{line}`");
+        }
     }
 }
 
@@ -427,6 +440,10 @@ mod no_panic {
                 assert!(!diags.is_empty());
                 for d in &diags {
                     assert!(d.code.starts_with("fgl::"), "{}", d.code);
+                    assert!(
+                        !d.code.ends_with("::internal"),
+                        "internal error on:\n{text}"
+                    );
                     assert!(d.help.is_some(), "{} has no help", d.code);
                     for l in &d.labels {
                         assert!(l.span.start <= l.span.end && l.span.end <= text.len());

@@ -44,13 +44,7 @@ pub fn parse(text: &str) -> Result<Spec, Vec<Diagnostic>> {
     let design = children(file)
         .find(|p| p.as_rule() == Rule::design)
         .ok_or_else(|| vec![internal("no design pair")])?;
-    let mut b = Builder { diags: Vec::new() };
-    let spec = b.design(design, comments);
-    if b.diags.is_empty() {
-        Ok(spec)
-    } else {
-        Err(b.diags)
-    }
+    Ok(Builder.design(design, comments))
 }
 
 /// Most syntax errors reported for one file; past the first few, later ones are mostly
@@ -453,12 +447,13 @@ fn children<'i>(p: Pair<'i, Rule>) -> impl Iterator<Item = Pair<'i, Rule>> {
     p.into_inner().filter(|c| c.as_rule() != Rule::COMMENT)
 }
 
-struct Builder {
-    diags: Vec<Diagnostic>,
-}
+/// Turns pairs into AST nodes. The grammar guarantees the shape of every pair, so this
+/// cannot fail; where a child is absent anyway, an empty placeholder is used rather than a
+/// panic.
+struct Builder;
 
 impl Builder {
-    fn design(&mut self, p: Pair<'_, Rule>, comments: Vec<Comment>) -> Spec {
+    fn design(&self, p: Pair<'_, Rule>, comments: Vec<Comment>) -> Spec {
         let span = span_of(&p);
         let mut name = None;
         let mut items = Vec::new();
@@ -486,7 +481,7 @@ impl Builder {
         }
     }
 
-    fn items(&mut self, p: Pair<'_, Rule>) -> Vec<Item> {
+    fn items(&self, p: Pair<'_, Rule>) -> Vec<Item> {
         let mut out = Vec::new();
         for c in children(p) {
             match c.as_rule() {
@@ -498,7 +493,7 @@ impl Builder {
         out
     }
 
-    fn block(&mut self, p: Pair<'_, Rule>) -> Block {
+    fn block(&self, p: Pair<'_, Rule>) -> Block {
         let span = span_of(&p);
         let mut idents = Vec::new();
         let mut items = Vec::new();
@@ -528,7 +523,7 @@ impl Builder {
         }
     }
 
-    fn assign(&mut self, p: Pair<'_, Rule>) -> Assign {
+    fn assign(&self, p: Pair<'_, Rule>) -> Assign {
         let span = span_of(&p);
         let mut key = None;
         let mut value = None;
@@ -552,7 +547,7 @@ impl Builder {
         }
     }
 
-    fn value(&mut self, p: Pair<'_, Rule>) -> Value {
+    fn value(&self, p: Pair<'_, Rule>) -> Value {
         let span = span_of(&p);
         let inner = match children(p).next() {
             Some(i) => i,
@@ -626,7 +621,7 @@ impl Builder {
         Value { kind, span }
     }
 
-    fn arg(&mut self, p: Pair<'_, Rule>) -> Arg {
+    fn arg(&self, p: Pair<'_, Rule>) -> Arg {
         let span = span_of(&p);
         let inner = children(p).next();
         match inner {
