@@ -486,3 +486,31 @@ mod no_panic {
         }
     }
 }
+
+#[test]
+fn load_design_and_the_dfam_step() {
+    use fglc::driver::spec::{check_dfam, load_design, load_design_with_spans};
+    let path = root().join("specs/cantilever.fgl");
+    let (design, src) = load_design(&path).expect("loads");
+    assert_eq!(design.name, "cantilever");
+    assert!(src.name.ends_with("cantilever.fgl"));
+    let (design, spans, src) = load_design_with_spans(&path).expect("loads");
+    // A map giving 0.1 mm struts at every volume fraction breaks min_strut_diameter
+    // (0.15 mm); one giving 0.2 mm passes.
+    let thin = |_: f64| 0.1;
+    let fail = check_dfam(&design, &spans, &src, &thin).expect_err("too thin");
+    assert_eq!(fail.exit, 2);
+    assert_eq!(fail.diagnostics[0].code, "fgl::dfam::min_strut");
+    let text = render(&fail.diagnostics, fail.source.as_ref(), false);
+    assert!(
+        text.contains("min = 20 %") && text.contains("min_strut_diameter = 0.15 mm"),
+        "{text}"
+    );
+    let ok = |_: f64| 0.2;
+    assert!(check_dfam(&design, &spans, &src, &ok).is_ok());
+    // A broken spec is a Failure with its source, exit 2.
+    let bad = root().join("tests/ui/unknown_key.fgl");
+    let fail = load_design(&bad).expect_err("fails");
+    assert_eq!(fail.exit, 2);
+    assert!(fail.source.is_some());
+}

@@ -28,3 +28,20 @@ pub fn load_source(path: &Path) -> Result<SourceFile, Failure> {
     let text = io::read_text(path)?;
     Ok(SourceFile::new(path.display().to_string(), text))
 }
+
+/// The compile-time DFAM rule that needs the cell's volume-fraction → strut-diameter map
+/// (`lower::check_dfam_against_map`), as a driver step: its errors are spec errors
+/// (exit 2) pointing into the spec. Commands that know the map (`build`, `optimize`) call
+/// this right after [`load_design_with_spans`].
+pub fn check_dfam(
+    design: &Design,
+    spans: &DesignSpans,
+    src: &SourceFile,
+    diameter_of: &dyn Fn(f64) -> f64,
+) -> Result<(), Failure> {
+    let diags = crate::lower::check_dfam_against_map(design, spans, diameter_of);
+    if diags.iter().any(|d| d.is_error()) {
+        return Err(Failure::in_source(diags, src.clone()));
+    }
+    Ok(())
+}

@@ -305,6 +305,12 @@ fn parse_error(text: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
     let found = found_at(text, pos);
     let found_text = match &found {
         None => "end of file".to_string(),
+        // An invisible or look-alike character (a no-break space pasted from a web page,
+        // a typographic quote) is named by its code point.
+        Some(s) if !s.is_ascii() && s.chars().count() == 1 => {
+            let c = s.chars().next().unwrap_or(' ');
+            format!("the character U+{:04X} `{s}`", c as u32)
+        }
         Some(s) => format!("`{s}`"),
     };
     let end = pos + found.as_ref().map_or(0, |s| s.len());
@@ -335,10 +341,10 @@ fn found_at(text: &str, pos: usize) -> Option<String> {
     let rest = &text[pos..];
     let mut chars = rest.chars();
     let c = chars.next()?;
-    if c.is_alphanumeric() || c == '_' || c == '.' {
+    if c.is_ascii_alphanumeric() || c == '_' || c == '.' {
         let word: String = rest
             .chars()
-            .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == '.')
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_' || *c == '.')
             .collect();
         return Some(word);
     }
@@ -347,6 +353,21 @@ fn found_at(text: &str, pos: usize) -> Option<String> {
 
 fn syntax_help(text: &str, pos: usize, found: Option<&str>, expected: &[String]) -> String {
     let before = text[..pos].trim_end();
+    if let Some(c) = found
+        .and_then(|f| f.chars().next())
+        .filter(|c| !c.is_ascii())
+    {
+        if c.is_whitespace() {
+            return "this is a non-ASCII space; replace it with an ordinary space".into();
+        }
+        if matches!(c, '“' | '”' | '„' | '«' | '»') {
+            return "strings use straight double quotes: `\"name.stl\"`".into();
+        }
+        if !c.is_alphanumeric() {
+            return "FGL is written in ASCII outside strings and comments; replace this character"
+                .into();
+        }
+    }
     if found.is_none() {
         return "the file ends early; is a `}` or `]` missing?".into();
     }
