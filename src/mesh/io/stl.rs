@@ -77,11 +77,15 @@ fn read_binary(bytes: &[u8], n: u32) -> Result<Mesh, MeshError> {
                 let at = base + 12 + 12 * v + 4 * k;
                 let b = &bytes[at..at + 4];
                 let x = f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64;
-                p[k] = finite(
-                    x,
-                    &format!("coordinate of vertex {} of triangle {t}", v + 1),
-                    Location::Byte(at as u64),
-                )?;
+                if !x.is_finite() {
+                    // Formatted only on the error path: this loop runs 9 times a triangle.
+                    finite(
+                        x,
+                        &format!("coordinate of vertex {} of triangle {t}", v + 1),
+                        Location::Byte(at as u64),
+                    )?;
+                }
+                p[k] = x;
             }
             mesh.positions.push(p);
         }

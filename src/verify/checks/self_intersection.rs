@@ -7,16 +7,12 @@
 //! candidate pairs whose boxes overlap in the BVH. Degenerate triangles are left out: they
 //! are reported by their own check.
 //!
-//! Parallel over triangles in fixed blocks; each block's pairs are sorted, and blocks are
-//! concatenated in order, so the list is sorted and the same for any thread count.
+//! Candidates come from a parallel self-join of the BVH; the intersecting pairs are sorted,
+//! so the list is the same for any thread count.
 
 use crate::mesh::Mesh;
-use crate::verify::bvh::{boxes_overlap, padded, tri_box, TriangleBvh};
+use crate::verify::bvh::{boxes_overlap, tri_box, TriangleBvh};
 use crate::verify::exact::intersect_beyond_shared;
-use rayon::prelude::*;
-
-/// Triangles per parallel work item.
-const BLOCK: usize = 2048;
 
 pub struct SelfIntersection {
     /// Intersecting pairs `(a, b)`, `a < b`, sorted.
@@ -30,37 +26,17 @@ impl SelfIntersection {
             .filter(|&t| !skip[t as usize])
             .collect();
         let bvh = TriangleBvh::build(mesh, ids.clone(), 0.0);
-        let pairs = ids
-            .par_chunks(BLOCK)
-            .map(|block| {
-                let mut found = Vec::new();
-                let mut cand = Vec::new();
-                for &a in block {
-                    let ba = tri_box(mesh, a as usize);
-                    cand.clear();
-                    bvh.for_each_candidate(padded(ba, 0.0), |b| {
-                        if b > a {
-                            cand.push(b);
-                        }
-                        true
-                    });
-                    cand.sort_unstable();
-                    let ta = mesh.triangles[a as usize];
-                    let pa = mesh.triangle_points(a as usize);
-                    for &b in &cand {
-                        if !boxes_overlap(&ba, &tri_box(mesh, b as usize), 0.0) {
-                            continue;
-                        }
-                        let tb = mesh.triangles[b as usize];
-                        if intersect_beyond_shared(ta, pa, tb, mesh.triangle_points(b as usize)) {
-                            found.push((a, b));
-                        }
-                    }
-                }
-                found
-            })
-            .collect::<Vec<_>>()
-            .concat();
+        drop(ids);
+        let pairs = bvh.self_pairs(&|a, b| {
+            let (a, b) = (a as usize, b as usize);
+            boxes_overlap(&tri_box(mesh, a), &tri_box(mesh, b), 0.0)
+                && intersect_beyond_shared(
+                    mesh.triangles[a],
+                    mesh.triangle_points(a),
+                    mesh.triangles[b],
+                    mesh.triangle_points(b),
+                )
+        });
         SelfIntersection { pairs }
     }
 }
