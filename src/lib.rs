@@ -4,5 +4,8 @@
 pub mod cli;
 pub mod diag;
 pub mod driver;
+pub mod emit;
+pub mod fem;
 pub mod ir;
 pub mod mesh;
+pub mod optimize;

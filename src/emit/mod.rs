@@ -1,0 +1,3 @@
+//! Emitters: stage results → bytes (the driver writes them).
+
+pub mod vti;

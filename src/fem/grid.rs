@@ -1,0 +1,91 @@
+//! Node-grid geometry shared by the operators: dimensions of one level of the voxel
+//! hierarchy, neighbour offsets, and the 1D trilinear transfer weights between a level
+//! and the next coarser one.
+
+/// Elements per axis of one level; nodes are `n + 1` per axis, numbered like the IR
+/// (x fastest).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Dims {
+    pub n: [usize; 3],
+}
+
+impl Dims {
+    pub fn nodes(&self) -> [usize; 3] {
+        [self.n[0] + 1, self.n[1] + 1, self.n[2] + 1]
+    }
+    pub fn num_nodes(&self) -> usize {
+        let s = self.nodes();
+        s[0] * s[1] * s[2]
+    }
+    pub fn num_elements(&self) -> usize {
+        self.n[0] * self.n[1] * self.n[2]
+    }
+    pub fn node(&self, i: usize, j: usize, k: usize) -> usize {
+        let s = self.nodes();
+        i + s[0] * (j + s[1] * k)
+    }
+    pub fn element(&self, i: usize, j: usize, k: usize) -> usize {
+        i + self.n[0] * (j + self.n[1] * k)
+    }
+    /// Coarsening factor per axis: 2 where the axis has at least two elements, else 1
+    /// (a one-element-thick axis, as in a 20×10×1 plate, is not coarsened: semi-coarsening
+    /// keeps the coarse operator a good approximation of a thin domain).
+    pub fn factors(&self) -> [usize; 3] {
+        self.n.map(|n| if n >= 2 { 2 } else { 1 })
+    }
+    /// The next coarser level.
+    pub fn coarsen(&self) -> Dims {
+        let f = self.factors();
+        Dims {
+            n: [0, 1, 2].map(|a| self.n[a].div_ceil(f[a])),
+        }
+    }
+}
+
+/// The 1D prolongation weights of fine node `f` (factor 2 or 1): up to two coarse nodes.
+/// The coarse node `c` sits on fine node `factor·c`.
+#[inline]
+pub fn fine_to_coarse(f: usize, factor: usize) -> [(usize, f64); 2] {
+    if factor == 1 {
+        [(f, 1.0), (f, 0.0)]
+    } else if f % 2 == 0 {
+        [(f / 2, 1.0), (f / 2, 0.0)]
+    } else {
+        [((f - 1) / 2, 0.5), (f.div_ceil(2), 0.5)]
+    }
+}
+
+/// The fine nodes (and weights) that coarse node `c` interpolates to, clipped to the fine
+/// node range `0..nf`.
+#[inline]
+pub fn coarse_support(c: usize, factor: usize, nf: usize) -> ([(usize, f64); 3], usize) {
+    let mut out = [(0, 0.0); 3];
+    let mut len = 0;
+    if factor == 1 {
+        out[0] = (c, 1.0);
+        return (out, 1);
+    }
+    let centre = 2 * c;
+    if centre >= 1 {
+        out[len] = (centre - 1, 0.5);
+        len += 1;
+    }
+    if centre < nf {
+        out[len] = (centre, 1.0);
+        len += 1;
+    }
+    if centre + 1 < nf {
+        out[len] = (centre + 1, 0.5);
+        len += 1;
+    }
+    (out, len)
+}
+
+/// Index of a neighbour offset `(di, dj, dk) ∈ {-1,0,1}³` in a 27-point stencil.
+#[inline]
+pub fn stencil_slot(di: isize, dj: isize, dk: isize) -> usize {
+    ((di + 1) + 3 * (dj + 1) + 9 * (dk + 1)) as usize
+}
+
+/// Doubles per node of a 27-point block stencil (27 neighbours × a 3×3 block).
+pub const STENCIL_LEN: usize = 27 * 9;

@@ -1,0 +1,1187 @@
+//! The linear solver: a matrix-free operator for `K(E)` on the voxel grid and a conjugate
+//! gradient preconditioned by one geometric-multigrid V-cycle.
+//!
+//! * Fine level: never assembled. `K·x` is a node-centric gather: each node sums, over its
+//!   (up to) eight voxels, the voxel's modulus scale times the 3×24 row block of the unit
+//!   element stiffness applied to the voxel's 24 displacements. Every output entry is
+//!   written by exactly one task in a fixed order, so the product is deterministic and
+//!   free of races without colouring.
+//! * Fixed DOFs: the operator is `M K M` with `M` the projector on the free DOFs (zero
+//!   rows and columns for fixed DOFs). Every vector the solver builds is kept zero on
+//!   fixed DOFs. DOFs that no voxel with a non-zero modulus touches are treated the same
+//!   way (they carry no stiffness), which lets the same code solve a voxel model with
+//!   empty voxels (`analyze`).
+//! * Hierarchy: coarsening by 2 per axis (semi-coarsening: an axis of one element is kept),
+//!   coarse nodes on the even fine nodes, trilinear prolongation `P`, restriction `Pᵀ`, and
+//!   Galerkin coarse operators `Pᵀ A P` stored as 27-point block stencils. Galerkin (rather
+//!   than rediscretised averaged moduli) keeps the coarse levels faithful at the 1e9
+//!   stiffness contrast of SIMP and carries the boundary conditions down exactly. Odd and
+//!   non-power-of-two grids work unchanged: the last coarse element may overhang the fine
+//!   grid by one fine element, and overhanging children simply contribute nothing.
+//!   The first coarse level is assembled straight from the voxels: the child-to-parent
+//!   prolongation of a voxel depends only on its position in the parent, so
+//!   `Pᵀ K_e P = E_e·G_c` with eight precomputed `G_c` (voxels touching fixed DOFs get
+//!   their own masked `G`).
+//! * Smoother: Chebyshev polynomial of degree 2 in `D⁻¹A` (Jacobi-preconditioned), the
+//!   largest eigenvalue estimated by power iteration; the same polynomial before and after
+//!   the coarse correction keeps the V-cycle symmetric, as CG needs.
+//! * Coarsest level: dense Cholesky; a pivot that vanishes relative to its diagonal means
+//!   the system is singular (a mechanism), which is reported, not iterated on.
+
+use super::grid::{coarse_support, fine_to_coarse, stencil_slot, Dims, STENCIL_LEN};
+use super::hex8::{self, ElementMatrix, DOFS};
+use super::par;
+use rayon::prelude::*;
+
+/// Coarsen until the coarsest level has at most this many DOFs; it is then factorised
+/// densely (≈ n³/3 flops: 1000 DOFs cost ~0.3 Gflop, i.e. well under a fine V-cycle).
+const COARSEST_MAX_DOFS: usize = 1000;
+
+/// Degree of the Chebyshev smoother (matrix products per smoothing step).
+const CHEBYSHEV_DEGREE: usize = 2;
+
+/// The smoother targets the upper part `[λmax/RATIO, λmax]` of the spectrum of `D⁻¹A`;
+/// the coarse grid takes care of the rest.
+const CHEBYSHEV_RATIO: f64 = 8.0;
+
+/// Power iterations for the largest eigenvalue of `D⁻¹A`, and the safety factor on the
+/// estimate (power iteration approaches λmax from below; a Chebyshev interval that misses
+/// the top of the spectrum amplifies those modes instead of damping them).
+const POWER_ITERATIONS: usize = 12;
+const LAMBDA_SAFETY: f64 = 1.1;
+
+/// A Cholesky pivot below this fraction of its original diagonal means the matrix is
+/// singular to working precision. Legitimate SIMP systems have stiffness contrasts of
+/// 1e9 (Emin = 1e-9·E0), but a pivot is compared with its own diagonal, so that contrast
+/// does not come near this bound; a rigid-body mode gives ~1e-16.
+const SINGULAR_PIVOT: f64 = 1e-12;
+
+/// CG settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveOptions {
+    /// Stop when `‖f − K u‖ ≤ tolerance · ‖f‖`.
+    pub tolerance: f64,
+    pub max_iterations: usize,
+}
+
+impl Default for SolveOptions {
+    fn default() -> Self {
+        SolveOptions {
+            tolerance: 1e-8,
+            max_iterations: 1000,
+        }
+    }
+}
+
+/// What one solve did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveStats {
+    pub iterations: usize,
+    pub relative_residual: f64,
+}
+
+/// Why a solve failed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FemError {
+    /// The stiffness matrix is singular (the structure can move without deforming).
+    Singular { detail: String },
+    /// CG stopped at its iteration limit.
+    NotConverged {
+        iterations: usize,
+        relative_residual: f64,
+    },
+    /// A force acts on a DOF that no stiff element touches.
+    LoadOnEmpty { node: usize },
+    /// Input vectors of the wrong length or non-finite values (a caller bug or a
+    /// numerically broken input).
+    BadInput { detail: String },
+}
+
+impl std::fmt::Display for FemError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FemError::Singular { detail } => {
+                write!(f, "the stiffness matrix is singular: {detail}")
+            }
+            FemError::NotConverged {
+                iterations,
+                relative_residual,
+            } => write!(
+                f,
+                "the linear solver did not converge in {iterations} iterations \
+                 (relative residual {relative_residual:.3e})"
+            ),
+            FemError::LoadOnEmpty { node } => {
+                write!(f, "a force acts on node {node}, which no material touches")
+            }
+            FemError::BadInput { detail } => write!(f, "invalid solver input: {detail}"),
+        }
+    }
+}
+
+/// One coarse level: its grid, Galerkin stencil and smoother data.
+struct Coarse {
+    dims: Dims,
+    stencil: Vec<f64>,
+    inv_diag: Vec<f64>,
+    lambda: f64,
+}
+
+/// Dense Cholesky factor of the coarsest level.
+struct Direct {
+    n: usize,
+    /// Row-major lower triangle (full square storage for simplicity; n ≤ 1000).
+    l: Vec<f64>,
+}
+
+/// Work vectors of one level (allocated once per solve).
+struct Work {
+    x: Vec<f64>,
+    b: Vec<f64>,
+    r: Vec<f64>,
+    d: Vec<f64>,
+    t: Vec<f64>,
+}
+
+impl Work {
+    fn new(n: usize) -> Self {
+        Work {
+            x: vec![0.0; n],
+            b: vec![0.0; n],
+            r: vec![0.0; n],
+            d: vec![0.0; n],
+            t: vec![0.0; n],
+        }
+    }
+}
+
+/// Linear elasticity on a voxel grid with cube voxels of edge `h`, one isotropic
+/// material scaled per voxel, and fixed DOFs. Build once per structure with [`Solver::new`],
+/// then [`Solver::set_moduli`] for each modulus field and [`Solver::solve`] per load.
+pub struct Solver {
+    dims: Dims,
+    h: f64,
+    nu: f64,
+    /// Unit-cube stiffness at E = 1.
+    ke: Box<ElementMatrix>,
+    /// Fixed DOFs given by the caller (3 per node).
+    fixed: Vec<bool>,
+    /// Per voxel: `E_e · h` (the factor in front of `ke`).
+    scale: Vec<f64>,
+    /// Per DOF: free and touched by a voxel with non-zero modulus.
+    active: Vec<bool>,
+    inv_diag: Vec<f64>,
+    lambda: f64,
+    /// `Pᵀ K̂ P` for the eight child positions of the first coarsening.
+    child_g: Vec<ElementMatrix>,
+    /// Per voxel: index into `masked_g`, or `u32::MAX`.
+    masked_index: Vec<u32>,
+    masked_g: Vec<ElementMatrix>,
+    coarse: Vec<Coarse>,
+    direct: Option<Direct>,
+}
+
+impl Solver {
+    /// A solver for a grid of `n = [nx, ny, nz]` voxels of edge `h`, Poisson ratio `nu`,
+    /// and `fixed` DOFs (length `3 × nodes`, DOF `3·node + component`).
+    pub fn new(n: [usize; 3], h: f64, nu: f64, fixed: Vec<bool>) -> Result<Solver, FemError> {
+        let dims = Dims { n };
+        if n.contains(&0) {
+            return Err(FemError::BadInput {
+                detail: "the grid has no voxels".into(),
+            });
+        }
+        if fixed.len() != 3 * dims.num_nodes() {
+            return Err(FemError::BadInput {
+                detail: format!(
+                    "{} fixed flags for {} DOFs",
+                    fixed.len(),
+                    3 * dims.num_nodes()
+                ),
+            });
+        }
+        if !(h > 0.0 && h.is_finite() && nu > -1.0 && nu < 0.5) {
+            return Err(FemError::BadInput {
+                detail: format!("voxel edge {h} or Poisson ratio {nu} out of range"),
+            });
+        }
+        let ke = Box::new(hex8::unit_stiffness(nu));
+        let f = dims.factors();
+        let child_g = (0..8)
+            .map(|c| {
+                let p = child_prolongation(c, f);
+                triple_product(&p, &ke)
+            })
+            .collect::<Vec<_>>();
+        // Voxels with a fixed DOF get their own masked Galerkin block.
+        let [sx, sy, _] = dims.nodes();
+        let mut masked_index = vec![u32::MAX; dims.num_elements()];
+        let mut masked_g = Vec::new();
+        for e in 0..dims.num_elements() {
+            let (i, j, k) = (e % n[0], (e / n[0]) % n[1], e / (n[0] * n[1]));
+            let base = i + sx * (j + sy * k);
+            let offs = node_offsets(sx, sy);
+            let mut mask = [1.0; DOFS];
+            let mut any = false;
+            for b in 0..8 {
+                for d in 0..3 {
+                    if fixed[3 * (base + offs[b]) + d] {
+                        mask[3 * b + d] = 0.0;
+                        any = true;
+                    }
+                }
+            }
+            if any {
+                let mut km = *ke;
+                for r in 0..DOFS {
+                    for c in 0..DOFS {
+                        km[r][c] *= mask[r] * mask[c];
+                    }
+                }
+                let c = (i % f[0]) + 2 * (j % f[1]) + 4 * (k % f[2]);
+                let p = child_prolongation(c, f);
+                masked_index[e] = masked_g.len() as u32;
+                masked_g.push(triple_product(&p, &km));
+            }
+        }
+        Ok(Solver {
+            dims,
+            h,
+            nu,
+            ke,
+            active: vec![false; fixed.len()],
+            inv_diag: vec![0.0; fixed.len()],
+            fixed,
+            scale: vec![0.0; dims.num_elements()],
+            lambda: 1.0,
+            child_g,
+            masked_index,
+            masked_g,
+            coarse: Vec::new(),
+            direct: None,
+        })
+    }
+
+    /// Number of DOFs (3 per grid node).
+    pub fn num_dofs(&self) -> usize {
+        self.fixed.len()
+    }
+
+    /// Voxels per axis.
+    pub fn dims(&self) -> [usize; 3] {
+        self.dims.n
+    }
+
+    /// Number of multigrid levels (fine level included).
+    pub fn num_levels(&self) -> usize {
+        1 + self.coarse.len()
+    }
+
+    /// Set the Young's modulus of every voxel (≥ 0; 0 = empty) and rebuild the multigrid
+    /// hierarchy for it.
+    pub fn set_moduli(&mut self, moduli: &[f64]) -> Result<(), FemError> {
+        if moduli.len() != self.dims.num_elements() {
+            return Err(FemError::BadInput {
+                detail: format!(
+                    "{} moduli for {} voxels",
+                    moduli.len(),
+                    self.dims.num_elements()
+                ),
+            });
+        }
+        if let Some(bad) = moduli.iter().find(|e| !(e.is_finite() && **e >= 0.0)) {
+            return Err(FemError::BadInput {
+                detail: format!("Young's modulus {bad} is not a finite non-negative number"),
+            });
+        }
+        let h = self.h;
+        self.scale = moduli.iter().map(|e| e * h).collect();
+        // Fine diagonal and active DOFs.
+        let diag = self.fine_diagonal();
+        self.active = diag
+            .iter()
+            .zip(&self.fixed)
+            .map(|(d, fx)| !fx && *d > 0.0)
+            .collect();
+        self.inv_diag = diag
+            .iter()
+            .zip(&self.active)
+            .map(|(d, a)| if *a { 1.0 / d } else { 0.0 })
+            .collect();
+        self.lambda = LAMBDA_SAFETY * self.estimate_lambda(0);
+        // Coarse levels.
+        self.coarse.clear();
+        self.direct = None;
+        let mut dims = self.dims.coarsen();
+        let stencil = self.assemble_first_coarse(dims);
+        self.push_coarse(dims, stencil);
+        loop {
+            let last = self.coarse.last().expect("one coarse level was pushed");
+            let fd = last.dims;
+            if 3 * fd.num_nodes() <= COARSEST_MAX_DOFS || fd.factors() == [1, 1, 1] {
+                break;
+            }
+            dims = fd.coarsen();
+            let stencil = galerkin(fd, &last.stencil, dims);
+            self.push_coarse(dims, stencil);
+        }
+        let last = self.coarse.len();
+        for l in 1..last {
+            self.coarse[l - 1].lambda = LAMBDA_SAFETY * self.estimate_lambda(l);
+        }
+        let c = self.coarse.last().expect("non-empty");
+        self.direct = Some(factorise(c.dims, &c.stencil)?);
+        Ok(())
+    }
+
+    fn push_coarse(&mut self, dims: Dims, stencil: Vec<f64>) {
+        let nn = dims.num_nodes();
+        let inv_diag = (0..3 * nn)
+            .map(|dof| {
+                let (node, d) = (dof / 3, dof % 3);
+                let v = stencil[node * STENCIL_LEN + stencil_slot(0, 0, 0) * 9 + 4 * d];
+                if v > 0.0 {
+                    1.0 / v
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        self.coarse.push(Coarse {
+            dims,
+            stencil,
+            inv_diag,
+            lambda: 1.0,
+        });
+    }
+
+    /// `y = A x` with `A = M K M` (see the module comment). `x` must be zero on inactive
+    /// DOFs.
+    pub fn apply(&self, x: &[f64], y: &mut [f64]) {
+        let [nx, ny, nz] = self.dims.n;
+        let [sx, sy, _] = self.dims.nodes();
+        let ke = &*self.ke;
+        let scale = &self.scale;
+        let active = &self.active;
+        let offs = node_offsets(sx, sy);
+        y.par_chunks_mut(3 * sx).enumerate().for_each(|(row, yr)| {
+            let j = row % sy;
+            let k = row / sy;
+            for i in 0..sx {
+                let mut acc = [0.0f64; 3];
+                for dk in 0..2 {
+                    if k < dk || k - dk >= nz {
+                        continue;
+                    }
+                    for dj in 0..2 {
+                        if j < dj || j - dj >= ny {
+                            continue;
+                        }
+                        for di in 0..2 {
+                            if i < di || i - di >= nx {
+                                continue;
+                            }
+                            let (ei, ej, ek) = (i - di, j - dj, k - dk);
+                            let s = scale[ei + nx * (ej + ny * ek)];
+                            if s == 0.0 {
+                                continue;
+                            }
+                            let a = di + 2 * dj + 4 * dk;
+                            let base = ei + sx * (ej + sy * ek);
+                            let ue = gather(x, base, &offs);
+                            for d in 0..3 {
+                                acc[d] += s * dot24(&ke[3 * a + d], &ue);
+                            }
+                        }
+                    }
+                }
+                let node = row * sx + i;
+                for d in 0..3 {
+                    yr[3 * i + d] = if active[3 * node + d] { acc[d] } else { 0.0 };
+                }
+            }
+        });
+    }
+
+    fn fine_diagonal(&self) -> Vec<f64> {
+        let [nx, ny, nz] = self.dims.n;
+        let [sx, sy, _] = self.dims.nodes();
+        let mut diag = vec![0.0; self.fixed.len()];
+        diag.par_chunks_mut(3 * sx)
+            .enumerate()
+            .for_each(|(row, dr)| {
+                let j = row % sy;
+                let k = row / sy;
+                for i in 0..sx {
+                    for dk in 0..2 {
+                        if k < dk || k - dk >= nz {
+                            continue;
+                        }
+                        for dj in 0..2 {
+                            if j < dj || j - dj >= ny {
+                                continue;
+                            }
+                            for di in 0..2 {
+                                if i < di || i - di >= nx {
+                                    continue;
+                                }
+                                let s = self.scale[(i - di) + nx * ((j - dj) + ny * (k - dk))];
+                                let a = di + 2 * dj + 4 * dk;
+                                for d in 0..3 {
+                                    dr[3 * i + d] += s * self.ke[3 * a + d][3 * a + d];
+                                }
+                            }
+                        }
+                    }
+                }
+            });
+        diag
+    }
+
+    /// The first coarse level, assembled from the voxels: `Pᵀ (M K M) P`.
+    fn assemble_first_coarse(&self, cd: Dims) -> Vec<f64> {
+        let f = self.dims.factors();
+        let fnel = self.dims.n;
+        let cn = cd.n;
+        let [csx, csy, _] = cd.nodes();
+        let mut st = vec![0.0; cd.num_nodes() * STENCIL_LEN];
+        st.par_chunks_mut(STENCIL_LEN * csx)
+            .enumerate()
+            .for_each(|(row, sr)| {
+                let cj = row % csy;
+                let ck = row / csy;
+                for ci in 0..csx {
+                    let out = &mut sr[ci * STENCIL_LEN..(ci + 1) * STENCIL_LEN];
+                    for dk in 0..2 {
+                        if ck < dk || ck - dk >= cn[2] {
+                            continue;
+                        }
+                        for dj in 0..2 {
+                            if cj < dj || cj - dj >= cn[1] {
+                                continue;
+                            }
+                            for di in 0..2 {
+                                if ci < di || ci - di >= cn[0] {
+                                    continue;
+                                }
+                                let a = di + 2 * dj + 4 * dk;
+                                let ce = [ci - di, cj - dj, ck - dk];
+                                for c in 0..8 {
+                                    let off = [c & 1, (c >> 1) & 1, (c >> 2) & 1];
+                                    if (0..3).any(|ax| off[ax] >= f[ax]) {
+                                        continue;
+                                    }
+                                    let fe = [0, 1, 2].map(|ax| ce[ax] * f[ax] + off[ax]);
+                                    if (0..3).any(|ax| fe[ax] >= fnel[ax]) {
+                                        continue;
+                                    }
+                                    let e = fe[0] + fnel[0] * (fe[1] + fnel[1] * fe[2]);
+                                    let s = self.scale[e];
+                                    if s == 0.0 {
+                                        continue;
+                                    }
+                                    let g = match self.masked_index[e] {
+                                        u32::MAX => &self.child_g[c],
+                                        m => &self.masked_g[m as usize],
+                                    };
+                                    for b in 0..8 {
+                                        let slot = stencil_slot(
+                                            (b & 1) as isize - di as isize,
+                                            ((b >> 1) & 1) as isize - dj as isize,
+                                            ((b >> 2) & 1) as isize - dk as isize,
+                                        );
+                                        for d in 0..3 {
+                                            for d2 in 0..3 {
+                                                out[slot * 9 + 3 * d + d2] +=
+                                                    s * g[3 * a + d][3 * b + d2];
+                                            }
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            });
+        st
+    }
+
+    fn level_len(&self, l: usize) -> usize {
+        if l == 0 {
+            self.fixed.len()
+        } else {
+            3 * self.coarse[l - 1].dims.num_nodes()
+        }
+    }
+
+    fn apply_level(&self, l: usize, x: &[f64], y: &mut [f64]) {
+        if l == 0 {
+            self.apply(x, y)
+        } else {
+            let c = &self.coarse[l - 1];
+            apply_stencil(c.dims, &c.stencil, x, y)
+        }
+    }
+
+    fn level_inv_diag(&self, l: usize) -> &[f64] {
+        if l == 0 {
+            &self.inv_diag
+        } else {
+            &self.coarse[l - 1].inv_diag
+        }
+    }
+
+    fn level_lambda(&self, l: usize) -> f64 {
+        if l == 0 {
+            self.lambda
+        } else {
+            self.coarse[l - 1].lambda
+        }
+    }
+
+    fn level_dims(&self, l: usize) -> Dims {
+        if l == 0 {
+            self.dims
+        } else {
+            self.coarse[l - 1].dims
+        }
+    }
+
+    /// Largest eigenvalue of `D⁻¹A` on level `l` by power iteration from a fixed start.
+    fn estimate_lambda(&self, l: usize) -> f64 {
+        let n = self.level_len(l);
+        let inv = self.level_inv_diag(l);
+        // A deterministic, non-smooth start vector (so it has components along the top
+        // of the spectrum), zero on inactive DOFs.
+        let mut v: Vec<f64> = (0..n)
+            .map(|i| {
+                if inv[i] > 0.0 {
+                    1.0 + ((i.wrapping_mul(2654435761) >> 7) % 1000) as f64 / 1000.0
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let mut w = vec![0.0; n];
+        let mut lambda = 1.0;
+        let nv = par::norm(&v);
+        if nv == 0.0 {
+            return 1.0;
+        }
+        v.iter_mut().for_each(|x| *x /= nv);
+        for _ in 0..POWER_ITERATIONS {
+            self.apply_level(l, &v, &mut w);
+            w.par_iter_mut()
+                .zip(inv.par_iter())
+                .for_each(|(a, b)| *a *= b);
+            let nw = par::norm(&w);
+            if !(nw > 0.0 && nw.is_finite()) {
+                return 1.0;
+            }
+            lambda = nw;
+            v.par_iter_mut()
+                .zip(w.par_iter())
+                .for_each(|(a, b)| *a = b / nw);
+        }
+        lambda
+    }
+
+    /// Chebyshev smoothing of `A x = b` on level `l`; `x` is updated in place
+    /// (`x_zero`: `x` is known to be zero, which saves a product).
+    fn smooth(
+        &self,
+        l: usize,
+        b: &[f64],
+        x: &mut [f64],
+        x_zero: bool,
+        r: &mut [f64],
+        d: &mut [f64],
+        t: &mut [f64],
+    ) {
+        let inv = self.level_inv_diag(l);
+        let hi = self.level_lambda(l);
+        let lo = hi / CHEBYSHEV_RATIO;
+        let theta = 0.5 * (hi + lo);
+        let delta = 0.5 * (hi - lo);
+        let sigma = theta / delta;
+        let mut rho = 1.0 / sigma;
+        if x_zero {
+            r.copy_from_slice(b);
+        } else {
+            self.apply_level(l, x, t);
+            r.par_iter_mut()
+                .zip(b.par_iter().zip(t.par_iter()))
+                .for_each(|(ri, (bi, ti))| *ri = bi - ti);
+        }
+        d.par_iter_mut()
+            .zip(r.par_iter().zip(inv.par_iter()))
+            .for_each(|(di, (ri, ii))| *di = ri * ii / theta);
+        for k in 0..CHEBYSHEV_DEGREE {
+            par::axpy(1.0, d, x);
+            if k + 1 == CHEBYSHEV_DEGREE {
+                break;
+            }
+            self.apply_level(l, d, t);
+            par::axpy(-1.0, t, r);
+            let rho_new = 1.0 / (2.0 * sigma - rho);
+            let c1 = rho_new * rho;
+            let c2 = 2.0 * rho_new / delta;
+            d.par_iter_mut()
+                .zip(r.par_iter().zip(inv.par_iter()))
+                .for_each(|(di, (ri, ii))| *di = c1 * *di + c2 * ri * ii);
+            rho = rho_new;
+        }
+    }
+
+    /// One V-cycle from level `l`: `x ≈ A_l⁻¹ b`. `work[m]` holds level `m`'s vectors.
+    fn vcycle(&self, l: usize, b: &[f64], x: &mut [f64], work: &mut [Work]) {
+        if l == self.coarse.len() {
+            let direct = self.direct.as_ref().expect("factorised in set_moduli");
+            direct_solve(direct, b, x);
+            return;
+        }
+        let fd = self.level_dims(l);
+        let cd = self.level_dims(l + 1);
+        {
+            let w = &mut work[l];
+            x.fill(0.0);
+            self.smooth(l, b, x, true, &mut w.r, &mut w.d, &mut w.t);
+            self.apply_level(l, x, &mut w.t);
+            w.r.par_iter_mut()
+                .zip(b.par_iter().zip(w.t.par_iter()))
+                .for_each(|(ri, (bi, ti))| *ri = bi - ti);
+        }
+        let mut bc = std::mem::take(&mut work[l + 1].b);
+        let mut xc = std::mem::take(&mut work[l + 1].x);
+        restrict(fd, cd, &work[l].r, &mut bc);
+        self.vcycle(l + 1, &bc, &mut xc, work);
+        prolong_add(fd, cd, &xc, x, self.level_inv_diag(l));
+        work[l + 1].b = bc;
+        work[l + 1].x = xc;
+        let w = &mut work[l];
+        self.smooth(l, b, x, false, &mut w.r, &mut w.d, &mut w.t);
+    }
+
+    /// Solve `K u = f` by multigrid-preconditioned CG, starting from `u` (warm start).
+    /// Components of `f` on fixed DOFs are ignored (reactions); `u` is zero there.
+    pub fn solve(
+        &self,
+        f: &[f64],
+        u: &mut [f64],
+        opts: SolveOptions,
+    ) -> Result<SolveStats, FemError> {
+        let n = self.num_dofs();
+        if f.len() != n || u.len() != n {
+            return Err(FemError::BadInput {
+                detail: format!(
+                    "vectors of {} and {} entries for {n} DOFs",
+                    f.len(),
+                    u.len()
+                ),
+            });
+        }
+        if self.direct.is_none() {
+            return Err(FemError::BadInput {
+                detail: "set_moduli was not called".into(),
+            });
+        }
+        if let Some(dof) = (0..n).find(|&i| !self.active[i] && !self.fixed[i] && f[i] != 0.0) {
+            return Err(FemError::LoadOnEmpty { node: dof / 3 });
+        }
+        if f.iter().any(|v| !v.is_finite()) {
+            return Err(FemError::BadInput {
+                detail: "a force is not finite".into(),
+            });
+        }
+        let b: Vec<f64> = f
+            .iter()
+            .zip(&self.active)
+            .map(|(v, a)| if *a { *v } else { 0.0 })
+            .collect();
+        u.iter_mut().zip(&self.active).for_each(|(v, a)| {
+            if !*a || !v.is_finite() {
+                *v = 0.0
+            }
+        });
+        let bnorm = par::norm(&b);
+        if bnorm == 0.0 {
+            u.fill(0.0);
+            return Ok(SolveStats {
+                iterations: 0,
+                relative_residual: 0.0,
+            });
+        }
+        let mut work: Vec<Work> = (0..self.num_levels())
+            .map(|l| Work::new(if l == 0 { 0 } else { self.level_len(l) }))
+            .collect();
+        work[0].r = vec![0.0; n];
+        work[0].d = vec![0.0; n];
+        work[0].t = vec![0.0; n];
+        let mut r = vec![0.0; n];
+        self.apply(u, &mut r);
+        r.par_iter_mut()
+            .zip(b.par_iter())
+            .for_each(|(ri, bi)| *ri = bi - *ri);
+        let mut rel = par::norm(&r) / bnorm;
+        if rel <= opts.tolerance {
+            return Ok(SolveStats {
+                iterations: 0,
+                relative_residual: rel,
+            });
+        }
+        let mut z = vec![0.0; n];
+        self.vcycle(0, &r, &mut z, &mut work);
+        let mut p = z.clone();
+        let mut rz = par::dot(&r, &z);
+        let mut q = vec![0.0; n];
+        for it in 1..=opts.max_iterations {
+            self.apply(&p, &mut q);
+            let pq = par::dot(&p, &q);
+            if !(pq > 0.0 && pq.is_finite() && rz > 0.0) {
+                return Err(FemError::Singular {
+                    detail: format!(
+                        "conjugate gradients broke down at iteration {it} (pᵀKp = {pq:.3e})"
+                    ),
+                });
+            }
+            let alpha = rz / pq;
+            par::axpy(alpha, &p, u);
+            par::axpy(-alpha, &q, &mut r);
+            rel = par::norm(&r) / bnorm;
+            if !rel.is_finite() {
+                return Err(FemError::Singular {
+                    detail: "the residual is not finite".into(),
+                });
+            }
+            if rel <= opts.tolerance {
+                return Ok(SolveStats {
+                    iterations: it,
+                    relative_residual: rel,
+                });
+            }
+            self.vcycle(0, &r, &mut z, &mut work);
+            let rz_new = par::dot(&r, &z);
+            let beta = rz_new / rz;
+            rz = rz_new;
+            par::xpby(&z, beta, &mut p);
+        }
+        Err(FemError::NotConverged {
+            iterations: opts.max_iterations,
+            relative_residual: rel,
+        })
+    }
+
+    /// Per voxel, `u_eᵀ K̂_e u_e` at unit Young's modulus (`K̂_e = h·K̂`): the strain
+    /// energy of the voxel is half of this times its modulus.
+    pub fn unit_element_energies(&self, u: &[f64]) -> Vec<f64> {
+        let [nx, ny, _] = self.dims.n;
+        let [sx, sy, _] = self.dims.nodes();
+        let offs = node_offsets(sx, sy);
+        let ke = &*self.ke;
+        let h = self.h;
+        (0..self.dims.num_elements())
+            .into_par_iter()
+            .map(|e| {
+                let (i, j, k) = (e % nx, (e / nx) % ny, e / (nx * ny));
+                let ue = gather(u, i + sx * (j + sy * k), &offs);
+                let mut s = 0.0;
+                for r in 0..DOFS {
+                    s += ue[r] * dot24(&ke[r], &ue);
+                }
+                h * s
+            })
+            .collect()
+    }
+
+    /// Per voxel, the von Mises stress at its centre for the given moduli.
+    pub fn element_von_mises(&self, u: &[f64], moduli: &[f64]) -> Vec<f64> {
+        let [nx, ny, _] = self.dims.n;
+        let [sx, sy, _] = self.dims.nodes();
+        let offs = node_offsets(sx, sy);
+        (0..self.dims.num_elements())
+            .into_par_iter()
+            .map(|e| {
+                let (i, j, k) = (e % nx, (e / nx) % ny, e / (nx * ny));
+                let ue = gather(u, i + sx * (j + sy * k), &offs);
+                let eps = hex8::centre_strain(&ue, self.h);
+                hex8::von_mises(&hex8::stress(&eps, moduli[e], self.nu))
+            })
+            .collect()
+    }
+}
+
+/// Node index offsets of the eight local nodes from the element's first node.
+fn node_offsets(sx: usize, sy: usize) -> [usize; 8] {
+    let p = sx * sy;
+    [0, 1, sx, sx + 1, p, p + 1, p + sx, p + sx + 1]
+}
+
+#[inline(always)]
+fn gather(x: &[f64], base: usize, offs: &[usize; 8]) -> [f64; DOFS] {
+    let mut ue = [0.0; DOFS];
+    for b in 0..8 {
+        let n = 3 * (base + offs[b]);
+        ue[3 * b..3 * b + 3].copy_from_slice(&x[n..n + 3]);
+    }
+    ue
+}
+
+/// A 24-term dot product in four fixed lanes (vectorisable, and still a fixed summation
+/// order).
+#[inline(always)]
+fn dot24(a: &[f64; DOFS], b: &[f64; DOFS]) -> f64 {
+    let mut l = [0.0f64; 4];
+    for q in (0..DOFS).step_by(4) {
+        for m in 0..4 {
+            l[m] += a[q + m] * b[q + m];
+        }
+    }
+    (l[0] + l[1]) + (l[2] + l[3])
+}
+
+/// Prolongation from the eight coarse-element DOFs to the eight DOFs of the fine voxel at
+/// child position `c` (bit pattern like a local node) for per-axis factors `f`.
+fn child_prolongation(c: usize, f: [usize; 3]) -> ElementMatrix {
+    let off = [c & 1, (c >> 1) & 1, (c >> 2) & 1];
+    let mut p = [[0.0; DOFS]; DOFS];
+    for b in 0..8 {
+        let bl = [b & 1, (b >> 1) & 1, (b >> 2) & 1];
+        for cb in 0..8 {
+            let cl = [cb & 1, (cb >> 1) & 1, (cb >> 2) & 1];
+            let mut w = 1.0;
+            for ax in 0..3 {
+                w *= if f[ax] == 1 {
+                    if bl[ax] == cl[ax] {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                } else {
+                    // Fine coordinate within the parent, in fine voxels: 0, 1 or 2.
+                    let t = (off[ax] + bl[ax]) as f64 / 2.0;
+                    if cl[ax] == 0 {
+                        1.0 - t
+                    } else {
+                        t
+                    }
+                };
+            }
+            for d in 0..3 {
+                p[3 * b + d][3 * cb + d] = w;
+            }
+        }
+    }
+    p
+}
+
+/// `Pᵀ K P` for 24×24 matrices.
+fn triple_product(p: &ElementMatrix, k: &ElementMatrix) -> ElementMatrix {
+    let mut kp = [[0.0; DOFS]; DOFS];
+    for i in 0..DOFS {
+        for j in 0..DOFS {
+            kp[i][j] = (0..DOFS).map(|m| k[i][m] * p[m][j]).sum();
+        }
+    }
+    let mut g = [[0.0; DOFS]; DOFS];
+    for i in 0..DOFS {
+        for j in 0..DOFS {
+            g[i][j] = (0..DOFS).map(|m| p[m][i] * kp[m][j]).sum();
+        }
+    }
+    g
+}
+
+/// `y = S x` for a 27-point block stencil `S` on grid `d`.
+fn apply_stencil(d: Dims, st: &[f64], x: &[f64], y: &mut [f64]) {
+    let [sx, sy, sz] = d.nodes();
+    y.par_chunks_mut(3 * sx).enumerate().for_each(|(row, yr)| {
+        let j = row % sy;
+        let k = row / sy;
+        for i in 0..sx {
+            let node = row * sx + i;
+            let s = &st[node * STENCIL_LEN..(node + 1) * STENCIL_LEN];
+            let mut acc = [0.0f64; 3];
+            for dk in -1isize..=1 {
+                let kk = k as isize + dk;
+                if kk < 0 || kk >= sz as isize {
+                    continue;
+                }
+                for dj in -1isize..=1 {
+                    let jj = j as isize + dj;
+                    if jj < 0 || jj >= sy as isize {
+                        continue;
+                    }
+                    for di in -1isize..=1 {
+                        let ii = i as isize + di;
+                        if ii < 0 || ii >= sx as isize {
+                            continue;
+                        }
+                        let nb = ii as usize + sx * (jj as usize + sy * kk as usize);
+                        let blk = &s[stencil_slot(di, dj, dk) * 9..][..9];
+                        let xv = &x[3 * nb..3 * nb + 3];
+                        for r in 0..3 {
+                            acc[r] += blk[3 * r] * xv[0]
+                                + blk[3 * r + 1] * xv[1]
+                                + blk[3 * r + 2] * xv[2];
+                        }
+                    }
+                }
+            }
+            yr[3 * i..3 * i + 3].copy_from_slice(&acc);
+        }
+    });
+}
+
+/// Galerkin product `Pᵀ S P` of a fine stencil on `fd`, giving the stencil on `cd`.
+fn galerkin(fd: Dims, fst: &[f64], cd: Dims) -> Vec<f64> {
+    let f = fd.factors();
+    let [fsx, fsy, fsz] = fd.nodes();
+    let [csx, csy, _] = cd.nodes();
+    let mut out = vec![0.0; cd.num_nodes() * STENCIL_LEN];
+    out.par_chunks_mut(STENCIL_LEN * csx)
+        .enumerate()
+        .for_each(|(row, orow)| {
+            let cj = row % csy;
+            let ck = row / csy;
+            for ci in 0..csx {
+                let o = &mut orow[ci * STENCIL_LEN..(ci + 1) * STENCIL_LEN];
+                let (xs, lx) = coarse_support(ci, f[0], fsx);
+                let (ys, ly) = coarse_support(cj, f[1], fsy);
+                let (zs, lz) = coarse_support(ck, f[2], fsz);
+                for &(fk, wk) in &zs[..lz] {
+                    for &(fj, wj) in &ys[..ly] {
+                        for &(fi, wi) in &xs[..lx] {
+                            let wf = wi * wj * wk;
+                            let fnode = fi + fsx * (fj + fsy * fk);
+                            let s = &fst[fnode * STENCIL_LEN..(fnode + 1) * STENCIL_LEN];
+                            for dk in -1isize..=1 {
+                                let nk = fk as isize + dk;
+                                if nk < 0 || nk >= fsz as isize {
+                                    continue;
+                                }
+                                let zc = fine_to_coarse(nk as usize, f[2]);
+                                for dj in -1isize..=1 {
+                                    let nj = fj as isize + dj;
+                                    if nj < 0 || nj >= fsy as isize {
+                                        continue;
+                                    }
+                                    let yc = fine_to_coarse(nj as usize, f[1]);
+                                    for di in -1isize..=1 {
+                                        let ni = fi as isize + di;
+                                        if ni < 0 || ni >= fsx as isize {
+                                            continue;
+                                        }
+                                        let xc = fine_to_coarse(ni as usize, f[0]);
+                                        let blk = &s[stencil_slot(di, dj, dk) * 9..][..9];
+                                        for &(cz, wz) in &zc {
+                                            if wz == 0.0 {
+                                                continue;
+                                            }
+                                            for &(cy, wy) in &yc {
+                                                if wy == 0.0 {
+                                                    continue;
+                                                }
+                                                for &(cx, wx) in &xc {
+                                                    if wx == 0.0 {
+                                                        continue;
+                                                    }
+                                                    let w = wf * wx * wy * wz;
+                                                    let slot = stencil_slot(
+                                                        cx as isize - ci as isize,
+                                                        cy as isize - cj as isize,
+                                                        cz as isize - ck as isize,
+                                                    );
+                                                    let ob = &mut o[slot * 9..slot * 9 + 9];
+                                                    for m in 0..9 {
+                                                        ob[m] += w * blk[m];
+                                                    }
+                                                }
+                                            }
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        });
+    out
+}
+
+/// `bc = Pᵀ rf`.
+fn restrict(fd: Dims, cd: Dims, rf: &[f64], bc: &mut [f64]) {
+    let f = fd.factors();
+    let [fsx, fsy, fsz] = fd.nodes();
+    let [csx, csy, _] = cd.nodes();
+    bc.par_chunks_mut(3 * csx)
+        .enumerate()
+        .for_each(|(row, br)| {
+            let cj = row % csy;
+            let ck = row / csy;
+            let (ys, ly) = coarse_support(cj, f[1], fsy);
+            let (zs, lz) = coarse_support(ck, f[2], fsz);
+            for ci in 0..csx {
+                let (xs, lx) = coarse_support(ci, f[0], fsx);
+                let mut acc = [0.0; 3];
+                for &(fk, wk) in &zs[..lz] {
+                    for &(fj, wj) in &ys[..ly] {
+                        for &(fi, wi) in &xs[..lx] {
+                            let w = wi * wj * wk;
+                            let n = 3 * (fi + fsx * (fj + fsy * fk));
+                            for d in 0..3 {
+                                acc[d] += w * rf[n + d];
+                            }
+                        }
+                    }
+                }
+                br[3 * ci..3 * ci + 3].copy_from_slice(&acc);
+            }
+        });
+}
+
+/// `xf += P xc` on the DOFs where `mask` (an inverse diagonal) is non-zero.
+fn prolong_add(fd: Dims, cd: Dims, xc: &[f64], xf: &mut [f64], mask: &[f64]) {
+    let f = fd.factors();
+    let [fsx, fsy, _] = fd.nodes();
+    let [csx, csy, _] = cd.nodes();
+    xf.par_chunks_mut(3 * fsx)
+        .enumerate()
+        .for_each(|(row, xr)| {
+            let fj = row % fsy;
+            let fk = row / fsy;
+            let yc = fine_to_coarse(fj, f[1]);
+            let zc = fine_to_coarse(fk, f[2]);
+            for fi in 0..fsx {
+                let xcw = fine_to_coarse(fi, f[0]);
+                let mut acc = [0.0; 3];
+                for &(cz, wz) in &zc {
+                    if wz == 0.0 {
+                        continue;
+                    }
+                    for &(cy, wy) in &yc {
+                        if wy == 0.0 {
+                            continue;
+                        }
+                        for &(cx, wx) in &xcw {
+                            if wx == 0.0 {
+                                continue;
+                            }
+                            let w = wx * wy * wz;
+                            let n = 3 * (cx + csx * (cy + csy * cz));
+                            for d in 0..3 {
+                                acc[d] += w * xc[n + d];
+                            }
+                        }
+                    }
+                }
+                let node = row * fsx + fi;
+                for d in 0..3 {
+                    if mask[3 * node + d] != 0.0 {
+                        xr[3 * fi + d] += acc[d];
+                    }
+                }
+            }
+        });
+}
+
+/// Dense Cholesky of the stencil operator on `d`. DOFs with a zero diagonal (no stiffness,
+/// or constrained) become identity rows.
+fn factorise(d: Dims, st: &[f64]) -> Result<Direct, FemError> {
+    let [sx, sy, sz] = d.nodes();
+    let n = 3 * d.num_nodes();
+    let mut a = vec![0.0; n * n];
+    for k in 0..sz {
+        for j in 0..sy {
+            for i in 0..sx {
+                let node = i + sx * (j + sy * k);
+                for dk in -1isize..=1 {
+                    for dj in -1isize..=1 {
+                        for di in -1isize..=1 {
+                            let (ii, jj, kk) = (i as isize + di, j as isize + dj, k as isize + dk);
+                            if ii < 0
+                                || jj < 0
+                                || kk < 0
+                                || ii >= sx as isize
+                                || jj >= sy as isize
+                                || kk >= sz as isize
+                            {
+                                continue;
+                            }
+                            let nb = ii as usize + sx * (jj as usize + sy * kk as usize);
+                            let blk = &st[node * STENCIL_LEN + stencil_slot(di, dj, dk) * 9..][..9];
+                            for r in 0..3 {
+                                for c in 0..3 {
+                                    a[(3 * node + r) * n + 3 * nb + c] = blk[3 * r + c];
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // Symmetrise (the Galerkin products are symmetric up to rounding).
+    for r in 0..n {
+        for c in 0..r {
+            let m = 0.5 * (a[r * n + c] + a[c * n + r]);
+            a[r * n + c] = m;
+            a[c * n + r] = m;
+        }
+    }
+    for r in 0..n {
+        if a[r * n + r] <= 0.0 {
+            for c in 0..n {
+                a[r * n + c] = 0.0;
+                a[c * n + r] = 0.0;
+            }
+            a[r * n + r] = 1.0;
+        }
+    }
+    let diag: Vec<f64> = (0..n).map(|r| a[r * n + r]).collect();
+    for j in 0..n {
+        let mut s = a[j * n + j];
+        for m in 0..j {
+            s -= a[j * n + m] * a[j * n + m];
+        }
+        // Also catches NaN: only a clearly positive pivot passes.
+        if s.is_nan() || s <= SINGULAR_PIVOT * diag[j] {
+            return Err(FemError::Singular {
+                detail: format!(
+                    "the coarsest multigrid level has a vanishing pivot at node {} \
+                     (the structure can move as a mechanism)",
+                    j / 3
+                ),
+            });
+        }
+        let ljj = s.sqrt();
+        a[j * n + j] = ljj;
+        for i in j + 1..n {
+            let mut s = a[i * n + j];
+            for m in 0..j {
+                s -= a[i * n + m] * a[j * n + m];
+            }
+            a[i * n + j] = s / ljj;
+        }
+    }
+    Ok(Direct { n, l: a })
+}
+
+fn direct_solve(dc: &Direct, b: &[f64], x: &mut [f64]) {
+    let n = dc.n;
+    let l = &dc.l;
+    for i in 0..n {
+        let mut s = b[i];
+        for m in 0..i {
+            s -= l[i * n + m] * x[m];
+        }
+        x[i] = s / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = x[i];
+        for m in i + 1..n {
+            s -= l[m * n + i] * x[m];
+        }
+        x[i] = s / l[i * n + i];
+    }
+}
