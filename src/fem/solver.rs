@@ -34,8 +34,8 @@ use super::par;
 use rayon::prelude::*;
 
 /// Coarsen until the coarsest level has at most this many DOFs; it is then factorised
-/// densely (≈ n³/3 flops: 1000 DOFs cost ~0.3 Gflop, i.e. well under a fine V-cycle).
-const COARSEST_MAX_DOFS: usize = 1000;
+/// densely (≈ n³/3 flops: 9 Mflop at 300 DOFs, negligible next to one fine V-cycle).
+const COARSEST_MAX_DOFS: usize = 300;
 
 /// Degree of the Chebyshev smoother (matrix products per smoothing step).
 const CHEBYSHEV_DEGREE: usize = 2;
@@ -358,49 +358,72 @@ impl Solver {
     /// `y = A x` with `A = M K M` (see the module comment). `x` must be zero on inactive
     /// DOFs.
     pub fn apply(&self, x: &[f64], y: &mut [f64]) {
-        let [nx, ny, nz] = self.dims.n;
+        let [_, _, nz] = self.dims.n;
         let [sx, sy, _] = self.dims.nodes();
-        let ke = &*self.ke;
-        let scale = &self.scale;
-        let active = &self.active;
-        let offs = node_offsets(sx, sy);
-        y.par_chunks_mut(3 * sx).enumerate().for_each(|(row, yr)| {
-            let j = row % sy;
-            let k = row / sy;
-            for i in 0..sx {
-                let mut acc = [0.0f64; 3];
-                for dk in 0..2 {
-                    if k < dk || k - dk >= nz {
-                        continue;
-                    }
-                    for dj in 0..2 {
-                        if j < dj || j - dj >= ny {
-                            continue;
-                        }
-                        for di in 0..2 {
-                            if i < di || i - di >= nx {
-                                continue;
-                            }
-                            let (ei, ej, ek) = (i - di, j - dj, k - dk);
-                            let s = scale[ei + nx * (ej + ny * ek)];
-                            if s == 0.0 {
-                                continue;
-                            }
-                            let a = di + 2 * dj + 4 * dk;
-                            let base = ei + sx * (ej + sy * ek);
-                            let ue = gather(x, base, &offs);
-                            for d in 0..3 {
-                                acc[d] += s * dot24(&ke[3 * a + d], &ue);
-                            }
-                        }
-                    }
-                }
-                let node = row * sx + i;
-                for d in 0..3 {
-                    yr[3 * i + d] = if active[3 * node + d] { acc[d] } else { 0.0 };
-                }
+        let plane = 3 * sx * sy;
+        y.fill(0.0);
+        // Element by element (each voxel's 24 displacements gathered once, a vectorisable
+        // 24×24 product, then scattered), in z-slabs of voxels. Slab k writes node planes k
+        // and k+1 only, so all even slabs run in parallel, then all odd ones: no races, and
+        // every node receives its contributions in the same order for any thread count.
+        y.par_chunks_mut(2 * plane).enumerate().for_each(|(m, ys)| {
+            if 2 * m < nz {
+                self.apply_slab(2 * m, x, ys);
             }
         });
+        if nz > 1 {
+            let (_, rest) = y.split_at_mut(plane);
+            rest.par_chunks_mut(2 * plane)
+                .enumerate()
+                .for_each(|(m, ys)| {
+                    if 2 * m + 1 < nz {
+                        self.apply_slab(2 * m + 1, x, ys);
+                    }
+                });
+        }
+        y.par_chunks_mut(par::CHUNK)
+            .zip(self.active.par_chunks(par::CHUNK))
+            .for_each(|(yc, ac)| {
+                for (v, a) in yc.iter_mut().zip(ac) {
+                    if !*a {
+                        *v = 0.0;
+                    }
+                }
+            });
+    }
+
+    /// Add the contributions of voxel slab `ek` to `ys`, the node planes `ek` and `ek + 1`.
+    fn apply_slab(&self, ek: usize, x: &[f64], ys: &mut [f64]) {
+        let [nx, ny, _] = self.dims.n;
+        let [sx, sy, _] = self.dims.nodes();
+        let ke = &*self.ke;
+        let offs = node_offsets(sx, sy);
+        let first = ek * sx * sy;
+        for ej in 0..ny {
+            for ei in 0..nx {
+                let s = self.scale[ei + nx * (ej + ny * ek)];
+                if s == 0.0 {
+                    continue;
+                }
+                let base = ei + sx * (ej + sy * ek);
+                let ue = gather(x, base, &offs);
+                let mut acc = [0.0f64; DOFS];
+                // K̂ is symmetric: accumulate its rows scaled by u_q (independent lanes).
+                for q in 0..DOFS {
+                    let uq = ue[q];
+                    let row = &ke[q];
+                    for r in 0..DOFS {
+                        acc[r] += row[r] * uq;
+                    }
+                }
+                for b in 0..8 {
+                    let n = 3 * (base + offs[b] - first);
+                    for d in 0..3 {
+                        ys[n + d] += s * acc[3 * b + d];
+                    }
+                }
+            }
+        }
     }
 
     fn fine_diagonal(&self) -> Vec<f64> {
