@@ -7,5 +7,8 @@ pub mod driver;
 pub mod emit;
 pub mod fem;
 pub mod ir;
+pub mod lower;
 pub mod mesh;
 pub mod optimize;
+pub mod syntax;
+pub mod verify;

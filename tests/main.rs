@@ -5,3 +5,5 @@ mod cli;
 mod common;
 mod fem;
 mod optimize;
+mod frontend;
+mod verify;
