@@ -3,5 +3,7 @@
 
 mod cli;
 mod common;
+mod fem;
+mod optimize;
 mod frontend;
 mod verify;
