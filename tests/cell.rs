@@ -393,13 +393,40 @@ fn pinch_is_one_vertex() {
     }
 }
 
-/// A coarse sweep over P and D/L spanning the map's range.
+/// Diameters spanning the map's whole range for P sides (L = 1).
+fn sweep_diameters(p: usize, n: usize) -> Vec<f64> {
+    let (lo, hi) = fglc::cell::map::diameter_range(1.0, p);
+    (0..n)
+        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+/// A coarse sweep over P and D/L spanning the map's range: the standalone cell (struts to
+/// the corners) and the map's half-diagonal cell (the shortest struts a lattice uses).
 #[test]
 fn sweep_sides_and_diameters_coarse() {
     for p in [4, 6, 8] {
-        for d in [0.08, 0.15, 0.22, 0.3, 0.36] {
+        for d in sweep_diameters(p, 6) {
             let c = cell::standalone(1.0, d, p, 0.02).expect("builds");
-            assert_valid_closed(&c.mesh, &format!("P={p} D={d}"));
+            assert_valid_closed(&c.mesh, &format!("standalone P={p} D={d}"));
+            let spec = cell::standalone_struts([0.0; 3], 0.25 * 3f64.sqrt(), d, p, 0.02);
+            let c = cell::build(&spec).expect("builds");
+            assert_valid_closed(&c.mesh, &format!("half-diagonal P={p} D={d}"));
+        }
+    }
+}
+
+/// The fine sweep: default tolerance, more diameters, P from 4 to 12.
+#[cfg(feature = "heavy-tests")]
+#[test]
+fn sweep_fine() {
+    for p in 4..=12 {
+        for d in sweep_diameters(p, 16) {
+            let c = cell::standalone(1.0, d, p, 0.01).expect("builds");
+            assert_valid_closed(&c.mesh, &format!("standalone P={p} D={d}"));
+            let spec = cell::standalone_struts([0.0; 3], 0.25 * 3f64.sqrt(), d, p, 0.005);
+            let c = cell::build(&spec).expect("builds");
+            assert_valid_closed(&c.mesh, &format!("half-diagonal P={p} D={d}"));
         }
     }
 }
@@ -426,10 +453,13 @@ fn cli_cell_json_and_stl() {
     assert_eq!(o.status.code(), Some(2));
     let o = fglc(&["cell", "--diameter", "-1"]);
     assert_eq!(o.status.code(), Some(2));
-    let o = fglc(&["cell", "--diameter", "0.9"]);
+    let o = fglc(&["cell", "--diameter", "2"]);
     assert_eq!(o.status.code(), Some(2), "node does not fit");
     let o = fglc(&["cell", "--diameter", "0.2", "--tolerance", "1e-9"]);
     assert_eq!(o.status.code(), Some(2), "too many triangles");
+    let o = fglc(&["cell", "--diameter", "0.2", "--sides", "3"]);
+    assert_eq!(o.status.code(), Some(2), "P = 3 refused");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("fgl::cell::bad_sides"));
 }
 
 #[allow(dead_code)]
@@ -502,4 +532,179 @@ fn checks_can_fail() {
         triangles: vec![[0, 1, 2], [0, 3, 4]],
     };
     assert_eq!(self_intersections(&m3), 1, "shared vertex, piercing");
+}
+
+/// The exact map: monotone, covers the range, agrees with ρ ≈ √3·π·(D/L)² for thin
+/// struts up to the node excess, and how far the paper's quadratic fit is from it.
+#[test]
+fn volume_fraction_map() {
+    use fglc::cell::map::{quadratic_fit, VolumeFractionMap};
+    for p in [4, 6, 8] {
+        let m = VolumeFractionMap::new(1.0, p, 0.01).expect("map");
+        let (lo, hi) = m.vf_range();
+        println!(
+            "P={p}: D in [{:.4}, {:.4}], vf in [{lo:.4}, {hi:.4}]",
+            m.diameters[0],
+            m.diameters.last().unwrap()
+        );
+        println!("   D/L      vf     sqrt3*pi*D^2   ratio");
+        for (d, vf) in m.diameters.iter().zip(&m.volume_fractions) {
+            let first = 3f64.sqrt() * std::f64::consts::PI * d * d;
+            println!("  {d:.4}  {vf:.5}  {first:.5}  {:.4}", vf / first);
+        }
+        let c = quadratic_fit(&m.volume_fractions, &m.diameters);
+        let worst = m
+            .volume_fractions
+            .iter()
+            .zip(&m.diameters)
+            .map(|(v, d)| (c[0] + c[1] * v + c[2] * v * v - d).abs())
+            .fold(0.0, f64::max);
+        println!(
+            "  quadratic fit D = {:.4} + {:.4} vf + {:.4} vf^2, worst |dD| = {worst:.4} L",
+            c[0], c[1], c[2]
+        );
+        assert!(lo < 0.05 && hi > 0.4, "range");
+        for vf in [0.05, 0.2, 0.4] {
+            let d = m.diameter(vf).expect("inverse");
+            let back = m.volume_fraction(d).expect("forward");
+            assert!((back - vf).abs() < 1e-9, "round trip {vf} -> {d} -> {back}");
+        }
+    }
+}
+
+/// A central cell and a connecting cell at a voxel corner share one joint ring: same
+/// length, bit-identical positions in the same canonical order; welded by index they form
+/// one closed, oriented, self-intersection-free surface, smooth across the joint.
+#[test]
+fn joint_rings_weld_by_identity() {
+    let tc = cell::corner_distance(1.0);
+    let (d1, d2) = (0.25, 0.2);
+    let s0 = cell::strut_direction(0);
+    let corner = [0.5, 0.5, 0.5];
+    let s6 = cell::strut_direction(6);
+    for (k, v) in s6.iter().enumerate() {
+        assert!(
+            (v + s0[k]).abs() < 1e-15,
+            "strut 6 points back along strut 0"
+        );
+    }
+    let tj = 0.55 * tc;
+    let at = [s0[0] * tj, s0[1] * tj, s0[2] * tj];
+    let spacing = fglc::cell::map::default_joint_spacing(d1);
+    let joint = StrutEnd::Joint {
+        at,
+        diameter: d1,
+        spacing,
+    };
+    let mut a = cell::standalone_struts([0.0; 3], tc, d1, 8, 0.01);
+    a.struts[0] = joint;
+    let mut b = cell::standalone_struts(corner, 0.35, d2, 8, 0.01);
+    for s in &mut b.struts {
+        *s = StrutEnd::Cap {
+            length: 0.35,
+            diameter: d2,
+        };
+    }
+    b.struts[6] = joint;
+    let ca = cell::build(&a).expect("central");
+    let cb = cell::build(&b).expect("connecting");
+    let ra = ca.rings[0].as_ref().expect("ring a");
+    let rb = cb.rings[6].as_ref().expect("ring b");
+    assert_eq!(ra.len(), rb.len());
+    assert_eq!(ra.len(), 8 * cell::ring_samples_per_span(8, 0.01, d1));
+    assert!(ca.ring_snap_mm < 1e-12 && cb.ring_snap_mm < 1e-12);
+    for (x, y) in ra.iter().zip(rb) {
+        assert_eq!(
+            ca.mesh.positions[*x as usize],
+            cb.mesh.positions[*y as usize]
+        );
+    }
+    // Each cell alone is open exactly along its ring.
+    assert_eq!(topology(&ca.mesh).boundary_edges, ra.len());
+    // Weld: b's ring vertices become a's.
+    let mut welded = ca.mesh.clone();
+    let off = welded.positions.len() as u32;
+    let mut remap: Vec<u32> = (0..cb.mesh.positions.len() as u32)
+        .map(|i| i + off)
+        .collect();
+    for (x, y) in ra.iter().zip(rb) {
+        remap[*y as usize] = *x;
+    }
+    welded.positions.extend_from_slice(&cb.mesh.positions);
+    welded.triangles.extend(
+        cb.mesh
+            .triangles
+            .iter()
+            .map(|t| t.map(|i| remap[i as usize])),
+    );
+    let t = topology(&welded);
+    assert_eq!(t.boundary_edges, 0);
+    assert_eq!(
+        t.nonmanifold_edges + t.misoriented_edges + t.nonmanifold_vertices,
+        0
+    );
+    assert_eq!(t.components, 1);
+    assert!(welded.signed_volume() > 0.0);
+    assert_eq!(self_intersections(&welded), 0);
+    // G1 across the joint: the crease on ring edges is no larger than along the strut.
+    let ring_edges: Vec<[u32; 2]> = (0..ra.len())
+        .map(|k| [ra[k], ra[(k + 1) % ra.len()]])
+        .collect();
+    let mut only_ring = welded.clone();
+    only_ring.triangles.retain(|t| {
+        ring_edges
+            .iter()
+            .any(|e| t.contains(&e[0]) && t.contains(&e[1]))
+    });
+    let crease = cell::max_crease_deg(&only_ring, &[]);
+    println!("largest crease across the joint ring: {crease:.3} deg");
+    assert!(crease < 10.0, "joint crease {crease}");
+}
+
+/// Odd P: the connecting cell's polygon is twisted into the canonical phase.
+#[test]
+fn joint_rings_agree_for_odd_sides() {
+    let tc = cell::corner_distance(1.0);
+    let s0 = cell::strut_direction(0);
+    let tj = 0.5 * tc;
+    let at = [s0[0] * tj, s0[1] * tj, s0[2] * tj];
+    let joint = StrutEnd::Joint {
+        at,
+        diameter: 0.2,
+        spacing: 0.01,
+    };
+    let mut a = cell::standalone_struts([0.0; 3], tc, 0.2, 5, 0.01);
+    a.struts[0] = joint;
+    let mut b = cell::standalone_struts([0.5; 3], 0.4, 0.2, 5, 0.01);
+    b.struts[6] = joint;
+    let ca = cell::build(&a).expect("central");
+    let cb = cell::build(&b).expect("connecting");
+    let (ra, rb) = (
+        ca.rings[0].as_ref().expect("a"),
+        cb.rings[6].as_ref().expect("b"),
+    );
+    // The cells' own evaluations agreed with the canonical points before snapping.
+    assert!(
+        ca.ring_snap_mm < 1e-12 && cb.ring_snap_mm < 1e-12,
+        "{} {}",
+        ca.ring_snap_mm,
+        cb.ring_snap_mm
+    );
+    let mut welded = ca.mesh.clone();
+    let off = welded.positions.len() as u32;
+    let mut remap: Vec<u32> = (0..cb.mesh.positions.len() as u32)
+        .map(|i| i + off)
+        .collect();
+    for (x, y) in ra.iter().zip(rb) {
+        remap[*y as usize] = *x;
+    }
+    welded.positions.extend_from_slice(&cb.mesh.positions);
+    welded.triangles.extend(
+        cb.mesh
+            .triangles
+            .iter()
+            .map(|t| t.map(|i| remap[i as usize])),
+    );
+    assert_eq!(topology(&welded).boundary_edges, 0);
+    assert_eq!(self_intersections(&welded), 0);
 }

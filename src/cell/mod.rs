@@ -109,6 +109,9 @@ pub struct Cell {
     pub tri_params: Vec<[[f64; 2]; 3]>,
     /// The control net the mesh approximates.
     pub net: net::Net,
+    /// Largest distance a joint-ring vertex moved when set to its canonical position (the
+    /// cell's own evaluation of the same point; rounding-sized when the phases agree).
+    pub ring_snap_mm: f64,
 }
 
 /// Why a cell cannot be built.
@@ -139,6 +142,7 @@ pub enum CellError {
         min: f64,
         max: f64,
     },
+    NotMonotone,
 }
 
 impl CellError {
@@ -151,9 +155,12 @@ impl CellError {
             .with_help(format!("give a positive `{name}`")),
             CellError::BadSides { sides } => Diagnostic::error(
                 "fgl::cell::bad_sides",
-                format!("a strut polygon needs 3 to {MAX_SIDES} sides, got {sides}"),
+                format!("a strut polygon needs {MIN_SIDES} to {MAX_SIDES} sides, got {sides}"),
             )
-            .with_help("the default is 8 sides"),
+            .with_help(
+                "the default is 8 sides; a triangle's special polygon has a single vertex off \
+                 the axis, so its petal has no area and the pinch degenerates",
+            ),
             CellError::StrutTooShort { strut, length, min } => Diagnostic::error(
                 "fgl::cell::strut_too_short",
                 format!(
@@ -188,9 +195,18 @@ impl CellError {
                 ),
             )
             .with_help("choose a value inside the range"),
+            CellError::NotMonotone => Diagnostic::error(
+                "fgl::cell::map_not_monotone",
+                "the measured volume fraction does not grow with the diameter at this tolerance",
+            )
+            .with_help("use a finer lattice tolerance"),
         }
     }
 }
+
+/// Fewest sides: a special polygon keeps P − 2 vertices off the axis, and with P = 3 the
+/// petal at the pinch collapses to a doubled segment (measured: 24 non-manifold edges).
+pub const MIN_SIDES: usize = 4;
 
 /// More sides than this buys nothing (the spline of a 64-gon is round to 1e-4 D) and only
 /// multiplies the control net.
@@ -208,7 +224,7 @@ fn positive(name: &'static str, x: f64) -> Result<(), CellError> {
 pub fn build(spec: &CellSpec) -> Result<Cell, CellError> {
     positive("diameter", spec.diameter)?;
     positive("tolerance", spec.tolerance)?;
-    if !(3..=MAX_SIDES).contains(&spec.sides) {
+    if !(MIN_SIDES..=MAX_SIDES).contains(&spec.sides) {
         return Err(CellError::BadSides { sides: spec.sides });
     }
     for c in spec.centre {
@@ -246,9 +262,12 @@ pub fn build(spec: &CellSpec) -> Result<Cell, CellError> {
     let net = net::build_net(spec.centre, spec.sides, spec.diameter, &spec.struts)?;
     let t = tess::tessellate(&net, spec.tolerance)?;
     let mut mesh = t.mesh;
+    let mut ring_snap_mm: f64 = 0.0;
     for (s, ring) in t.rings.iter().enumerate() {
         if let (Some(ring), StrutEnd::Joint { at, diameter, .. }) = (ring, spec.struts[s]) {
-            tess::snap_ring(&mut mesh, ring, at, s, diameter, spec.sides, spec.tolerance);
+            let moved =
+                tess::snap_ring(&mut mesh, ring, at, s, diameter, spec.sides, spec.tolerance);
+            ring_snap_mm = ring_snap_mm.max(moved);
         }
     }
     Ok(Cell {
@@ -258,6 +277,7 @@ pub fn build(spec: &CellSpec) -> Result<Cell, CellError> {
         apex: t.apex,
         tri_params: t.tri_params,
         net,
+        ring_snap_mm,
     })
 }
 
@@ -275,17 +295,31 @@ pub fn standalone(
     tolerance: f64,
 ) -> Result<Cell, CellError> {
     positive("size", size)?;
-    let cap = StrutEnd::Cap {
-        length: corner_distance(size),
+    build(&standalone_struts(
+        [0.0; 3],
+        corner_distance(size),
         diameter,
-    };
-    build(&CellSpec {
-        centre: [0.0; 3],
+        sides,
+        tolerance,
+    ))
+}
+
+/// A cell whose 8 struts of diameter D all end in caps at skeleton distance `length`.
+pub fn standalone_struts(
+    centre: [f64; 3],
+    length: f64,
+    diameter: f64,
+    sides: usize,
+    tolerance: f64,
+) -> CellSpec {
+    let cap = StrutEnd::Cap { length, diameter };
+    CellSpec {
+        centre,
         diameter,
         sides,
         tolerance,
         struts: [cap; 8],
-    })
+    }
 }
 
 /// Largest angle (degrees) between the normals of two triangles sharing an edge, over all

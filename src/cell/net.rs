@@ -39,16 +39,21 @@ pub const ROW_S2_BOT: usize = STRUT_ROWS + 3;
 /// Spacing of the two node-side strut rows, in node diameters. Small enough that a fat
 /// strut's node fits inside half a cell diagonal (the lattice puts two nodes on one
 /// diagonal), large enough that the strut-to-node blend is not a kink.
-pub const NODE_ROW_STEP: f64 = 0.2;
+pub const NODE_ROW_STEP: f64 = 0.06;
 
-/// T2 (horizontal distance of the skeleton end from the axis) must keep each petal inside
-/// its 90° sector: the projected polygon satisfies |tangential| < radial when
-/// T2 > R·√(1 + sin²φ); this factor is the margin on that bound.
-pub const SECTOR_MARGIN: f64 = 1.15;
+/// T2 (horizontal distance of the skeleton end from the axis) must keep each strut's control
+/// points inside its own 90° sector around the axis, |tangential| < radial: then every
+/// strut-side span lies in the convex hull of points of one sector (the hull of a convex
+/// wedge's points stays in the wedge), and neighbouring tubes can meet only on the axis. A
+/// vertex at angle β of a polygon at horizontal distance T from the axis has radial
+/// T − R sin φ cos β and tangential R sin β. Checked for the outer vertices of the first
+/// special polygon (its axis pair is on the axis) and for every vertex of the node-side strut
+/// row. This factor is the margin (|tangential| · margin < radial).
+pub const SECTOR_MARGIN: f64 = 1.03;
 /// Smallest gap between the lowest outer vertex of a top special polygon and z = 0, in node
 /// diameters: the second special and stem rows live in this gap (DESIGN.md: a folded net
 /// self-intersects).
-pub const GAP_MIN: f64 = 0.12;
+pub const GAP_MIN: f64 = 0.03;
 
 /// Geometry shared by every row of one cell's node.
 #[derive(Clone, Copy, Debug)]
@@ -84,7 +89,14 @@ impl NodeGeom {
         let c_low = (1..sides - 1)
             .map(|k| vertex_angle(sides, k).cos())
             .fold(f64::INFINITY, f64::min);
-        let t2_sector = SECTOR_MARGIN * r * (1.0 + SIN_PHI * SIN_PHI).sqrt();
+        let need = |k: usize| {
+            let b = vertex_angle(sides, k);
+            SECTOR_MARGIN * r * b.sin().abs() + r * SIN_PHI * b.cos()
+        };
+        let t2_special = (1..sides - 1).map(need).fold(0.0, f64::max);
+        // The node-side strut row sits NODE_ROW_STEP·D further out along the strut.
+        let t2_row = (0..sides).map(need).fold(0.0, f64::max) - NODE_ROW_STEP * diameter * COS_PHI;
+        let t2_sector = t2_special.max(t2_row);
         // z_n = T2·tan φ = T2/√2; z_low = z_n + R cos φ · c_low ≥ GAP_MIN·D.
         let t2_gap = std::f64::consts::SQRT_2 * (GAP_MIN * diameter - r * COS_PHI * c_low);
         let t2 = t2_sector.max(t2_gap);
@@ -107,7 +119,7 @@ impl NodeGeom {
 
 /// Clearance between the node-side rows and the end rows, in node diameters, so that a
 /// strut's rows stay ordered along it.
-pub const STRUT_CLEARANCE: f64 = 0.05;
+pub const STRUT_CLEARANCE: f64 = 0.01;
 
 /// Frame of one strut: `s` from the centre toward the end, `a` in the section plane pointing
 /// toward the cell axis, `w` the other in-plane direction (the horizontal tangential one).
@@ -144,10 +156,16 @@ pub fn strut_direction(strut: usize) -> [f64; 3] {
     strut_frame(strut).s
 }
 
-/// The canonical section frame of a line (shared by the two cells of a joint): direction
-/// with positive z, `fa` the projection of +z into the section plane, `ft = d × fa`.
+/// The canonical section frame of a strut's line (shared by the two cells of a joint):
+/// the body diagonal with positive z, `fa` the projection of +z into the section plane,
+/// `ft = d × fa`. Struts are body diagonals, so the line is rebuilt from the signs of `dir`
+/// alone: two cells that hold the same line with opposite (and differently rounded)
+/// directions get bit-identical frames.
 pub fn canonical_frame(dir: [f64; 3]) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let d = if dir[2] < 0.0 { scale(dir, -1.0) } else { dir };
+    let flip = if dir[2] < 0.0 { -1.0 } else { 1.0 };
+    let sg = |x: f64| if x * flip < 0.0 { -1.0 } else { 1.0 };
+    let k = 1.0 / 3f64.sqrt();
+    let d = [sg(dir[0]) * k, sg(dir[1]) * k, k];
     let z = [0.0, 0.0, 1.0];
     let fa = normalize(sub(z, scale(d, dot(z, d))));
     let ft = normalize(cross(d, fa));
