@@ -7,7 +7,7 @@
 //! with CGAL's rule for triangles that share a vertex or an edge.
 
 use crate::common::fglc;
-use fglc::cell::{self, CellSpec, StrutEnd};
+use fglc::cell::{self, StrutEnd};
 use fglc::mesh::Mesh;
 use robust::{orient2d, orient3d, Coord, Coord3D};
 
@@ -409,7 +409,7 @@ fn sweep_sides_and_diameters_coarse() {
         for d in sweep_diameters(p, 6) {
             let c = cell::standalone(1.0, d, p, 0.02).expect("builds");
             assert_valid_closed(&c.mesh, &format!("standalone P={p} D={d}"));
-            let spec = cell::standalone_struts([0.0; 3], 0.25 * 3f64.sqrt(), d, p, 0.02);
+            let spec = cell::standalone_struts([0.0; 3], 1.0, 0.25 * 3f64.sqrt(), d, p, 0.02);
             let c = cell::build(&spec).expect("builds");
             assert_valid_closed(&c.mesh, &format!("half-diagonal P={p} D={d}"));
         }
@@ -424,7 +424,7 @@ fn sweep_fine() {
         for d in sweep_diameters(p, 16) {
             let c = cell::standalone(1.0, d, p, 0.01).expect("builds");
             assert_valid_closed(&c.mesh, &format!("standalone P={p} D={d}"));
-            let spec = cell::standalone_struts([0.0; 3], 0.25 * 3f64.sqrt(), d, p, 0.005);
+            let spec = cell::standalone_struts([0.0; 3], 1.0, 0.25 * 3f64.sqrt(), d, p, 0.005);
             let c = cell::build(&spec).expect("builds");
             assert_valid_closed(&c.mesh, &format!("half-diagonal P={p} D={d}"));
         }
@@ -460,21 +460,6 @@ fn cli_cell_json_and_stl() {
     let o = fglc(&["cell", "--diameter", "0.2", "--sides", "3"]);
     assert_eq!(o.status.code(), Some(2), "P = 3 refused");
     assert!(String::from_utf8_lossy(&o.stderr).contains("fgl::cell::bad_sides"));
-}
-
-#[allow(dead_code)]
-fn joint_spec(d: f64) -> CellSpec {
-    let cap = StrutEnd::Cap {
-        length: cell::corner_distance(1.0),
-        diameter: d,
-    };
-    CellSpec {
-        centre: [0.0; 3],
-        diameter: d,
-        sides: 8,
-        tolerance: 0.01,
-        struts: [cap; 8],
-    }
 }
 
 /// The checker itself must be able to fail: two overlapping copies of a cell intersect and
@@ -563,7 +548,9 @@ fn volume_fraction_map() {
             "  quadratic fit D = {:.4} + {:.4} vf + {:.4} vf^2, worst |dD| = {worst:.4} L",
             c[0], c[1], c[2]
         );
-        assert!(lo < 0.05 && hi > 0.4, "range");
+        // P = 4 reaches only ≈ 0.47 (its control square is fat: the node needs more room).
+        let want = if p == 4 { 0.45 } else { 0.70 };
+        assert!(lo < 0.05 && hi > want, "range [{lo}, {hi}]");
         for vf in [0.05, 0.2, 0.4] {
             let d = m.diameter(vf).expect("inverse");
             let back = m.volume_fraction(d).expect("forward");
@@ -579,6 +566,7 @@ fn volume_fraction_map() {
 fn joint_rings_weld_by_identity() {
     let tc = cell::corner_distance(1.0);
     let (d1, d2) = (0.25, 0.2);
+    let tol = 0.01;
     let s0 = cell::strut_direction(0);
     let corner = [0.5, 0.5, 0.5];
     let s6 = cell::strut_direction(6);
@@ -596,9 +584,9 @@ fn joint_rings_weld_by_identity() {
         diameter: d1,
         spacing,
     };
-    let mut a = cell::standalone_struts([0.0; 3], tc, d1, 8, 0.01);
+    let mut a = cell::standalone_struts([0.0; 3], 1.0, tc, d1, 8, tol);
     a.struts[0] = joint;
-    let mut b = cell::standalone_struts(corner, 0.35, d2, 8, 0.01);
+    let mut b = cell::standalone_struts(corner, 1.0, 0.35, d2, 8, tol);
     for s in &mut b.struts {
         *s = StrutEnd::Cap {
             length: 0.35,
@@ -611,7 +599,7 @@ fn joint_rings_weld_by_identity() {
     let ra = ca.rings[0].as_ref().expect("ring a");
     let rb = cb.rings[6].as_ref().expect("ring b");
     assert_eq!(ra.len(), rb.len());
-    assert_eq!(ra.len(), 8 * cell::ring_samples_per_span(8, 0.01, d1));
+    assert_eq!(ra.len(), 8 * cell::ring_samples_per_span(8, tol, d1));
     assert!(ca.ring_snap_mm < 1e-12 && cb.ring_snap_mm < 1e-12);
     for (x, y) in ra.iter().zip(rb) {
         assert_eq!(
@@ -646,19 +634,30 @@ fn joint_rings_weld_by_identity() {
     assert_eq!(t.components, 1);
     assert!(welded.signed_volume() > 0.0);
     assert_eq!(self_intersections(&welded), 0);
-    // G1 across the joint: the crease on ring edges is no larger than along the strut.
-    let ring_edges: Vec<[u32; 2]> = (0..ra.len())
-        .map(|k| [ra[k], ra[(k + 1) % ra.len()]])
-        .collect();
-    let mut only_ring = welded.clone();
-    only_ring.triangles.retain(|t| {
-        ring_edges
+    // G1 across the joint: the angle between the two triangles on each ring edge (one from
+    // each cell) is as small as between neighbouring facets along a straight tube.
+    let normal = |t: [u32; 3]| {
+        let p = t.map(|i| welded.positions[i as usize]);
+        let n = fglc_cross(sub(p[1], p[0]), sub(p[2], p[0]));
+        let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        [n[0] / l, n[1] / l, n[2] / l]
+    };
+    let mut crease: f64 = 0.0;
+    for k in 0..ra.len() {
+        let (x, y) = (ra[k], ra[(k + 1) % ra.len()]);
+        let two: Vec<[u32; 3]> = welded
+            .triangles
             .iter()
-            .any(|e| t.contains(&e[0]) && t.contains(&e[1]))
-    });
-    let crease = cell::max_crease_deg(&only_ring, &[]);
+            .copied()
+            .filter(|t| t.contains(&x) && t.contains(&y))
+            .collect();
+        assert_eq!(two.len(), 2);
+        let (n1, n2) = (normal(two[0]), normal(two[1]));
+        let c = (n1[0] * n2[0] + n1[1] * n2[1] + n1[2] * n2[2]).clamp(-1.0, 1.0);
+        crease = crease.max(c.acos().to_degrees());
+    }
     println!("largest crease across the joint ring: {crease:.3} deg");
-    assert!(crease < 10.0, "joint crease {crease}");
+    assert!(crease < 5.0, "joint crease {crease}");
 }
 
 /// Odd P: the connecting cell's polygon is twisted into the canonical phase.
@@ -673,9 +672,9 @@ fn joint_rings_agree_for_odd_sides() {
         diameter: 0.2,
         spacing: 0.01,
     };
-    let mut a = cell::standalone_struts([0.0; 3], tc, 0.2, 5, 0.01);
+    let mut a = cell::standalone_struts([0.0; 3], 1.0, tc, 0.2, 5, 0.01);
     a.struts[0] = joint;
-    let mut b = cell::standalone_struts([0.5; 3], 0.4, 0.2, 5, 0.01);
+    let mut b = cell::standalone_struts([0.5; 3], 1.0, 0.4, 0.2, 5, 0.01);
     b.struts[6] = joint;
     let ca = cell::build(&a).expect("central");
     let cb = cell::build(&b).expect("connecting");
@@ -707,4 +706,182 @@ fn joint_rings_agree_for_odd_sides() {
     );
     assert_eq!(topology(&welded).boundary_edges, 0);
     assert_eq!(self_intersections(&welded), 0);
+}
+
+/// Largest parametric deviation |S(u, v) − L(u, v)| over sample points of every triangle
+/// (centroid and edge midpoints), L the triangle's linear interpolant — an upper bound on
+/// the distance from the surface to the mesh. Triangles of flat cap spans are skipped
+/// (their parametrisation is curved inside the plane; the cap's vertices are checked for
+/// planarity instead).
+fn chord_error(c: &cell::Cell) -> f64 {
+    let us = c.net.surf.u_spans() as f64;
+    let cap_top: Vec<bool> = (0..4)
+        .map(|b| matches!(c.net.ends[b], fglc::cell::net::EndRows::Cap { .. }))
+        .collect();
+    let cap_bot: Vec<bool> = (4..8)
+        .map(|b| matches!(c.net.ends[b], fglc::cell::net::EndRows::Cap { .. }))
+        .collect();
+    let blk = (c.net.sides + 2) as f64;
+    let mut worst: f64 = 0.0;
+    for (t, par) in c.tri_params.iter().enumerate() {
+        let umax = par.iter().map(|p| p[0]).fold(f64::MIN, f64::max);
+        let umin = par.iter().map(|p| p[0]).fold(f64::MAX, f64::min);
+        let b = ((par[0][1] / blk).floor() as usize).min(3);
+        if (umax <= 1.0 && cap_top[b]) || (umin >= us - 1.0 && cap_bot[b]) {
+            continue;
+        }
+        let pts = c.mesh.triangle_points(t);
+        for w in [
+            [1.0 / 3.0; 3],
+            [0.5, 0.5, 0.0],
+            [0.0, 0.5, 0.5],
+            [0.5, 0.0, 0.5],
+        ] {
+            let u = w[0] * par[0][0] + w[1] * par[1][0] + w[2] * par[2][0];
+            let v = w[0] * par[0][1] + w[1] * par[1][1] + w[2] * par[2][1];
+            let s = c.net.surf.eval(u, v).p;
+            let mut d2 = 0.0;
+            for k in 0..3 {
+                let l = w[0] * pts[0][k] + w[1] * pts[1][k] + w[2] * pts[2][k];
+                d2 += (s[k] - l) * (s[k] - l);
+            }
+            worst = worst.max(d2.sqrt());
+        }
+    }
+    worst
+}
+
+#[test]
+fn chord_error_meets_tolerance() {
+    for (p, d, tol) in [
+        (8, 0.2, 0.01),
+        (4, 0.35, 0.005),
+        (6, 0.1, 0.002),
+        (8, 0.45, 0.01),
+    ] {
+        let c = cell::standalone(1.0, d, p, tol).expect("builds");
+        let e = chord_error(&c);
+        println!(
+            "P={p} D={d} tol={tol}: worst chord error {e:.6} ({:.3} tol)",
+            e / tol
+        );
+        assert!(e <= tol, "P={p} D={d}: {e} > {tol}");
+    }
+    // Cap vertices lie in their cap planes (within rounding).
+    let c = cell::standalone(1.0, 0.2, 8, 0.01).expect("builds");
+    for s in 0..8 {
+        let dir = cell::strut_direction(s);
+        let tc = cell::corner_distance(1.0);
+        let rim: Vec<u32> = c.rim_edges.iter().flat_map(|e| [e[0], e[1]]).collect();
+        for &v in &rim {
+            let p = c.mesh.positions[v as usize];
+            let along = p[0] * dir[0] + p[1] * dir[1] + p[2] * dir[2];
+            if (along - tc).abs() < 1e-3 {
+                assert!(
+                    (along - tc).abs() < 1e-12,
+                    "rim off its cap plane by {}",
+                    along - tc
+                );
+            }
+        }
+    }
+}
+
+/// Largest crease among edges with both ends farther than `r` from both apexes.
+fn crease_away_from_apex(c: &cell::Cell, r: f64) -> f64 {
+    let a = c.apex.map(|i| c.mesh.positions[i as usize]);
+    let far = |v: u32| {
+        let p = c.mesh.positions[v as usize];
+        a.iter().all(|q| {
+            let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() > r
+        })
+    };
+    let mut m = c.mesh.clone();
+    m.triangles.retain(|t| t.iter().all(|&v| far(v)));
+    cell::max_crease_deg(&m, &c.rim_edges)
+}
+
+/// The pinch measurement behind `net::PINCH` (printed with --nocapture): the largest crease
+/// at the apex vertex, over the whole cell, and away from the apex, as the tolerance
+/// shrinks, for the paper's collapsed pinch and the tangent-plane condition.
+#[test]
+fn pinch_crease_under_refinement() {
+    use fglc::cell::net::PinchStyle;
+    for style in [
+        PinchStyle::Collapsed,
+        PinchStyle::TangentPlane(1.0),
+        PinchStyle::TangentPlane(0.5),
+    ] {
+        println!("{style:?}, P=8, D=0.25:");
+        println!("  tol      tris   apex   max   away(0.03)  self-x");
+        for tol in [0.02, 0.01, 0.005, 0.0025] {
+            let spec =
+                cell::standalone_struts([0.0; 3], 1.0, cell::corner_distance(1.0), 0.25, 8, tol);
+            let c = cell::build_with_pinch(&spec, style).expect("builds");
+            let apex = cell::crease_at_vertex(&c.mesh, c.apex[0]);
+            let all = cell::max_crease_deg(&c.mesh, &c.rim_edges);
+            let away = crease_away_from_apex(&c, 0.03);
+            let sx = if tol >= 0.005 {
+                self_intersections(&c.mesh)
+            } else {
+                0
+            };
+            println!(
+                "  {tol:<7} {:>6} {apex:6.1} {all:6.1} {away:8.1}  {sx}",
+                c.mesh.triangles.len()
+            );
+            if style == fglc::cell::net::PINCH {
+                assert_eq!(sx, 0);
+            }
+        }
+    }
+}
+
+#[test]
+fn zz_debug_locate_crease() {
+    let c = cell::standalone(1.0, 0.25, 8, 0.01).expect("b"); // debug
+    let m = &c.mesh;
+    let mut e: Vec<(u32, u32, usize)> = Vec::new();
+    for (t, tri) in m.triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            e.push((a.min(b), a.max(b), t));
+        }
+    }
+    e.sort();
+    let nrm = |t: usize| {
+        let [a, b, c] = m.triangle_points(t);
+        let n = fglc_cross(sub(b, a), sub(c, a));
+        let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        [n[0] / l, n[1] / l, n[2] / l]
+    };
+    let mut list = Vec::new();
+    for w in e.windows(2) {
+        if w[0].0 == w[1].0 && w[0].1 == w[1].1 {
+            let (n1, n2) = (nrm(w[0].2), nrm(w[1].2));
+            let ang = (n1[0] * n2[0] + n1[1] * n2[1] + n1[2] * n2[2])
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees();
+            if ang > 60.0
+                && !c
+                    .rim_edges
+                    .iter()
+                    .any(|r| (r[0].min(r[1]), r[0].max(r[1])) == (w[0].0, w[0].1))
+            {
+                list.push((
+                    ang,
+                    m.positions[w[0].0 as usize],
+                    c.tri_params[w[0].2],
+                    c.tri_params[w[1].2],
+                ));
+            }
+        }
+    }
+    list.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for l in list.iter().take(12) {
+        println!("{:.1} at {:?} params {:?} {:?}", l.0, l.1, l.2, l.3);
+    }
+    println!("{} edges > 60", list.len());
 }

@@ -88,8 +88,11 @@ pub struct CellSpec {
     pub centre: [f64; 3],
     /// Node (and default strut) diameter D, mm.
     pub diameter: f64,
-    /// Sides P of the control polygons (≥ 3).
+    /// Sides P of the control polygons (≥ 4).
     pub sides: usize,
+    /// Half-gap between the two halves' special polygons, in node diameters
+    /// (`net::default_node_gap(size, sides, diameter)` for a cell of edge `size`).
+    pub node_gap: f64,
     /// Largest allowed distance between the triangles and the exact surface, mm.
     pub tolerance: f64,
     pub struts: [StrutEnd; 8],
@@ -222,6 +225,12 @@ fn positive(name: &'static str, x: f64) -> Result<(), CellError> {
 
 /// Build and tessellate one cell.
 pub fn build(spec: &CellSpec) -> Result<Cell, CellError> {
+    build_with_pinch(spec, net::PINCH)
+}
+
+/// `build` with an explicit pinch style (for the measurements behind the choice of
+/// `net::PINCH`).
+pub fn build_with_pinch(spec: &CellSpec, style: net::PinchStyle) -> Result<Cell, CellError> {
     positive("diameter", spec.diameter)?;
     positive("tolerance", spec.tolerance)?;
     if !(MIN_SIDES..=MAX_SIDES).contains(&spec.sides) {
@@ -259,7 +268,15 @@ pub fn build(spec: &CellSpec) -> Result<Cell, CellError> {
             }
         }
     }
-    let net = net::build_net(spec.centre, spec.sides, spec.diameter, &spec.struts)?;
+    positive("node_gap", spec.node_gap)?;
+    let net = net::build_net(
+        spec.centre,
+        spec.sides,
+        spec.diameter,
+        &spec.struts,
+        spec.node_gap,
+        style,
+    )?;
     let t = tess::tessellate(&net, spec.tolerance)?;
     let mut mesh = t.mesh;
     let mut ring_snap_mm: f64 = 0.0;
@@ -297,6 +314,7 @@ pub fn standalone(
     positive("size", size)?;
     build(&standalone_struts(
         [0.0; 3],
+        size,
         corner_distance(size),
         diameter,
         sides,
@@ -304,9 +322,11 @@ pub fn standalone(
     ))
 }
 
-/// A cell whose 8 struts of diameter D all end in caps at skeleton distance `length`.
+/// A cell of edge `size` whose 8 struts of diameter D all end in caps at skeleton distance
+/// `length`, with the default node gap.
 pub fn standalone_struts(
     centre: [f64; 3],
+    size: f64,
     length: f64,
     diameter: f64,
     sides: usize,
@@ -318,6 +338,7 @@ pub fn standalone_struts(
         diameter,
         sides,
         tolerance,
+        node_gap: net::default_node_gap(size, sides, diameter),
         struts: [cap; 8],
     }
 }

@@ -10,7 +10,7 @@
 //! | 0–4 | strut rows | Cap: sandwich point, end polygon twice, two node-side rows; Joint: end polygon, its neighbour at `spacing`, one middle row, two node-side rows |
 //! | 5 | special row 1 | the polygon at the skeleton's end (horizontal distance T2), its two axis-nearest vertices moved onto ONE axis point |
 //! | 6 | special row 2 | the outer vertices of row 5 projected flat at half the gap height, axis pair on the axis |
-//! | 7 | stem row | the outer vertices projected on z = 0; the four "bridge" columns between two blocks on the segment joining the neighbouring lobes |
+//! | 7 | stem row | the outer vertices projected on a horizontal plane in the gap; the four "bridge" columns between two blocks on the segment joining the neighbouring lobes |
 //!
 //! The two node-side strut rows sit at fixed distances (`NODE_ROW_STEP·D`) from the skeleton
 //! end, so the node's shape does not depend on the strut length: between the end rows and
@@ -29,17 +29,20 @@ pub const COS_PHI: f64 = 0.816_496_580_927_726; // √(2/3)
 
 /// Rows before the first special row in each half (see the table in the module doc).
 pub const STRUT_ROWS: usize = 5;
-/// Total rows: 5 strut + special 1 + special 2 + stem + special 2 + special 1 + 5 strut.
-pub const ROWS: usize = 2 * STRUT_ROWS + 5;
+/// Stem rows between the two second special rows (one per half, so each pinch can shape
+/// its own side of the stem).
+pub const STEM_ROWS: usize = 2;
+/// Total rows: 5 strut + special 1 + special 2 + 2 stem + special 2 + special 1 + 5 strut.
+pub const ROWS: usize = 2 * STRUT_ROWS + 4 + STEM_ROWS;
 /// Index of the top first special row; the top pinch is at knot u = this.
 pub const ROW_S1_TOP: usize = STRUT_ROWS;
 /// Index of the bottom second special row; the bottom pinch is at knot u = this.
-pub const ROW_S2_BOT: usize = STRUT_ROWS + 3;
+pub const ROW_S2_BOT: usize = STRUT_ROWS + 2 + STEM_ROWS;
 
 /// Spacing of the two node-side strut rows, in node diameters. Small enough that a fat
 /// strut's node fits inside half a cell diagonal (the lattice puts two nodes on one
 /// diagonal), large enough that the strut-to-node blend is not a kink.
-pub const NODE_ROW_STEP: f64 = 0.06;
+pub const NODE_ROW_STEP: f64 = 0.05;
 
 /// T2 (horizontal distance of the skeleton end from the axis) must keep each strut's control
 /// points inside its own 90° sector around the axis, |tangential| < radial: then every
@@ -50,10 +53,35 @@ pub const NODE_ROW_STEP: f64 = 0.06;
 /// special polygon (its axis pair is on the axis) and for every vertex of the node-side strut
 /// row. This factor is the margin (|tangential| · margin < radial).
 pub const SECTOR_MARGIN: f64 = 1.03;
-/// Smallest gap between the lowest outer vertex of a top special polygon and z = 0, in node
-/// diameters: the second special and stem rows live in this gap (DESIGN.md: a folded net
-/// self-intersects).
+/// Smallest half-gap between the lowest outer vertex of a top special polygon and z = 0, in
+/// node diameters: the second special and stem rows live in this gap (DESIGN.md: a folded
+/// net self-intersects). Used only for the fattest struts, where the node must be compact.
 pub const GAP_MIN: f64 = 0.03;
+/// Half-gap for struts thin enough to afford it. The stem's side wall between two lobes is
+/// as tall as the gap; a short wall turns the bridge into a fin whose edge radius is far
+/// below the tolerance (measured: a 140–150° crease that refinement does not remove at
+/// half-gap 0.03 D).
+pub const GAP_SMOOTH: f64 = 0.35;
+
+/// The node half-gap (in node diameters) a cell of edge `size` uses for diameter `d`: as
+/// close to `GAP_SMOOTH` as still lets a node, its rows and a joint fit on half a body
+/// diagonal (the lattice puts two nodes on one diagonal), never below `GAP_MIN`.
+pub fn default_node_gap(size: f64, sides: usize, d: f64) -> f64 {
+    let half = 0.25 * 3f64.sqrt() * size;
+    let rest = 2.0 * NODE_ROW_STEP + STRUT_CLEARANCE + super::map::JOINT_SPACING_REL;
+    let t2_max = (half / d - rest) * COS_PHI;
+    let r = 0.5 / (PI / sides as f64).cos();
+    let c_low = lowest_outer_cos(sides);
+    // Invert T2 = √2 (gap + R cos φ c_low) (all in units of D).
+    let gap = t2_max / std::f64::consts::SQRT_2 + r * COS_PHI * c_low;
+    gap.clamp(GAP_MIN, GAP_SMOOTH)
+}
+
+fn lowest_outer_cos(sides: usize) -> f64 {
+    (1..sides - 1)
+        .map(|k| vertex_angle(sides, k).cos())
+        .fold(f64::INFINITY, f64::min)
+}
 
 /// Geometry shared by every row of one cell's node.
 #[derive(Clone, Copy, Debug)]
@@ -82,13 +110,11 @@ pub fn vertex_angle(sides: usize, k: usize) -> f64 {
 }
 
 impl NodeGeom {
-    pub fn new(sides: usize, diameter: f64) -> NodeGeom {
+    pub fn new(sides: usize, diameter: f64, gap: f64) -> NodeGeom {
         let p = sides as f64;
         let r = 0.5 * diameter / (PI / p).cos();
         // Lowest outer vertex relative to the centroid, in units of R·cos φ.
-        let c_low = (1..sides - 1)
-            .map(|k| vertex_angle(sides, k).cos())
-            .fold(f64::INFINITY, f64::min);
+        let c_low = lowest_outer_cos(sides);
         let need = |k: usize| {
             let b = vertex_angle(sides, k);
             SECTOR_MARGIN * r * b.sin().abs() + r * SIN_PHI * b.cos()
@@ -98,7 +124,7 @@ impl NodeGeom {
         let t2_row = (0..sides).map(need).fold(0.0, f64::max) - NODE_ROW_STEP * diameter * COS_PHI;
         let t2_sector = t2_special.max(t2_row);
         // z_n = T2·tan φ = T2/√2; z_low = z_n + R cos φ · c_low ≥ GAP_MIN·D.
-        let t2_gap = std::f64::consts::SQRT_2 * (GAP_MIN * diameter - r * COS_PHI * c_low);
+        let t2_gap = std::f64::consts::SQRT_2 * (gap * diameter - r * COS_PHI * c_low);
         let t2 = t2_sector.max(t2_gap);
         let t_node = t2 / COS_PHI;
         let z_n = t_node * SIN_PHI;
@@ -230,13 +256,31 @@ fn block_from_polygon(v: &[[f64; 3]]) -> Vec<[f64; 3]> {
     out
 }
 
+/// How the net treats the collapsed axis points (see the module doc of `cell`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PinchStyle {
+    /// The paper's reading: the two special rows' axis points differ (each keeps the height
+    /// of the vertices it replaces); the pinch is their midpoint.
+    Collapsed,
+    /// The tangent-plane condition, blended by the factor (0 = `Collapsed` heights, 1 = the
+    /// full condition): both special rows share the axis point, and the net neighbours of
+    /// the collapsed points (node-side strut row, special rows, the half's stem row) are
+    /// moved toward the apex's height, so the second-order cone at the apex flattens.
+    TangentPlane(f64),
+}
+
+/// The style the cell uses (decided by measurement; see ARCHITECTURE.md).
+pub const PINCH: PinchStyle = PinchStyle::Collapsed;
+
 pub fn build_net(
     centre: [f64; 3],
     sides: usize,
     diameter: f64,
     ends: &[StrutEnd; 8],
+    gap: f64,
+    style: PinchStyle,
 ) -> Result<Net, CellError> {
-    let node = NodeGeom::new(sides, diameter);
+    let node = NodeGeom::new(sides, diameter, gap);
     let p = sides;
     let blk = p + 2;
     let cols = 4 * blk;
@@ -313,10 +357,10 @@ pub fn build_net(
                 let t_mid = 0.5 * (t_end - spacing + t_n2);
                 set_row(0, polygon(&f, e, *de, p, twist));
                 set_row(1, polygon(&f, at(t_end - spacing), *de, p, twist));
-                set_row(
-                    2,
-                    polygon(&f, at(t_mid), 0.5 * (de + diameter), p, 0.5 * twist),
-                );
+                // The middle row keeps the end diameter: the three rows next to the joint
+                // are translates, so each side of the joint is a straight tube there and the
+                // taper toward the node diameter happens away from the joint.
+                set_row(2, polygon(&f, at(t_mid), *de, p, 0.5 * twist));
                 set_row(3, polygon(&f, at(t_n2), diameter, p, 0.0));
                 set_row(4, polygon(&f, at(t_n1), diameter, p, 0.0));
                 end_rows.push(EndRows::Joint {
@@ -328,9 +372,15 @@ pub fn build_net(
         }
     }
 
-    // Special and stem rows.
-    let z2 = 0.5 * node.z_low;
+    // Special and stem rows. The gap [−z_low, z_low] holds, evenly spaced: second special
+    // (top), stem (top), stem (bottom), second special (bottom).
+    let z2 = Z_S2 * node.z_low;
+    let z_stem = Z_STEM * node.z_low;
     let mut apex = [[0.0; 3]; 2];
+    let lam = match style {
+        PinchStyle::Collapsed => 0.0,
+        PinchStyle::TangentPlane(l) => l,
+    };
     for half in 0..2 {
         let top = half == 0;
         let sz = if top { 1.0 } else { -1.0 };
@@ -344,11 +394,23 @@ pub fn build_net(
         } else {
             ROWS - 2 - ROW_S1_TOP
         };
+        let r_stem = if top {
+            ROW_S1_TOP + 2
+        } else {
+            ROWS - 3 - ROW_S1_TOP
+        };
+        let r_n1 = if top {
+            ROW_S1_TOP - 1
+        } else {
+            ROWS - ROW_S1_TOP
+        };
         // The axis pair keeps the height of the vertices it replaces.
         let z_a1 = sz * (node.t_node * SIN_PHI + 0.5 * diameter * COS_PHI);
-        let a1 = [0.0, 0.0, z_a1];
-        let a2 = [0.0, 0.0, sz * z2];
         // The pinch lies where only the two special rows are nonzero: their midpoint.
+        let z_apex = 0.5 * (z_a1 + sz * z2);
+        let toward = |z: f64| (1.0 - lam) * z + lam * z_apex;
+        let a1 = [0.0, 0.0, toward(z_a1)];
+        let a2 = [0.0, 0.0, toward(sz * z2)];
         apex[half] = scale(add(a1, a2), 0.5);
         for b in 0..4 {
             let f = strut_frame(b + 4 * half);
@@ -365,27 +427,38 @@ pub fn build_net(
                     q[2] = sz * z2;
                 }
             }
+            // Stem: the outer vertices projected on the stem plane.
+            let mut st = s1.clone();
+            for q in st.iter_mut() {
+                q[2] = sz * z_stem;
+            }
+            if lam > 0.0 {
+                for j in [2, p - 1] {
+                    s1[j][2] = toward(s1[j][2]);
+                    s2[j][2] = toward(s2[j][2]);
+                    st[j][2] = toward(st[j][2]);
+                }
+                let base = b * blk;
+                for j in [p - 1, p, p + 1, 0, 1, 2] {
+                    rows[r_n1][base + j][2] = toward(rows[r_n1][base + j][2]);
+                }
+            }
             rows[r_s1][b * blk..(b + 1) * blk].copy_from_slice(&s1);
             rows[r_s2][b * blk..(b + 1) * blk].copy_from_slice(&s2);
+            rows[r_stem][b * blk..(b + 1) * blk].copy_from_slice(&st);
         }
-    }
-    // Stem row: outer vertices projected on z = 0 (top and bottom agree by symmetry), bridge
-    // columns evenly on the segment between neighbouring lobes.
-    let r_stem = STRUT_ROWS + 2;
-    for b in 0..4 {
-        for j in 2..p {
-            let q = rows[ROW_S1_TOP][b * blk + j];
-            rows[r_stem][b * blk + j] = [q[0], q[1], 0.0];
-        }
-    }
-    for b in 0..4 {
-        let nb = (b + 1) % 4;
-        let from = rows[r_stem][b * blk + p - 1];
-        let to = rows[r_stem][nb * blk + 2];
-        let slots = [b * blk + p, b * blk + p + 1, nb * blk, nb * blk + 1];
-        for (i, &c) in slots.iter().enumerate() {
-            let f = (i + 1) as f64 / 5.0;
-            rows[r_stem][c] = add(scale(from, 1.0 - f), scale(to, f));
+        // Bridge columns evenly on the segment between neighbouring lobes.
+        for b in 0..4 {
+            let nb = (b + 1) % 4;
+            let from = rows[r_stem][b * blk + p - 1];
+            let to = rows[r_stem][nb * blk + 2];
+            let slots = [b * blk + p, b * blk + p + 1, nb * blk, nb * blk + 1];
+            for (i, &c) in slots.iter().enumerate() {
+                let f = (i + 1) as f64 / 5.0;
+                let mut q = add(scale(from, 1.0 - f), scale(to, f));
+                q[2] = toward(sz * z_stem);
+                rows[r_stem][c] = q;
+            }
         }
     }
 
@@ -408,6 +481,11 @@ pub fn build_net(
         centre,
     })
 }
+
+/// Heights of the second special row and of the stem rows, in units of the half-gap: the
+/// stem rows far apart (a tall side wall), the second special row close under the first.
+pub const Z_S2: f64 = 0.8;
+pub const Z_STEM: f64 = 0.4;
 
 /// A joint's end centre must lie on the strut's skeleton line, to this relative accuracy.
 pub const JOINT_ON_AXIS_REL: f64 = 1e-9;
