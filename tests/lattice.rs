@@ -602,17 +602,17 @@ fn trim_of_an_open_mesh_is_an_error_not_a_panic() {
 
 mod assembly {
     use super::check_closed;
+    use fglc::cell::map::VolumeFractionMap;
     use fglc::ir::{Grading, Grid, Trim, VoxelKind};
     use fglc::lattice::assemble::{self, LatticeParams, Layout};
     use fglc::lattice::grade::{self, VoxelGrading};
-    use fglc::lattice::map::DiameterMap;
     use fglc::mesh::Mesh;
     use std::sync::OnceLock;
 
     /// The map at L = 1 mm, P = 8, default tolerance (1 % of the voxel), measured once.
-    fn map() -> &'static DiameterMap {
-        static MAP: OnceLock<DiameterMap> = OnceLock::new();
-        MAP.get_or_init(|| DiameterMap::measure(1.0, 8, 0.01).expect("map"))
+    fn map() -> &'static VolumeFractionMap {
+        static MAP: OnceLock<VolumeFractionMap> = OnceLock::new();
+        MAP.get_or_init(|| VolumeFractionMap::new(1.0, 8, 0.01).expect("map"))
     }
 
     fn grid(nx: usize, ny: usize, nz: usize) -> Grid {
@@ -638,19 +638,18 @@ mod assembly {
             },
             Some(&rho),
             (0.0, 1.0),
-            &|f| map().diameter(f),
+            &|f| map().diameter(f).ok(),
         )
         .expect("grades");
         (g, gr)
     }
 
-    fn params(gr: &VoxelGrading, trim: Trim) -> LatticeParams {
-        let dmax = gr.diameter_range().expect("cells").1;
+    fn params(g: &Grid, gr: &VoxelGrading, trim: Trim) -> LatticeParams {
         LatticeParams {
             sides: 8,
             tolerance: 0.01,
             trim,
-            joint_offset: assemble::joint_offset(1.0, 8, dmax).expect("fits"),
+            joint_offset: assemble::joint_offset(g, gr, 8).expect("fits"),
         }
     }
 
@@ -712,7 +711,7 @@ mod assembly {
     /// does, and compare normals across each shared ring: (exact, mesh) worst angles.
     fn joint_normal_deviation(tolerance: f64) -> (f64, f64) {
         let (g, gr) = graded();
-        let mut p = params(&gr, Trim::None);
+        let mut p = params(&g, &gr, Trim::None);
         p.tolerance = tolerance;
         let layout = Layout::new(&g, &gr, &p);
         let n = g.node_index(1, 1, 1);
@@ -772,7 +771,8 @@ mod assembly {
     fn graded_lattice_is_closed_and_hits_its_target() {
         let (g, gr) = graded();
         for trim in [Trim::None, Trim::Boundary] {
-            let a = assemble::assemble(&g, &gr, &params(&gr, trim), &|_| {}).expect("assembles");
+            let a =
+                assemble::assemble(&g, &gr, &params(&g, &gr, trim), &|_| {}).expect("assembles");
             check_closed(&a.mesh).unwrap_or_else(|e| panic!("{trim:?}: not closed: {e}"));
             assert_eq!(a.central_cells, 8);
             assert_eq!(a.connecting_cells, 27);
@@ -794,17 +794,18 @@ mod assembly {
         let g = grid(2, 2, 2);
         let kinds = vec![VoxelKind::Design; 8];
         let gr = grade::grade(&g, &kinds, &Grading::Uniform(0.2), None, (0.0, 1.0), &|f| {
-            map().diameter(f)
+            map().diameter(f).ok()
         })
         .expect("grades");
         let d = gr.diameter_range().expect("cells").0;
-        let mut p = params(&gr, Trim::Boundary);
+        let mut p = params(&g, &gr, Trim::Boundary);
         let a = assemble::assemble(&g, &gr, &p, &|_| {}).expect("assembles");
         check_closed(&a.mesh).expect("closed");
         let vf = a.mesh.signed_volume() / 8.0;
         assert!((vf - 0.2).abs() < 0.002, "uniform vf {vf}");
         // Moving the joints along the strut changes nothing but rounding and sampling.
-        p.joint_offset = 0.5 * fglc::cell::corner_distance(1.0);
+        assert_eq!(p.joint_offset, 0.5 * fglc::cell::corner_distance(1.0));
+        p.joint_offset *= 0.9;
         let b = assemble::assemble(&g, &gr, &p, &|_| {}).expect("assembles");
         let vf_b = b.mesh.signed_volume() / 8.0;
         assert!((vf - vf_b).abs() < 5e-4, "{vf} vs {vf_b} at D = {d}");
@@ -822,12 +823,13 @@ mod assembly {
             &Grading::Uniform(0.15),
             None,
             (0.0, 1.0),
-            &|f| map().diameter(f),
+            &|f| map().diameter(f).ok(),
         )
         .expect("grades");
         assert_eq!(gr.diameter[4], None);
         for trim in [Trim::None, Trim::Boundary] {
-            let a = assemble::assemble(&g, &gr, &params(&gr, trim), &|_| {}).expect("assembles");
+            let a =
+                assemble::assemble(&g, &gr, &params(&g, &gr, trim), &|_| {}).expect("assembles");
             check_closed(&a.mesh).unwrap_or_else(|e| panic!("{trim:?}: {e}"));
             // Every node touches a cell; the hole's four corners get stubs into it.
             assert_eq!(a.connecting_cells, 32);
@@ -843,7 +845,7 @@ mod assembly {
     #[test]
     fn assembly_is_deterministic_across_thread_counts() {
         let (g, gr) = graded();
-        let p = params(&gr, Trim::Boundary);
+        let p = params(&g, &gr, Trim::Boundary);
         let run = |threads: usize| {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)

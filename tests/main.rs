@@ -4,6 +4,8 @@
 mod cell;
 mod cli;
 mod common;
+mod fem;
 mod frontend;
 mod lattice;
+mod optimize;
 mod verify;

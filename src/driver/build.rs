@@ -9,13 +9,13 @@
 //! and `--quiet` is not given; the summary goes to stdout unless `--quiet`.
 
 use super::io::write_atomic;
+use crate::cell::map::VolumeFractionMap;
 use crate::cli::RunOptions;
 use crate::diag::{Diagnostic, Failure, SourceFile};
 use crate::emit::report::{LatticeReport, MeshReport, OptimizerReport, Report};
 use crate::ir::{Design, Grading, Trim};
 use crate::lattice::assemble::{self, Assembly, LatticeParams};
 use crate::lattice::grade::{self, VoxelGrading};
-use crate::lattice::map::DiameterMap;
 use crate::verify::{DfamResult, Verification};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::fmt::Write as _;
@@ -100,25 +100,6 @@ fn strut_limits(design: &Design, grading: &VoxelGrading) -> Vec<DfamResult> {
     out
 }
 
-/// What the build needs from the optimizer.
-struct Densities {
-    rho: Vec<f64>,
-    iterations: usize,
-    compliance: f64,
-    volume_fraction: f64,
-    converged: bool,
-}
-
-/// The optimizer stage. The optimizer lands on its own branch; until it is merged,
-/// a spec that needs it is refused with a clear message (uniform specs build).
-fn run_optimizer(_design: &Design, _bar: &ProgressBar) -> Result<Densities, Vec<Diagnostic>> {
-    Err(vec![Diagnostic::error(
-        "fgl::cli::not_built_yet",
-        "`fglc build` of a spec with an `optimize` block needs the optimizer, which is not built yet in this version",
-    )
-    .with_help("use `grading = uniform(f)` without an `optimize` block for now")])
-}
-
 fn in_source(diags: Vec<Diagnostic>, src: &SourceFile) -> Failure {
     Failure::in_source(diags, src.clone())
 }
@@ -140,7 +121,14 @@ fn run_build(spec_path: &Path, run: &RunOptions) -> Result<u8, Failure> {
         let t = Instant::now();
         let max_it = design.optimize.map_or(0, |o| o.max_iterations) as u64;
         let bar = progress.bar(max_it, "optimize");
-        let d = run_optimizer(&design, &bar).map_err(|e| in_source(e, &src))?;
+        let d = crate::optimize::optimize(&design, &mut |it, rec| {
+            bar.set_position(it as u64);
+            bar.set_message(format!(
+                "compliance {:.4e}, change {:.4}",
+                rec.compliance, rec.change
+            ));
+        })
+        .map_err(|e| in_source(e, &src))?;
         bar.finish_and_clear();
         report.optimizer = Some(OptimizerReport {
             iterations: d.iterations,
@@ -156,25 +144,21 @@ fn run_build(spec_path: &Path, run: &RunOptions) -> Result<u8, Failure> {
     let t = Instant::now();
     let lat = design.lattice;
     let h = design.grid.voxel;
-    let map =
-        DiameterMap::measure(h, lat.sides, lat.tolerance).map_err(|e| in_source(vec![e], &src))?;
+    let map = VolumeFractionMap::new(h, lat.sides, lat.tolerance)
+        .map_err(|e| in_source(vec![e.to_diagnostic()], &src))?;
     // Fractions beyond the cell's reach are built at the nearest reachable one (and the
     // run says so and exits 1); the DFAM strut limits are checked on what is built.
-    let reach = map.fraction_range();
+    // The top of the range is the diameter whose node and joint exactly fill half a
+    // half-diagonal; stay a hair inside it so the lattice keeps its fit margin there.
+    let reach = {
+        let (lo, hi) = map.vf_range();
+        (lo, lo.max(hi * (1.0 - 1e-6)))
+    };
     let built_diameter = |f: f64| map.diameter(f.clamp(reach.0, reach.1)).unwrap_or(f64::NAN);
     let dfam_errors = crate::lower::check_dfam_against_map(&design, &spans, &built_diameter);
     if !dfam_errors.is_empty() {
         return Err(in_source(dfam_errors, &src));
     }
-    let (f_lo, f_hi) = lat.grading.range();
-    let d_max = built_diameter(f_hi.max(f_lo));
-    let joint_offset = assemble::joint_offset(h, lat.sides, d_max).map_err(|e| {
-        let e = match spans.grading_max {
-            Some(s) => e.with_label(s, "maps to the largest strut"),
-            None => e,
-        };
-        in_source(vec![e], &src)
-    })?;
     let rho = densities.as_ref().map(|d| d.rho.as_slice());
     let grading = grade::grade(
         &design.grid,
@@ -186,9 +170,16 @@ fn run_build(spec_path: &Path, run: &RunOptions) -> Result<u8, Failure> {
             None
         },
         reach,
-        &|f| map.diameter(f),
+        &|f| map.diameter(f).ok(),
     )
     .map_err(|e| in_source(vec![e], &src))?;
+    let joint_offset = assemble::joint_offset(&design.grid, &grading, lat.sides).map_err(|e| {
+        let e = match spans.grading_max {
+            Some(s) => e.with_label(s, "maps to the largest strut"),
+            None => e,
+        };
+        in_source(vec![e], &src)
+    })?;
     timings.grade = Some(t.elapsed().as_secs_f64());
 
     // cells → lattice
@@ -281,7 +272,13 @@ fn run_build(spec_path: &Path, run: &RunOptions) -> Result<u8, Failure> {
         write_atomic(&p, |w| crate::emit::preview::write_preview(&mesh, w))?;
         written.push(p);
     }
-    // `output.density` is written by the optimizer's VTI emitter, which lands with it.
+    if let (Some(p), Some(d)) = (&out.density, &densities) {
+        let p = resolve(&base, p);
+        write_atomic(&p, |w| {
+            crate::emit::vti::write_density(w, &design.grid, &d.rho, &design.voxels)
+        })?;
+        written.push(p);
+    }
     let passed = vr.passed;
     report.lattice = Some(lattice_report);
     report.mesh = Some(MeshReport::of(&mesh));

@@ -5,3 +5,4 @@
 pub mod beam3mf;
 pub mod preview;
 pub mod report;
+pub mod vti;
