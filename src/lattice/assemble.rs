@@ -131,7 +131,7 @@ pub fn joint_offset(grid: &Grid, grading: &VoxelGrading, sides: usize) -> Result
             // A stub only needs its node and cap rows; a joint its node and row pair.
             let need = match dj {
                 Some(dj) => min_joint_length(sides, dn, gap, dj),
-                None => NodeGeom::new(sides, dn, gap).min_cap_length(),
+                None => stub_length(sides, dn, gap),
             };
             lo = lo.max(need);
         }
@@ -153,6 +153,12 @@ pub fn joint_offset(grid: &Grid, grading: &VoxelGrading, sides: usize) -> Result
         "the largest strut diameter this voxel size allows is {:.4} mm: lower the grading's largest volume fraction, or use larger voxels",
         max_diameter(h, sides)
     )))
+}
+
+/// Length of a capped stub (skeleton distance from its node): the node's shortest capped
+/// strut, with the fit margin so that the cell's own check never fails by rounding.
+pub fn stub_length(sides: usize, d: f64, gap: f64) -> f64 {
+    NodeGeom::new(sides, d, gap).min_cap_length() * (1.0 + 1e3 * FIT_MARGIN)
 }
 
 /// The diameters of the central cells that node `n`'s 8 struts point at (`None`: no cell).
@@ -336,19 +342,20 @@ impl<'a> Layout<'a> {
     }
 
     /// The connecting cell at node `n`: a joint (with the central cell's end polygon) toward
-    /// every voxel with a cell, a capped stub of length δ toward every other.
+    /// every voxel with a cell, a capped stub (`stub_length`) toward every other.
     pub fn node_spec(&self, n: usize) -> CellSpec {
         let dn = self.grading.node_diameter[n].unwrap_or(0.0);
         let dj_max = joint_diameters(self.grid, self.grading, &self.table, n)
             .iter()
             .flatten()
             .fold(0.0f64, |a, &b| a.max(b));
+        let gap = connecting_gap(self.grid.voxel, self.params.sides, dn, dj_max);
         CellSpec {
             centre: self.grid.node_position(n),
             diameter: dn,
             sides: self.params.sides,
             tolerance: self.params.tolerance,
-            node_gap: connecting_gap(self.grid.voxel, self.params.sides, dn, dj_max),
+            node_gap: gap,
             struts: std::array::from_fn(|s| {
                 match self
                     .voxel_beyond(n, s)
@@ -359,8 +366,11 @@ impl<'a> Layout<'a> {
                         diameter: dw,
                         spacing: joint_spacing(dw),
                     },
+                    // As short as the node allows: a stub into a void adds volume the
+                    // part's budget does not count, so it should be no longer than it
+                    // must be to close the node.
                     None => StrutEnd::Cap {
-                        length: self.params.joint_offset,
+                        length: stub_length(self.params.sides, dn, gap),
                         diameter: dn,
                     },
                 }
@@ -514,7 +524,7 @@ pub fn assemble(
     }
 
     let max_joint_crease_deg = max_dihedral_deg(&mesh, &ring_edges);
-    let skeleton = skeleton(grid, grading, &table, delta, params.trim, &centrals, &nodes);
+    let skeleton = skeleton(grid, grading, &table, delta, params, &centrals, &nodes);
 
     let mut trim_stats = None;
     if params.trim == Trim::Boundary {
@@ -550,10 +560,11 @@ fn skeleton(
     grading: &VoxelGrading,
     table: &StrutTable,
     delta: f64,
-    trim: Trim,
+    params: &LatticeParams,
     centrals: &[usize],
     nodes: &[usize],
 ) -> Skeleton {
+    let trim = params.trim;
     let mut sk = Skeleton::default();
     let mut node_id = vec![u32::MAX; grid.num_nodes()];
     for &n in nodes {
@@ -599,6 +610,15 @@ fn skeleton(
     for &n in nodes {
         let (i, j, k) = grid.node_ijk(n);
         let dn = grading.node_diameter[n].unwrap_or(0.0);
+        let dj_max = joint_diameters(grid, grading, table, n)
+            .iter()
+            .flatten()
+            .fold(0.0f64, |a, &b| a.max(b));
+        let stub = stub_length(
+            params.sides,
+            dn,
+            connecting_gap(grid.voxel, params.sides, dn, dj_max),
+        );
         for s in 0..8 {
             let mut w = [0i64; 3];
             let mut exists = true;
@@ -614,11 +634,7 @@ fn skeleton(
             }
             let p = grid.node_position(n);
             let d = table.dir[s];
-            let e = [
-                p[0] + delta * d[0],
-                p[1] + delta * d[1],
-                p[2] + delta * d[2],
-            ];
+            let e = [p[0] + stub * d[0], p[1] + stub * d[1], p[2] + stub * d[2]];
             if trim == Trim::Boundary && !inside(e) {
                 continue;
             }
