@@ -761,11 +761,11 @@ mod assembly {
     }
 
     /// The stated bound on the one-sided mesh vertex normals at a joint ring at the default
-    /// tolerance (1 % of the voxel). Measured 13.3° on this grid: the exact normals agree
-    /// (G1), the mesh's one-sided normals differ by the turn of the tapering connecting
-    /// strut within its first sample row, and that shrinks with the tolerance (20.2°, 13.3°,
-    /// 13.3°, 9.7°, 7.8° at 2, 1, 0.5, 0.25, 0.125 % of the voxel).
-    const MESH_JOINT_NORMAL_DEG: f64 = 15.0;
+    /// tolerance (1 % of the voxel). Measured 7.9° on this grid: the exact normals agree
+    /// (G1, 1.2e-6°), the mesh's one-sided normals differ by the turn of the tapering
+    /// connecting strut within its first sample row, and that shrinks with the tolerance
+    /// (9.9°, 7.9°, 7.9°, 5.2°, 4.0° at 2, 1, 0.5, 0.25, 0.125 % of the voxel).
+    const MESH_JOINT_NORMAL_DEG: f64 = 10.0;
 
     #[test]
     fn graded_lattice_is_closed_and_hits_its_target() {
