@@ -40,5 +40,9 @@ fn main() {
         );
     let src = SourceFile::new("big.fgl", text.as_str());
     let t = time(3, || fglc::lower::compile(&src).expect("lowers"));
-    println!("{:<40} {:>11.1} ms", "compile 368³ = 49.8 M voxels + polygon", t * 1e3);
+    println!(
+        "{:<40} {:>11.1} ms",
+        "compile 368³ = 49.8 M voxels + polygon",
+        t * 1e3
+    );
 }

@@ -273,15 +273,25 @@ impl Lowerer {
                         (xs[0].min(xs[1]), xs[0].max(xs[1]))
                     }
                 };
-                // Test each column of voxel centres once, then extrude.
-                let mut out = Vec::new();
-                let mut columns = vec![false; grid.nx * grid.ny];
-                for j in 0..grid.ny {
-                    for i in 0..grid.nx {
-                        let c = grid.voxel_centre(grid.voxel_index(i, j, 0));
-                        columns[i + grid.nx * j] = polygon::contains(&pts, [c[0], c[1]]);
+                // Decide each column of voxel centres once, then extrude.
+                let columns = match polygon::fill_columns(&pts, grid.nx, grid.ny, grid.voxel) {
+                    Ok(c) => c,
+                    Err(work) => {
+                        self.err(
+                            Diagnostic::error(
+                                "fgl::lower::region_too_complex",
+                                format!(
+                                    "filling this polygon on the voxel grid would take about {work} edge crossings; fglc allows at most {}",
+                                    polygon::MAX_FILL_CROSSINGS
+                                ),
+                            )
+                            .with_label(pv.span, "too many vertices for this many voxel rows")
+                            .with_help("use fewer vertices or a larger voxel"),
+                        );
+                        return None;
                     }
-                }
+                };
+                let mut out = Vec::new();
                 for v in 0..grid.num_voxels() {
                     let (i, j, _) = grid.voxel_ijk(v);
                     let cz = grid.voxel_centre(v)[2];
