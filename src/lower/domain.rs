@@ -20,10 +20,78 @@ pub const MAX_VOXELS: usize = 50_000_000;
 /// `size = [0.3 mm, ...]` with `voxel = 0.1 mm` passes although 0.3 / 0.1 ≠ 3 in binary.
 pub const WHOLE_VOXELS_REL_TOL: f64 = 1e-9;
 
-/// A region after lowering: which voxels it holds.
+/// Most voxel visits all regions of a domain may take together (each region is visited
+/// once, to apply it): ten domains' worth. Only a spec with very many
+/// regions, each covering most of a large domain, reaches it.
+pub const MAX_REGION_WORK: u64 = 10 * MAX_VOXELS as u64;
+
+/// A region after lowering: which voxels it holds, as a set of voxel columns `(i, j)` and
+/// a range of layers `k`. Kept in this form, not as a list of voxels, so that a region
+/// covering 50 million voxels costs no memory beyond the voxel kinds themselves.
 struct Region {
     solid: bool,
-    voxels: Vec<usize>,
+    columns: Columns,
+    layers: std::ops::Range<usize>,
+}
+
+enum Columns {
+    /// `i` in the first range, `j` in the second (a box).
+    Rect(std::ops::Range<usize>, std::ops::Range<usize>),
+    /// A mask of `nx × ny` columns (a polygon).
+    Mask(Vec<bool>),
+}
+
+impl Region {
+    /// Visit the index of every voxel of the region, in ascending order.
+    fn visit(&self, grid: Grid, mut f: impl FnMut(usize)) {
+        for k in self.layers.clone() {
+            match &self.columns {
+                Columns::Rect(ri, rj) => {
+                    for j in rj.clone() {
+                        for i in ri.clone() {
+                            f(grid.voxel_index(i, j, k));
+                        }
+                    }
+                }
+                Columns::Mask(m) => {
+                    for (c, _) in m.iter().enumerate().filter(|(_, b)| **b) {
+                        f(grid.voxel_index(c % grid.nx, c / grid.nx, k));
+                    }
+                }
+            }
+        }
+    }
+
+    /// The cost of one visit, in steps.
+    fn work(&self, grid: Grid) -> u64 {
+        let per_layer = match &self.columns {
+            Columns::Rect(ri, rj) => (ri.len() * rj.len()) as u64,
+            Columns::Mask(_) => (grid.nx * grid.ny) as u64,
+        };
+        per_layer * self.layers.len() as u64
+    }
+}
+
+/// The voxel indices `0..n` along one axis whose centres `(idx + ½)·h` lie in `[lo, hi]`,
+/// decided with exactly that formula (the first guess from division is only a start).
+fn centre_range(lo: f64, hi: f64, h: f64, n: usize) -> std::ops::Range<usize> {
+    let centre = |i: usize| (i as f64 + 0.5) * h;
+    let guess = |x: f64| (x / h - 0.5).clamp(0.0, n as f64);
+    let mut start = (guess(lo).floor() as usize).saturating_sub(1).min(n);
+    while start < n && centre(start) < lo {
+        start += 1;
+    }
+    while start > 0 && centre(start - 1) >= lo {
+        start -= 1;
+    }
+    let mut end = ((guess(hi).ceil() as usize) + 2).min(n).max(start);
+    while end > start && centre(end - 1) > hi {
+        end -= 1;
+    }
+    while end < n && centre(end) <= hi {
+        end += 1;
+    }
+    start..end
 }
 
 impl Lowerer {
@@ -151,6 +219,7 @@ impl Lowerer {
     fn regions(&mut self, keys: &Keys<'_>, grid: Grid) {
         let mut names: BTreeMap<&str, Span> = BTreeMap::new();
         let mut regions = Vec::new();
+        let mut work = 0u64;
         for b in &keys.blocks {
             let kind = b.kind.name.as_str();
             let Some(name) = &b.name else {
@@ -178,21 +247,32 @@ impl Lowerer {
             }
             names.insert(name.name.as_str(), name.span);
             if let Some(r) = self.region(b, grid) {
+                work += r.work(grid);
+                if work > MAX_REGION_WORK {
+                    self.err(
+                        Diagnostic::error(
+                            "fgl::lower::regions_too_large",
+                            format!(
+                                "the regions of this domain would take more than {MAX_REGION_WORK} voxel visits to resolve"
+                            ),
+                        )
+                        .with_label(b.kind.span.join(name.span), "the limit is passed here")
+                        .with_help("use fewer or smaller `void` and `solid` regions, or a larger voxel"),
+                    );
+                    return;
+                }
                 regions.push(r);
             }
         }
         // Solid regions first, then void: where the two overlap, void wins (removing
         // material is the stronger statement, and a solid rim around a hole is written as
         // a solid region with a void inside it).
+        let kinds = &mut self.kinds;
         for r in regions.iter().filter(|r| r.solid) {
-            for &v in &r.voxels {
-                self.kinds[v] = VoxelKind::Solid;
-            }
+            r.visit(grid, |v| kinds[v] = VoxelKind::Solid);
         }
         for r in regions.iter().filter(|r| !r.solid) {
-            for &v in &r.voxels {
-                self.kinds[v] = VoxelKind::Void;
-            }
+            r.visit(grid, |v| kinds[v] = VoxelKind::Void);
         }
         if !self.kinds.is_empty() && self.kinds.iter().all(|k| *k == VoxelKind::Void) {
             self.err(
@@ -217,7 +297,7 @@ impl Lowerer {
         let shape_box = keys.get("box");
         let shape_poly = keys.get("polygon");
         let z = keys.get("z");
-        let voxels = match (shape_box, shape_poly) {
+        let region = match (shape_box, shape_poly) {
             (None, None) => {
                 self.err(
                     Diagnostic::error(
@@ -255,12 +335,15 @@ impl Lowerer {
                     );
                 }
                 let [lo, hi] = self.box_corners(bv, "box")?;
-                (0..grid.num_voxels())
-                    .filter(|&v| {
-                        let c = grid.voxel_centre(v);
-                        (0..3).all(|a| c[a] >= lo[a] && c[a] <= hi[a])
-                    })
-                    .collect::<Vec<_>>()
+                let h = grid.voxel;
+                Region {
+                    solid,
+                    columns: Columns::Rect(
+                        centre_range(lo[0], hi[0], h, grid.nx),
+                        centre_range(lo[1], hi[1], h, grid.ny),
+                    ),
+                    layers: centre_range(lo[2], hi[2], h, grid.nz),
+                }
             }
             (None, Some(pv)) => {
                 let pts = self.polygon(pv)?;
@@ -291,18 +374,18 @@ impl Lowerer {
                         return None;
                     }
                 };
-                let mut out = Vec::new();
-                for v in 0..grid.num_voxels() {
-                    let (i, j, _) = grid.voxel_ijk(v);
-                    let cz = grid.voxel_centre(v)[2];
-                    if columns[i + grid.nx * j] && cz >= z0 && cz <= z1 {
-                        out.push(v);
-                    }
+                Region {
+                    solid,
+                    columns: Columns::Mask(columns),
+                    layers: centre_range(z0, z1, grid.voxel, grid.nz),
                 }
-                out
             }
         };
-        if voxels.is_empty() {
+        let count = match &region.columns {
+            Columns::Rect(ri, rj) => ri.len() * rj.len() * region.layers.len(),
+            Columns::Mask(m) => m.iter().filter(|b| **b).count() * region.layers.len(),
+        };
+        if count == 0 {
             self.err(
                 Diagnostic::error(
                     "fgl::lower::empty_region",
@@ -322,7 +405,7 @@ impl Lowerer {
             );
             return None;
         }
-        Some(Region { solid, voxels })
+        Some(region)
     }
 
     /// `box([x0, y0, z0], [x1, y1, z1])` → (min corner, max corner), corners in any order.
