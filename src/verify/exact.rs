@@ -206,8 +206,19 @@ pub fn intersect_beyond_shared(ia: [u32; 3], a: [P3; 3], ib: [u32; 3], b: [P3; 3
         Shared::Nothing => triangles_meet(a, b),
         Shared::All => true,
         Shared::Vertex { i, j } => {
-            segment_meets_triangle(a[(i + 1) % 3], a[(i + 2) % 3], b)
-                || segment_meets_triangle(b[(j + 1) % 3], b[(j + 2) % 3], a)
+            let (a1, a2) = (a[(i + 1) % 3], a[(i + 2) % 3]);
+            let (b1, b2) = (b[(j + 1) % 3], b[(j + 2) % 3]);
+            // If the far edge of one lies strictly on one side of the other's plane, that
+            // triangle meets the plane only in v: nothing beyond v. This settles most
+            // neighbour pairs with two signs.
+            let strictly_one_side = |p: P3, q: P3, t: [P3; 3]| {
+                let sp = orient3d(t[0], t[1], t[2], p);
+                sp != Ordering::Equal && sp == orient3d(t[0], t[1], t[2], q)
+            };
+            if strictly_one_side(a1, a2, b) || strictly_one_side(b1, b2, a) {
+                return false;
+            }
+            segment_meets_triangle(a1, a2, b) || segment_meets_triangle(b1, b2, a)
         }
         Shared::Edge { i, j: _ } => {
             let u = a[i[0]];

@@ -12,7 +12,7 @@
 
 use crate::mesh::Mesh;
 use crate::verify::bvh::{boxes_overlap, tri_box, TriangleBvh};
-use crate::verify::exact::intersect_beyond_shared;
+use crate::verify::exact::{intersect_beyond_shared, shared, Shared};
 
 pub struct SelfIntersection {
     /// Intersecting pairs `(a, b)`, `a < b`, sorted.
@@ -29,13 +29,15 @@ impl SelfIntersection {
         drop(ids);
         let pairs = bvh.self_pairs(&|a, b| {
             let (a, b) = (a as usize, b as usize);
-            boxes_overlap(&tri_box(mesh, a), &tri_box(mesh, b), 0.0)
-                && intersect_beyond_shared(
-                    mesh.triangles[a],
-                    mesh.triangle_points(a),
-                    mesh.triangles[b],
-                    mesh.triangle_points(b),
-                )
+            let (ta, tb) = (mesh.triangles[a], mesh.triangles[b]);
+            // Triangles with nothing in common are first compared by their exact f64 boxes
+            // (the BVH's are f32, padded); neighbours always overlap there.
+            if shared(ta, tb) == Shared::Nothing
+                && !boxes_overlap(&tri_box(mesh, a), &tri_box(mesh, b), 0.0)
+            {
+                return false;
+            }
+            intersect_beyond_shared(ta, mesh.triangle_points(a), tb, mesh.triangle_points(b))
         });
         SelfIntersection { pairs }
     }
