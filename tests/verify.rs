@@ -563,3 +563,124 @@ mod readers_never_panic {
         }
     }
 }
+
+mod dfam {
+    use super::*;
+    use fglc::ir::{Axis, Dfam, Direction};
+
+    fn results(m: &Mesh, d: &Dfam) -> Vec<(String, bool, String)> {
+        verify(m, Some(d))
+            .verify
+            .dfam
+            .into_iter()
+            .map(|r| (r.limit, r.passed, r.detail))
+            .collect()
+    }
+
+    /// A square pyramid standing on its apex at the origin, base of half-width `w` at z = 1.
+    fn inverted_pyramid(w: f64) -> Mesh {
+        let m = mesh(
+            &[
+                [0., 0., 0.],
+                [-w, -w, 1.],
+                [w, -w, 1.],
+                [w, w, 1.],
+                [-w, w, 1.],
+            ],
+            &[
+                [0, 2, 1],
+                [0, 3, 2],
+                [0, 4, 3],
+                [0, 1, 4],
+                [1, 2, 3],
+                [1, 3, 4],
+            ],
+        );
+        assert!(m.signed_volume() > 0.0);
+        m
+    }
+
+    #[test]
+    fn build_volume() {
+        let cube = cuboid([0.; 3], [1., 2., 3.]);
+        let fits = Dfam {
+            build_volume: Some([1., 2., 3.]),
+            ..Dfam::default()
+        };
+        assert!(results(&cube, &fits)[0].1);
+        let small = Dfam {
+            build_volume: Some([3., 2., 2.9]),
+            ..Dfam::default()
+        };
+        let r = results(&cube, &small);
+        assert_eq!((r[0].0.as_str(), r[0].1), ("build_volume", false));
+        assert!(!verify(&cube, Some(&small)).verify.passed);
+    }
+
+    #[test]
+    fn overhang_against_self_supporting_angle() {
+        let d = Dfam {
+            self_supporting_angle: Some(45f64.to_radians()),
+            ..Dfam::default()
+        };
+        // A cube on the plate: its bottom rests on the plate, its walls are vertical.
+        assert!(results(&cuboid([0.; 3], [1.; 3]), &d)[0].1);
+        // Flat-sloped underside (26.6 deg to the plate) needs support; steep (63.4) does not.
+        let r = results(&inverted_pyramid(2.0), &d);
+        assert!(!r[0].1, "{r:?}");
+        assert!(r[0].2.contains("4 triangles"), "{r:?}");
+        assert!(results(&inverted_pyramid(0.5), &d)[0].1);
+        // Built along -z the wide pyramid stands on its base: nothing overhangs.
+        let down = Dfam {
+            build_direction: Direction {
+                axis: Axis::Z,
+                positive: false,
+            },
+            ..d
+        };
+        assert!(results(&inverted_pyramid(2.0), &down)[0].1);
+        // A mesh whose normals cannot be trusted is not judged on overhangs.
+        let mut flipped = cuboid([0.; 3], [1.; 3]);
+        flipped.triangles[0].swap(1, 2);
+        let r = results(&flipped, &d);
+        assert!(!r[0].1 && r[0].2.contains("cannot be checked"), "{r:?}");
+    }
+
+    #[test]
+    fn min_pore_between_facing_surfaces() {
+        // Two cubes 0.1 mm apart.
+        let mut m = cuboid([0.; 3], [1.; 3]);
+        m.append(&cuboid([1.1, 0., 0.], [2.1, 1., 1.]));
+        let strict = Dfam {
+            min_pore: Some(0.2),
+            ..Dfam::default()
+        };
+        let r = results(&m, &strict);
+        assert!(!r[0].1, "{r:?}");
+        assert!(r[0].2.contains("smallest gap 0.1000 mm"), "{r:?}");
+        let loose = Dfam {
+            min_pore: Some(0.05),
+            ..Dfam::default()
+        };
+        assert!(results(&m, &loose)[0].1);
+        // One cube: its own faces are never a pore, however large the limit.
+        let big = Dfam {
+            min_pore: Some(10.0),
+            ..Dfam::default()
+        };
+        assert!(results(&cuboid([0.; 3], [1.; 3]), &big)[0].1);
+    }
+
+    #[test]
+    fn strut_diameters_are_not_claimed() {
+        let d = Dfam {
+            min_strut_diameter: Some(0.2),
+            max_strut_diameter: Some(1.0),
+            ..Dfam::default()
+        };
+        let v = verify(&cuboid([0.; 3], [1.; 3]), Some(&d));
+        assert!(v.verify.dfam.is_empty());
+        assert_eq!(v.details.dfam_not_checked.len(), 2);
+        assert!(v.verify.passed);
+    }
+}
