@@ -1,9 +1,15 @@
 //! fglc: compiler and verifier for functionally graded lattice (FGL) parts.
 //!
 //! The pipeline and the module that owns each stage are described in ARCHITECTURE.md.
+pub mod cell;
 pub mod cli;
 pub mod diag;
 pub mod driver;
+pub mod emit;
+pub mod fem;
 pub mod ir;
+pub mod lower;
 pub mod mesh;
+pub mod optimize;
+pub mod syntax;
 pub mod verify;
