@@ -5,6 +5,6 @@ mod cell;
 mod cli;
 mod common;
 mod fem;
-mod optimize;
 mod frontend;
+mod optimize;
 mod verify;

@@ -515,11 +515,54 @@ fn malformed_inputs_exit_2_with_a_clear_message() {
     }
 }
 
+/// `--spec`: the spec's DFAM limits are applied; a broken spec is exit 2.
 #[test]
-fn verify_spec_is_a_clear_error_until_the_front_end_lands() {
-    let dir = corpus();
-    let good = dir.join("trimesh/unit_cube.STL");
-    let out = fglc(&["verify", good.to_str().unwrap(), "--spec", "x.fgl"]);
+fn verify_with_spec_applies_its_dfam_limits() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec_text = |dfam: &str| {
+        let base = std::fs::read_to_string(crate::common::root().join("specs/cantilever.fgl"))
+            .expect("specs/cantilever.fgl");
+        let start = base.find("  dfam {").expect("a dfam block");
+        let end = start + base[start..].find("}\n").expect("its end") + 2;
+        format!(
+            "{}  dfam {{\n{dfam}\n  }}\n{}",
+            &base[..start],
+            &base[end..]
+        )
+    };
+    let cube = dir.path().join("cube.stl");
+    let mut stl = Vec::new();
+    write_mesh(&cuboid([0.; 3], [10.; 3]), MeshFormat::Stl, &mut stl).unwrap();
+    std::fs::write(&cube, stl).unwrap();
+    let run = |name: &str, dfam: &str| {
+        let spec = dir.path().join(name);
+        std::fs::write(&spec, spec_text(dfam)).unwrap();
+        fglc(&[
+            "verify",
+            cube.to_str().unwrap(),
+            "--json",
+            "--spec",
+            spec.to_str().unwrap(),
+        ])
+    };
+    let out = run("fits.fgl", "    build_volume = [30 mm, 30 mm, 30 mm]");
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["verify"]["dfam"][0]["limit"], "build_volume");
+    assert_eq!(j["verify"]["dfam"][0]["passed"], true);
+    let out = run("small.fgl", "    build_volume = [25 mm, 12 mm, 5 mm]");
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = run("broken.fgl", "    build_volume = 5 mm");
     assert_eq!(out.status.code(), Some(2));
 }
 

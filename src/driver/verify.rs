@@ -41,16 +41,11 @@ pub fn verify(mesh_path: &Path, spec: Option<&Path>, json: bool) -> Result<u8, F
     Ok(if v.verify.passed { 0 } else { 1 })
 }
 
-/// The spec's DFAM limits. The spec front end lands in another branch; until it provides
-/// `driver::spec::load_design`, `--spec` is refused with a clear message.
-fn load_dfam(_spec: &Path) -> Result<crate::ir::Dfam, Failure> {
-    Err(Failure::input(
-        Diagnostic::error(
-            "fgl::cli::not_built_yet",
-            "`fglc verify --spec` needs the spec front end, which is not built yet in this version",
-        )
-        .with_help("run `fglc verify MESH` without `--spec` for the mesh checks"),
-    ))
+/// The spec's DFAM limits (`--spec`): the whole spec is loaded and checked, so a spec
+/// error is reported as such (exit 2) before any mesh is read.
+fn load_dfam(spec: &Path) -> Result<crate::ir::Dfam, Failure> {
+    let (design, _source) = super::spec::load_design(spec)?;
+    Ok(design.dfam)
 }
 
 fn yes(b: bool) -> &'static str {
