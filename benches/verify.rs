@@ -171,14 +171,15 @@ fn main() {
         }
     );
     println!(
-        "{:<12} {:>9} {:>3} {:>8} {:>8} {:>9} {:>8} {:>6} | {:>8} {:>8} {:>8} {:>5} | {:>6} {:>6}",
+        "{:<12} {:>9} {:>3} {:>8} {:>8} {:>9} {:>8} {:>9} {:>6} | {:>8} {:>8} {:>8} {:>5} | {:>6} {:>6}",
         "mesh",
         "tris",
         "thr",
         "si_s",
         "si_cpu",
         "verify_s",
-        "peak_MB",
+        "si_MB",
+        "verify_MB",
         "pairs",
         "cgal_s",
         "cgal_cpu",
@@ -258,7 +259,7 @@ fn main() {
                 }
             }
             println!(
-                "{:<12} {:>9} {:>3} {:>8} {:>8} {:>9} {:>8} {:>6} | {:>8} {:>8} {:>8} {:>5} | {:>6} {:>6}",
+                "{:<12} {:>9} {:>3} {:>8} {:>8} {:>9} {:>8} {:>9} {:>6} | {:>8} {:>8} {:>8} {:>5} | {:>6} {:>6}",
                 case.name,
                 f[0],
                 threads,
@@ -266,14 +267,15 @@ fn main() {
                 f[8],
                 f[4],
                 (num(f[5]) / 1024.0).round(),
+                (num(f[6]) / 1024.0).round(),
                 f[1],
                 cg[0], cg[1], cg[2], cg[3], cg[4], cg[5]
             );
         }
     }
     println!(
-        "si_s/si_cpu: fglc self-intersection (BVH build + exact tests), wall / CPU seconds; peak_MB: VmHWM after it \
-         (includes reading the file); cgal_*: PMP::does_self_intersect on the same file (Parallel_tag with >1 thread); \
+        "si_s/si_cpu: fglc self-intersection (BVH build + exact tests), wall / CPU seconds; si_MB / verify_MB: peak memory (VmHWM) after it and after the whole verify \
+         (both include reading the file); cgal_*: PMP::does_self_intersect on the same file (Parallel_tag with >1 thread); \
          r_wall, r_cpu = CGAL time / fglc time (> 1: fglc faster)"
     );
 }
