@@ -87,8 +87,6 @@ const PARALLEL_DEPTH: usize = 12;
 /// A BVH over some of a mesh's triangles.
 pub struct TriangleBvh {
     bvh: Bvh2,
-    /// Each primitive's own padded box, by position in `ids` (leaves hold several).
-    boxes: Vec<Aabb>,
     /// Leaves refer to positions in this list (obvhs' leaf collapse expects primitive
     /// indices `0..n`); it maps them back to triangle numbers.
     ids: Vec<u32>,
@@ -101,7 +99,6 @@ impl TriangleBvh {
         if ids.is_empty() {
             return TriangleBvh {
                 bvh: Bvh2::default(),
-                boxes: Vec::new(),
                 ids,
             };
         }
@@ -118,11 +115,8 @@ impl TriangleBvh {
             0,
         );
         obvhs::bvh2::leaf_collapser::collapse(&mut bvh, MAX_PRIMS_PER_LEAF, 1.0);
-        TriangleBvh {
-            bvh,
-            boxes: aabbs,
-            ids,
-        }
+        drop(aabbs);
+        TriangleBvh { bvh, ids }
     }
 
     /// Call `f(t)` for every triangle whose (padded) box meets `query`; `f` returns false
@@ -167,11 +161,10 @@ impl TriangleBvh {
         test: &impl Fn(u32, u32) -> bool,
         out: &mut Vec<(u32, u32)>,
     ) {
+        // Leaves hold several triangles: the caller's test starts with their own boxes (the
+        // f64 ones, exact), so no per-primitive f32 boxes are kept (32 bytes a triangle).
         let ia = self.bvh.primitive_indices[pa] as usize;
         let ib = self.bvh.primitive_indices[pb] as usize;
-        if !self.boxes[ia].intersect_aabb(&self.boxes[ib]) {
-            return;
-        }
         let (a, b) = (self.ids[ia], self.ids[ib]);
         let (a, b) = if a < b { (a, b) } else { (b, a) };
         if test(a, b) {

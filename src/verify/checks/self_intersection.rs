@@ -31,7 +31,7 @@ impl SelfIntersection {
             let (a, b) = (a as usize, b as usize);
             let (ta, tb) = (mesh.triangles[a], mesh.triangles[b]);
             // Triangles with nothing in common are first compared by their exact f64 boxes
-            // (the BVH's are f32, padded); neighbours always overlap there.
+            // (the BVH's are f32, padded, and per leaf); neighbours always overlap there.
             if shared(ta, tb) == Shared::Nothing
                 && !boxes_overlap(&tri_box(mesh, a), &tri_box(mesh, b), 0.0)
             {
