@@ -4,6 +4,6 @@
 mod cli;
 mod common;
 mod fem;
-mod optimize;
 mod frontend;
+mod optimize;
 mod verify;
