@@ -89,6 +89,21 @@ fn vm_hwm_mb() -> f64 {
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
+/// CPU time of this process (all threads, user + system), s. The machine is shared with
+/// other jobs, so wall time alone overstates the cost; CPU time is what the run consumed.
+fn cpu_seconds() -> f64 {
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            // Fields after the parenthesised command name; utime and stime are 14 and 15.
+            let rest = &s[s.rfind(')')? + 2..];
+            let f: Vec<&str> = rest.split_whitespace().collect();
+            let ticks = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+            Some(ticks / 100.0)
+        })
+        .unwrap_or(f64::NAN)
+}
+
 /// One measured run (in this process): prints one table row.
 fn child(n: [usize; 3], threads: usize, iterations: usize) {
     let d = cantilever(n[0], n[1], n[2], iterations);
@@ -97,6 +112,7 @@ fn child(n: [usize; 3], threads: usize, iterations: usize) {
         .build()
         .expect("pool");
     let mut stamps = Vec::new();
+    let c0 = cpu_seconds();
     let t0 = Instant::now();
     let r = pool
         .install(|| {
@@ -104,6 +120,7 @@ fn child(n: [usize; 3], threads: usize, iterations: usize) {
         })
         .expect("optimizes");
     let total = t0.elapsed().as_secs_f64();
+    let cpu = cpu_seconds() - c0;
     let its = r.iterations.max(1);
     let cg: Vec<usize> = r.history.iter().map(|h| h.cg_iterations).collect();
     let cg_mean = cg.iter().sum::<usize>() as f64 / cg.len().max(1) as f64;
@@ -118,12 +135,13 @@ fn child(n: [usize; 3], threads: usize, iterations: usize) {
     };
     let dofs = 3 * (n[0] + 1) * (n[1] + 1) * (n[2] + 1);
     println!(
-        "| {}×{}×{} | {dofs} | {threads} | {its} | {:.4} | {:.4} | {:.1} | {cg_max} | {:.0} | {:.2} |",
+        "| {}×{}×{} | {dofs} | {threads} | {its} | {:.4} | {:.4} | {:.4} | {:.1} | {cg_max} | {:.0} | {:.2} |",
         n[0],
         n[1],
         n[2],
         total / its as f64,
         late,
+        cpu / its as f64,
         cg_mean,
         vm_hwm_mb(),
         r.compliance
@@ -157,8 +175,8 @@ fn main() {
         vec![1, 2]
     };
     println!("SIMP on top3d's cantilever, {iterations} iterations per run (tolerance 0)");
-    println!("| grid | DOFs | threads | iterations | s/iteration (mean) | s/iteration (2nd half) | CG its/solve (mean) | CG max | peak RSS MB | compliance |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("| grid | DOFs | threads | iterations | s/iteration (mean) | s/iteration (2nd half) | CPU s/iteration | CG its/solve (mean) | CG max | peak RSS MB | compliance |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     let exe = std::env::current_exe().expect("own path");
     for n in &sizes {
         for &t in &threads {

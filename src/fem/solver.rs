@@ -48,6 +48,9 @@ const CHEBYSHEV_RATIO: f64 = 8.0;
 /// estimate (power iteration approaches λmax from below; a Chebyshev interval that misses
 /// the top of the spectrum amplifies those modes instead of damping them).
 const POWER_ITERATIONS: usize = 12;
+/// Power iterations when the previous modulus field's eigenvector is the start (a design
+/// changes little between calls, so a few steps re-converge it).
+const POWER_ITERATIONS_WARM: usize = 4;
 const LAMBDA_SAFETY: f64 = 1.1;
 
 /// A Cholesky pivot below this fraction of its original diagonal means the matrix is
@@ -179,6 +182,8 @@ pub struct Solver {
     masked_g: Vec<ElementMatrix>,
     coarse: Vec<Coarse>,
     direct: Option<Direct>,
+    /// Per smoothed level, the last power-iteration vector (warm start of the next one).
+    eigvecs: Vec<Vec<f64>>,
 }
 
 impl Solver {
@@ -259,6 +264,7 @@ impl Solver {
             masked_g,
             coarse: Vec::new(),
             direct: None,
+            eigvecs: Vec::new(),
         })
     }
 
@@ -394,6 +400,31 @@ impl Solver {
 
     /// Add the contributions of voxel slab `ek` to `ys`, the node planes `ek` and `ek + 1`.
     fn apply_slab(&self, ek: usize, x: &[f64], ys: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked on the line above), the only
+            // requirement of a `#[target_feature(enable = "avx2")]` function.
+            #[allow(unsafe_code)]
+            unsafe {
+                self.apply_slab_avx2(ek, x, ys)
+            };
+            return;
+        }
+        self.apply_slab_generic(ek, x, ys)
+    }
+
+    /// The same loop compiled for AVX2: this product is ~2/3 of the optimizer's time, and
+    /// 4-wide lanes instead of SSE2's 2 nearly halve it. No FMA is enabled, so every lane
+    /// does the same multiply-then-add as the SSE2 build: results are bit-identical
+    /// whichever version runs.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn apply_slab_avx2(&self, ek: usize, x: &[f64], ys: &mut [f64]) {
+        self.apply_slab_generic(ek, x, ys)
+    }
+
+    #[inline(always)]
+    fn apply_slab_generic(&self, ek: usize, x: &[f64], ys: &mut [f64]) {
         let [nx, ny, _] = self.dims.n;
         let [sx, sy, _] = self.dims.nodes();
         let ke = &*self.ke;
@@ -571,42 +602,80 @@ impl Solver {
     }
 
     /// Largest eigenvalue of `D⁻¹A` on level `l` by power iteration from a fixed start.
-    fn estimate_lambda(&self, l: usize) -> f64 {
+    fn estimate_lambda(&mut self, l: usize) -> f64 {
+        let n = self.level_len(l);
+        let warm = self
+            .eigvecs
+            .get_mut(l)
+            .map(std::mem::take)
+            .filter(|v| v.len() == n);
+        let (lambda, v) = self.power_iteration(l, warm);
+        if self.eigvecs.len() <= l {
+            self.eigvecs.resize(l + 1, Vec::new());
+        }
+        self.eigvecs[l] = v;
+        lambda
+    }
+
+    fn power_iteration(&self, l: usize, warm: Option<Vec<f64>>) -> (f64, Vec<f64>) {
         let n = self.level_len(l);
         let inv = self.level_inv_diag(l);
+        let iterations = if warm.is_some() {
+            POWER_ITERATIONS_WARM
+        } else {
+            POWER_ITERATIONS
+        };
         // A deterministic, non-smooth start vector (so it has components along the top
         // of the spectrum), zero on inactive DOFs.
-        let mut v: Vec<f64> = (0..n)
-            .map(|i| {
-                if inv[i] > 0.0 {
-                    1.0 + ((i.wrapping_mul(2654435761) >> 7) % 1000) as f64 / 1000.0
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        let fresh = || -> Vec<f64> {
+            (0..n)
+                .map(|i| {
+                    if inv[i] > 0.0 {
+                        1.0 + ((i.wrapping_mul(2654435761) >> 7) % 1000) as f64 / 1000.0
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        };
+        let mut v: Vec<f64> = match warm {
+            // Inactive DOFs may differ between modulus fields: keep the vector clean.
+            Some(mut w) => {
+                w.iter_mut().zip(inv).for_each(|(a, i)| {
+                    if *i == 0.0 {
+                        *a = 0.0
+                    }
+                });
+                w
+            }
+            None => fresh(),
+        };
         let mut w = vec![0.0; n];
         let mut lambda = 1.0;
-        let nv = par::norm(&v);
+        let mut nv = par::norm(&v);
+        if !(nv > 0.0 && nv.is_finite()) {
+            v = fresh();
+            nv = par::norm(&v);
+        }
         if nv == 0.0 {
-            return 1.0;
+            return (1.0, v);
         }
         v.iter_mut().for_each(|x| *x /= nv);
-        for _ in 0..POWER_ITERATIONS {
+        for _ in 0..iterations {
             self.apply_level(l, &v, &mut w);
             w.par_iter_mut()
                 .zip(inv.par_iter())
                 .for_each(|(a, b)| *a *= b);
             let nw = par::norm(&w);
             if !(nw > 0.0 && nw.is_finite()) {
-                return 1.0;
+                return (1.0, fresh());
             }
             lambda = nw;
             v.par_iter_mut()
                 .zip(w.par_iter())
                 .for_each(|(a, b)| *a = b / nw);
         }
-        lambda
+        (lambda, v)
     }
 
     /// Chebyshev smoothing of `A x = b` on level `l`; `x` is updated in place
