@@ -808,11 +808,47 @@ fn crease_away_from_apex(c: &cell::Cell, r: f64) -> f64 {
 #[test]
 fn pinch_crease_under_refinement() {
     use fglc::cell::net::PinchStyle;
-    for style in [
-        PinchStyle::Collapsed,
-        PinchStyle::TangentPlane(1.0),
-        PinchStyle::TangentPlane(0.5),
-    ] {
+    let styles: Vec<PinchStyle> = match std::env::var("FGLC_PINCH") {
+        Ok(v) => v
+            .split(';')
+            .map(|x| {
+                let n: Vec<f64> = x.split(',').map(|y| y.parse().expect("num")).collect();
+                if n.len() == 1 {
+                    PinchStyle::TangentPlane(n[0])
+                } else {
+                    PinchStyle::Split {
+                        split: n[0],
+                        flatten: n[1],
+                    }
+                }
+            })
+            .collect(),
+        Err(_) => vec![PinchStyle::Collapsed, PinchStyle::TangentPlane(1.0)],
+    };
+    for style in styles {
+        // Exact normals approaching the top pinch from the tube side (along the seam of
+        // block 0) and from the bridge side (middle of the bridge between blocks 0 and 1).
+        let spec =
+            cell::standalone_struts([0.0; 3], 1.0, cell::corner_distance(1.0), 0.25, 8, 0.01);
+        let c = cell::build_with_pinch(&spec, style).expect("builds");
+        let us = fglc::cell::net::ROW_S1_TOP as f64;
+        let normal = |u: f64, v: f64| {
+            let sp = c.net.surf.eval(u, v);
+            let n = fglc_cross(sp.sv, sp.su);
+            let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            [n[0] / l, n[1] / l, n[2] / l]
+        };
+        let mut line = String::new();
+        for eps in [0.1, 0.01, 0.001] {
+            let a = normal(us - eps, eps);
+            let b = normal(us + eps, 9.0);
+            let ang = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees();
+            line += &format!(" eps={eps}: {ang:.1} deg;");
+        }
+        println!("{style:?}: largest angle between exact normals near the pinch:{line}");
         println!("{style:?}, P=8, D=0.25:");
         println!("  tol      tris   apex   max   away(0.03)  self-x");
         for tol in [0.02, 0.01, 0.005, 0.0025] {
@@ -838,50 +874,102 @@ fn pinch_crease_under_refinement() {
     }
 }
 
+/// Volume converges as the tolerance shrinks (printed with --nocapture; the differences to
+/// the finest mesh shrink roughly in proportion to the tolerance).
 #[test]
-fn zz_debug_locate_crease() {
-    let c = cell::standalone(1.0, 0.25, 8, 0.01).expect("b"); // debug
-    let m = &c.mesh;
-    let mut e: Vec<(u32, u32, usize)> = Vec::new();
-    for (t, tri) in m.triangles.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (tri[k], tri[(k + 1) % 3]);
-            e.push((a.min(b), a.max(b), t));
-        }
+fn volume_converges_with_tolerance() {
+    let tols = [0.04, 0.02, 0.01, 0.005, 0.0025, 0.00125];
+    let vols: Vec<(f64, f64, usize)> = tols
+        .iter()
+        .map(|&t| {
+            let c = cell::standalone(1.0, 0.2, 8, t).expect("builds");
+            (
+                c.mesh.signed_volume(),
+                c.mesh.area(),
+                c.mesh.triangles.len(),
+            )
+        })
+        .collect();
+    let (vf, af, _) = *vols.last().expect("finest");
+    println!("  tol       triangles  volume        |V - V_fine|   area");
+    for (t, (v, a, n)) in tols.iter().zip(&vols) {
+        println!(
+            "  {t:<8}  {n:>9}  {v:.8}  {:.3e}     {a:.6}",
+            (v - vf).abs()
+        );
     }
-    e.sort();
-    let nrm = |t: usize| {
-        let [a, b, c] = m.triangle_points(t);
-        let n = fglc_cross(sub(b, a), sub(c, a));
-        let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        [n[0] / l, n[1] / l, n[2] / l]
-    };
-    let mut list = Vec::new();
-    for w in e.windows(2) {
-        if w[0].0 == w[1].0 && w[0].1 == w[1].1 {
-            let (n1, n2) = (nrm(w[0].2), nrm(w[1].2));
-            let ang = (n1[0] * n2[0] + n1[1] * n2[1] + n1[2] * n2[2])
-                .clamp(-1.0, 1.0)
-                .acos()
-                .to_degrees();
-            if ang > 60.0
-                && !c
-                    .rim_edges
-                    .iter()
-                    .any(|r| (r[0].min(r[1]), r[0].max(r[1])) == (w[0].0, w[0].1))
-            {
-                list.push((
-                    ang,
-                    m.positions[w[0].0 as usize],
-                    c.tri_params[w[0].2],
-                    c.tri_params[w[1].2],
-                ));
-            }
-        }
+    for w in vols.windows(2).take(tols.len() - 2) {
+        assert!(
+            (w[1].0 - vf).abs() < (w[0].0 - vf).abs(),
+            "volume converges"
+        );
     }
-    list.sort_by(|a, b| b.0.total_cmp(&a.0));
-    for l in list.iter().take(12) {
-        println!("{:.1} at {:?} params {:?} {:?}", l.0, l.1, l.2, l.3);
+    let _ = af;
+}
+
+fn round_sig(x: f64, sig: i32) -> f64 {
+    if x == 0.0 {
+        return 0.0;
     }
-    println!("{} edges > 60", list.len());
+    let e = x.abs().log10().floor() as i32;
+    let f = 10f64.powi(sig - 1 - e);
+    (x * f).round() / f
+}
+
+/// Golden statistics of a few cells (counts, volume, area, bounding box; floats rounded
+/// to 9 significant digits).
+#[test]
+fn golden_cell_statistics() {
+    let mut out = Vec::new();
+    for (p, d) in [(4, 0.15), (6, 0.25), (8, 0.1), (8, 0.2), (8, 0.35)] {
+        let c = cell::standalone(1.0, d, p, 0.01).expect("builds");
+        let bb = c.mesh.bbox().expect("bbox");
+        let s = c.summary(1.0, d);
+        out.push(serde_json::json!({
+            "sides": p,
+            "diameter": d,
+            "vertices": c.mesh.positions.len(),
+            "triangles": c.mesh.triangles.len(),
+            "volume": round_sig(c.mesh.signed_volume(), 9),
+            "area": round_sig(c.mesh.area(), 9),
+            "bbox": bb.map(|q| q.map(|x| round_sig(x, 9))),
+            "max_crease_deg": round_sig(s.max_crease_deg, 6),
+        }));
+    }
+    insta::with_settings!({snapshot_path => "../golden/cell", prepend_module_to_snapshot => false}, {
+        insta::assert_json_snapshot!("cell_statistics", out);
+    });
+}
+
+/// Thin struts: the exact unit volume fraction approaches the first-order BCC formula
+/// ρ ≈ √3·π·(D/L)² (8 struts of length √3/2·L, cross-section πD²/4), measured at a
+/// tolerance proportional to D so that the chord loss is the same small fraction for each.
+/// The formula counts the node region 8 times; the real node holds less, a deficit of order
+/// D³ per node, so ρ/ρ₁ = 1 − k·D/L: the ratio must fall linearly and extrapolate to 1.
+#[test]
+fn thin_struts_match_first_order_bcc() {
+    let ds = [0.03, 0.06, 0.1];
+    let mut ratios = Vec::new();
+    for d in ds {
+        let vf = fglc::cell::map::unit_volume_fraction(1.0, d, 8, d / 100.0).expect("unit");
+        let first = 3f64.sqrt() * std::f64::consts::PI * d * d;
+        println!(
+            "D/L = {d}: vf = {vf:.6}, sqrt3*pi*D^2 = {first:.6}, ratio {:.4}",
+            vf / first
+        );
+        ratios.push(vf / first);
+    }
+    // Least-squares line ratio = a + b·D.
+    let n = ds.len() as f64;
+    let (sx, sy) = (ds.iter().sum::<f64>(), ratios.iter().sum::<f64>());
+    let sxx: f64 = ds.iter().map(|x| x * x).sum();
+    let sxy: f64 = ds.iter().zip(&ratios).map(|(x, y)| x * y).sum();
+    let b = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+    let a = (sy - b * sx) / n;
+    println!(
+        "ratio = {a:.4} + ({b:.3})·D/L: node deficit ≈ {:.2}·(D/L)³ per unit",
+        -b * 3f64.sqrt() * std::f64::consts::PI
+    );
+    assert!((a - 1.0).abs() < 0.02, "intercept {a}");
+    assert!(b < 0.0);
 }

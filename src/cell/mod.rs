@@ -22,16 +22,50 @@
 //! T2 (the skeleton end's distance from the axis) is NOT the paper's Eq. 3: for P = 8 the
 //! paper's `(D/2)/cos(Φ/2)` = 1.31 D puts the node's top above the cell face at the volume
 //! fractions a spec asks for (the node of a D = 0.4 L cell would reach z = 0.53 L and
-//! overlap the next cell's node). We use the smallest T2 that keeps each petal in its 90°
-//! sector and leaves a gap for the stem rows (`net::NodeGeom::new`); `net::paper_t2` is
-//! kept for comparison. Non-intersection is checked by the tests over the whole map range.
+//! overlap the next cell's node), and two nodes would not fit on one body diagonal. T2 is
+//! the smallest value that keeps every strut-side control point in its own 90° sector
+//! (then the four tubes can meet only on the axis) and leaves the requested half-gap
+//! between the halves for the stem (`net::NodeGeom::new`). The half-gap (`CellSpec::
+//! node_gap`, default `net::default_node_gap`) is 0.35 D — a tall stem wall, a rounded node
+//! — wherever a node, its rows and a joint still fit on half a body diagonal, shrinking to
+//! 0.03 D for the fattest struts (D ≈ 0.47 L at P = 8) where the node must be compact;
+//! `net::paper_t2` is kept for comparison. Non-intersection is checked by the tests over
+//! the whole map range (default: P ∈ {4, 6, 8}, 6 diameters; `heavy-tests`: P = 4…12, 16
+//! diameters, at L/100 and L/200). P = 3 is refused: its special polygon keeps one vertex
+//! off the axis, so the petal has no area.
 //!
-//! # The pinch (G1 at the node)
+//! # Volume-fraction map (see `map`)
 //!
-//! Measured, not assumed — see `crease_at_apex` and the tests: the pinch as built is a cone
-//! point (the u-tangent there runs along the axis while the petals' are horizontal), so the
-//! largest crease angle around the pinch vertex does not shrink with refinement. The
-//! numbers and the decision are in ARCHITECTURE.md and the module `map` doc.
+//! Measured at tolerance L/100 (`volume_fraction_map` test): P = 8 covers D = 0.02–0.472 L,
+//! volume fraction 0.0019–0.713; P = 6 0.0018–0.713; P = 4 only 0.0020–0.476 (its control
+//! square is fat, so its node needs more of the diagonal). The paper's quadratic fit
+//! `D(vf)` misses our curve by up to 0.033 L (P = 8). For thin struts the exact map is
+//! ρ/ρ₁ = 0.997 − 0.65·D/L against ρ₁ = √3·π·(D/L)²: the first-order formula counts each
+//! node region 8 times; the real nodes hold ≈ 3.5·(D/L)³ less per unit.
+//!
+//! # The pinch (G1 at the node) — measured, and the decision
+//!
+//! The pinch as built is a cone point: the surface's u-tangent there runs along the axis
+//! (the two special rows' axis points differ) while the petals' run outward. Measured on
+//! P = 8, D = 0.25 L (`tests/cell.rs`, `pinch_crease_under_refinement`):
+//!
+//! | style | exact normals near the apex (ε = 0.1, 0.01, 0.001) | mesh crease at the apex, tol 0.02 / 0.01 / 0.005 / 0.0025 L | largest crease > 0.03 L from it |
+//! |---|---|---|---|
+//! | `Collapsed` (paper; shipped) | 160.7°, 162.7°, 162.7° apart | 119.4°, 122.2°, 123.1°, 123.6° | 92°, 111°, 101°, 109° |
+//! | `TangentPlane(1.0)` | 0.0° (a flat patch) | 0.0° | 131°, 129°, 124°, 106° |
+//! | `TangentPlane(0.5)` | 162.7° | 117°, 122°, 123°, 123° | 68°, 66°, 64°, 65° |
+//! | `Split` (horizontal ∂S/∂u at u*) | — | 110–180° | self-intersects (168–14 349 pairs) |
+//!
+//! The tangent-plane condition (all net neighbours of the collapsed points at the apex's
+//! height) does make the apex G1 — the exact normals agree — but only by making a flat
+//! patch whose rim bends by 106–131° within one sample, and it breaks thin cells (P = 4,
+//! D = 0.02 L: 16 non-manifold edges) and lowers the volume fraction the map reaches (P = 6:
+//! 0.64); half of it still self-intersects at P = 4, D = 0.40 L (96 pairs) and keeps the
+//! cone. None is a tangent plane inside this tensor-product construction without a cost the
+//! numbers do not support, so `net::PINCH` is `Collapsed`: a cone point with a ≈ 122° crease
+//! at two vertices per cell, valid (closed, oriented, no self-intersection) over the whole
+//! sweep. The principled fix is DESIGN.md's Doo–Sabin fallback (same control polyhedron,
+//! proper node topology, G1 at extraordinary points), not built yet.
 //!
 //! # API for the lattice
 //!

@@ -267,6 +267,11 @@ pub enum PinchStyle {
     /// the collapsed points (node-side strut row, special rows, the half's stem row) are
     /// moved toward the apex's height, so the second-order cone at the apex flattens.
     TangentPlane(f64),
+    /// Split pair: both special rows share the apex A, but their axis pairs are split
+    /// tangentially by ±`split`·D in opposite senses (row 1: A ∓ g·w, row 2: A ± g·w), so
+    /// the average — the surface at u* — still collapses to A while ∂S/∂u there is
+    /// horizontal. `flatten` is the TangentPlane blend of the neighbours' heights.
+    Split { split: f64, flatten: f64 },
 }
 
 /// The style the cell uses (decided by measurement; see ARCHITECTURE.md).
@@ -377,9 +382,10 @@ pub fn build_net(
     let z2 = Z_S2 * node.z_low;
     let z_stem = Z_STEM * node.z_low;
     let mut apex = [[0.0; 3]; 2];
-    let lam = match style {
-        PinchStyle::Collapsed => 0.0,
-        PinchStyle::TangentPlane(l) => l,
+    let (lam, split) = match style {
+        PinchStyle::Collapsed => (0.0, 0.0),
+        PinchStyle::TangentPlane(l) => (l, 0.0),
+        PinchStyle::Split { split, flatten } => (flatten, split * diameter),
     };
     for half in 0..2 {
         let top = half == 0;
@@ -411,7 +417,11 @@ pub fn build_net(
         let toward = |z: f64| (1.0 - lam) * z + lam * z_apex;
         let a1 = [0.0, 0.0, toward(z_a1)];
         let a2 = [0.0, 0.0, toward(sz * z2)];
-        apex[half] = scale(add(a1, a2), 0.5);
+        apex[half] = if split > 0.0 {
+            [0.0, 0.0, z_apex]
+        } else {
+            scale(add(a1, a2), 0.5)
+        };
         for b in 0..4 {
             let f = strut_frame(b + 4 * half);
             let poly = polygon(&f, scale(f.s, node.t_node), diameter, p, 0.0);
@@ -425,6 +435,14 @@ pub fn build_net(
                     *q = a2;
                 } else {
                     q[2] = sz * z2;
+                }
+            }
+            if split > 0.0 {
+                let apex_pt = [0.0, 0.0, z_apex];
+                let off = scale(f.w, split);
+                for (j, sign) in [(0, -1.0), (1, 1.0), (p, -1.0), (p + 1, 1.0)] {
+                    s1[j] = add(apex_pt, scale(off, sign));
+                    s2[j] = add(apex_pt, scale(off, -sign));
                 }
             }
             // Stem: the outer vertices projected on the stem plane.
