@@ -356,8 +356,24 @@ pub fn self_intersections(mesh: &Mesh) -> usize {
     count
 }
 
-/// All the checks a closed cell must pass.
+/// All the checks a closed cell must pass, by the project's verifier.
 fn assert_valid_closed(mesh: &Mesh, what: &str) {
+    let v = fglc::verify::verify(mesh, None);
+    let r = &v.verify;
+    assert!(
+        r.passed
+            && r.watertight
+            && r.consistently_oriented
+            && r.outward
+            && r.self_intersections == 0
+            && r.components == 1
+            && r.degenerate_triangles == 0,
+        "{what}: {r:?}"
+    );
+}
+
+/// The same, by this file's independent checks.
+fn assert_valid_closed_own(mesh: &Mesh, what: &str) {
     let t = topology(mesh);
     assert_eq!(
         t,
@@ -375,6 +391,57 @@ fn assert_valid_closed(mesh: &Mesh, what: &str) {
 fn standalone_default_cell_is_valid() {
     let c = cell::standalone(1.0, 0.2, 8, 0.01).expect("builds");
     assert_valid_closed(&c.mesh, "P=8 D=0.2");
+    assert_valid_closed_own(&c.mesh, "P=8 D=0.2");
+}
+
+/// Cells exported by `fglc cell` in every format, read back and verified: the verifier and
+/// this file's independent checks agree, and the printed crease matches the verifier's
+/// once the designed cap rims are set aside.
+#[test]
+fn exported_cells_verify_after_reading_back() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    for (p, d) in [(8, 0.2), (6, 0.35), (4, 0.1)] {
+        for ext in ["stl", "obj", "ply", "3mf"] {
+            let out = dir.path().join(format!("c{p}.{ext}"));
+            let o = fglc(&[
+                "cell",
+                "--diameter",
+                &d.to_string(),
+                "--sides",
+                &p.to_string(),
+                "-o",
+                out.to_str().expect("utf8"),
+            ]);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let bytes = std::fs::read(&out).expect("written");
+            let m = fglc::mesh::io::read_mesh(&bytes, out.to_str().expect("utf8")).expect("reads");
+            let what = format!("P={p} D={d} .{ext}");
+            assert_valid_closed(&m, &what);
+            let welded = fglc::mesh::weld::weld(&m);
+            assert_valid_closed_own(&welded, &what);
+            let v = fglc::verify::verify(&m, None);
+            let own = cell::standalone(1.0, d, p, 0.01).expect("builds");
+            assert_eq!(v.mesh.triangles, own.mesh.triangles.len(), "{what}");
+            // The cell's largest crease is at the pinch (above the 90° cap rims it leaves
+            // out), so the verifier, which counts every edge, finds the same figure.
+            let vo = fglc::verify::verify(&own.mesh, None);
+            let mine = own.summary(1.0, d).max_crease_deg;
+            assert!(
+                (vo.verify.max_crease_deg - mine).abs() < 1e-6,
+                "{what}: {} vs {mine}",
+                vo.verify.max_crease_deg
+            );
+        }
+        // fglc verify on the STL agrees.
+        let stl = dir.path().join(format!("c{p}.stl"));
+        let o = fglc(&["verify", stl.to_str().expect("utf8"), "--json"]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stdout)
+        );
+    }
 }
 
 #[test]
@@ -449,8 +516,9 @@ fn cli_cell_json_and_stl() {
     let bytes = std::fs::read(&out).expect("stl written");
     assert_eq!(bytes.len() as u64, 84 + 50 * tris);
     assert!(v["volume_fraction"].as_f64().expect("vf") > 0.1);
-    let o = fglc(&["cell", "--diameter", "0.2", "-o", "x.obj"]);
+    let o = fglc(&["cell", "--diameter", "0.2", "-o", "x.step"]);
     assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("fgl::cell::unknown_format"));
     let o = fglc(&["cell", "--diameter", "-1"]);
     assert_eq!(o.status.code(), Some(2));
     let o = fglc(&["cell", "--diameter", "2"]);

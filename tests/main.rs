@@ -4,3 +4,7 @@
 mod cell;
 mod cli;
 mod common;
+mod fem;
+mod frontend;
+mod optimize;
+mod verify;

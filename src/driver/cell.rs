@@ -4,6 +4,7 @@
 
 use crate::cell;
 use crate::diag::{Diagnostic, Failure};
+use crate::ir::MeshFormat;
 use std::path::Path;
 
 pub fn cell(
@@ -15,17 +16,16 @@ pub fn cell(
     json: bool,
 ) -> Result<u8, Failure> {
     // Check the output's format before spending time on geometry.
-    if let Some(path) = output {
-        mesh_format(path)?;
-    }
+    let format = match output {
+        Some(path) => Some(mesh_format(path)?),
+        None => None,
+    };
     let tol = tolerance.unwrap_or(size / 100.0);
     let c = cell::standalone(size, diameter, sides, tol)
         .map_err(|e| Failure::input(e.to_diagnostic()))?;
     let s = c.summary(size, diameter);
-    if let Some(path) = output {
-        super::io::write_atomic(path, |w| {
-            crate::mesh::io::write_stl_binary(&c.mesh, &mut { w })
-        })?;
+    if let (Some(path), Some(format)) = (output, format) {
+        super::io::write_atomic(path, |w| crate::mesh::io::write_mesh(&c.mesh, format, w))?;
     }
     if json {
         let v = serde_json::json!({
@@ -47,22 +47,17 @@ pub fn cell(
     Ok(0)
 }
 
-/// Mesh formats this command can write now. OBJ, PLY and 3MF arrive with
-/// `mesh::io::write_mesh`; until then they are refused with a clear message.
-fn mesh_format(path: &Path) -> Result<(), Failure> {
+/// The mesh format from the output file's extension (LANGUAGE.md §1: STL is binary).
+fn mesh_format(path: &Path) -> Result<MeshFormat, Failure> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase());
     match ext.as_deref() {
-        Some("stl") => Ok(()),
-        Some(e @ ("obj" | "ply" | "3mf")) => Err(Failure::input(
-            Diagnostic::error(
-                "fgl::cell::format_not_built_yet",
-                format!("writing `.{e}` meshes is not built yet in this version"),
-            )
-            .with_help("write an `.stl` file for now"),
-        )),
+        Some("stl") => Ok(MeshFormat::Stl),
+        Some("obj") => Ok(MeshFormat::Obj),
+        Some("ply") => Ok(MeshFormat::Ply),
+        Some("3mf") => Ok(MeshFormat::ThreeMf),
         _ => Err(Failure::input(
             Diagnostic::error(
                 "fgl::cell::unknown_format",
