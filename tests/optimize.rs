@@ -422,6 +422,29 @@ fn fglc_optimize_writes_the_report_and_the_density_field() {
 
 #[test]
 fn fglc_optimize_reports_a_mechanism_with_exit_2() {
+    // A void slab cuts the beam in two: the supports hold the left part, but the loaded
+    // right part floats. The front end cannot see that (its rigid-body check looks at the
+    // supports alone); the optimizer's stability check must, before any solve.
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("loose.fgl");
+    let text = std::fs::read_to_string(root().join("specs").join("top3d_30x10x2.fgl"))
+        .unwrap()
+        .replace(
+            "voxel = 1 mm\n",
+            "voxel = 1 mm\n    void cut { box = box([14 mm, 0 mm, 0 mm], [16 mm, 10 mm, 2 mm]) }\n",
+        );
+    std::fs::write(&spec, text).unwrap();
+    let o = fglc(&["optimize", spec.to_str().unwrap(), "--quiet"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("fgl::optimize::mechanism"), "{err}");
+    assert!(err.contains("load `tip` cannot be carried"), "{err}");
+    assert!(!dir.path().join("top3d_30x10x2.report.json").exists());
+}
+
+#[test]
+fn fglc_optimize_rejects_a_point_support_in_the_front_end() {
+    // One fixed node leaves rotations free: the front end's rigid-body check says so.
     let dir = tempfile::tempdir().unwrap();
     let spec = dir.path().join("loose.fgl");
     let text = std::fs::read_to_string(root().join("specs").join("top3d_30x10x2.fgl"))
@@ -431,7 +454,6 @@ fn fglc_optimize_reports_a_mechanism_with_exit_2() {
     let o = fglc(&["optimize", spec.to_str().unwrap(), "--quiet"]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("fgl::optimize::mechanism"), "{err}");
-    assert!(err.contains("load `tip` cannot be carried"), "{err}");
+    assert!(err.contains("fgl::lower::underconstrained"), "{err}");
     assert!(!dir.path().join("top3d_30x10x2.report.json").exists());
 }
