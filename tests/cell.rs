@@ -473,7 +473,7 @@ fn sweep_diameters(p: usize, n: usize) -> Vec<f64> {
 #[test]
 fn sweep_sides_and_diameters_coarse() {
     for p in [4, 6, 8] {
-        for d in sweep_diameters(p, 6) {
+        for d in std::iter::once(0.005).chain(sweep_diameters(p, 6)) {
             let c = cell::standalone(1.0, d, p, 0.02).expect("builds");
             assert_valid_closed(&c.mesh, &format!("standalone P={p} D={d}"));
             let spec = cell::standalone_struts([0.0; 3], 1.0, 0.25 * 3f64.sqrt(), d, p, 0.02);
@@ -521,8 +521,12 @@ fn cli_cell_json_and_stl() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("fgl::cell::unknown_format"));
     let o = fglc(&["cell", "--diameter", "-1"]);
     assert_eq!(o.status.code(), Some(2));
-    let o = fglc(&["cell", "--diameter", "2"]);
-    assert_eq!(o.status.code(), Some(2), "node does not fit");
+    for bad in ["2", "0.6", "1e-300", "NaN"] {
+        let o = fglc(&["cell", "--diameter", bad]);
+        assert_eq!(o.status.code(), Some(2), "diameter {bad}");
+    }
+    let o = fglc(&["cell", "--diameter", "0.2", "--size", "1e300"]);
+    assert_eq!(o.status.code(), Some(2), "absurd size");
     let o = fglc(&["cell", "--diameter", "0.2", "--tolerance", "1e-9"]);
     assert_eq!(o.status.code(), Some(2), "too many triangles");
     let o = fglc(&["cell", "--diameter", "0.2", "--sides", "3"]);

@@ -332,6 +332,13 @@ pub fn build_with_pinch(spec: &CellSpec, style: net::PinchStyle) -> Result<Cell,
     })
 }
 
+/// Largest standalone cell edge, mm: beyond a kilometre the cube of the size overflows
+/// nothing yet, but nothing printable is that large and the volume fraction loses meaning.
+pub const MAX_SIZE_MM: f64 = 1e6;
+/// Thinnest standalone strut, in cell sizes: below it the node is a speck far under any
+/// sensible tolerance and coordinates lose their relative precision.
+pub const MIN_DIAMETER_TO_SIZE: f64 = 1e-4;
+
 /// Skeleton distance from the centre to a corner of a cell of edge `size`.
 pub fn corner_distance(size: f64) -> f64 {
     0.5 * 3f64.sqrt() * size
@@ -346,6 +353,25 @@ pub fn standalone(
     tolerance: f64,
 ) -> Result<Cell, CellError> {
     positive("size", size)?;
+    if size > MAX_SIZE_MM {
+        return Err(CellError::OutOfRange {
+            what: "cell size (mm)",
+            value: size,
+            min: 0.0,
+            max: MAX_SIZE_MM,
+        });
+    }
+    let (_, d_max) = map::diameter_range(size, sides.clamp(MIN_SIDES, MAX_SIDES));
+    let d_min = MIN_DIAMETER_TO_SIZE * size;
+    // The relative slack absorbs the rounding of a diameter computed from the range.
+    if !(diameter >= d_min && diameter <= d_max * (1.0 + 1e-9)) {
+        return Err(CellError::OutOfRange {
+            what: "strut diameter (mm)",
+            value: diameter,
+            min: d_min,
+            max: d_max,
+        });
+    }
     build(&standalone_struts(
         [0.0; 3],
         size,
