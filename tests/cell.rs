@@ -1045,3 +1045,31 @@ fn thin_struts_match_first_order_bcc() {
     assert!((a - 1.0).abs() < 0.02, "intercept {a}");
     assert!(b < 0.0);
 }
+
+/// The partner of each strut at a joint points the opposite way, and the mid-half-diagonal
+/// joint fits every diameter of the map's range on both sides with the default gap.
+#[test]
+fn joint_partners_and_fit() {
+    for i in 0..8 {
+        let j = if i < 4 {
+            (i + 2) % 4 + 4
+        } else {
+            (i - 4 + 2) % 4
+        };
+        let (a, b) = (cell::strut_direction(i), cell::strut_direction(j));
+        for k in 0..3 {
+            assert!((a[k] + b[k]).abs() < 1e-15, "strut {i} vs {j}");
+        }
+    }
+    let half = 0.25 * 3f64.sqrt();
+    for p in [4, 6, 8] {
+        for d in sweep_diameters(p, 8) {
+            let gap = fglc::cell::net::default_node_gap(1.0, p, d);
+            let need = cell::min_joint_length(p, d, gap, fglc::cell::map::default_joint_spacing(d));
+            assert!(
+                need <= half * (1.0 + 1e-9),
+                "P={p} D={d}: needs {need} > {half}"
+            );
+        }
+    }
+}

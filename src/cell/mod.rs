@@ -82,6 +82,15 @@
 //!   of this pair through the joint plane: the two surfaces meet with one tangent plane along
 //!   the whole ring (G1; C1 in fact, the parametrisations match).
 //!
+//! Where to put joints: at the middle of each half-diagonal, `t = √3/4 · L` from the voxel
+//! centre (`strut_point`). With the default node gap and joint spacing
+//! (`net::default_node_gap`, `map::default_joint_spacing`) every diameter up to
+//! `map::diameter_range(L, P).1` then fits on both sides; check a graded pair with
+//! `min_joint_length`. Strut `i` of one cell meets strut `(i + 2) % 4 + 4` (i < 4) or
+//! `(i − 4 + 2) % 4` (i ≥ 4) of the cell at its far end: the same line, opposite
+//! `strut_direction` (tests/cell.rs welds strut 0 of a central cell to strut 6 of the
+//! connecting cell at its corner).
+//!
 //! `build(&spec)` returns a `Cell`: the mesh (outward CCW winding; closed if every end is a
 //! Cap) and, per Joint strut, `rings[i]` — the end ring's vertex indices in CANONICAL order:
 //! both cells of a joint compute the ring from the same (at, line direction, diameter, P,
@@ -338,6 +347,24 @@ pub const MAX_SIZE_MM: f64 = 1e6;
 /// Thinnest standalone strut, in cell sizes: below it the node is a speck far under any
 /// sensible tolerance and coordinates lose their relative precision.
 pub const MIN_DIAMETER_TO_SIZE: f64 = 1e-4;
+
+/// Shortest skeleton distance from a cell's centre to a Joint end on one of its struts, for
+/// a cell of node diameter `diameter` and half-gap `node_gap` whose joint rows are `spacing`
+/// apart (a Cap end needs `spacing` less). The lattice checks both cells of a joint with it.
+pub fn min_joint_length(sides: usize, diameter: f64, node_gap: f64, spacing: f64) -> f64 {
+    NodeGeom::new(sides, diameter, node_gap).min_cap_length() + spacing
+}
+
+/// The point on strut `strut` at skeleton distance `t` from `centre` (where the lattice
+/// puts a joint; compute it ONCE and hand the same value to both cells).
+pub fn strut_point(centre: [f64; 3], strut: usize, t: f64) -> [f64; 3] {
+    let d = strut_direction(strut);
+    [
+        centre[0] + t * d[0],
+        centre[1] + t * d[1],
+        centre[2] + t * d[2],
+    ]
+}
 
 /// Skeleton distance from the centre to a corner of a cell of edge `size`.
 pub fn corner_distance(size: f64) -> f64 {
