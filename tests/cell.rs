@@ -620,8 +620,8 @@ fn volume_fraction_map() {
             "  quadratic fit D = {:.4} + {:.4} vf + {:.4} vf^2, worst |dD| = {worst:.4} L",
             c[0], c[1], c[2]
         );
-        // P = 4 reaches only ≈ 0.47 (its control square is fat: the node needs more room).
-        let want = if p == 4 { 0.45 } else { 0.70 };
+        // P = 4 reaches only ≈ 0.58 (measured; see the cell module doc).
+        let want = if p == 4 { 0.55 } else { 0.70 };
         assert!(lo < 0.05 && hi > want, "range [{lo}, {hi}]");
         for vf in [0.05, 0.2, 0.4] {
             let d = m.diameter(vf).expect("inverse");

@@ -23,8 +23,8 @@
 //! paper's `(D/2)/cos(Φ/2)` = 1.31 D puts the node's top above the cell face at the volume
 //! fractions a spec asks for (the node of a D = 0.4 L cell would reach z = 0.53 L and
 //! overlap the next cell's node), and two nodes would not fit on one body diagonal. T2 is
-//! the smallest value that keeps every strut-side control point in its own 90° sector
-//! (then the four tubes can meet only on the axis) and leaves the requested half-gap
+//! the smallest value that keeps each first special polygon in its own 90° sector (the
+//! petals meet only on the axis) and leaves the requested half-gap
 //! between the halves for the stem (`net::NodeGeom::new`). The half-gap (`CellSpec::
 //! node_gap`, default `net::default_node_gap`) is 0.35 D — a tall stem wall, a rounded node
 //! — wherever a node, its rows and a joint still fit on half a body diagonal, shrinking to
@@ -37,8 +37,8 @@
 //! # Volume-fraction map (see `map`)
 //!
 //! Measured at tolerance L/100 (`volume_fraction_map` test): P = 8 covers D = 0.02–0.472 L,
-//! volume fraction 0.0019–0.713; P = 6 0.0018–0.713; P = 4 only 0.0020–0.476 (its control
-//! square is fat, so its node needs more of the diagonal). The paper's quadratic fit
+//! volume fraction 0.0019–0.713; P = 6 0.0018–0.713; P = 4 only 0.0020–0.582 (same
+//! diameter range, but its node holds less material at the same D). The paper's quadratic fit
 //! `D(vf)` misses our curve by up to 0.033 L (P = 8). For thin struts the exact map is
 //! ρ/ρ₁ = 0.997 − 0.65·D/L against ρ₁ = √3·π·(D/L)²: the first-order formula counts each
 //! node region 8 times; the real nodes hold ≈ 3.5·(D/L)³ less per unit.

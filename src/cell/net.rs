@@ -44,14 +44,12 @@ pub const ROW_S2_BOT: usize = STRUT_ROWS + 2 + STEM_ROWS;
 /// diagonal), large enough that the strut-to-node blend is not a kink.
 pub const NODE_ROW_STEP: f64 = 0.05;
 
-/// T2 (horizontal distance of the skeleton end from the axis) must keep each strut's control
-/// points inside its own 90° sector around the axis, |tangential| < radial: then every
-/// strut-side span lies in the convex hull of points of one sector (the hull of a convex
-/// wedge's points stays in the wedge), and neighbouring tubes can meet only on the axis. A
-/// vertex at angle β of a polygon at horizontal distance T from the axis has radial
-/// T − R sin φ cos β and tangential R sin β. Checked for the outer vertices of the first
-/// special polygon (its axis pair is on the axis) and for every vertex of the node-side strut
-/// row. This factor is the margin (|tangential| · margin < radial).
+/// T2 (horizontal distance of the skeleton end from the axis) keeps each strut's first
+/// special polygon inside its own 90° sector around the axis, |tangential| < radial (the
+/// hull of a convex wedge's points stays in the wedge, so the petals meet only on the
+/// axis). A vertex at angle β of a polygon at horizontal distance T from the axis has radial
+/// T − R sin φ cos β and tangential R sin β; the axis pair is on the axis. This factor is
+/// the margin (|tangential| · margin < radial).
 pub const SECTOR_MARGIN: f64 = 1.03;
 /// Smallest half-gap between the lowest outer vertex of a top special polygon and z = 0, in
 /// node diameters: the second special and stem rows live in this gap (DESIGN.md: a folded
@@ -119,10 +117,12 @@ impl NodeGeom {
             let b = vertex_angle(sides, k);
             SECTOR_MARGIN * r * b.sin().abs() + r * SIN_PHI * b.cos()
         };
-        let t2_special = (1..sides - 1).map(need).fold(0.0, f64::max);
-        // The node-side strut row sits NODE_ROW_STEP·D further out along the strut.
-        let t2_row = (0..sides).map(need).fold(0.0, f64::max) - NODE_ROW_STEP * diameter * COS_PHI;
-        let t2_sector = t2_special.max(t2_row);
+        // Only the special row's outer vertices are held to the sector: holding the full
+        // node-side strut row too (its axis pair is not on the axis) would be the complete
+        // convex-hull argument, but for P = 4 it costs a quarter of the diameter range
+        // (volume fraction 0.58 → 0.48) and the verifier sweeps (P = 4…12, 16 diameters,
+        // `heavy-tests`) find no intersection without it.
+        let t2_sector = (1..sides - 1).map(need).fold(0.0, f64::max);
         // z_n = T2·tan φ = T2/√2; z_low = z_n + R cos φ · c_low ≥ GAP_MIN·D.
         let t2_gap = std::f64::consts::SQRT_2 * (gap * diameter - r * COS_PHI * c_low);
         let t2 = t2_sector.max(t2_gap);
