@@ -119,9 +119,9 @@ impl NodeGeom {
         };
         // Only the special row's outer vertices are held to the sector: holding the full
         // node-side strut row too (its axis pair is not on the axis) would be the complete
-        // convex-hull argument, but for P = 4 it costs a quarter of the diameter range
-        // (volume fraction 0.58 → 0.48) and the verifier sweeps (P = 4…12, 16 diameters,
-        // `heavy-tests`) find no intersection without it.
+        // convex-hull argument, but for P = 4 it lowers the largest diameter from 0.48 L to
+        // 0.40 L (volume fraction 0.58 → 0.48), and the verifier sweeps (P = 4…12, 16
+        // diameters, `heavy-tests`) find no intersection without it. It never binds P ≥ 6.
         let t2_sector = (1..sides - 1).map(need).fold(0.0, f64::max);
         // z_n = T2·tan φ = T2/√2; z_low = z_n + R cos φ · c_low ≥ GAP_MIN·D.
         let t2_gap = std::f64::consts::SQRT_2 * (gap * diameter - r * COS_PHI * c_low);
