@@ -473,7 +473,7 @@ fn sweep_diameters(p: usize, n: usize) -> Vec<f64> {
 #[test]
 fn sweep_sides_and_diameters_coarse() {
     for p in [4, 6, 8] {
-        for d in sweep_diameters(p, 6) {
+        for d in std::iter::once(0.005).chain(sweep_diameters(p, 6)) {
             let c = cell::standalone(1.0, d, p, 0.02).expect("builds");
             assert_valid_closed(&c.mesh, &format!("standalone P={p} D={d}"));
             let spec = cell::standalone_struts([0.0; 3], 1.0, 0.25 * 3f64.sqrt(), d, p, 0.02);
@@ -521,8 +521,12 @@ fn cli_cell_json_and_stl() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("fgl::cell::unknown_format"));
     let o = fglc(&["cell", "--diameter", "-1"]);
     assert_eq!(o.status.code(), Some(2));
-    let o = fglc(&["cell", "--diameter", "2"]);
-    assert_eq!(o.status.code(), Some(2), "node does not fit");
+    for bad in ["2", "0.6", "1e-300", "NaN"] {
+        let o = fglc(&["cell", "--diameter", bad]);
+        assert_eq!(o.status.code(), Some(2), "diameter {bad}");
+    }
+    let o = fglc(&["cell", "--diameter", "0.2", "--size", "1e300"]);
+    assert_eq!(o.status.code(), Some(2), "absurd size");
     let o = fglc(&["cell", "--diameter", "0.2", "--tolerance", "1e-9"]);
     assert_eq!(o.status.code(), Some(2), "too many triangles");
     let o = fglc(&["cell", "--diameter", "0.2", "--sides", "3"]);
@@ -616,8 +620,8 @@ fn volume_fraction_map() {
             "  quadratic fit D = {:.4} + {:.4} vf + {:.4} vf^2, worst |dD| = {worst:.4} L",
             c[0], c[1], c[2]
         );
-        // P = 4 reaches only ≈ 0.47 (its control square is fat: the node needs more room).
-        let want = if p == 4 { 0.45 } else { 0.70 };
+        // P = 4 reaches only ≈ 0.58 (measured; see the cell module doc).
+        let want = if p == 4 { 0.55 } else { 0.70 };
         assert!(lo < 0.05 && hi > want, "range [{lo}, {hi}]");
         for vf in [0.05, 0.2, 0.4] {
             let d = m.diameter(vf).expect("inverse");
@@ -1040,4 +1044,32 @@ fn thin_struts_match_first_order_bcc() {
     );
     assert!((a - 1.0).abs() < 0.02, "intercept {a}");
     assert!(b < 0.0);
+}
+
+/// The partner of each strut at a joint points the opposite way, and the mid-half-diagonal
+/// joint fits every diameter of the map's range on both sides with the default gap.
+#[test]
+fn joint_partners_and_fit() {
+    for i in 0..8 {
+        let j = if i < 4 {
+            (i + 2) % 4 + 4
+        } else {
+            (i - 4 + 2) % 4
+        };
+        let (a, b) = (cell::strut_direction(i), cell::strut_direction(j));
+        for k in 0..3 {
+            assert!((a[k] + b[k]).abs() < 1e-15, "strut {i} vs {j}");
+        }
+    }
+    let half = 0.25 * 3f64.sqrt();
+    for p in [4, 6, 8] {
+        for d in sweep_diameters(p, 8) {
+            let gap = fglc::cell::net::default_node_gap(1.0, p, d);
+            let need = cell::min_joint_length(p, d, gap, fglc::cell::map::default_joint_spacing(d));
+            assert!(
+                need <= half * (1.0 + 1e-9),
+                "P={p} D={d}: needs {need} > {half}"
+            );
+        }
+    }
 }

@@ -23,8 +23,8 @@
 //! paper's `(D/2)/cos(Φ/2)` = 1.31 D puts the node's top above the cell face at the volume
 //! fractions a spec asks for (the node of a D = 0.4 L cell would reach z = 0.53 L and
 //! overlap the next cell's node), and two nodes would not fit on one body diagonal. T2 is
-//! the smallest value that keeps every strut-side control point in its own 90° sector
-//! (then the four tubes can meet only on the axis) and leaves the requested half-gap
+//! the smallest value that keeps each first special polygon in its own 90° sector (the
+//! petals meet only on the axis) and leaves the requested half-gap
 //! between the halves for the stem (`net::NodeGeom::new`). The half-gap (`CellSpec::
 //! node_gap`, default `net::default_node_gap`) is 0.35 D — a tall stem wall, a rounded node
 //! — wherever a node, its rows and a joint still fit on half a body diagonal, shrinking to
@@ -37,8 +37,8 @@
 //! # Volume-fraction map (see `map`)
 //!
 //! Measured at tolerance L/100 (`volume_fraction_map` test): P = 8 covers D = 0.02–0.472 L,
-//! volume fraction 0.0019–0.713; P = 6 0.0018–0.713; P = 4 only 0.0020–0.476 (its control
-//! square is fat, so its node needs more of the diagonal). The paper's quadratic fit
+//! volume fraction 0.0019–0.713; P = 6 0.0018–0.713; P = 4 only 0.0020–0.582 (same
+//! diameter range, but its node holds less material at the same D). The paper's quadratic fit
 //! `D(vf)` misses our curve by up to 0.033 L (P = 8). For thin struts the exact map is
 //! ρ/ρ₁ = 0.997 − 0.65·D/L against ρ₁ = √3·π·(D/L)²: the first-order formula counts each
 //! node region 8 times; the real nodes hold ≈ 3.5·(D/L)³ less per unit.
@@ -81,6 +81,15 @@
 //!   `at` with the same `diameter` and `spacing` has, as its last two rows, the mirror image
 //!   of this pair through the joint plane: the two surfaces meet with one tangent plane along
 //!   the whole ring (G1; C1 in fact, the parametrisations match).
+//!
+//! Where to put joints: at the middle of each half-diagonal, `t = √3/4 · L` from the voxel
+//! centre (`strut_point`). With the default node gap and joint spacing
+//! (`net::default_node_gap`, `map::default_joint_spacing`) every diameter up to
+//! `map::diameter_range(L, P).1` then fits on both sides; check a graded pair with
+//! `min_joint_length`. Strut `i` of one cell meets strut `(i + 2) % 4 + 4` (i < 4) or
+//! `(i − 4 + 2) % 4` (i ≥ 4) of the cell at its far end: the same line, opposite
+//! `strut_direction` (tests/cell.rs welds strut 0 of a central cell to strut 6 of the
+//! connecting cell at its corner).
 //!
 //! `build(&spec)` returns a `Cell`: the mesh (outward CCW winding; closed if every end is a
 //! Cap) and, per Joint strut, `rings[i]` — the end ring's vertex indices in CANONICAL order:
@@ -332,6 +341,31 @@ pub fn build_with_pinch(spec: &CellSpec, style: net::PinchStyle) -> Result<Cell,
     })
 }
 
+/// Largest standalone cell edge, mm: beyond a kilometre the cube of the size overflows
+/// nothing yet, but nothing printable is that large and the volume fraction loses meaning.
+pub const MAX_SIZE_MM: f64 = 1e6;
+/// Thinnest standalone strut, in cell sizes: below it the node is a speck far under any
+/// sensible tolerance and coordinates lose their relative precision.
+pub const MIN_DIAMETER_TO_SIZE: f64 = 1e-4;
+
+/// Shortest skeleton distance from a cell's centre to a Joint end on one of its struts, for
+/// a cell of node diameter `diameter` and half-gap `node_gap` whose joint rows are `spacing`
+/// apart (a Cap end needs `spacing` less). The lattice checks both cells of a joint with it.
+pub fn min_joint_length(sides: usize, diameter: f64, node_gap: f64, spacing: f64) -> f64 {
+    NodeGeom::new(sides, diameter, node_gap).min_cap_length() + spacing
+}
+
+/// The point on strut `strut` at skeleton distance `t` from `centre` (where the lattice
+/// puts a joint; compute it ONCE and hand the same value to both cells).
+pub fn strut_point(centre: [f64; 3], strut: usize, t: f64) -> [f64; 3] {
+    let d = strut_direction(strut);
+    [
+        centre[0] + t * d[0],
+        centre[1] + t * d[1],
+        centre[2] + t * d[2],
+    ]
+}
+
 /// Skeleton distance from the centre to a corner of a cell of edge `size`.
 pub fn corner_distance(size: f64) -> f64 {
     0.5 * 3f64.sqrt() * size
@@ -346,6 +380,25 @@ pub fn standalone(
     tolerance: f64,
 ) -> Result<Cell, CellError> {
     positive("size", size)?;
+    if size > MAX_SIZE_MM {
+        return Err(CellError::OutOfRange {
+            what: "cell size (mm)",
+            value: size,
+            min: 0.0,
+            max: MAX_SIZE_MM,
+        });
+    }
+    let (_, d_max) = map::diameter_range(size, sides.clamp(MIN_SIDES, MAX_SIDES));
+    let d_min = MIN_DIAMETER_TO_SIZE * size;
+    // The relative slack absorbs the rounding of a diameter computed from the range.
+    if !(diameter >= d_min && diameter <= d_max * (1.0 + 1e-9)) {
+        return Err(CellError::OutOfRange {
+            what: "strut diameter (mm)",
+            value: diameter,
+            min: d_min,
+            max: d_max,
+        });
+    }
     build(&standalone_struts(
         [0.0; 3],
         size,
