@@ -26,13 +26,16 @@ use rayon::prelude::*;
 pub const EMIN_RATIO: f64 = 1e-9;
 
 /// CG stops at this relative residual. SIMP needs the compliance and its gradient to a few
-/// digits; 1e-8 keeps 200 iterations of the 60×20×4 cantilever within 0.01 % of a direct
-/// solve's trajectory (see tests/optimize.rs) at little extra cost thanks to warm starts.
+/// digits. Measured on top3d's cantilevers: 30×10×2 ends at iteration 71 with
+/// c = 2786.876 (top3d: 71, 2786.88) at 1e-6, 1e-7 and 1e-8 alike; 60×20×4 ends within
+/// 0.04 % of top3d's compliance at 1e-6, 1e-8 and 1e-10, but its stop (change < 0.01)
+/// hovers at the threshold: 153–200 iterations depending on rounding. 1e-8 costs little
+/// over 1e-6 thanks to warm starts.
 pub const CG_TOLERANCE: f64 = 1e-8;
 
-/// CG iteration limit per solve: a multigrid-preconditioned solve takes 5–40; hitting this
+/// CG iteration limit per solve: a multigrid-preconditioned solve takes 5–60; hitting this
 /// means the system is (numerically) singular and is reported, not retried.
-pub const CG_MAX_ITERATIONS: usize = 2000;
+pub const CG_MAX_ITERATIONS: usize = 500;
 
 /// top3d's bisection bracket for the volume multiplier and its stopping rule
 /// `(l2 − l1)/(l1 + l2) > 1e-3`. The upper end is widened when it does not bracket (large
