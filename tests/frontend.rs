@@ -74,6 +74,9 @@ fn invalid_specs_give_golden_diagnostics() {
                 Ok(_) => panic!("{name} lowers, but it is in tests/ui and expects {expect:?}"),
                 Err(diags) => {
                     let codes: Vec<&str> = diags.iter().map(|d| d.code).collect();
+                    if name.contains("several_errors") {
+                        assert!(diags.len() >= 3, "{name}: only {} errors reported", diags.len());
+                    }
                     for e in &expect {
                         assert!(codes.contains(&e.as_str()), "{name}: expected {e}, got {codes:?}");
                     }
@@ -114,6 +117,19 @@ fn paper_example_numbers() {
             let p = d.grid.node_position(n);
             assert_eq!((p[0], p[1]), (nx as f64, 0.0));
         }
+        // The same numbers, as the IR golden file states them.
+        let golden = std::fs::read_to_string(root().join(format!("golden/ir/ir@{file}.snap")))
+            .expect("IR golden exists");
+        for line in [
+            format!("grid {nx} x {ny} x 1 voxels of 1 mm"),
+            "support root: 22 nodes".to_string(),
+            "load tip: 2 nodes".to_string(),
+            "total force [0, -10, 0] N, per node [0, -5, 0] N".to_string(),
+            "material: youngs_modulus 21000 MPa, poisson_ratio 0.3".to_string(),
+            "grading density(min 0.2, max 0.62)".to_string(),
+        ] {
+            assert!(golden.contains(&line), "{file}: golden lacks `{line}`");
+        }
     }
 }
 
@@ -138,6 +154,59 @@ fn cli_check_exit_codes() {
                     String::from_utf8_lossy(&out.stderr)
                 );
             }
+        }
+    }
+}
+
+#[test]
+fn cli_unreadable_inputs_exit_2() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let latin1 = dir.path().join("latin1.fgl");
+    std::fs::write(&latin1, b"design caf\xe9 { }\n").expect("write");
+    let empty = dir.path().join("empty.fgl");
+    std::fs::write(&empty, b"").expect("write");
+    for (p, says) in [
+        (latin1.as_path(), "not UTF-8"),
+        (empty.as_path(), "the spec is empty"),
+        (dir.path(), "directory"),
+    ] {
+        for cmd in ["check", "ir", "fmt"] {
+            let out = fglc(&[cmd, &p.to_string_lossy()]);
+            assert_eq!(out.status.code(), Some(2), "fglc {cmd} {}", p.display());
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(err.contains(says), "fglc {cmd} {}: {err}", p.display());
+        }
+    }
+}
+
+/// The binary end to end on mutated specs: every run ends with 0 or 2, never a panic
+/// (101) or a signal. The library-level property tests below cover many more inputs.
+#[test]
+fn cli_mutated_specs_exit_0_or_2() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let text = std::fs::read_to_string(root().join("specs/cantilever_hole.fgl")).expect("spec");
+    let n = 40;
+    for i in 0..n {
+        let mut t = text.clone();
+        let mut a = i * t.len() / n;
+        while !t.is_char_boundary(a) {
+            a -= 1;
+        }
+        let mut b = (a + 1 + i % 9).min(t.len());
+        while !t.is_char_boundary(b) {
+            b -= 1;
+        }
+        t.replace_range(a..b, if i % 2 == 0 { "" } else { "]" });
+        let p = dir.path().join(format!("m{i}.fgl"));
+        std::fs::write(&p, &t).expect("write");
+        for cmd in ["check", "ir"] {
+            let out = fglc(&[cmd, &p.to_string_lossy()]);
+            let code = out.status.code();
+            assert!(
+                code == Some(0) || code == Some(2),
+                "fglc {cmd} on mutation {i} exited {code:?}:\n{t}\n{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
         }
     }
 }
@@ -371,6 +440,10 @@ mod no_panic {
                 assert!(!diags.is_empty());
                 for d in &diags {
                     assert!(d.code.starts_with("fgl::"), "{}", d.code);
+                    assert!(
+                        !d.code.ends_with("::internal"),
+                        "internal error on:\n{text}"
+                    );
                     assert!(d.help.is_some(), "{} has no help", d.code);
                     for l in &d.labels {
                         assert!(l.span.start <= l.span.end && l.span.end <= text.len());
@@ -412,4 +485,32 @@ mod no_panic {
             exercise(&text);
         }
     }
+}
+
+#[test]
+fn load_design_and_the_dfam_step() {
+    use fglc::driver::spec::{check_dfam, load_design, load_design_with_spans};
+    let path = root().join("specs/cantilever.fgl");
+    let (design, src) = load_design(&path).expect("loads");
+    assert_eq!(design.name, "cantilever");
+    assert!(src.name.ends_with("cantilever.fgl"));
+    let (design, spans, src) = load_design_with_spans(&path).expect("loads");
+    // A map giving 0.1 mm struts at every volume fraction breaks min_strut_diameter
+    // (0.15 mm); one giving 0.2 mm passes.
+    let thin = |_: f64| 0.1;
+    let fail = check_dfam(&design, &spans, &src, &thin).expect_err("too thin");
+    assert_eq!(fail.exit, 2);
+    assert_eq!(fail.diagnostics[0].code, "fgl::dfam::min_strut");
+    let text = render(&fail.diagnostics, fail.source.as_ref(), false);
+    assert!(
+        text.contains("min = 20 %") && text.contains("min_strut_diameter = 0.15 mm"),
+        "{text}"
+    );
+    let ok = |_: f64| 0.2;
+    assert!(check_dfam(&design, &spans, &src, &ok).is_ok());
+    // A broken spec is a Failure with its source, exit 2.
+    let bad = root().join("tests/ui/unknown_key.fgl");
+    let fail = load_design(&bad).expect_err("fails");
+    assert_eq!(fail.exit, 2);
+    assert!(fail.source.is_some());
 }
