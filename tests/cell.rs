@@ -356,8 +356,24 @@ pub fn self_intersections(mesh: &Mesh) -> usize {
     count
 }
 
-/// All the checks a closed cell must pass.
+/// All the checks a closed cell must pass, by the project's verifier.
 fn assert_valid_closed(mesh: &Mesh, what: &str) {
+    let v = fglc::verify::verify(mesh, None);
+    let r = &v.verify;
+    assert!(
+        r.passed
+            && r.watertight
+            && r.consistently_oriented
+            && r.outward
+            && r.self_intersections == 0
+            && r.components == 1
+            && r.degenerate_triangles == 0,
+        "{what}: {r:?}"
+    );
+}
+
+/// The same, by this file's independent checks.
+fn assert_valid_closed_own(mesh: &Mesh, what: &str) {
     let t = topology(mesh);
     assert_eq!(
         t,
@@ -375,6 +391,57 @@ fn assert_valid_closed(mesh: &Mesh, what: &str) {
 fn standalone_default_cell_is_valid() {
     let c = cell::standalone(1.0, 0.2, 8, 0.01).expect("builds");
     assert_valid_closed(&c.mesh, "P=8 D=0.2");
+    assert_valid_closed_own(&c.mesh, "P=8 D=0.2");
+}
+
+/// Cells exported by `fglc cell` in every format, read back and verified: the verifier and
+/// this file's independent checks agree, and the printed crease matches the verifier's
+/// once the designed cap rims are set aside.
+#[test]
+fn exported_cells_verify_after_reading_back() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    for (p, d) in [(8, 0.2), (6, 0.35), (4, 0.1)] {
+        for ext in ["stl", "obj", "ply", "3mf"] {
+            let out = dir.path().join(format!("c{p}.{ext}"));
+            let o = fglc(&[
+                "cell",
+                "--diameter",
+                &d.to_string(),
+                "--sides",
+                &p.to_string(),
+                "-o",
+                out.to_str().expect("utf8"),
+            ]);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let bytes = std::fs::read(&out).expect("written");
+            let m = fglc::mesh::io::read_mesh(&bytes, out.to_str().expect("utf8")).expect("reads");
+            let what = format!("P={p} D={d} .{ext}");
+            assert_valid_closed(&m, &what);
+            let welded = fglc::mesh::weld::weld(&m);
+            assert_valid_closed_own(&welded, &what);
+            let v = fglc::verify::verify(&m, None);
+            let own = cell::standalone(1.0, d, p, 0.01).expect("builds");
+            assert_eq!(v.mesh.triangles, own.mesh.triangles.len(), "{what}");
+            // The cell's largest crease is at the pinch (above the 90° cap rims it leaves
+            // out), so the verifier, which counts every edge, finds the same figure.
+            let vo = fglc::verify::verify(&own.mesh, None);
+            let mine = own.summary(1.0, d).max_crease_deg;
+            assert!(
+                (vo.verify.max_crease_deg - mine).abs() < 1e-6,
+                "{what}: {} vs {mine}",
+                vo.verify.max_crease_deg
+            );
+        }
+        // fglc verify on the STL agrees.
+        let stl = dir.path().join(format!("c{p}.stl"));
+        let o = fglc(&["verify", stl.to_str().expect("utf8"), "--json"]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stdout)
+        );
+    }
 }
 
 #[test]
@@ -406,7 +473,7 @@ fn sweep_diameters(p: usize, n: usize) -> Vec<f64> {
 #[test]
 fn sweep_sides_and_diameters_coarse() {
     for p in [4, 6, 8] {
-        for d in sweep_diameters(p, 6) {
+        for d in std::iter::once(0.005).chain(sweep_diameters(p, 6)) {
             let c = cell::standalone(1.0, d, p, 0.02).expect("builds");
             assert_valid_closed(&c.mesh, &format!("standalone P={p} D={d}"));
             let spec = cell::standalone_struts([0.0; 3], 1.0, 0.25 * 3f64.sqrt(), d, p, 0.02);
@@ -449,12 +516,17 @@ fn cli_cell_json_and_stl() {
     let bytes = std::fs::read(&out).expect("stl written");
     assert_eq!(bytes.len() as u64, 84 + 50 * tris);
     assert!(v["volume_fraction"].as_f64().expect("vf") > 0.1);
-    let o = fglc(&["cell", "--diameter", "0.2", "-o", "x.obj"]);
+    let o = fglc(&["cell", "--diameter", "0.2", "-o", "x.step"]);
     assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("fgl::cell::unknown_format"));
     let o = fglc(&["cell", "--diameter", "-1"]);
     assert_eq!(o.status.code(), Some(2));
-    let o = fglc(&["cell", "--diameter", "2"]);
-    assert_eq!(o.status.code(), Some(2), "node does not fit");
+    for bad in ["2", "0.6", "1e-300", "NaN"] {
+        let o = fglc(&["cell", "--diameter", bad]);
+        assert_eq!(o.status.code(), Some(2), "diameter {bad}");
+    }
+    let o = fglc(&["cell", "--diameter", "0.2", "--size", "1e300"]);
+    assert_eq!(o.status.code(), Some(2), "absurd size");
     let o = fglc(&["cell", "--diameter", "0.2", "--tolerance", "1e-9"]);
     assert_eq!(o.status.code(), Some(2), "too many triangles");
     let o = fglc(&["cell", "--diameter", "0.2", "--sides", "3"]);
@@ -548,8 +620,8 @@ fn volume_fraction_map() {
             "  quadratic fit D = {:.4} + {:.4} vf + {:.4} vf^2, worst |dD| = {worst:.4} L",
             c[0], c[1], c[2]
         );
-        // P = 4 reaches only ≈ 0.47 (its control square is fat: the node needs more room).
-        let want = if p == 4 { 0.45 } else { 0.70 };
+        // P = 4 reaches only ≈ 0.58 (measured; see the cell module doc).
+        let want = if p == 4 { 0.55 } else { 0.70 };
         assert!(lo < 0.05 && hi > want, "range [{lo}, {hi}]");
         for vf in [0.05, 0.2, 0.4] {
             let d = m.diameter(vf).expect("inverse");
@@ -808,11 +880,47 @@ fn crease_away_from_apex(c: &cell::Cell, r: f64) -> f64 {
 #[test]
 fn pinch_crease_under_refinement() {
     use fglc::cell::net::PinchStyle;
-    for style in [
-        PinchStyle::Collapsed,
-        PinchStyle::TangentPlane(1.0),
-        PinchStyle::TangentPlane(0.5),
-    ] {
+    let styles: Vec<PinchStyle> = match std::env::var("FGLC_PINCH") {
+        Ok(v) => v
+            .split(';')
+            .map(|x| {
+                let n: Vec<f64> = x.split(',').map(|y| y.parse().expect("num")).collect();
+                if n.len() == 1 {
+                    PinchStyle::TangentPlane(n[0])
+                } else {
+                    PinchStyle::Split {
+                        split: n[0],
+                        flatten: n[1],
+                    }
+                }
+            })
+            .collect(),
+        Err(_) => vec![PinchStyle::Collapsed, PinchStyle::TangentPlane(1.0)],
+    };
+    for style in styles {
+        // Exact normals approaching the top pinch from the tube side (along the seam of
+        // block 0) and from the bridge side (middle of the bridge between blocks 0 and 1).
+        let spec =
+            cell::standalone_struts([0.0; 3], 1.0, cell::corner_distance(1.0), 0.25, 8, 0.01);
+        let c = cell::build_with_pinch(&spec, style).expect("builds");
+        let us = fglc::cell::net::ROW_S1_TOP as f64;
+        let normal = |u: f64, v: f64| {
+            let sp = c.net.surf.eval(u, v);
+            let n = fglc_cross(sp.sv, sp.su);
+            let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            [n[0] / l, n[1] / l, n[2] / l]
+        };
+        let mut line = String::new();
+        for eps in [0.1, 0.01, 0.001] {
+            let a = normal(us - eps, eps);
+            let b = normal(us + eps, 9.0);
+            let ang = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees();
+            line += &format!(" eps={eps}: {ang:.1} deg;");
+        }
+        println!("{style:?}: largest angle between exact normals near the pinch:{line}");
         println!("{style:?}, P=8, D=0.25:");
         println!("  tol      tris   apex   max   away(0.03)  self-x");
         for tol in [0.02, 0.01, 0.005, 0.0025] {
@@ -838,50 +946,130 @@ fn pinch_crease_under_refinement() {
     }
 }
 
+/// Volume converges as the tolerance shrinks (printed with --nocapture; the differences to
+/// the finest mesh shrink roughly in proportion to the tolerance).
 #[test]
-fn zz_debug_locate_crease() {
-    let c = cell::standalone(1.0, 0.25, 8, 0.01).expect("b"); // debug
-    let m = &c.mesh;
-    let mut e: Vec<(u32, u32, usize)> = Vec::new();
-    for (t, tri) in m.triangles.iter().enumerate() {
+fn volume_converges_with_tolerance() {
+    let tols = [0.04, 0.02, 0.01, 0.005, 0.0025, 0.00125];
+    let vols: Vec<(f64, f64, usize)> = tols
+        .iter()
+        .map(|&t| {
+            let c = cell::standalone(1.0, 0.2, 8, t).expect("builds");
+            (
+                c.mesh.signed_volume(),
+                c.mesh.area(),
+                c.mesh.triangles.len(),
+            )
+        })
+        .collect();
+    let (vf, af, _) = *vols.last().expect("finest");
+    println!("  tol       triangles  volume        |V - V_fine|   area");
+    for (t, (v, a, n)) in tols.iter().zip(&vols) {
+        println!(
+            "  {t:<8}  {n:>9}  {v:.8}  {:.3e}     {a:.6}",
+            (v - vf).abs()
+        );
+    }
+    for w in vols.windows(2).take(tols.len() - 2) {
+        assert!(
+            (w[1].0 - vf).abs() < (w[0].0 - vf).abs(),
+            "volume converges"
+        );
+    }
+    let _ = af;
+}
+
+fn round_sig(x: f64, sig: i32) -> f64 {
+    if x == 0.0 {
+        return 0.0;
+    }
+    let e = x.abs().log10().floor() as i32;
+    let f = 10f64.powi(sig - 1 - e);
+    (x * f).round() / f
+}
+
+/// Golden statistics of a few cells (counts, volume, area, bounding box; floats rounded
+/// to 9 significant digits).
+#[test]
+fn golden_cell_statistics() {
+    let mut out = Vec::new();
+    for (p, d) in [(4, 0.15), (6, 0.25), (8, 0.1), (8, 0.2), (8, 0.35)] {
+        let c = cell::standalone(1.0, d, p, 0.01).expect("builds");
+        let bb = c.mesh.bbox().expect("bbox");
+        let s = c.summary(1.0, d);
+        out.push(serde_json::json!({
+            "sides": p,
+            "diameter": d,
+            "vertices": c.mesh.positions.len(),
+            "triangles": c.mesh.triangles.len(),
+            "volume": round_sig(c.mesh.signed_volume(), 9),
+            "area": round_sig(c.mesh.area(), 9),
+            "bbox": bb.map(|q| q.map(|x| round_sig(x, 9))),
+            "max_crease_deg": round_sig(s.max_crease_deg, 6),
+        }));
+    }
+    insta::with_settings!({snapshot_path => "../golden/cell", prepend_module_to_snapshot => false}, {
+        insta::assert_json_snapshot!("cell_statistics", out);
+    });
+}
+
+/// Thin struts: the exact unit volume fraction approaches the first-order BCC formula
+/// ρ ≈ √3·π·(D/L)² (8 struts of length √3/2·L, cross-section πD²/4), measured at a
+/// tolerance proportional to D so that the chord loss is the same small fraction for each.
+/// The formula counts the node region 8 times; the real node holds less, a deficit of order
+/// D³ per node, so ρ/ρ₁ = 1 − k·D/L: the ratio must fall linearly and extrapolate to 1.
+#[test]
+fn thin_struts_match_first_order_bcc() {
+    let ds = [0.03, 0.06, 0.1];
+    let mut ratios = Vec::new();
+    for d in ds {
+        let vf = fglc::cell::map::unit_volume_fraction(1.0, d, 8, d / 100.0).expect("unit");
+        let first = 3f64.sqrt() * std::f64::consts::PI * d * d;
+        println!(
+            "D/L = {d}: vf = {vf:.6}, sqrt3*pi*D^2 = {first:.6}, ratio {:.4}",
+            vf / first
+        );
+        ratios.push(vf / first);
+    }
+    // Least-squares line ratio = a + b·D.
+    let n = ds.len() as f64;
+    let (sx, sy) = (ds.iter().sum::<f64>(), ratios.iter().sum::<f64>());
+    let sxx: f64 = ds.iter().map(|x| x * x).sum();
+    let sxy: f64 = ds.iter().zip(&ratios).map(|(x, y)| x * y).sum();
+    let b = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+    let a = (sy - b * sx) / n;
+    println!(
+        "ratio = {a:.4} + ({b:.3})·D/L: node deficit ≈ {:.2}·(D/L)³ per unit",
+        -b * 3f64.sqrt() * std::f64::consts::PI
+    );
+    assert!((a - 1.0).abs() < 0.02, "intercept {a}");
+    assert!(b < 0.0);
+}
+
+/// The partner of each strut at a joint points the opposite way, and the mid-half-diagonal
+/// joint fits every diameter of the map's range on both sides with the default gap.
+#[test]
+fn joint_partners_and_fit() {
+    for i in 0..8 {
+        let j = if i < 4 {
+            (i + 2) % 4 + 4
+        } else {
+            (i - 4 + 2) % 4
+        };
+        let (a, b) = (cell::strut_direction(i), cell::strut_direction(j));
         for k in 0..3 {
-            let (a, b) = (tri[k], tri[(k + 1) % 3]);
-            e.push((a.min(b), a.max(b), t));
+            assert!((a[k] + b[k]).abs() < 1e-15, "strut {i} vs {j}");
         }
     }
-    e.sort();
-    let nrm = |t: usize| {
-        let [a, b, c] = m.triangle_points(t);
-        let n = fglc_cross(sub(b, a), sub(c, a));
-        let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        [n[0] / l, n[1] / l, n[2] / l]
-    };
-    let mut list = Vec::new();
-    for w in e.windows(2) {
-        if w[0].0 == w[1].0 && w[0].1 == w[1].1 {
-            let (n1, n2) = (nrm(w[0].2), nrm(w[1].2));
-            let ang = (n1[0] * n2[0] + n1[1] * n2[1] + n1[2] * n2[2])
-                .clamp(-1.0, 1.0)
-                .acos()
-                .to_degrees();
-            if ang > 60.0
-                && !c
-                    .rim_edges
-                    .iter()
-                    .any(|r| (r[0].min(r[1]), r[0].max(r[1])) == (w[0].0, w[0].1))
-            {
-                list.push((
-                    ang,
-                    m.positions[w[0].0 as usize],
-                    c.tri_params[w[0].2],
-                    c.tri_params[w[1].2],
-                ));
-            }
+    let half = 0.25 * 3f64.sqrt();
+    for p in [4, 6, 8] {
+        for d in sweep_diameters(p, 8) {
+            let gap = fglc::cell::net::default_node_gap(1.0, p, d);
+            let need = cell::min_joint_length(p, d, gap, fglc::cell::map::default_joint_spacing(d));
+            assert!(
+                need <= half * (1.0 + 1e-9),
+                "P={p} D={d}: needs {need} > {half}"
+            );
         }
     }
-    list.sort_by(|a, b| b.0.total_cmp(&a.0));
-    for l in list.iter().take(12) {
-        println!("{:.1} at {:?} params {:?} {:?}", l.0, l.1, l.2, l.3);
-    }
-    println!("{} edges > 60", list.len());
 }

@@ -13,7 +13,7 @@ pub mod spec;
 pub mod verify;
 
 use crate::cli::{Cli, Command};
-use crate::diag::{Diagnostic, Failure};
+use crate::diag::Failure;
 
 /// Run one command. `Ok(status)` for a finished run (0, or 1 for "built/verified but
 /// failed a check"); `Err` for input errors to render.
@@ -34,14 +34,4 @@ pub fn run(cli: Cli) -> Result<u8, Failure> {
         Command::Verify { mesh, spec, json } => verify::verify(&mesh, spec.as_deref(), json),
         Command::Fmt { spec, check } => check::fmt(&spec, check),
     }
-}
-
-pub(crate) fn not_built_yet(cmd: &str) -> Result<u8, Failure> {
-    Err(Failure::input(
-        Diagnostic::error(
-            "fgl::cli::not_built_yet",
-            format!("`fglc {cmd}` is not built yet in this version"),
-        )
-        .with_help("see the project's issue tracker for the stage that brings it"),
-    ))
 }
