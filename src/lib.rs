@@ -1,6 +1,7 @@
 //! fglc: compiler and verifier for functionally graded lattice (FGL) parts.
 //!
 //! The pipeline and the module that owns each stage are described in ARCHITECTURE.md.
+pub mod analyze;
 pub mod cli;
 pub mod diag;
 pub mod driver;

@@ -1,0 +1,293 @@
+//! Voxelization of a closed triangle mesh: which elements of a regular grid of cubes have
+//! their centre inside the mesh.
+//!
+//! Why centres, not volume fractions: the FE model that follows uses the same 8-node
+//! hexahedra as the optimizer, where an element is either material or void (a fractional
+//! stiffness would be a homogenisation choice of its own). The centre test is exact and
+//! unbiased on average — it converges to the true geometry as the resolution is refined,
+//! which the convergence study in `docs/paper-reproduction.md` measures.
+//!
+//! Method: one ray per column of element centres, cast along +z. Every triangle is tested
+//! only against the columns under its xy bounding box; the point-in-triangle decision uses
+//! exact orientation predicates (`robust::orient2d`) with a symbolic perturbation of the
+//! query point, `p + (ε, ε²)`, so a ray through an edge or a vertex is counted exactly once
+//! by a closed mesh — never twice, never zero times. Crossings carry the sign of the
+//! triangle's z-normal, and a centre is inside when the winding number of the crossings
+//! below it is positive; this is right for nested or overlapping closed bodies too.
+
+use crate::mesh::Mesh;
+use rayon::prelude::*;
+
+/// A regular grid of cubic elements with its origin at (0, 0, 0).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VoxelGrid {
+    pub nx: usize,
+    pub ny: usize,
+    pub nz: usize,
+    /// Element edge length, mm.
+    pub h: f64,
+}
+
+impl VoxelGrid {
+    pub fn len(&self) -> usize {
+        self.nx * self.ny * self.nz
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    pub fn index(&self, i: usize, j: usize, k: usize) -> usize {
+        i + self.nx * (j + self.ny * k)
+    }
+}
+
+/// One ray crossing: height and +1 (entering, the surface faces down) or −1 (leaving).
+#[derive(Clone, Copy, Debug)]
+struct Crossing {
+    column: usize,
+    z: f64,
+    sign: i32,
+}
+
+/// Sign of `orient2d(a, b, p + (ε, ε²))` for an infinitesimal ε > 0: never zero for a
+/// non-degenerate edge `a ≠ b`.
+fn perturbed_orient(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> i32 {
+    let o = robust::orient2d(
+        robust::Coord { x: a[0], y: a[1] },
+        robust::Coord { x: b[0], y: b[1] },
+        robust::Coord { x: p[0], y: p[1] },
+    );
+    if o > 0.0 {
+        return 1;
+    }
+    if o < 0.0 {
+        return -1;
+    }
+    // d/dpx of the determinant is −(by − ay), d/dpy is (bx − ax).
+    let dx = -(b[1] - a[1]);
+    if dx != 0.0 {
+        return if dx > 0.0 { 1 } else { -1 };
+    }
+    let dy = b[0] - a[0];
+    if dy > 0.0 {
+        1
+    } else if dy < 0.0 {
+        -1
+    } else {
+        0
+    }
+}
+
+/// `true` for element centres inside `mesh`, indexed by `VoxelGrid::index`.
+///
+/// The mesh should be closed and outward; for an open mesh the answer is that of its
+/// winding number, which is still well defined but may not mean "inside".
+pub fn voxelize(mesh: &Mesh, grid: VoxelGrid) -> Vec<bool> {
+    let h = grid.h;
+    let cx = |i: usize| (i as f64 + 0.5) * h;
+    // Crossings per triangle chunk, gathered in triangle order: deterministic.
+    const CHUNK: usize = 4096;
+    let chunks: Vec<Vec<Crossing>> = mesh
+        .triangles
+        .par_chunks(CHUNK)
+        .enumerate()
+        .map(|(c, tris)| {
+            let mut out = Vec::new();
+            for (o, _) in tris.iter().enumerate() {
+                let t = c * CHUNK + o;
+                let [a, b, cc] = mesh.triangle_points(t);
+                let (a2, b2, c2) = ([a[0], a[1]], [b[0], b[1]], [cc[0], cc[1]]);
+                let area = robust::orient2d(
+                    robust::Coord { x: a2[0], y: a2[1] },
+                    robust::Coord { x: b2[0], y: b2[1] },
+                    robust::Coord { x: c2[0], y: c2[1] },
+                );
+                if area == 0.0 {
+                    continue; // vertical in projection: a ray never crosses it
+                }
+                // Up-facing (area > 0) triangles are left when going up: −1.
+                let sign = if area > 0.0 { -1 } else { 1 };
+                let s = if area > 0.0 { 1 } else { -1 };
+                let lo_x = a[0].min(b[0]).min(cc[0]);
+                let hi_x = a[0].max(b[0]).max(cc[0]);
+                let lo_y = a[1].min(b[1]).min(cc[1]);
+                let hi_y = a[1].max(b[1]).max(cc[1]);
+                let i0 = ((lo_x / h - 0.5).floor().max(0.0)) as usize;
+                let i1 = ((hi_x / h - 0.5).ceil()).min(grid.nx as f64 - 1.0);
+                let j0 = ((lo_y / h - 0.5).floor().max(0.0)) as usize;
+                let j1 = ((hi_y / h - 0.5).ceil()).min(grid.ny as f64 - 1.0);
+                if i1 < 0.0 || j1 < 0.0 {
+                    continue;
+                }
+                let (i1, j1) = (i1 as usize, j1 as usize);
+                let n = crate::mesh::cross(crate::mesh::sub(b, a), crate::mesh::sub(cc, a));
+                for j in j0..=j1 {
+                    for i in i0..=i1 {
+                        let p = [cx(i), cx(j)];
+                        if perturbed_orient(a2, b2, p) == s
+                            && perturbed_orient(b2, c2, p) == s
+                            && perturbed_orient(c2, a2, p) == s
+                        {
+                            // Height of the triangle's plane over p.
+                            let z = a[2] - (n[0] * (p[0] - a[0]) + n[1] * (p[1] - a[1])) / n[2];
+                            out.push(Crossing {
+                                column: i + grid.nx * j,
+                                z,
+                                sign,
+                            });
+                        }
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    let mut per_column: Vec<Vec<(f64, i32)>> = vec![Vec::new(); grid.nx * grid.ny];
+    for chunk in chunks {
+        for c in chunk {
+            per_column[c.column].push((c.z, c.sign));
+        }
+    }
+    let mut solid = vec![false; grid.len()];
+    let layer = grid.nx * grid.ny;
+    // Columns are independent; each writes only its own cells.
+    let column_solid: Vec<Vec<bool>> = per_column
+        .into_par_iter()
+        .map(|mut hits| {
+            hits.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+            let mut out = vec![false; grid.nz];
+            let mut w = 0i32;
+            let mut next = 0;
+            for (k, cell) in out.iter_mut().enumerate() {
+                let zc = (k as f64 + 0.5) * h;
+                while next < hits.len() && hits[next].0 < zc {
+                    w += hits[next].1;
+                    next += 1;
+                }
+                *cell = w > 0;
+            }
+            out
+        })
+        .collect();
+    for (col, cells) in column_solid.into_iter().enumerate() {
+        for (k, s) in cells.into_iter().enumerate() {
+            solid[col + layer * k] = s;
+        }
+    }
+    solid
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An axis-aligned box mesh [lo, hi], outward.
+    fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
+        let mut positions = Vec::new();
+        for k in 0..2 {
+            for j in 0..2 {
+                for i in 0..2 {
+                    positions.push([
+                        if i == 0 { lo[0] } else { hi[0] },
+                        if j == 0 { lo[1] } else { hi[1] },
+                        if k == 0 { lo[2] } else { hi[2] },
+                    ]);
+                }
+            }
+        }
+        let quads = [
+            [0, 2, 3, 1], // z = lo
+            [4, 5, 7, 6], // z = hi
+            [0, 1, 5, 4], // y = lo
+            [2, 6, 7, 3], // y = hi
+            [0, 4, 6, 2], // x = lo
+            [1, 3, 7, 5], // x = hi
+        ];
+        let mut triangles = Vec::new();
+        for q in quads {
+            triangles.push([q[0], q[1], q[2]]);
+            triangles.push([q[0], q[2], q[3]]);
+        }
+        Mesh {
+            positions,
+            triangles,
+        }
+    }
+
+    #[test]
+    fn cuboid_fills_exactly_its_centres() {
+        let m = cuboid([0.2, 0.2, 0.2], [0.8, 0.6, 0.9]);
+        assert!(m.signed_volume() > 0.0);
+        let g = VoxelGrid {
+            nx: 10,
+            ny: 10,
+            nz: 10,
+            h: 0.1,
+        };
+        let s = voxelize(&m, g);
+        for k in 0..10 {
+            for j in 0..10 {
+                for i in 0..10 {
+                    let c = [
+                        (i as f64 + 0.5) * 0.1,
+                        (j as f64 + 0.5) * 0.1,
+                        (k as f64 + 0.5) * 0.1,
+                    ];
+                    let inside = c[0] > 0.2
+                        && c[0] < 0.8
+                        && c[1] > 0.2
+                        && c[1] < 0.6
+                        && c[2] > 0.2
+                        && c[2] < 0.9;
+                    assert_eq!(s[g.index(i, j, k)], inside, "element {i} {j} {k}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rays_through_shared_edges_and_vertices_count_once() {
+        // The diagonals of the top and bottom faces of the unit cube pass exactly through
+        // the centres (c, c): those columns hit a shared edge of two triangles.
+        let g = VoxelGrid {
+            nx: 10,
+            ny: 10,
+            nz: 10,
+            h: 0.1,
+        };
+        let s = voxelize(&cuboid([0.0; 3], [1.0; 3]), g);
+        assert!(s.iter().all(|&x| x), "all centres lie strictly inside");
+        // Side faces through centre columns, corners on centres: the perturbation
+        // p + (ε, ε²) puts columns on the low faces inside and on the high faces outside.
+        let s = voxelize(&cuboid([0.15, 0.15, 0.0], [0.55, 0.55, 1.0]), g);
+        for k in 0..10 {
+            for j in 0..10 {
+                for i in 0..10 {
+                    let inside = (1..=4).contains(&i) && (1..=4).contains(&j);
+                    assert_eq!(s[g.index(i, j, k)], inside, "element {i} {j} {k}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn nested_and_flipped_bodies_follow_winding() {
+        // Two disjoint boxes, one with inverted orientation (a cavity), none overlapping.
+        let mut m = cuboid([0.0, 0.0, 0.0], [1.0, 1.0, 1.0]);
+        let mut hole = cuboid([0.3, 0.3, 0.3], [0.7, 0.7, 0.7]);
+        for t in &mut hole.triangles {
+            t.swap(1, 2);
+        }
+        m.append(&hole);
+        let g = VoxelGrid {
+            nx: 10,
+            ny: 10,
+            nz: 10,
+            h: 0.1,
+        };
+        let s = voxelize(&m, g);
+        let count = s.iter().filter(|&&x| x).count();
+        assert_eq!(count, 1000 - 64);
+        assert!(!s[g.index(5, 5, 5)]);
+        assert!(s[g.index(0, 0, 0)]);
+    }
+}
