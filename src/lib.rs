@@ -5,5 +5,8 @@ pub mod analyze;
 pub mod cli;
 pub mod diag;
 pub mod driver;
+pub mod emit;
+pub mod fem;
 pub mod ir;
 pub mod mesh;
+pub mod optimize;
