@@ -1,5 +1,256 @@
-//! Analysis: the finite-element check of a finished lattice. The mesh is voxelized at
-//! `analyze.resolution` (`voxelize`), and linear elasticity is solved on that voxel model
-//! with the optimizer's solver (`crate::fem`).
+//! Analysis: the finite-element check of a finished lattice (LANGUAGE.md `analyze`). The
+//! mesh is voxelized at `analyze.resolution` (`voxelize`: element centres inside the mesh,
+//! exactly), linear elasticity is solved on that voxel model with the optimizer's solver
+//! (`model`, `crate::fem`), and — for `compare = uniform` / `optimized_uniform` — the
+//! comparison lattices of the source paper's Tables 2, 4 and 5 are built at the same
+//! volume and analysed the same way.
+//!
+//! This module does not build lattices itself: the caller hands in a [`LatticeBuilder`]
+//! (the build driver wraps `crate::lattice`), so analysis depends only on the mesh and the
+//! IR, and tests can use any closed mesh.
 
+pub mod model;
 pub mod voxelize;
+
+use crate::diag::Diagnostic;
+use crate::ir::{Compare, Design, VoxelKind};
+use crate::mesh::Mesh;
+pub use model::{CaseResults, FineGrid, Solution};
+use serde::Serialize;
+
+/// Two volume fractions (mesh volume over the non-void voxels' volume) count as equal when
+/// they differ by less than this, absolute: 0.01 %, a tenth of the last digit the paper
+/// prints (32.61 % vs 32.51 %).
+pub const VOLUME_MATCH_TOLERANCE: f64 = 1e-4;
+
+/// Lattices built while matching a comparison lattice's volume (secant steps on the cell
+/// volume fraction; the volume is smooth and monotone in it, so three or four suffice).
+pub const MAX_MATCH_BUILDS: usize = 6;
+
+/// Density above which a voxel belongs to the optimized topology (paper §4.2.2).
+pub const TOPOLOGY_THRESHOLD: f64 = 0.5;
+
+/// Builds a lattice mesh for given cell volume fractions (one per voxel, `None` = no
+/// cell), with the design's cell settings (sides, tolerance, trim).
+pub trait LatticeBuilder: Sync {
+    fn build(&self, fractions: &[Option<f64>]) -> Result<Mesh, Vec<Diagnostic>>;
+    /// The (smallest, largest) cell volume fraction the cell can reach.
+    fn fraction_range(&self) -> (f64, f64);
+}
+
+/// A comparison lattice's results: its achieved volume fraction, its cell fraction and the
+/// same numbers as the main case.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Comparison {
+    /// Mesh volume over the volume of the non-void voxels (as `lattice.volume_fraction`).
+    pub volume_fraction: f64,
+    #[serde(flatten)]
+    pub case: CaseResults,
+    /// The uniform cell volume fraction that gave that volume.
+    pub cell_volume_fraction: f64,
+    /// Cells of the comparison lattice.
+    pub cells: usize,
+    /// Whether its volume matched the FGL's within `VOLUME_MATCH_TOLERANCE` (false when
+    /// the cell's fraction range does not reach it).
+    pub volume_matched: bool,
+    /// This lattice's largest displacement over the FGL's.
+    pub displacement_ratio: f64,
+    /// Wall time including the lattice builds, s.
+    pub total_s: f64,
+}
+
+/// The report's `analyze` object (LANGUAGE.md §3): the FGL's numbers at top level, and
+/// one object per requested comparison.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Results {
+    /// The analysed lattice's mesh volume over the non-void voxels' volume.
+    pub volume_fraction: f64,
+    #[serde(flatten)]
+    pub case: CaseResults,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub uniform: Option<Comparison>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub optimized_uniform: Option<Comparison>,
+}
+
+/// Volume of the non-void voxels, mm³.
+fn reference_volume(design: &Design) -> (usize, f64) {
+    let n = design
+        .voxels
+        .iter()
+        .filter(|k| **k != VoxelKind::Void)
+        .count();
+    (n, n as f64 * design.grid.voxel.powi(3))
+}
+
+/// Voxelize `mesh` and solve it under the design's supports and loads at `resolution`.
+pub fn analyze_mesh(design: &Design, mesh: &Mesh, resolution: f64) -> Result<Solution, Diagnostic> {
+    let fine = FineGrid::new(&design.grid, resolution)?;
+    let solid = voxelize::voxelize(mesh, fine.voxel_grid());
+    let (nref, _) = reference_volume(design);
+    model::solve(
+        &design.grid,
+        &fine,
+        &solid,
+        &design.material,
+        &design.supports,
+        &design.loads,
+        nref,
+    )
+}
+
+/// Find the uniform cell fraction `f` on the voxels `cells` whose lattice has volume
+/// `target` (mm³); returns the closest lattice built, its fraction and whether it matched.
+fn match_volume(
+    builder: &dyn LatticeBuilder,
+    cells: &[bool],
+    target: f64,
+    reference: f64,
+    reference_voxels: usize,
+) -> Result<(Mesh, f64, bool), Vec<Diagnostic>> {
+    let (lo, hi) = builder.fraction_range();
+    let count = cells.iter().filter(|c| **c).count();
+    if count == 0 {
+        return Err(vec![Diagnostic::error(
+            "fgl::analyze::no_cells",
+            "the comparison lattice has no voxel to fill",
+        )]);
+    }
+    let fractions = |f: f64| -> Vec<Option<f64>> {
+        cells
+            .iter()
+            .map(|&c| if c { Some(f) } else { None })
+            .collect()
+    };
+    // First guess: the target volume spread evenly over the cells' voxels.
+    let voxel_volume = reference / reference_voxels as f64;
+    let mut f = (target / (count as f64 * voxel_volume)).clamp(lo, hi);
+    let mut best: Option<(Mesh, f64, f64)> = None; // mesh, f, error
+    let mut prev: Option<(f64, f64)> = None; // f, volume
+    for _ in 0..MAX_MATCH_BUILDS {
+        let mesh = builder.build(&fractions(f))?;
+        let v = mesh.signed_volume();
+        let err = (v - target) / reference;
+        let better = best.as_ref().is_none_or(|b| err.abs() < b.2.abs());
+        let next = match prev {
+            Some((fp, vp)) if (v - vp).abs() > 0.0 => f + (target - v) * (f - fp) / (v - vp),
+            // Slope guess: the volume grows about in proportion to the cell fraction.
+            _ => f * target / v.max(f64::MIN_POSITIVE),
+        };
+        prev = Some((f, v));
+        if better {
+            best = Some((mesh, f, err));
+        }
+        if err.abs() <= VOLUME_MATCH_TOLERANCE {
+            break;
+        }
+        let next = next.clamp(lo, hi);
+        if next == f {
+            break; // pinned at the end of the cell's range
+        }
+        f = next;
+    }
+    let (mesh, f, err) = best.expect("at least one build");
+    Ok((mesh, f, err.abs() <= VOLUME_MATCH_TOLERANCE))
+}
+
+/// Build and analyse one comparison lattice.
+fn comparison(
+    design: &Design,
+    builder: &dyn LatticeBuilder,
+    cells: &[bool],
+    target: f64,
+    resolution: f64,
+    fgl_displacement: f64,
+) -> Result<Comparison, Vec<Diagnostic>> {
+    let t0 = std::time::Instant::now();
+    let (nref, reference) = reference_volume(design);
+    let (mesh, f, matched) = match_volume(builder, cells, target, reference, nref.max(1))?;
+    let sol = analyze_mesh(design, &mesh, resolution).map_err(|d| vec![d])?;
+    Ok(Comparison {
+        volume_fraction: mesh.signed_volume() / reference,
+        displacement_ratio: sol.results.max_displacement_mm / fgl_displacement,
+        case: sol.results,
+        cell_volume_fraction: f,
+        cells: cells.iter().filter(|c| **c).count(),
+        volume_matched: matched,
+        total_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// The whole `analyze` step: the FGL `mesh`, then each comparison the spec asks for.
+/// `densities`: the optimizer's (filtered) densities per voxel, needed for
+/// `optimized_uniform`. Returns `Ok(None)` when the spec has no `analyze` block.
+pub fn run(
+    design: &Design,
+    mesh: &Mesh,
+    densities: Option<&[f64]>,
+    builder: &dyn LatticeBuilder,
+) -> Result<Option<Results>, Vec<Diagnostic>> {
+    let Some(a) = &design.analyze else {
+        return Ok(None);
+    };
+    let (_, reference) = reference_volume(design);
+    let volume = mesh.signed_volume();
+    let main = analyze_mesh(design, mesh, a.resolution).map_err(|d| vec![d])?;
+    let fgl_u = main.results.max_displacement_mm;
+    let mut results = Results {
+        volume_fraction: volume / reference,
+        case: main.results,
+        uniform: None,
+        optimized_uniform: None,
+    };
+    for c in &a.compare {
+        match c {
+            Compare::Uniform => {
+                let cells: Vec<bool> = design
+                    .voxels
+                    .iter()
+                    .map(|k| *k != VoxelKind::Void)
+                    .collect();
+                results.uniform = Some(comparison(
+                    design,
+                    builder,
+                    &cells,
+                    volume,
+                    a.resolution,
+                    fgl_u,
+                )?);
+            }
+            Compare::OptimizedUniform => {
+                let Some(rho) = densities else {
+                    return Err(vec![Diagnostic::error(
+                        "fgl::analyze::no_densities",
+                        "`compare = optimized_uniform` needs the optimizer's densities",
+                    )
+                    .with_help("add an `optimize` block to the spec")]);
+                };
+                let cells = optimized_topology(design, rho);
+                results.optimized_uniform = Some(comparison(
+                    design,
+                    builder,
+                    &cells,
+                    volume,
+                    a.resolution,
+                    fgl_u,
+                )?);
+            }
+        }
+    }
+    Ok(Some(results))
+}
+
+/// The optimized topology: non-void voxels that are solid or have density above
+/// `TOPOLOGY_THRESHOLD`.
+pub fn optimized_topology(design: &Design, rho: &[f64]) -> Vec<bool> {
+    design
+        .voxels
+        .iter()
+        .enumerate()
+        .map(|(i, k)| match k {
+            VoxelKind::Void => false,
+            VoxelKind::Solid => true,
+            VoxelKind::Design => rho.get(i).is_some_and(|r| *r > TOPOLOGY_THRESHOLD),
+        })
+        .collect()
+}

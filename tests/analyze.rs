@@ -1,0 +1,479 @@
+//! Analysis: the voxel FE model against closed forms (patch test, bar in tension, slender
+//! cantilever vs Euler–Bernoulli), selection mapping onto the fine grid, voxelization of a
+//! known mesh, the well-posedness rules (islands dropped, loads on nothing refused), and
+//! the comparison lattices' volume matching with a stand-in lattice builder.
+
+use fglc::analyze::model::{self, FineGrid};
+use fglc::analyze::{self, voxelize, LatticeBuilder};
+use fglc::diag::{Diagnostic, SourceFile};
+use fglc::ir::{Grid, Load, Material, Support};
+use fglc::mesh::Mesh;
+
+const E: f64 = 2.1e4;
+const NU: f64 = 0.3;
+
+fn material() -> Material {
+    Material {
+        youngs_modulus: E,
+        poisson_ratio: NU,
+    }
+}
+
+/// Coarse nodes of `grid` for which `pick(i, j, k)` holds.
+fn nodes(grid: &Grid, pick: impl Fn(usize, usize, usize) -> bool) -> Vec<usize> {
+    let mut out = Vec::new();
+    for k in 0..=grid.nz {
+        for j in 0..=grid.ny {
+            for i in 0..=grid.nx {
+                if pick(i, j, k) {
+                    out.push(grid.node_index(i, j, k));
+                }
+            }
+        }
+    }
+    out
+}
+
+fn support(name: &str, nodes: Vec<usize>, fix: [bool; 3]) -> Support {
+    Support {
+        name: name.into(),
+        nodes,
+        fix,
+    }
+}
+
+fn load(name: &str, nodes: Vec<usize>, force: [f64; 3]) -> Load {
+    Load {
+        name: name.into(),
+        nodes,
+        force,
+    }
+}
+
+/// Supports that hold rigid motion but let a bar contract freely: x on the face x = 0,
+/// y on its edge y = 0, z on its edge z = 0.
+fn free_contraction_supports(g: &Grid) -> Vec<Support> {
+    vec![
+        support("x", nodes(g, |i, _, _| i == 0), [true, false, false]),
+        support(
+            "y",
+            nodes(g, |i, j, _| i == 0 && j == 0),
+            [false, true, false],
+        ),
+        support(
+            "z",
+            nodes(g, |i, _, k| i == 0 && k == 0),
+            [false, false, true],
+        ),
+    ]
+}
+
+fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
+    let p = |c: usize| {
+        [
+            if c & 1 == 0 { lo[0] } else { hi[0] },
+            if c & 2 == 0 { lo[1] } else { hi[1] },
+            if c & 4 == 0 { lo[2] } else { hi[2] },
+        ]
+    };
+    let mut m = Mesh::new();
+    m.positions = (0..8).map(p).collect();
+    // Outward quads split in two.
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    for q in quads {
+        m.triangles.push([q[0], q[1], q[2]]);
+        m.triangles.push([q[0], q[2], q[3]]);
+    }
+    m
+}
+
+/// Patch test: uniform traction σ on x = L applied as consistent nodal forces (area
+/// shares: corner ¼, edge ½, interior 1 per unit face cell), free lateral contraction.
+/// The trilinear hexahedron must reproduce the linear displacement field
+/// u = (σx/E, −νσy/E, −νσz/E) and the stress σ in every element, to solver precision.
+#[test]
+fn patch_test_uniform_tension_is_exact() {
+    let g = Grid {
+        nx: 3,
+        ny: 2,
+        nz: 2,
+        voxel: 1.0,
+    };
+    let fine = FineGrid::new(&g, 1.0).unwrap();
+    assert_eq!(fine.sub, 1);
+    let sigma = 7.0;
+    let mut loads = Vec::new();
+    for k in 0..=g.nz {
+        for j in 0..=g.ny {
+            let wy = if j == 0 || j == g.ny { 0.5 } else { 1.0 };
+            let wz = if k == 0 || k == g.nz { 0.5 } else { 1.0 };
+            loads.push(load(
+                "patch",
+                vec![g.node_index(g.nx, j, k)],
+                [sigma * wy * wz, 0.0, 0.0],
+            ));
+        }
+    }
+    let solid = vec![true; fine.num_elements()];
+    let sol = model::solve(
+        &g,
+        &fine,
+        &solid,
+        &material(),
+        &free_contraction_supports(&g),
+        &loads,
+        g.num_voxels(),
+    )
+    .unwrap();
+    let eps = sigma / E;
+    let mut worst = 0.0f64;
+    for n in 0..fine.num_nodes() {
+        let [i, j, k] = fine.node_ijk(n);
+        let exact = [eps * i as f64, -NU * eps * j as f64, -NU * eps * k as f64];
+        for d in 0..3 {
+            worst = worst.max((sol.u[3 * n + d] - exact[d]).abs());
+        }
+    }
+    assert!(worst < 1e-6 * eps * 3.0, "largest nodal error {worst:e}");
+    for s in &sol.von_mises {
+        assert!(
+            (s - sigma).abs() < 1e-5 * sigma,
+            "element stress {s} vs {sigma}"
+        );
+    }
+    // Uniform stress: no singular zone, so all three stress summaries agree.
+    let r = &sol.results;
+    assert!((r.max_von_mises_mpa - sigma).abs() < 1e-5 * sigma);
+    assert!((r.max_von_mises_all_mpa - sigma).abs() < 1e-5 * sigma);
+    assert!((r.von_mises_p99_mpa - sigma).abs() < 1e-5 * sigma);
+    // Compliance = F·δ with δ = σL/E.
+    let f = sigma * (g.ny * g.nz) as f64;
+    let c = f * eps * g.nx as f64;
+    assert!(
+        (r.compliance - c).abs() < 1e-6 * c,
+        "{} vs {c}",
+        r.compliance
+    );
+}
+
+/// A solid bar in tension, F on the end face shared equally by its nodes (the spec's
+/// rule), free lateral contraction: the mean end displacement (compliance / F) is FL/EA.
+/// Equal shares are not the consistent load, so the end face warps a little (St-Venant);
+/// its mean still matches to well under a percent for L = 10 a.
+#[test]
+fn bar_in_tension_matches_fl_over_ea() {
+    let g = Grid {
+        nx: 10,
+        ny: 1,
+        nz: 1,
+        voxel: 1.0,
+    };
+    let fine = FineGrid::new(&g, 0.25).unwrap();
+    assert_eq!((fine.sub, fine.n), (4, [40, 4, 4]));
+    let f = 100.0;
+    let loads = vec![load("pull", nodes(&g, |i, _, _| i == g.nx), [f, 0.0, 0.0])];
+    let solid = vec![true; fine.num_elements()];
+    let sol = model::solve(
+        &g,
+        &fine,
+        &solid,
+        &material(),
+        &free_contraction_supports(&g),
+        &loads,
+        g.num_voxels(),
+    )
+    .unwrap();
+    let delta = f * 10.0 / (E * 1.0);
+    // Mid-length, far from both ends, the stress is uniform: u_x(L/2) = δ/2 on the axis.
+    let mid = sol.u[3 * fine.node(20, 2, 2)];
+    assert!(
+        (mid / (0.5 * delta) - 1.0).abs() < 1e-3,
+        "u(L/2) = {mid:e} vs FL/2EA = {:e}",
+        0.5 * delta
+    );
+    // The end: equal shares are not the consistent load (corners get too much), so the
+    // face warps; the mean over its nodes (compliance / F) is within 1.5 %.
+    let mean = sol.results.compliance / f;
+    assert!(
+        (mean / delta - 1.0).abs() < 1.5e-2,
+        "mean end displacement {mean:e} vs FL/EA = {delta:e}"
+    );
+}
+
+/// Slender cantilever (20 × 1 × 1 mm, clamped at x = 0, tip load on the lower free edge as
+/// in the paper): tip deflection against Euler–Bernoulli PL³/3EI plus Timoshenko's shear
+/// term. Trilinear hexahedra are too stiff in bending (parasitic shear); with 8 elements
+/// through the depth the error is a few percent, and it shrinks with refinement.
+#[test]
+fn slender_cantilever_matches_euler_bernoulli() {
+    let g = Grid {
+        nx: 20,
+        ny: 1,
+        nz: 1,
+        voxel: 1.0,
+    };
+    let p = 1.0;
+    let i_area = 1.0 / 12.0;
+    let g_mod = E / (2.0 * (1.0 + NU));
+    let exact = p * 20f64.powi(3) / (3.0 * E * i_area) + p * 20.0 / (5.0 / 6.0 * g_mod);
+    let mut errors = Vec::new();
+    for res in [0.25, 0.125] {
+        let fine = FineGrid::new(&g, res).unwrap();
+        let supports = vec![support("root", nodes(&g, |i, _, _| i == 0), [true; 3])];
+        let loads = vec![load(
+            "tip",
+            nodes(&g, |i, j, _| i == g.nx && j == 0),
+            [0.0, -p, 0.0],
+        )];
+        let solid = vec![true; fine.num_elements()];
+        let sol = model::solve(&g, &fine, &solid, &material(), &supports, &loads, 20).unwrap();
+        let tip = sol.results.max_displacement_mm;
+        errors.push(tip / exact - 1.0);
+    }
+    eprintln!("cantilever relative errors at voxel/4, voxel/8: {errors:?}");
+    assert!(errors[1].abs() < 0.03, "voxel/8: {errors:?}");
+    assert!(
+        errors[1].abs() < errors[0].abs(),
+        "refinement must help: {errors:?}"
+    );
+}
+
+/// Selections map onto the fine grid: a face stays the face (all its nodes on material), an
+/// edge becomes only the edge's fine nodes that touch material, a point stays one node;
+/// the total force is kept.
+#[test]
+fn selections_map_to_fine_nodes_on_material() {
+    let g = Grid {
+        nx: 4,
+        ny: 2,
+        nz: 1,
+        voxel: 1.0,
+    };
+    let fine = FineGrid::new(&g, 0.25).unwrap();
+    // Material: everything but the fine column at the far tip that holds the edge's
+    // middle, so the edge (x = 4, y = 0) keeps only fine nodes z ∈ {0, 1} and {3, 4}.
+    let mut solid = vec![true; fine.num_elements()];
+    let [nx, ny, _] = fine.n;
+    for k in 1..3 {
+        for j in 0..ny {
+            solid[fine.element(nx - 1, j, k)] = false;
+        }
+    }
+    let supports = vec![support("root", nodes(&g, |i, _, _| i == 0), [true; 3])];
+    let loads = vec![load(
+        "tip",
+        nodes(&g, |i, j, _| i == g.nx && j == 0),
+        [0.0, -4.0, 0.0],
+    )];
+    let sol = model::solve(&g, &fine, &solid, &material(), &supports, &loads, 8).unwrap();
+    // Four fine edge nodes touch material (z = 0, 1, 3, 4); each takes 1 N: fᵀu sums
+    // their displacements.
+    let edge: Vec<usize> = [0, 1, 3, 4].map(|k| fine.node(nx, 0, k)).to_vec();
+    let c: f64 = edge.iter().map(|&n| -sol.u[3 * n + 1]).sum();
+    assert!((sol.results.compliance - c).abs() < 1e-12 * c.abs());
+    // The support face: every node of x = 0 is fixed (zero displacement).
+    for k in 0..=fine.n[2] {
+        for j in 0..=ny {
+            let n = fine.node(0, j, k);
+            assert_eq!(&sol.u[3 * n..3 * n + 3], &[0.0; 3]);
+        }
+    }
+    // A point load lands on the one fine node of its coarse node.
+    let point = vec![load("pt", vec![g.node_index(4, 2, 1)], [0.0, 0.0, 1.0])];
+    let sol = model::solve(&g, &fine, &solid, &material(), &supports, &point, 8).unwrap();
+    let n = fine.node(nx, fine.n[1], fine.n[2]);
+    assert!((sol.results.compliance - sol.u[3 * n + 2]).abs() < 1e-15);
+}
+
+/// A load on a region with no material is a clear error; so is a load on an island that
+/// no support holds; islands without load are dropped and counted.
+#[test]
+fn islands_dropped_and_loads_on_nothing_refused() {
+    let g = Grid {
+        nx: 4,
+        ny: 1,
+        nz: 1,
+        voxel: 1.0,
+    };
+    let fine = FineGrid::new(&g, 0.5).unwrap();
+    // A bar over the first two voxels, and a free block at the far end.
+    let mut solid = vec![false; fine.num_elements()];
+    for k in 0..2 {
+        for j in 0..2 {
+            for i in 0..4 {
+                solid[fine.element(i, j, k)] = true;
+            }
+            solid[fine.element(7, j, k)] = true;
+        }
+    }
+    let supports = vec![support("root", nodes(&g, |i, _, _| i == 0), [true; 3])];
+    let on_bar = vec![load("mid", nodes(&g, |i, _, _| i == 2), [0.0, -1.0, 0.0])];
+    let sol = model::solve(&g, &fine, &solid, &material(), &supports, &on_bar, 4).unwrap();
+    assert_eq!(sol.results.elements, 16);
+    assert_eq!(sol.results.disconnected_elements, 4);
+    assert!(sol.results.max_displacement_mm > 0.0);
+    let on_island = vec![load("tip", nodes(&g, |i, _, _| i == 4), [0.0, -1.0, 0.0])];
+    let err = model::solve(&g, &fine, &solid, &material(), &supports, &on_island, 4)
+        .err()
+        .expect("island load refused");
+    assert_eq!(err.code, "fgl::analyze::load_not_supported");
+    let on_void = vec![load("gap", nodes(&g, |i, _, _| i == 3), [0.0, -1.0, 0.0])];
+    let err = model::solve(&g, &fine, &solid, &material(), &supports, &on_void, 4)
+        .err()
+        .expect("void load refused");
+    assert_eq!(err.code, "fgl::analyze::selection_without_material");
+    // A part touching the support only along a line (one fine node row) is a hinge.
+    let mut hinge = vec![false; fine.num_elements()];
+    for i in 0..3 {
+        hinge[fine.element(i, 0, 0)] = true;
+    }
+    let pin = vec![support(
+        "pin",
+        nodes(&g, |i, j, _| i == 0 && j == 0),
+        [true; 3],
+    )];
+    let on_hinge = vec![load("h", nodes(&g, |i, _, _| i == 1), [0.0, -1.0, 0.0])];
+    let err = model::solve(&g, &fine, &hinge, &material(), &pin, &on_hinge, 4)
+        .err()
+        .expect("a part held along one line is a mechanism");
+    assert_eq!(err.code, "fgl::analyze::load_not_supported");
+}
+
+/// Voxelizing a known mesh: a box not aligned with the grid gets exactly the element
+/// centres inside it, and the chain mesh → voxels → solve equals the direct solve.
+#[test]
+fn voxelized_box_mesh_gives_the_same_model() {
+    let src = SourceFile::new(
+        "bar.fgl",
+        "design bar {
+           domain { size = [10 mm, 2 mm, 1 mm]  voxel = 1 mm }
+           material { youngs_modulus = 21 GPa  poisson_ratio = 0.3 }
+           support root { on = face(x_min)  fix = all }
+           load tip { on = edge(x_max, y_min)  force = [0 N, -1 N, 0 N] }
+           lattice { cell = bcc  grading = uniform(30 %) }
+           analyze { resolution = 0.25 mm }
+         }",
+    );
+    let design = fglc::lower::compile(&src).expect("spec compiles");
+    // The beam's lower half, 10 × 1 × 1 mm, with faces between element centres.
+    let mesh = cuboid([0.0, 0.0, 0.0], [10.0, 1.06, 1.0]);
+    let fine = FineGrid::new(&design.grid, 0.25).unwrap();
+    let solid = voxelize::voxelize(&mesh, fine.voxel_grid());
+    let count = solid.iter().filter(|s| **s).count();
+    assert_eq!(count, 40 * 4 * 4);
+    for k in 0..fine.n[2] {
+        for j in 0..fine.n[1] {
+            for i in 0..fine.n[0] {
+                assert_eq!(solid[fine.element(i, j, k)], j < 4);
+            }
+        }
+    }
+    let chain = analyze::analyze_mesh(&design, &mesh, 0.25).unwrap();
+    let direct = model::solve(
+        &design.grid,
+        &fine,
+        &solid,
+        &design.material,
+        &design.supports,
+        &design.loads,
+        20,
+    )
+    .unwrap();
+    assert_eq!(chain.u, direct.u);
+    assert!((chain.results.voxel_volume_fraction - 0.5).abs() < 1e-12);
+}
+
+/// A stand-in lattice: every cell a slab across its voxel in x and z whose height is
+/// `fraction · voxel`, standing on the voxel's floor. Rows of slabs form beams held by the
+/// face x = 0, and the volume is exactly Σ fraction·voxel³, so matching has a known answer.
+struct Slabs {
+    grid: Grid,
+}
+
+impl LatticeBuilder for Slabs {
+    fn build(&self, fractions: &[Option<f64>]) -> Result<Mesh, Vec<Diagnostic>> {
+        let mut m = Mesh::new();
+        let h = self.grid.voxel;
+        for (v, f) in fractions.iter().enumerate() {
+            if let Some(f) = f {
+                let (i, j, k) = self.grid.voxel_ijk(v);
+                let lo = [i as f64 * h, j as f64 * h, k as f64 * h];
+                m.append(&cuboid(lo, [lo[0] + h, lo[1] + f * h, lo[2] + h]));
+            }
+        }
+        Ok(m)
+    }
+    fn fraction_range(&self) -> (f64, f64) {
+        (0.05, 0.9)
+    }
+}
+
+/// `compare = [uniform, optimized_uniform]` with the stand-in builder: both comparison
+/// lattices reach the FGL's volume, the optimized topology holds only the dense voxels,
+/// and the report object has the §3 keys.
+#[test]
+fn comparisons_match_the_volume() {
+    let src = SourceFile::new(
+        "slab.fgl",
+        "design slab {
+           domain { size = [6 mm, 2 mm, 1 mm]  voxel = 1 mm }
+           material { youngs_modulus = 21 GPa  poisson_ratio = 0.3 }
+           support root { on = face(x_min)  fix = all }
+           load tip { on = face(x_max)  force = [0 N, -1 N, 0 N] }
+           optimize { volume_fraction = 50 % }
+           lattice { cell = bcc  grading = density(min = 20 %, max = 62 %) }
+           analyze { resolution = 0.25 mm  compare = [uniform, optimized_uniform] }
+         }",
+    );
+    let design = fglc::lower::compile(&src).expect("spec compiles");
+    let g = design.grid;
+    let rho: Vec<f64> = (0..g.num_voxels())
+        .map(|v| if g.voxel_ijk(v).1 == 0 { 1.0 } else { 0.0 })
+        .collect();
+    let builder = Slabs { grid: g };
+    let graded: Vec<Option<f64>> = rho.iter().map(|r| Some(0.2 + 0.42 * r)).collect();
+    let fgl = builder.build(&graded).unwrap();
+    let r = analyze::run(&design, &fgl, Some(&rho), &builder)
+        .unwrap()
+        .expect("the spec asks for analysis");
+    assert!((r.volume_fraction - 0.41).abs() < 1e-12);
+    let u = r.uniform.as_ref().expect("uniform");
+    assert!(u.volume_matched && (u.volume_fraction - 0.41).abs() <= 1e-4);
+    assert!((u.cell_volume_fraction - 0.41).abs() < 1e-3);
+    assert_eq!(u.cells, 12);
+    let o = r.optimized_uniform.as_ref().expect("optimized_uniform");
+    assert_eq!(o.cells, 6);
+    assert!(o.volume_matched && (o.cell_volume_fraction - 0.82).abs() < 1e-3);
+    assert!(
+        (u.displacement_ratio - u.case.max_displacement_mm / r.case.max_displacement_mm).abs()
+            < 1e-12
+    );
+    let json = serde_json::to_value(&r).unwrap();
+    for key in [
+        "max_displacement_mm",
+        "max_von_mises_mpa",
+        "compliance",
+        "volume_fraction",
+    ] {
+        assert!(
+            json.get(key).is_some_and(|v| v.is_number()),
+            "{key} in {json}"
+        );
+        for c in ["uniform", "optimized_uniform"] {
+            assert!(
+                json[c].get(key).is_some_and(|v| v.is_number()),
+                "{c}.{key} in {json}"
+            );
+        }
+    }
+    // The optimized topology needs densities.
+    let err = analyze::run(&design, &fgl, None, &builder).expect_err("no densities");
+    assert_eq!(err[0].code, "fgl::analyze::no_densities");
+}
