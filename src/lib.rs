@@ -2,12 +2,14 @@
 //!
 //! The pipeline and the module that owns each stage are described in ARCHITECTURE.md.
 pub mod analyze;
+pub mod cell;
 pub mod cli;
 pub mod diag;
 pub mod driver;
 pub mod emit;
 pub mod fem;
 pub mod ir;
+pub mod lattice;
 pub mod lower;
 pub mod mesh;
 pub mod optimize;

@@ -2,9 +2,11 @@
 //! public library API or the `fglc` binary.
 
 mod analyze;
+mod cell;
 mod cli;
 mod common;
 mod fem;
 mod frontend;
 mod optimize;
+mod lattice;
 mod verify;

@@ -1,0 +1,854 @@
+//! The lattice stage: trimming and capping, grading, assembly, and `fglc build`.
+
+use fglc::lattice::trim::{clip_and_cap, trim_to_box, Aabb, Plane, TrimStats};
+use fglc::mesh::Mesh;
+use std::collections::BTreeMap;
+use std::f64::consts::PI;
+
+// ---------------------------------------------------------------- test meshes
+
+/// A closed prism: the convex polygon `poly` (counter-clockwise in the frame (e1, e2)) at
+/// `base`, swept along `axis` (unit, e1 × e2 = axis) by `len`. Volume = area · len.
+fn prism(poly: &[[f64; 2]], base: [f64; 3], e1: [f64; 3], e2: [f64; 3], len: f64) -> Mesh {
+    let axis = cross(e1, e2);
+    let n = poly.len() as u32;
+    let mut m = Mesh::new();
+    for h in [0.0, len] {
+        for q in poly {
+            m.positions.push(add(
+                base,
+                add(add(scale(e1, q[0]), scale(e2, q[1])), scale(axis, h)),
+            ));
+        }
+    }
+    for i in 0..n {
+        let j = (i + 1) % n;
+        m.triangles.push([i, j, n + j]);
+        m.triangles.push([i, n + j, n + i]);
+    }
+    for i in 1..n - 1 {
+        m.triangles.push([0, i + 1, i]); // bottom faces −axis
+        m.triangles.push([n, n + i, n + i + 1]); // top faces +axis
+    }
+    m
+}
+
+/// Regular polygon, counter-clockwise.
+fn ngon(n: usize, r: f64, centre: [f64; 2]) -> Vec<[f64; 2]> {
+    (0..n)
+        .map(|i| {
+            let a = 2.0 * PI * i as f64 / n as f64;
+            [centre[0] + r * a.cos(), centre[1] + r * a.sin()]
+        })
+        .collect()
+}
+
+fn polygon_area(p: &[[f64; 2]]) -> f64 {
+    let n = p.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (p[i], p[(i + 1) % n]);
+            a[0] * b[1] - a[1] * b[0]
+        })
+        .sum::<f64>()
+        / 2.0
+}
+
+/// A tube along z: annulus between radii `ri < ro` with `n` sides, from z0 to z1, centred
+/// at (cx, cy).
+fn tube(n: usize, ri: f64, ro: f64, c: [f64; 2], z0: f64, z1: f64) -> Mesh {
+    let mut m = Mesh::new();
+    let n32 = n as u32;
+    // Rings: outer bottom, outer top, inner bottom, inner top.
+    for (r, z) in [(ro, z0), (ro, z1), (ri, z0), (ri, z1)] {
+        for q in ngon(n, r, c) {
+            m.positions.push([q[0], q[1], z]);
+        }
+    }
+    let (ob, ot, ib, it) = (0, n32, 2 * n32, 3 * n32);
+    for i in 0..n32 {
+        let j = (i + 1) % n32;
+        // Outer wall faces out.
+        m.triangles.push([ob + i, ob + j, ot + j]);
+        m.triangles.push([ob + i, ot + j, ot + i]);
+        // Inner wall faces the axis.
+        m.triangles.push([ib + i, it + j, ib + j]);
+        m.triangles.push([ib + i, it + i, it + j]);
+        // Bottom annulus faces −z, top faces +z.
+        m.triangles.push([ob + i, ib + j, ob + j]);
+        m.triangles.push([ob + i, ib + i, ib + j]);
+        m.triangles.push([ot + i, ot + j, it + j]);
+        m.triangles.push([ot + i, it + j, it + i]);
+    }
+    m
+}
+
+/// A UV sphere: `nlon` meridians (vertices at azimuth 2πj/nlon), `nlat` bands, poles as
+/// single vertices.
+fn uv_sphere(nlon: usize, nlat: usize, r: f64, c: [f64; 3]) -> Mesh {
+    let mut m = Mesh::new();
+    m.positions.push([c[0], c[1], c[2] + r]);
+    for i in 1..nlat {
+        let th = PI * i as f64 / nlat as f64;
+        for j in 0..nlon {
+            let ph = 2.0 * PI * j as f64 / nlon as f64;
+            m.positions.push([
+                c[0] + r * th.sin() * ph.cos(),
+                c[1] + r * th.sin() * ph.sin(),
+                c[2] + r * th.cos(),
+            ]);
+        }
+    }
+    m.positions.push([c[0], c[1], c[2] - r]);
+    let south = (m.positions.len() - 1) as u32;
+    let ring = |i: usize, j: usize| (1 + (i - 1) * nlon + j % nlon) as u32;
+    for j in 0..nlon {
+        m.triangles.push([0, ring(1, j), ring(1, j + 1)]);
+        m.triangles
+            .push([south, ring(nlat - 1, j + 1), ring(nlat - 1, j)]);
+    }
+    for i in 1..nlat - 1 {
+        for j in 0..nlon {
+            let (a, b, cc, d) = (
+                ring(i, j),
+                ring(i, j + 1),
+                ring(i + 1, j),
+                ring(i + 1, j + 1),
+            );
+            m.triangles.push([a, cc, d]);
+            m.triangles.push([a, d, b]);
+        }
+    }
+    m
+}
+
+/// Octahedron with vertices at c ± r·e_k.
+fn octahedron(r: f64, c: [f64; 3]) -> Mesh {
+    let mut m = Mesh::new();
+    for k in 0..3 {
+        for s in [1.0, -1.0] {
+            let mut p = c;
+            p[k] += s * r;
+            m.positions.push(p);
+        }
+    }
+    // +x 0, -x 1, +y 2, -y 3, +z 4, -z 5.
+    for (a, b) in [(0, 2), (2, 1), (1, 3), (3, 0)] {
+        m.triangles.push([a, b, 4]);
+        m.triangles.push([b, a, 5]);
+    }
+    m
+}
+
+fn cube(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
+    let sq = vec![
+        [lo[0], lo[1]],
+        [hi[0], lo[1]],
+        [hi[0], hi[1]],
+        [lo[0], hi[1]],
+    ];
+    prism(
+        &sq,
+        [0.0, 0.0, lo[2]],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        hi[2] - lo[2],
+    )
+}
+
+fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn normalize(a: [f64; 3]) -> [f64; 3] {
+    let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    scale(a, 1.0 / l)
+}
+
+// ---------------------------------------------------------------- checks
+
+/// Closed, oriented 2-manifold with no unused and no coincident vertices, no degenerate
+/// triangle: every undirected edge used exactly once in each direction, every vertex's
+/// triangles one fan. (The verifier does this properly; this is the test's own check.)
+pub fn check_closed(m: &Mesh) -> Result<(), String> {
+    let mut dir: BTreeMap<(u32, u32), usize> = BTreeMap::new();
+    let mut used = vec![false; m.positions.len()];
+    for (t, tri) in m.triangles.iter().enumerate() {
+        if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
+            return Err(format!("triangle {t} repeats a vertex"));
+        }
+        let [a, b, c] = m.triangle_points(t);
+        let n = cross(
+            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+        );
+        if n == [0.0; 3] {
+            return Err(format!("triangle {t} is degenerate"));
+        }
+        for i in 0..3 {
+            used[tri[i] as usize] = true;
+            *dir.entry((tri[i], tri[(i + 1) % 3])).or_default() += 1;
+        }
+    }
+    if let Some(v) = used.iter().position(|u| !u) {
+        return Err(format!("vertex {v} unused"));
+    }
+    for (&(a, b), &n) in &dir {
+        if n != 1 {
+            return Err(format!("directed edge {a}->{b} used {n} times"));
+        }
+        if !dir.contains_key(&(b, a)) {
+            return Err(format!("edge {a}->{b} has no twin (boundary)"));
+        }
+    }
+    let mut pos: Vec<([u64; 3], usize)> = m
+        .positions
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (p.map(f64::to_bits), i))
+        .collect();
+    pos.sort();
+    for w in pos.windows(2) {
+        if w[0].0 == w[1].0 {
+            return Err(format!("vertices {} and {} coincide", w[0].1, w[1].1));
+        }
+    }
+    // Vertex fans: around each vertex, next(edge a->b) = the triangle containing b->a...
+    // Count cycles of the "outgoing edge" successor map: one cycle per vertex.
+    let mut out_next: BTreeMap<(u32, u32), u32> = BTreeMap::new();
+    for tri in &m.triangles {
+        for i in 0..3 {
+            // In triangle (v, a, b): edge v->a is followed around v by edge v->b's twin side.
+            let (v, a, b) = (tri[i], tri[(i + 1) % 3], tri[(i + 2) % 3]);
+            out_next.insert((v, a), b);
+        }
+    }
+    let mut seen: BTreeMap<(u32, u32), bool> = BTreeMap::new();
+    let mut cycles = vec![0usize; m.positions.len()];
+    for &(v, a) in out_next.keys() {
+        if seen.contains_key(&(v, a)) {
+            continue;
+        }
+        cycles[v as usize] += 1;
+        let mut cur = a;
+        loop {
+            if seen.insert((v, cur), true).is_some() {
+                break;
+            }
+            // The triangle containing v->cur has third vertex next; the next fan triangle
+            // contains v->next... (outgoing edges of v ordered by the triangles).
+            cur = out_next[&(v, cur)];
+        }
+    }
+    if let Some(v) = cycles.iter().position(|&c| c != 1) {
+        return Err(format!("vertex {v} has {} fans", cycles[v]));
+    }
+    Ok(())
+}
+
+fn close(a: f64, b: f64, rel: f64) -> bool {
+    (a - b).abs() <= rel * b.abs().max(1e-300)
+}
+
+fn inside_box(m: &Mesh, b: &Aabb) -> bool {
+    m.positions
+        .iter()
+        .all(|p| (0..3).all(|k| p[k] >= b.min[k] && p[k] <= b.max[k]))
+}
+
+fn trim_ok(m: &Mesh, b: Aabb) -> (Mesh, TrimStats) {
+    check_closed(m).expect("the test mesh itself is closed");
+    assert!(m.signed_volume() > 0.0);
+    let (t, stats) = trim_to_box(m.clone(), &b).expect("trim succeeds");
+    check_closed(&t).unwrap_or_else(|e| panic!("trimmed mesh not closed: {e}"));
+    assert!(inside_box(&t, &b));
+    (t, stats)
+}
+
+// ---------------------------------------------------------------- trimming tests
+
+#[test]
+fn trim_cylinder_through_a_face_exact_volume() {
+    let poly = ngon(16, 0.3, [1.0, 1.0]);
+    // Along +x: frame e1 = y, e2 = z (y × z = x).
+    let m = prism(
+        &poly,
+        [-1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        2.5,
+    );
+    let b = Aabb {
+        min: [0.0; 3],
+        max: [2.0; 3],
+    };
+    let (t, stats) = trim_ok(&m, b);
+    let expect = polygon_area(&poly) * 1.5;
+    assert!(
+        close(t.signed_volume(), expect, 1e-12),
+        "{} vs {expect}",
+        t.signed_volume()
+    );
+    // Each side quad is two triangles, both crossed: two cut edges per side.
+    assert_eq!(stats.cut_edges, 32);
+}
+
+#[test]
+fn trim_oblique_prism_through_two_parallel_faces() {
+    // Axis tilted against x; both ends outside the box, cut only through the side faces.
+    let axis = normalize([1.0, 0.3, 0.2]);
+    let e1 = normalize(cross(axis, [0.0, 0.0, 1.0]));
+    let e2 = cross(axis, e1);
+    let poly = ngon(12, 0.25, [0.0, 0.0]);
+    let base = add([1.0, 1.0, 1.0], scale(axis, -2.0));
+    let m = prism(&poly, base, e1, e2, 4.0);
+    let b = Aabb {
+        min: [0.5, -1.0, -1.0],
+        max: [1.5, 3.0, 3.0],
+    };
+    let (t, _) = trim_ok(&m, b);
+    // Cavalieri: volume between two parallel planes = perpendicular area × axial length.
+    let expect = polygon_area(&poly) * (1.0 / axis[0]);
+    assert!(
+        close(t.signed_volume(), expect, 1e-11),
+        "{} vs {expect}",
+        t.signed_volume()
+    );
+}
+
+#[test]
+fn trim_tube_nested_loops_by_parity() {
+    let m = tube(24, 0.3, 0.5, [1.0, 1.0], -0.5, 2.5);
+    let b = Aabb {
+        min: [0.0; 3],
+        max: [2.0; 3],
+    };
+    let (t, stats) = trim_ok(&m, b);
+    let ring = polygon_area(&ngon(24, 0.5, [0.0; 2])) - polygon_area(&ngon(24, 0.3, [0.0; 2]));
+    assert!(close(t.signed_volume(), ring * 2.0, 1e-12));
+    // Two planes, each with an outer and an inner loop of at least 24 edges.
+    assert!(stats.cut_edges >= 96, "{stats:?}");
+}
+
+#[test]
+fn trim_sphere_by_two_planes_through_vertices_is_a_quarter() {
+    // Meridians at 0°, 90°, … : the planes x = 0 and y = 0 pass through vertices (up to
+    // the rounding of cos(π/2), which the snap absorbs). The UV sphere has the quarter
+    // symmetry, so the result is exactly a quarter of its volume.
+    let m = uv_sphere(32, 16, 1.0, [0.0; 3]);
+    let b = Aabb {
+        min: [-2.0, -2.0, -2.0],
+        max: [0.0, 0.0, 2.0],
+    };
+    let (t, stats) = trim_ok(&m, b);
+    assert!(close(t.signed_volume(), m.signed_volume() / 4.0, 1e-12));
+    // The first plane runs through vertices and splits nothing; only the first cap (whose
+    // chords cross the second plane's line) is split by the second.
+    assert!(stats.split_triangles <= 16, "{stats:?}");
+}
+
+#[test]
+fn trim_sphere_hemisphere_at_the_equator_ring() {
+    let m = uv_sphere(32, 16, 1.0, [0.0; 3]);
+    let b = Aabb {
+        min: [-2.0, -2.0, 0.0],
+        max: [2.0, 2.0, 2.0],
+    };
+    let (t, _) = trim_ok(&m, b);
+    assert!(close(t.signed_volume(), m.signed_volume() / 2.0, 1e-12));
+}
+
+/// Volume of the unit ball ∩ {x ≤ a, y ≤ b}, by integrating the exact disc-segment areas
+/// over z with a fine midpoint rule.
+fn ball_quadrant_volume(a: f64, b: f64) -> f64 {
+    let nz = 4000;
+    let nx = 4000;
+    let mut v = 0.0;
+    for iz in 0..nz {
+        let z = -1.0 + (iz as f64 + 0.5) * 2.0 / nz as f64;
+        let r = (1.0 - z * z).sqrt();
+        let x1 = a.min(r);
+        if x1 <= -r {
+            continue;
+        }
+        let dx = (x1 + r) / nx as f64;
+        let mut area = 0.0;
+        for ix in 0..nx {
+            let x = -r + (ix as f64 + 0.5) * dx;
+            let h = (r * r - x * x).max(0.0).sqrt();
+            let top = h.min(b);
+            if top > -h {
+                area += (top + h) * dx;
+            }
+        }
+        v += area * 2.0 / nz as f64;
+    }
+    v
+}
+
+#[test]
+fn trim_sphere_by_two_planes_meeting_at_an_edge_off_vertices() {
+    let m = uv_sphere(96, 48, 1.0, [0.0; 3]);
+    let (a, bb) = (0.3, -0.2);
+    let b = Aabb {
+        min: [-2.0, -2.0, -2.0],
+        max: [a, bb, 2.0],
+    };
+    let (t, stats) = trim_ok(&m, b);
+    assert!(stats.split_triangles > 0);
+    // The polyhedron is a little smaller than the ball; compare fractions of the whole.
+    let got = t.signed_volume() / m.signed_volume();
+    let expect = ball_quadrant_volume(a, bb) / (4.0 / 3.0 * PI);
+    assert!((got - expect).abs() < 2e-3, "{got} vs {expect}");
+}
+
+#[test]
+fn trim_octahedron_through_its_equator_vertices() {
+    // The plane z = 0 passes exactly through four vertices and along four edges.
+    let m = octahedron(1.0, [0.0; 3]);
+    let b = Aabb {
+        min: [-1.0, -1.0, 0.0],
+        max: [1.0, 1.0, 1.0],
+    };
+    let (t, stats) = trim_ok(&m, b);
+    assert!(close(t.signed_volume(), 2.0 / 3.0, 1e-14));
+    assert_eq!(stats.split_triangles, 0);
+    assert_eq!(t.triangles.len(), 4 + 2);
+    // The apex touching the top face and the equator vertices touching the side faces
+    // leave the shape alone.
+    let b = Aabb {
+        min: [-1.0; 3],
+        max: [1.0; 3],
+    };
+    let (t, stats) = trim_ok(&m, b);
+    assert_eq!(t, m);
+    assert_eq!(stats.cut_edges, 0);
+}
+
+#[test]
+fn trim_face_lying_in_a_plane_and_grazing() {
+    // A cube whose face lies in the box's x_max plane from inside: kept whole.
+    let m = cube([1.0, 0.0, 0.0], [2.0, 1.0, 1.0]);
+    let b = Aabb {
+        min: [0.0; 3],
+        max: [2.0, 3.0, 3.0],
+    };
+    let (t, _) = trim_ok(&m, b);
+    assert!(close(t.signed_volume(), 1.0, 1e-15));
+    // The same cube touching the box from outside: nothing left.
+    let b = Aabb {
+        min: [2.0, 0.0, 0.0],
+        max: [3.0, 3.0, 3.0],
+    };
+    let (t, _) = trim_to_box(m.clone(), &b).expect("trim succeeds");
+    assert!(t.triangles.is_empty());
+    // A diamond-section prism whose edge line lies exactly in y = 1.5 from inside: a
+    // graze along a line, no cut.
+    let diamond = vec![[0.5, 0.0], [1.0, -0.5], [1.5, 0.0], [1.0, 0.5]];
+    let d = prism(
+        &diamond,
+        [0.0, 1.0, -1.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        3.0,
+    );
+    let b = Aabb {
+        min: [0.0, 0.0, 0.0],
+        max: [2.0, 1.5, 1.0],
+    };
+    let (t, _) = trim_ok(&d, b);
+    assert!(close(t.signed_volume(), 0.5 * 1.0, 1e-14));
+}
+
+#[test]
+fn trim_a_cube_partly_sharing_a_face_with_the_box() {
+    // A cube crossing x_max with one face exactly in z_min: coplanar kept triangles and a
+    // cut through them on another plane.
+    let m = cube([1.0, 0.5, 0.0], [3.0, 1.5, 1.0]);
+    let b = Aabb {
+        min: [0.0; 3],
+        max: [2.0; 3],
+    };
+    let (t, _) = trim_ok(&m, b);
+    assert!(close(t.signed_volume(), 1.0, 1e-14));
+}
+
+#[test]
+fn trim_is_additive_over_split_boxes() {
+    // Splitting the box in two and trimming each half sums to the whole: a check that
+    // does not rely on any closed form.
+    let m = uv_sphere(40, 20, 1.0, [0.1, -0.05, 0.02]);
+    let whole = Aabb {
+        min: [-0.7, -0.8, -0.6],
+        max: [0.9, 0.6, 0.8],
+    };
+    let (t, _) = trim_ok(&m, whole);
+    for (axis, cut) in [(0, 0.13), (1, -0.31), (2, 0.0)] {
+        let mut lo = whole;
+        let mut hi = whole;
+        lo.max[axis] = cut;
+        hi.min[axis] = cut;
+        let (a, _) = trim_ok(&m, lo);
+        let (b, _) = trim_ok(&m, hi);
+        let sum = a.signed_volume() + b.signed_volume();
+        assert!(
+            close(sum, t.signed_volume(), 1e-12),
+            "{sum} vs {}",
+            t.signed_volume()
+        );
+    }
+}
+
+#[test]
+fn single_plane_clip_keeps_the_below_side() {
+    let mut m = uv_sphere(32, 16, 1.0, [0.0; 3]);
+    let full = m.signed_volume();
+    let mut stats = TrimStats::default();
+    let plane = Plane {
+        axis: 2,
+        value: 0.0,
+        keep_below: true,
+    };
+    clip_and_cap(&mut m, &plane, 1e-9, &mut stats).expect("clip succeeds");
+    let m = fglc::lattice::trim::compact(m);
+    check_closed(&m).expect("closed");
+    assert!(close(m.signed_volume(), full / 2.0, 1e-12));
+}
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// Any box against a sphere and a tube at once (two components, nested loops,
+        /// corners and edges of the box inside the solids): closed, inside, additive.
+        #[test]
+        fn random_boxes_stay_closed_and_additive(
+            lo in prop::array::uniform3(-1.2f64..0.2),
+            hi in prop::array::uniform3(0.3f64..1.6),
+            f in 0.1f64..0.9,
+            axis in 0usize..3,
+        ) {
+            let mut m = uv_sphere(24, 12, 0.8, [0.0; 3]);
+            m.append(&tube(20, 0.2, 0.35, [1.1, 1.1], -1.0, 1.5));
+            let b = Aabb { min: lo, max: hi };
+            let (t, _) = trim_to_box(m.clone(), &b).expect("trim succeeds");
+            if !t.triangles.is_empty() {
+                prop_assert!(check_closed(&t).is_ok(), "{:?}", check_closed(&t));
+            }
+            prop_assert!(inside_box(&t, &b));
+            let cut = lo[axis] + f * (hi[axis] - lo[axis]);
+            let (mut b1, mut b2) = (b, b);
+            b1.max[axis] = cut;
+            b2.min[axis] = cut;
+            let (t1, _) = trim_to_box(m.clone(), &b1).expect("trim succeeds");
+            let (t2, _) = trim_to_box(m.clone(), &b2).expect("trim succeeds");
+            let sum = t1.signed_volume() + t2.signed_volume();
+            prop_assert!((sum - t.signed_volume()).abs() < 1e-12 * m.signed_volume());
+        }
+    }
+}
+
+#[test]
+fn trim_just_below_a_pole_and_within_the_snap() {
+    let m = uv_sphere(32, 16, 1.0, [0.0; 3]);
+    let b = |top: f64| Aabb {
+        min: [-2.0; 3],
+        max: [2.0, 2.0, top],
+    };
+    let snap = fglc::lattice::trim::SNAP_REL * 4.0;
+    // 3 snap distances below the pole: a tiny cap of 32 cut edges around it.
+    let (t, stats) = trim_ok(&m, b(1.0 - 3.0 * snap));
+    assert_eq!(stats.cut_edges, 32);
+    assert!(t.triangles.len() > m.triangles.len());
+    // Within the snap: the pole moves onto the plane, nothing is cut.
+    let (t, stats) = trim_ok(&m, b(1.0 - 0.5 * snap));
+    assert_eq!(stats.cut_edges, 0);
+    assert_eq!(t.triangles.len(), m.triangles.len());
+}
+
+#[test]
+fn trim_of_an_open_mesh_is_an_error_not_a_panic() {
+    let mut m = uv_sphere(32, 16, 1.0, [0.0; 3]);
+    // Remove a band triangle that the plane z = 0.05 crosses.
+    let t = m
+        .triangles
+        .iter()
+        .position(|t| {
+            let z = t.map(|v| m.positions[v as usize][2]);
+            z.iter().any(|&z| z > 0.05) && z.iter().any(|&z| z < 0.05)
+        })
+        .expect("some triangle crosses");
+    m.triangles.remove(t);
+    let b = Aabb {
+        min: [-2.0; 3],
+        max: [2.0, 2.0, 0.05],
+    };
+    let err = trim_to_box(m.clone(), &b).expect_err("an open cut is reported");
+    assert_eq!(err.to_diagnostic().code, "fgl::lattice::trim_open");
+}
+
+// ---------------------------------------------------------------- lattice assembly
+
+mod assembly {
+    use super::check_closed;
+    use fglc::ir::{Grading, Grid, Trim, VoxelKind};
+    use fglc::lattice::assemble::{self, LatticeParams, Layout};
+    use fglc::lattice::grade::{self, VoxelGrading};
+    use fglc::lattice::map::DiameterMap;
+    use fglc::mesh::Mesh;
+    use std::sync::OnceLock;
+
+    /// The map at L = 1 mm, P = 8, default tolerance (1 % of the voxel), measured once.
+    fn map() -> &'static DiameterMap {
+        static MAP: OnceLock<DiameterMap> = OnceLock::new();
+        MAP.get_or_init(|| DiameterMap::measure(1.0, 8, 0.01).expect("map"))
+    }
+
+    fn grid(nx: usize, ny: usize, nz: usize) -> Grid {
+        Grid {
+            nx,
+            ny,
+            nz,
+            voxel: 1.0,
+        }
+    }
+
+    /// A graded 2×2×2 grid: densities 0, 1/7, …, 1 in voxel order over 5 %–33 %.
+    fn graded() -> (Grid, VoxelGrading) {
+        let g = grid(2, 2, 2);
+        let kinds = vec![VoxelKind::Design; 8];
+        let rho: Vec<f64> = (0..8).map(|i| i as f64 / 7.0).collect();
+        let gr = grade::grade(
+            &g,
+            &kinds,
+            &Grading::Density {
+                min: 0.05,
+                max: 0.33,
+            },
+            Some(&rho),
+            &|f| map().diameter(f),
+        )
+        .expect("grades");
+        (g, gr)
+    }
+
+    fn params(gr: &VoxelGrading, trim: Trim) -> LatticeParams {
+        let dmax = gr.diameter_range().expect("cells").1;
+        LatticeParams {
+            sides: 8,
+            tolerance: 0.01,
+            trim,
+            joint_offset: assemble::joint_offset(1.0, 8, dmax).expect("fits"),
+        }
+    }
+
+    fn unit(a: [f64; 3]) -> [f64; 3] {
+        let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        [a[0] / l, a[1] / l, a[2] / l]
+    }
+    fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    }
+    fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
+        let (a, b) = (unit(a), unit(b));
+        (a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees()
+    }
+    fn tri_normal(m: &Mesh, t: usize) -> [f64; 3] {
+        let [a, b, c] = m.triangle_points(t);
+        cross(
+            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+        )
+    }
+
+    /// At vertex `v` of a cell: the exact outward surface normal (from the triangle
+    /// corner parameters) and the mesh's area-weighted vertex normal over this cell's
+    /// triangles only.
+    fn normals_at(c: &fglc::cell::Cell, v: u32) -> ([f64; 3], [f64; 3]) {
+        let mut mesh_n = [0.0; 3];
+        let mut exact = None;
+        for (t, tri) in c.mesh.triangles.iter().enumerate() {
+            if let Some(corner) = tri.iter().position(|&x| x == v) {
+                let n = tri_normal(&c.mesh, t);
+                for k in 0..3 {
+                    mesh_n[k] += n[k];
+                }
+                if exact.is_none() {
+                    let [u, w] = c.tri_params[t][corner];
+                    let sp = c.net.surf.eval(u, w);
+                    let mut e = unit(cross(sp.su, sp.sv));
+                    // Orient like the mesh (the cell flips its triangles).
+                    if e[0] * n[0] + e[1] * n[1] + e[2] * n[2] < 0.0 {
+                        e = [-e[0], -e[1], -e[2]];
+                    }
+                    exact = Some(e);
+                }
+            }
+        }
+        (exact.expect("ring vertex has triangles"), mesh_n)
+    }
+
+    /// Rebuild the two cells of every joint around the centre node of a graded grid (8
+    /// different central diameters meeting a node of their mean) exactly as the lattice
+    /// does, and compare normals across each shared ring: (exact, mesh) worst angles.
+    fn joint_normal_deviation(tolerance: f64) -> (f64, f64) {
+        let (g, gr) = graded();
+        let mut p = params(&gr, Trim::None);
+        p.tolerance = tolerance;
+        let layout = Layout::new(&g, &gr, &p);
+        let n = g.node_index(1, 1, 1);
+        let node = fglc::cell::build(&layout.node_spec(n)).expect("node cell");
+        let (mut worst_exact, mut worst_mesh) = (0.0f64, 0.0f64);
+        for s in 0..8 {
+            let w = layout.voxel_beyond(n, s).expect("interior node");
+            let central = fglc::cell::build(&layout.central_spec(w)).expect("central cell");
+            let rn = node.rings[s].as_ref().expect("joint ring");
+            let rc = central.rings[layout.opposite(s)]
+                .as_ref()
+                .expect("joint ring");
+            assert_eq!(rn.len(), rc.len());
+            for k in 0..rn.len() {
+                let pn = node.mesh.positions[rn[k] as usize];
+                let pc = central.mesh.positions[rc[k] as usize];
+                let gap = (0..3).map(|i| (pn[i] - pc[i]).abs()).fold(0.0, f64::max);
+                assert!(gap < 1e-12, "ring sample {k} differs by {gap}");
+                let (en, mn) = normals_at(&node, rn[k]);
+                let (ec, mc) = normals_at(&central, rc[k]);
+                worst_exact = worst_exact.max(angle_deg(en, ec));
+                worst_mesh = worst_mesh.max(angle_deg(mn, mc));
+            }
+        }
+        (worst_exact, worst_mesh)
+    }
+
+    #[test]
+    fn joints_are_g1_exactly_and_in_the_mesh() {
+        let mut last = f64::INFINITY;
+        for tol in [0.02, 0.01, 0.005, 0.0025, 0.00125] {
+            let (exact, mesh) = joint_normal_deviation(tol);
+            eprintln!("tolerance {tol}: joint normals differ by {exact:.3e} deg exact, {mesh:.3} deg in the mesh");
+            // The construction is G1: the exact normals agree to rounding.
+            assert!(exact < 1e-5, "exact normals differ by {exact} deg");
+            if tol == 0.01 {
+                assert!(
+                    mesh < MESH_JOINT_NORMAL_DEG,
+                    "mesh normals differ by {mesh} deg"
+                );
+            }
+            // And the mesh converges to it (a kink would not shrink with refinement).
+            assert!(mesh <= last + 1e-9, "{mesh} after {last}");
+            last = mesh;
+        }
+        assert!(last < 0.6 * MESH_JOINT_NORMAL_DEG);
+    }
+
+    /// The stated bound on the one-sided mesh vertex normals at a joint ring at the default
+    /// tolerance (1 % of the voxel). Measured 13.3° on this grid: the exact normals agree
+    /// (G1), the mesh's one-sided normals differ by the turn of the tapering connecting
+    /// strut within its first sample row, and that shrinks with the tolerance (20.2°, 13.3°,
+    /// 13.3°, 9.7°, 7.8° at 2, 1, 0.5, 0.25, 0.125 % of the voxel).
+    const MESH_JOINT_NORMAL_DEG: f64 = 15.0;
+
+    #[test]
+    fn graded_lattice_is_closed_and_hits_its_target() {
+        let (g, gr) = graded();
+        for trim in [Trim::None, Trim::Boundary] {
+            let a = assemble::assemble(&g, &gr, &params(&gr, trim), &|_| {}).expect("assembles");
+            check_closed(&a.mesh).unwrap_or_else(|e| panic!("{trim:?}: not closed: {e}"));
+            assert_eq!(a.central_cells, 8);
+            assert_eq!(a.connecting_cells, 27);
+            assert_eq!(a.joints, 64);
+            assert_eq!(a.stubs, 27 * 8 - 64);
+            if trim == Trim::Boundary {
+                let vf = a.mesh.signed_volume() / 8.0;
+                let target = gr.target_volume_fraction();
+                eprintln!("graded 2x2x2: vf {vf:.4} target {target:.4}");
+                assert!((vf - target).abs() < 0.01, "vf {vf} vs target {target}");
+                let b = a.mesh.bbox().expect("triangles");
+                assert_eq!(b, [[0.0; 3], [2.0; 3]]);
+            }
+        }
+    }
+
+    #[test]
+    fn uniform_lattice_hits_the_map_and_does_not_depend_on_the_joint_offset() {
+        let g = grid(2, 2, 2);
+        let kinds = vec![VoxelKind::Design; 8];
+        let gr = grade::grade(&g, &kinds, &Grading::Uniform(0.2), None, &|f| {
+            map().diameter(f)
+        })
+        .expect("grades");
+        let d = gr.diameter_range().expect("cells").0;
+        let mut p = params(&gr, Trim::Boundary);
+        let a = assemble::assemble(&g, &gr, &p, &|_| {}).expect("assembles");
+        check_closed(&a.mesh).expect("closed");
+        let vf = a.mesh.signed_volume() / 8.0;
+        assert!((vf - 0.2).abs() < 0.002, "uniform vf {vf}");
+        // Moving the joints along the strut changes nothing but rounding and sampling.
+        p.joint_offset = 0.5 * fglc::cell::corner_distance(1.0);
+        let b = assemble::assemble(&g, &gr, &p, &|_| {}).expect("assembles");
+        let vf_b = b.mesh.signed_volume() / 8.0;
+        assert!((vf - vf_b).abs() < 5e-4, "{vf} vs {vf_b} at D = {d}");
+    }
+
+    #[test]
+    fn void_voxels_leave_capped_stubs_and_no_open_strut() {
+        // A 3×3×1 plate with the middle voxel void (example 2's hole in miniature).
+        let g = grid(3, 3, 1);
+        let mut kinds = vec![VoxelKind::Design; 9];
+        kinds[g.voxel_index(1, 1, 0)] = VoxelKind::Void;
+        let gr = grade::grade(&g, &kinds, &Grading::Uniform(0.15), None, &|f| {
+            map().diameter(f)
+        })
+        .expect("grades");
+        assert_eq!(gr.diameter[4], None);
+        for trim in [Trim::None, Trim::Boundary] {
+            let a = assemble::assemble(&g, &gr, &params(&gr, trim), &|_| {}).expect("assembles");
+            check_closed(&a.mesh).unwrap_or_else(|e| panic!("{trim:?}: {e}"));
+            // Every node touches a cell; the hole's four corners get stubs into it.
+            assert_eq!(a.connecting_cells, 32);
+            if trim == Trim::Boundary {
+                // Nothing of the lattice inside the hole's voxel beyond the stubs: the
+                // stubs are δ long from the hole's corners.
+                let vf = a.mesh.signed_volume() / 8.0;
+                assert!(vf > 0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn assembly_is_deterministic_across_thread_counts() {
+        let (g, gr) = graded();
+        let p = params(&gr, Trim::Boundary);
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool")
+                .install(|| {
+                    assemble::assemble(&g, &gr, &p, &|_| {})
+                        .expect("assembles")
+                        .mesh
+                })
+        };
+        assert_eq!(run(1), run(2));
+    }
+}
