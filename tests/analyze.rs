@@ -234,7 +234,9 @@ fn slender_cantilever_matches_euler_bernoulli() {
         )];
         let solid = vec![true; fine.num_elements()];
         let sol = model::solve(&g, &fine, &solid, &material(), &supports, &loads, 20).unwrap();
-        let tip = sol.results.max_displacement_mm;
+        // The tip itself carries the (line) load: the all-node maximum is the tip
+        // deflection; a line load's log singularity is small at these grids.
+        let tip = sol.results.max_displacement_all_mm;
         errors.push(tip / exact - 1.0);
     }
     eprintln!("cantilever relative errors at voxel/4, voxel/8: {errors:?}");

@@ -7,6 +7,6 @@ mod cli;
 mod common;
 mod fem;
 mod frontend;
-mod optimize;
 mod lattice;
+mod optimize;
 mod verify;

@@ -39,12 +39,17 @@ pub const SOLVE_TOLERANCE: f64 = 1e-7;
 /// stops a solve that has broken down.
 pub const MAX_CG_ITERATIONS: usize = 5000;
 
-/// Element layers around a loaded node whose von Mises stress is left out of
-/// `max_von_mises_mpa`: a force on a node (or a line of nodes) is a point (line) load whose
-/// exact stress is infinite, so the discrete peak there grows without bound as the mesh is
-/// refined and says nothing about the part. Two layers is the usual St-Venant exclusion of
-/// a voxel model; the maximum over every element is reported beside it.
-pub const LOAD_EXCLUSION_LAYERS: usize = 2;
+/// The load zone, in design voxels around each loaded fine node (a box, per axis), left
+/// out of `max_displacement_mm` and `max_von_mises_mpa`. Why: the spec's force sits on
+/// the few fine nodes of its selection that touch the lattice — on a trimmed lattice, a
+/// handful of nodes at the cut struts — so it is a point load, whose exact displacement
+/// (~F/(E r)) and stress (~F/r²) are infinite at the nodes. In the discrete model the
+/// local indentation grows like 1/h as the grid is refined (measured: the peak doubles
+/// from voxel/10 to voxel/20 on example 1) and swamps the structural answer. Outside one
+/// voxel — the cell the force acts on — the near field has decayed to well below the
+/// deflection (F/(E·voxel) ≈ 1e-4 mm for the paper's 10 N over 2.1e4 MPa) and the numbers
+/// converge; the maxima over every node and element are reported beside them.
+pub const LOAD_ZONE_VOXELS: usize = 1;
 
 /// Percentile of element von Mises stresses reported as a singularity-free summary.
 pub const STRESS_PERCENTILE: f64 = 0.99;
@@ -144,13 +149,16 @@ impl FineGrid {
 /// docs/paper-reproduction.md).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct CaseResults {
-    /// Largest nodal displacement magnitude, mm.
+    /// Largest nodal displacement magnitude outside the load zone (`LOAD_ZONE_VOXELS`),
+    /// mm.
     pub max_displacement_mm: f64,
-    /// Largest element-centre von Mises stress, leaving out the elements within
-    /// `LOAD_EXCLUSION_LAYERS` of a loaded node, MPa.
+    /// Largest element-centre von Mises stress outside the load zone, MPa.
     pub max_von_mises_mpa: f64,
     /// `fᵀu`, N·mm (twice the strain energy).
     pub compliance: f64,
+    /// Largest nodal displacement magnitude over every node (includes the point-load
+    /// indentation, which grows as the grid is refined), mm.
+    pub max_displacement_all_mm: f64,
     /// Largest element-centre von Mises stress over every element, MPa.
     pub max_von_mises_all_mpa: f64,
     /// 99th percentile of the element von Mises stresses (equal-volume elements), MPa.
@@ -483,24 +491,27 @@ pub fn solve(
     // Forces sit only on free DOFs of kept material (the selection was mapped that way,
     // and a fixed DOF's force is a reaction the solver ignores), so fᵀu is the compliance.
     let compliance = fem::par::dot(&force, &u);
-    let max_displacement = (0..nnodes)
-        .map(|n| (u[3 * n].powi(2) + u[3 * n + 1].powi(2) + u[3 * n + 2].powi(2)).sqrt())
-        .fold(0.0f64, f64::max);
     let von_mises = solver.element_von_mises(&u, &moduli);
 
-    // Stress summaries.
-    let mut excluded = vec![false; nel];
-    let l = LOAD_EXCLUSION_LAYERS;
-    for &n in &loaded {
-        let [i, j, k] = fine.node_ijk(n);
-        for ek in k.saturating_sub(l)..(k + l).min(fine.n[2]) {
-            for ej in j.saturating_sub(l)..(j + l).min(fine.n[1]) {
-                for ei in i.saturating_sub(l)..(i + l).min(fine.n[0]) {
-                    excluded[fine.element(ei, ej, ek)] = true;
-                }
-            }
+    // The load zone: loaded nodes dilated by `LOAD_ZONE_VOXELS` voxels per axis, as a
+    // node mask; an element is in it when all eight of its nodes are.
+    let zone_nodes = dilate(fine, &loaded, LOAD_ZONE_VOXELS * fine.sub);
+    let mut max_displacement_all = 0.0f64;
+    let mut max_displacement = 0.0f64;
+    for n in 0..nnodes {
+        let m = (u[3 * n].powi(2) + u[3 * n + 1].powi(2) + u[3 * n + 2].powi(2)).sqrt();
+        max_displacement_all = max_displacement_all.max(m);
+        if !zone_nodes[n] {
+            max_displacement = max_displacement.max(m);
         }
     }
+    let [nx, ny, _] = fine.n;
+    let excluded: Vec<bool> = (0..nel)
+        .map(|e| {
+            let (i, j, k) = (e % nx, (e / nx) % ny, e / (nx * ny));
+            (0..8).all(|c| zone_nodes[fine.node(i + (c & 1), j + ((c >> 1) & 1), k + (c >> 2))])
+        })
+        .collect();
     let mut max_all = 0.0f64;
     let mut max_far = 0.0f64;
     let mut all: Vec<f64> = Vec::with_capacity(kept_count);
@@ -523,6 +534,7 @@ pub fn solve(
     Ok(Solution {
         results: CaseResults {
             max_displacement_mm: max_displacement,
+            max_displacement_all_mm: max_displacement_all,
             max_von_mises_mpa: max_far,
             compliance,
             max_von_mises_all_mpa: max_all,
@@ -544,4 +556,38 @@ pub fn solve(
         von_mises,
         kept,
     })
+}
+
+/// Mask of the fine nodes within `r` nodes (per axis, a box) of any node in `seeds`:
+/// three separable 1D dilations, each by a running count along one axis.
+fn dilate(fine: &FineGrid, seeds: &[usize], r: usize) -> Vec<bool> {
+    let dims = [fine.n[0] + 1, fine.n[1] + 1, fine.n[2] + 1];
+    let mut mask = vec![false; fine.num_nodes()];
+    for &n in seeds {
+        mask[n] = true;
+    }
+    let strides = [1, dims[0], dims[0] * dims[1]];
+    for axis in 0..3 {
+        let len = dims[axis];
+        let stride = strides[axis];
+        let mut out = vec![false; mask.len()];
+        let mut line = vec![0usize; len + 1];
+        for start in 0..mask.len() {
+            // Visit each line once, from its first node.
+            if (start / stride) % len != 0 {
+                continue;
+            }
+            line[0] = 0;
+            for t in 0..len {
+                line[t + 1] = line[t] + usize::from(mask[start + t * stride]);
+            }
+            for t in 0..len {
+                let lo = t.saturating_sub(r);
+                let hi = (t + r + 1).min(len);
+                out[start + t * stride] = line[hi] > line[lo];
+            }
+        }
+        mask = out;
+    }
+    mask
 }
