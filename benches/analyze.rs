@@ -10,6 +10,7 @@
 //! - `cargo bench --bench analyze -- convergence SPEC DIV...` — the FGL and the uniform
 //!   lattice (matched once) analysed at each voxel/DIV.
 //! - `cargo bench --bench analyze -- one SPEC DIV` — the child run of the default mode.
+//! - `cargo bench --bench analyze -- dump SPEC FILE.stl` — write the FGL mesh.
 //!
 //! The shipped specs have no `analyze` block; these runs add
 //! `analyze { resolution = voxel/DIV  compare = [uniform, optimized_uniform] }`.
@@ -178,7 +179,11 @@ fn one(spec: &str, div: f64) {
     let t = Instant::now();
     let res = f.design.grid.voxel / div;
     let fine = analyze::FineGrid::new(&f.design.grid, res).expect("grid");
-    let solid = analyze::voxelize::voxelize(&f.mesh, fine.voxel_grid());
+    let solid = analyze::voxelize::voxelize_majority(
+        &f.mesh,
+        fine.voxel_grid(),
+        analyze::voxelize::SAMPLES_PER_EDGE,
+    );
     let vox_s = t.elapsed().as_secs_f64();
     let a = analyze::analyze_mesh(&f.design, &f.mesh, res).expect("FGL");
     let total = t.elapsed().as_secs_f64();
@@ -211,6 +216,18 @@ fn main() {
             convergence(&args[1], &divs);
         }
         Some("one") => one(&args[1], num(&args[2])),
+        Some("dump") => {
+            // The FGL mesh as binary STL, for `fglc verify`.
+            let f = fgl(&args[1], 10.0, vec![]);
+            let mut out = Vec::new();
+            fglc::mesh::io::write_stl_binary(&f.mesh, &mut out).expect("stl");
+            std::fs::write(&args[2], out).expect("write");
+            println!(
+                "{} triangles, signed volume {:.4} mm³",
+                f.mesh.triangles.len(),
+                f.mesh.signed_volume()
+            );
+        }
         _ => {
             println!(
                 "| spec | resolution | h mm | fine elements | solid | free DOFs | CG its | voxelize s | solver set-up + solve s | analyze_mesh s | VmHWM MB | max disp mm |"

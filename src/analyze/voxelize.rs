@@ -176,6 +176,49 @@ pub fn voxelize(mesh: &Mesh, grid: VoxelGrid) -> Vec<bool> {
     solid
 }
 
+/// Sample points per element edge of [`voxelize_majority`].
+pub const SAMPLES_PER_EDGE: usize = 3;
+
+/// `true` for elements with more than half of their `s³` sample points (the centres of a
+/// regular `s × s × s` subdivision) inside `mesh`.
+///
+/// Why not the centre alone: a lattice is periodic with the design voxel, and the analysis
+/// grid nests in it, so the centre test samples every cell at the same relative points and
+/// its error does not average out — it aliases. Measured on example 1 at voxel/10: the
+/// centre test gave 30.6 % solid for a 27.3 % FGL mesh and 24.8 % for a 27.3 % uniform
+/// lattice, a bias of opposite sign in the two lattices the paper compares. The majority of
+/// 27 samples is the centre test on a three-times finer grid, coarsened: still exact per
+/// sample, with the volume error of that finer grid. Odd `s` avoids ties.
+pub fn voxelize_majority(mesh: &Mesh, grid: VoxelGrid, s: usize) -> Vec<bool> {
+    let s = s.max(1);
+    let sub = VoxelGrid {
+        nx: grid.nx * s,
+        ny: grid.ny * s,
+        nz: grid.nz * s,
+        h: grid.h / s as f64,
+    };
+    let inside = voxelize(mesh, sub);
+    let need = s * s * s / 2;
+    (0..grid.len())
+        .into_par_iter()
+        .map(|e| {
+            let (i, j, k) = (
+                e % grid.nx,
+                (e / grid.nx) % grid.ny,
+                e / (grid.nx * grid.ny),
+            );
+            let mut count = 0;
+            for c in 0..s {
+                for b in 0..s {
+                    let row = sub.index(i * s, j * s + b, k * s + c);
+                    count += inside[row..row + s].iter().filter(|x| **x).count();
+                }
+            }
+            count > need
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
