@@ -179,10 +179,11 @@ fn one(spec: &str, div: f64) {
     let t = Instant::now();
     let res = f.design.grid.voxel / div;
     let fine = analyze::FineGrid::new(&f.design.grid, res).expect("grid");
-    let solid = analyze::voxelize::voxelize_majority(
+    let solid = analyze::voxelize::voxelize_matched(
         &f.mesh,
         fine.voxel_grid(),
         analyze::voxelize::SAMPLES_PER_EDGE,
+        f.mesh.signed_volume(),
     );
     let vox_s = t.elapsed().as_secs_f64();
     let a = analyze::analyze_mesh(&f.design, &f.mesh, res).expect("FGL");

@@ -367,7 +367,12 @@ fn voxelized_box_mesh_gives_the_same_model() {
     // The beam's lower half, 10 × 1 × 1 mm, with faces between element centres.
     let mesh = cuboid([0.0, 0.0, 0.0], [10.0, 1.06, 1.0]);
     let fine = FineGrid::new(&design.grid, 0.25).unwrap();
-    let solid = voxelize::voxelize_majority(&mesh, fine.voxel_grid(), voxelize::SAMPLES_PER_EDGE);
+    let solid = voxelize::voxelize_matched(
+        &mesh,
+        fine.voxel_grid(),
+        voxelize::SAMPLES_PER_EDGE,
+        mesh.signed_volume(),
+    );
     let count = solid.iter().filter(|s| **s).count();
     assert_eq!(count, 40 * 4 * 4);
     for k in 0..fine.n[2] {

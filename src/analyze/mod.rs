@@ -1,7 +1,7 @@
 //! Analysis: the finite-element check of a finished lattice (LANGUAGE.md `analyze`). The
-//! mesh is voxelized at `analyze.resolution` (`voxelize`: an element is solid when most
-//! of its 27 sample points are inside the mesh, each decided exactly), linear elasticity
-//! is solved on that voxel model with the optimizer's solver (`model`, `crate::fem`), and — for `compare = uniform` / `optimized_uniform` — the
+//! mesh is voxelized at `analyze.resolution` (`voxelize`: 27 exact inside tests per
+//! element, one threshold on their count for the whole model so that its volume is the
+//! mesh's), linear elasticity is solved on that voxel model with the optimizer's solver (`model`, `crate::fem`), and — for `compare = uniform` / `optimized_uniform` — the
 //! comparison lattices of the source paper's Tables 2, 4 and 5 are built at the same
 //! volume and analysed the same way.
 //!
@@ -87,7 +87,12 @@ fn reference_volume(design: &Design) -> (usize, f64) {
 /// Voxelize `mesh` and solve it under the design's supports and loads at `resolution`.
 pub fn analyze_mesh(design: &Design, mesh: &Mesh, resolution: f64) -> Result<Solution, Diagnostic> {
     let fine = FineGrid::new(&design.grid, resolution)?;
-    let solid = voxelize::voxelize_majority(mesh, fine.voxel_grid(), voxelize::SAMPLES_PER_EDGE);
+    let solid = voxelize::voxelize_matched(
+        mesh,
+        fine.voxel_grid(),
+        voxelize::SAMPLES_PER_EDGE,
+        mesh.signed_volume(),
+    );
     let (nref, _) = reference_volume(design);
     model::solve(
         &design.grid,

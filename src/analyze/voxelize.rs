@@ -176,20 +176,12 @@ pub fn voxelize(mesh: &Mesh, grid: VoxelGrid) -> Vec<bool> {
     solid
 }
 
-/// Sample points per element edge of [`voxelize_majority`].
+/// Sample points per element edge of [`voxelize_matched`].
 pub const SAMPLES_PER_EDGE: usize = 3;
 
-/// `true` for elements with more than half of their `s³` sample points (the centres of a
-/// regular `s × s × s` subdivision) inside `mesh`.
-///
-/// Why not the centre alone: a lattice is periodic with the design voxel, and the analysis
-/// grid nests in it, so the centre test samples every cell at the same relative points and
-/// its error does not average out — it aliases. Measured on example 1 at voxel/10: the
-/// centre test gave 30.6 % solid for a 27.3 % FGL mesh and 24.8 % for a 27.3 % uniform
-/// lattice, a bias of opposite sign in the two lattices the paper compares. The majority of
-/// 27 samples is the centre test on a three-times finer grid, coarsened: still exact per
-/// sample, with the volume error of that finer grid. Odd `s` avoids ties.
-pub fn voxelize_majority(mesh: &Mesh, grid: VoxelGrid, s: usize) -> Vec<bool> {
+/// Per element, how many of its `s³` sample points (the centres of a regular
+/// `s × s × s` subdivision) are inside `mesh`, each decided exactly by [`voxelize`].
+pub fn sample_counts(mesh: &Mesh, grid: VoxelGrid, s: usize) -> Vec<u16> {
     let s = s.max(1);
     let sub = VoxelGrid {
         nx: grid.nx * s,
@@ -198,7 +190,6 @@ pub fn voxelize_majority(mesh: &Mesh, grid: VoxelGrid, s: usize) -> Vec<bool> {
         h: grid.h / s as f64,
     };
     let inside = voxelize(mesh, sub);
-    let need = s * s * s / 2;
     (0..grid.len())
         .into_par_iter()
         .map(|e| {
@@ -214,9 +205,46 @@ pub fn voxelize_majority(mesh: &Mesh, grid: VoxelGrid, s: usize) -> Vec<bool> {
                     count += inside[row..row + s].iter().filter(|x| **x).count();
                 }
             }
-            count > need
+            count as u16
         })
         .collect()
+}
+
+/// Volume-preserving voxelization: elements whose sample count is at least a threshold,
+/// with the one threshold (the same everywhere) whose solid volume is closest to `volume`
+/// (mm³, the mesh's exact volume).
+///
+/// Why: a lattice is periodic with the design voxel and the analysis grid nests in it, so
+/// any fixed inside rule samples every cell at the same relative points and its volume
+/// error aliases instead of averaging out — and its sign depends on the strut diameter.
+/// Measured on example 1 at voxel/10 (FGL 27.3 %, uniform lattice 27.3 % by mesh volume):
+/// the centre test gave 30.6 % and 24.8 %, the majority of 27 samples 27.3 % and 23.2 %,
+/// a bias that alone favours one lattice in the paper's comparison (a bending-dominated
+/// lattice's stiffness goes like the square of its density). One global threshold keeps
+/// the rule local and unbiased in space, and makes the model's volume the mesh's to
+/// within one threshold step.
+pub fn voxelize_matched(mesh: &Mesh, grid: VoxelGrid, s: usize, volume: f64) -> Vec<bool> {
+    let s = s.max(1);
+    let counts = sample_counts(mesh, grid, s);
+    let levels = s * s * s;
+    let mut hist = vec![0usize; levels + 1];
+    for &c in &counts {
+        hist[c as usize] += 1;
+    }
+    let target = volume / grid.h.powi(3);
+    // at_least[k] = elements with count ≥ k, for k = 1..=levels; pick the closest (ties:
+    // the higher threshold, i.e. the majority side).
+    let mut best = (levels / 2 + 1, f64::INFINITY);
+    let mut at_least = 0usize;
+    for k in (1..=levels).rev() {
+        at_least += hist[k];
+        let err = (at_least as f64 - target).abs();
+        if err < best.1 {
+            best = (k, err);
+        }
+    }
+    let threshold = best.0 as u16;
+    counts.into_iter().map(|c| c >= threshold).collect()
 }
 
 #[cfg(test)]
