@@ -9,8 +9,8 @@
 //! that touch material. A face stays that face, an edge the fine nodes of that edge, a
 //! point its one node.
 //!
-//! Well-posedness: a voxelized lattice has islands (bits of a trimmed stub that the voxelization
-//! keeps, strut pieces that touch their neighbours only along an element
+//! Well-posedness: a voxelized lattice has islands (bits of a trimmed stub that the
+//! voxelization keeps, strut pieces that touch their neighbours only along an element
 //! edge). Solid elements are split into face-connected components — an edge or corner
 //! contact is a hinge in a hex8 model, not a joint — and only components whose fixed DOFs
 //! block all six rigid-body motions are kept; the rest get modulus 0, so their nodes drop
