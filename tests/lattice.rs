@@ -602,17 +602,17 @@ fn trim_of_an_open_mesh_is_an_error_not_a_panic() {
 
 mod assembly {
     use super::check_closed;
+    use fglc::cell::map::VolumeFractionMap;
     use fglc::ir::{Grading, Grid, Trim, VoxelKind};
     use fglc::lattice::assemble::{self, LatticeParams, Layout};
     use fglc::lattice::grade::{self, VoxelGrading};
-    use fglc::lattice::map::DiameterMap;
     use fglc::mesh::Mesh;
     use std::sync::OnceLock;
 
     /// The map at L = 1 mm, P = 8, default tolerance (1 % of the voxel), measured once.
-    fn map() -> &'static DiameterMap {
-        static MAP: OnceLock<DiameterMap> = OnceLock::new();
-        MAP.get_or_init(|| DiameterMap::measure(1.0, 8, 0.01).expect("map"))
+    fn map() -> &'static VolumeFractionMap {
+        static MAP: OnceLock<VolumeFractionMap> = OnceLock::new();
+        MAP.get_or_init(|| VolumeFractionMap::new(1.0, 8, 0.01).expect("map"))
     }
 
     fn grid(nx: usize, ny: usize, nz: usize) -> Grid {
@@ -637,19 +637,19 @@ mod assembly {
                 max: 0.33,
             },
             Some(&rho),
-            &|f| map().diameter(f),
+            (0.0, 1.0),
+            &|f| map().diameter(f).ok(),
         )
         .expect("grades");
         (g, gr)
     }
 
-    fn params(gr: &VoxelGrading, trim: Trim) -> LatticeParams {
-        let dmax = gr.diameter_range().expect("cells").1;
+    fn params(g: &Grid, gr: &VoxelGrading, trim: Trim) -> LatticeParams {
         LatticeParams {
             sides: 8,
             tolerance: 0.01,
             trim,
-            joint_offset: assemble::joint_offset(1.0, 8, dmax).expect("fits"),
+            joint_offset: assemble::joint_offset(g, gr, 8).expect("fits"),
         }
     }
 
@@ -711,7 +711,7 @@ mod assembly {
     /// does, and compare normals across each shared ring: (exact, mesh) worst angles.
     fn joint_normal_deviation(tolerance: f64) -> (f64, f64) {
         let (g, gr) = graded();
-        let mut p = params(&gr, Trim::None);
+        let mut p = params(&g, &gr, Trim::None);
         p.tolerance = tolerance;
         let layout = Layout::new(&g, &gr, &p);
         let n = g.node_index(1, 1, 1);
@@ -771,7 +771,8 @@ mod assembly {
     fn graded_lattice_is_closed_and_hits_its_target() {
         let (g, gr) = graded();
         for trim in [Trim::None, Trim::Boundary] {
-            let a = assemble::assemble(&g, &gr, &params(&gr, trim), &|_| {}).expect("assembles");
+            let a =
+                assemble::assemble(&g, &gr, &params(&g, &gr, trim), &|_| {}).expect("assembles");
             check_closed(&a.mesh).unwrap_or_else(|e| panic!("{trim:?}: not closed: {e}"));
             assert_eq!(a.central_cells, 8);
             assert_eq!(a.connecting_cells, 27);
@@ -792,18 +793,19 @@ mod assembly {
     fn uniform_lattice_hits_the_map_and_does_not_depend_on_the_joint_offset() {
         let g = grid(2, 2, 2);
         let kinds = vec![VoxelKind::Design; 8];
-        let gr = grade::grade(&g, &kinds, &Grading::Uniform(0.2), None, &|f| {
-            map().diameter(f)
+        let gr = grade::grade(&g, &kinds, &Grading::Uniform(0.2), None, (0.0, 1.0), &|f| {
+            map().diameter(f).ok()
         })
         .expect("grades");
         let d = gr.diameter_range().expect("cells").0;
-        let mut p = params(&gr, Trim::Boundary);
+        let mut p = params(&g, &gr, Trim::Boundary);
         let a = assemble::assemble(&g, &gr, &p, &|_| {}).expect("assembles");
         check_closed(&a.mesh).expect("closed");
         let vf = a.mesh.signed_volume() / 8.0;
         assert!((vf - 0.2).abs() < 0.002, "uniform vf {vf}");
         // Moving the joints along the strut changes nothing but rounding and sampling.
-        p.joint_offset = 0.5 * fglc::cell::corner_distance(1.0);
+        assert_eq!(p.joint_offset, 0.5 * fglc::cell::corner_distance(1.0));
+        p.joint_offset *= 0.9;
         let b = assemble::assemble(&g, &gr, &p, &|_| {}).expect("assembles");
         let vf_b = b.mesh.signed_volume() / 8.0;
         assert!((vf - vf_b).abs() < 5e-4, "{vf} vs {vf_b} at D = {d}");
@@ -815,13 +817,19 @@ mod assembly {
         let g = grid(3, 3, 1);
         let mut kinds = vec![VoxelKind::Design; 9];
         kinds[g.voxel_index(1, 1, 0)] = VoxelKind::Void;
-        let gr = grade::grade(&g, &kinds, &Grading::Uniform(0.15), None, &|f| {
-            map().diameter(f)
-        })
+        let gr = grade::grade(
+            &g,
+            &kinds,
+            &Grading::Uniform(0.15),
+            None,
+            (0.0, 1.0),
+            &|f| map().diameter(f).ok(),
+        )
         .expect("grades");
         assert_eq!(gr.diameter[4], None);
         for trim in [Trim::None, Trim::Boundary] {
-            let a = assemble::assemble(&g, &gr, &params(&gr, trim), &|_| {}).expect("assembles");
+            let a =
+                assemble::assemble(&g, &gr, &params(&g, &gr, trim), &|_| {}).expect("assembles");
             check_closed(&a.mesh).unwrap_or_else(|e| panic!("{trim:?}: {e}"));
             // Every node touches a cell; the hole's four corners get stubs into it.
             assert_eq!(a.connecting_cells, 32);
@@ -837,7 +845,7 @@ mod assembly {
     #[test]
     fn assembly_is_deterministic_across_thread_counts() {
         let (g, gr) = graded();
-        let p = params(&gr, Trim::Boundary);
+        let p = params(&g, &gr, Trim::Boundary);
         let run = |threads: usize| {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -850,5 +858,235 @@ mod assembly {
                 })
         };
         assert_eq!(run(1), run(2));
+    }
+}
+
+// ---------------------------------------------------------------- fglc build
+
+mod build {
+    use crate::common::{fglc, root};
+    use std::path::Path;
+
+    /// Round every float to 6 significant digits and redact the timings, so a golden
+    /// pins what the build produced, not the machine it ran on.
+    fn normalise(v: &mut serde_json::Value, key: Option<&str>) {
+        match v {
+            serde_json::Value::Object(m) => {
+                for (k, x) in m.iter_mut() {
+                    if key == Some("timings_s") {
+                        *x = serde_json::Value::String("[s]".into());
+                    } else {
+                        normalise(x, Some(k));
+                    }
+                }
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(|x| normalise(x, key)),
+            serde_json::Value::Number(n) if n.is_f64() => {
+                let f = n.as_f64().unwrap_or(0.0);
+                let r: f64 = format!("{f:.5e}").parse().unwrap_or(f);
+                *v = serde_json::json!(r);
+            }
+            _ => {}
+        }
+    }
+
+    fn fnv1a64(bytes: &[u8]) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for &b in bytes {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        h
+    }
+
+    fn report(dir: &Path, name: &str) -> serde_json::Value {
+        let text = std::fs::read_to_string(dir.join(name)).expect("report written");
+        serde_json::from_str(&text).expect("report is JSON")
+    }
+
+    /// The report of every shipped spec, timings redacted, floats rounded. Each build of a
+    /// paper spec is millions of triangles (about two minutes with verification on a busy
+    /// 2-core machine), so this runs with `--features heavy-tests`; the small spec below
+    /// keeps a report golden in the default run.
+    #[cfg(feature = "heavy-tests")]
+    #[test]
+    fn shipped_specs_report_goldens() {
+        insta::with_settings!({snapshot_path => "../golden/report", prepend_module_to_snapshot => false}, {
+            insta::glob!("../specs", "*.fgl", |path| {
+                let dir = tempfile::tempdir().expect("temp dir");
+                let out = fglc(&["build", path.to_str().expect("utf-8 path"), "-o", dir.path().to_str().expect("utf-8"), "--quiet"]);
+                let stderr = String::from_utf8_lossy(&out.stderr);
+                assert!(matches!(out.status.code(), Some(0) | Some(1)), "{}: {stderr}", path.display());
+                let text = std::fs::read_to_string(path).expect("spec");
+                let name = text.split("design ").nth(1).and_then(|s| s.split_whitespace().next()).expect("design name");
+                let mut r = report(dir.path(), &format!("{name}.report.json"));
+                // Every build must produce a closed, outward, self-intersection-free mesh.
+                assert_eq!(r["verify"]["watertight"], true, "{}", path.display());
+                assert_eq!(r["verify"]["outward"], true);
+                assert_eq!(r["verify"]["self_intersections"], 0);
+                assert_eq!(r["verify"]["components"], 1);
+                let achieved = r["lattice"]["volume_fraction"].as_f64().expect("number");
+                let target = r["lattice"]["target_volume_fraction"].as_f64().expect("number");
+                // Within 1 % absolute — except beside a void region, where the connecting
+                // nodes and stubs at the hole's edge are whole (nothing trims them) but
+                // only the non-void voxels count (LANGUAGE.md §3): measured +1.17 % for
+                // example 2's hole.
+                let bound = if text.contains("void ") { 0.015 } else { 0.01 };
+                assert!((achieved - target).abs() < bound, "{}: {achieved} vs {target}", path.display());
+                normalise(&mut r, None);
+                // Never the whole mesh: a hash of the emitted file pins its bytes.
+                let mesh_file = r["design"].as_str().map(|d| format!("{d}.stl")).unwrap_or_default();
+                if let Ok(bytes) = std::fs::read(dir.path().join(&mesh_file)) {
+                    r["mesh_fnv1a64"] = serde_json::json!(format!("{:016x}", fnv1a64(&bytes)));
+                }
+                insta::assert_json_snapshot!("report", r);
+            });
+        });
+    }
+
+    /// A small spec with every output, written in a temporary folder.
+    fn small_spec(dir: &Path, mesh: &str, extra: &str) -> std::path::PathBuf {
+        let spec = format!(
+            r#"design small {{
+  domain {{
+    size  = [2 mm, 2 mm, 1 mm]
+    voxel = 1 mm
+  }}
+  material {{
+    youngs_modulus = 2 GPa
+    poisson_ratio  = 0.3
+  }}
+  lattice {{
+    cell    = bcc
+    grading = uniform(18 %)
+    {extra}
+  }}
+  output {{
+    mesh    = "{mesh}"
+    report  = "small.json"
+    preview = "small.png"
+  }}
+}}
+"#
+        );
+        let p = dir.join("small.fgl");
+        std::fs::write(&p, spec).expect("spec written");
+        p
+    }
+
+    #[test]
+    fn small_spec_report_golden() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let spec = small_spec(dir.path(), "small.stl", "");
+        let out = fglc(&["build", spec.to_str().expect("utf-8"), "--quiet"]);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let mut r = report(dir.path(), "small.json");
+        normalise(&mut r, None);
+        let bytes = std::fs::read(dir.path().join("small.stl")).expect("mesh");
+        r["mesh_fnv1a64"] = serde_json::json!(format!("{:016x}", fnv1a64(&bytes)));
+        insta::with_settings!({snapshot_path => "../golden/report", prepend_module_to_snapshot => false}, {
+            insta::assert_json_snapshot!("report@small", r);
+        });
+    }
+
+    #[test]
+    fn build_is_the_same_bytes_whatever_the_thread_count() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let spec = small_spec(dir.path(), "small.stl", "");
+        let mut outs = Vec::new();
+        for threads in ["1", "2"] {
+            let o = dir.path().join(format!("t{threads}"));
+            let out = fglc(&[
+                "build",
+                spec.to_str().expect("utf-8"),
+                "-o",
+                o.to_str().expect("utf-8"),
+                "--threads",
+                threads,
+                "--quiet",
+            ]);
+            assert_eq!(
+                out.status.code(),
+                Some(0),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            assert!(out.stdout.is_empty(), "--quiet prints nothing");
+            let mut r = report(&o, "small.json");
+            normalise(&mut r, None);
+            outs.push((
+                std::fs::read(o.join("small.stl")).expect("mesh"),
+                std::fs::read(o.join("small.png")).expect("preview"),
+                r,
+            ));
+        }
+        assert!(
+            outs[0].0 == outs[1].0,
+            "STL differs between 1 and 2 threads"
+        );
+        assert!(outs[0].1 == outs[1].1, "preview differs");
+        assert_eq!(outs[0].2, outs[1].2);
+        assert_eq!(&outs[0].1[1..4], b"PNG");
+        // The emitted file passes the verifier on its own.
+        let v = fglc(&[
+            "verify",
+            dir.path().join("t1/small.stl").to_str().expect("utf-8"),
+        ]);
+        assert_eq!(
+            v.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&v.stdout)
+        );
+    }
+
+    #[test]
+    fn every_mesh_format_is_written_and_verifies() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        for ext in ["obj", "ply", "3mf"] {
+            let spec = small_spec(dir.path(), &format!("small.{ext}"), "trim = none");
+            let out = fglc(&["build", spec.to_str().expect("utf-8")]);
+            assert_eq!(
+                out.status.code(),
+                Some(0),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            let summary = String::from_utf8_lossy(&out.stdout);
+            assert!(summary.contains("built and verified"), "{summary}");
+            let v = fglc(&[
+                "verify",
+                dir.path()
+                    .join(format!("small.{ext}"))
+                    .to_str()
+                    .expect("utf-8"),
+            ]);
+            assert_eq!(
+                v.status.code(),
+                Some(0),
+                "{ext}: {}",
+                String::from_utf8_lossy(&v.stdout)
+            );
+        }
+        // No temporary file is left behind.
+        for e in std::fs::read_dir(dir.path()).expect("dir") {
+            let name = e.expect("entry").file_name().to_string_lossy().to_string();
+            assert!(!name.ends_with(".tmp"), "left {name}");
+        }
+    }
+
+    #[test]
+    fn a_spec_error_exits_2_and_writes_nothing() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let spec = small_spec(dir.path(), "small.stl", "sides = 2");
+        let out = fglc(&["build", spec.to_str().expect("utf-8")]);
+        assert_eq!(out.status.code(), Some(2));
+        assert!(!dir.path().join("small.stl").exists());
+        let _ = root();
     }
 }

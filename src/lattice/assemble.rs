@@ -35,13 +35,6 @@ use crate::ir::{Grid, Trim};
 use crate::mesh::Mesh;
 use rayon::prelude::*;
 
-/// Spacing of the two end rows at a joint, in joint (end polygon) diameters. The pair is
-/// mirrored through the joint plane, so the spacing sets how far the G1 blend reaches into
-/// each side; a fifth of a diameter is a short straight stretch that reads as one strut.
-pub const SPACING_REL: f64 = 0.1;
-/// Margin on the shortest joint offset the nodes allow, relative, so that the node rows
-/// and the joint rows never touch even at the largest diameter.
-pub const JOINT_MARGIN_REL: f64 = 0.01;
 /// Cells built per parallel batch: bounds the memory held by not-yet-appended cells while
 /// keeping both cores busy.
 const BATCH: usize = 512;
@@ -56,38 +49,150 @@ pub struct LatticeParams {
     pub joint_offset: f64,
 }
 
-/// The shortest strut a cell of diameter `d` can have that ends in a joint.
-fn min_joint_length(sides: usize, d: f64) -> f64 {
-    NodeGeom::new(sides, d).min_cap_length() + SPACING_REL * d
+/// The row spacing at a joint of diameter `d` (the cell's default, which its map assumes).
+pub fn joint_spacing(d: f64) -> f64 {
+    cell::map::default_joint_spacing(d)
 }
 
-/// The largest strut diameter whose connecting and central nodes both fit on one
-/// half-diagonal of a voxel (the bound is linear in the diameter).
-pub fn max_diameter(voxel: f64, sides: usize) -> f64 {
-    let per_d = (1.0 + JOINT_MARGIN_REL) * min_joint_length(sides, 1.0);
-    cell::corner_distance(voxel) / (2.0 * per_d)
+/// The node half-gap of a cell of diameter `d` in a voxel of edge `voxel` (the cell's
+/// schedule, which its map assumes: a tall stem where the half-diagonal allows it).
+pub fn node_gap(voxel: f64, sides: usize, d: f64) -> f64 {
+    cell::net::default_node_gap(voxel, sides, d)
 }
 
-/// δ for a grid whose largest strut diameter is `d_max`: the shortest connecting strut
-/// that keeps the node of the fattest connecting cell clear of its joint, with a margin;
-/// an error if the fattest central cell's node would then not fit on the rest of the
-/// half-diagonal.
-pub fn joint_offset(voxel: f64, sides: usize, d_max: f64) -> Result<f64, Diagnostic> {
-    let need = (1.0 + JOINT_MARGIN_REL) * min_joint_length(sides, d_max);
-    let half_diagonal = cell::corner_distance(voxel);
-    if 2.0 * need > half_diagonal {
-        return Err(Diagnostic::error(
-            "fgl::lattice::nodes_do_not_fit",
-            format!(
-                "struts of {d_max:.4} mm need {need:.4} mm from each node to the joint, but two nodes share a half-diagonal of only {half_diagonal:.4} mm"
-            ),
-        )
-        .with_help(format!(
-            "the largest strut diameter this voxel size allows is {:.4} mm: lower the grading's largest volume fraction, or use larger voxels",
-            max_diameter(voxel, sides)
-        )));
+/// The shortest skeleton distance from a cell of diameter `d` with node half-gap `gap` to
+/// a joint of diameter `d_joint`: its node, its node-side rows, and the joint's row pair.
+fn min_joint_length(sides: usize, d: f64, gap: f64, d_joint: f64) -> f64 {
+    NodeGeom::new(sides, d, gap).min_cap_length() + joint_spacing(d_joint)
+}
+
+/// Relative margin under half a half-diagonal that every node-plus-joint keeps. The cell's
+/// gap schedule fills that half exactly, so without a margin the joint at its middle would
+/// be accepted or refused by the last bit of a dot product; 1e-9 is seven orders above
+/// that rounding and changes a node's volume by nothing measurable.
+pub const FIT_MARGIN: f64 = 1e-9;
+
+/// The node half-gap of a cell of diameter `d` whose fattest joint has
+/// diameter `d_joint`. The cell's schedule sizes a node so that it and a joint of its OWN
+/// diameter just fit in half a half-diagonal; a fatter joint (a thin node among fat
+/// central cells) needs a little more room, taken from the gap (the stem wall), never
+/// below the cell's smallest gap.
+pub fn connecting_gap(voxel: f64, sides: usize, d: f64, d_joint: f64) -> f64 {
+    let room = 0.5 * cell::corner_distance(voxel) * (1.0 - FIT_MARGIN);
+    let fits = |g: f64| min_joint_length(sides, d, g, d_joint) <= room;
+    let g0 = node_gap(voxel, sides, d);
+    let g_min = cell::net::GAP_MIN;
+    if fits(g0) || !fits(g_min) {
+        return if fits(g0) { g0 } else { g_min };
     }
-    Ok(need)
+    // The node grows with the gap: bisect for the largest gap that fits.
+    let (mut a, mut b) = (g_min, g0);
+    for _ in 0..60 {
+        let m = 0.5 * (a + b);
+        if fits(m) {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    a
+}
+
+/// δ for a graded grid: every connecting node must reach its joints (δ ≥ its node plus the
+/// joint rows, for the fattest joint it has) and every central node must too (δ ≤ the
+/// half-diagonal minus the same for the central cell). The cell sizes its node so that a
+/// node and a joint fit in half a half-diagonal, so δ = half of it is the natural choice
+/// — the uniform lattice the volume-fraction map measures — and it is kept whenever it
+/// lies in the feasible interval; otherwise the middle of that interval, or an error when
+/// the fattest cells cannot keep both nodes clear of a joint.
+pub fn joint_offset(grid: &Grid, grading: &VoxelGrading, sides: usize) -> Result<f64, Diagnostic> {
+    let h = grid.voxel;
+    let half = cell::corner_distance(h);
+    let layout_table = StrutTable::new();
+    let (mut lo, mut hi) = (0.0f64, half);
+    let mut worst_central: Option<f64> = None;
+    for v in 0..grid.num_voxels() {
+        if let Some(d) = grading.diameter[v] {
+            let need = min_joint_length(sides, d, connecting_gap(h, sides, d, d), d);
+            if half - need < hi {
+                hi = half - need;
+                worst_central = Some(d);
+            }
+        }
+    }
+    for n in 0..grid.num_nodes() {
+        let Some(dn) = grading.node_diameter[n] else {
+            continue;
+        };
+        let joints = joint_diameters(grid, grading, &layout_table, n);
+        let dj_max = joints.iter().flatten().fold(0.0f64, |a, &b| a.max(b));
+        let gap = connecting_gap(h, sides, dn, dj_max);
+        for dj in joints {
+            // A stub only needs its node and cap rows; a joint its node and row pair.
+            let need = match dj {
+                Some(dj) => min_joint_length(sides, dn, gap, dj),
+                None => stub_length(sides, dn, gap),
+            };
+            lo = lo.max(need);
+        }
+    }
+    if lo <= half / 2.0 && half / 2.0 <= hi {
+        return Ok(half / 2.0);
+    }
+    if lo < hi {
+        return Ok(0.5 * (lo + hi));
+    }
+    let d = worst_central.unwrap_or(0.0);
+    Err(Diagnostic::error(
+        "fgl::lattice::nodes_do_not_fit",
+        format!(
+            "the joints need at least {lo:.4} mm from the connecting nodes and at most {hi:.4} mm (struts of {d:.4} mm at the central nodes): no joint position fits both on a half-diagonal of {half:.4} mm"
+        ),
+    )
+    .with_help(format!(
+        "the largest strut diameter this voxel size allows is {:.4} mm: lower the grading's largest volume fraction, or use larger voxels",
+        max_diameter(h, sides)
+    )))
+}
+
+/// Length of a capped stub (skeleton distance from its node): the node's shortest capped
+/// strut, with the fit margin so that the cell's own check never fails by rounding.
+pub fn stub_length(sides: usize, d: f64, gap: f64) -> f64 {
+    NodeGeom::new(sides, d, gap).min_cap_length() * (1.0 + 1e3 * FIT_MARGIN)
+}
+
+/// The diameters of the central cells that node `n`'s 8 struts point at (`None`: no cell).
+fn joint_diameters(
+    grid: &Grid,
+    grading: &VoxelGrading,
+    table: &StrutTable,
+    n: usize,
+) -> [Option<f64>; 8] {
+    let (i, j, k) = grid.node_ijk(n);
+    std::array::from_fn(|s| {
+        let mut w = [0usize; 3];
+        for a in 0..3 {
+            let c = [i, j, k][a];
+            let lim = [grid.nx, grid.ny, grid.nz][a];
+            if table.sign[s][a] > 0 {
+                if c >= lim {
+                    return None;
+                }
+                w[a] = c;
+            } else {
+                if c == 0 {
+                    return None;
+                }
+                w[a] = c - 1;
+            }
+        }
+        grading.diameter[grid.voxel_index(w[0], w[1], w[2])]
+    })
+}
+
+/// The largest strut diameter a lattice of this voxel and P can hold (the cell map's range).
+pub fn max_diameter(voxel: f64, sides: usize) -> f64 {
+    cell::map::diameter_range(voxel, sides).1
 }
 
 /// What an assembly produced.
@@ -227,23 +332,30 @@ impl<'a> Layout<'a> {
             diameter: d,
             sides: self.params.sides,
             tolerance: self.params.tolerance,
+            node_gap: connecting_gap(self.grid.voxel, self.params.sides, d, d),
             struts: std::array::from_fn(|s| StrutEnd::Joint {
                 at: self.joint_point(v, s),
                 diameter: d,
-                spacing: SPACING_REL * d,
+                spacing: joint_spacing(d),
             }),
         }
     }
 
     /// The connecting cell at node `n`: a joint (with the central cell's end polygon) toward
-    /// every voxel with a cell, a capped stub of length δ toward every other.
+    /// every voxel with a cell, a capped stub (`stub_length`) toward every other.
     pub fn node_spec(&self, n: usize) -> CellSpec {
         let dn = self.grading.node_diameter[n].unwrap_or(0.0);
+        let dj_max = joint_diameters(self.grid, self.grading, &self.table, n)
+            .iter()
+            .flatten()
+            .fold(0.0f64, |a, &b| a.max(b));
+        let gap = connecting_gap(self.grid.voxel, self.params.sides, dn, dj_max);
         CellSpec {
             centre: self.grid.node_position(n),
             diameter: dn,
             sides: self.params.sides,
             tolerance: self.params.tolerance,
+            node_gap: gap,
             struts: std::array::from_fn(|s| {
                 match self
                     .voxel_beyond(n, s)
@@ -252,10 +364,13 @@ impl<'a> Layout<'a> {
                     Some((w, dw)) => StrutEnd::Joint {
                         at: self.joint_point(w, self.table.opposite[s]),
                         diameter: dw,
-                        spacing: SPACING_REL * dw,
+                        spacing: joint_spacing(dw),
                     },
+                    // As short as the node allows: a stub into a void adds volume the
+                    // part's budget does not count, so it should be no longer than it
+                    // must be to close the node.
                     None => StrutEnd::Cap {
-                        length: self.params.joint_offset,
+                        length: stub_length(self.params.sides, dn, gap),
                         diameter: dn,
                     },
                 }
@@ -409,7 +524,7 @@ pub fn assemble(
     }
 
     let max_joint_crease_deg = max_dihedral_deg(&mesh, &ring_edges);
-    let skeleton = skeleton(grid, grading, &table, delta, params.trim, &centrals, &nodes);
+    let skeleton = skeleton(grid, grading, &table, delta, params, &centrals, &nodes);
 
     let mut trim_stats = None;
     if params.trim == Trim::Boundary {
@@ -445,10 +560,11 @@ fn skeleton(
     grading: &VoxelGrading,
     table: &StrutTable,
     delta: f64,
-    trim: Trim,
+    params: &LatticeParams,
     centrals: &[usize],
     nodes: &[usize],
 ) -> Skeleton {
+    let trim = params.trim;
     let mut sk = Skeleton::default();
     let mut node_id = vec![u32::MAX; grid.num_nodes()];
     for &n in nodes {
@@ -494,6 +610,15 @@ fn skeleton(
     for &n in nodes {
         let (i, j, k) = grid.node_ijk(n);
         let dn = grading.node_diameter[n].unwrap_or(0.0);
+        let dj_max = joint_diameters(grid, grading, table, n)
+            .iter()
+            .flatten()
+            .fold(0.0f64, |a, &b| a.max(b));
+        let stub = stub_length(
+            params.sides,
+            dn,
+            connecting_gap(grid.voxel, params.sides, dn, dj_max),
+        );
         for s in 0..8 {
             let mut w = [0i64; 3];
             let mut exists = true;
@@ -509,11 +634,7 @@ fn skeleton(
             }
             let p = grid.node_position(n);
             let d = table.dir[s];
-            let e = [
-                p[0] + delta * d[0],
-                p[1] + delta * d[1],
-                p[2] + delta * d[2],
-            ];
+            let e = [p[0] + stub * d[0], p[1] + stub * d[1], p[2] + stub * d[2]];
             if trim == Trim::Boundary && !inside(e) {
                 continue;
             }

@@ -6,6 +6,5 @@
 
 pub mod assemble;
 pub mod grade;
-pub mod map;
 pub mod skeleton;
 pub mod trim;

@@ -26,7 +26,10 @@ pub fn parse(text: &str) -> Result<Spec, Vec<Diagnostic>> {
     // Error detail makes pest record the literal tokens it expected (`=`, `}`), which the
     // messages below name.
     pest::set_error_detail(true);
-    let mut pairs = FglParser::parse(Rule::file, text).map_err(|e| vec![parse_error(text, &e)])?;
+    let mut pairs = match FglParser::parse(Rule::file, text) {
+        Ok(p) => p,
+        Err(e) => return Err(recover(text, parse_error(text, &e))),
+    };
     let file = pairs.next().ok_or_else(|| vec![internal("no file pair")])?;
     let comments = file
         .clone()
@@ -41,13 +44,101 @@ pub fn parse(text: &str) -> Result<Spec, Vec<Diagnostic>> {
     let design = children(file)
         .find(|p| p.as_rule() == Rule::design)
         .ok_or_else(|| vec![internal("no design pair")])?;
-    let mut b = Builder { diags: Vec::new() };
-    let spec = b.design(design, comments);
-    if b.diags.is_empty() {
-        Ok(spec)
-    } else {
-        Err(b.diags)
+    Ok(Builder.design(design, comments))
+}
+
+/// Most syntax errors reported for one file; past the first few, later ones are mostly
+/// consequences of earlier ones.
+pub const MAX_SYNTAX_ERRORS: usize = 10;
+
+/// Find further, independent syntax errors after the first one: blank out the line of the
+/// error (spaces of the same length, so every span still points into the original text)
+/// and parse again. This only continues while the blanked line has balanced brackets —
+/// blanking a line that opens or closes a block would make every later line look wrong —
+/// and while each new error lies on a later line than the last.
+fn recover(text: &str, first: Diagnostic) -> Vec<Diagnostic> {
+    let mut diags = vec![first];
+    let mut work = text.to_string();
+    while diags.len() < MAX_SYNTAX_ERRORS {
+        let Some(at) = diags
+            .last()
+            .and_then(|d| d.labels.first())
+            .map(|l| l.span.start)
+        else {
+            break;
+        };
+        if diags
+            .last()
+            .is_some_and(|d| d.code != "fgl::syntax::unexpected")
+            || at >= work.len()
+        {
+            break;
+        }
+        let start = work[..at].rfind('\n').map_or(0, |i| i + 1);
+        let end = work[at..].find('\n').map_or(work.len(), |i| at + i);
+        let line = &work[start..end];
+        if !balanced(line) {
+            break;
+        }
+        let blank: String = line
+            .chars()
+            .map(|c| if c == '\t' { '\t' } else { ' ' })
+            .collect();
+        // Multi-byte characters become several spaces, so byte offsets stay put.
+        let blank: String = blank
+            .chars()
+            .zip(line.chars())
+            .map(|(b, c)| b.to_string().repeat(c.len_utf8()))
+            .collect();
+        work.replace_range(start..end, &blank);
+        match FglParser::parse(Rule::file, &work) {
+            Ok(_) => break,
+            Err(e) => {
+                let d = parse_error(&work, &e);
+                let next = d.labels.first().map_or(0, |l| l.span.start);
+                if next <= end
+                    || d.code != "fgl::syntax::unexpected"
+                    || next >= work.trim_end().len()
+                {
+                    // Not on a later line, or the end of the file: a consequence of the
+                    // blanking rather than an error of its own.
+                    break;
+                }
+                diags.push(d);
+            }
+        }
     }
+    diags
+}
+
+/// Does `line` open and close as many brackets as it closes (outside strings/comments)?
+fn balanced(line: &str) -> bool {
+    let mut depth = 0i64;
+    let mut in_string = false;
+    let mut escaped = false;
+    for c in line.chars() {
+        if in_string {
+            if escaped {
+                escaped = false;
+            } else if c == '\\' {
+                escaped = true;
+            } else if c == '"' {
+                in_string = false;
+            }
+            continue;
+        }
+        match c {
+            '#' => break,
+            '"' => in_string = true,
+            '{' | '[' | '(' => depth += 1,
+            '}' | ']' | ')' => depth -= 1,
+            _ => {}
+        }
+        if depth < 0 {
+            return false;
+        }
+    }
+    depth == 0 && !in_string
 }
 
 fn internal(what: &str) -> Diagnostic {
@@ -133,6 +224,12 @@ fn precheck(text: &str) -> Result<(), Vec<Diagnostic>> {
     Ok(())
 }
 
+/// Words that are units, for the hint about a unit on the wrong line. (Only a hint: which
+/// units exist and what they mean is `lower`'s business.)
+const UNIT_WORDS: &[&str] = &[
+    "um", "mm", "cm", "m", "voxel", "N", "kN", "Pa", "kPa", "MPa", "GPa", "deg", "rad", "%",
+];
+
 /// Literal tokens named in "expected ..." messages.
 const PUNCTUATION: &[&str] = &["=", "{", "}", "[", "]", "(", ")", ",", "design"];
 
@@ -192,6 +289,10 @@ fn parse_error(text: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
             }
         }
     }
+    // `[` and `(` start values; naming them beside "a value" adds nothing.
+    if expected.iter().any(|e| e == "a value") {
+        expected.retain(|e| e != "`[`" && e != "`(`");
+    }
     if let ErrorVariant::CustomError { message } = &e.variant {
         // Pest's own limits (call or stack limit) end up here.
         return Diagnostic::error(
@@ -204,6 +305,12 @@ fn parse_error(text: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
     let found = found_at(text, pos);
     let found_text = match &found {
         None => "end of file".to_string(),
+        // An invisible or look-alike character (a no-break space pasted from a web page,
+        // a typographic quote) is named by its code point.
+        Some(s) if !s.is_ascii() && s.chars().count() == 1 => {
+            let c = s.chars().next().unwrap_or(' ');
+            format!("the character U+{:04X} `{s}`", c as u32)
+        }
         Some(s) => format!("`{s}`"),
     };
     let end = pos + found.as_ref().map_or(0, |s| s.len());
@@ -234,10 +341,10 @@ fn found_at(text: &str, pos: usize) -> Option<String> {
     let rest = &text[pos..];
     let mut chars = rest.chars();
     let c = chars.next()?;
-    if c.is_alphanumeric() || c == '_' || c == '.' {
+    if c.is_ascii_alphanumeric() || c == '_' || c == '.' {
         let word: String = rest
             .chars()
-            .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == '.')
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_' || *c == '.')
             .collect();
         return Some(word);
     }
@@ -246,6 +353,21 @@ fn found_at(text: &str, pos: usize) -> Option<String> {
 
 fn syntax_help(text: &str, pos: usize, found: Option<&str>, expected: &[String]) -> String {
     let before = text[..pos].trim_end();
+    if let Some(c) = found
+        .and_then(|f| f.chars().next())
+        .filter(|c| !c.is_ascii())
+    {
+        if c.is_whitespace() {
+            return "this is a non-ASCII space; replace it with an ordinary space".into();
+        }
+        if matches!(c, '“' | '”' | '„' | '«' | '»') {
+            return "strings use straight double quotes: `\"name.stl\"`".into();
+        }
+        if !c.is_alphanumeric() {
+            return "FGL is written in ASCII outside strings and comments; replace this character"
+                .into();
+        }
+    }
     if found.is_none() {
         return "the file ends early; is a `}` or `]` missing?".into();
     }
@@ -261,6 +383,24 @@ fn syntax_help(text: &str, pos: usize, found: Option<&str>, expected: &[String])
         {
             return "a unit goes on the same line as its number, e.g. `20 mm`".into();
         }
+    }
+    // `voxel = 1` with the unit on the next line: the unit reads as the next key.
+    let last_word: String = before
+        .chars()
+        .rev()
+        .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == '%')
+        .collect::<Vec<_>>()
+        .into_iter()
+        .rev()
+        .collect();
+    if UNIT_WORDS.contains(&last_word.as_str())
+        && before[..before.len() - last_word.len()]
+            .trim_end()
+            .ends_with(|c: char| c.is_ascii_digit())
+    {
+        return format!(
+            "a unit goes on the same line as its number: move `{last_word}` up to the end of the line before"
+        );
     }
     if expected.iter().any(|e| e == "`=`") {
         return "a key is written `name = value`, a block `name { ... }` or `kind name { ... }`"
@@ -328,12 +468,13 @@ fn children<'i>(p: Pair<'i, Rule>) -> impl Iterator<Item = Pair<'i, Rule>> {
     p.into_inner().filter(|c| c.as_rule() != Rule::COMMENT)
 }
 
-struct Builder {
-    diags: Vec<Diagnostic>,
-}
+/// Turns pairs into AST nodes. The grammar guarantees the shape of every pair, so this
+/// cannot fail; where a child is absent anyway, an empty placeholder is used rather than a
+/// panic.
+struct Builder;
 
 impl Builder {
-    fn design(&mut self, p: Pair<'_, Rule>, comments: Vec<Comment>) -> Spec {
+    fn design(&self, p: Pair<'_, Rule>, comments: Vec<Comment>) -> Spec {
         let span = span_of(&p);
         let mut name = None;
         let mut items = Vec::new();
@@ -361,7 +502,7 @@ impl Builder {
         }
     }
 
-    fn items(&mut self, p: Pair<'_, Rule>) -> Vec<Item> {
+    fn items(&self, p: Pair<'_, Rule>) -> Vec<Item> {
         let mut out = Vec::new();
         for c in children(p) {
             match c.as_rule() {
@@ -373,7 +514,7 @@ impl Builder {
         out
     }
 
-    fn block(&mut self, p: Pair<'_, Rule>) -> Block {
+    fn block(&self, p: Pair<'_, Rule>) -> Block {
         let span = span_of(&p);
         let mut idents = Vec::new();
         let mut items = Vec::new();
@@ -403,7 +544,7 @@ impl Builder {
         }
     }
 
-    fn assign(&mut self, p: Pair<'_, Rule>) -> Assign {
+    fn assign(&self, p: Pair<'_, Rule>) -> Assign {
         let span = span_of(&p);
         let mut key = None;
         let mut value = None;
@@ -427,7 +568,7 @@ impl Builder {
         }
     }
 
-    fn value(&mut self, p: Pair<'_, Rule>) -> Value {
+    fn value(&self, p: Pair<'_, Rule>) -> Value {
         let span = span_of(&p);
         let inner = match children(p).next() {
             Some(i) => i,
@@ -501,7 +642,7 @@ impl Builder {
         Value { kind, span }
     }
 
-    fn arg(&mut self, p: Pair<'_, Rule>) -> Arg {
+    fn arg(&self, p: Pair<'_, Rule>) -> Arg {
         let span = span_of(&p);
         let inner = children(p).next();
         match inner {
