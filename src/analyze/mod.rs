@@ -120,6 +120,10 @@ fn match_volume(
         return Err(vec![Diagnostic::error(
             "fgl::analyze::no_cells",
             "the comparison lattice has no voxel to fill",
+        )
+        .with_help(
+            "for `optimized_uniform`: no voxel has an optimizer density above 0.5 (a grey \
+             design); drop `optimized_uniform` from `compare`",
         )]);
     }
     let fractions = |f: f64| -> Vec<Option<f64>> {

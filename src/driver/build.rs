@@ -240,6 +240,20 @@ fn run_build(spec_path: &Path, run: &RunOptions) -> Result<u8, Failure> {
     vr.dfam.extend(limits);
     timings.verify = Some(t.elapsed().as_secs_f64());
 
+    // analyze (wired by the analysis helper, issue 7): the FE check of the finished lattice
+    // and the comparison lattices the spec's `analyze` block asks for.
+    if design.analyze.is_some() {
+        let t = Instant::now();
+        let bar = progress.bar(1, "analyze");
+        let builder = crate::analyze::lattice::CellLattice::with_map(&design, map.clone());
+        let rho = densities.as_ref().map(|d| d.rho.as_slice());
+        let results =
+            crate::analyze::run(&design, &mesh, rho, &builder).map_err(|e| in_source(e, &src))?;
+        bar.finish_and_clear();
+        report.analyze = results.and_then(|r| serde_json::to_value(r).ok());
+        timings.analyze = Some(t.elapsed().as_secs_f64());
+    }
+
     // emit
     let t = Instant::now();
     let base = match &run.out_dir {
