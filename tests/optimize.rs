@@ -453,12 +453,11 @@ fn fglc_optimize_rejects_a_point_support_in_the_front_end() {
     let spec = dir.path().join("loose.fgl");
     let text = std::fs::read_to_string(root().join("specs").join("top3d_30x10x2.fgl"))
         .unwrap()
-        // A slab of void across the beam cuts the loaded end off from the support (the
-        // front end's support check passes: the supports themselves are fine).
-        .replace(
-            "    voxel = 1 mm\n",
-            "    voxel = 1 mm\n    void cut {\n      box = box([14 mm, 0 mm, 0 mm], [16 mm, 10 mm, 2 mm])\n    }\n",
-        );
+        .replace("on  = face(x_min)", "on  = point([0 mm, 0 mm, 0 mm])");
+    assert!(
+        text.contains("point(["),
+        "the spec's support line changed; update this test"
+    );
     std::fs::write(&spec, text).unwrap();
     let o = fglc(&["optimize", spec.to_str().unwrap(), "--quiet"]);
     assert_eq!(o.status.code(), Some(2));
