@@ -107,7 +107,8 @@ fn cantilever() {
         seconds: t.elapsed().as_secs_f64(),
     });
     let t = Instant::now();
-    let mut stl = Vec::new();
+    // Streamed, as the driver writes it (through a buffer to the file), not held.
+    let mut stl = std::io::BufWriter::new(std::io::sink());
     fglc::mesh::io::write_stl_binary(&mesh, &mut stl).expect("writes");
     rows.push(Row {
         stage: "emit",
@@ -198,7 +199,8 @@ fn block(n: usize, verify: bool) {
         passed = if v.verify.passed { "passed" } else { "FAILED" };
     }
     let t = Instant::now();
-    let mut stl = Vec::new();
+    // Streamed, as the driver writes it (through a buffer to the file), not held.
+    let mut stl = std::io::BufWriter::new(std::io::sink());
     fglc::mesh::io::write_stl_binary(&mesh, &mut stl).expect("writes");
     rows.push(Row {
         stage: "emit",
