@@ -442,29 +442,27 @@ fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
     (0..3).map(|k| (a[k] - b[k]) * (a[k] - b[k])).sum()
 }
 
-/// Drop vertices no triangle uses, keeping the order of the rest.
-pub fn compact(mesh: Mesh) -> Mesh {
+/// Drop vertices no triangle uses, keeping the order of the rest. In place: a trimmed
+/// lattice is hundreds of millions of triangles, and a second copy would double the peak.
+pub fn compact(mut mesh: Mesh) -> Mesh {
     let mut map = vec![u32::MAX; mesh.positions.len()];
-    let mut used: Vec<bool> = vec![false; mesh.positions.len()];
     for t in &mesh.triangles {
         for &v in t {
-            used[v as usize] = true;
+            map[v as usize] = 0;
         }
     }
-    let mut positions = Vec::with_capacity(mesh.positions.len());
-    for (i, p) in mesh.positions.iter().enumerate() {
-        if used[i] {
-            map[i] = positions.len() as u32;
-            positions.push(*p);
+    let mut next = 0usize;
+    for i in 0..mesh.positions.len() {
+        if map[i] == 0 {
+            map[i] = next as u32;
+            mesh.positions[next] = mesh.positions[i];
+            next += 1;
         }
     }
-    let triangles = mesh
-        .triangles
-        .iter()
-        .map(|t| t.map(|v| map[v as usize]))
-        .collect();
-    Mesh {
-        positions,
-        triangles,
+    mesh.positions.truncate(next);
+    mesh.positions.shrink_to_fit();
+    for t in mesh.triangles.iter_mut() {
+        *t = t.map(|v| map[v as usize]);
     }
+    mesh
 }
