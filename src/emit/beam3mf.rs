@@ -16,19 +16,6 @@ use std::io::Write;
 const CORE_NS: &str = "http://schemas.microsoft.com/3dmanufacturing/core/2015/02";
 const BEAM_NS: &str = "http://schemas.microsoft.com/3dmanufacturing/beamlattice/2017/02";
 
-const CONTENT_TYPES: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
-<Types xmlns="http://schemas.openxmlformats.org/package/2006/content-types">
- <Default Extension="rels" ContentType="application/vnd.openxmlformats-package.relationships+xml"/>
- <Default Extension="model" ContentType="application/vnd.ms-package.3dmanufacturing-3dmodel+xml"/>
-</Types>
-"#;
-
-const RELS: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
-<Relationships xmlns="http://schemas.openxmlformats.org/package/2006/relationships">
- <Relationship Target="/3D/3dmodel.model" Id="rel0" Type="http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel"/>
-</Relationships>
-"#;
-
 /// The model XML of the package (public for tests and for inspection).
 pub fn model_xml(skeleton: &Skeleton, name: &str) -> String {
     let mut s = String::with_capacity(64 * (skeleton.nodes.len() + skeleton.beams.len()) + 512);
@@ -87,22 +74,7 @@ fn xml_escape(t: &str) -> String {
 
 /// Write the whole package (zip) to `out`.
 pub fn write_beam_3mf(skeleton: &Skeleton, name: &str, out: &mut dyn Write) -> std::io::Result<()> {
-    let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
-    let opts = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated)
-        .last_modified_time(zip::DateTime::default())
-        .large_file(false);
-    let model = model_xml(skeleton, name);
-    for (entry, body) in [
-        ("[Content_Types].xml", CONTENT_TYPES),
-        ("_rels/.rels", RELS),
-        ("3D/3dmodel.model", model.as_str()),
-    ] {
-        zip.start_file(entry, opts).map_err(std::io::Error::other)?;
-        zip.write_all(body.as_bytes())?;
-    }
-    let bytes = zip.finish().map_err(std::io::Error::other)?.into_inner();
-    out.write_all(&bytes)
+    crate::mesh::io::write_3mf_package(&model_xml(skeleton, name), out)
 }
 
 #[cfg(test)]

@@ -16,6 +16,8 @@ mod stl;
 mod text;
 mod threemf;
 
+pub(crate) use threemf::write_package as write_3mf_package;
+
 pub use stl::write_stl_binary;
 
 use super::Mesh;

@@ -407,6 +407,12 @@ pub(crate) fn write_3mf(mesh: &Mesh, out: &mut dyn Write) -> std::io::Result<()>
         "    </triangles>\n   </mesh>\n  </object>\n </resources>\n <build>\n  \
          <item objectid=\"1\"/>\n </build>\n</model>\n",
     );
+    write_package(&model, out)
+}
+
+/// Write a 3MF package (OPC zip: content types, relationships, and `3D/3dmodel.model`
+/// holding `model`) to `out`. Shared by the core mesh writer and the beam-lattice writer.
+pub(crate) fn write_package(model: &str, out: &mut dyn Write) -> std::io::Result<()> {
     let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     let opts = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
@@ -416,7 +422,7 @@ pub(crate) fn write_3mf(mesh: &Mesh, out: &mut dyn Write) -> std::io::Result<()>
     for (name, body) in [
         ("[Content_Types].xml", CONTENT_TYPES),
         ("_rels/.rels", RELS),
-        ("3D/3dmodel.model", model.as_str()),
+        ("3D/3dmodel.model", model),
     ] {
         zip.start_file(name, opts).map_err(to_io)?;
         zip.write_all(body.as_bytes())?;
