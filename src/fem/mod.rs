@@ -13,6 +13,7 @@
 
 pub mod grid;
 pub mod hex8;
+pub mod kernel;
 pub mod par;
 pub mod solver;
 pub mod stability;

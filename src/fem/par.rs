@@ -59,3 +59,23 @@ pub fn xpby(x: &[f64], beta: f64, y: &mut [f64]) {
             }
         });
 }
+
+/// Euclidean norm of an f32 vector, accumulated in f64 (same fixed chunking).
+pub fn norm32(a: &[f32]) -> f64 {
+    let parts: Vec<f64> = a
+        .par_chunks(CHUNK)
+        .map(|x| x.iter().map(|&v| v as f64 * v as f64).sum::<f64>())
+        .collect();
+    parts.into_iter().sum::<f64>().sqrt()
+}
+
+/// `y += alpha · x` in f32.
+pub fn axpy32(alpha: f32, x: &[f32], y: &mut [f32]) {
+    y.par_chunks_mut(CHUNK)
+        .zip(x.par_chunks(CHUNK))
+        .for_each(|(yc, xc)| {
+            for (yi, xi) in yc.iter_mut().zip(xc) {
+                *yi += alpha * xi;
+            }
+        });
+}

@@ -30,6 +30,7 @@
 
 use super::grid::{coarse_support, fine_to_coarse, stencil_slot, Dims, STENCIL_LEN};
 use super::hex8::{self, ElementMatrix, DOFS};
+use super::kernel::{self, Matrix, Scalar};
 use super::par;
 use rayon::prelude::*;
 
@@ -51,7 +52,7 @@ const POWER_ITERATIONS: usize = 12;
 /// Power iterations when the previous modulus field's eigenvector is the start (a design
 /// changes little between calls, so a few steps re-converge it).
 const POWER_ITERATIONS_WARM: usize = 4;
-const LAMBDA_SAFETY: f64 = 1.1;
+const LAMBDA_SAFETY: f32 = 1.1;
 
 /// A Cholesky pivot below this fraction of its original diagonal means the matrix is
 /// singular to working precision. Legitimate SIMP systems have stiffness contrasts of
@@ -122,12 +123,13 @@ impl std::fmt::Display for FemError {
     }
 }
 
-/// One coarse level: its grid, Galerkin stencil and smoother data.
+/// One coarse level of the (f32) preconditioner: its grid, Galerkin stencil and smoother
+/// data.
 struct Coarse {
     dims: Dims,
-    stencil: Vec<f64>,
-    inv_diag: Vec<f64>,
-    lambda: f64,
+    stencil: Vec<f32>,
+    inv_diag: Vec<f32>,
+    lambda: f32,
 }
 
 /// Dense Cholesky factor of the coarsest level.
@@ -139,11 +141,11 @@ struct Direct {
 
 /// Work vectors of one level (allocated once per solve).
 struct Work {
-    x: Vec<f64>,
-    b: Vec<f64>,
-    r: Vec<f64>,
-    d: Vec<f64>,
-    t: Vec<f64>,
+    x: Vec<f32>,
+    b: Vec<f32>,
+    r: Vec<f32>,
+    d: Vec<f32>,
+    t: Vec<f32>,
 }
 
 impl Work {
@@ -165,16 +167,20 @@ pub struct Solver {
     dims: Dims,
     h: f64,
     nu: f64,
-    /// Unit-cube stiffness at E = 1.
+    /// Unit-cube stiffness at E = 1, and its f32 rounding for the preconditioner.
     ke: Box<ElementMatrix>,
+    ke32: Box<Matrix<f32>>,
     /// Fixed DOFs given by the caller (3 per node).
     fixed: Vec<bool>,
-    /// Per voxel: `E_e · h` (the factor in front of `ke`).
+    /// Per voxel: `E_e · h` (the factor in front of `ke`), and its f32 rounding.
     scale: Vec<f64>,
+    scale32: Vec<f32>,
     /// Per DOF: free and touched by a voxel with non-zero modulus.
     active: Vec<bool>,
-    inv_diag: Vec<f64>,
-    lambda: f64,
+    /// Fine level of the preconditioner: inverse diagonal (0 on inactive DOFs) and the
+    /// Chebyshev bound.
+    inv_diag: Vec<f32>,
+    lambda: f32,
     /// `Pᵀ K̂ P` for the eight child positions of the first coarsening.
     child_g: Vec<ElementMatrix>,
     /// Per voxel: index into `masked_g`, or `u32::MAX`.
@@ -183,7 +189,7 @@ pub struct Solver {
     coarse: Vec<Coarse>,
     direct: Option<Direct>,
     /// Per smoothed level, the last power-iteration vector (warm start of the next one).
-    eigvecs: Vec<Vec<f64>>,
+    eigvecs: Vec<Vec<f32>>,
 }
 
 impl Solver {
@@ -211,6 +217,7 @@ impl Solver {
             });
         }
         let ke = Box::new(hex8::unit_stiffness(nu));
+        let ke32 = Box::new(ke.map(|row| row.map(|v| v as f32)));
         let f = dims.factors();
         let child_g = (0..8)
             .map(|c| {
@@ -254,10 +261,12 @@ impl Solver {
             h,
             nu,
             ke,
+            ke32,
             active: vec![false; fixed.len()],
             inv_diag: vec![0.0; fixed.len()],
             fixed,
             scale: vec![0.0; dims.num_elements()],
+            scale32: vec![0.0; dims.num_elements()],
             lambda: 1.0,
             child_g,
             masked_index,
@@ -302,6 +311,19 @@ impl Solver {
         }
         let h = self.h;
         self.scale = moduli.iter().map(|e| e * h).collect();
+        // A modulus too small for f32 still counts as material (it is in the f64
+        // operator): keep it at f32's smallest normal rather than 0.
+        self.scale32 = self
+            .scale
+            .iter()
+            .map(|&s| {
+                if s > 0.0 {
+                    (s as f32).max(f32::MIN_POSITIVE)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         // Fine diagonal and active DOFs.
         let diag = self.fine_diagonal();
         self.active = diag
@@ -312,42 +334,42 @@ impl Solver {
         self.inv_diag = diag
             .iter()
             .zip(&self.active)
-            .map(|(d, a)| if *a { 1.0 / d } else { 0.0 })
+            .map(|(d, a)| if *a { (1.0 / d) as f32 } else { 0.0 })
             .collect();
         self.lambda = LAMBDA_SAFETY * self.estimate_lambda(0);
-        // Coarse levels.
+        // Coarse levels: assembled in f64 (each from the previous one's f64 stencil),
+        // stored in f32.
         self.coarse.clear();
         self.direct = None;
         let mut dims = self.dims.coarsen();
-        let stencil = self.assemble_first_coarse(dims);
-        self.push_coarse(dims, stencil);
+        let mut stencil = self.assemble_first_coarse(dims);
         loop {
-            let last = self.coarse.last().expect("one coarse level was pushed");
-            let fd = last.dims;
+            let fd = dims;
             if 3 * fd.num_nodes() <= COARSEST_MAX_DOFS || fd.factors() == [1, 1, 1] {
+                self.direct = Some(factorise(fd, &stencil)?);
+                self.push_coarse(fd, &stencil);
                 break;
             }
             dims = fd.coarsen();
-            let stencil = galerkin(fd, &last.stencil, dims);
-            self.push_coarse(dims, stencil);
+            let next = galerkin(fd, &stencil, dims);
+            self.push_coarse(fd, &stencil);
+            stencil = next;
         }
         let last = self.coarse.len();
         for l in 1..last {
             self.coarse[l - 1].lambda = LAMBDA_SAFETY * self.estimate_lambda(l);
         }
-        let c = self.coarse.last().expect("non-empty");
-        self.direct = Some(factorise(c.dims, &c.stencil)?);
         Ok(())
     }
 
-    fn push_coarse(&mut self, dims: Dims, stencil: Vec<f64>) {
+    fn push_coarse(&mut self, dims: Dims, stencil: &[f64]) {
         let nn = dims.num_nodes();
         let inv_diag = (0..3 * nn)
             .map(|dof| {
                 let (node, d) = (dof / 3, dof % 3);
                 let v = stencil[node * STENCIL_LEN + stencil_slot(0, 0, 0) * 9 + 4 * d];
                 if v > 0.0 {
-                    1.0 / v
+                    (1.0 / v) as f32
                 } else {
                     0.0
                 }
@@ -355,7 +377,7 @@ impl Solver {
             .collect();
         self.coarse.push(Coarse {
             dims,
-            stencil,
+            stencil: stencil.par_iter().map(|&v| v as f32).collect(),
             inv_diag,
             lambda: 1.0,
         });
@@ -364,97 +386,18 @@ impl Solver {
     /// `y = A x` with `A = M K M` (see the module comment). `x` must be zero on inactive
     /// DOFs.
     pub fn apply(&self, x: &[f64], y: &mut [f64]) {
-        let [_, _, nz] = self.dims.n;
-        let [sx, sy, _] = self.dims.nodes();
-        let plane = 3 * sx * sy;
-        y.fill(0.0);
-        // Element by element (each voxel's 24 displacements gathered once, a vectorisable
-        // 24×24 product, then scattered), in z-slabs of voxels. Slab k writes node planes k
-        // and k+1 only, so all even slabs run in parallel, then all odd ones: no races, and
-        // every node receives its contributions in the same order for any thread count.
-        y.par_chunks_mut(2 * plane).enumerate().for_each(|(m, ys)| {
-            if 2 * m < nz {
-                self.apply_slab(2 * m, x, ys);
-            }
+        let (ke, dims, scale) = (&*self.ke, self.dims, &self.scale[..]);
+        apply_ebe(dims, &self.active, x, y, |ek, x, ys| {
+            kernel::slab_f64(ke, dims, scale, ek, x, ys)
         });
-        if nz > 1 {
-            let (_, rest) = y.split_at_mut(plane);
-            rest.par_chunks_mut(2 * plane)
-                .enumerate()
-                .for_each(|(m, ys)| {
-                    if 2 * m + 1 < nz {
-                        self.apply_slab(2 * m + 1, x, ys);
-                    }
-                });
-        }
-        y.par_chunks_mut(par::CHUNK)
-            .zip(self.active.par_chunks(par::CHUNK))
-            .for_each(|(yc, ac)| {
-                for (v, a) in yc.iter_mut().zip(ac) {
-                    if !*a {
-                        *v = 0.0;
-                    }
-                }
-            });
     }
 
-    /// Add the contributions of voxel slab `ek` to `ys`, the node planes `ek` and `ek + 1`.
-    fn apply_slab(&self, ek: usize, x: &[f64], ys: &mut [f64]) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked on the line above), the only
-            // requirement of a `#[target_feature(enable = "avx2")]` function.
-            #[allow(unsafe_code)]
-            unsafe {
-                self.apply_slab_avx2(ek, x, ys)
-            };
-            return;
-        }
-        self.apply_slab_generic(ek, x, ys)
-    }
-
-    /// The same loop compiled for AVX2: this product is ~2/3 of the optimizer's time, and
-    /// 4-wide lanes instead of SSE2's 2 nearly halve it. No FMA is enabled, so every lane
-    /// does the same multiply-then-add as the SSE2 build: results are bit-identical
-    /// whichever version runs.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn apply_slab_avx2(&self, ek: usize, x: &[f64], ys: &mut [f64]) {
-        self.apply_slab_generic(ek, x, ys)
-    }
-
-    #[inline(always)]
-    fn apply_slab_generic(&self, ek: usize, x: &[f64], ys: &mut [f64]) {
-        let [nx, ny, _] = self.dims.n;
-        let [sx, sy, _] = self.dims.nodes();
-        let ke = &*self.ke;
-        let offs = node_offsets(sx, sy);
-        let first = ek * sx * sy;
-        for ej in 0..ny {
-            for ei in 0..nx {
-                let s = self.scale[ei + nx * (ej + ny * ek)];
-                if s == 0.0 {
-                    continue;
-                }
-                let base = ei + sx * (ej + sy * ek);
-                let ue = gather(x, base, &offs);
-                let mut acc = [0.0f64; DOFS];
-                // K̂ is symmetric: accumulate its rows scaled by u_q (independent lanes).
-                for q in 0..DOFS {
-                    let uq = ue[q];
-                    let row = &ke[q];
-                    for r in 0..DOFS {
-                        acc[r] += row[r] * uq;
-                    }
-                }
-                for b in 0..8 {
-                    let n = 3 * (base + offs[b] - first);
-                    for d in 0..3 {
-                        ys[n + d] += s * acc[3 * b + d];
-                    }
-                }
-            }
-        }
+    /// The same product in f32 (the preconditioner's fine level).
+    fn apply32(&self, x: &[f32], y: &mut [f32]) {
+        let (ke, dims, scale) = (&*self.ke32, self.dims, &self.scale32[..]);
+        apply_ebe(dims, &self.active, x, y, |ek, x, ys| {
+            kernel::slab_f32(ke, dims, scale, ek, x, ys)
+        });
     }
 
     fn fine_diagonal(&self) -> Vec<f64> {
@@ -568,16 +511,16 @@ impl Solver {
         }
     }
 
-    fn apply_level(&self, l: usize, x: &[f64], y: &mut [f64]) {
+    fn apply_level(&self, l: usize, x: &[f32], y: &mut [f32]) {
         if l == 0 {
-            self.apply(x, y)
+            self.apply32(x, y)
         } else {
             let c = &self.coarse[l - 1];
             apply_stencil(c.dims, &c.stencil, x, y)
         }
     }
 
-    fn level_inv_diag(&self, l: usize) -> &[f64] {
+    fn level_inv_diag(&self, l: usize) -> &[f32] {
         if l == 0 {
             &self.inv_diag
         } else {
@@ -585,7 +528,7 @@ impl Solver {
         }
     }
 
-    fn level_lambda(&self, l: usize) -> f64 {
+    fn level_lambda(&self, l: usize) -> f32 {
         if l == 0 {
             self.lambda
         } else {
@@ -602,7 +545,7 @@ impl Solver {
     }
 
     /// Largest eigenvalue of `D⁻¹A` on level `l` by power iteration from a fixed start.
-    fn estimate_lambda(&mut self, l: usize) -> f64 {
+    fn estimate_lambda(&mut self, l: usize) -> f32 {
         let n = self.level_len(l);
         let warm = self
             .eigvecs
@@ -617,7 +560,7 @@ impl Solver {
         lambda
     }
 
-    fn power_iteration(&self, l: usize, warm: Option<Vec<f64>>) -> (f64, Vec<f64>) {
+    fn power_iteration(&self, l: usize, warm: Option<Vec<f32>>) -> (f32, Vec<f32>) {
         let n = self.level_len(l);
         let inv = self.level_inv_diag(l);
         let iterations = if warm.is_some() {
@@ -627,18 +570,18 @@ impl Solver {
         };
         // A deterministic, non-smooth start vector (so it has components along the top
         // of the spectrum), zero on inactive DOFs.
-        let fresh = || -> Vec<f64> {
+        let fresh = || -> Vec<f32> {
             (0..n)
                 .map(|i| {
                     if inv[i] > 0.0 {
-                        1.0 + ((i.wrapping_mul(2654435761) >> 7) % 1000) as f64 / 1000.0
+                        1.0 + ((i.wrapping_mul(2654435761) >> 7) % 1000) as f32 / 1000.0
                     } else {
                         0.0
                     }
                 })
                 .collect()
         };
-        let mut v: Vec<f64> = match warm {
+        let mut v: Vec<f32> = match warm {
             // Inactive DOFs may differ between modulus fields: keep the vector clean.
             Some(mut w) => {
                 w.iter_mut().zip(inv).for_each(|(a, i)| {
@@ -650,30 +593,32 @@ impl Solver {
             }
             None => fresh(),
         };
-        let mut w = vec![0.0; n];
+        let mut w = vec![0.0f32; n];
         let mut lambda = 1.0;
-        let mut nv = par::norm(&v);
+        let mut nv = par::norm32(&v);
         if !(nv > 0.0 && nv.is_finite()) {
             v = fresh();
-            nv = par::norm(&v);
+            nv = par::norm32(&v);
         }
         if nv == 0.0 {
             return (1.0, v);
         }
-        v.iter_mut().for_each(|x| *x /= nv);
+        let inv_nv = (1.0 / nv) as f32;
+        v.par_iter_mut().for_each(|x| *x *= inv_nv);
         for _ in 0..iterations {
             self.apply_level(l, &v, &mut w);
             w.par_iter_mut()
                 .zip(inv.par_iter())
                 .for_each(|(a, b)| *a *= b);
-            let nw = par::norm(&w);
+            let nw = par::norm32(&w);
             if !(nw > 0.0 && nw.is_finite()) {
                 return (1.0, fresh());
             }
-            lambda = nw;
+            lambda = nw as f32;
+            let inv_nw = (1.0 / nw) as f32;
             v.par_iter_mut()
                 .zip(w.par_iter())
-                .for_each(|(a, b)| *a = b / nw);
+                .for_each(|(a, b)| *a = b * inv_nw);
         }
         (lambda, v)
     }
@@ -683,15 +628,15 @@ impl Solver {
     fn smooth(
         &self,
         l: usize,
-        b: &[f64],
-        x: &mut [f64],
+        b: &[f32],
+        x: &mut [f32],
         x_zero: bool,
-        r: &mut [f64],
-        d: &mut [f64],
-        t: &mut [f64],
+        r: &mut [f32],
+        d: &mut [f32],
+        t: &mut [f32],
     ) {
         let inv = self.level_inv_diag(l);
-        let hi = self.level_lambda(l);
+        let hi = self.level_lambda(l) as f64;
         let lo = hi / CHEBYSHEV_RATIO;
         let theta = 0.5 * (hi + lo);
         let delta = 0.5 * (hi - lo);
@@ -701,32 +646,45 @@ impl Solver {
             r.copy_from_slice(b);
         } else {
             self.apply_level(l, x, t);
-            r.par_iter_mut()
-                .zip(b.par_iter().zip(t.par_iter()))
-                .for_each(|(ri, (bi, ti))| *ri = bi - ti);
+            r.par_chunks_mut(par::CHUNK)
+                .zip(b.par_chunks(par::CHUNK).zip(t.par_chunks(par::CHUNK)))
+                .for_each(|(rc, (bc, tc))| {
+                    for ((ri, bi), ti) in rc.iter_mut().zip(bc).zip(tc) {
+                        *ri = bi - ti;
+                    }
+                });
         }
-        d.par_iter_mut()
-            .zip(r.par_iter().zip(inv.par_iter()))
-            .for_each(|(di, (ri, ii))| *di = ri * ii / theta);
+        let c0 = (1.0 / theta) as f32;
+        d.par_chunks_mut(par::CHUNK)
+            .zip(r.par_chunks(par::CHUNK).zip(inv.par_chunks(par::CHUNK)))
+            .for_each(|(dc, (rc, ic))| {
+                for ((di, ri), ii) in dc.iter_mut().zip(rc).zip(ic) {
+                    *di = ri * ii * c0;
+                }
+            });
         for k in 0..CHEBYSHEV_DEGREE {
-            par::axpy(1.0, d, x);
+            par::axpy32(1.0, d, x);
             if k + 1 == CHEBYSHEV_DEGREE {
                 break;
             }
             self.apply_level(l, d, t);
-            par::axpy(-1.0, t, r);
+            par::axpy32(-1.0, t, r);
             let rho_new = 1.0 / (2.0 * sigma - rho);
-            let c1 = rho_new * rho;
-            let c2 = 2.0 * rho_new / delta;
-            d.par_iter_mut()
-                .zip(r.par_iter().zip(inv.par_iter()))
-                .for_each(|(di, (ri, ii))| *di = c1 * *di + c2 * ri * ii);
+            let c1 = (rho_new * rho) as f32;
+            let c2 = (2.0 * rho_new / delta) as f32;
+            d.par_chunks_mut(par::CHUNK)
+                .zip(r.par_chunks(par::CHUNK).zip(inv.par_chunks(par::CHUNK)))
+                .for_each(|(dc, (rc, ic))| {
+                    for ((di, ri), ii) in dc.iter_mut().zip(rc).zip(ic) {
+                        *di = c1 * *di + c2 * ri * ii;
+                    }
+                });
             rho = rho_new;
         }
     }
 
     /// One V-cycle from level `l`: `x ≈ A_l⁻¹ b`. `work[m]` holds level `m`'s vectors.
-    fn vcycle(&self, l: usize, b: &[f64], x: &mut [f64], work: &mut [Work]) {
+    fn vcycle(&self, l: usize, b: &[f32], x: &mut [f32], work: &mut [Work]) {
         if l == self.coarse.len() {
             let direct = self.direct.as_ref().expect("factorised in set_moduli");
             direct_solve(direct, b, x);
@@ -739,9 +697,13 @@ impl Solver {
             x.fill(0.0);
             self.smooth(l, b, x, true, &mut w.r, &mut w.d, &mut w.t);
             self.apply_level(l, x, &mut w.t);
-            w.r.par_iter_mut()
-                .zip(b.par_iter().zip(w.t.par_iter()))
-                .for_each(|(ri, (bi, ti))| *ri = bi - ti);
+            w.r.par_chunks_mut(par::CHUNK)
+                .zip(b.par_chunks(par::CHUNK).zip(w.t.par_chunks(par::CHUNK)))
+                .for_each(|(rc, (bc, tc))| {
+                    for ((ri, bi), ti) in rc.iter_mut().zip(bc).zip(tc) {
+                        *ri = bi - ti;
+                    }
+                });
         }
         let mut bc = std::mem::take(&mut work[l + 1].b);
         let mut xc = std::mem::take(&mut work[l + 1].x);
@@ -821,8 +783,33 @@ impl Solver {
                 relative_residual: rel,
             });
         }
+        // The preconditioner runs in f32 on a scaled copy of the residual: scaling by
+        // 1/‖r‖ keeps f32 far from under- and overflow whatever the units, and the linear
+        // V-cycle's output is scaled back.
+        let mut r32 = vec![0.0f32; n];
+        let mut z32 = vec![0.0f32; n];
         let mut z = vec![0.0; n];
-        self.vcycle(0, &r, &mut z, &mut work);
+        let precondition =
+            |r: &[f64], r32: &mut [f32], z32: &mut [f32], z: &mut [f64], work: &mut [Work]| {
+                let rn = par::norm(r);
+                let (down, up) = (1.0 / rn, rn);
+                r32.par_chunks_mut(par::CHUNK)
+                    .zip(r.par_chunks(par::CHUNK))
+                    .for_each(|(a, b)| {
+                        for (x, y) in a.iter_mut().zip(b) {
+                            *x = (y * down) as f32;
+                        }
+                    });
+                self.vcycle(0, r32, z32, work);
+                z.par_chunks_mut(par::CHUNK)
+                    .zip(z32.par_chunks(par::CHUNK))
+                    .for_each(|(a, b)| {
+                        for (x, y) in a.iter_mut().zip(b) {
+                            *x = *y as f64 * up;
+                        }
+                    });
+            };
+        precondition(&r, &mut r32, &mut z32, &mut z, &mut work);
         let mut p = z.clone();
         let mut rz = par::dot(&r, &z);
         let mut q = vec![0.0; n];
@@ -851,9 +838,12 @@ impl Solver {
                     relative_residual: rel,
                 });
             }
-            self.vcycle(0, &r, &mut z, &mut work);
+            // Flexible (Polak–Ribière) β: the f32 preconditioner is linear only up to
+            // rounding, and this form keeps CG's convergence under such a perturbation.
+            let r_zold = par::dot(&r, &z);
+            precondition(&r, &mut r32, &mut z32, &mut z, &mut work);
             let rz_new = par::dot(&r, &z);
-            let beta = rz_new / rz;
+            let beta = (rz_new - r_zold) / rz;
             rz = rz_new;
             par::xpby(&z, beta, &mut p);
         }
@@ -984,7 +974,7 @@ fn triple_product(p: &ElementMatrix, k: &ElementMatrix) -> ElementMatrix {
 }
 
 /// `y = S x` for a 27-point block stencil `S` on grid `d`.
-fn apply_stencil(d: Dims, st: &[f64], x: &[f64], y: &mut [f64]) {
+fn apply_stencil(d: Dims, st: &[f32], x: &[f32], y: &mut [f32]) {
     let [sx, sy, sz] = d.nodes();
     y.par_chunks_mut(3 * sx).enumerate().for_each(|(row, yr)| {
         let j = row % sy;
@@ -992,7 +982,7 @@ fn apply_stencil(d: Dims, st: &[f64], x: &[f64], y: &mut [f64]) {
         for i in 0..sx {
             let node = row * sx + i;
             let s = &st[node * STENCIL_LEN..(node + 1) * STENCIL_LEN];
-            let mut acc = [0.0f64; 3];
+            let mut acc = [0.0f32; 3];
             for dk in -1isize..=1 {
                 let kk = k as isize + dk;
                 if kk < 0 || kk >= sz as isize {
@@ -1102,7 +1092,7 @@ fn galerkin(fd: Dims, fst: &[f64], cd: Dims) -> Vec<f64> {
 }
 
 /// `bc = Pᵀ rf`.
-fn restrict(fd: Dims, cd: Dims, rf: &[f64], bc: &mut [f64]) {
+fn restrict(fd: Dims, cd: Dims, rf: &[f32], bc: &mut [f32]) {
     let f = fd.factors();
     let [fsx, fsy, fsz] = fd.nodes();
     let [csx, csy, _] = cd.nodes();
@@ -1119,7 +1109,7 @@ fn restrict(fd: Dims, cd: Dims, rf: &[f64], bc: &mut [f64]) {
                 for &(fk, wk) in &zs[..lz] {
                     for &(fj, wj) in &ys[..ly] {
                         for &(fi, wi) in &xs[..lx] {
-                            let w = wi * wj * wk;
+                            let w = (wi * wj * wk) as f32;
                             let n = 3 * (fi + fsx * (fj + fsy * fk));
                             for d in 0..3 {
                                 acc[d] += w * rf[n + d];
@@ -1133,7 +1123,7 @@ fn restrict(fd: Dims, cd: Dims, rf: &[f64], bc: &mut [f64]) {
 }
 
 /// `xf += P xc` on the DOFs where `mask` (an inverse diagonal) is non-zero.
-fn prolong_add(fd: Dims, cd: Dims, xc: &[f64], xf: &mut [f64], mask: &[f64]) {
+fn prolong_add(fd: Dims, cd: Dims, xc: &[f32], xf: &mut [f32], mask: &[f32]) {
     let f = fd.factors();
     let [fsx, fsy, _] = fd.nodes();
     let [csx, csy, _] = cd.nodes();
@@ -1159,7 +1149,7 @@ fn prolong_add(fd: Dims, cd: Dims, xc: &[f64], xf: &mut [f64], mask: &[f64]) {
                             if wx == 0.0 {
                                 continue;
                             }
-                            let w = wx * wy * wz;
+                            let w = (wx * wy * wz) as f32;
                             let n = 3 * (cx + csx * (cy + csy * cz));
                             for d in 0..3 {
                                 acc[d] += w * xc[n + d];
@@ -1259,11 +1249,12 @@ fn factorise(d: Dims, st: &[f64]) -> Result<Direct, FemError> {
     Ok(Direct { n, l: a })
 }
 
-fn direct_solve(dc: &Direct, b: &[f64], x: &mut [f64]) {
+fn direct_solve(dc: &Direct, b: &[f32], x32: &mut [f32]) {
     let n = dc.n;
     let l = &dc.l;
+    let mut x = vec![0.0f64; n];
     for i in 0..n {
-        let mut s = b[i];
+        let mut s = b[i] as f64;
         for m in 0..i {
             s -= l[i * n + m] * x[m];
         }
@@ -1276,4 +1267,48 @@ fn direct_solve(dc: &Direct, b: &[f64], x: &mut [f64]) {
         }
         x[i] = s / l[i * n + i];
     }
+    for (o, v) in x32.iter_mut().zip(&x) {
+        *o = *v as f32;
+    }
+}
+
+/// `y = A x` element by element, on z-slabs of voxels via `slab(ek, x, ys)` (which adds
+/// slab `ek`'s contributions to `ys`, node planes `ek` and `ek + 1`), then zero on the
+/// inactive DOFs. All even slabs run in parallel, then all odd ones: no races, and every
+/// node receives its contributions in the same order for any thread count.
+fn apply_ebe<T: Scalar>(
+    dims: Dims,
+    active: &[bool],
+    x: &[T],
+    y: &mut [T],
+    slab: impl Fn(usize, &[T], &mut [T]) + Sync,
+) {
+    let nz = dims.n[2];
+    let [sx, sy, _] = dims.nodes();
+    let plane = 3 * sx * sy;
+    y.fill(T::ZERO);
+    y.par_chunks_mut(2 * plane).enumerate().for_each(|(m, ys)| {
+        if 2 * m < nz {
+            slab(2 * m, x, ys);
+        }
+    });
+    if nz > 1 {
+        let (_, rest) = y.split_at_mut(plane);
+        rest.par_chunks_mut(2 * plane)
+            .enumerate()
+            .for_each(|(m, ys)| {
+                if 2 * m + 1 < nz {
+                    slab(2 * m + 1, x, ys);
+                }
+            });
+    }
+    y.par_chunks_mut(par::CHUNK)
+        .zip(active.par_chunks(par::CHUNK))
+        .for_each(|(yc, ac)| {
+            for (v, a) in yc.iter_mut().zip(ac) {
+                if !*a {
+                    *v = T::ZERO;
+                }
+            }
+        });
 }

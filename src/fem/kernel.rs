@@ -1,0 +1,216 @@
+//! The element-by-element stiffness product `y += Σ_e s_e K̂ u_e` over one z-slab of voxels,
+//! in f64 (the operator CG iterates with) and f32 (the multigrid preconditioner's fine
+//! level). This loop is most of the optimizer's time.
+//!
+//! Every multiply-add is a fused `mul_add` in a fixed order: lane `r` of the element
+//! product accumulates `K̂[q][r]·u_q` for `q = 0, 1, …, 23`, and each node receives
+//! `s_e·(K̂ u_e)` from its voxels in voxel order. The AVX2+FMA build performs exactly these
+//! operations four (f64) or eight (f32) lanes at a time, and the portable build performs
+//! them one at a time, so both give bit-identical results; which one runs depends only on
+//! the CPU, never on the thread count.
+//!
+//! Layout: the eight nodes of a voxel are four pairs of x-neighbours, and a pair's six
+//! DOFs are contiguous in the DOF vector, so the 24 gathered values are four contiguous
+//! runs of six (and so are the 24 scattered ones).
+
+use super::grid::Dims;
+use super::hex8::DOFS;
+
+/// The scalar types the kernels run in.
+pub trait Scalar: Copy + Default + PartialEq + Send + Sync + 'static {
+    const ZERO: Self;
+    /// `self · a + b`, rounded once.
+    fn fma(self, a: Self, b: Self) -> Self;
+}
+
+impl Scalar for f64 {
+    const ZERO: f64 = 0.0;
+    #[inline(always)]
+    fn fma(self, a: f64, b: f64) -> f64 {
+        self.mul_add(a, b)
+    }
+}
+
+impl Scalar for f32 {
+    const ZERO: f32 = 0.0;
+    #[inline(always)]
+    fn fma(self, a: f32, b: f32) -> f32 {
+        self.mul_add(a, b)
+    }
+}
+
+/// A 24×24 matrix in one of the kernel precisions, row-major and contiguous.
+pub type Matrix<T> = [[T; DOFS]; DOFS];
+
+/// Node offsets of the first node of each x-pair of a voxel's nodes: local nodes
+/// (0, 1), (2, 3), (4, 5), (6, 7).
+#[inline(always)]
+fn pair_offsets(sx: usize, sy: usize) -> [usize; 4] {
+    [0, sx, sx * sy, sx * sy + sx]
+}
+
+/// The shared slab loop: gather, `product`, scale and scatter. `ys` holds node planes
+/// `ek` and `ek + 1`.
+#[inline(always)]
+fn slab_loop<T: Scalar>(
+    dims: Dims,
+    scale: &[T],
+    ek: usize,
+    x: &[T],
+    ys: &mut [T],
+    product: impl Fn(&[T; DOFS], &mut [T; DOFS]),
+) {
+    let [nx, ny, _] = dims.n;
+    let [sx, sy, _] = dims.nodes();
+    let pairs = pair_offsets(sx, sy);
+    let first = ek * sx * sy;
+    for ej in 0..ny {
+        let srow = &scale[nx * (ej + ny * ek)..][..nx];
+        for (ei, &s) in srow.iter().enumerate() {
+            if s == T::ZERO {
+                continue;
+            }
+            let base = ei + sx * (ej + sy * ek);
+            let mut ue = [T::ZERO; DOFS];
+            for m in 0..4 {
+                let n = 3 * (base + pairs[m]);
+                ue[6 * m..6 * m + 6].copy_from_slice(&x[n..n + 6]);
+            }
+            let mut acc = [T::ZERO; DOFS];
+            product(&ue, &mut acc);
+            for m in 0..4 {
+                let n = 3 * (base + pairs[m] - first);
+                let yv = &mut ys[n..n + 6];
+                for t in 0..6 {
+                    yv[t] = s.fma(acc[6 * m + t], yv[t]);
+                }
+            }
+        }
+    }
+}
+
+/// `acc = K̂ u` (K̂ symmetric: accumulate its rows scaled by `u_q`), one lane at a time.
+#[inline(always)]
+fn product_portable<T: Scalar>(ke: &Matrix<T>, ue: &[T; DOFS], acc: &mut [T; DOFS]) {
+    for q in 0..DOFS {
+        let uq = ue[q];
+        let row = &ke[q];
+        for r in 0..DOFS {
+            acc[r] = row[r].fma(uq, acc[r]);
+        }
+    }
+}
+
+fn slab_portable<T: Scalar>(
+    ke: &Matrix<T>,
+    dims: Dims,
+    scale: &[T],
+    ek: usize,
+    x: &[T],
+    ys: &mut [T],
+) {
+    slab_loop(dims, scale, ek, x, ys, |ue, acc| {
+        product_portable(ke, ue, acc)
+    });
+}
+
+#[cfg(target_arch = "x86_64")]
+fn has_avx2_fma() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+}
+
+/// Add slab `ek`'s contributions (f64).
+pub fn slab_f64(ke: &Matrix<f64>, dims: Dims, scale: &[f64], ek: usize, x: &[f64], ys: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2_fma() {
+        // SAFETY: the CPU supports AVX2 and FMA (checked on the line above), the only
+        // requirement of these `#[target_feature]` functions.
+        #[allow(unsafe_code)]
+        unsafe {
+            x86::slab_f64(ke, dims, scale, ek, x, ys)
+        };
+        return;
+    }
+    slab_portable(ke, dims, scale, ek, x, ys)
+}
+
+/// Add slab `ek`'s contributions (f32).
+pub fn slab_f32(ke: &Matrix<f32>, dims: Dims, scale: &[f32], ek: usize, x: &[f32], ys: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2_fma() {
+        // SAFETY: as in `slab_f64`.
+        #[allow(unsafe_code)]
+        unsafe {
+            x86::slab_f32(ke, dims, scale, ek, x, ys)
+        };
+        return;
+    }
+    slab_portable(ke, dims, scale, ek, x, ys)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod x86 {
+    use super::{slab_loop, Dims, Matrix, DOFS};
+    use std::arch::x86_64::*;
+
+    /// f64: six 4-lane accumulators hold the 24 outputs; per `q`, one broadcast and six
+    /// FMAs with the (L1-resident) row `q` of `K̂`.
+    #[target_feature(enable = "avx2,fma")]
+    pub fn slab_f64(
+        ke: &Matrix<f64>,
+        dims: Dims,
+        scale: &[f64],
+        ek: usize,
+        x: &[f64],
+        ys: &mut [f64],
+    ) {
+        let k = ke.as_ptr() as *const f64;
+        slab_loop(dims, scale, ek, x, ys, |ue, acc| {
+            // SAFETY: `k` points at 24·24 contiguous f64 (a `[[f64; 24]; 24]`), and every
+            // load reads row `q < 24`, lanes `4i..4i+4 ≤ 24`; `acc` has 24 entries.
+            unsafe {
+                let mut a = [_mm256_setzero_pd(); 6];
+                for q in 0..DOFS {
+                    let b = _mm256_set1_pd(ue[q]);
+                    let row = k.add(DOFS * q);
+                    for i in 0..6 {
+                        a[i] = _mm256_fmadd_pd(_mm256_loadu_pd(row.add(4 * i)), b, a[i]);
+                    }
+                }
+                for i in 0..6 {
+                    _mm256_storeu_pd(acc.as_mut_ptr().add(4 * i), a[i]);
+                }
+            }
+        });
+    }
+
+    /// f32: three 8-lane accumulators.
+    #[target_feature(enable = "avx2,fma")]
+    pub fn slab_f32(
+        ke: &Matrix<f32>,
+        dims: Dims,
+        scale: &[f32],
+        ek: usize,
+        x: &[f32],
+        ys: &mut [f32],
+    ) {
+        let k = ke.as_ptr() as *const f32;
+        slab_loop(dims, scale, ek, x, ys, |ue, acc| {
+            // SAFETY: as in `slab_f64`, with 8-lane loads at `8i..8i+8 ≤ 24`.
+            unsafe {
+                let mut a = [_mm256_setzero_ps(); 3];
+                for q in 0..DOFS {
+                    let b = _mm256_set1_ps(ue[q]);
+                    let row = k.add(DOFS * q);
+                    for i in 0..3 {
+                        a[i] = _mm256_fmadd_ps(_mm256_loadu_ps(row.add(8 * i)), b, a[i]);
+                    }
+                }
+                for i in 0..3 {
+                    _mm256_storeu_ps(acc.as_mut_ptr().add(8 * i), a[i]);
+                }
+            }
+        });
+    }
+}
