@@ -177,6 +177,8 @@ pub struct Solver {
     scale32: Vec<f32>,
     /// Per DOF: free and touched by a voxel with non-zero modulus.
     active: Vec<bool>,
+    /// The inactive DOFs, ascending (the products zero these entries).
+    inactive: Vec<usize>,
     /// Fine level of the preconditioner: inverse diagonal (0 on inactive DOFs) and the
     /// Chebyshev bound.
     inv_diag: Vec<f32>,
@@ -263,6 +265,7 @@ impl Solver {
             ke,
             ke32,
             active: vec![false; fixed.len()],
+            inactive: (0..fixed.len()).collect(),
             inv_diag: vec![0.0; fixed.len()],
             fixed,
             scale: vec![0.0; dims.num_elements()],
@@ -331,6 +334,9 @@ impl Solver {
             .zip(&self.fixed)
             .map(|(d, fx)| !fx && *d > 0.0)
             .collect();
+        self.inactive = (0..self.active.len())
+            .filter(|&i| !self.active[i])
+            .collect();
         self.inv_diag = diag
             .iter()
             .zip(&self.active)
@@ -387,7 +393,7 @@ impl Solver {
     /// DOFs.
     pub fn apply(&self, x: &[f64], y: &mut [f64]) {
         let (ke, dims, scale) = (&*self.ke, self.dims, &self.scale[..]);
-        apply_ebe(dims, &self.active, x, y, |ek, x, ys| {
+        apply_ebe(dims, &self.inactive, x, y, |ek, x, ys| {
             kernel::slab_f64(ke, dims, scale, ek, x, ys)
         });
     }
@@ -395,7 +401,7 @@ impl Solver {
     /// The same product in f32 (the preconditioner's fine level).
     fn apply32(&self, x: &[f32], y: &mut [f32]) {
         let (ke, dims, scale) = (&*self.ke32, self.dims, &self.scale32[..]);
-        apply_ebe(dims, &self.active, x, y, |ek, x, ys| {
+        apply_ebe(dims, &self.inactive, x, y, |ek, x, ys| {
             kernel::slab_f32(ke, dims, scale, ek, x, ys)
         });
     }
@@ -624,7 +630,8 @@ impl Solver {
     }
 
     /// Chebyshev smoothing of `A x = b` on level `l`; `x` is updated in place
-    /// (`x_zero`: `x` is known to be zero, which saves a product).
+    /// (`x_zero`: `x` is known to be zero, which saves a product). Each step is one
+    /// product and one fused pass over the vectors.
     fn smooth(
         &self,
         l: usize,
@@ -642,43 +649,42 @@ impl Solver {
         let delta = 0.5 * (hi - lo);
         let sigma = theta / delta;
         let mut rho = 1.0 / sigma;
-        if x_zero {
-            r.copy_from_slice(b);
-        } else {
-            self.apply_level(l, x, t);
-            r.par_chunks_mut(par::CHUNK)
-                .zip(b.par_chunks(par::CHUNK).zip(t.par_chunks(par::CHUNK)))
-                .for_each(|(rc, (bc, tc))| {
-                    for ((ri, bi), ti) in rc.iter_mut().zip(bc).zip(tc) {
-                        *ri = bi - ti;
-                    }
-                });
-        }
         let c0 = (1.0 / theta) as f32;
-        d.par_chunks_mut(par::CHUNK)
-            .zip(r.par_chunks(par::CHUNK).zip(inv.par_chunks(par::CHUNK)))
-            .for_each(|(dc, (rc, ic))| {
-                for ((di, ri), ii) in dc.iter_mut().zip(rc).zip(ic) {
-                    *di = ri * ii * c0;
+        if x_zero {
+            // r = b, d = D⁻¹r/θ, x = d.
+            chunks4(x, d, r, b, |xc, dc, rc, bc, o| {
+                for i in 0..xc.len() {
+                    rc[i] = bc[i];
+                    dc[i] = bc[i] * inv[o + i] * c0;
+                    xc[i] = dc[i];
                 }
             });
-        for k in 0..CHEBYSHEV_DEGREE {
-            par::axpy32(1.0, d, x);
-            if k + 1 == CHEBYSHEV_DEGREE {
-                break;
-            }
+        } else {
+            self.apply_level(l, x, t);
+            // r = b − A x, d = D⁻¹r/θ, x += d.
+            let t = &*t;
+            chunks4(x, d, r, b, |xc, dc, rc, bc, o| {
+                for i in 0..xc.len() {
+                    rc[i] = bc[i] - t[o + i];
+                    dc[i] = rc[i] * inv[o + i] * c0;
+                    xc[i] += dc[i];
+                }
+            });
+        }
+        for _ in 1..CHEBYSHEV_DEGREE {
             self.apply_level(l, d, t);
-            par::axpy32(-1.0, t, r);
             let rho_new = 1.0 / (2.0 * sigma - rho);
             let c1 = (rho_new * rho) as f32;
             let c2 = (2.0 * rho_new / delta) as f32;
-            d.par_chunks_mut(par::CHUNK)
-                .zip(r.par_chunks(par::CHUNK).zip(inv.par_chunks(par::CHUNK)))
-                .for_each(|(dc, (rc, ic))| {
-                    for ((di, ri), ii) in dc.iter_mut().zip(rc).zip(ic) {
-                        *di = c1 * *di + c2 * ri * ii;
-                    }
-                });
+            // r −= A d, d = c1 d + c2 D⁻¹r, x += d.
+            let t = &*t;
+            chunks4(x, d, r, b, |xc, dc, rc, _, o| {
+                for i in 0..xc.len() {
+                    rc[i] -= t[o + i];
+                    dc[i] = c1 * dc[i] + c2 * rc[i] * inv[o + i];
+                    xc[i] += dc[i];
+                }
+            });
             rho = rho_new;
         }
     }
@@ -789,29 +795,40 @@ impl Solver {
         let mut r32 = vec![0.0f32; n];
         let mut z32 = vec![0.0f32; n];
         let mut z = vec![0.0; n];
-        let precondition =
-            |r: &[f64], r32: &mut [f32], z32: &mut [f32], z: &mut [f64], work: &mut [Work]| {
-                let rn = par::norm(r);
-                let (down, up) = (1.0 / rn, rn);
-                r32.par_chunks_mut(par::CHUNK)
-                    .zip(r.par_chunks(par::CHUNK))
-                    .for_each(|(a, b)| {
-                        for (x, y) in a.iter_mut().zip(b) {
-                            *x = (y * down) as f32;
-                        }
-                    });
-                self.vcycle(0, r32, z32, work);
-                z.par_chunks_mut(par::CHUNK)
-                    .zip(z32.par_chunks(par::CHUNK))
-                    .for_each(|(a, b)| {
-                        for (x, y) in a.iter_mut().zip(b) {
-                            *x = *y as f64 * up;
-                        }
-                    });
-            };
-        precondition(&r, &mut r32, &mut z32, &mut z, &mut work);
+        // Returns rᵀz.
+        let precondition = |r: &[f64],
+                            rn: f64,
+                            r32: &mut [f32],
+                            z32: &mut [f32],
+                            z: &mut [f64],
+                            work: &mut [Work]|
+         -> f64 {
+            let down = 1.0 / rn;
+            r32.par_chunks_mut(par::CHUNK)
+                .zip(r.par_chunks(par::CHUNK))
+                .for_each(|(a, b)| {
+                    for (x, y) in a.iter_mut().zip(b) {
+                        *x = (y * down) as f32;
+                    }
+                });
+            self.vcycle(0, r32, z32, work);
+            let parts: Vec<f64> = z
+                .par_chunks_mut(par::CHUNK)
+                .zip(z32.par_chunks(par::CHUNK).zip(r.par_chunks(par::CHUNK)))
+                .map(|(a, (b, c))| {
+                    let mut s = 0.0;
+                    for ((x, y), ri) in a.iter_mut().zip(b).zip(c) {
+                        *x = *y as f64 * rn;
+                        s += ri * *x;
+                    }
+                    s
+                })
+                .collect();
+            parts.into_iter().sum()
+        };
+        let rn = rel * bnorm;
+        let mut rz = precondition(&r, rn, &mut r32, &mut z32, &mut z, &mut work);
         let mut p = z.clone();
-        let mut rz = par::dot(&r, &z);
         let mut q = vec![0.0; n];
         for it in 1..=opts.max_iterations {
             self.apply(&p, &mut q);
@@ -824,9 +841,27 @@ impl Solver {
                 });
             }
             let alpha = rz / pq;
-            par::axpy(alpha, &p, u);
-            par::axpy(-alpha, &q, &mut r);
-            rel = par::norm(&r) / bnorm;
+            // u += αp, r −= αq, and the sums rᵀr and rᵀz_old, in one ordered pass.
+            let parts: Vec<(f64, f64)> = u
+                .par_chunks_mut(par::CHUNK)
+                .zip(r.par_chunks_mut(par::CHUNK))
+                .enumerate()
+                .map(|(c, (uc, rc))| {
+                    let o = c * par::CHUNK;
+                    let (mut rr, mut rzo) = (0.0, 0.0);
+                    for i in 0..uc.len() {
+                        uc[i] += alpha * p[o + i];
+                        rc[i] -= alpha * q[o + i];
+                        rr += rc[i] * rc[i];
+                        rzo += rc[i] * z[o + i];
+                    }
+                    (rr, rzo)
+                })
+                .collect();
+            let (rr, r_zold) = parts
+                .iter()
+                .fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d));
+            rel = rr.sqrt() / bnorm;
             if !rel.is_finite() {
                 return Err(FemError::Singular {
                     detail: "the residual is not finite".into(),
@@ -840,9 +875,7 @@ impl Solver {
             }
             // Flexible (Polak–Ribière) β: the f32 preconditioner is linear only up to
             // rounding, and this form keeps CG's convergence under such a perturbation.
-            let r_zold = par::dot(&r, &z);
-            precondition(&r, &mut r32, &mut z32, &mut z, &mut work);
-            let rz_new = par::dot(&r, &z);
+            let rz_new = precondition(&r, rr.sqrt(), &mut r32, &mut z32, &mut z, &mut work);
             let beta = (rz_new - r_zold) / rz;
             rz = rz_new;
             par::xpby(&z, beta, &mut p);
@@ -1278,7 +1311,7 @@ fn direct_solve(dc: &Direct, b: &[f32], x32: &mut [f32]) {
 /// node receives its contributions in the same order for any thread count.
 fn apply_ebe<T: Scalar>(
     dims: Dims,
-    active: &[bool],
+    inactive: &[usize],
     x: &[T],
     y: &mut [T],
     slab: impl Fn(usize, &[T], &mut [T]) + Sync,
@@ -1302,13 +1335,23 @@ fn apply_ebe<T: Scalar>(
                 }
             });
     }
-    y.par_chunks_mut(par::CHUNK)
-        .zip(active.par_chunks(par::CHUNK))
-        .for_each(|(yc, ac)| {
-            for (v, a) in yc.iter_mut().zip(ac) {
-                if !*a {
-                    *v = T::ZERO;
-                }
-            }
-        });
+    for &i in inactive {
+        y[i] = T::ZERO;
+    }
+}
+
+/// Run `f(x, d, r, b, offset)` on matching fixed-size chunks of four vectors in parallel.
+fn chunks4<T: Scalar>(
+    x: &mut [T],
+    d: &mut [T],
+    r: &mut [T],
+    b: &[T],
+    f: impl Fn(&mut [T], &mut [T], &mut [T], &[T], usize) + Sync,
+) {
+    x.par_chunks_mut(par::CHUNK)
+        .zip(d.par_chunks_mut(par::CHUNK))
+        .zip(r.par_chunks_mut(par::CHUNK))
+        .zip(b.par_chunks(par::CHUNK))
+        .enumerate()
+        .for_each(|(c, (((xc, dc), rc), bc))| f(xc, dc, rc, bc, c * par::CHUNK));
 }

@@ -50,40 +50,64 @@ impl Filter {
         f
     }
 
-    /// `y_i = Σ_j H_ij v_j` over design voxels (0 on passive voxels).
+    /// `y_i = Σ_j H_ij v_j` over design voxels (0 on passive voxels). Rows of voxels in
+    /// parallel; a voxel whose whole kernel lies inside the grid takes a path without
+    /// bounds tests (precomputed linear offsets). Both paths sum in kernel order, so
+    /// they agree bit for bit.
     pub fn apply_h(&self, v: &[f64]) -> Vec<f64> {
         let [nx, ny, nz] = self.n;
-        (0..nx * ny * nz)
-            .into_par_iter()
-            .map(|e| {
+        let reach = self
+            .kernel
+            .iter()
+            .map(|(o, _)| o[0].abs().max(o[1].abs()).max(o[2].abs()))
+            .max()
+            .unwrap_or(0);
+        let lin: Vec<(isize, f64)> = self
+            .kernel
+            .iter()
+            .map(|&([di, dj, dk], w)| (di + nx as isize * (dj + ny as isize * dk), w))
+            .collect();
+        let inside = |c: isize, n: usize| c >= reach && c + reach < n as isize;
+        let mut out = vec![0.0; nx * ny * nz];
+        out.par_chunks_mut(nx).enumerate().for_each(|(row, orow)| {
+            let (j, k) = ((row % ny) as isize, (row / ny) as isize);
+            let rows_inside = inside(j, ny) && inside(k, nz);
+            for (i, o) in orow.iter_mut().enumerate() {
+                let e = row * nx + i;
                 if !self.design[e] {
-                    return 0.0;
+                    continue;
                 }
-                let (i, j, k) = (
-                    (e % nx) as isize,
-                    ((e / nx) % ny) as isize,
-                    (e / (nx * ny)) as isize,
-                );
+                let i = i as isize;
                 let mut s = 0.0;
-                for &([di, dj, dk], w) in &self.kernel {
-                    let (a, b, c) = (i + di, j + dj, k + dk);
-                    if a < 0
-                        || b < 0
-                        || c < 0
-                        || a >= nx as isize
-                        || b >= ny as isize
-                        || c >= nz as isize
-                    {
-                        continue;
+                if rows_inside && inside(i, nx) {
+                    for &(off, w) in &lin {
+                        let f = (e as isize + off) as usize;
+                        if self.design[f] {
+                            s += w * v[f];
+                        }
                     }
-                    let f = a as usize + nx * (b as usize + ny * c as usize);
-                    if self.design[f] {
-                        s += w * v[f];
+                } else {
+                    for &([di, dj, dk], w) in &self.kernel {
+                        let (a, b, c) = (i + di, j + dj, k + dk);
+                        if a < 0
+                            || b < 0
+                            || c < 0
+                            || a >= nx as isize
+                            || b >= ny as isize
+                            || c >= nz as isize
+                        {
+                            continue;
+                        }
+                        let f = a as usize + nx * (b as usize + ny * c as usize);
+                        if self.design[f] {
+                            s += w * v[f];
+                        }
                     }
                 }
-                s
-            })
-            .collect()
+                *o = s;
+            }
+        });
+        out
     }
 
     /// Filtered densities `H x / Hs` on design voxels; passive voxels keep `x`.
