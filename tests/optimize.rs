@@ -129,15 +129,15 @@ fn top3d_30x10x2_matches() {
 /// top3d under Octave: c = 2416.66 after 200 iterations (not converged). Slow on a busy
 /// machine (up to 200 solves of 19 k DOFs), so behind `heavy-tests`. The change in the
 /// last iterations hovers at the 0.01 threshold, so the stopping iteration depends on
-/// rounding (fglc has ended at 153, 158 and 200 with CG tolerances 1e-10…1e-8 and
-/// preconditioner variants, always within 0.04 % of top3d's compliance); the compliance
-/// is the contract.
+/// rounding (fglc has ended at 142, 144, 153, 158 and 200 with CG tolerances 1e-10…1e-6
+/// and preconditioner variants, f64 and f32, always within 0.06 % of top3d's
+/// compliance); the compliance is the contract.
 #[cfg(feature = "heavy-tests")]
 #[test]
 fn top3d_60x20x4_matches() {
     let r = run(&load("top3d_60x20x4.fgl"));
     assert_close(r.compliance, 2416.66, 0.005, "compliance");
-    assert!(r.iterations >= 150, "{} iterations", r.iterations);
+    assert!(r.iterations >= 140, "{} iterations", r.iterations);
     assert!((r.volume_fraction - 0.3).abs() < 1e-3);
 }
 

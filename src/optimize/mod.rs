@@ -26,12 +26,13 @@ use rayon::prelude::*;
 pub const EMIN_RATIO: f64 = 1e-9;
 
 /// CG stops at this relative residual. SIMP needs the compliance and its gradient to a few
-/// digits. Measured on top3d's cantilevers: 30×10×2 ends at iteration 71 with
-/// c = 2786.876 (top3d: 71, 2786.88) at 1e-6, 1e-7 and 1e-8 alike; 60×20×4 ends within
-/// 0.04 % of top3d's compliance at 1e-6, 1e-8 and 1e-10, but its stop (change < 0.01)
-/// hovers at the threshold: 153–200 iterations depending on rounding. 1e-8 costs little
-/// over 1e-6 thanks to warm starts.
-pub const CG_TOLERANCE: f64 = 1e-8;
+/// digits. Measured on top3d's cantilevers (f32 V-cycle preconditioner): 30×10×2 ends at
+/// iteration 71 with c = 2786.876 (top3d: 71, 2786.88) at 1e-5, 1e-6 and 1e-8 alike;
+/// 60×20×4 ends at iteration 144 with c = 2417.14 (+0.02 % from top3d's 2416.66) at 1e-6
+/// and at 142 with 2418.03 (+0.06 %) at 1e-8, but at 1e-5 it no longer meets its stop and
+/// ends after 200 iterations at 2406.24 (−0.43 %). 1e-6 saves a quarter of the CG
+/// iterations of 1e-8 with two decades of margin over the tolerance where answers move.
+pub const CG_TOLERANCE: f64 = 1e-6;
 
 /// CG iteration limit per solve: a multigrid-preconditioned solve takes 5–60; hitting this
 /// means the system is (numerically) singular and is reported, not retried.
@@ -278,10 +279,22 @@ pub fn optimize(
                 })
                 .collect()
         };
+        // The filter is linear and symmetric (`H_ij = H_ji` on design voxels), so the
+        // filtered volume is `Σ_i (Hx)_i/Hs_i = Σ_j x_j (H(1/Hs))_j = x·dv`: each
+        // bisection step costs one pass instead of a filter application. (Equal to the
+        // filtered sum up to rounding.)
+        let filtered_volume = |xv: &[f64]| -> f64 {
+            let masked: Vec<f64> = xv
+                .par_iter()
+                .zip(dv.par_iter().zip(design_mask.par_iter()))
+                .map(|(a, (w, d))| if *d { a * w } else { 0.0 })
+                .collect();
+            fem::par::sum(&masked)
+        };
         let mut l1 = 0.0f64;
         let mut l2 = OC_L2_START;
         let mut steps = 0;
-        while steps < OC_MAX_BISECTIONS && design_sum(&filter.densities(&update(l2))) > target {
+        while steps < OC_MAX_BISECTIONS && filtered_volume(&update(l2)) > target {
             l2 *= 10.0;
             steps += 1;
         }
@@ -291,13 +304,13 @@ pub fn optimize(
             steps += 1;
             let lmid = 0.5 * (l2 + l1);
             x_new = update(lmid);
-            x_phys = filter.densities(&x_new);
-            if design_sum(&x_phys) > target {
+            if filtered_volume(&x_new) > target {
                 l1 = lmid;
             } else {
                 l2 = lmid;
             }
         }
+        x_phys = filter.densities(&x_new);
         let diffs: Vec<f64> = x_new
             .par_iter()
             .zip(x.par_iter())
