@@ -1,11 +1,18 @@
 //! Optimizer benchmark (harness = false): time per SIMP design iteration on top3d's
-//! cantilever at several grid sizes, with 1 and 2 threads, CG iterations per solve, and
-//! peak memory (VmHWM).
+//! cantilever at several grid sizes, with 1 and 2 threads: wall and CPU time, CG
+//! iterations per solve (mean, max), peak memory (VmHWM) and the load average when the
+//! run started (the machine may be shared; CPU time is the robust figure).
 //!
-//! `cargo bench --bench optimize` runs the default set (60×20×4 and 48×24×24 for
-//! `FGLC_BENCH_ITERS` iterations, default 20); `cargo bench --bench optimize -- big` adds
-//! 96×48×48; `-- only=NXxNYxNZ` runs one size. Each size runs in a fresh child process so
-//! that VmHWM is that run's own peak.
+//! `cargo bench --bench optimize` runs 60×20×4, 48×24×24 and 96×48×48 for
+//! `FGLC_BENCH_ITERS` design iterations (default 20), with 1 and 2 threads; about a minute
+//! on an idle 2-core machine. `FGLC_BENCH_SIZES=60x20x4,48x24x24` picks sizes,
+//! `FGLC_BENCH_THREADS=1,2` thread counts. Each run is a fresh child process so that VmHWM
+//! is that run's own peak.
+//!
+//! Peer: with `FGLC_TOP3D_M=/path/to/top3d_timed.m` (Liu & Tovar's published top3d with
+//! a per-iteration timer; not shipped with fglc) and Octave installed, the bench also runs
+//! top3d at 60×20×4 for 5 iterations in the same run and prints its wall and CPU time per
+//! iteration beside fglc's.
 
 use fglc::ir::{
     CellKind, Design, Dfam, Grading, Grid, Lattice, Load, Material, MeshFormat, Optimize, Output,
@@ -77,6 +84,14 @@ fn cantilever(nx: usize, ny: usize, nz: usize, iterations: usize) -> Design {
     }
 }
 
+/// The 1-minute load average (other jobs on the machine inflate wall times).
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().map(str::to_string))
+        .unwrap_or_else(|| "?".into())
+}
+
 fn vm_hwm_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
@@ -107,6 +122,7 @@ fn cpu_seconds() -> f64 {
 /// One measured run (in this process): prints one table row.
 fn child(n: [usize; 3], threads: usize, iterations: usize) {
     let d = cantilever(n[0], n[1], n[2], iterations);
+    let load = load_average();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -135,7 +151,7 @@ fn child(n: [usize; 3], threads: usize, iterations: usize) {
     };
     let dofs = 3 * (n[0] + 1) * (n[1] + 1) * (n[2] + 1);
     println!(
-        "| {}×{}×{} | {dofs} | {threads} | {its} | {:.4} | {:.4} | {:.4} | {:.1} | {cg_max} | {:.0} | {:.2} |",
+        "| {}×{}×{} | {dofs} | {threads} | {its} | {:.4} | {:.4} | {:.4} | {:.1} | {cg_max} | {:.0} | {:.2} | {load} |",
         n[0],
         n[1],
         n[2],
@@ -146,6 +162,54 @@ fn child(n: [usize; 3], threads: usize, iterations: usize) {
         vm_hwm_mb(),
         r.compliance
     );
+}
+
+/// top3d under Octave at 60×20×4 for 5 iterations: (wall s/iteration from its own timer,
+/// CPU s/iteration of the whole Octave process including setup, load average).
+fn top3d_peer(script: &str) -> Option<(f64, f64, String)> {
+    let path = std::path::Path::new(script);
+    let dir = path.parent()?.to_str()?.to_string();
+    let name = path.file_stem()?.to_str()?.to_string();
+    let load = load_average();
+    let its = 5;
+    let c0 = children_cpu_seconds();
+    let out = std::process::Command::new("octave")
+        .args(["--no-gui", "--no-window-system", "-q", "--eval"])
+        .arg(format!("addpath('{dir}'); {name}(60,20,4,0.3,3,1.5,{its})"))
+        .output()
+        .ok()?;
+    let cpu = (children_cpu_seconds() - c0) / its as f64;
+    let text = String::from_utf8_lossy(&out.stdout);
+    let per = text
+        .lines()
+        .find(|l| l.starts_with("TOTAL"))?
+        .split('=')
+        .nth(1)?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()?;
+    Some((per, cpu, load))
+}
+
+/// CPU time (user + system) of this process's waited-for children, s.
+fn children_cpu_seconds() -> f64 {
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            // cutime and cstime are fields 16 and 17.
+            let rest = &s[s.rfind(')')? + 2..];
+            let f: Vec<&str> = rest.split_whitespace().collect();
+            let ticks = f.get(13)?.parse::<f64>().ok()? + f.get(14)?.parse::<f64>().ok()?;
+            Some(ticks / 100.0)
+        })
+        .unwrap_or(f64::NAN)
+}
+
+fn parse_list<T: std::str::FromStr>(var: &str, sep: char) -> Option<Vec<T>> {
+    std::env::var(var)
+        .ok()
+        .map(|v| v.split(sep).filter_map(|x| x.trim().parse().ok()).collect())
 }
 
 fn main() {
@@ -159,24 +223,21 @@ fn main() {
         child([v[0], v[1], v[2]], v[3], v[4]);
         return;
     }
-    let mut sizes = vec![[60, 20, 4], [48, 24, 24]];
-    if args.iter().any(|a| a == "big") {
-        sizes.push([96, 48, 48]);
-    }
-    if let Some(only) = args.iter().find_map(|a| a.strip_prefix("only=")) {
-        let v: Vec<usize> = only.split('x').filter_map(|x| x.parse().ok()).collect();
-        if v.len() == 3 {
-            sizes = vec![[v[0], v[1], v[2]]];
-        }
-    }
-    let threads: Vec<usize> = if args.iter().any(|a| a == "2only") {
-        vec![2]
-    } else {
-        vec![1, 2]
-    };
+    let sizes: Vec<[usize; 3]> = std::env::var("FGLC_BENCH_SIZES")
+        .ok()
+        .map(|v| {
+            v.split(',')
+                .filter_map(|s| {
+                    let d: Vec<usize> = s.split('x').filter_map(|x| x.parse().ok()).collect();
+                    (d.len() == 3).then(|| [d[0], d[1], d[2]])
+                })
+                .collect()
+        })
+        .unwrap_or_else(|| vec![[60, 20, 4], [48, 24, 24], [96, 48, 48]]);
+    let threads: Vec<usize> = parse_list("FGLC_BENCH_THREADS", ',').unwrap_or_else(|| vec![1, 2]);
     println!("SIMP on top3d's cantilever, {iterations} iterations per run (tolerance 0)");
-    println!("| grid | DOFs | threads | iterations | s/iteration (mean) | s/iteration (2nd half) | CPU s/iteration | CG its/solve (mean) | CG max | peak RSS MB | compliance |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| grid | DOFs | threads | iterations | wall s/iteration (mean) | wall s/iteration (2nd half) | CPU s/iteration | CG its/solve (mean) | CG max | peak RSS MB | compliance | load avg |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let exe = std::env::current_exe().expect("own path");
     for n in &sizes {
         for &t in &threads {
@@ -188,6 +249,15 @@ fn main() {
             if !status.success() {
                 eprintln!("run {n:?} with {t} threads failed: {status}");
             }
+        }
+    }
+    if let Ok(script) = std::env::var("FGLC_TOP3D_M") {
+        match top3d_peer(&script) {
+            Some((wall, cpu, load)) => println!(
+                "\ntop3d (Octave) 60×20×4, 5 iterations: {wall:.4} s/iteration wall (its timer), \
+                 {cpu:.4} CPU s/iteration (whole process incl. setup), load avg {load}"
+            ),
+            None => eprintln!("top3d peer at {script} did not run (is octave installed?)"),
         }
     }
 }
