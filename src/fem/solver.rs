@@ -1,32 +1,47 @@
 //! The linear solver: a matrix-free operator for `K(E)` on the voxel grid and a conjugate
-//! gradient preconditioned by one geometric-multigrid V-cycle.
+//! gradient (f64) preconditioned by one geometric-multigrid V-cycle run in f32.
 //!
-//! * Fine level: never assembled. `K·x` is a node-centric gather: each node sums, over its
-//!   (up to) eight voxels, the voxel's modulus scale times the 3×24 row block of the unit
-//!   element stiffness applied to the voxel's 24 displacements. Every output entry is
-//!   written by exactly one task in a fixed order, so the product is deterministic and
-//!   free of races without colouring.
+//! * Fine level: never assembled. `K·x` is element by element (`kernel`): each voxel's 24
+//!   displacements are gathered (four contiguous runs of six), multiplied by the unit
+//!   stiffness `K̂` with AVX2+FMA (f64 for CG, f32 for the V-cycle), scaled by the voxel's
+//!   modulus and scattered. Voxels go in z-slabs; all even slabs run in parallel, then all
+//!   odd ones, so no two tasks write the same node and every node receives its
+//!   contributions in the same order for any thread count.
 //! * Fixed DOFs: the operator is `M K M` with `M` the projector on the free DOFs (zero
 //!   rows and columns for fixed DOFs). Every vector the solver builds is kept zero on
 //!   fixed DOFs. DOFs that no voxel with a non-zero modulus touches are treated the same
 //!   way (they carry no stiffness), which lets the same code solve a voxel model with
 //!   empty voxels (`analyze`).
+//! * Mixed precision: the V-cycle (smoother, transfers, coarse stencils) runs in f32 on
+//!   the residual scaled to unit norm — half the memory traffic and twice the SIMD lanes
+//!   of f64 — while CG, its residual and the stopping test stay in f64, so the answer is
+//!   as accurate as an all-f64 solve (the tests solve to 1e-12 against a dense Cholesky).
+//!   f32 rounding makes the preconditioner linear only up to ~1e-7, so CG uses the
+//!   flexible (Polak–Ribière) β, which tolerates that; the V-cycle is still a fixed,
+//!   deterministic map. Measured on top3d's cantilevers the CG counts are the same as
+//!   with the former all-f64 V-cycle (30.6 and 30.0 per solve at 60×20×4 and 48×24×24,
+//!   20 SIMP iterations, tolerance 1e-8).
 //! * Hierarchy: coarsening by 2 per axis (semi-coarsening: an axis of one element is kept),
 //!   coarse nodes on the even fine nodes, trilinear prolongation `P`, restriction `Pᵀ`, and
-//!   Galerkin coarse operators `Pᵀ A P` stored as 27-point block stencils. Galerkin (rather
-//!   than rediscretised averaged moduli) keeps the coarse levels faithful at the 1e9
-//!   stiffness contrast of SIMP and carries the boundary conditions down exactly. Odd and
-//!   non-power-of-two grids work unchanged: the last coarse element may overhang the fine
-//!   grid by one fine element, and overhanging children simply contribute nothing.
-//!   The first coarse level is assembled straight from the voxels: the child-to-parent
-//!   prolongation of a voxel depends only on its position in the parent, so
-//!   `Pᵀ K_e P = E_e·G_c` with eight precomputed `G_c` (voxels touching fixed DOFs get
-//!   their own masked `G`).
+//!   Galerkin coarse operators `Pᵀ A P` stored as 27-point block stencils (assembled in
+//!   f64, stored in f32). Galerkin (rather than rediscretised averaged moduli) keeps the
+//!   coarse levels faithful at the 1e9 stiffness contrast of SIMP and carries the boundary
+//!   conditions down exactly. Odd and non-power-of-two grids work unchanged: the last
+//!   coarse element may overhang the fine grid by one fine element, and overhanging
+//!   children simply contribute nothing. The first coarse level is assembled straight
+//!   from the voxels: the child-to-parent prolongation of a voxel depends only on its
+//!   position in the parent, so `Pᵀ K_e P = E_e·G_c` with eight precomputed `G_c` (voxels
+//!   touching fixed DOFs get their own masked `G`).
 //! * Smoother: Chebyshev polynomial of degree 2 in `D⁻¹A` (Jacobi-preconditioned), the
 //!   largest eigenvalue estimated by power iteration; the same polynomial before and after
-//!   the coarse correction keeps the V-cycle symmetric, as CG needs.
-//! * Coarsest level: dense Cholesky; a pivot that vanishes relative to its diagonal means
-//!   the system is singular (a mechanism), which is reported, not iterated on.
+//!   the coarse correction keeps the V-cycle symmetric. Each step is one product and one
+//!   fused vector pass. (Measured at 48×24×24: degree 3 or 4, or a wider interval, cut
+//!   the CG count by 15–33 % but cost as much in products; degree 1 raises it by half.)
+//! * Coarsest level: dense Cholesky (f64); a pivot that vanishes relative to its diagonal
+//!   means the system is singular (a mechanism), which is reported, not iterated on.
+//! * Cost per CG iteration: one f64 product and four f32 products on the fine level, plus
+//!   the coarse levels (≈ 1/8 of that each); every reduction is a fixed-chunk ordered sum
+//!   (`par`), so results are bit-identical for any thread count.
 
 use super::grid::{coarse_support, fine_to_coarse, stencil_slot, Dims, STENCIL_LEN};
 use super::hex8::{self, ElementMatrix, DOFS};

@@ -13,6 +13,13 @@
 //! Void voxels are held at ρ = 0 (they keep the ersatz stiffness `Emin`, so the system
 //! stays regular), solid voxels at ρ = 1; both are outside the filter and the volume
 //! constraint, which is the mean density of the design voxels.
+//!
+//! Cost: one CG solve per iteration (see `crate::fem::solver`; tolerance
+//! [`CG_TOLERANCE`]) dominates. The rest is linear in the voxels: the element energies,
+//! three filter applications (the new densities and the two sensitivity chains) and the
+//! OC bisection, which tests the volume as `x·dv` — the filter is symmetric, so the mean
+//! filtered density is that dot product — instead of filtering every trial design as
+//! top3d does (≈ 30 filter applications saved per iteration).
 
 pub mod filter;
 
