@@ -1021,16 +1021,42 @@ fn triple_product(p: &ElementMatrix, k: &ElementMatrix) -> ElementMatrix {
     g
 }
 
-/// `y = S x` for a 27-point block stencil `S` on grid `d`.
+/// `y = S x` for a 27-point block stencil `S` on grid `d`. Interior nodes take a path
+/// without bounds tests: for each (dj, dk) the three x-neighbours' values are nine
+/// contiguous entries and their blocks 27 contiguous ones. Both paths sum in the same
+/// order (dk, dj, di, then the block row), so they agree bit for bit.
 fn apply_stencil(d: Dims, st: &[f32], x: &[f32], y: &mut [f32]) {
     let [sx, sy, sz] = d.nodes();
     y.par_chunks_mut(3 * sx).enumerate().for_each(|(row, yr)| {
         let j = row % sy;
         let k = row / sy;
+        let interior_row = j >= 1 && j + 1 < sy && k >= 1 && k + 1 < sz;
         for i in 0..sx {
             let node = row * sx + i;
             let s = &st[node * STENCIL_LEN..(node + 1) * STENCIL_LEN];
             let mut acc = [0.0f32; 3];
+            if interior_row && i >= 1 && i + 1 < sx {
+                for dk in 0..3 {
+                    for dj in 0..3 {
+                        let nb0 = (i - 1) + sx * ((j + dj - 1) + sy * (k + dk - 1));
+                        let xs: &[f32; 9] =
+                            x[3 * nb0..3 * nb0 + 9].try_into().expect("nine entries");
+                        let bs: &[f32; 27] = s[9 * (3 * dj + 9 * dk)..][..27]
+                            .try_into()
+                            .expect("27 entries");
+                        for di in 0..3 {
+                            for r in 0..3 {
+                                let b = 9 * di + 3 * r;
+                                acc[r] += bs[b] * xs[3 * di]
+                                    + bs[b + 1] * xs[3 * di + 1]
+                                    + bs[b + 2] * xs[3 * di + 2];
+                            }
+                        }
+                    }
+                }
+                yr[3 * i..3 * i + 3].copy_from_slice(&acc);
+                continue;
+            }
             for dk in -1isize..=1 {
                 let kk = k as isize + dk;
                 if kk < 0 || kk >= sz as isize {
