@@ -35,8 +35,12 @@
 //! * Smoother: Chebyshev polynomial of degree 2 in `D⁻¹A` (Jacobi-preconditioned), the
 //!   largest eigenvalue estimated by power iteration; the same polynomial before and after
 //!   the coarse correction keeps the V-cycle symmetric. Each step is one product and one
-//!   fused vector pass. (Measured at 48×24×24: degree 3 or 4, or a wider interval, cut
-//!   the CG count by 15–33 % but cost as much in products; degree 1 raises it by half.)
+//!   fused vector pass. Measured at 48×24×24 (20 SIMP iterations, CG 1e-8): degree 3 or 4
+//!   cut the CG count by 16–33 % but cost more CPU (0.30 vs 0.28 s/iteration); a wider
+//!   interval (ratio 15–30) cuts it by 4–5 %, within noise in time; degree 1 raises it
+//!   from 30 to 44. A 3×3 node-block Jacobi in place of `D` cut CG counts by 6–10 % and
+//!   CPU by 5 % at 48×24×24 but cost 6 % more CPU and 36 % more memory at 96×48×48 (its
+//!   blocks add traffic once the vectors leave the cache), so it was not kept.
 //! * Coarsest level: dense Cholesky (f64); a pivot that vanishes relative to its diagonal
 //!   means the system is singular (a mechanism), which is reported, not iterated on.
 //! * Cost per CG iteration: one f64 product and four f32 products on the fine level, plus
