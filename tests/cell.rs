@@ -422,14 +422,20 @@ fn exported_cells_verify_after_reading_back() {
             let v = fglc::verify::verify(&m, None);
             let own = cell::standalone(1.0, d, p, 0.01).expect("builds");
             assert_eq!(v.mesh.triangles, own.mesh.triangles.len(), "{what}");
-            // The cell's largest crease is at the pinch (above the 90° cap rims it leaves
-            // out), so the verifier, which counts every edge, finds the same figure.
+            // The verifier counts every edge, the cap rims (90° by design) included: it
+            // finds the cell's own figure over all edges, and the smooth surface's figure
+            // (rims left out) is far below the rims.
             let vo = fglc::verify::verify(&own.mesh, None);
+            let all = cell::max_crease_deg(&own.mesh, &[]);
             let mine = own.summary(1.0, d).max_crease_deg;
             assert!(
-                (vo.verify.max_crease_deg - mine).abs() < 1e-6,
-                "{what}: {} vs {mine}",
+                (vo.verify.max_crease_deg - all).abs() < 1e-6,
+                "{what}: {} vs {all}",
                 vo.verify.max_crease_deg
+            );
+            assert!(
+                (all - 90.0).abs() < 1e-6 && mine < 45.0,
+                "{what}: {all} {mine}"
             );
         }
         // fglc verify on the STL agrees.
@@ -444,19 +450,24 @@ fn exported_cells_verify_after_reading_back() {
     }
 }
 
+/// The node is welded to the tubes by identity: no two vertices share a position, and the
+/// rim points of the Doo–Sabin node agree with the tube's interface ring to rounding.
 #[test]
-fn pinch_is_one_vertex() {
-    let c = cell::standalone(1.0, 0.25, 6, 0.01).expect("builds");
-    let m = merged(&c.mesh);
-    assert_eq!(
-        m.positions.len(),
-        c.mesh.positions.len(),
-        "no duplicate positions"
-    );
-    for a in c.apex {
-        let uses = c.mesh.triangles.iter().filter(|t| t.contains(&a)).count();
-        // Four tube wedges and four bridge fans meet there.
-        assert!(uses >= 8, "apex in {uses} triangles");
+fn node_and_tubes_share_the_interface() {
+    for p in [3, 4, 6, 8] {
+        let c = cell::standalone(1.0, 0.2, p, 0.01).expect("builds");
+        let m = merged(&c.mesh);
+        assert_eq!(
+            m.positions.len(),
+            c.mesh.positions.len(),
+            "P={p}: no duplicate positions"
+        );
+        assert!(c.interface_gap_mm < 1e-13, "P={p}: {}", c.interface_gap_mm);
+        // The axis vertices are on the axis (x = y = 0 to rounding).
+        for a in c.apex {
+            let q = c.mesh.positions[a as usize];
+            assert!(q[0].abs() < 1e-12 && q[1].abs() < 1e-12, "P={p}: {q:?}");
+        }
     }
 }
 
@@ -530,7 +541,9 @@ fn cli_cell_json_and_stl() {
     let o = fglc(&["cell", "--diameter", "0.2", "--tolerance", "1e-9"]);
     assert_eq!(o.status.code(), Some(2), "too many triangles");
     let o = fglc(&["cell", "--diameter", "0.2", "--sides", "3"]);
-    assert_eq!(o.status.code(), Some(2), "P = 3 refused");
+    assert_eq!(o.status.code(), Some(0), "P = 3 builds");
+    let o = fglc(&["cell", "--diameter", "0.2", "--sides", "2"]);
+    assert_eq!(o.status.code(), Some(2), "P = 2 refused");
     assert!(String::from_utf8_lossy(&o.stderr).contains("fgl::cell::bad_sides"));
 }
 
@@ -780,26 +793,22 @@ fn joint_rings_agree_for_odd_sides() {
     assert_eq!(self_intersections(&welded), 0);
 }
 
-/// Largest parametric deviation |S(u, v) − L(u, v)| over sample points of every triangle
-/// (centroid and edge midpoints), L the triangle's linear interpolant — an upper bound on
-/// the distance from the surface to the mesh. Triangles of flat cap spans are skipped
-/// (their parametrisation is curved inside the plane; the cap's vertices are checked for
-/// planarity instead).
+/// Largest parametric deviation |S(u, v) − L(u, v)| over sample points of every tube
+/// triangle (centroid and edge midpoints), L the triangle's linear interpolant — an upper
+/// bound on the distance from the surface to the mesh. Triangles of flat cap spans are
+/// skipped (their parametrisation is curved inside the plane; the cap's vertices are
+/// checked for planarity instead); node triangles have no parameters (NaN) and are
+/// measured by `node_chord_error`.
 fn chord_error(c: &cell::Cell) -> f64 {
-    let us = c.net.surf.u_spans() as f64;
-    let cap_top: Vec<bool> = (0..4)
-        .map(|b| matches!(c.net.ends[b], fglc::cell::net::EndRows::Cap { .. }))
-        .collect();
-    let cap_bot: Vec<bool> = (4..8)
-        .map(|b| matches!(c.net.ends[b], fglc::cell::net::EndRows::Cap { .. }))
-        .collect();
-    let blk = (c.net.sides + 2) as f64;
+    let stride = (c.net.sides + 1) as f64;
     let mut worst: f64 = 0.0;
     for (t, par) in c.tri_params.iter().enumerate() {
+        if par[0][0].is_nan() {
+            continue;
+        }
         let umax = par.iter().map(|p| p[0]).fold(f64::MIN, f64::max);
-        let umin = par.iter().map(|p| p[0]).fold(f64::MAX, f64::min);
-        let b = ((par[0][1] / blk).floor() as usize).min(3);
-        if (umax <= 1.0 && cap_top[b]) || (umin >= us - 1.0 && cap_bot[b]) {
+        let s = ((par[0][1] / stride).floor() as usize).min(7);
+        if umax <= 1.0 && matches!(c.net.ends[s], fglc::cell::net::EndRows::Cap { .. }) {
             continue;
         }
         let pts = c.mesh.triangle_points(t);
@@ -811,14 +820,110 @@ fn chord_error(c: &cell::Cell) -> f64 {
         ] {
             let u = w[0] * par[0][0] + w[1] * par[1][0] + w[2] * par[2][0];
             let v = w[0] * par[0][1] + w[1] * par[1][1] + w[2] * par[2][1];
-            let s = c.net.surf.eval(u, v).p;
+            let sp = c.net.surf.eval(u, v).p;
             let mut d2 = 0.0;
             for k in 0..3 {
                 let l = w[0] * pts[0][k] + w[1] * pts[1][k] + w[2] * pts[2][k];
-                d2 += (s[k] - l) * (s[k] - l);
+                d2 += (sp[k] - l) * (sp[k] - l);
             }
             worst = worst.max(d2.sqrt());
         }
+    }
+    worst
+}
+
+/// Distance from point q to triangle abc (Ericson, Real-Time Collision Detection 5.1.5).
+fn point_triangle_distance(q: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
+    let d = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    let (ab, ac, aq) = (sub(b, a), sub(c, a), sub(q, a));
+    let (d1, d2) = (d(ab, aq), d(ac, aq));
+    let at = |s: f64, t: f64| {
+        let p = [
+            a[0] + s * ab[0] + t * ac[0],
+            a[1] + s * ab[1] + t * ac[1],
+            a[2] + s * ab[2] + t * ac[2],
+        ];
+        let e = sub(q, p);
+        d(e, e).sqrt()
+    };
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return at(0.0, 0.0);
+    }
+    let bq = sub(q, b);
+    let (d3, d4) = (d(ab, bq), d(ac, bq));
+    if d3 >= 0.0 && d4 <= d3 {
+        return at(1.0, 0.0);
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return at(d1 / (d1 - d3), 0.0);
+    }
+    let cq = sub(q, c);
+    let (d5, d6) = (d(ab, cq), d(ac, cq));
+    if d6 >= 0.0 && d5 <= d6 {
+        return at(0.0, 1.0);
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return at(0.0, d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return at(1.0 - w, w);
+    }
+    let den = 1.0 / (va + vb + vc);
+    at(vb * den, vc * den)
+}
+
+/// The node's chord error: the largest distance from the limit points of a level `k + 2`
+/// Doo–Sabin mesh (its face centroids, 16 per level-k face) to the cell's triangles. The
+/// limit surface has no cheap exact evaluator; these points are exactly on it.
+fn node_chord_error(c: &cell::Cell) -> f64 {
+    use fglc::cell::{ds, tess};
+    let fine = tess::node_at_level(&c.net.node_mesh, c.node_level + 2);
+    let node_tris: Vec<usize> = (0..c.mesh.triangles.len())
+        .filter(|&t| c.tri_params[t][0][0].is_nan())
+        .collect();
+    // Bucket the node triangles by a coarse grid of their bounding boxes.
+    let boxes: Vec<[[f64; 3]; 2]> = node_tris
+        .iter()
+        .map(|&t| {
+            let p = c.mesh.triangle_points(t);
+            let mut lo = p[0];
+            let mut hi = p[0];
+            for q in &p[1..] {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(q[k]);
+                    hi[k] = hi[k].max(q[k]);
+                }
+            }
+            [lo, hi]
+        })
+        .collect();
+    let mut worst: f64 = 0.0;
+    for f in 0..fine.faces.len() {
+        let q = ds::centroid(&fine, f);
+        // Candidates: triangles whose box, grown by the current best, contains q.
+        let mut best = f64::INFINITY;
+        let mut r = c.net.node.diameter * 0.05;
+        while best.is_infinite() {
+            for (i, &t) in node_tris.iter().enumerate() {
+                let b = &boxes[i];
+                if (0..3).all(|k| q[k] >= b[0][k] - r && q[k] <= b[1][k] + r) {
+                    let p = c.mesh.triangle_points(t);
+                    best = best.min(point_triangle_distance(q, p[0], p[1], p[2]));
+                }
+            }
+            r *= 2.0;
+            if r > 10.0 * c.net.node.diameter {
+                break;
+            }
+        }
+        // Points of the fine mesh's rim strip lie on the tube side of the interface
+        // (Doo–Sabin there IS the tube) and may be nearer the tube triangles; the node
+        // triangles still bound them.
+        worst = worst.max(best);
     }
     worst
 }
@@ -833,11 +938,15 @@ fn chord_error_meets_tolerance() {
     ] {
         let c = cell::standalone(1.0, d, p, tol).expect("builds");
         let e = chord_error(&c);
+        let en = node_chord_error(&c);
         println!(
-            "P={p} D={d} tol={tol}: worst chord error {e:.6} ({:.3} tol)",
-            e / tol
+            "P={p} D={d} tol={tol}: worst chord error tubes {e:.6} ({:.3} tol), node {en:.6} ({:.3} tol, level {})",
+            e / tol,
+            en / tol,
+            c.node_level
         );
         assert!(e <= tol, "P={p} D={d}: {e} > {tol}");
+        assert!(en <= tol, "P={p} D={d}: node {en} > {tol}");
     }
     // Cap vertices lie in their cap planes (within rounding).
     let c = cell::standalone(1.0, 0.2, 8, 0.01).expect("builds");
@@ -859,9 +968,14 @@ fn chord_error_meets_tolerance() {
     }
 }
 
-/// Largest crease among edges with both ends farther than `r` from both apexes.
-fn crease_away_from_apex(c: &cell::Cell, r: f64) -> f64 {
-    let a = c.apex.map(|i| c.mesh.positions[i as usize]);
+/// Largest crease among edges with both ends farther than `r` from every extraordinary
+/// vertex of the node.
+fn crease_away_from(c: &cell::Cell, r: f64) -> f64 {
+    let a: Vec<[f64; 3]> = c
+        .extraordinary
+        .iter()
+        .map(|&i| c.mesh.positions[i as usize])
+        .collect();
     let far = |v: u32| {
         let p = c.mesh.positions[v as usize];
         a.iter().all(|q| {
@@ -874,75 +988,91 @@ fn crease_away_from_apex(c: &cell::Cell, r: f64) -> f64 {
     cell::max_crease_deg(&m, &c.rim_edges)
 }
 
-/// The pinch measurement behind `net::PINCH` (printed with --nocapture): the largest crease
-/// at the apex vertex, over the whole cell, and away from the apex, as the tolerance
-/// shrinks, for the paper's collapsed pinch and the tangent-plane condition.
+/// The node's smoothness (printed with --nocapture): the largest crease over the whole cell,
+/// at the extraordinary vertices and away from them, as the tolerance shrinks; and, at the
+/// extraordinary points, the spread of the normals of the centroid mesh's triangles around
+/// them as the Doo–Sabin level grows (G1: it shrinks toward 0; a cone point keeps it).
 #[test]
-fn pinch_crease_under_refinement() {
-    use fglc::cell::net::PinchStyle;
-    let styles: Vec<PinchStyle> = match std::env::var("FGLC_PINCH") {
-        Ok(v) => v
-            .split(';')
-            .map(|x| {
-                let n: Vec<f64> = x.split(',').map(|y| y.parse().expect("num")).collect();
-                if n.len() == 1 {
-                    PinchStyle::TangentPlane(n[0])
-                } else {
-                    PinchStyle::Split {
-                        split: n[0],
-                        flatten: n[1],
-                    }
-                }
-            })
-            .collect(),
-        Err(_) => vec![PinchStyle::Collapsed, PinchStyle::TangentPlane(1.0)],
-    };
-    for style in styles {
-        // Exact normals approaching the top pinch from the tube side (along the seam of
-        // block 0) and from the bridge side (middle of the bridge between blocks 0 and 1).
-        let spec =
-            cell::standalone_struts([0.0; 3], 1.0, cell::corner_distance(1.0), 0.25, 8, 0.01);
-        let c = cell::build_with_pinch(&spec, style).expect("builds");
-        let us = fglc::cell::net::ROW_S1_TOP as f64;
-        let normal = |u: f64, v: f64| {
-            let sp = c.net.surf.eval(u, v);
-            let n = fglc_cross(sp.sv, sp.su);
-            let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-            [n[0] / l, n[1] / l, n[2] / l]
-        };
-        let mut line = String::new();
-        for eps in [0.1, 0.01, 0.001] {
-            let a = normal(us - eps, eps);
-            let b = normal(us + eps, 9.0);
-            let ang = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
-                .clamp(-1.0, 1.0)
-                .acos()
-                .to_degrees();
-            line += &format!(" eps={eps}: {ang:.1} deg;");
-        }
-        println!("{style:?}: largest angle between exact normals near the pinch:{line}");
-        println!("{style:?}, P=8, D=0.25:");
-        println!("  tol      tris   apex   max   away(0.03)  self-x");
+fn node_crease_under_refinement() {
+    use fglc::cell::ds;
+    for (p, d) in [(8, 0.25), (4, 0.3), (6, 0.4)] {
+        println!("P={p}, D={d}:");
+        println!("  tol      level   tris   extraord.  max   away(0.03)  self-x");
+        let mut last_ev = f64::INFINITY;
         for tol in [0.02, 0.01, 0.005, 0.0025] {
             let spec =
-                cell::standalone_struts([0.0; 3], 1.0, cell::corner_distance(1.0), 0.25, 8, tol);
-            let c = cell::build_with_pinch(&spec, style).expect("builds");
-            let apex = cell::crease_at_vertex(&c.mesh, c.apex[0]);
+                cell::standalone_struts([0.0; 3], 1.0, cell::corner_distance(1.0), d, p, tol);
+            let c = cell::build(&spec).expect("builds");
+            let ev = c
+                .extraordinary
+                .iter()
+                .map(|&v| cell::crease_at_vertex(&c.mesh, v))
+                .fold(0.0, f64::max);
             let all = cell::max_crease_deg(&c.mesh, &c.rim_edges);
-            let away = crease_away_from_apex(&c, 0.03);
+            let away = crease_away_from(&c, 0.03);
             let sx = if tol >= 0.005 {
                 self_intersections(&c.mesh)
             } else {
                 0
             };
             println!(
-                "  {tol:<7} {:>6} {apex:6.1} {all:6.1} {away:8.1}  {sx}",
+                "  {tol:<7} {:>5} {:>7} {ev:8.1} {all:8.1} {away:8.1}  {sx}",
+                c.node_level,
                 c.mesh.triangles.len()
             );
-            if style == fglc::cell::net::PINCH {
-                assert_eq!(sx, 0);
-            }
+            assert_eq!(sx, 0);
+            assert!(
+                ev <= last_ev + 1e-9,
+                "crease at the extraordinary points grows"
+            );
+            last_ev = ev;
         }
+        // Normal spread around each extraordinary point of the node mesh alone, by level.
+        let c = cell::standalone(1.0, d, p, 0.01).expect("builds");
+        let mut line = String::new();
+        let mut spreads = Vec::new();
+        for level in 1..=6 {
+            let m = fglc::cell::tess::node_at_level(&c.net.node_mesh, level);
+            let dual = ds::dual(&m);
+            let mut tris = Vec::new();
+            for poly in &dual.polys {
+                ds::triangulate(&dual.pos, poly, &mut tris);
+            }
+            let mesh = Mesh {
+                positions: dual.pos.clone(),
+                triangles: tris,
+            };
+            // Spread: the largest angle between any two triangle normals around the vertex.
+            let mut worst: f64 = 0.0;
+            for f in (0..m.faces.len()).filter(|&f| m.faces[f].len() != 4) {
+                let ns: Vec<[f64; 3]> = mesh
+                    .triangles
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, t)| t.contains(&(f as u32)))
+                    .map(|(t, _)| {
+                        let q = mesh.triangle_points(t);
+                        let n = fglc_cross(sub(q[1], q[0]), sub(q[2], q[0]));
+                        let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+                        [n[0] / l, n[1] / l, n[2] / l]
+                    })
+                    .collect();
+                for a in &ns {
+                    for b in &ns {
+                        let cs = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]).clamp(-1.0, 1.0);
+                        worst = worst.max(cs.acos().to_degrees());
+                    }
+                }
+            }
+            line += &format!(" level {level}: {worst:.2} deg;");
+            spreads.push(worst);
+        }
+        println!("  normal spread around the extraordinary points:{line}");
+        // G1: the spread shrinks level by level (roughly halving: the neighbourhood does).
+        for w in spreads.windows(2).skip(1) {
+            assert!(w[1] < w[0], "spread {spreads:?}");
+        }
+        assert!(spreads[5] < 0.25 * spreads[1], "spread {spreads:?}");
     }
 }
 
@@ -970,12 +1100,16 @@ fn volume_converges_with_tolerance() {
             (v - vf).abs()
         );
     }
-    for w in vols.windows(2).take(tols.len() - 2) {
-        assert!(
-            (w[1].0 - vf).abs() < (w[0].0 - vf).abs(),
-            "volume converges"
-        );
+    // The node's level and the tubes' counts step at different tolerances, so two
+    // neighbouring rows can tie; the error must never grow and must fall overall.
+    let err: Vec<f64> = vols.iter().map(|v| (v.0 - vf).abs()).collect();
+    for w in err.windows(2).take(tols.len() - 2) {
+        assert!(w[1] <= 1.01 * w[0], "volume converges: {err:?}");
     }
+    assert!(
+        err[tols.len() - 2] < 0.05 * err[0],
+        "volume converges: {err:?}"
+    );
     let _ = af;
 }
 
@@ -1070,6 +1204,82 @@ fn joint_partners_and_fit() {
                 need <= half * (1.0 + 1e-9),
                 "P={p} D={d}: needs {need} > {half}"
             );
+        }
+    }
+}
+
+#[test]
+fn zz_scratch() {
+    for p in [3, 4, 6, 8] {
+        let (lo, hi) = fglc::cell::map::diameter_range(1.0, p);
+        for d in [0.1, 0.2, hi] {
+            let c = cell::standalone(1.0, d, p, 0.01).expect("builds");
+            let node = c.tri_params.iter().filter(|t| t[0][0].is_nan()).count();
+            let vf = fglc::cell::map::unit_volume_fraction(1.0, d, p, 0.01).unwrap();
+            println!("P={p} D={d:.4} (range {lo:.3}-{hi:.4}) level {} tris {} node {} crease {:.1} away {:.1} unit vf {vf:.4} t0/D {:.3}",
+                c.node_level, c.mesh.triangles.len(), node, c.summary(1.0, d).max_crease_deg, crease_away_from(&c, 0.03), c.net.node.t0 / d);
+        }
+    }
+}
+
+fn zz_worst_edge(m: &Mesh) -> ([f64; 3], f64) {
+    let mut edges: Vec<(u32, u32, usize)> = Vec::new();
+    for (t, tri) in m.triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            edges.push((a.min(b), a.max(b), t));
+        }
+    }
+    edges.sort();
+    let nrm = |t: usize| {
+        let q = m.triangle_points(t);
+        let n = fglc_cross(sub(q[1], q[0]), sub(q[2], q[0]));
+        let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        [n[0] / l, n[1] / l, n[2] / l]
+    };
+    let mut best = ([0.0; 3], 0.0);
+    for w in edges.windows(2) {
+        if w[0].0 == w[1].0 && w[0].1 == w[1].1 {
+            let (a, b) = (nrm(w[0].2), nrm(w[1].2));
+            let ang = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees();
+            if ang > best.1 {
+                let p = m.positions[w[0].0 as usize];
+                let q = m.positions[w[0].1 as usize];
+                best = (
+                    [
+                        0.5 * (p[0] + q[0]),
+                        0.5 * (p[1] + q[1]),
+                        0.5 * (p[2] + q[2]),
+                    ],
+                    ang,
+                );
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn zz_scratch2() {
+    for p in [4, 6, 8] {
+        for lev in [1u32, 2, 3] {
+            let c = cell::standalone(1.0, 0.2, p, 0.01).expect("builds");
+            let m = fglc::cell::tess::node_at_level(&c.net.node_mesh, lev);
+            let dual = fglc::cell::ds::dual(&m);
+            let mut tris = Vec::new();
+            for poly in &dual.polys {
+                fglc::cell::ds::triangulate(&dual.pos, poly, &mut tris);
+            }
+            let mesh = Mesh {
+                positions: dual.pos.clone(),
+                triangles: tris,
+            };
+            let (q, a) = zz_worst_edge(&mesh);
+            let r = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+            println!("P={p} level {lev}: node-only crease {a:.1} at {q:.3?} (|q|/D = {:.2}, z/|q| = {:.2}), tris {}", r / 0.2, q[2] / r, mesh.triangles.len());
         }
     }
 }

@@ -102,6 +102,7 @@
 //! cells traverse the shared ring edges in opposite directions, as a closed surface needs.
 
 pub mod bspline;
+pub mod ds;
 pub mod map;
 pub mod net;
 pub mod tess;
@@ -131,10 +132,11 @@ pub struct CellSpec {
     pub centre: [f64; 3],
     /// Node (and default strut) diameter D, mm.
     pub diameter: f64,
-    /// Sides P of the control polygons (≥ 4).
+    /// Sides P of the control polygons (3 to 64).
     pub sides: usize,
-    /// Half-gap between the two halves' special polygons, in node diameters
-    /// (`net::default_node_gap(size, sides, diameter)` for a cell of edge `size`).
+    /// The old collapsed-point node's half-gap, in node diameters. The Doo–Sabin node does
+    /// not use it (any positive value builds the same cell); it stays so that the lattice's
+    /// layout code keeps compiling unchanged. `net::default_node_gap` gives a value.
     pub node_gap: f64,
     /// Largest allowed distance between the triangles and the exact surface, mm.
     pub tolerance: f64,
@@ -149,11 +151,19 @@ pub struct Cell {
     pub rings: Vec<Option<Vec<u32>>>,
     /// Edges of the cap rims: sharp (90°) by design, excluded from the crease figure.
     pub rim_edges: Vec<[u32; 2]>,
-    /// The pinch vertices (top, bottom).
+    /// The node's vertices on the cell axis (centroids of the +z and −z cube faces; both
+    /// extraordinary points of the Doo–Sabin surface).
     pub apex: [u32; 2],
-    /// (u, v) of the three corners of every triangle, for checks against the exact surface.
+    /// Every extraordinary vertex of the node (see `tess::Tessellation::extraordinary`).
+    pub extraordinary: Vec<u32>,
+    /// Doo–Sabin level of the node (2^level samples per span at the interface).
+    pub node_level: u32,
+    /// Largest distance between a node rim point and the tube vertex that replaced it.
+    pub interface_gap_mm: f64,
+    /// (u, v) of the three corners of every tube triangle in `net.surf`'s shared domain,
+    /// for checks against the exact surface; NaN for node triangles.
     pub tri_params: Vec<[[f64; 2]; 3]>,
-    /// The control net the mesh approximates.
+    /// The control structure the mesh approximates.
     pub net: net::Net,
     /// Largest distance a joint-ring vertex moved when set to its canonical position (the
     /// cell's own evaluation of the same point; rounding-sized when the phases agree).
@@ -189,6 +199,10 @@ pub enum CellError {
         max: f64,
     },
     NotMonotone,
+    /// A construction invariant failed (a bug, reported instead of a panic).
+    Internal {
+        what: &'static str,
+    },
 }
 
 impl CellError {
@@ -203,10 +217,7 @@ impl CellError {
                 "fgl::cell::bad_sides",
                 format!("a strut polygon needs {MIN_SIDES} to {MAX_SIDES} sides, got {sides}"),
             )
-            .with_help(
-                "the default is 8 sides; a triangle's special polygon has a single vertex off \
-                 the axis, so its petal has no area and the pinch degenerates",
-            ),
+            .with_help("the default is 8 sides"),
             CellError::StrutTooShort { strut, length, min } => Diagnostic::error(
                 "fgl::cell::strut_too_short",
                 format!(
@@ -246,13 +257,18 @@ impl CellError {
                 "the measured volume fraction does not grow with the diameter at this tolerance",
             )
             .with_help("use a finer lattice tolerance"),
+            CellError::Internal { what } => Diagnostic::error(
+                "fgl::cell::internal",
+                format!("the cell construction failed an internal check: {what}"),
+            )
+            .with_help("this is a bug in fglc; please report the spec"),
         }
     }
 }
 
-/// Fewest sides: a special polygon keeps P − 2 vertices off the axis, and with P = 3 the
-/// petal at the pinch collapses to a doubled segment (measured: 24 non-manifold edges).
-pub const MIN_SIDES: usize = 4;
+/// Fewest sides: a triangle. The node's connector gives each of the 3 cube faces at a
+/// corner at least one ring vertex for any P ≥ 3.
+pub const MIN_SIDES: usize = 3;
 
 /// More sides than this buys nothing (the spline of a 64-gon is round to 1e-4 D) and only
 /// multiplies the control net.
@@ -268,12 +284,6 @@ fn positive(name: &'static str, x: f64) -> Result<(), CellError> {
 
 /// Build and tessellate one cell.
 pub fn build(spec: &CellSpec) -> Result<Cell, CellError> {
-    build_with_pinch(spec, net::PINCH)
-}
-
-/// `build` with an explicit pinch style (for the measurements behind the choice of
-/// `net::PINCH`).
-pub fn build_with_pinch(spec: &CellSpec, style: net::PinchStyle) -> Result<Cell, CellError> {
     positive("diameter", spec.diameter)?;
     positive("tolerance", spec.tolerance)?;
     if !(MIN_SIDES..=MAX_SIDES).contains(&spec.sides) {
@@ -318,7 +328,6 @@ pub fn build_with_pinch(spec: &CellSpec, style: net::PinchStyle) -> Result<Cell,
         spec.diameter,
         &spec.struts,
         spec.node_gap,
-        style,
     )?;
     let t = tess::tessellate(&net, spec.tolerance)?;
     let mut mesh = t.mesh;
@@ -335,6 +344,9 @@ pub fn build_with_pinch(spec: &CellSpec, style: net::PinchStyle) -> Result<Cell,
         rings: t.rings,
         rim_edges: t.rim_edges,
         apex: t.apex,
+        extraordinary: t.extraordinary,
+        node_level: t.node_level,
+        interface_gap_mm: t.interface_gap_mm,
         tri_params: t.tri_params,
         net,
         ring_snap_mm,

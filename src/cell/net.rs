@@ -1,24 +1,38 @@
-//! The BCC control polyhedron (paper §3.1.1–3.1.3, Eqs. 2–6): one row per section, each row
-//! `4·(P+2)` control points — four blocks of `P+2` (a regular P-gon `[p1 … pP, p1, p2]`), one
-//! block per strut of the half. Rows run from the top strut ends (u = 0) through the node to
-//! the bottom strut ends, so column block `b` joins top strut `b` to bottom strut `b`.
+//! The cell's control structure: per strut a tensor-product tube net (the paper's strut and
+//! end rows, Eqs. 5–6), and at the centre a Doo–Sabin control mesh of the node made of the
+//! tubes' innermost rows and a connector with a proper node topology (no collapsed points).
 //!
-//! Row layout (top half; the bottom half mirrors it through z = 0):
+//! Strut rows, from the strut end toward the node (row i at skeleton distance t_i):
 //!
-//! | rows | what | where |
+//! | row | Cap end | Joint end |
 //! |---|---|---|
-//! | 0–4 | strut rows | Cap: sandwich point, end polygon twice, two node-side rows; Joint: end polygon, its neighbour at `spacing`, one middle row, two node-side rows |
-//! | 5 | special row 1 | the polygon at the skeleton's end (horizontal distance T2), its two axis-nearest vertices moved onto ONE axis point |
-//! | 6 | special row 2 | the outer vertices of row 5 projected flat at half the gap height, axis pair on the axis |
-//! | 7 | stem row | the outer vertices projected on a horizontal plane in the gap; the four "bridge" columns between two blocks on the segment joining the neighbouring lobes |
+//! | 0 | sandwich point (the cap centre) | end polygon at `at` |
+//! | 1, 2 | end polygon twice (flat cap, rim at u = 1) | end polygon `spacing` back; a middle row of the end diameter |
+//! | 3 | node polygon at t₀ + s | the same |
+//! | 4 | innermost node ring at t₀ | the same |
 //!
-//! The two node-side strut rows sit at fixed distances (`NODE_ROW_STEP·D`) from the skeleton
-//! end, so the node's shape does not depend on the strut length: between the end rows and
-//! the node rows every row is a translate of the same polygon, and the surface there is an
-//! exact translational tube. That makes the cell volume affine in the strut length, which
-//! the volume-fraction map relies on.
+//! (s = `NODE_ROW_STEP`·D.) The tube surface (u clamped at the strut end, v periodic) is
+//! tessellated over u ∈ [0, 3]; its span 2 (rows 2–4) is a uniform span and ends at the
+//! knot line midway between rows 3 and 4 — the interface. The node mesh holds rows 3 and 4
+//! of every strut plus the connector. Along a boundary strip of quads Doo–Sabin is Chaikin
+//! across the strip: the strip's two rows of new points depend on the strip alone at every
+//! level, so the limit's boundary curve (the B-spline of the row midpoints) and its
+//! cross-boundary derivative (row 4 − row 3) are the tube's at its knot u = 3. The two
+//! meet along the interface with one tangent plane (C1 in the tube's parametrisation),
+//! whatever the connector does inside.
+//!
+//! Connector (truncated-cube topology, any P ≥ 3): the struts run to the 8 corners of a
+//! cube; each corner touches 3 cube faces. Every innermost-ring vertex goes to one of its
+//! corner's 3 faces by its polygon angle β (three 120° sectors centred on the projections
+//! of the 3 face normals, decided exactly in integers, see `sector`). Each cube face gets
+//! ONE polygon: the arcs of its 4 corner rings in order around the face; each of the 12
+//! cube edges one quad joining the two ring edges that straddle the two faces' sector
+//! boundary. V = 8P, E = 8P + 24, F = 18: χ = −6, a sphere with the 8 tube holes. Each
+//! cube face's centroid is an extraordinary point (valence = its polygon's corner count),
+//! as is every ring vertex of valence 3 or 5; Doo–Sabin's limit is G1 at all of them.
 
-use super::bspline::Surface;
+use super::bspline::{Surface, SurfacePoint};
+use super::ds::{PolyMesh, NO_TAG};
 use super::{CellError, StrutEnd};
 use crate::mesh::{cross, dot, norm, sub};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
@@ -27,58 +41,65 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 pub const SIN_PHI: f64 = 0.577_350_269_189_625_8; // 1/√3
 pub const COS_PHI: f64 = 0.816_496_580_927_726; // √(2/3)
 
-/// Rows before the first special row in each half (see the table in the module doc).
-pub const STRUT_ROWS: usize = 5;
-/// Stem rows between the two second special rows (one per half, so each pinch can shape
-/// its own side of the stem).
-pub const STEM_ROWS: usize = 2;
-/// Total rows: 5 strut + special 1 + special 2 + 2 stem + special 2 + special 1 + 5 strut.
-pub const ROWS: usize = 2 * STRUT_ROWS + 4 + STEM_ROWS;
-/// Index of the top first special row; the top pinch is at knot u = this.
-pub const ROW_S1_TOP: usize = STRUT_ROWS;
-/// Index of the bottom second special row; the bottom pinch is at knot u = this.
-pub const ROW_S2_BOT: usize = STRUT_ROWS + 2 + STEM_ROWS;
+/// Tube rows that the tensor-product surface uses (0–4, see the table above).
+pub const TUBE_ROWS: usize = 5;
+/// The tube surface's rows including padding: the knot vector is clamped at the strut end
+/// only in effect — three unused rows past row 4 keep the knots uniform through span 2, so
+/// span 2 is the uniform B-spline that Doo–Sabin reproduces.
+pub const TUBE_NET_ROWS: usize = TUBE_ROWS + 3;
+/// u of the interface knot line (the end of span 2).
+pub const U_INTERFACE: f64 = 3.0;
 
-/// Spacing of the two node-side strut rows, in node diameters. Small enough that a fat
-/// strut's node fits inside half a cell diagonal (the lattice puts two nodes on one
-/// diagonal), large enough that the strut-to-node blend is not a kink.
+/// Spacing of the node rows 3 and 4, in node diameters: the strip that holds the
+/// interface. Small keeps the node compact on half a body diagonal (two nodes and a
+/// joint share it); large makes the strut-to-node blend gentler.
 pub const NODE_ROW_STEP: f64 = 0.05;
 
-/// T2 (horizontal distance of the skeleton end from the axis) keeps each strut's first
-/// special polygon inside its own 90° sector around the axis, |tangential| < radial (the
-/// hull of a convex wedge's points stays in the wedge, so the petals meet only on the
-/// axis). A vertex at angle β of a polygon at horizontal distance T from the axis has radial
-/// T − R sin φ cos β and tangential R sin β; the axis pair is on the axis. This factor is
-/// the margin (|tangential| · margin < radial).
-pub const SECTOR_MARGIN: f64 = 1.03;
-/// Smallest half-gap between the lowest outer vertex of a top special polygon and z = 0, in
-/// node diameters: the second special and stem rows live in this gap (DESIGN.md: a folded
-/// net self-intersects). Used only for the fattest struts, where the node must be compact.
+/// Clearance between the node rows and the end rows, in node diameters, so that a strut's
+/// rows stay ordered along it.
+pub const STRUT_CLEARANCE: f64 = 0.01;
+
+/// tan of half the angle between neighbouring struts (70.53°): a ring point at skeleton
+/// distance t and in-plane distance e toward a neighbour meets the neighbour's ring on the
+/// bisector plane when e = t · this.
+pub const TAN_HALF_NEIGHBOUR: f64 = std::f64::consts::FRAC_1_SQRT_2;
+
+/// The innermost rings keep this fraction of the room toward each neighbour: the edge
+/// quad between two rings is then a saddle of width (1 − gap) of the ring distance, not a
+/// fold.
+pub const RING_FILL: f64 = 0.9;
+
+/// The old node's half-gap parameters, kept only because `CellSpec::node_gap` and the
+/// lattice's gap schedule still carry them; the Doo–Sabin node does not use them.
 pub const GAP_MIN: f64 = 0.03;
-/// Half-gap for struts thin enough to afford it. The stem's side wall between two lobes is
-/// as tall as the gap; a short wall turns the bridge into a fin whose edge radius is far
-/// below the tolerance (measured: a 140–150° crease that refinement does not remove at
-/// half-gap 0.03 D).
 pub const GAP_SMOOTH: f64 = 0.35;
 
-/// The node half-gap (in node diameters) a cell of edge `size` uses for diameter `d`: as
-/// close to `GAP_SMOOTH` as still lets a node, its rows and a joint fit on half a body
-/// diagonal (the lattice puts two nodes on one diagonal), never below `GAP_MIN`.
-pub fn default_node_gap(size: f64, sides: usize, d: f64) -> f64 {
-    let half = 0.25 * 3f64.sqrt() * size;
-    let rest = 2.0 * NODE_ROW_STEP + STRUT_CLEARANCE + super::map::JOINT_SPACING_REL;
-    let t2_max = (half / d - rest) * COS_PHI;
-    let r = 0.5 / (PI / sides as f64).cos();
-    let c_low = lowest_outer_cos(sides);
-    // Invert T2 = √2 (gap + R cos φ c_low) (all in units of D).
-    let gap = t2_max / std::f64::consts::SQRT_2 + r * COS_PHI * c_low;
-    gap.clamp(GAP_MIN, GAP_SMOOTH)
+/// The `CellSpec::node_gap` a cell of edge `size` uses (no longer shapes the node; any
+/// positive value builds the same cell).
+pub fn default_node_gap(_size: f64, _sides: usize, _d: f64) -> f64 {
+    GAP_SMOOTH
 }
 
-fn lowest_outer_cos(sides: usize) -> f64 {
-    (1..sides - 1)
-        .map(|k| vertex_angle(sides, k).cos())
-        .fold(f64::INFINITY, f64::min)
+/// Polygon vertex angles β_k = π/P + 2πk/P, measured from the in-plane direction `a` (the
+/// projection of the vertical cube face's normal into the section plane).
+pub fn vertex_angle(sides: usize, k: usize) -> f64 {
+    PI * (2 * k + 1) as f64 / sides as f64
+}
+
+/// Which of its corner's 3 cube faces ring vertex k belongs to: 0 = the vertical face
+/// (sector centred on β = 0), 1 = the face at β = +120°, 2 = at β = −120°. Sector
+/// boundaries at 60°, 180°, 300°; a vertex exactly on one (P divisible by 3) goes to the
+/// sector that starts there. Exact: β_k/2π = (2k+1)/2P is compared in integers.
+pub fn sector(sides: usize, k: usize) -> usize {
+    let x = 6 * (2 * k + 1);
+    let p = sides;
+    if x < 2 * p || x >= 10 * p {
+        0
+    } else if x < 6 * p {
+        1
+    } else {
+        2
+    }
 }
 
 /// Geometry shared by every row of one cell's node.
@@ -88,67 +109,43 @@ pub struct NodeGeom {
     pub diameter: f64,
     /// Circumradius of the P-gon whose incircle has diameter D.
     pub circumradius: f64,
-    pub t2: f64,
-    /// Skeleton distance (from the cell centre) of the first special polygon's centroid.
-    pub t_node: f64,
-    /// Height of the lowest outer vertex of the top first special polygon.
-    pub z_low: f64,
-}
-
-/// The paper's Eq. 3, T2 = (D/2)/cos(Φ/2), Φ the interior angle of the P-gon.
-pub fn paper_t2(sides: usize, diameter: f64) -> f64 {
-    let interior = PI * (sides as f64 - 2.0) / sides as f64;
-    0.5 * diameter / (0.5 * interior).cos()
-}
-
-/// Polygon vertex angles β_k = π/P + 2πk/P, measured from the in-plane direction that points
-/// toward the cell axis; vertices P−1 and 0 (at ∓π/P) are the axis pair.
-pub fn vertex_angle(sides: usize, k: usize) -> f64 {
-    PI * (2 * k + 1) as f64 / sides as f64
+    /// Skeleton distance of the innermost node ring from the cell centre.
+    pub t0: f64,
 }
 
 impl NodeGeom {
-    pub fn new(sides: usize, diameter: f64, gap: f64) -> NodeGeom {
-        let p = sides as f64;
-        let r = 0.5 * diameter / (PI / p).cos();
-        // Lowest outer vertex relative to the centroid, in units of R·cos φ.
-        let c_low = lowest_outer_cos(sides);
-        let need = |k: usize| {
-            let b = vertex_angle(sides, k);
-            SECTOR_MARGIN * r * b.sin().abs() + r * SIN_PHI * b.cos()
-        };
-        // Only the special row's outer vertices are held to the sector: holding the full
-        // node-side strut row too (its axis pair is not on the axis) would be the complete
-        // convex-hull argument, but for P = 4 it lowers the largest diameter from 0.48 L to
-        // 0.40 L (volume fraction 0.58 → 0.48), and the verifier sweeps (P = 4…12, 16
-        // diameters, `heavy-tests`) find no intersection without it. It never binds P ≥ 6.
-        let t2_sector = (1..sides - 1).map(need).fold(0.0, f64::max);
-        // z_n = T2·tan φ = T2/√2; z_low = z_n + R cos φ · c_low ≥ GAP_MIN·D.
-        let t2_gap = std::f64::consts::SQRT_2 * (gap * diameter - r * COS_PHI * c_low);
-        let t2 = t2_sector.max(t2_gap);
-        let t_node = t2 / COS_PHI;
-        let z_n = t_node * SIN_PHI;
+    /// `_gap` is the old node's half-gap (ignored; see `default_node_gap`).
+    pub fn new(sides: usize, diameter: f64, _gap: f64) -> NodeGeom {
+        let r = 0.5 * diameter / (PI / sides as f64).cos();
+        // Extent of the ring toward each neighbour (the sector boundaries).
+        let e = [PI / 3.0, PI, 5.0 * PI / 3.0]
+            .iter()
+            .map(|&th| {
+                (0..sides)
+                    .map(|k| r * (vertex_angle(sides, k) - th).cos())
+                    .fold(f64::MIN, f64::max)
+            })
+            .fold(0.0, f64::max);
         NodeGeom {
             sides,
             diameter,
             circumradius: r,
-            t2,
-            t_node,
-            z_low: z_n + r * COS_PHI * c_low,
+            t0: e / (TAN_HALF_NEIGHBOUR * RING_FILL),
         }
+    }
+    /// Skeleton distance of node row `i` (3 or 4).
+    pub fn row_t(&self, i: usize) -> f64 {
+        self.t0 + (4 - i) as f64 * NODE_ROW_STEP * self.diameter
     }
     /// Shortest strut (skeleton distance of its end from the cell centre) whose rows fit.
     pub fn min_cap_length(&self) -> f64 {
-        self.t_node + 2.0 * NODE_ROW_STEP * self.diameter + STRUT_CLEARANCE * self.diameter
+        self.row_t(3) + STRUT_CLEARANCE * self.diameter
     }
 }
 
-/// Clearance between the node-side rows and the end rows, in node diameters, so that a
-/// strut's rows stay ordered along it.
-pub const STRUT_CLEARANCE: f64 = 0.01;
-
-/// Frame of one strut: `s` from the centre toward the end, `a` in the section plane pointing
-/// toward the cell axis, `w` the other in-plane direction (the horizontal tangential one).
+/// Frame of one strut: `s` from the centre toward the end, `a` in the section plane (the
+/// projection of +z for a top strut, of −z for a bottom one), `w` the other in-plane
+/// direction (the horizontal tangential one).
 #[derive(Clone, Copy, Debug)]
 pub struct StrutFrame {
     pub s: [f64; 3],
@@ -156,13 +153,12 @@ pub struct StrutFrame {
     pub w: [f64; 3],
 }
 
-/// Azimuth of block b (blocks go clockwise seen from +z so that the stem ring, traversed by
-/// increasing β inside each block, winds once around the axis without doubling back).
+/// Azimuth of strut b of a half (clockwise seen from +z).
 pub fn block_azimuth(b: usize) -> f64 {
     FRAC_PI_4 - FRAC_PI_2 * b as f64
 }
 
-/// Strut index: 0–3 top blocks 0–3, 4–7 bottom blocks 0–3.
+/// Strut index: 0–3 top (azimuths 45°, −45°, −135°, 135°), 4–7 bottom, same azimuths.
 pub fn strut_frame(strut: usize) -> StrutFrame {
     let b = strut % 4;
     let top = strut < 4;
@@ -211,7 +207,7 @@ pub(crate) fn normalize(a: [f64; 3]) -> [f64; 3] {
 /// What the tessellator needs to know about one strut end.
 #[derive(Clone, Debug)]
 pub enum EndRows {
-    /// Row 0 (or the last row) is collapsed to this point: a flat sandwich cap.
+    /// Row 0 is collapsed to this point: a flat sandwich cap.
     Cap { centre: [f64; 3] },
     /// The end row is an open ring in the joint plane.
     Joint {
@@ -222,19 +218,44 @@ pub enum EndRows {
     },
 }
 
-/// The control net of one cell and what the tessellator needs to know about it.
+/// The 8 tube surfaces of a cell, addressable as one parameter domain (for checks against
+/// the exact surface): strut s covers v ∈ [s·(P+1), s·(P+1) + P], u ∈ [0, 3].
+#[derive(Clone, Debug)]
+pub struct Tubes {
+    pub sides: usize,
+    pub tubes: Vec<Surface>,
+}
+
+impl Tubes {
+    /// v offset of strut s in the shared parameter domain.
+    pub fn v_offset(&self, s: usize) -> f64 {
+        (s * (self.sides + 1)) as f64
+    }
+    /// Point and partials at a shared-domain parameter (see the type doc).
+    pub fn eval(&self, u: f64, v: f64) -> SurfacePoint {
+        let stride = (self.sides + 1) as f64;
+        let s = ((v / stride).floor().max(0.0) as usize).min(7);
+        self.tubes[s].eval(u, v - self.v_offset(s))
+    }
+}
+
+/// The control structure of one cell.
 #[derive(Clone, Debug)]
 pub struct Net {
-    pub surf: Surface,
+    /// The tensor-product tubes (`surf.tubes[s]`, `TUBE_NET_ROWS` × P).
+    pub surf: Tubes,
     pub sides: usize,
     pub node: NodeGeom,
-    /// The pinch points (top, bottom): where every block's axis pair collapses.
-    pub apex: [[f64; 3]; 2],
+    /// The Doo–Sabin control mesh of the node (rows 3 and 4 of every strut, the connector);
+    /// its faces are tagged with their strut (tube faces) or `NO_TAG` (connector).
+    pub node_mesh: PolyMesh,
+    /// Connector faces of the 6 cube faces, in the order +x, −x, +y, −y, +z, −z.
+    pub cube_faces: [usize; 6],
     pub ends: Vec<EndRows>,
     pub centre: [f64; 3],
 }
 
-/// One polygon row of one block: centroid, diameter, phase twist.
+/// One polygon row: centroid, diameter, phase twist (vertices at β_k + twist).
 fn polygon(f: &StrutFrame, c: [f64; 3], diameter: f64, sides: usize, twist: f64) -> Vec<[f64; 3]> {
     let r = 0.5 * diameter / (PI / sides as f64).cos();
     (0..sides)
@@ -245,37 +266,37 @@ fn polygon(f: &StrutFrame, c: [f64; 3], diameter: f64, sides: usize, twist: f64)
         .collect()
 }
 
-/// Block columns from polygon vertices: `[v_{P−1}, v_0, v_1, …, v_{P−2}, v_{P−1}, v_0]` —
-/// the axis pair first, the first two repeated at the end.
-fn block_from_polygon(v: &[[f64; 3]]) -> Vec<[f64; 3]> {
-    let p = v.len();
-    let mut out = Vec::with_capacity(p + 2);
-    for j in 0..p + 2 {
-        out.push(v[(j + p - 1) % p]);
+/// The cube corner (signs) of strut s.
+fn corner(s: usize) -> [i32; 3] {
+    strut_direction(s).map(|x| if x > 0.0 { 1 } else { -1 })
+}
+
+/// Cube face index of axis `ax` with sign `sg` (+x, −x, +y, −y, +z, −z).
+fn face_index(ax: usize, sg: i32) -> usize {
+    2 * ax + usize::from(sg < 0)
+}
+
+/// For strut s, the cube axis of each of its 3 sectors (0: vertical, 1: +120°, 2: −120°).
+fn sector_axes(s: usize) -> [usize; 3] {
+    let f = strut_frame(s);
+    let c = corner(s);
+    let mut ax = [2, 0, 1];
+    // The horizontal face normals project to β = ±120°; find which is which.
+    let beta = |axis: usize| {
+        let mut n = [0.0; 3];
+        n[axis] = c[axis] as f64;
+        dot(n, f.w).atan2(dot(n, f.a))
+    };
+    if beta(0) > 0.0 {
+        ax[1] = 0;
+        ax[2] = 1;
+    } else {
+        ax[1] = 1;
+        ax[2] = 0;
     }
-    out
+    debug_assert!(beta(ax[1]) > 0.0 && beta(ax[2]) < 0.0);
+    ax
 }
-
-/// How the net treats the collapsed axis points (see the module doc of `cell`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum PinchStyle {
-    /// The paper's reading: the two special rows' axis points differ (each keeps the height
-    /// of the vertices it replaces); the pinch is their midpoint.
-    Collapsed,
-    /// The tangent-plane condition, blended by the factor (0 = `Collapsed` heights, 1 = the
-    /// full condition): both special rows share the axis point, and the net neighbours of
-    /// the collapsed points (node-side strut row, special rows, the half's stem row) are
-    /// moved toward the apex's height, so the second-order cone at the apex flattens.
-    TangentPlane(f64),
-    /// Split pair: both special rows share the apex A, but their axis pairs are split
-    /// tangentially by ±`split`·D in opposite senses (row 1: A ∓ g·w, row 2: A ± g·w), so
-    /// the average — the surface at u* — still collapses to A while ∂S/∂u there is
-    /// horizontal. `flatten` is the TangentPlane blend of the neighbours' heights.
-    Split { split: f64, flatten: f64 },
-}
-
-/// The style the cell uses (decided by measurement; see ARCHITECTURE.md).
-pub const PINCH: PinchStyle = PinchStyle::Collapsed;
 
 pub fn build_net(
     centre: [f64; 3],
@@ -283,29 +304,22 @@ pub fn build_net(
     diameter: f64,
     ends: &[StrutEnd; 8],
     gap: f64,
-    style: PinchStyle,
 ) -> Result<Net, CellError> {
     let node = NodeGeom::new(sides, diameter, gap);
     let p = sides;
-    let blk = p + 2;
-    let cols = 4 * blk;
-    let mut rows = vec![vec![[0.0; 3]; cols]; ROWS];
+    let mut tubes = Vec::with_capacity(8);
     let mut end_rows = Vec::with_capacity(8);
+    // Node mesh vertices: per strut, rings 3 and 4 in counter-clockwise order seen from
+    // outside (increasing β on top struts, decreasing on bottom ones; see `ring_order`).
+    let mut pos: Vec<[f64; 3]> = Vec::with_capacity(8 * 2 * p);
+    let mut faces: Vec<Vec<u32>> = Vec::new();
+    let mut tags: Vec<u32> = Vec::new();
+    let vid = |s: usize, ring: usize, k: usize| ((s * 2 + ring) * p + k) as u32;
 
-    // Strut rows, per strut, in the cell's local frame (centre at the origin).
     for strut in 0..8 {
         let f = strut_frame(strut);
-        let b = strut % 4;
-        let top = strut < 4;
-        let row_of = |i: usize| if top { i } else { ROWS - 1 - i };
-        let dn = NODE_ROW_STEP * diameter;
-        let t_n1 = node.t_node + dn;
-        let t_n2 = node.t_node + 2.0 * dn;
         let at = |t: f64| scale(f.s, t);
-        let mut set_row = |i: usize, poly: Vec<[f64; 3]>| {
-            let blkv = block_from_polygon(&poly);
-            rows[row_of(i)][b * blk..(b + 1) * blk].copy_from_slice(&blkv);
-        };
+        let mut rows: Vec<Vec<[f64; 3]>> = Vec::with_capacity(TUBE_NET_ROWS);
         match &ends[strut] {
             StrutEnd::Cap {
                 length,
@@ -320,11 +334,9 @@ pub fn build_net(
                     });
                 }
                 let e = at(t_end);
-                set_row(0, vec![e; p]);
-                set_row(1, polygon(&f, e, *de, p, 0.0));
-                set_row(2, polygon(&f, e, *de, p, 0.0));
-                set_row(3, polygon(&f, at(t_n2), diameter, p, 0.0));
-                set_row(4, polygon(&f, at(t_n1), diameter, p, 0.0));
+                rows.push(vec![e; p]);
+                rows.push(polygon(&f, e, *de, p, 0.0));
+                rows.push(polygon(&f, e, *de, p, 0.0));
                 end_rows.push(EndRows::Cap {
                     centre: add(centre, e),
                 });
@@ -359,15 +371,13 @@ pub fn build_net(
                     0.0
                 };
                 let e = at(t_end);
-                let t_mid = 0.5 * (t_end - spacing + t_n2);
-                set_row(0, polygon(&f, e, *de, p, twist));
-                set_row(1, polygon(&f, at(t_end - spacing), *de, p, twist));
-                // The middle row keeps the end diameter: the three rows next to the joint
-                // are translates, so each side of the joint is a straight tube there and the
+                let t_mid = 0.5 * (t_end - spacing + node.row_t(3));
+                rows.push(polygon(&f, e, *de, p, twist));
+                rows.push(polygon(&f, at(t_end - spacing), *de, p, twist));
+                // The middle row keeps the end diameter: the rows next to the joint are
+                // translates, so each side of the joint is a straight tube there and the
                 // taper toward the node diameter happens away from the joint.
-                set_row(2, polygon(&f, at(t_mid), *de, p, 0.5 * twist));
-                set_row(3, polygon(&f, at(t_n2), diameter, p, 0.0));
-                set_row(4, polygon(&f, at(t_n1), diameter, p, 0.0));
+                rows.push(polygon(&f, at(t_mid), *de, p, 0.5 * twist));
                 end_rows.push(EndRows::Joint {
                     at: *jat,
                     diameter: *de,
@@ -375,135 +385,154 @@ pub fn build_net(
                 });
             }
         }
+        let node_rows: Vec<Vec<[f64; 3]>> = (3..=4)
+            .map(|i| polygon(&f, at(node.row_t(i)), diameter, p, 0.0))
+            .collect();
+        rows.push(node_rows[0].clone());
+        rows.push(node_rows[1].clone());
+        // Padding (never weighted on u ∈ [0, 3]).
+        while rows.len() < TUBE_NET_ROWS {
+            rows.push(node_rows[1].clone());
+        }
+        let ctrl = rows
+            .iter()
+            .flat_map(|r| r.iter().map(|&q| add(q, centre)))
+            .collect();
+        tubes.push(Surface {
+            rows: TUBE_NET_ROWS,
+            cols: p,
+            ctrl,
+        });
+        let order = ring_order(strut, p);
+        for ring in node_rows {
+            for &k in &order {
+                pos.push(add(ring[k], centre));
+            }
+        }
+        // Tube quads of the node strip, outward: [outer_k, outer_k+1, inner_k+1, inner_k].
+        for k in 0..p {
+            let k1 = (k + 1) % p;
+            faces.push(vec![
+                vid(strut, 0, k),
+                vid(strut, 0, k1),
+                vid(strut, 1, k1),
+                vid(strut, 1, k),
+            ]);
+            tags.push(strut as u32);
+        }
     }
 
-    // Special and stem rows. The gap [−z_low, z_low] holds, evenly spaced: second special
-    // (top), stem (top), stem (bottom), second special (bottom).
-    let z2 = Z_S2 * node.z_low;
-    let z_stem = Z_STEM * node.z_low;
-    let mut apex = [[0.0; 3]; 2];
-    let (lam, split) = match style {
-        PinchStyle::Collapsed => (0.0, 0.0),
-        PinchStyle::TangentPlane(l) => (l, 0.0),
-        PinchStyle::Split { split, flatten } => (flatten, split * diameter),
+    // Connector. sect[s][j]: cube face of the j-th innermost vertex (ccw order) of strut s.
+    let sect: Vec<Vec<usize>> = (0..8)
+        .map(|s| {
+            let axes = sector_axes(s);
+            let c = corner(s);
+            ring_order(s, p)
+                .iter()
+                .map(|&k| {
+                    let ax = axes[sector(p, k)];
+                    face_index(ax, c[ax])
+                })
+                .collect()
+        })
+        .collect();
+    let inner = |s: usize, j: usize| vid(s, 1, j % p);
+    // Neighbour of strut s across the cube edge between faces fa and fb.
+    let across = |s: usize, fa: usize, fb: usize| -> usize {
+        let k = 3 - fa / 2 - fb / 2;
+        let mut c = corner(s);
+        c[k] = -c[k];
+        (0..8).find(|&t| corner(t) == c).unwrap_or(s)
     };
-    for half in 0..2 {
-        let top = half == 0;
-        let sz = if top { 1.0 } else { -1.0 };
-        let r_s1 = if top {
-            ROW_S1_TOP
-        } else {
-            ROWS - 1 - ROW_S1_TOP
-        };
-        let r_s2 = if top {
-            ROW_S1_TOP + 1
-        } else {
-            ROWS - 2 - ROW_S1_TOP
-        };
-        let r_stem = if top {
-            ROW_S1_TOP + 2
-        } else {
-            ROWS - 3 - ROW_S1_TOP
-        };
-        let r_n1 = if top {
-            ROW_S1_TOP - 1
-        } else {
-            ROWS - ROW_S1_TOP
-        };
-        // The axis pair keeps the height of the vertices it replaces.
-        let z_a1 = sz * (node.t_node * SIN_PHI + 0.5 * diameter * COS_PHI);
-        // The pinch lies where only the two special rows are nonzero: their midpoint.
-        let z_apex = 0.5 * (z_a1 + sz * z2);
-        let toward = |z: f64| (1.0 - lam) * z + lam * z_apex;
-        let a1 = [0.0, 0.0, toward(z_a1)];
-        let a2 = [0.0, 0.0, toward(sz * z2)];
-        apex[half] = if split > 0.0 {
-            [0.0, 0.0, z_apex]
-        } else {
-            scale(add(a1, a2), 0.5)
-        };
-        for b in 0..4 {
-            let f = strut_frame(b + 4 * half);
-            let poly = polygon(&f, scale(f.s, node.t_node), diameter, p, 0.0);
-            let mut s1 = block_from_polygon(&poly);
-            for j in [0, 1, p, p + 1] {
-                s1[j] = a1;
-            }
-            let mut s2 = s1.clone();
-            for (j, q) in s2.iter_mut().enumerate() {
-                if [0, 1, p, p + 1].contains(&j) {
-                    *q = a2;
-                } else {
-                    q[2] = sz * z2;
-                }
-            }
-            if split > 0.0 {
-                let apex_pt = [0.0, 0.0, z_apex];
-                let off = scale(f.w, split);
-                for (j, sign) in [(0, -1.0), (1, 1.0), (p, -1.0), (p + 1, 1.0)] {
-                    s1[j] = add(apex_pt, scale(off, sign));
-                    s2[j] = add(apex_pt, scale(off, -sign));
-                }
-            }
-            // Stem: the outer vertices projected on the stem plane.
-            let mut st = s1.clone();
-            for q in st.iter_mut() {
-                q[2] = sz * z_stem;
-            }
-            if lam > 0.0 {
-                for j in [2, p - 1] {
-                    s1[j][2] = toward(s1[j][2]);
-                    s2[j][2] = toward(s2[j][2]);
-                    st[j][2] = toward(st[j][2]);
-                }
-                let base = b * blk;
-                for j in [p - 1, p, p + 1, 0, 1, 2] {
-                    rows[r_n1][base + j][2] = toward(rows[r_n1][base + j][2]);
-                }
-            }
-            rows[r_s1][b * blk..(b + 1) * blk].copy_from_slice(&s1);
-            rows[r_s2][b * blk..(b + 1) * blk].copy_from_slice(&s2);
-            rows[r_stem][b * blk..(b + 1) * blk].copy_from_slice(&st);
-        }
-        // Bridge columns evenly on the segment between neighbouring lobes.
-        for b in 0..4 {
-            let nb = (b + 1) % 4;
-            let from = rows[r_stem][b * blk + p - 1];
-            let to = rows[r_stem][nb * blk + 2];
-            let slots = [b * blk + p, b * blk + p + 1, nb * blk, nb * blk + 1];
-            for (i, &c) in slots.iter().enumerate() {
-                let f = (i + 1) as f64 / 5.0;
-                let mut q = add(scale(from, 1.0 - f), scale(to, f));
-                q[2] = toward(sz * z_stem);
-                rows[r_stem][c] = q;
-            }
+    // The straddling edges of each ring: (j, face before, face after) in ccw order.
+    let straddles = |s: usize| -> Vec<(usize, usize, usize)> {
+        (0..p)
+            .filter(|&j| sect[s][j] != sect[s][(j + 1) % p])
+            .map(|j| (j, sect[s][j], sect[s][(j + 1) % p]))
+            .collect()
+    };
+    for s in 0..8 {
+        if straddles(s).len() != 3 {
+            return Err(CellError::BadSides { sides: p });
         }
     }
-
-    let mut ctrl = Vec::with_capacity(ROWS * cols);
-    for r in rows {
-        for q in r {
-            ctrl.push(add(q, centre));
+    // Edge quads [x, y, y'', x''], once per cube edge.
+    for s in 0..8 {
+        for (j, fa, fb) in straddles(s) {
+            let t = across(s, fa, fb);
+            if t < s {
+                continue;
+            }
+            let Some(&(j2, _, _)) = straddles(t).iter().find(|x| x.1 == fb && x.2 == fa) else {
+                return Err(CellError::BadSides { sides: p });
+            };
+            faces.push(vec![
+                inner(s, j),
+                inner(s, j + 1),
+                inner(t, j2),
+                inner(t, j2 + 1),
+            ]);
+            tags.push(NO_TAG);
         }
+    }
+    // Cube-face polygons: the arcs of the 4 corner rings, each in ccw order.
+    let mut cube_faces = [0usize; 6];
+    for (fi, slot) in cube_faces.iter_mut().enumerate() {
+        let (ax, sg) = (fi / 2, if fi % 2 == 0 { 1 } else { -1 });
+        let start = (0..8).find(|&s| corner(s)[ax] == sg).unwrap_or_default();
+        let mut poly = Vec::new();
+        let mut s = start;
+        for _ in 0..4 {
+            // The arc: from the vertex after the straddle that enters fi to the one before
+            // the straddle that leaves it.
+            let st = straddles(s);
+            let Some(&(jin, _, _)) = st.iter().find(|x| x.2 == fi) else {
+                return Err(CellError::BadSides { sides: p });
+            };
+            let Some(&(jout, _, fnext)) = st.iter().find(|x| x.1 == fi) else {
+                return Err(CellError::BadSides { sides: p });
+            };
+            let mut j = jin + 1;
+            loop {
+                poly.push(inner(s, j));
+                if j % p == jout {
+                    break;
+                }
+                j += 1;
+            }
+            s = across(s, fi, fnext);
+            if s == start {
+                break;
+            }
+        }
+        if s != start {
+            return Err(CellError::BadSides { sides: p });
+        }
+        *slot = faces.len();
+        faces.push(poly);
+        tags.push(NO_TAG);
     }
     Ok(Net {
-        surf: Surface {
-            rows: ROWS,
-            cols,
-            ctrl,
-        },
+        surf: Tubes { sides: p, tubes },
         sides,
         node,
-        apex: [add(apex[0], centre), add(apex[1], centre)],
+        node_mesh: PolyMesh { pos, faces, tags },
+        cube_faces,
         ends: end_rows,
         centre,
     })
 }
 
-/// Heights of the second special row and of the stem rows, in units of the half-gap: the
-/// stem rows far apart (a tall side wall), the second special row close under the first.
-pub const Z_S2: f64 = 0.8;
-pub const Z_STEM: f64 = 0.4;
+/// Polygon vertex indices of strut s in counter-clockwise order seen from outside the
+/// tube: increasing β on the top struts (where ∂/∂β × (−s) points outward), decreasing on
+/// the bottom ones (whose frames are mirrored).
+pub fn ring_order(strut: usize, sides: usize) -> Vec<usize> {
+    if strut < 4 {
+        (0..sides).collect()
+    } else {
+        (0..sides).map(|j| (sides - j) % sides).collect()
+    }
+}
 
 /// A joint's end centre must lie on the strut's skeleton line, to this relative accuracy.
 pub const JOINT_ON_AXIS_REL: f64 = 1e-9;

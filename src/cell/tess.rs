@@ -1,29 +1,30 @@
-//! Tessellation of one cell's B-spline surface into an indexed, watertight triangle mesh.
+//! Tessellation of one cell into an indexed, watertight triangle mesh: the 8 tensor-product
+//! tubes by tolerance-driven sampling, the Doo–Sabin node by its centroid mesh, welded
+//! along the interface rings by identity of vertices.
 //!
-//! Sampling is driven by the chord tolerance `tol`, from bounds on the second derivatives
-//! that hold on each span of a degree-2 net: with `h_u`, `h_v` the parameter steps of a
-//! grid cell, linear interpolation over its two triangles is within
+//! Tubes. Sampling is driven by the chord tolerance `tol`, from bounds on the second
+//! derivatives that hold on each span of a degree-2 net: with `h_u`, `h_v` the parameter
+//! steps of a grid cell, linear interpolation over its two triangles is within
 //! `(M_uu h_u² + 2 M_uv h_u h_v + M_vv h_v²) / 8` of the surface (Filip, Magedson & Markot
 //! 1986), where `M_uu`, `M_uv`, `M_vv` bound the second partials on the span. For degree 2
-//! these bounds are exact maxima over the span's control net (the second derivative is a
-//! convex combination of second differences), so no sampling of the surface is needed to
-//! choose the counts. A third of the budget goes to each term.
+//! these bounds are exact maxima over the span's control net. A third of the budget goes to
+//! each term. Every ring (a u = const sample line) carries its own number of samples per
+//! v-span; neighbouring rings are joined by a "zipper" that walks both in parameter order.
+//! That lets a joint ring's sample count depend on nothing but (P, tolerance, end
+//! diameter), as the lattice needs, and the interface ring carry the node's 2^k.
 //!
-//! Every ring (a u = const sample line) carries its own number of samples per v-span, so
-//! neighbouring rings may differ: they are joined by a "zipper" that walks both rings in
-//! parameter order. That is what lets a joint ring's sample count depend on nothing but
-//! (P, tolerance, end diameter), as the lattice needs, and what lets the u* ring collapse
-//! its bridge spans to the single pinch vertex.
-//!
-//! Topology: on the strut side of each pinch only each block's own P spans are tessellated
-//! (four tubes); between the pinches the whole ring (the stem). At each pinch the ring is
-//! built once — the four tube rings are slices of it — and every sample on a block boundary
-//! or in a bridge span IS the pinch vertex (one index, set from the exact point, never four
-//! evaluations that happen to round equal). Cap centres are collapsed the same way.
+//! Node. `k` Doo–Sabin steps (`node_level`, from the node mesh's second differences and the
+//! tolerance), then the centroid mesh (`ds::dual`): its vertices lie exactly on the limit
+//! surface, and its rim — the centroids of the faces along each strut's row 3 — samples the
+//! interface knot line at the same 2^k points per span as the tube's last ring. Each rim
+//! centroid is matched to the tube's ring vertex at the same point (they agree to
+//! rounding; the distance is reported) and replaced by it: one vertex, never two
+//! evaluations that happen to round equal.
 
 use super::bspline::{clamped_basis, periodic_basis, SpanBasis};
-use super::net::{add, scale};
-use super::net::{canonical_frame, vertex_angle, EndRows, Net, ROW_S1_TOP, ROW_S2_BOT};
+use super::ds::{self, PolyMesh};
+use super::net::{add, scale, TUBE_NET_ROWS, U_INTERFACE};
+use super::net::{canonical_frame, vertex_angle, EndRows, Net};
 use super::CellError;
 use crate::mesh::{dot, norm, sub, Mesh};
 use std::f64::consts::{PI, TAU};
@@ -32,13 +33,16 @@ use std::f64::consts::{PI, TAU};
 /// it is refused before any memory is allocated (50 M triangles ≈ 2.4 GB as STL).
 pub const MAX_CELL_TRIANGLES: u64 = 50_000_000;
 
-/// Triangle winding: the zipper emits (lower-u ring, i), (lower, i+1), (upper, j), whose
-/// normal is S_v × S_u. With the blocks ordered clockwise seen from +z, u running from the
-/// top strut ends down and v by increasing polygon angle β, S_v × S_u points out of the
-/// solid, so no flip is needed. (Checked by the signed-volume tests.)
-const FLIP: bool = false;
+/// The centroid mesh at level k is within about `DS_ERROR_FACTOR · M₁ / 4^(k−1)` of the
+/// limit surface, M₁ the largest second difference after one step (the regular-grid bound
+/// (M_uu + 2 M_uv + M_vv)/8 with every term ≤ M: M/2). Checked against deeper levels in
+/// tests/cell.rs (`node_chord_error_meets_tolerance`).
+pub const DS_ERROR_FACTOR: f64 = 0.5;
 
-/// A u = const line of samples over an interval of v.
+/// Deepest node level: 4^8 × the node mesh's faces is far beyond `MAX_CELL_TRIANGLES`.
+pub const MAX_NODE_LEVEL: u32 = 8;
+
+/// A u = const line of samples over the whole period of v.
 #[derive(Clone, Debug, Default)]
 struct Ring {
     v: Vec<f64>,
@@ -55,10 +59,20 @@ pub struct Tessellation {
     pub rings: Vec<Option<Vec<u32>>>,
     /// Per strut: the cap rim edges (Cap ends), sharp by design.
     pub rim_edges: Vec<[u32; 2]>,
-    /// The two pinch vertices (top, bottom).
+    /// The centroid-mesh vertices of the +z and −z cube faces (on the cell's axis).
     pub apex: [u32; 2],
-    /// Per triangle, the (u, v) parameters of its three corners (for chord-error checks).
+    /// Every extraordinary vertex of the node (valence ≠ 6 in the triangle mesh is not
+    /// the test; these are the centroids of the level-k descendants of non-quad faces and
+    /// of the V-faces of non-4-valent control vertices).
+    pub extraordinary: Vec<u32>,
+    /// Per triangle, the (u, v) parameters of its three corners in `Tubes`' shared domain
+    /// (tube triangles), or NaN (node triangles: Doo–Sabin has no parametrisation).
     pub tri_params: Vec<[[f64; 2]; 3]>,
+    /// Doo–Sabin level of the node.
+    pub node_level: u32,
+    /// Largest distance between a node rim centroid and the tube ring vertex that replaced
+    /// it (rounding-sized).
+    pub interface_gap_mm: f64,
 }
 
 /// Samples per polygon span of the end ring of a strut of diameter `d` with P sides at
@@ -109,87 +123,99 @@ pub fn canonical_ring_point(
     p
 }
 
+/// The Doo–Sabin level of a node mesh at tolerance `tol`: the fewest steps k ≥ 1 whose
+/// centroid mesh is within `tol` by the bound of `DS_ERROR_FACTOR`.
+pub fn node_level(m1_second_difference: f64, tol: f64) -> u32 {
+    let mut k = 1;
+    let mut e = DS_ERROR_FACTOR * m1_second_difference;
+    while e > tol && k < MAX_NODE_LEVEL {
+        e /= 4.0;
+        k += 1;
+    }
+    k
+}
+
 struct Builder<'a> {
-    net: &'a Net,
+    surf: &'a super::bspline::Surface,
     tol: f64,
     pos: Vec<[f64; 3]>,
-    /// Parameter of each vertex (the first sample that created it).
-    par: Vec<[f64; 2]>,
     tris: Vec<[u32; 3]>,
     tri_params: Vec<[[f64; 2]; 3]>,
+    /// Offset of this tube in the shared v domain, and whether to flip its triangles.
+    v_off: f64,
+    flip: bool,
     /// req_v[i][k]: samples needed on v-span k for u-span i.
     req_v: Vec<Vec<usize>>,
 }
 
-impl Builder<'_> {
-    fn u_spans(&self) -> usize {
-        self.net.surf.u_spans()
+/// Basis functions of span `i` evaluated at `u` (which may be the span's right end).
+fn span_basis_at(rows: usize, i: usize, u: f64) -> SpanBasis {
+    // The degree-2 polynomials of one span are determined by their values and derivatives
+    // anywhere inside: evaluate at the midpoint and Taylor-expand (exact for quadratics).
+    let m = clamped_basis(rows, i as f64 + 0.5);
+    let du = u - (i as f64 + 0.5);
+    let mut n = [[0.0; 3]; 3];
+    for r in 0..3 {
+        n[0][r] = m.n[0][r] + m.n[1][r] * du + 0.5 * m.n[2][r] * du * du;
+        n[1][r] = m.n[1][r] + m.n[2][r] * du;
+        n[2][r] = m.n[2][r];
     }
+    SpanBasis { first: i, n }
+}
 
-    fn vertex(&mut self, p: [f64; 3], uv: [f64; 2]) -> u32 {
+/// Second-difference bound in v on u-span i, v-span k of a tube.
+fn mvv(s: &super::bspline::Surface, i: usize, k: usize) -> f64 {
+    (i..i + 3)
+        .map(|r| {
+            let d2 = add(sub(s.at(r, k), scale(s.at(r, k + 1), 2.0)), s.at(r, k + 2));
+            norm(d2)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The tube's u-spans (0, 1, 2: from the strut end to the interface).
+const TUBE_SPANS: usize = U_INTERFACE as usize;
+
+impl Builder<'_> {
+    fn vertex(&mut self, p: [f64; 3]) -> u32 {
         self.pos.push(p);
-        self.par.push(uv);
         (self.pos.len() - 1) as u32
     }
 
-    /// u-basis on span `i` at `u` (also at the span's right end).
-    fn basis(&self, i: usize, u: f64) -> SpanBasis {
-        let b = clamped_basis(self.net.surf.rows, u);
-        if b.first == i {
-            return b;
-        }
-        // At the right end of span i the clamped lookup picks span i+1; evaluate span i's
-        // polynomials there by stepping a hair inside and extrapolating linearly is not
-        // exact, so recompute on span i explicitly.
-        span_basis_at(self.net.surf.rows, i, u)
-    }
-
-    /// Second-difference bound in v on u-span i, v-span k.
-    fn mvv(&self, i: usize, k: usize) -> f64 {
-        let s = &self.net.surf;
-        (i..i + 3)
-            .map(|r| {
-                let d2 = add(sub(s.at(r, k), scale(s.at(r, k + 1), 2.0)), s.at(r, k + 2));
-                norm(d2)
-            })
-            .fold(0.0, f64::max)
-    }
-
-    /// (M_uu, M_uv) bounds on u-span i over the given v-spans.
-    fn muu_muv(&self, i: usize, spans: &[usize]) -> (f64, f64) {
-        let s = &self.net.surf;
-        let mid = self.basis(i, i as f64 + 0.5);
-        let ends = [self.basis(i, i as f64), self.basis(i, i as f64 + 1.0)];
+    /// (M_uu, M_uv) bounds on u-span i.
+    fn muu_muv(&self, i: usize) -> (f64, f64) {
+        let s = self.surf;
+        let mid = span_basis_at(TUBE_NET_ROWS, i, i as f64 + 0.5);
+        let ends = [
+            span_basis_at(TUBE_NET_ROWS, i, i as f64),
+            span_basis_at(TUBE_NET_ROWS, i, i as f64 + 1.0),
+        ];
         let mut muu: f64 = 0.0;
         let mut muv: f64 = 0.0;
-        for &k in spans {
-            for c in k..k + 3 {
+        for c in 0..s.cols {
+            let mut q = [0.0; 3];
+            for r in 0..3 {
+                q = add(q, scale(s.at(i + r, c), mid.n[2][r]));
+            }
+            muu = muu.max(norm(q));
+            for b in &ends {
                 let mut q = [0.0; 3];
                 for r in 0..3 {
-                    q = add(q, scale(s.at(i + r, c), mid.n[2][r]));
+                    let d = sub(s.at(i + r, c + 1), s.at(i + r, c));
+                    q = add(q, scale(d, b.n[1][r]));
                 }
-                muu = muu.max(norm(q));
-            }
-            for b in &ends {
-                for c in k..k + 2 {
-                    let mut q = [0.0; 3];
-                    for r in 0..3 {
-                        let d = sub(s.at(i + r, c + 1), s.at(i + r, c));
-                        q = add(q, scale(d, b.n[1][r]));
-                    }
-                    muv = muv.max(norm(q));
-                }
+                muv = muv.max(norm(q));
             }
         }
         (muu, muv)
     }
 
-    /// Samples along u on span i for the given v-spans.
-    fn n_u(&self, i: usize, spans: &[usize]) -> usize {
-        let (muu, muv) = self.muu_muv(i, spans);
-        let hv = spans
+    /// Samples along u on span i.
+    fn n_u(&self, i: usize) -> usize {
+        let (muu, muv) = self.muu_muv(i);
+        let hv = self.req_v[i]
             .iter()
-            .map(|&k| 1.0 / self.req_v[i][k] as f64)
+            .map(|&n| 1.0 / n as f64)
             .fold(0.0, f64::max);
         // M_uu h² + 2 M_uv h_v h = 8 · (2/3) tol.
         let c = 8.0 * 2.0 / 3.0 * self.tol;
@@ -211,8 +237,7 @@ impl Builder<'_> {
 
     /// Samples on v-span k for a ring at u (a knot takes the max of both sides).
     fn count_at(&self, u: f64, k: usize) -> usize {
-        let ns = self.u_spans();
-        let i = (u.floor() as usize).min(ns - 1);
+        let i = (u.floor() as usize).min(TUBE_SPANS - 1);
         let mut n = self.req_v[i][k];
         if u == u.floor() && i >= 1 && (u as usize) == i {
             n = n.max(self.req_v[i - 1][k]);
@@ -220,37 +245,40 @@ impl Builder<'_> {
         n
     }
 
-    /// Build a ring at `u` over `spans`; `collapse(k, i)` says sample i of span k is a
-    /// collapsed vertex.
+    /// A ring at `u` with `count(k)` samples on v-span k, or every sample the vertex
+    /// `collapse`.
     fn ring(
         &mut self,
         u: f64,
-        spans: &[usize],
         count: &dyn Fn(&Self, usize) -> usize,
-        collapse: &dyn Fn(usize, usize) -> Option<u32>,
+        collapse: Option<u32>,
     ) -> Ring {
-        let bu = clamped_basis(self.net.surf.rows, u);
+        let bu = if u >= U_INTERFACE {
+            span_basis_at(TUBE_NET_ROWS, TUBE_SPANS - 1, u)
+        } else {
+            clamped_basis(TUBE_NET_ROWS, u)
+        };
         let mut ring = Ring::default();
-        for &k in spans {
+        for k in 0..self.surf.cols {
             let n = count(self, k);
             for i in 0..n {
                 let v = k as f64 + i as f64 / n as f64;
-                let id = match collapse(k, i) {
+                let id = match collapse {
                     Some(id) => id,
                     None => {
-                        let p = self.net.surf.eval_with(&bu, v).p;
-                        self.vertex(p, [u, v])
+                        let p = self.surf.eval_with(&bu, v).p;
+                        self.vertex(p)
                     }
                 };
                 ring.v.push(v);
                 ring.id.push(id);
             }
         }
-        ring.v_end = *spans.last().expect("a ring has spans") as f64 + 1.0;
+        ring.v_end = self.surf.cols as f64;
         ring
     }
 
-    /// Join two rings over the same v-interval (`lo` at the smaller u).
+    /// Join two rings (`lo` at the smaller u).
     fn zip(&mut self, lo: &Ring, hi: &Ring, u_lo: f64, u_hi: f64) {
         let na = lo.v.len();
         let nb = hi.v.len();
@@ -258,6 +286,7 @@ impl Builder<'_> {
         let bv = |j: usize| if j < nb { hi.v[j] } else { hi.v_end };
         let aid = |i: usize| lo.id[i % na];
         let bid = |j: usize| hi.id[j % nb];
+        let o = self.v_off;
         let (mut i, mut j) = (0usize, 0usize);
         while i < na || j < nb {
             let adv_a = if i == na {
@@ -269,19 +298,19 @@ impl Builder<'_> {
             };
             let (t, p) = if adv_a {
                 let t = [aid(i), aid(i + 1), bid(j)];
-                let p = [[u_lo, av(i)], [u_lo, av(i + 1)], [u_hi, bv(j)]];
+                let p = [[u_lo, o + av(i)], [u_lo, o + av(i + 1)], [u_hi, o + bv(j)]];
                 i += 1;
                 (t, p)
             } else {
                 let t = [aid(i), bid(j + 1), bid(j)];
-                let p = [[u_lo, av(i)], [u_hi, bv(j + 1)], [u_hi, bv(j)]];
+                let p = [[u_lo, o + av(i)], [u_hi, o + bv(j + 1)], [u_hi, o + bv(j)]];
                 j += 1;
                 (t, p)
             };
             if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
                 continue;
             }
-            if FLIP {
+            if self.flip {
                 self.tris.push([t[0], t[2], t[1]]);
                 self.tri_params.push([p[0], p[2], p[1]]);
             } else {
@@ -292,225 +321,221 @@ impl Builder<'_> {
     }
 }
 
-/// Basis functions of span `i` evaluated at `u` (which may be the span's right end).
-fn span_basis_at(rows: usize, i: usize, u: f64) -> SpanBasis {
-    // The degree-2 polynomials of one span are determined by their values and derivatives
-    // anywhere inside: evaluate at the midpoint and Taylor-expand (exact for quadratics).
-    let m = clamped_basis(rows, i as f64 + 0.5);
-    let du = u - (i as f64 + 0.5);
-    let mut n = [[0.0; 3]; 3];
-    for r in 0..3 {
-        n[0][r] = m.n[0][r] + m.n[1][r] * du + 0.5 * m.n[2][r] * du * du;
-        n[1][r] = m.n[1][r] + m.n[2][r] * du;
-        n[2][r] = m.n[2][r];
+/// Subdivide the node mesh to level `k`.
+pub fn node_at_level(m0: &PolyMesh, k: u32) -> PolyMesh {
+    let mut m = m0.clone();
+    for _ in 0..k {
+        m = ds::subdivide(&m);
     }
-    SpanBasis { first: i, n }
+    m
 }
 
 pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
     let p = net.sides;
-    let blk = p + 2;
-    let cols = net.surf.cols;
-    let us = net.surf.u_spans();
-    let mut bld = Builder {
-        net,
-        tol,
-        pos: Vec::new(),
-        par: Vec::new(),
-        tris: Vec::new(),
-        tri_params: Vec::new(),
-        req_v: Vec::new(),
-    };
-    for i in 0..us {
-        let row: Vec<usize> = (0..cols)
-            .map(|k| samples_for(bld.mvv(i, k), tol / 3.0))
-            .collect();
-        bld.req_v.push(row);
-    }
-    let u_top = ROW_S1_TOP as f64;
-    let u_bot = ROW_S2_BOT as f64;
-    let loop_spans = |b: usize| -> Vec<usize> { (b * blk..b * blk + p).collect() };
-    let all_spans: Vec<usize> = (0..cols).collect();
-    let is_bridge = |k: usize| k % blk >= p;
+    // Node level from the second differences after one step.
+    let m1 = ds::subdivide(&net.node_mesh);
+    let k = node_level(ds::max_second_difference(&m1), tol);
+    let n_iface = 1usize << k;
 
-    // u-sample counts: per block on the strut sides, shared in the stem.
-    let mut n_u_block = vec![vec![0usize; us]; 4];
-    for b in 0..4 {
-        let ls = loop_spans(b);
-        for i in 0..us {
-            n_u_block[b][i] = bld.n_u(i, &ls);
-        }
-    }
-    let mut n_u_stem = vec![0usize; us];
-    for i in ROW_S1_TOP..ROW_S2_BOT {
-        n_u_stem[i] = bld.n_u(i, &all_spans);
-    }
-    // Flat cap spans (sandwich point + two coincident polygons) need one step.
-    for (s, e) in net.ends.iter().enumerate() {
-        if matches!(e, EndRows::Cap { .. }) {
-            let b = s % 4;
-            let i = if s < 4 { 0 } else { us - 1 };
-            n_u_block[b][i] = 1;
-        }
-    }
-
-    // Refuse absurd sizes before allocating.
+    // Builders per tube (sample counts first, to refuse absurd sizes before allocating).
+    let mut plans = Vec::with_capacity(8);
     let mut est: u64 = 0;
-    for b in 0..4 {
-        for i in (0..ROW_S1_TOP).chain(ROW_S2_BOT..us) {
-            let nv: u64 = loop_spans(b).iter().map(|&k| bld.req_v[i][k] as u64).sum();
-            est = est.saturating_add(2 * nv * n_u_block[b][i] as u64);
+    for s in 0..8 {
+        let surf = &net.surf.tubes[s];
+        let mut req_v = Vec::with_capacity(TUBE_SPANS);
+        for i in 0..TUBE_SPANS {
+            let mut row = Vec::with_capacity(p);
+            for kk in 0..p {
+                row.push(samples_for(mvv(surf, i, kk), tol / 3.0));
+            }
+            req_v.push(row);
         }
+        let bld = Builder {
+            surf,
+            tol,
+            pos: Vec::new(),
+            tris: Vec::new(),
+            tri_params: Vec::new(),
+            v_off: net.surf.v_offset(s),
+            flip: s >= 4,
+            req_v,
+        };
+        let mut n_u: Vec<usize> = (0..TUBE_SPANS).map(|i| bld.n_u(i)).collect();
+        if matches!(net.ends[s], EndRows::Cap { .. }) {
+            // The flat cap span (sandwich point + two coincident polygons) needs one step.
+            n_u[0] = 1;
+        }
+        for i in 0..TUBE_SPANS {
+            let nv: u64 =
+                bld.req_v[i].iter().map(|&n| n as u64).sum::<u64>() + (p * n_iface) as u64;
+            est = est.saturating_add(2 * nv * n_u[i] as u64);
+        }
+        plans.push((bld.req_v.clone(), n_u));
     }
-    for i in ROW_S1_TOP..ROW_S2_BOT {
-        let nv: u64 = bld.req_v[i].iter().map(|&n| n as u64).sum();
-        est = est.saturating_add(2 * nv * n_u_stem[i] as u64);
-    }
+    let node_faces: u64 = m1.faces.len() as u64;
+    est = est.saturating_add(2 * node_faces.saturating_mul(1u64 << (2 * (k - 1))));
     if est > MAX_CELL_TRIANGLES {
         return Err(CellError::TooManyTriangles { estimate: est });
     }
 
-    // Special vertices.
-    let apex_top = bld.vertex(net.apex[0], [u_top, 0.0]);
-    let apex_bot = bld.vertex(net.apex[1], [u_bot, 0.0]);
-    let mut cap_ids = [None; 8];
-    for (s, e) in net.ends.iter().enumerate() {
-        if let EndRows::Cap { centre } = e {
-            let u = if s < 4 { 0.0 } else { us as f64 };
-            let b = s % 4;
-            cap_ids[s] = Some(bld.vertex(*centre, [u, (b * blk) as f64]));
-        }
-    }
-
-    // Pinch rings, built once each over the whole period.
-    let pinch_ring = |bld: &mut Builder, u: f64, apex: u32| -> Ring {
-        let count = |bl: &Builder, k: usize| if is_bridge(k) { 1 } else { bl.count_at(u, k) };
-        let collapse = |k: usize, i: usize| {
-            if is_bridge(k) || (k % blk == 0 && i == 0) {
-                Some(apex)
-            } else {
-                None
-            }
-        };
-        bld.ring(u, &all_spans, &count, &collapse)
-    };
-    let ring_top = pinch_ring(&mut bld, u_top, apex_top);
-    let ring_bot = pinch_ring(&mut bld, u_bot, apex_bot);
-    // The slice of a pinch ring that belongs to block b (its loop spans).
-    let slice = |r: &Ring, b: usize| -> Ring {
-        let lo = (b * blk) as f64;
-        let hi = lo + p as f64;
-        let mut out = Ring {
-            v_end: hi,
-            ..Ring::default()
-        };
-        for (v, id) in r.v.iter().zip(&r.id) {
-            if *v >= lo && *v < hi {
-                out.v.push(*v);
-                out.id.push(*id);
-            }
-        }
-        out
-    };
-
+    let mut pos: Vec<[f64; 3]> = Vec::new();
+    let mut tris: Vec<[u32; 3]> = Vec::new();
+    let mut tri_params: Vec<[[f64; 2]; 3]> = Vec::new();
     let mut rings_out: Vec<Option<Vec<u32>>> = vec![None; 8];
     let mut rim_edges = Vec::new();
-    // Tubes.
-    for half in 0..2 {
-        for b in 0..4 {
-            let s = b + 4 * half;
-            let ls = loop_spans(b);
-            let spans: Vec<usize> = if half == 0 {
-                (0..ROW_S1_TOP).collect()
-            } else {
-                (ROW_S2_BOT..us).collect()
-            };
-            // The u values of this tube's rings, in increasing u.
-            let mut us_list = Vec::new();
-            for &i in &spans {
-                let n = n_u_block[b][i];
-                for q in 0..n {
-                    us_list.push(i as f64 + q as f64 / n as f64);
-                }
-            }
-            us_list.push(*spans.last().expect("spans") as f64 + 1.0);
-            let end_u = if half == 0 { 0.0 } else { us as f64 };
-            let mut prev: Option<(Ring, f64)> = None;
-            for (q, &u) in us_list.iter().enumerate() {
-                let ring = if half == 0 && q == us_list.len() - 1 {
-                    slice(&ring_top, b)
-                } else if half == 1 && q == 0 {
-                    slice(&ring_bot, b)
-                } else if u == end_u {
-                    match &net.ends[s] {
-                        EndRows::Cap { .. } => {
-                            let c = cap_ids[s].expect("cap vertex");
-                            let count = |_: &Builder, _: usize| 1;
-                            bld.ring(u, &ls, &count, &|_, _| Some(c))
-                        }
-                        EndRows::Joint { at, diameter, .. } => {
-                            let n = ring_samples_per_span(p, tol, *diameter);
-                            let count = move |_: &Builder, _: usize| n;
-                            let r = bld.ring(u, &ls, &count, &|_, _| None);
-                            let order = canonical_order(&bld, &r, *at, s, n);
-                            rings_out[s] = Some(order);
-                            r
-                        }
-                    }
-                } else {
-                    let count = |bl: &Builder, k: usize| bl.count_at(u, k);
-                    bld.ring(u, &ls, &count, &|_, _| None)
-                };
-                // Cap rims: the ring one knot in from a capped end.
-                let rim_u = if half == 0 { 1.0 } else { us as f64 - 1.0 };
-                if u == rim_u && matches!(net.ends[s], EndRows::Cap { .. }) {
-                    let n = ring.id.len();
-                    for t in 0..n {
-                        rim_edges.push([ring.id[t], ring.id[(t + 1) % n]]);
-                    }
-                }
-                if let Some((pr, pu)) = &prev {
-                    bld.zip(pr, &ring, *pu, u);
-                }
-                prev = Some((ring, u));
+    // Interface ring per strut: ids and positions, in v order.
+    let mut iface: Vec<Vec<u32>> = Vec::with_capacity(8);
+
+    for (s, (req_v, n_u)) in plans.into_iter().enumerate() {
+        let surf = &net.surf.tubes[s];
+        let mut bld = Builder {
+            surf,
+            tol,
+            pos: std::mem::take(&mut pos),
+            tris: std::mem::take(&mut tris),
+            tri_params: std::mem::take(&mut tri_params),
+            v_off: net.surf.v_offset(s),
+            flip: s >= 4,
+            req_v,
+        };
+        let mut us_list = Vec::new();
+        for (i, &n) in n_u.iter().enumerate() {
+            for q in 0..n {
+                us_list.push(i as f64 + q as f64 / n as f64);
             }
         }
-    }
-    // Stem.
-    let mut prev = (ring_top.clone(), u_top);
-    for i in ROW_S1_TOP..ROW_S2_BOT {
-        let n = n_u_stem[i];
-        for q in 1..=n {
-            let u = i as f64 + q as f64 / n as f64;
-            let ring = if i == ROW_S2_BOT - 1 && q == n {
-                ring_bot.clone()
+        us_list.push(U_INTERFACE);
+        let cap_id = match &net.ends[s] {
+            EndRows::Cap { centre } => Some(bld.vertex(*centre)),
+            EndRows::Joint { .. } => None,
+        };
+        let mut prev: Option<(Ring, f64)> = None;
+        for &u in &us_list {
+            let ring = if u == 0.0 {
+                match &net.ends[s] {
+                    EndRows::Cap { .. } => bld.ring(u, &|_, _| 1, cap_id),
+                    EndRows::Joint { at, diameter, .. } => {
+                        let n = ring_samples_per_span(p, tol, *diameter);
+                        let r = bld.ring(u, &move |_, _| n, None);
+                        rings_out[s] = Some(canonical_order(&bld.pos, &r, *at, s, p, n));
+                        r
+                    }
+                }
+            } else if u == U_INTERFACE {
+                let r = bld.ring(u, &|_, _| n_iface, None);
+                iface.push(r.id.clone());
+                r
             } else {
-                let count = |bl: &Builder, k: usize| bl.count_at(u, k);
-                bld.ring(u, &all_spans, &count, &|_, _| None)
+                bld.ring(u, &|b, kk| b.count_at(u, kk), None)
             };
-            bld.zip(&prev.0, &ring, prev.1, u);
-            prev = (ring, u);
+            // Cap rims: the ring one knot in from a capped end.
+            if u == 1.0 && cap_id.is_some() {
+                let n = ring.id.len();
+                for t in 0..n {
+                    rim_edges.push([ring.id[t], ring.id[(t + 1) % n]]);
+                }
+            }
+            if let Some((pr, pu)) = &prev {
+                bld.zip(pr, &ring, *pu, u);
+            }
+            prev = Some((ring, u));
+        }
+        pos = bld.pos;
+        tris = bld.tris;
+        tri_params = bld.tri_params;
+    }
+
+    // Node: level k, centroid mesh, rim matched onto the interface rings.
+    let mk = if k == 1 {
+        m1
+    } else {
+        node_at_level(&m1, k - 1)
+    };
+    let dual = ds::dual(&mk);
+    let mut map = vec![u32::MAX; dual.pos.len()];
+    let mut gap: f64 = 0.0;
+    for s in 0..8 {
+        let rim: Vec<usize> = (0..dual.pos.len())
+            .filter(|&f| dual.on_boundary[f] && mk.tags[f] == s as u32)
+            .collect();
+        let ring = &iface[s];
+        if rim.len() != ring.len() {
+            return Err(CellError::Internal {
+                what: "node rim and interface ring differ in length",
+            });
+        }
+        let mut used = vec![false; ring.len()];
+        for &f in &rim {
+            let c = dual.pos[f];
+            let (mut best, mut bi) = (f64::INFINITY, 0);
+            for (i, &id) in ring.iter().enumerate() {
+                let d = norm(sub(c, pos[id as usize]));
+                if d < best {
+                    best = d;
+                    bi = i;
+                }
+            }
+            if used[bi] {
+                return Err(CellError::Internal {
+                    what: "two node rim points match one interface vertex",
+                });
+            }
+            used[bi] = true;
+            map[f] = ring[bi];
+            gap = gap.max(best);
         }
     }
+    for (f, m) in map.iter_mut().enumerate() {
+        if *m == u32::MAX {
+            pos.push(dual.pos[f]);
+            *m = (pos.len() - 1) as u32;
+        }
+    }
+    let nan = [[f64::NAN; 2]; 3];
+    let mut node_tris = Vec::new();
+    for poly in &dual.polys {
+        let ids: Vec<u32> = poly.iter().map(|&f| map[f as usize]).collect();
+        ds::triangulate(&pos, &ids, &mut node_tris);
+    }
+    tri_params.extend(std::iter::repeat_n(nan, node_tris.len()));
+    tris.extend(node_tris);
+
+    // Extraordinary vertices: the level-k faces that are not quads (F-descendants of the
+    // cube-face polygons and of the V-faces of 3- or 5-valent control vertices).
+    let extraordinary: Vec<u32> = (0..mk.faces.len())
+        .filter(|&f| mk.faces[f].len() != 4)
+        .map(|f| map[f])
+        .collect();
+    // F-faces keep their index through subdivision: face i of level 0 is face i at every
+    // level, so the cube faces' centroids are dual vertices cube_faces[4] and [5].
+    let apex = [map[net.cube_faces[4]], map[net.cube_faces[5]]];
 
     Ok(Tessellation {
         mesh: Mesh {
-            positions: bld.pos,
-            triangles: bld.tris,
+            positions: pos,
+            triangles: tris,
         },
         rings: rings_out,
         rim_edges,
-        apex: [apex_top, apex_bot],
-        tri_params: bld.tri_params,
+        apex,
+        extraordinary,
+        tri_params,
+        node_level: k,
+        interface_gap_mm: gap,
     })
 }
 
-/// Order a joint ring canonically (see `canonical_ring_point`) and move its vertices onto
-/// the canonical positions, so the two cells of a joint hold bit-identical rings.
-fn canonical_order(bld: &Builder, ring: &Ring, at: [f64; 3], strut: usize, n: usize) -> Vec<u32> {
+/// Order a joint ring canonically (see `canonical_ring_point`).
+fn canonical_order(
+    pos: &[[f64; 3]],
+    ring: &Ring,
+    at: [f64; 3],
+    strut: usize,
+    p: usize,
+    n: usize,
+) -> Vec<u32> {
     let dir = super::net::strut_direction(strut);
     let (_, fa, ft) = canonical_frame(dir);
-    let p = bld.net.sides;
     let start = TAU / p as f64;
     // Half the smallest angular spacing between samples is far more than rounding.
     let shift = 0.25 * TAU / (p * n) as f64;
@@ -518,7 +543,7 @@ fn canonical_order(bld: &Builder, ring: &Ring, at: [f64; 3], strut: usize, n: us
         .id
         .iter()
         .map(|&id| {
-            let d = sub(bld.pos[id as usize], at);
+            let d = sub(pos[id as usize], at);
             let ang = dot(d, ft).atan2(dot(d, fa));
             ((ang - start + shift).rem_euclid(TAU), id)
         })
