@@ -1208,78 +1208,34 @@ fn joint_partners_and_fit() {
     }
 }
 
+/// The figures behind the cell module doc (printed with --nocapture): per P and D at the
+/// default tolerance (L/100), the node's Doo–Sabin level, triangles (all / node), the
+/// largest crease over the smooth surface (cap rims left out) and away from the
+/// extraordinary points, and the uniform lattice's volume fraction.
 #[test]
-fn zz_scratch() {
+fn default_tolerance_table() {
+    println!("  P  D/L     level  tris   node   crease  away(0.03)  unit vf");
     for p in [3, 4, 6, 8] {
-        let (lo, hi) = fglc::cell::map::diameter_range(1.0, p);
-        for d in [0.1, 0.2, hi] {
+        let (_, hi) = fglc::cell::map::diameter_range(1.0, p);
+        for d in [0.05, 0.1, 0.2, 0.3, hi] {
+            if d > hi {
+                continue;
+            }
             let c = cell::standalone(1.0, d, p, 0.01).expect("builds");
             let node = c.tri_params.iter().filter(|t| t[0][0].is_nan()).count();
-            let vf = fglc::cell::map::unit_volume_fraction(1.0, d, p, 0.01).unwrap();
-            println!("P={p} D={d:.4} (range {lo:.3}-{hi:.4}) level {} tris {} node {} crease {:.1} away {:.1} unit vf {vf:.4} t0/D {:.3}",
-                c.node_level, c.mesh.triangles.len(), node, c.summary(1.0, d).max_crease_deg, crease_away_from(&c, 0.03), c.net.node.t0 / d);
-        }
-    }
-}
-
-fn zz_worst_edge(m: &Mesh) -> ([f64; 3], f64) {
-    let mut edges: Vec<(u32, u32, usize)> = Vec::new();
-    for (t, tri) in m.triangles.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (tri[k], tri[(k + 1) % 3]);
-            edges.push((a.min(b), a.max(b), t));
-        }
-    }
-    edges.sort();
-    let nrm = |t: usize| {
-        let q = m.triangle_points(t);
-        let n = fglc_cross(sub(q[1], q[0]), sub(q[2], q[0]));
-        let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        [n[0] / l, n[1] / l, n[2] / l]
-    };
-    let mut best = ([0.0; 3], 0.0);
-    for w in edges.windows(2) {
-        if w[0].0 == w[1].0 && w[0].1 == w[1].1 {
-            let (a, b) = (nrm(w[0].2), nrm(w[1].2));
-            let ang = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
-                .clamp(-1.0, 1.0)
-                .acos()
-                .to_degrees();
-            if ang > best.1 {
-                let p = m.positions[w[0].0 as usize];
-                let q = m.positions[w[0].1 as usize];
-                best = (
-                    [
-                        0.5 * (p[0] + q[0]),
-                        0.5 * (p[1] + q[1]),
-                        0.5 * (p[2] + q[2]),
-                    ],
-                    ang,
-                );
+            let vf = fglc::cell::map::unit_volume_fraction(1.0, d, p, 0.01).expect("unit");
+            let crease = c.summary(1.0, d).max_crease_deg;
+            println!(
+                "  {p}  {d:.4}  {:>5} {:>6} {node:>6}  {crease:6.1}  {:8.1}  {vf:.4}",
+                c.node_level,
+                c.mesh.triangles.len(),
+                crease_away_from(&c, 0.03),
+            );
+            // Where the tolerance is a fifth of the diameter the tubes themselves are
+            // 8-sided prisms (45° creases): hold the figure only for tol ≤ D/10.
+            if p >= 4 && d >= 0.1 {
+                assert!(crease < 45.0, "P={p} D={d}: crease {crease}");
             }
-        }
-    }
-    best
-}
-
-#[test]
-fn zz_scratch2() {
-    for p in [4, 6, 8] {
-        for lev in [1u32, 2, 3] {
-            let c = cell::standalone(1.0, 0.2, p, 0.01).expect("builds");
-            let m = fglc::cell::tess::node_at_level(&c.net.node_mesh, lev);
-            let dual = fglc::cell::ds::dual(&m);
-            let mut tris = Vec::new();
-            for poly in &dual.polys {
-                fglc::cell::ds::triangulate(&dual.pos, poly, &mut tris);
-            }
-            let mesh = Mesh {
-                positions: dual.pos.clone(),
-                triangles: tris,
-            };
-            let (q, a) = zz_worst_edge(&mesh);
-            let r = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
-            println!("P={p} level {lev}: node-only crease {a:.1} at {q:.3?} (|q|/D = {:.2}, z/|q| = {:.2}), tris {}", r / 0.2, q[2] / r, mesh.triangles.len());
         }
     }
 }

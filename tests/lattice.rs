@@ -753,8 +753,10 @@ mod assembly {
                     "mesh normals differ by {mesh} deg"
                 );
             }
-            // And the mesh converges to it (a kink would not shrink with refinement).
-            assert!(mesh <= last + 1e-9, "{mesh} after {last}");
+            // And the mesh converges to it (a kink would not shrink with refinement). The
+            // slack is rounding: with the Doo–Sabin node the two one-sided fans at a joint
+            // ring agree to ~1e-6 deg at every tolerance.
+            assert!(mesh <= last + 1e-5, "{mesh} after {last}");
             last = mesh;
         }
         assert!(last < 0.6 * MESH_JOINT_NORMAL_DEG);
