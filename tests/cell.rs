@@ -483,7 +483,7 @@ fn sweep_diameters(p: usize, n: usize) -> Vec<f64> {
 /// the corners) and the map's half-diagonal cell (the shortest struts a lattice uses).
 #[test]
 fn sweep_sides_and_diameters_coarse() {
-    for p in [4, 6, 8] {
+    for p in [3, 4, 6, 8] {
         for d in std::iter::once(0.005).chain(sweep_diameters(p, 6)) {
             let c = cell::standalone(1.0, d, p, 0.02).expect("builds");
             assert_valid_closed(&c.mesh, &format!("standalone P={p} D={d}"));

@@ -1,71 +1,107 @@
-//! The B-spline BCC unit cell (source paper §3.1): one degree-2 tensor-product B-spline
-//! surface — clamped along u, periodic along v — built from a control polyhedron of strut,
-//! special and stem rows, tessellated into a watertight indexed mesh at a chord tolerance.
-//! This module owns the B-spline basis (`bspline`), the control net (`net`), the
+//! The B-spline BCC unit cell (source paper §3.1): 8 degree-2 tensor-product B-spline
+//! tubes — clamped along u at the strut end, periodic along v — from the paper's strut and
+//! end rows, and a node that is the Doo–Sabin limit (the order-3 generalisation of the same
+//! B-splines) of a control mesh with a proper node topology, tessellated into one
+//! watertight indexed mesh at a chord tolerance. This module owns the B-spline basis
+//! (`bspline`), Doo–Sabin subdivision (`ds`), the control structure (`net`), the
 //! tessellation (`tess`), the per-strut cell API the lattice uses (this file), and the
 //! volume-fraction ↔ diameter map (`map`).
 //!
 //! # Construction
 //!
-//! The cell centre is the origin of the net, the central axis is +z. The 8 struts run along
-//! the body diagonals, 35.26° to the horizontal; the four top struts are column blocks 0–3
-//! (azimuths 45°, −45°, −135°, 135° — clockwise seen from +z), the four bottom struts the
-//! same blocks in the bottom half of the rows. Each row holds the 4 polygons of one half as
-//! blocks `[p1 … pP, p1, p2]` (`4·(P+2)` columns, the paper's Eqs. 5–6). The first special
-//! row moves each polygon's two axis-nearest vertices onto one axis point; the second
-//! special row projects the other vertices flat into the gap between the halves (DESIGN.md:
-//! a tilted copy folds the net), with its axis pair on the axis too. Where only those two
-//! rows are nonzero (the knot u*) every block's boundary and both bridge spans between
-//! blocks collapse to the midpoint of the two axis points: four tubes on one side, one ring
-//! on the other, joined at a single pinch vertex. The tessellator builds that vertex once.
+//! The cell centre is the origin, the central axis is +z. The 8 struts run along the body
+//! diagonals, 35.26° to the horizontal; struts 0–3 are the top ones (azimuths 45°, −45°,
+//! −135°, 135°), 4–7 the bottom ones. Each strut has a tube net of regular P-gon rows
+//! (`net` module doc): the paper's sandwich cap rows or the joint rows at its end, then two
+//! node rows of the node diameter at t₀ + 0.05 D and t₀. Its tensor-product surface is
+//! tessellated from the end to the knot line midway between the two node rows (the
+//! interface). The node is a Doo–Sabin control mesh: the two node rows of every strut
+//! (one strip of P quads each) and a connector between the 8 innermost rings with the
+//! topology of a truncated cube — each ring vertex goes to one of its corner's three cube
+//! faces by its polygon angle (three 120° sectors, decided exactly in integers), each cube
+//! face is ONE polygon (the arcs of its 4 corner rings), each cube edge one quad (χ = −6:
+//! a sphere with 8 holes). Along the strip Doo–Sabin is Chaikin across it, so the node's
+//! limit meets the tube at the interface with the same position and cross-derivative:
+//! G1 (C1 in the tube's parametrisation). Every cube-face centroid and every ring vertex of
+//! valence 3 or 5 is an extraordinary point, where Doo–Sabin is G1 — there is no collapsed
+//! point anywhere. The centroid of the +z face (on the axis, where the paper's pinch was)
+//! is `Cell::apex[0]`.
 //!
-//! T2 (the skeleton end's distance from the axis) is NOT the paper's Eq. 3: for P = 8 the
-//! paper's `(D/2)/cos(Φ/2)` = 1.31 D puts the node's top above the cell face at the volume
-//! fractions a spec asks for (the node of a D = 0.4 L cell would reach z = 0.53 L and
-//! overlap the next cell's node), and two nodes would not fit on one body diagonal. T2 is
-//! the smallest value that keeps each first special polygon in its own 90° sector (the
-//! petals meet only on the axis) and leaves the requested half-gap
-//! between the halves for the stem (`net::NodeGeom::new`). The half-gap (`CellSpec::
-//! node_gap`, default `net::default_node_gap`) is 0.35 D — a tall stem wall, a rounded node
-//! — wherever a node, its rows and a joint still fit on half a body diagonal, shrinking to
-//! 0.03 D for the fattest struts (D ≈ 0.47 L at P = 8) where the node must be compact;
-//! `net::paper_t2` is kept for comparison. Non-intersection is checked by the tests over
-//! the whole map range (default: P ∈ {4, 6, 8}, 6 diameters; `heavy-tests`: P = 4…12, 16
-//! diameters, at L/100 and L/200). P = 3 is refused: its special polygon keeps one vertex
-//! off the axis, so the petal has no area.
+//! t₀ (`net::NodeGeom`) is the smallest distance at which each innermost ring keeps
+//! `net::RING_FILL` = 0.9 of the room toward each of its 3 neighbours (its support in the
+//! neighbour's direction ≤ 0.9 · t₀ · tan 35.26°): 0.84 D for P = 8, 0.79 D for P = 6,
+//! 1.07 D for P = 4, 1.57 D for P = 3 (a triangle points a vertex at each neighbour). All
+//! node lengths are proportional to D, so the node is similar at every diameter.
+//!
+//! Tessellation (`tess`): the tubes by the exact second-derivative bounds of their nets
+//! (as before), the node by `k` Doo–Sabin steps and the centroid mesh (every face
+//! centroid at every level is a limit point; an n-gon face gives a vertex of valence n).
+//! `k` is the fewest steps for which `tess::DS_ERROR_FACTOR`·M₁/4^(k−1) ≤ tolerance, M₁
+//! the largest second difference after one step; the tube's last ring samples the
+//! interface at the same 2^k points per span, and each node rim centroid is replaced by
+//! the tube vertex at its point (they agree to < 1e-13 mm; `Cell::interface_gap_mm`). The
+//! bound is the regular-grid one and is not tight: measured node chord error 0.04–0.09 of
+//! the tolerance (against the centroids of level k + 2: Doo–Sabin has no cheap exact
+//! evaluator). Its margin is kept on purpose: the crease at the node depends only on k
+//! (the node is similar at every D), and one level less would raise it from ≈ 23° to
+//! ≈ 36° (P = 8).
+//!
+//! P = 3 builds (every sector of a triangle holds exactly one vertex); its node is large
+//! (t₀ = 1.57 D, map up to vf 0.52) and its creases at L/100 are 42–58°.
+//!
+//! # Measured (tests/cell.rs, `--nocapture`; L = 1, default tolerance L/100)
+//!
+//! `default_tolerance_table` — level, triangles (all / node), largest crease over the
+//! smooth surface (cap rims, 90° by design, left out), unit-lattice volume fraction:
+//!
+//! | P | D/L | level | triangles | node | crease | vf |
+//! |---|---|---|---|---|---|---|
+//! | 4 | 0.1 / 0.2 / 0.372 | 2 / 3 / 3 | 2816 / 6912 / 6784 | 1152 / 4608 / 4608 | 34.4° / 28.1° / 24.0° | 0.054 / 0.214 / 0.706 |
+//! | 6 | 0.1 / 0.2 / 0.495 | 2 / 3 / 3 | 3264 / 8832 / 8832 | 1536 / 6144 / 6144 | 32.2° / 21.1° / 16.4° | 0.049 / 0.182 / 0.814 |
+//! | 8 | 0.1 / 0.2 / 0.464 | 2 / 3 / 4 | 4224 / 10240 / 34048 | 1920 / 7680 / 30720 | 36.4° / 23.4° / 15.4° | 0.049 / 0.182 / 0.756 |
+//!
+//! At D = 0.05 L the tolerance is a fifth of the diameter and the tubes are 8-sided
+//! prisms (45–53°). The old collapsed pinch had 119–124° at the apex at every tolerance
+//! and 92–111° elsewhere in the node; the cantilever example went from 5.5 M to 3.76 M
+//! triangles.
+//!
+//! `node_crease_under_refinement` — largest crease as the tolerance shrinks (L/50, L/100,
+//! L/200, L/400), and the spread of the centroid mesh's normals around the extraordinary
+//! points as the level grows (G1: it shrinks toward 0, roughly × 0.56 per level; a cone
+//! point keeps it):
+//!
+//! | P, D | crease at L/50 … L/400 | at the extraordinary points | normal spread, levels 1–6 |
+//! |---|---|---|---|
+//! | 8, 0.25 | 23.4°, 23.4°, 15.4°, 12.6° | 20.6°, 20.6°, 11.6°, 11.6° | 66.0°, 38.6°, 22.1°, 12.5°, 7.1°, 4.0° |
+//! | 4, 0.30 | 33.7°, 28.1°, 18.9°, 15.2° | 10.9°, 10.9°, 6.4°, 6.4° | 46.4°, 24.6°, 14.5°, 8.4°, 4.7°, 2.6° |
+//! | 6, 0.40 | 21.1°, 21.1°, 13.0°, 11.0° | 5.3°, 5.3°, 2.7°, 2.7° | 22.7°, 10.9°, 5.4°, 2.7°, 1.3°, 0.7° |
+//!
+//! Chord error (`chord_error_meets_tolerance`): tubes 0.54–0.67 of the tolerance, node
+//! 0.04–0.09. Verifier sweep (`sweep_sides_and_diameters_coarse`; `heavy-tests`: P = 4…12,
+//! 16 diameters): closed, oriented, outward, 0 self-intersections, 1 component, 0
+//! degenerate triangles, for P = 3 too.
 //!
 //! # Volume-fraction map (see `map`)
 //!
-//! Measured at tolerance L/100 (`volume_fraction_map` test): P = 8 covers D = 0.02–0.472 L,
-//! volume fraction 0.0019–0.713; P = 6 0.0018–0.713; P = 4 only 0.0020–0.582 (same
-//! diameter range, but its node holds less material at the same D). The paper's quadratic fit
-//! `D(vf)` misses our curve by up to 0.033 L (P = 8). For thin struts the exact map is
-//! ρ/ρ₁ = 0.997 − 0.65·D/L against ρ₁ = √3·π·(D/L)²: the first-order formula counts each
-//! node region 8 times; the real nodes hold ≈ 3.5·(D/L)³ less per unit.
+//! Measured at tolerance L/100 (`volume_fraction_map`): P = 4 covers D = 0.02–0.372 L,
+//! volume fraction 0.0021–0.706; P = 6 0.02–0.495 L, 0.0018–0.814; P = 8 0.02–0.464 L,
+//! 0.0019–0.756 (the old pinch node: 0.58, 0.713, 0.713). The paper's quadratic fit `D(vf)`
+//! misses our curve by up to 0.030 / 0.035 / 0.033 L (P = 4 / 6 / 8). For thin struts
+//! (P = 8, tolerance D/100, `thin_struts_match_first_order_bcc`) ρ/ρ₁ = 0.997 − 0.76·D/L
+//! against ρ₁ = √3·π·(D/L)²: the first-order formula counts each node region 8 times, the
+//! real nodes hold ≈ 4.1·(D/L)³ less per unit (the 0.3 % at D → 0 is the chord loss of the
+//! spline P-gon against a circle).
 //!
-//! # The pinch (G1 at the node) — measured, and the decision
+//! # Decision
 //!
-//! The pinch as built is a cone point: the surface's u-tangent there runs along the axis
-//! (the two special rows' axis points differ) while the petals' run outward. Measured on
-//! P = 8, D = 0.25 L (`tests/cell.rs`, `pinch_crease_under_refinement`):
-//!
-//! | style | exact normals near the apex (ε = 0.1, 0.01, 0.001) | mesh crease at the apex, tol 0.02 / 0.01 / 0.005 / 0.0025 L | largest crease > 0.03 L from it |
-//! |---|---|---|---|
-//! | `Collapsed` (paper; shipped) | 160.7°, 162.7°, 162.7° apart | 119.4°, 122.2°, 123.1°, 123.6° | 92°, 111°, 101°, 109° |
-//! | `TangentPlane(1.0)` | 0.0° (a flat patch) | 0.0° | 131°, 129°, 124°, 106° |
-//! | `TangentPlane(0.5)` | 162.7° | 117°, 122°, 123°, 123° | 68°, 66°, 64°, 65° |
-//! | `Split` (horizontal ∂S/∂u at u*) | — | 110–180° | self-intersects (168–14 349 pairs) |
-//!
-//! The tangent-plane condition (all net neighbours of the collapsed points at the apex's
-//! height) does make the apex G1 — the exact normals agree — but only by making a flat
-//! patch whose rim bends by 106–131° within one sample, and it breaks thin cells (P = 4,
-//! D = 0.02 L: 16 non-manifold edges) and lowers the volume fraction the map reaches (P = 6:
-//! 0.64); half of it still self-intersects at P = 4, D = 0.40 L (96 pairs) and keeps the
-//! cone. None is a tangent plane inside this tensor-product construction without a cost the
-//! numbers do not support, so `net::PINCH` is `Collapsed`: a cone point with a ≈ 122° crease
-//! at two vertices per cell, valid (closed, oriented, no self-intersection) over the whole
-//! sweep. The principled fix is DESIGN.md's Doo–Sabin fallback (same control polyhedron,
-//! proper node topology, G1 at extraordinary points), not built yet.
+//! The tensor-product pinch could not be made G1 without a cost the numbers rejected
+//! (tangent-plane and split variants: flat patches with 106–131° rims, non-manifold thin
+//! cells, self-intersections; measured last session). The Doo–Sabin node keeps the paper's
+//! strut and end rows and the tube surfaces exactly, replaces only the collapsed node,
+//! is G1 everywhere, and also raised the map's reach (t₀ from the rings' own room instead
+//! of T2 and a stem gap). `CellSpec::node_gap` and `net::default_node_gap` no longer
+//! shape anything (kept so the lattice compiles unchanged); the `PinchStyle` variants and
+//! the old net are gone (git history has them).
 //!
 //! # API for the lattice
 //!
@@ -83,9 +119,9 @@
 //!   the whole ring (G1; C1 in fact, the parametrisations match).
 //!
 //! Where to put joints: at the middle of each half-diagonal, `t = √3/4 · L` from the voxel
-//! centre (`strut_point`). With the default node gap and joint spacing
-//! (`net::default_node_gap`, `map::default_joint_spacing`) every diameter up to
-//! `map::diameter_range(L, P).1` then fits on both sides; check a graded pair with
+//! centre (`strut_point`). With the default joint spacing (`map::default_joint_spacing`)
+//! every diameter up to `map::diameter_range(L, P).1` then fits on both sides; check a
+//! graded pair with
 //! `min_joint_length`. Strut `i` of one cell meets strut `(i + 2) % 4 + 4` (i < 4) or
 //! `(i − 4 + 2) % 4` (i ≥ 4) of the cell at its far end: the same line, opposite
 //! `strut_direction` (tests/cell.rs welds strut 0 of a central cell to strut 6 of the
@@ -361,7 +397,7 @@ pub const MAX_SIZE_MM: f64 = 1e6;
 pub const MIN_DIAMETER_TO_SIZE: f64 = 1e-4;
 
 /// Shortest skeleton distance from a cell's centre to a Joint end on one of its struts, for
-/// a cell of node diameter `diameter` and half-gap `node_gap` whose joint rows are `spacing`
+/// a cell of node diameter `diameter` (`node_gap` is ignored: see `CellSpec::node_gap`) whose joint rows are `spacing`
 /// apart (a Cap end needs `spacing` less). The lattice checks both cells of a joint with it.
 pub fn min_joint_length(sides: usize, diameter: f64, node_gap: f64, spacing: f64) -> f64 {
     NodeGeom::new(sides, diameter, node_gap).min_cap_length() + spacing
