@@ -33,15 +33,18 @@ fn main() {
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!("B-spline BCC cell, P = 8, D = 0.18–0.22 L");
     println!(
-        "{:>10} {:>8} {:>7} {:>12} {:>14}",
-        "tolerance", "threads", "cells", "cells/s", "triangles/s"
+        "{:>10} {:>8} {:>7} {:>12} {:>14} {:>14}",
+        "tolerance", "threads", "cells", "cells/s", "triangles/s", "triangles/cell"
     );
     for (tol, cells) in [(0.01, 200), (0.0025, 40)] {
         for threads in [1, all] {
             // Warm-up, then the measured run.
             run(threads, cells / 10, tol);
             let (c, t) = run(threads, cells, tol);
-            println!("{tol:>10} {threads:>8} {cells:>7} {c:>12.1} {t:>14.0}");
+            println!(
+                "{tol:>10} {threads:>8} {cells:>7} {c:>12.1} {t:>14.0} {:>14.0}",
+                t / c
+            );
         }
     }
 }

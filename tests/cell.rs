@@ -498,7 +498,7 @@ fn sweep_sides_and_diameters_coarse() {
 #[cfg(feature = "heavy-tests")]
 #[test]
 fn sweep_fine() {
-    for p in 4..=12 {
+    for p in 3..=12 {
         for d in sweep_diameters(p, 16) {
             let c = cell::standalone(1.0, d, p, 0.01).expect("builds");
             assert_valid_closed(&c.mesh, &format!("standalone P={p} D={d}"));
@@ -1127,7 +1127,14 @@ fn round_sig(x: f64, sig: i32) -> f64 {
 #[test]
 fn golden_cell_statistics() {
     let mut out = Vec::new();
-    for (p, d) in [(4, 0.15), (6, 0.25), (8, 0.1), (8, 0.2), (8, 0.35)] {
+    for (p, d) in [
+        (3, 0.2),
+        (4, 0.15),
+        (6, 0.25),
+        (8, 0.1),
+        (8, 0.2),
+        (8, 0.35),
+    ] {
         let c = cell::standalone(1.0, d, p, 0.01).expect("builds");
         let bb = c.mesh.bbox().expect("bbox");
         let s = c.summary(1.0, d);

@@ -397,8 +397,9 @@ pub const MAX_SIZE_MM: f64 = 1e6;
 pub const MIN_DIAMETER_TO_SIZE: f64 = 1e-4;
 
 /// Shortest skeleton distance from a cell's centre to a Joint end on one of its struts, for
-/// a cell of node diameter `diameter` (`node_gap` is ignored: see `CellSpec::node_gap`) whose joint rows are `spacing`
-/// apart (a Cap end needs `spacing` less). The lattice checks both cells of a joint with it.
+/// a cell of node diameter `diameter` whose joint rows are `spacing` apart (a Cap end needs
+/// `spacing` less; `node_gap` is ignored, see `CellSpec::node_gap`). The lattice checks
+/// both cells of a joint with it.
 pub fn min_joint_length(sides: usize, diameter: f64, node_gap: f64, spacing: f64) -> f64 {
     NodeGeom::new(sides, diameter, node_gap).min_cap_length() + spacing
 }
