@@ -76,6 +76,11 @@
 //! | 4, 0.30 | 33.7°, 28.1°, 18.9°, 15.2° | 10.9°, 10.9°, 6.4°, 6.4° | 46.4°, 24.6°, 14.5°, 8.4°, 4.7°, 2.6° |
 //! | 6, 0.40 | 21.1°, 21.1°, 13.0°, 11.0° | 5.3°, 5.3°, 2.7°, 2.7° | 22.7°, 10.9°, 5.4°, 2.7°, 1.3°, 0.7° |
 //!
+//! Volume (`volume_converges_with_tolerance`, P = 8, D = 0.2 L, standalone cell) at
+//! tolerance L/25, L/50, L/100, L/200, L/400, L/800: 0.18495, 0.19722, 0.19720, 0.19962,
+//! 0.20049, 0.20088 L³ (2688 … 45 824 triangles); |V − V_finest| = 1.6e-2, 3.7e-3, 3.7e-3,
+//! 1.3e-3, 4.0e-4 (L/50 and L/100 tie: the node's level steps there, the tubes do not).
+//!
 //! Chord error (`chord_error_meets_tolerance`): tubes 0.54–0.67 of the tolerance, node
 //! 0.04–0.09. Verifier sweep (`sweep_sides_and_diameters_coarse`; `heavy-tests`: P = 4…12,
 //! 16 diameters): closed, oriented, outward, 0 self-intersections, 1 component, 0

@@ -536,3 +536,60 @@ pub fn ring_order(strut: usize, sides: usize) -> Vec<usize> {
 
 /// A joint's end centre must lie on the strut's skeleton line, to this relative accuracy.
 pub const JOINT_ON_AXIS_REL: f64 = 1e-9;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn net(p: usize) -> Net {
+        let cap = StrutEnd::Cap {
+            length: 0.8,
+            diameter: 0.2,
+        };
+        build_net([0.0; 3], p, 0.2, &[cap; 8], GAP_SMOOTH).expect("net")
+    }
+
+    #[test]
+    fn every_sector_holds_a_vertex_and_is_contiguous() {
+        for p in 3..=64 {
+            let s: Vec<usize> = (0..p).map(|k| sector(p, k)).collect();
+            for want in 0..3 {
+                assert!(s.contains(&want), "P={p}: {s:?}");
+            }
+            let changes = (0..p).filter(|&k| s[k] != s[(k + 1) % p]).count();
+            assert_eq!(changes, 3, "P={p}: {s:?}");
+        }
+        // The paper's octagon: 2 vertices toward the vertical face, 3 toward each other.
+        let s8: Vec<usize> = (0..8).map(|k| sector(8, k)).collect();
+        assert_eq!(s8, vec![0, 1, 1, 1, 2, 2, 2, 0]);
+    }
+
+    #[test]
+    fn node_mesh_is_a_sphere_with_eight_tube_holes() {
+        for p in [3, 4, 5, 6, 8, 12] {
+            let n = net(p);
+            let m = &n.node_mesh;
+            let he: usize = m.faces.iter().map(|f| f.len()).sum();
+            let mut edges: Vec<(u32, u32)> = m
+                .faces
+                .iter()
+                .flat_map(|f| (0..f.len()).map(move |i| (f[i], f[(i + 1) % f.len()])))
+                .collect();
+            edges.sort_unstable();
+            // No half-edge twice (consistent orientation); the unpaired ones are the 8 rims.
+            assert!(edges.windows(2).all(|w| w[0] != w[1]), "P={p}");
+            let unpaired = edges
+                .iter()
+                .filter(|&&(a, b)| edges.binary_search(&(b, a)).is_err())
+                .count();
+            assert_eq!(unpaired, 8 * p, "P={p}");
+            let e = (he + unpaired) / 2;
+            // Two rings per strut; strips, connector: F = 8P + 18, E = 24P + 24, χ = −6.
+            assert_eq!((m.pos.len(), e, m.faces.len()), (16 * p, 24 * p + 24, 8 * p + 18));
+            assert_eq!(m.pos.len() as i64 - e as i64 + m.faces.len() as i64, -6);
+            // The +z face's centroid is on the axis, above the centre.
+            let c = super::super::ds::centroid(m, n.cube_faces[4]);
+            assert!(c[0].abs() < 1e-15 && c[1].abs() < 1e-15 && c[2] > 0.0, "{c:?}");
+        }
+    }
+}
