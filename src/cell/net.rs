@@ -585,11 +585,17 @@ mod tests {
             assert_eq!(unpaired, 8 * p, "P={p}");
             let e = (he + unpaired) / 2;
             // Two rings per strut; strips, connector: F = 8P + 18, E = 24P + 24, χ = −6.
-            assert_eq!((m.pos.len(), e, m.faces.len()), (16 * p, 24 * p + 24, 8 * p + 18));
+            assert_eq!(
+                (m.pos.len(), e, m.faces.len()),
+                (16 * p, 24 * p + 24, 8 * p + 18)
+            );
             assert_eq!(m.pos.len() as i64 - e as i64 + m.faces.len() as i64, -6);
             // The +z face's centroid is on the axis, above the centre.
             let c = super::super::ds::centroid(m, n.cube_faces[4]);
-            assert!(c[0].abs() < 1e-15 && c[1].abs() < 1e-15 && c[2] > 0.0, "{c:?}");
+            assert!(
+                c[0].abs() < 1e-15 && c[1].abs() < 1e-15 && c[2] > 0.0,
+                "{c:?}"
+            );
         }
     }
 }
