@@ -60,7 +60,10 @@
 //! | 6 | 0.1 / 0.2 / 0.495 | 2 / 3 / 3 | 3264 / 8832 / 8832 | 1536 / 6144 / 6144 | 32.2° / 21.1° / 16.4° | 0.049 / 0.182 / 0.814 |
 //! | 8 | 0.1 / 0.2 / 0.464 | 2 / 3 / 4 | 4224 / 10240 / 34048 | 1920 / 7680 / 30720 | 36.4° / 23.4° / 15.4° | 0.049 / 0.182 / 0.756 |
 //!
-//! At D = 0.05 L the tolerance is a fifth of the diameter and the tubes are 8-sided
+//! More sides make the cube faces high-valence extraordinary points (a 4·⌈P/3⌉-gon, about),
+//! where Doo–Sabin's normals converge slowly: at D = 0.2 L the crease is 18.8° for P = 12,
+//! 25.1° for 16, 32.4° for 32, 42.0° for 64 (level 3; node chord error 0.03–0.04 of the
+//! tolerance throughout). At D = 0.05 L the tolerance is a fifth of the diameter and the tubes are 8-sided
 //! prisms (45–53°). The old collapsed pinch had 119–124° at the apex at every tolerance
 //! and 92–111° elsewhere in the node; the cantilever example went from 5.5 M to 3.76 M
 //! triangles.
