@@ -53,9 +53,10 @@ pub const MAX_SYNTAX_ERRORS: usize = 10;
 
 /// Find further, independent syntax errors after the first one: blank out the line of the
 /// error (spaces of the same length, so every span still points into the original text)
-/// and parse again. This only continues while the blanked line has balanced brackets —
-/// blanking a line that opens or closes a block would make every later line look wrong —
-/// and while each new error lies on a later line than the last.
+/// and parse again. A line that opens or closes blocks is replaced by a placeholder with the
+/// same net braces (`brace_skeleton`) so the lines after it keep their nesting; a line that
+/// leaves a list or call open stops the search, as does a new error that does not lie on
+/// a later line than the last.
 fn recover(text: &str, first: Diagnostic) -> Vec<Diagnostic> {
     let mut diags = vec![first];
     let mut work = text.to_string();
@@ -77,19 +78,25 @@ fn recover(text: &str, first: Diagnostic) -> Vec<Diagnostic> {
         let start = work[..at].rfind('\n').map_or(0, |i| i + 1);
         let end = work[at..].find('\n').map_or(work.len(), |i| at + i);
         let line = &work[start..end];
-        if !balanced(line) {
-            break;
-        }
-        let blank: String = line
-            .chars()
-            .map(|c| if c == '\t' { '\t' } else { ' ' })
-            .collect();
         // Multi-byte characters become several spaces, so byte offsets stay put.
-        let blank: String = blank
+        let mut blank: String = line
             .chars()
-            .zip(line.chars())
-            .map(|(b, c)| b.to_string().repeat(c.len_utf8()))
+            .map(|c| {
+                if c == '\t' {
+                    "\t".into()
+                } else {
+                    " ".repeat(c.len_utf8())
+                }
+            })
             .collect();
+        if !balanced(line) {
+            // A line that opens or closes blocks keeps its net braces as a placeholder
+            // (`} x {`), so the lines after it still sit at the same nesting depth.
+            let Some(skeleton) = brace_skeleton(line).filter(|k| k.len() <= blank.len()) else {
+                break;
+            };
+            blank.replace_range(..skeleton.len(), &skeleton);
+        }
         work.replace_range(start..end, &blank);
         match FglParser::parse(Rule::file, &work) {
             Ok(_) => break,
@@ -109,6 +116,41 @@ fn recover(text: &str, first: Diagnostic) -> Vec<Diagnostic> {
         }
     }
     diags
+}
+
+/// The braces a line leaves open or closes once its matched pairs are removed, as a
+/// placeholder that parses: `}` for each block it closes, `x {` for each it opens. None if
+/// the line leaves a `[` or `(` unmatched (no placeholder keeps a value's shape).
+fn brace_skeleton(line: &str) -> Option<String> {
+    let mut closes = 0usize;
+    let mut open: Vec<char> = Vec::new();
+    for (_, c) in brackets(line) {
+        match c {
+            '{' | '[' | '(' => open.push(c),
+            _ => {
+                let want = match c {
+                    '}' => '{',
+                    ']' => '[',
+                    _ => '(',
+                };
+                match open.last() {
+                    Some(&o) if o == want => {
+                        open.pop();
+                    }
+                    None if c == '}' => closes += 1,
+                    _ => return None,
+                }
+            }
+        }
+    }
+    if open.iter().any(|&o| o != '{') {
+        return None;
+    }
+    Some(format!(
+        "{}{}",
+        "} ".repeat(closes),
+        "x { ".repeat(open.len())
+    ))
 }
 
 /// Does `line` open and close as many brackets as it closes (outside strings/comments)?
@@ -183,27 +225,8 @@ fn precheck(text: &str) -> Result<(), Vec<Diagnostic>> {
     }
     // Nesting depth, ignoring brackets inside comments and strings.
     let mut depth = 0usize;
-    let mut in_comment = false;
-    let mut in_string = false;
-    let mut escaped = false;
-    for (i, c) in text.char_indices() {
-        if in_comment {
-            in_comment = c != '\n';
-            continue;
-        }
-        if in_string {
-            if escaped {
-                escaped = false;
-            } else if c == '\\' {
-                escaped = true;
-            } else if c == '"' || c == '\n' {
-                in_string = false;
-            }
-            continue;
-        }
+    for (i, c) in brackets(text) {
         match c {
-            '#' => in_comment = true,
-            '"' => in_string = true,
             '{' | '[' | '(' => {
                 depth += 1;
                 if depth > MAX_NESTING {
@@ -217,8 +240,7 @@ fn precheck(text: &str) -> Result<(), Vec<Diagnostic>> {
                     )]);
                 }
             }
-            '}' | ']' | ')' => depth = depth.saturating_sub(1),
-            _ => {}
+            _ => depth = depth.saturating_sub(1),
         }
     }
     Ok(())
@@ -419,13 +441,26 @@ fn syntax_help(text: &str, pos: usize, found: Option<&str>, expected: &[String])
 /// strings), for "this `{` is never closed".
 fn unclosed_opener(text: &str) -> Option<(usize, char)> {
     let mut stack = Vec::new();
+    for (i, c) in brackets(text) {
+        if matches!(c, '{' | '[' | '(') {
+            stack.push((i, c));
+        } else {
+            stack.pop();
+        }
+    }
+    stack.pop()
+}
+
+/// The brackets of `text` with their byte offsets, skipping `#` comments and `"` strings
+/// (a string ends at its closing quote or at the end of the line, as the grammar has it).
+fn brackets(text: &str) -> impl Iterator<Item = (usize, char)> + '_ {
     let mut in_comment = false;
     let mut in_string = false;
     let mut escaped = false;
-    for (i, c) in text.char_indices() {
+    text.char_indices().filter(move |&(_, c)| {
         if in_comment {
             in_comment = c != '\n';
-            continue;
+            return false;
         }
         if in_string {
             if escaped {
@@ -435,19 +470,16 @@ fn unclosed_opener(text: &str) -> Option<(usize, char)> {
             } else if c == '"' || c == '\n' {
                 in_string = false;
             }
-            continue;
+            return false;
         }
         match c {
             '#' => in_comment = true,
             '"' => in_string = true,
-            '{' | '[' | '(' => stack.push((i, c)),
-            '}' | ']' | ')' => {
-                stack.pop();
-            }
+            '{' | '[' | '(' | '}' | ']' | ')' => return true,
             _ => {}
         }
-    }
-    stack.pop()
+        false
+    })
 }
 
 fn join_or(items: &[String]) -> String {
