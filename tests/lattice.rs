@@ -842,6 +842,105 @@ mod assembly {
         }
     }
 
+    /// Assemble a uniform 15 % lattice on `g` with the listed voxels void.
+    fn with_voids(g: &Grid, void: &[(usize, usize, usize)], trim: Trim) -> assemble::Assembly {
+        let mut kinds = vec![VoxelKind::Design; g.num_voxels()];
+        for &(i, j, k) in void {
+            kinds[g.voxel_index(i, j, k)] = VoxelKind::Void;
+        }
+        let gr = grade::grade(g, &kinds, &Grading::Uniform(0.15), None, (0.0, 1.0), &|f| {
+            map().diameter(f).ok()
+        })
+        .expect("grades");
+        assemble::assemble(g, &gr, &params(g, &gr, trim), &|_| {}).expect("assembles")
+    }
+
+    /// The mesh is a valid part (the verifier's full check) and nothing of it lies inside
+    /// a void voxel: no vertex strictly inside one, no triangle centroid inside one.
+    fn assert_void_free(m: &Mesh, g: &Grid, void: &[(usize, usize, usize)]) {
+        let v = fglc::verify::verify(m, None).verify;
+        assert!(
+            v.watertight && v.consistently_oriented && v.outward,
+            "{v:?}"
+        );
+        assert_eq!(v.self_intersections, 0);
+        assert_eq!(v.components, 1);
+        assert_eq!(v.nonmanifold_vertices, 0);
+        // 1e-9 mm: far above rounding, far below any strut.
+        let eps = 1e-9;
+        let inside = |p: [f64; 3]| {
+            void.iter().any(|&(i, j, k)| {
+                let lo = [i, j, k].map(|c| c as f64 * g.voxel);
+                (0..3).all(|a| p[a] > lo[a] + eps && p[a] < lo[a] + g.voxel - eps)
+            })
+        };
+        for t in 0..m.triangles.len() {
+            let [a, b, c] = m.triangle_points(t);
+            for p in [a, b, c] {
+                assert!(!inside(p), "vertex {p:?} inside a void voxel");
+            }
+            let cen: [f64; 3] = std::array::from_fn(|k| (a[k] + b[k] + c[k]) / 3.0);
+            assert!(!inside(cen), "triangle {t} inside a void voxel");
+        }
+    }
+
+    #[test]
+    fn void_cut_is_flush_with_a_hole_in_a_plate() {
+        let g = grid(3, 3, 1);
+        let void = [(1, 1, 0)];
+        let cut = with_voids(&g, &void, Trim::Boundary);
+        assert_void_free(&cut.mesh, &g, &void);
+        // The hole's 8 corner nodes are cut, each into its 3 non-void octants in the plate.
+        assert_eq!(cut.void_cut.cut_cells, 8);
+        assert_eq!(cut.void_cut.uncut, 0);
+        assert!(cut.void_cut.cap_triangles > 0);
+        // `trim = none` keeps the whole nodes and stubs: strictly more material.
+        let whole = with_voids(&g, &void, Trim::None);
+        assert_eq!(whole.void_cut, Default::default());
+        assert!(cut.mesh.signed_volume() < whole.mesh.signed_volume());
+    }
+
+    #[test]
+    fn void_cut_at_concave_corners_of_a_buried_void() {
+        // The middle voxel of a 3×3×3 block: its 8 corner nodes keep 7 octants each (a
+        // non-convex kept region at every node).
+        let g = grid(3, 3, 3);
+        let void = [(1, 1, 1)];
+        let a = with_voids(&g, &void, Trim::Boundary);
+        assert_void_free(&a.mesh, &g, &void);
+        assert_eq!(a.void_cut.cut_cells, 8);
+        assert_eq!(a.void_cut.uncut, 0);
+        assert_eq!(a.void_cut.octants_kept_for_manifold, 0);
+    }
+
+    #[test]
+    fn void_cut_of_an_l_shaped_void_and_a_void_edge() {
+        // Three void voxels in an L in a 3×3×2 block: nodes with 2, 4, 5, 6 and 7 kept
+        // octants, and half-axes where the cut turns.
+        let g = grid(3, 3, 2);
+        let void = [(0, 0, 0), (1, 0, 0), (0, 1, 0)];
+        let a = with_voids(&g, &void, Trim::Boundary);
+        assert_void_free(&a.mesh, &g, &void);
+        assert_eq!(a.void_cut.uncut, 0);
+        assert_eq!(a.void_cut.octants_kept_for_manifold, 0);
+    }
+
+    #[test]
+    fn void_cut_keeps_a_diagonal_void_octant_for_a_manifold_part() {
+        // Two void voxels touching along an edge only: at that edge the kept voxels touch
+        // along a line too, so a flush cut would be non-manifold; one void octant per node
+        // on the edge stays (with its stub).
+        let g = grid(2, 2, 1);
+        let void = [(0, 0, 0), (1, 1, 0)];
+        let a = with_voids(&g, &void, Trim::Boundary);
+        let v = fglc::verify::verify(&a.mesh, None).verify;
+        assert!(v.watertight && v.outward, "{v:?}");
+        assert_eq!(v.self_intersections, 0);
+        assert_eq!(v.nonmanifold_vertices, 0);
+        assert_eq!(v.components, 1);
+        assert!(a.void_cut.octants_kept_for_manifold > 0);
+    }
+
     #[test]
     fn assembly_is_deterministic_across_thread_counts() {
         let (g, gr) = graded();
@@ -927,12 +1026,9 @@ mod build {
                 assert_eq!(r["verify"]["components"], 1);
                 let achieved = r["lattice"]["volume_fraction"].as_f64().expect("number");
                 let target = r["lattice"]["target_volume_fraction"].as_f64().expect("number");
-                // Within 1 % absolute — except beside a void region, where the connecting
-                // nodes and stubs at the hole's edge are whole (nothing trims them) but
-                // only the non-void voxels count (LANGUAGE.md §3): measured +1.17 % for
-                // example 2's hole.
-                let bound = if text.contains("void ") { 0.015 } else { 0.01 };
-                assert!((achieved - target).abs() < bound, "{}: {achieved} vs {target}", path.display());
+                // Within 1 % absolute (the issue), voids included: the connecting cells
+                // at a void's edge are cut flush with its faces (`lattice::voidcut`).
+                assert!((achieved - target).abs() < 0.01, "{}: {achieved} vs {target}", path.display());
                 normalise(&mut r, None);
                 // Never the whole mesh: a hash of the emitted file pins its bytes.
                 let mesh_file = r["design"].as_str().map(|d| format!("{d}.stl")).unwrap_or_default();

@@ -200,6 +200,7 @@ fn run_build(spec_path: &Path, run: &RunOptions) -> Result<u8, Failure> {
         joints,
         stubs,
         cells_s,
+        void_cut,
         ..
     } = assemble::assemble(&design.grid, &grading, &params, &|k| {
         bar.set_position(k as u64)
@@ -306,12 +307,16 @@ fn run_build(spec_path: &Path, run: &RunOptions) -> Result<u8, Failure> {
     written.push(report_path);
 
     if !run.quiet {
-        print!("{}", summary(&report, &written));
+        print!("{}", summary(&report, &void_cut, &written));
     }
     Ok(if passed && !clamped { 0 } else { 1 })
 }
 
-fn summary(r: &Report<crate::verify::Report>, written: &[PathBuf]) -> String {
+fn summary(
+    r: &Report<crate::verify::Report>,
+    void_cut: &crate::lattice::voidcut::VoidCutStats,
+    written: &[PathBuf],
+) -> String {
     let mut s = String::new();
     let v = r.verify.as_ref();
     let passed = v.is_some_and(|v| v.passed);
@@ -341,6 +346,16 @@ fn summary(r: &Report<crate::verify::Report>, written: &[PathBuf]) -> String {
             l.stubs.unwrap_or(0),
             l.joint_offset_mm.unwrap_or(0.0)
         );
+        if void_cut.cut_cells + void_cut.uncut > 0 {
+            let _ = writeln!(
+                s,
+                "  void faces       {} connecting cells cut flush ({} cap triangles), {} kept whole, {} void octants kept for a manifold part",
+                void_cut.cut_cells,
+                void_cut.cap_triangles,
+                void_cut.uncut,
+                void_cut.octants_kept_for_manifold
+            );
+        }
         let _ = writeln!(
             s,
             "  volume fraction  {:.2} % achieved, {:.2} % target (strut diameters {:.4}–{:.4} mm)",

@@ -28,7 +28,8 @@
 
 use super::grade::VoxelGrading;
 use super::skeleton::{Beam, Skeleton};
-use super::trim::{trim_to_box, Aabb, TrimStats};
+use super::trim::{trim_to_box, Aabb, TrimStats, SNAP_REL};
+use super::voidcut::{self, VoidCutStats};
 use crate::cell::{self, CellSpec, NodeGeom, StrutEnd};
 use crate::diag::Diagnostic;
 use crate::ir::{Grid, Trim};
@@ -210,8 +211,20 @@ pub struct Assembly {
     /// an untrimmed assembly; empty after trimming, which renumbers vertices.
     pub joint_rings: Vec<Vec<u32>>,
     pub trim: Option<TrimStats>,
+    /// What cutting the connecting cells flush with void faces did (`trim = boundary`).
+    pub void_cut: VoidCutStats,
     /// Wall time spent building cells (the rest of `assemble` is welding and trimming), s.
     pub cells_s: f64,
+}
+
+/// What happened to one connecting cell beside a void.
+enum CutOutcome {
+    /// No void octant, or `trim = none`.
+    Whole,
+    /// Cut flush (`added` void octants kept for manifoldness, `caps` cap triangles).
+    Cut { added: usize, caps: usize },
+    /// The cut was not made (see `voidcut`'s fallback, or every void octant had to stay).
+    Fallback { added: usize },
 }
 
 /// The index of the strut with the opposite direction, and each strut's octant signs.
@@ -322,6 +335,21 @@ impl<'a> Layout<'a> {
             p[1] + delta * d[1],
             p[2] + delta * d[2],
         ]
+    }
+
+    /// The octants around node `n` to keep (bit `o` as in `voidcut::octant_of_signs`):
+    /// those whose voxel has a cell or lies outside the grid (the box trim handles those).
+    pub fn kept_octants(&self, n: usize) -> u8 {
+        let mut kept = 0u8;
+        for s in 0..8 {
+            let o = voidcut::octant_of_signs(self.table.sign[s].map(|x| x > 0));
+            let keep = match self.voxel_beyond(n, s) {
+                None => true,
+                Some(w) => self.grading.diameter[w].is_some(),
+            };
+            kept |= (keep as u8) << o;
+        }
+        kept
     }
 
     /// The central cell of voxel `v`: every strut ends in a joint of its own diameter.
@@ -446,6 +474,14 @@ pub fn assemble(
 
     let mut joints = 0usize;
     let mut stubs = 0usize;
+    let mut void_cut = VoidCutStats::default();
+    // The box trim's snap distance, so that a void cut and a box cut agree on a plane.
+    let snap = SNAP_REL
+        * grid
+            .size()
+            .iter()
+            .fold(0.0f64, |a, &b| a.max(b))
+            .max(f64::MIN_POSITIVE);
     let mut ring_edges: Vec<[u32; 2]> = Vec::new();
     let mut joint_rings: Vec<Vec<u32>> = Vec::new();
     for chunk in nodes.chunks(BATCH) {
@@ -457,12 +493,49 @@ pub fn assemble(
                     let (i, j, k) = grid.node_ijk(n);
                     format!("connecting cell at node ({i}, {j}, {k})")
                 })
+                .map(|(m, rings)| {
+                    if params.trim != Trim::Boundary {
+                        return (m, rings, CutOutcome::Whole);
+                    }
+                    let raw = layout.kept_octants(n);
+                    if raw == 0xff {
+                        return (m, rings, CutOutcome::Whole);
+                    }
+                    let safe = voidcut::manifold_superset(raw);
+                    let added = (safe & !raw).count_ones() as usize;
+                    let centre = grid.node_position(n);
+                    match voidcut::cut_cell(&m, &rings, centre, safe, snap) {
+                        Some(c) => (
+                            c.mesh,
+                            rings,
+                            CutOutcome::Cut {
+                                added,
+                                caps: c.cap_triangles,
+                            },
+                        ),
+                        None => (m, rings, CutOutcome::Fallback { added }),
+                    }
+                })
             })
             .collect();
         cells_s += t.elapsed().as_secs_f64();
         for (&n, r) in chunk.iter().zip(built) {
             let (m, cell_rings) = match r {
-                Ok(x) => x,
+                Ok((m, rings, outcome)) => {
+                    match outcome {
+                        CutOutcome::Whole => {}
+                        CutOutcome::Cut { added, caps } => {
+                            void_cut.cut_cells += 1;
+                            void_cut.octants_kept_for_manifold += added;
+                            void_cut.cap_triangles += caps;
+                        }
+                        CutOutcome::Fallback { added } => {
+                            void_cut.uncut += 1;
+                            void_cut.octants_kept_for_manifold += added;
+                        }
+                    }
+                    (m, rings)
+                }
                 Err(e) => {
                     if errors.len() < MAX_ERRORS {
                         errors.push(e);
@@ -507,9 +580,16 @@ pub fn assemble(
                     }
                 }
             }
+            // Only vertices a triangle uses (a void cut leaves the dropped ones behind).
+            let mut used = vec![false; m.positions.len()];
+            for t in &m.triangles {
+                for &v in t {
+                    used[v as usize] = true;
+                }
+            }
             let mut next = mesh.positions.len() as u32;
             for (local, p) in m.positions.iter().enumerate() {
-                if map[local] == u32::MAX {
+                if map[local] == u32::MAX && used[local] {
                     map[local] = next;
                     next += 1;
                     mesh.positions.push(*p);
@@ -547,6 +627,7 @@ pub fn assemble(
         max_joint_crease_deg,
         joint_rings,
         trim: trim_stats,
+        void_cut,
         cells_s,
     })
 }
@@ -635,7 +716,8 @@ fn skeleton(
             let p = grid.node_position(n);
             let d = table.dir[s];
             let e = [p[0] + stub * d[0], p[1] + stub * d[1], p[2] + stub * d[2]];
-            if trim == Trim::Boundary && !inside(e) {
+            // With `trim = boundary` stubs outside the box and into void voxels are cut.
+            if trim == Trim::Boundary && (!inside(e) || exists) {
                 continue;
             }
             let id = sk.nodes.len() as u32;

@@ -8,3 +8,4 @@ pub mod assemble;
 pub mod grade;
 pub mod skeleton;
 pub mod trim;
+pub mod voidcut;
