@@ -5,7 +5,8 @@
 //! Environment: `FGLC_BENCH_BLOCK=N` sets the block size; `FGLC_BENCH_VERIFY=0` skips the
 //! verifier on the block (it dominates the time at that size); `FGLC_BENCH_CASES=block`
 //! or `=cantilever` runs one case (peak memory is per process, so run one case per
-//! process to attribute it). Peak memory is the process's VmHWM from /proc.
+//! process to attribute it). Peak memory is the process's VmHWM from /proc, printed after
+//! every stage (so a stage's own peak shows as the step from the row before).
 
 use fglc::cell::map::VolumeFractionMap;
 use fglc::ir::{Grading, Grid, Trim, VoxelKind};
@@ -23,13 +24,21 @@ fn peak_rss_bytes() -> Option<u64> {
 struct Row {
     stage: &'static str,
     seconds: f64,
+    /// The process's peak memory (VmHWM) when the stage ended, bytes.
+    peak: u64,
 }
 
 fn print(case: &str, rows: &[Row], triangles: usize) {
     println!("\n{case}");
     let total: f64 = rows.iter().map(|r| r.seconds).sum();
     for r in rows {
-        println!("  {:<10} {:>9.3} s", r.stage, r.seconds);
+        println!(
+            "  {:<10} {:>9.3} s   peak so far {:>8.1} MB, {:>6.1} B/triangle",
+            r.stage,
+            r.seconds,
+            r.peak as f64 / 1e6,
+            r.peak as f64 / triangles.max(1) as f64
+        );
     }
     println!("  {:<10} {:>9.3} s", "total", total);
     let lattice: f64 = rows
@@ -62,12 +71,14 @@ fn cantilever() {
     rows.push(Row {
         stage: "parse",
         seconds: t.elapsed().as_secs_f64(),
+        peak: peak_rss_bytes().unwrap_or(0),
     });
     let t = Instant::now();
     let d = fglc::optimize::optimize(&design, &mut |_, _| {}).expect("optimizes");
     rows.push(Row {
         stage: "optimize",
         seconds: t.elapsed().as_secs_f64(),
+        peak: peak_rss_bytes().unwrap_or(0),
     });
     let t = Instant::now();
     let lat = design.lattice;
@@ -89,22 +100,26 @@ fn cantilever() {
     rows.push(Row {
         stage: "grade",
         seconds: t.elapsed().as_secs_f64(),
+        peak: peak_rss_bytes().unwrap_or(0),
     });
     let (mesh, cells_s, lattice_s) =
         lattice(&design.grid, &gr, lat.sides, lat.tolerance, lat.trim, delta);
     rows.push(Row {
         stage: "cells",
         seconds: cells_s,
+        peak: peak_rss_bytes().unwrap_or(0),
     });
     rows.push(Row {
         stage: "lattice",
         seconds: lattice_s,
+        peak: peak_rss_bytes().unwrap_or(0),
     });
     let t = Instant::now();
     let v = fglc::verify::verify(&mesh, Some(&design.dfam));
     rows.push(Row {
         stage: "verify",
         seconds: t.elapsed().as_secs_f64(),
+        peak: peak_rss_bytes().unwrap_or(0),
     });
     let t = Instant::now();
     // Streamed, as the driver writes it (through a buffer to the file), not held.
@@ -113,6 +128,7 @@ fn cantilever() {
     rows.push(Row {
         stage: "emit",
         seconds: t.elapsed().as_secs_f64(),
+        peak: peak_rss_bytes().unwrap_or(0),
     });
     let vf = mesh.signed_volume() / (gr.central_cells() as f64 * design.grid.voxel.powi(3));
     print(
@@ -178,15 +194,18 @@ fn block(n: usize, verify: bool) {
     rows.push(Row {
         stage: "grade",
         seconds: t.elapsed().as_secs_f64(),
+        peak: peak_rss_bytes().unwrap_or(0),
     });
     let (mesh, cells_s, lattice_s) = lattice(&grid, &gr, 8, 0.01, Trim::Boundary, delta);
     rows.push(Row {
         stage: "cells",
         seconds: cells_s,
+        peak: peak_rss_bytes().unwrap_or(0),
     });
     rows.push(Row {
         stage: "lattice",
         seconds: lattice_s,
+        peak: peak_rss_bytes().unwrap_or(0),
     });
     let mut passed = "not run";
     if verify {
@@ -195,6 +214,7 @@ fn block(n: usize, verify: bool) {
         rows.push(Row {
             stage: "verify",
             seconds: t.elapsed().as_secs_f64(),
+            peak: peak_rss_bytes().unwrap_or(0),
         });
         passed = if v.verify.passed { "passed" } else { "FAILED" };
     }
@@ -205,6 +225,7 @@ fn block(n: usize, verify: bool) {
     rows.push(Row {
         stage: "emit",
         seconds: t.elapsed().as_secs_f64(),
+        peak: peak_rss_bytes().unwrap_or(0),
     });
     let vf = mesh.signed_volume() / grid.num_voxels() as f64;
     print(

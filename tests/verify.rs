@@ -727,3 +727,32 @@ mod dfam {
         assert!(v.verify.passed);
     }
 }
+
+/// Tiling the self-intersection test (slabs with a halo, each pair tested by its owner
+/// slab only) changes memory, never the answer: on every self-intersecting corpus mesh the
+/// pair list with slabs of a few triangles equals the one with a single slab.
+#[test]
+fn tiled_self_intersection_matches_one_slab() {
+    use fglc::verify::checks::self_intersection::SelfIntersection;
+    let dir = corpus();
+    for file in [
+        "manifold/openscad-nonmanifold-crash.obj",
+        "manifold/self_intersectA.obj",
+        "trimesh/box.STL",
+        "trimesh/featuretype.STL",
+        "trimesh/idler_riser.STL",
+        "trimesh/rabbit.obj",
+        "trimesh/soup.stl",
+    ] {
+        let path = dir.join(file);
+        let bytes = std::fs::read(&path).expect("corpus file");
+        let mesh = fglc::mesh::weld::weld(&read_mesh(&bytes, file).expect("reads"));
+        let skip = vec![false; mesh.triangles.len()];
+        let one = SelfIntersection::check_tiled(&mesh, &skip, usize::MAX);
+        assert!(!one.pairs.is_empty(), "{file}");
+        for per_slab in [3, 17, 200] {
+            let tiled = SelfIntersection::check_tiled(&mesh, &skip, per_slab);
+            assert_eq!(tiled.pairs, one.pairs, "{file} with slabs of {per_slab}");
+        }
+    }
+}

@@ -5,6 +5,7 @@
 
 use super::Mesh;
 use rayon::prelude::*;
+use std::borrow::Cow;
 
 /// The key of a position: its coordinates' bits, with −0.0 mapped to +0.0.
 fn key(p: &[f64; 3]) -> [u64; 3] {
@@ -18,6 +19,13 @@ fn key(p: &[f64; 3]) -> [u64; 3] {
 /// triangle whose corners merge keeps its repeated index (the verifier reports it as
 /// degenerate).
 pub fn weld(mesh: &Mesh) -> Mesh {
+    weld_cow(mesh).into_owned()
+}
+
+/// As `weld`, but an input that welding would not change (every vertex used, no two equal
+/// positions, no −0.0) comes back borrowed: the verifier of a 200 M-triangle lattice,
+/// which is welded by construction, then holds one copy of it instead of two.
+pub fn weld_cow(mesh: &Mesh) -> Cow<'_, Mesh> {
     let n = mesh.positions.len();
     let mut used = vec![false; n];
     for t in &mesh.triangles {
@@ -32,6 +40,17 @@ pub fn weld(mesh: &Mesh) -> Mesh {
             .cmp(&key(&mesh.positions[b as usize]))
             .then(a.cmp(&b))
     });
+    let all_used = order.len() == n;
+    let distinct = order
+        .windows(2)
+        .all(|w| key(&mesh.positions[w[0] as usize]) != key(&mesh.positions[w[1] as usize]));
+    let no_negative_zero = mesh
+        .positions
+        .iter()
+        .all(|p| p.iter().all(|x| *x != 0.0 || x.is_sign_positive()));
+    if all_used && distinct && no_negative_zero {
+        return Cow::Borrowed(mesh);
+    }
     // `rep[i]` = the smallest original index with i's position.
     let mut rep = vec![u32::MAX; n];
     let mut run = 0;
@@ -61,10 +80,10 @@ pub fn weld(mesh: &Mesh) -> Mesh {
         .iter()
         .map(|t| t.map(|i| new_id[rep[i as usize] as usize]))
         .collect();
-    Mesh {
+    Cow::Owned(Mesh {
         positions,
         triangles,
-    }
+    })
 }
 
 #[cfg(test)]

@@ -116,13 +116,16 @@ pub struct Verification {
 
 /// Verify a mesh, with the DFAM limits of a spec if given.
 pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
-    let mesh = crate::mesh::weld::weld(input);
+    // Borrowed when the input is already welded (a lattice is, by construction).
+    let mesh = crate::mesh::weld::weld_cow(input);
     let topo = topology::Topology::new(&mesh);
     let boundary = boundary_edges::BoundaryEdges::check(&topo);
     let nm_edges = nonmanifold_edges::NonmanifoldEdges::check(&topo);
     let nm_vertices = nonmanifold_vertices::NonmanifoldVertices::check(&mesh, &topo);
     let orient = orientation::Orientation::check(&mesh, &topo);
-    let comps = components::Components::check(&mesh, &topo);
+    let mut comps = components::Components::check(&mesh, &topo);
+    // The per-triangle labels are not reported: free them before the larger checks.
+    comps.label = Vec::new();
     let crease = crease::Crease::check(&mesh, &topo);
     let euler = mesh.positions.len() as i64 - topo.edge_count() as i64
         + topo.regular.iter().filter(|&&r| r).count() as i64;

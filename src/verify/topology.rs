@@ -1,7 +1,7 @@
 //! The edge table of a welded mesh: every half-edge (triangle corner to next corner),
 //! sorted so that the half-edges of one undirected edge are adjacent. Edge checks,
 //! components, crease angles and vertex fans all read it; building it once keeps the
-//! verifier at one sort of 3T entries (16 bytes each).
+//! verifier at one sort of 3T entries (12 bytes each).
 //!
 //! Triangles with a repeated vertex index are left out: their "edges" include loops, and
 //! they are reported as degenerate on their own.
@@ -10,8 +10,10 @@ use crate::mesh::Mesh;
 use rayon::prelude::*;
 
 /// One half-edge: the undirected edge key `(min << 32) | max` and its id `3 t + k`, the
-/// edge from corner `k` to corner `k + 1` of triangle `t`.
+/// edge from corner `k` to corner `k + 1` of triangle `t`. Packed to 12 bytes (from 16
+/// with the u64's alignment): the table is the verifier's largest array, 3 per triangle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+#[repr(C, packed(4))]
 pub struct HalfEdge {
     pub key: u64,
     pub id: u32,
@@ -34,6 +36,8 @@ impl HalfEdge {
         [(self.key >> 32) as u32, self.key as u32]
     }
 }
+
+const _: () = assert!(std::mem::size_of::<HalfEdge>() == 12);
 
 pub struct Topology {
     /// Sorted by `(key, id)`.
