@@ -464,5 +464,8 @@ pub fn compact(mut mesh: Mesh) -> Mesh {
     for t in mesh.triangles.iter_mut() {
         *t = t.map(|v| map[v as usize]);
     }
+    // Grown by pushes, the triangle list can hold up to twice its length; the verifier
+    // runs with this mesh alive, so give the slack back.
+    mesh.triangles.shrink_to_fit();
     mesh
 }

@@ -17,7 +17,7 @@ impl BoundaryEdges {
             edges: topo
                 .edges()
                 .filter(|e| e.len() == 1)
-                .map(|e| e[0].vertices())
+                .map(|e| e.vertices())
                 .collect(),
         }
     }

@@ -20,8 +20,9 @@ impl Components {
         let n = mesh.triangles.len();
         let mut uf = UnionFind::new(n);
         for e in topo.edges() {
-            for h in &e[1..] {
-                uf.union(e[0].tri() as u32, h.tri() as u32);
+            let first = e.get(0).tri() as u32;
+            for h in e.iter().skip(1) {
+                uf.union(first, h.tri() as u32);
             }
         }
         let label: Vec<u32> = (0..n as u32)

@@ -24,27 +24,35 @@ fn normal(mesh: &Mesh, t: usize) -> [f64; 3] {
 
 impl Crease {
     pub fn check(mesh: &Mesh, topo: &Topology) -> Self {
-        let best = topo
-            .starts
-            .par_windows(2)
-            .enumerate()
-            .filter_map(|(i, w)| {
-                if w[1] - w[0] != 2 {
-                    return None;
+        // Fixed chunks of the half-edge table; an edge belongs to the chunk of its first
+        // half-edge, so every edge is measured once whatever the split.
+        const CHUNK: usize = 1 << 16;
+        let n = topo.half_edge_count();
+        let best = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .filter_map(|c| {
+                let mut best: Option<(f64, usize, [u32; 2])> = None;
+                for (i, e) in topo.edges_in(c * CHUNK..((c + 1) * CHUNK).min(n)) {
+                    if e.len() != 2 {
+                        continue;
+                    }
+                    let (h0, h1) = (e.get(0), e.get(1));
+                    let n0 = normal(mesh, h0.tri());
+                    let mut n1 = normal(mesh, h1.tri());
+                    if h0.from(mesh) == h1.from(mesh) {
+                        n1 = n1.map(|x| -x);
+                    }
+                    if norm(n0) == 0.0 || norm(n1) == 0.0 {
+                        continue;
+                    }
+                    // atan2 of |n0 × n1| and n0 · n1 stays accurate near 0° and 180°.
+                    let deg = norm(cross(n0, n1)).atan2(dot(n0, n1)).to_degrees();
+                    // Ties go to the first edge (edges come in table order).
+                    if best.is_none_or(|b| deg > b.0) {
+                        best = Some((deg, i, h0.vertices()));
+                    }
                 }
-                let h0 = topo.half_edges[w[0] as usize];
-                let h1 = topo.half_edges[w[0] as usize + 1];
-                let n0 = normal(mesh, h0.tri());
-                let mut n1 = normal(mesh, h1.tri());
-                if h0.from(mesh) == h1.from(mesh) {
-                    n1 = n1.map(|x| -x);
-                }
-                if norm(n0) == 0.0 || norm(n1) == 0.0 {
-                    return None;
-                }
-                // atan2 of |n0 × n1| and n0 · n1 stays accurate near 0° and 180°.
-                let deg = norm(cross(n0, n1)).atan2(dot(n0, n1)).to_degrees();
-                Some((deg, i))
+                best
             })
             // Ties go to the first edge, so the answer does not depend on the split.
             .reduce_with(|a, b| {
@@ -55,9 +63,9 @@ impl Crease {
                 }
             });
         match best {
-            Some((deg, i)) => Crease {
+            Some((deg, _, at)) => Crease {
                 max_deg: deg,
-                at: Some(topo.half_edges[topo.starts[i] as usize].vertices()),
+                at: Some(at),
             },
             None => Crease {
                 max_deg: 0.0,

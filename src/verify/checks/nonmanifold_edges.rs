@@ -17,7 +17,7 @@ impl NonmanifoldEdges {
             edges: topo
                 .edges()
                 .filter(|e| e.len() > 2)
-                .map(|e| (e[0].vertices(), e.len()))
+                .map(|e| (e.vertices(), e.len()))
                 .collect(),
         }
     }

@@ -25,9 +25,10 @@ impl NonmanifoldVertices {
         };
         let mut uf = UnionFind::new(3 * mesh.triangles.len());
         for e in topo.edges() {
-            for v in e[0].vertices() {
-                let first = corner(e[0].tri(), v);
-                for h in &e[1..] {
+            let h0 = e.get(0);
+            for v in h0.vertices() {
+                let first = corner(h0.tri(), v);
+                for h in e.iter().skip(1) {
                     uf.union(first, corner(h.tri(), v));
                 }
             }

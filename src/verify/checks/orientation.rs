@@ -18,8 +18,8 @@ impl Orientation {
         Orientation {
             inconsistent_edges: topo
                 .edges()
-                .filter(|e| e.len() == 2 && e[0].from(mesh) == e[1].from(mesh))
-                .map(|e| e[0].vertices())
+                .filter(|e| e.len() == 2 && e.get(0).from(mesh) == e.get(1).from(mesh))
+                .map(|e| e.vertices())
                 .collect(),
         }
     }
