@@ -21,9 +21,25 @@ fn peak_rss_bytes() -> Option<u64> {
     Some(kb * 1024)
 }
 
+/// The process's CPU time so far (user + system, all threads), seconds, from
+/// /proc/self/stat (clock ticks of 1/100 s, the kernel's USER_HZ on Linux).
+fn cpu_seconds() -> f64 {
+    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    // Fields after the command name (which is in parentheses and may hold spaces).
+    let rest = s.rsplit_once(')').map_or("", |x| x.1);
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
+    // utime and stime are fields 14 and 15 of the line, 12 and 13 after the name.
+    (tick(11) + tick(12)) / 100.0
+}
+
 struct Row {
     stage: &'static str,
     seconds: f64,
+    /// CPU time of the process when the stage ended, s.
+    cpu: f64,
     /// The process's peak memory (VmHWM) when the stage ended, bytes.
     peak: u64,
 }
@@ -31,11 +47,13 @@ struct Row {
 fn print(case: &str, rows: &[Row], triangles: usize) {
     println!("\n{case}");
     let total: f64 = rows.iter().map(|r| r.seconds).sum();
+    let mut cpu_before = 0.0;
     for r in rows {
         println!(
-            "  {:<10} {:>9.3} s   peak so far {:>8.1} MB, {:>6.1} B/triangle",
+            "  {:<10} {:>9.3} s wall {:>9.3} s CPU   peak so far {:>8.1} MB, {:>6.1} B/triangle",
             r.stage,
             r.seconds,
+            r.cpu - std::mem::replace(&mut cpu_before, r.cpu),
             r.peak as f64 / 1e6,
             r.peak as f64 / triangles.max(1) as f64
         );
@@ -72,6 +90,7 @@ fn cantilever() {
         stage: "parse",
         seconds: t.elapsed().as_secs_f64(),
         peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let t = Instant::now();
     let d = fglc::optimize::optimize(&design, &mut |_, _| {}).expect("optimizes");
@@ -79,6 +98,7 @@ fn cantilever() {
         stage: "optimize",
         seconds: t.elapsed().as_secs_f64(),
         peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let t = Instant::now();
     let lat = design.lattice;
@@ -101,6 +121,7 @@ fn cantilever() {
         stage: "grade",
         seconds: t.elapsed().as_secs_f64(),
         peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let (mesh, cells_s, lattice_s) =
         lattice(&design.grid, &gr, lat.sides, lat.tolerance, lat.trim, delta);
@@ -108,11 +129,13 @@ fn cantilever() {
         stage: "cells",
         seconds: cells_s,
         peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     rows.push(Row {
         stage: "lattice",
         seconds: lattice_s,
         peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let t = Instant::now();
     let v = fglc::verify::verify(&mesh, Some(&design.dfam));
@@ -120,6 +143,7 @@ fn cantilever() {
         stage: "verify",
         seconds: t.elapsed().as_secs_f64(),
         peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let t = Instant::now();
     // Streamed, as the driver writes it (through a buffer to the file), not held.
@@ -129,6 +153,7 @@ fn cantilever() {
         stage: "emit",
         seconds: t.elapsed().as_secs_f64(),
         peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let vf = mesh.signed_volume() / (gr.central_cells() as f64 * design.grid.voxel.powi(3));
     print(
@@ -195,17 +220,20 @@ fn block(n: usize, verify: bool) {
         stage: "grade",
         seconds: t.elapsed().as_secs_f64(),
         peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let (mesh, cells_s, lattice_s) = lattice(&grid, &gr, 8, 0.01, Trim::Boundary, delta);
     rows.push(Row {
         stage: "cells",
         seconds: cells_s,
         peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     rows.push(Row {
         stage: "lattice",
         seconds: lattice_s,
         peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let mut passed = "not run";
     if verify {
@@ -215,6 +243,7 @@ fn block(n: usize, verify: bool) {
             stage: "verify",
             seconds: t.elapsed().as_secs_f64(),
             peak: peak_rss_bytes().unwrap_or(0),
+            cpu: cpu_seconds(),
         });
         passed = if v.verify.passed { "passed" } else { "FAILED" };
     }
@@ -226,6 +255,7 @@ fn block(n: usize, verify: bool) {
         stage: "emit",
         seconds: t.elapsed().as_secs_f64(),
         peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let vf = mesh.signed_volume() / grid.num_voxels() as f64;
     print(

@@ -842,6 +842,43 @@ mod assembly {
         }
     }
 
+    /// `trim_to_box` sweeps only the band of triangles near the box faces; the result must
+    /// be the same mesh, bit for bit, as sweeping the whole mesh plane by plane.
+    #[test]
+    fn band_trim_equals_the_full_sweep() {
+        use fglc::lattice::trim::{clip_and_cap, compact, trim_to_box, Aabb, Plane, SNAP_REL};
+        let (g, gr) = graded();
+        let a =
+            assemble::assemble(&g, &gr, &params(&g, &gr, Trim::None), &|_| {}).expect("assembles");
+        let bbox = Aabb {
+            min: [0.0; 3],
+            max: g.size(),
+        };
+        let (fast, fast_stats) = trim_to_box(a.mesh.clone(), &bbox).expect("trims");
+        let snap = SNAP_REL * bbox.largest_edge();
+        let mut full = a.mesh.clone();
+        let mut stats = Default::default();
+        for axis in 0..3 {
+            for keep_below in [false, true] {
+                let value = if keep_below {
+                    bbox.max[axis]
+                } else {
+                    bbox.min[axis]
+                };
+                let plane = Plane {
+                    axis,
+                    value,
+                    keep_below,
+                };
+                clip_and_cap(&mut full, &plane, snap, &mut stats).expect("clips");
+            }
+        }
+        let full = compact(full);
+        assert!(fast_stats.split_triangles > 0);
+        assert_eq!(fast_stats, stats);
+        assert_eq!(fast, full);
+    }
+
     /// Assemble a uniform 15 % lattice on `g` with the listed voxels void.
     fn with_voids(g: &Grid, void: &[(usize, usize, usize)], trim: Trim) -> assemble::Assembly {
         let mut kinds = vec![VoxelKind::Design; g.num_voxels()];

@@ -136,9 +136,35 @@ pub struct TrimStats {
 
 /// Trim a closed, outward mesh to `bbox`: keep the part inside, close every cut flat.
 /// The result is closed and outward whenever the input is (and empty if nothing is inside).
+///
+/// Only the triangles near the box faces take part: a triangle whose three vertices lie
+/// inside every plane by more than the snap distance is never split, dropped or snapped,
+/// so it is set aside and put back at its place afterwards. The six planes then sweep the
+/// band of boundary triangles only (on a 20³ block, most of the lattice is interior), and
+/// the result is the same, triangle for triangle, as sweeping the whole mesh.
 pub fn trim_to_box(mesh: Mesh, bbox: &Aabb) -> Result<(Mesh, TrimStats), TrimError> {
     let snap = SNAP_REL * bbox.largest_edge().max(f64::MIN_POSITIVE);
-    let mut work = mesh;
+    let Mesh {
+        positions,
+        triangles: mut all,
+    } = mesh;
+    // Exactly the test `clip_and_cap` makes (d = sign·(x − c), inside when d < −snap).
+    let interior =
+        |p: [f64; 3]| (0..3).all(|k| -(p[k] - bbox.min[k]) < -snap && (p[k] - bbox.max[k]) < -snap);
+    let inner_vertex: Vec<bool> = positions.iter().map(|&p| interior(p)).collect();
+    let is_interior = |t: &[u32; 3]| t.iter().all(|&v| inner_vertex[v as usize]);
+    let mut origin: Vec<u32> = Vec::new();
+    let mut band: Vec<[u32; 3]> = Vec::new();
+    for (i, t) in all.iter().enumerate() {
+        if !is_interior(t) {
+            origin.push(i as u32);
+            band.push(*t);
+        }
+    }
+    let mut work = Mesh {
+        positions,
+        triangles: band,
+    };
     let mut stats = TrimStats::default();
     for axis in 0..3 {
         for keep_below in [false, true] {
@@ -152,9 +178,30 @@ pub fn trim_to_box(mesh: Mesh, bbox: &Aabb) -> Result<(Mesh, TrimStats), TrimErr
                 value,
                 keep_below,
             };
-            clip_and_cap(&mut work, &plane, snap, &mut stats)?;
+            clip_and_cap_tracked(&mut work, &plane, snap, &mut stats, Some(&mut origin))?;
         }
     }
+    // The band's surviving original triangles form a prefix in their original order
+    // (every sweep compacts in order and appends new pieces and caps after); merge them
+    // back among the interior ones in place, then append the pieces and caps.
+    let survivors = origin.iter().take_while(|&&o| o != u32::MAX).count();
+    let mut w = 0usize;
+    let mut j = 0usize;
+    for i in 0..all.len() {
+        let t = all[i];
+        if is_interior(&t) {
+            all[w] = t;
+            w += 1;
+        } else if j < survivors && origin[j] as usize == i {
+            all[w] = work.triangles[j];
+            w += 1;
+            j += 1;
+        }
+    }
+    drop(inner_vertex);
+    all.truncate(w);
+    all.extend_from_slice(&work.triangles[survivors..]);
+    work.triangles = all;
     Ok((compact(work), stats))
 }
 
@@ -165,6 +212,18 @@ pub fn clip_and_cap(
     plane: &Plane,
     snap: f64,
     stats: &mut TrimStats,
+) -> Result<(), TrimError> {
+    clip_and_cap_tracked(mesh, plane, snap, stats, None)
+}
+
+/// `clip_and_cap`, keeping `origin` (one entry per triangle) in step: kept triangles keep
+/// theirs, new pieces and caps get `u32::MAX`.
+fn clip_and_cap_tracked(
+    mesh: &mut Mesh,
+    plane: &Plane,
+    snap: f64,
+    stats: &mut TrimStats,
+    mut origin: Option<&mut Vec<u32>>,
 ) -> Result<(), TrimError> {
     let k = plane.axis;
     let c = plane.value;
@@ -208,6 +267,9 @@ pub fn clip_and_cap(
         match (has_in, has_out) {
             (true, false) => {
                 tris[kept] = t;
+                if let Some(o) = origin.as_deref_mut() {
+                    o[kept] = o[i];
+                }
                 kept += 1;
             }
             (false, true) => {}
@@ -215,6 +277,9 @@ pub fn clip_and_cap(
                 // In the plane: keep it when it faces out of the box.
                 if coplanar_orientation(&mesh.positions, t, k) * sg > 0.0 {
                     tris[kept] = t;
+                    if let Some(o) = origin.as_deref_mut() {
+                        o[kept] = o[i];
+                    }
                     kept += 1;
                 }
             }
@@ -282,6 +347,10 @@ pub fn clip_and_cap(
     tris.truncate(kept);
     tris.extend_from_slice(&out);
     mesh.triangles = tris;
+    if let Some(o) = origin.as_deref_mut() {
+        o.truncate(kept);
+        o.resize(mesh.triangles.len(), u32::MAX);
+    }
 
     // The open edges: on the plane, net use ≠ 0. Cap edges run against them.
     let open = open_edges_on_plane(&mesh.triangles, &s);
@@ -380,6 +449,9 @@ pub fn clip_and_cap(
         }
     }
     stats.cap_triangles += mesh.triangles.len() - before;
+    if let Some(o) = origin {
+        o.resize(mesh.triangles.len(), u32::MAX);
+    }
 
     // The cut must be closed now; anything else means crossing or touching loops that the
     // parity rule could not resolve.

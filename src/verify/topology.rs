@@ -128,7 +128,9 @@ impl<'m> Topology<'m> {
         // Buckets are in vertex order and each is filled in id order; sort each by the
         // larger vertex (stable: ids stay ascending within an edge). Parallel over
         // contiguous groups of vertices.
-        let starts: Vec<u32> = (0..=nv).map(|v| if v < nv { end[v + 1] } else { total as u32 }).collect();
+        let starts: Vec<u32> = (0..=nv)
+            .map(|v| if v < nv { end[v + 1] } else { total as u32 })
+            .collect();
         drop(end);
         const GROUP: usize = 1 << 14;
         let mut rest: &mut [u32] = &mut ids;
