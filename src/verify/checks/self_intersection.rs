@@ -120,39 +120,41 @@ impl SelfIntersection {
             (slabs.of(b[0][axis]), slabs.of(b[1][axis]))
         };
         // Bucket by first slab (a stable counting sort: ids stay ascending in a bucket);
-        // triangles reaching into later slabs are listed once more, apart.
+        // triangles reaching into later slabs are listed again in each of those (the
+        // halo), in a second table of the same form.
         let n = slabs.count();
         let mut start = vec![0usize; n + 1];
-        let mut spanning: Vec<(u32, u32)> = Vec::new();
+        let mut halo_start = vec![0usize; n + 1];
         for &t in &ids {
             let (a, b) = range(t);
             start[a + 1] += 1;
-            if b > a {
-                spanning.push((t, b as u32));
+            for s in a + 1..=b {
+                halo_start[s + 1] += 1;
             }
         }
         for s in 0..n {
             start[s + 1] += start[s];
+            halo_start[s + 1] += halo_start[s];
         }
         let mut order = vec![0u32; ids.len()];
-        let mut fill = start.clone();
+        let mut halo = vec![0u32; halo_start[n]];
+        let (mut fill, mut halo_fill) = (start.clone(), halo_start.clone());
         for &t in &ids {
-            let a = range(t).0;
+            let (a, b) = range(t);
             order[fill[a]] = t;
             fill[a] += 1;
+            for s in a + 1..=b {
+                halo[halo_fill[s]] = t;
+                halo_fill[s] += 1;
+            }
         }
-        drop(fill);
+        drop((fill, halo_fill));
         drop(ids);
 
         let mut pairs: Vec<(u32, u32)> = Vec::new();
         for s in 0..n {
             let mut set: Vec<u32> = order[start[s]..start[s + 1]].to_vec();
-            set.extend(
-                spanning
-                    .iter()
-                    .filter(|&&(t, last)| range(t).0 < s && last as usize >= s)
-                    .map(|&(t, _)| t),
-            );
+            set.extend_from_slice(&halo[halo_start[s]..halo_start[s + 1]]);
             if set.len() < 2 {
                 continue;
             }
