@@ -192,6 +192,12 @@ fn lattice(
     )
     .expect("assembles");
     let total = t.elapsed().as_secs_f64();
+    println!(
+        "  (lattice stage: trim {:.3} s, joint-crease measure {:.3} s, welding and the rest {:.3} s, wall)",
+        a.trim_s,
+        a.crease_s,
+        total - a.cells_s - a.trim_s - a.crease_s
+    );
     (a.mesh, a.cells_s, total - a.cells_s)
 }
 

@@ -215,6 +215,10 @@ pub struct Assembly {
     pub void_cut: VoidCutStats,
     /// Wall time spent building cells (the rest of `assemble` is welding and trimming), s.
     pub cells_s: f64,
+    /// Wall time of the box trim, s (0 without it).
+    pub trim_s: f64,
+    /// Wall time of the joint-crease measure (`max_joint_crease_deg`), s.
+    pub crease_s: f64,
 }
 
 /// What happened to one connecting cell beside a void.
@@ -603,10 +607,13 @@ pub fn assemble(
         return Err(errors);
     }
 
+    let t_crease = std::time::Instant::now();
     let max_joint_crease_deg = max_dihedral_deg(&mesh, &ring_edges);
+    let crease_s = t_crease.elapsed().as_secs_f64();
     let skeleton = skeleton(grid, grading, &table, delta, params, &centrals, &nodes);
 
     let mut trim_stats = None;
+    let t_trim = std::time::Instant::now();
     if params.trim == Trim::Boundary {
         let bbox = Aabb {
             min: [0.0; 3],
@@ -617,6 +624,7 @@ pub fn assemble(
         trim_stats = Some(stats);
         joint_rings.clear();
     }
+    let trim_s = t_trim.elapsed().as_secs_f64();
     Ok(Assembly {
         mesh,
         skeleton,
@@ -629,6 +637,8 @@ pub fn assemble(
         trim: trim_stats,
         void_cut,
         cells_s,
+        trim_s,
+        crease_s,
     })
 }
 
@@ -743,10 +753,23 @@ pub fn max_dihedral_deg(mesh: &Mesh, edges: &[[u32; 2]]) -> f64 {
         .collect();
     want.sort_unstable();
     want.dedup();
+    // Only edges between two ring vertices can be ring edges: a vertex mark spares the
+    // binary search on every other edge (it was 35 s of a 20³ block's lattice stage).
+    let mut on_ring = vec![false; mesh.positions.len()];
+    for e in edges {
+        for &v in e {
+            if let Some(m) = on_ring.get_mut(v as usize) {
+                *m = true;
+            }
+        }
+    }
     let mut found: Vec<(u32, u32, u32)> = Vec::new();
     for (t, tri) in mesh.triangles.iter().enumerate() {
         for k in 0..3 {
             let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            if !(on_ring[a as usize] && on_ring[b as usize]) {
+                continue;
+            }
             let key = (a.min(b), a.max(b));
             if want.binary_search(&key).is_ok() {
                 found.push((key.0, key.1, t as u32));
