@@ -5,7 +5,8 @@
 //! Environment: `FGLC_BENCH_BLOCK=N` sets the block size; `FGLC_BENCH_VERIFY=0` skips the
 //! verifier on the block (it dominates the time at that size); `FGLC_BENCH_CASES=block`
 //! or `=cantilever` runs one case (peak memory is per process, so run one case per
-//! process to attribute it). Peak memory is the process's VmHWM from /proc.
+//! process to attribute it). Peak memory is the process's VmHWM from /proc, printed after
+//! every stage (so a stage's own peak shows as the step from the row before).
 
 use fglc::cell::map::VolumeFractionMap;
 use fglc::ir::{Grading, Grid, Trim, VoxelKind};
@@ -20,16 +21,42 @@ fn peak_rss_bytes() -> Option<u64> {
     Some(kb * 1024)
 }
 
+/// The process's CPU time so far (user + system, all threads), seconds, from
+/// /proc/self/stat (clock ticks of 1/100 s, the kernel's USER_HZ on Linux).
+fn cpu_seconds() -> f64 {
+    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    // Fields after the command name (which is in parentheses and may hold spaces).
+    let rest = s.rsplit_once(')').map_or("", |x| x.1);
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
+    // utime and stime are fields 14 and 15 of the line, 12 and 13 after the name.
+    (tick(11) + tick(12)) / 100.0
+}
+
 struct Row {
     stage: &'static str,
     seconds: f64,
+    /// CPU time of the process when the stage ended, s.
+    cpu: f64,
+    /// The process's peak memory (VmHWM) when the stage ended, bytes.
+    peak: u64,
 }
 
 fn print(case: &str, rows: &[Row], triangles: usize) {
     println!("\n{case}");
     let total: f64 = rows.iter().map(|r| r.seconds).sum();
+    let mut cpu_before = 0.0;
     for r in rows {
-        println!("  {:<10} {:>9.3} s", r.stage, r.seconds);
+        println!(
+            "  {:<10} {:>9.3} s wall {:>9.3} s CPU   peak so far {:>8.1} MB, {:>6.1} B/triangle",
+            r.stage,
+            r.seconds,
+            r.cpu - std::mem::replace(&mut cpu_before, r.cpu),
+            r.peak as f64 / 1e6,
+            r.peak as f64 / triangles.max(1) as f64
+        );
     }
     println!("  {:<10} {:>9.3} s", "total", total);
     let lattice: f64 = rows
@@ -62,12 +89,16 @@ fn cantilever() {
     rows.push(Row {
         stage: "parse",
         seconds: t.elapsed().as_secs_f64(),
+        peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let t = Instant::now();
     let d = fglc::optimize::optimize(&design, &mut |_, _| {}).expect("optimizes");
     rows.push(Row {
         stage: "optimize",
         seconds: t.elapsed().as_secs_f64(),
+        peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let t = Instant::now();
     let lat = design.lattice;
@@ -89,22 +120,30 @@ fn cantilever() {
     rows.push(Row {
         stage: "grade",
         seconds: t.elapsed().as_secs_f64(),
+        peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let (mesh, cells_s, lattice_s) =
         lattice(&design.grid, &gr, lat.sides, lat.tolerance, lat.trim, delta);
     rows.push(Row {
         stage: "cells",
         seconds: cells_s,
+        peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     rows.push(Row {
         stage: "lattice",
         seconds: lattice_s,
+        peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let t = Instant::now();
     let v = fglc::verify::verify(&mesh, Some(&design.dfam));
     rows.push(Row {
         stage: "verify",
         seconds: t.elapsed().as_secs_f64(),
+        peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let t = Instant::now();
     // Streamed, as the driver writes it (through a buffer to the file), not held.
@@ -113,6 +152,8 @@ fn cantilever() {
     rows.push(Row {
         stage: "emit",
         seconds: t.elapsed().as_secs_f64(),
+        peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let vf = mesh.signed_volume() / (gr.central_cells() as f64 * design.grid.voxel.powi(3));
     print(
@@ -151,6 +192,12 @@ fn lattice(
     )
     .expect("assembles");
     let total = t.elapsed().as_secs_f64();
+    println!(
+        "  (lattice stage: trim {:.3} s, joint-crease measure {:.3} s, welding and the rest {:.3} s, wall)",
+        a.trim_s,
+        a.crease_s,
+        total - a.cells_s - a.trim_s - a.crease_s
+    );
     (a.mesh, a.cells_s, total - a.cells_s)
 }
 
@@ -178,15 +225,21 @@ fn block(n: usize, verify: bool) {
     rows.push(Row {
         stage: "grade",
         seconds: t.elapsed().as_secs_f64(),
+        peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let (mesh, cells_s, lattice_s) = lattice(&grid, &gr, 8, 0.01, Trim::Boundary, delta);
     rows.push(Row {
         stage: "cells",
         seconds: cells_s,
+        peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     rows.push(Row {
         stage: "lattice",
         seconds: lattice_s,
+        peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let mut passed = "not run";
     if verify {
@@ -195,6 +248,8 @@ fn block(n: usize, verify: bool) {
         rows.push(Row {
             stage: "verify",
             seconds: t.elapsed().as_secs_f64(),
+            peak: peak_rss_bytes().unwrap_or(0),
+            cpu: cpu_seconds(),
         });
         passed = if v.verify.passed { "passed" } else { "FAILED" };
     }
@@ -205,6 +260,8 @@ fn block(n: usize, verify: bool) {
     rows.push(Row {
         stage: "emit",
         seconds: t.elapsed().as_secs_f64(),
+        peak: peak_rss_bytes().unwrap_or(0),
+        cpu: cpu_seconds(),
     });
     let vf = mesh.signed_volume() / grid.num_voxels() as f64;
     print(
