@@ -7,8 +7,12 @@
 //! - `cargo bench --bench analyze -- paper [DIV]` — examples 1 and 2: optimize, build the
 //!   FGL, analyse it with `compare = [uniform, optimized_uniform]` at voxel/DIV (default 10);
 //!   prints each case's numbers and the `analyze` report object as JSON.
-//! - `cargo bench --bench analyze -- convergence SPEC DIV...` — the FGL and the uniform
-//!   lattice (matched once) analysed at each voxel/DIV.
+//! - `cargo bench --bench analyze -- convergence [specs A,B] [models threshold,pv] DIV...`
+//!   — the convergence study as markdown tables (bench/convergence.sh): for each spec
+//!   (default both examples) the FGL and the uniform lattice of the same mesh volume,
+//!   analysed with each model at each voxel/DIV (default 10 15 20), one child process per
+//!   solve (`case`), with DOFs, CG iterations, wall and CPU time, peak memory, and a
+//!   Richardson estimate of the ratio.
 //! - `cargo bench --bench analyze -- one SPEC DIV` — the child run of the default mode.
 //! - `cargo bench --bench analyze -- dump SPEC FILE.stl` — write the FGL mesh.
 //!
@@ -138,40 +142,306 @@ fn paper(div: f64) {
     }
 }
 
-fn convergence(spec: &str, divs: &[f64]) {
-    let f = fgl(spec, divs[0], vec![Compare::Uniform]);
-    // Match the uniform lattice once, at the first resolution.
-    let r = analyze::run(&f.design, &f.mesh, f.rho.as_deref(), &f.builder)
-        .unwrap_or_else(|e| panic!("analyze: {e:?}"))
-        .expect("analyze block");
-    let u = r.uniform.expect("uniform");
-    let cells: Vec<Option<f64>> = f
-        .design
-        .voxels
-        .iter()
-        .map(|k| (*k != fglc::ir::VoxelKind::Void).then_some(u.cell_volume_fraction))
-        .collect();
-    let umesh = f.builder.build(&cells).expect("uniform lattice");
-    println!(
-        "\n== convergence {spec}: FGL vf {:.4}, uniform vf {:.4} (cell {:.4})",
-        r.volume_fraction, u.volume_fraction, u.cell_volume_fraction
-    );
-    for &div in divs {
-        let res = f.design.grid.voxel / div;
-        let a = analyze::analyze_mesh(&f.design, &f.mesh, res).expect("FGL");
-        let b = analyze::analyze_mesh(&f.design, &umesh, res).expect("uniform");
-        print_case(&format!("FGL voxel/{div}"), r.volume_fraction, &a.results);
-        print_case(
-            &format!("uniform voxel/{div}"),
-            u.volume_fraction,
-            &b.results,
-        );
-        println!(
-            "{:<22} ratio {:.3}",
-            "",
-            b.results.max_displacement_mm / a.results.max_displacement_mm
-        );
+/// Raw little-endian dump of a mesh (counts, then f64 positions and u32 triangles): the
+/// child runs of the convergence study read the exact parent mesh back.
+fn write_mesh(mesh: &Mesh, path: &Path) {
+    let mut b = Vec::with_capacity(16 + 24 * mesh.positions.len() + 12 * mesh.triangles.len());
+    b.extend((mesh.positions.len() as u64).to_le_bytes());
+    b.extend((mesh.triangles.len() as u64).to_le_bytes());
+    for p in &mesh.positions {
+        for c in p {
+            b.extend(c.to_le_bytes());
+        }
     }
+    for t in &mesh.triangles {
+        for v in t {
+            b.extend(v.to_le_bytes());
+        }
+    }
+    std::fs::write(path, b).expect("write mesh");
+}
+
+fn read_mesh(path: &Path) -> Mesh {
+    let b = std::fs::read(path).expect("read mesh");
+    let u64_at = |o: usize| u64::from_le_bytes(b[o..o + 8].try_into().unwrap()) as usize;
+    let (np, nt) = (u64_at(0), u64_at(8));
+    let mut m = Mesh::new();
+    let mut o = 16;
+    for _ in 0..np {
+        let mut p = [0.0; 3];
+        for c in &mut p {
+            *c = f64::from_le_bytes(b[o..o + 8].try_into().unwrap());
+            o += 8;
+        }
+        m.positions.push(p);
+    }
+    for _ in 0..nt {
+        let mut t = [0u32; 3];
+        for v in &mut t {
+            *v = u32::from_le_bytes(b[o..o + 4].try_into().unwrap());
+            o += 4;
+        }
+        m.triangles.push(t);
+    }
+    m
+}
+
+/// User + system CPU seconds of this process (/proc/self/stat, 100 ticks per second —
+/// Linux's USER_HZ on every common build).
+fn cpu_s() -> f64 {
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            let rest = &s[s.rfind(')')? + 2..];
+            let f: Vec<&str> = rest.split_whitespace().collect();
+            Some((f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?) / 100.0)
+        })
+        .unwrap_or(f64::NAN)
+}
+
+fn model_of(name: &str) -> analyze::Model {
+    match name {
+        "threshold" => analyze::Model::Threshold,
+        "pv" | "partial_volume" => analyze::Model::PartialVolume,
+        _ => panic!("model {name}: threshold or pv"),
+    }
+}
+
+/// Child of the convergence study: analyse one mesh with one model at voxel/DIV and print
+/// one tab-separated line: max disp, compliance, voxel vf, dofs, cg, wall s, cpu s, VmHWM MB.
+fn case(spec: &str, mesh: &Path, model: &str, div: f64) {
+    let (design, _) = fglc::driver::spec::load_design(&spec_path(spec))
+        .unwrap_or_else(|f| panic!("{spec}: {:?}", f.diagnostics));
+    let mesh = read_mesh(mesh);
+    let (t, c0) = (Instant::now(), cpu_s());
+    let a = analyze::analyze_mesh_with(&design, &mesh, design.grid.voxel / div, model_of(model))
+        .unwrap_or_else(|d| panic!("analyze: {d:?}"));
+    let r = &a.results;
+    println!(
+        "CASE\t{:.6e}\t{:.6e}\t{:.6}\t{}\t{}\t{:.2}\t{:.2}\t{:.0}\t{:.6e}\t{:.6e}",
+        r.max_displacement_mm,
+        r.compliance,
+        r.voxel_volume_fraction,
+        r.dofs,
+        r.cg_iterations,
+        t.elapsed().as_secs_f64(),
+        cpu_s() - c0,
+        vm_hwm_mb(),
+        r.max_von_mises_mpa,
+        r.von_mises_p99_mpa,
+    );
+}
+
+struct Row {
+    u: f64,
+    c: f64,
+    vvf: f64,
+    dofs: usize,
+    cg: usize,
+    wall: f64,
+    cpu: f64,
+    mb: f64,
+}
+
+fn run_case(spec: &str, mesh: &Path, model: &str, div: f64) -> Row {
+    let exe = std::env::current_exe().expect("exe");
+    let out = std::process::Command::new(&exe)
+        .args([
+            "case",
+            spec,
+            mesh.to_str().expect("utf-8 path"),
+            model,
+            &div.to_string(),
+        ])
+        .output()
+        .expect("child runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let Some(line) = text.lines().find(|l| l.starts_with("CASE\t")) else {
+        panic!(
+            "child {spec} {model} voxel/{div} failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    let f: Vec<&str> = line.split('\t').collect();
+    let num = |i: usize| f[i].parse::<f64>().expect("number");
+    Row {
+        u: num(1),
+        c: num(2),
+        vvf: num(3),
+        dofs: num(4) as usize,
+        cg: num(5) as usize,
+        wall: num(6),
+        cpu: num(7),
+        mb: num(8),
+    }
+}
+
+/// Richardson extrapolation of the last three values of a sequence at element sizes `h`
+/// (any refinement ratios): fit `q(h) = q0 + C hᵖ`, solve for p by bisection on the
+/// ratio of differences. `None` when the last three are not monotone (no asymptotic
+/// range) or the order leaves (0.3, 4).
+fn richardson(h: &[f64], q: &[f64]) -> Option<(f64, f64)> {
+    let n = q.len();
+    if n < 3 {
+        return None;
+    }
+    let (h1, h2, h3) = (h[n - 3], h[n - 2], h[n - 1]);
+    let (q1, q2, q3) = (q[n - 3], q[n - 2], q[n - 1]);
+    let (d12, d23) = (q1 - q2, q2 - q3);
+    if d12 * d23 <= 0.0 {
+        return None;
+    }
+    let target = d12 / d23;
+    let g = |p: f64| (h1.powf(p) - h2.powf(p)) / (h2.powf(p) - h3.powf(p)) - target;
+    let (mut lo, mut hi) = (0.3, 4.0);
+    if g(lo) * g(hi) > 0.0 {
+        return None;
+    }
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if g(lo) * g(mid) <= 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let p = 0.5 * (lo + hi);
+    let c = d23 / (h2.powf(p) - h3.powf(p));
+    Some((q3 - c * h3.powf(p), p))
+}
+
+/// The convergence study as markdown: per spec, the FGL and the uniform lattice of the same
+/// mesh volume, each model, each voxel/DIV, one child process per solve (so VmHWM is that
+/// solve's own peak). Options before the divisors: `--specs a,b`, `--models threshold,pv`.
+fn convergence(args: &[String]) {
+    let mut specs = vec!["cantilever".to_string(), "cantilever_hole".to_string()];
+    let mut models = vec!["threshold".to_string(), "pv".to_string()];
+    let mut divs = Vec::new();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "specs" => {
+                specs = it
+                    .next()
+                    .expect("specs list")
+                    .split(',')
+                    .map(String::from)
+                    .collect()
+            }
+            "models" => {
+                models = it
+                    .next()
+                    .expect("models list")
+                    .split(',')
+                    .map(String::from)
+                    .collect()
+            }
+            d => divs.push(d.parse::<f64>().expect("a divisor")),
+        }
+    }
+    if divs.is_empty() {
+        divs = vec![10.0, 15.0, 20.0];
+    }
+    let dir = std::env::temp_dir().join(format!("fglc-convergence-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let commit = std::process::Command::new("git")
+        .args(["rev-parse", "--short", "HEAD"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .ok()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_default();
+    let dirty = std::process::Command::new("git")
+        .args(["status", "--porcelain", "--untracked-files=no"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .ok()
+        .is_some_and(|o| !o.stdout.is_empty());
+    println!(
+        "Convergence study, commit {commit}{}; load average at start {}.\n",
+        if dirty {
+            " (with uncommitted changes)"
+        } else {
+            ""
+        },
+        std::fs::read_to_string("/proc/loadavg")
+            .unwrap_or_default()
+            .trim()
+    );
+    for spec in &specs {
+        let f = fgl(spec, divs[0], vec![Compare::Uniform]);
+        let cells: Vec<bool> = f
+            .design
+            .voxels
+            .iter()
+            .map(|k| *k != fglc::ir::VoxelKind::Void)
+            .collect();
+        let nref = cells.iter().filter(|c| **c).count();
+        let reference = nref as f64 * f.design.grid.voxel.powi(3);
+        let (umesh, ucell, matched) =
+            analyze::match_volume(&f.builder, &cells, f.mesh.signed_volume(), reference, nref)
+                .unwrap_or_else(|e| panic!("uniform: {e:?}"));
+        let fpath = dir.join(format!("{spec}-fgl.mesh"));
+        let upath = dir.join(format!("{spec}-uniform.mesh"));
+        write_mesh(&f.mesh, &fpath);
+        write_mesh(&umesh, &upath);
+        println!(
+            "### {spec}: FGL mesh volume {:.4} mm³ ({:.3} %), uniform {:.4} mm³ ({:.3} %, cell fraction {:.4}, matched {matched})\n",
+            f.mesh.signed_volume(),
+            100.0 * f.mesh.signed_volume() / reference,
+            umesh.signed_volume(),
+            100.0 * umesh.signed_volume() / reference,
+            ucell
+        );
+        println!("| model | resolution | h, mm | FGL max disp., mm | uniform max disp., mm | FGL / uniform | FGL compliance | uniform compliance | FGL / uniform voxel vf | FGL free DOFs / CG | uniform free DOFs / CG | wall s (FGL + uniform) | CPU s | peak RSS MB |");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        let mut summary = Vec::new();
+        for model in &models {
+            let mut hs = Vec::new();
+            let mut ratios = Vec::new();
+            let mut fu = Vec::new();
+            let mut uu = Vec::new();
+            for &div in &divs {
+                let a = run_case(spec, &fpath, model, div);
+                let b = run_case(spec, &upath, model, div);
+                let h = f.design.grid.voxel / div;
+                let ratio = a.u / b.u;
+                println!(
+                    "| {model} | voxel/{div} | {h:.4} | {:.4} | {:.4} | **{ratio:.3}** | {:.3} | {:.3} | {:.2} % / {:.2} % | {} / {} | {} / {} | {:.0} + {:.0} | {:.0} + {:.0} | {:.0} / {:.0} |",
+                    a.u, b.u, a.c, b.c, 100.0 * a.vvf, 100.0 * b.vvf,
+                    a.dofs, a.cg, b.dofs, b.cg, a.wall, b.wall, a.cpu, b.cpu, a.mb, b.mb
+                );
+                hs.push(h);
+                ratios.push(ratio);
+                fu.push(a.u);
+                uu.push(b.u);
+            }
+            let n = ratios.len();
+            let spread = if n >= 2 {
+                (ratios[n - 1] - ratios[n - 2]).abs()
+            } else {
+                f64::NAN
+            };
+            let rich = |q: &[f64]| match richardson(&hs, q) {
+                Some((q0, p)) => format!("{q0:.4} (order {p:.2})"),
+                None => "– (last three not monotone)".to_string(),
+            };
+            summary.push(format!(
+                "- {model}: FGL / uniform at the finest grid {:.3}, change over the last refinement {spread:.3}; \
+                 Richardson: ratio {}, FGL {}, uniform {}",
+                ratios[n - 1],
+                rich(&ratios),
+                rich(&fu),
+                rich(&uu)
+            ));
+        }
+        println!();
+        for s in summary {
+            println!("{s}");
+        }
+        println!();
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 fn one(spec: &str, div: f64) {
@@ -212,10 +482,8 @@ fn main() {
     let num = |s: &String| s.parse::<f64>().expect("a number");
     match args.first().map(String::as_str) {
         Some("paper") => paper(args.get(1).map_or(10.0, num)),
-        Some("convergence") => {
-            let divs: Vec<f64> = args[2..].iter().map(num).collect();
-            convergence(&args[1], &divs);
-        }
+        Some("convergence") => convergence(&args[1..]),
+        Some("case") => case(&args[1], Path::new(&args[2]), &args[3], num(&args[4])),
         Some("one") => one(&args[1], num(&args[2])),
         Some("dump") => {
             // The FGL mesh as binary STL, for `fglc verify`.

@@ -382,7 +382,8 @@ fn voxelized_box_mesh_gives_the_same_model() {
             }
         }
     }
-    let chain = analyze::analyze_mesh(&design, &mesh, 0.25).unwrap();
+    let chain =
+        analyze::analyze_mesh_with(&design, &mesh, 0.25, analyze::Model::Threshold).unwrap();
     let direct = model::solve(
         &design.grid,
         &fine,
@@ -483,4 +484,171 @@ fn comparisons_match_the_volume() {
     // The optimized topology needs densities.
     let err = analyze::run(&design, &fgl, None, &builder).expect_err("no densities");
     assert_eq!(err[0].code, "fgl::analyze::no_densities");
+}
+
+/// An oblique prism: the regular `sides`-gon of radius `r` around `(y0, z0)` in the plane
+/// x = 0, swept by `(len, dy, 0)` to the plane x = len (closed, outward).
+fn oblique_strut(len: f64, y0: f64, z0: f64, dy: f64, r: f64, sides: usize) -> Mesh {
+    let mut m = Mesh::new();
+    for end in 0..2 {
+        for s in 0..sides {
+            let a = std::f64::consts::TAU * s as f64 / sides as f64;
+            let x = end as f64 * len;
+            m.positions
+                .push([x, y0 + end as f64 * dy + r * a.cos(), z0 + r * a.sin()]);
+        }
+    }
+    let n = sides as u32;
+    for s in 0..n {
+        let t = (s + 1) % n;
+        // Side quad: the polygon runs counter-clockwise seen from +x, so (s, t, t+n, s+n)
+        // faces outward.
+        m.triangles.push([s, t, t + n]);
+        m.triangles.push([s, t + n, s + n]);
+    }
+    for s in 1..n - 1 {
+        m.triangles.push([0, s + 1, s]); // x = 0 cap, facing −x
+        m.triangles.push([n, n + s, n + s + 1]); // x = len cap, facing +x
+    }
+    m
+}
+
+fn strut_design() -> fglc::ir::Design {
+    let src = SourceFile::new(
+        "strut.fgl",
+        "design strut {
+           domain { size = [3 mm, 3 mm, 1 mm]  voxel = 1 mm }
+           material { youngs_modulus = 21 GPa  poisson_ratio = 0.3 }
+           support root { on = face(x_min)  fix = all }
+           load tip { on = face(x_max)  force = [1 N, -1 N, 0 N] }
+           lattice { cell = bcc  grading = uniform(30 %) }
+           analyze { resolution = 0.25 mm }
+         }",
+    );
+    fglc::lower::compile(&src).expect("spec compiles")
+}
+
+/// The partial-volume fractions of a box not aligned with the grid are its exact overlap
+/// with each element (z exactly, x and y by 4 × 4 lines — exact here because the box's x
+/// and y faces fall between lines of the same element).
+#[test]
+fn inside_fractions_of_a_box_are_exact() {
+    let mesh = cuboid([0.1, 0.0, 0.03], [0.9, 1.0, 0.37]);
+    let g = voxelize::VoxelGrid {
+        nx: 4,
+        ny: 2,
+        nz: 4,
+        h: 0.25,
+    };
+    let f = voxelize::inside_fractions(&mesh, g, 4);
+    let overlap = |lo: f64, hi: f64, a: f64, b: f64| ((hi.min(b) - lo.max(a)).max(0.0)) / 0.25;
+    for k in 0..4 {
+        for j in 0..2 {
+            for i in 0..4 {
+                let (x0, y0, z0) = (i as f64 * 0.25, j as f64 * 0.25, k as f64 * 0.25);
+                // x: lines at the centres of quarters of the element (x0 + 1/32 + m/16):
+                // the box [0.1, 0.9] covers the lines it contains.
+                let lines_x = (0..4)
+                    .filter(|m| {
+                        let x = x0 + (2 * m + 1) as f64 * 0.25 / 8.0;
+                        x > 0.1 && x < 0.9
+                    })
+                    .count() as f64
+                    / 4.0;
+                let want =
+                    lines_x * overlap(y0, y0 + 0.25, 0.0, 1.0) * overlap(z0, z0 + 0.25, 0.03, 0.37);
+                let got = f[g.index(i, j, k)];
+                assert!(
+                    (got - want).abs() < 1e-12,
+                    "element {i} {j} {k}: {got} vs {want}"
+                );
+            }
+        }
+    }
+}
+
+/// The partial-volume model on a solid cantilever whose depth is not a whole number of
+/// elements (0.9 mm: 7.2 elements at h = 1/8, 14.4 at h = 1/16), against Euler–Bernoulli
+/// plus Timoshenko shear for the 0.9 mm beam. The thresholded model sees 7 and 14 layers
+/// (0.875 mm, ~8 % softer by d³) at both grids and does not improve; the partial-volume
+/// model smears the top layer's material over the whole element, which moves it away from
+/// the neutral axis (stiffer, error O(h/d)), so its error has one sign and shrinks about
+/// in proportion to h.
+#[test]
+fn partial_volume_cantilever_converges_to_euler_bernoulli() {
+    let src = SourceFile::new(
+        "beam.fgl",
+        "design beam {
+           domain { size = [20 mm, 1 mm, 1 mm]  voxel = 1 mm }
+           material { youngs_modulus = 21 GPa  poisson_ratio = 0.3 }
+           support root { on = face(x_min)  fix = all }
+           load tip { on = face(x_max)  force = [0 N, -1 N, 0 N] }
+           lattice { cell = bcc  grading = uniform(30 %) }
+         }",
+    );
+    let design = fglc::lower::compile(&src).expect("spec compiles");
+    let d = 0.9;
+    let mesh = cuboid([0.0, 0.0, 0.0], [20.0, d, 1.0]);
+    let i_area = d.powi(3) / 12.0;
+    let g_mod = E / (2.0 * (1.0 + NU));
+    let exact = 20f64.powi(3) / (3.0 * E * i_area) + 20.0 / (5.0 / 6.0 * g_mod * d);
+    // The load is spread over the end face: compliance / F is its mean deflection.
+    let err = |m: analyze::Model, res: f64| {
+        let s = analyze::analyze_mesh_with(&design, &mesh, res, m).unwrap();
+        s.results.compliance / 1.0 / exact - 1.0
+    };
+    use analyze::Model::{PartialVolume as Pv, Threshold as Th};
+    let (p8, p16) = (err(Pv, 0.125), err(Pv, 0.0625));
+    let (t8, t16) = (err(Th, 0.125), err(Th, 0.0625));
+    eprintln!(
+        "depth 0.9 cantilever errors at h = 1/8, 1/16: partial volume {p8:+.4} {p16:+.4}, \
+         threshold {t8:+.4} {t16:+.4}"
+    );
+    assert!(p8 < 0.0 && p16 < 0.0, "partial volume is stiff: {p8} {p16}");
+    assert!(
+        p16.abs() < 0.7 * p8.abs(),
+        "error must shrink with h: {p8} → {p16}"
+    );
+    assert!(p16.abs() < 0.035, "h = 1/16: {p16}");
+    assert!(
+        p16.abs() < t16.abs(),
+        "threshold {t16} vs partial volume {p16}"
+    );
+}
+
+/// Convergence on one inclined strut (a 0.6 mm 16-gon prism at 31° across a 3 × 3 × 1 mm
+/// box, clamped at x = 0, loaded on its end at x = 3), at h = 1/4, 1/8, 1/16 mm (2.4 to
+/// 9.6 elements across, the lattice's range): the partial-volume compliance rises
+/// monotonically (its smeared surface layer is too stiff, less so as h shrinks) with the
+/// second change less than half the first, and its last change is smaller than the
+/// thresholded model's, whose staircase makes the compliance jump up and down.
+#[test]
+fn partial_volume_converges_on_an_inclined_strut() {
+    let design = strut_design();
+    let mesh = oblique_strut(3.0, 0.6, 0.5, 1.8, 0.3, 16);
+    assert!(mesh.signed_volume() > 0.0);
+    let c = |m: analyze::Model, res: f64| {
+        analyze::analyze_mesh_with(&design, &mesh, res, m)
+            .unwrap()
+            .results
+            .compliance
+    };
+    use analyze::Model::{PartialVolume as Pv, Threshold as Th};
+    let (p4, p8, p16) = (c(Pv, 0.25), c(Pv, 0.125), c(Pv, 0.0625));
+    let (t4, t8, t16) = (c(Th, 0.25), c(Th, 0.125), c(Th, 0.0625));
+    eprintln!(
+        "strut compliance at h = 1/4, 1/8, 1/16: partial volume {p4:.4e} {p8:.4e} {p16:.4e}; \
+         threshold {t4:.4e} {t8:.4e} {t16:.4e}"
+    );
+    assert!(p4 < p8 && p8 < p16, "monotone: {p4} {p8} {p16}");
+    assert!(
+        p16 - p8 < 0.5 * (p8 - p4),
+        "changes shrink: {p4} {p8} {p16}"
+    );
+    assert!(
+        (p16 - p8).abs() < (t16 - t8).abs(),
+        "last change: partial volume {}, threshold {}",
+        p16 - p8,
+        t16 - t8
+    );
 }

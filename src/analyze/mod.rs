@@ -84,20 +84,55 @@ fn reference_volume(design: &Design) -> (usize, f64) {
     (n, n as f64 * design.grid.voxel.powi(3))
 }
 
-/// Voxelize `mesh` and solve it under the design's supports and loads at `resolution`.
+/// How the lattice geometry becomes an FE model (see the module doc for which one
+/// `analyze` uses and why).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Model {
+    /// Solid/void elements: 27 exact inside samples per element, one count threshold for
+    /// the whole model so that its volume is the mesh's (`voxelize::voxelize_matched`).
+    Threshold,
+    /// Partial volume (ersatz material): each element's modulus is `E ·` its inside
+    /// fraction (`voxelize::inside_fractions`, 16 exact lines per element).
+    PartialVolume,
+}
+
+/// The model `analyze` uses.
+pub const DEFAULT_MODEL: Model = Model::PartialVolume;
+
+/// Voxelize `mesh` and solve it under the design's supports and loads at `resolution`,
+/// with [`DEFAULT_MODEL`].
 pub fn analyze_mesh(design: &Design, mesh: &Mesh, resolution: f64) -> Result<Solution, Diagnostic> {
+    analyze_mesh_with(design, mesh, resolution, DEFAULT_MODEL)
+}
+
+/// [`analyze_mesh`] with a chosen model.
+pub fn analyze_mesh_with(
+    design: &Design,
+    mesh: &Mesh,
+    resolution: f64,
+    model: Model,
+) -> Result<Solution, Diagnostic> {
     let fine = FineGrid::new(&design.grid, resolution)?;
-    let solid = voxelize::voxelize_matched(
-        mesh,
-        fine.voxel_grid(),
-        voxelize::SAMPLES_PER_EDGE,
-        mesh.signed_volume(),
-    );
     let (nref, _) = reference_volume(design);
-    model::solve(
+    let fill: Vec<f64> = match model {
+        Model::Threshold => voxelize::voxelize_matched(
+            mesh,
+            fine.voxel_grid(),
+            voxelize::SAMPLES_PER_EDGE,
+            mesh.signed_volume(),
+        )
+        .into_iter()
+        .map(|s| if s { 1.0 } else { 0.0 })
+        .collect(),
+        Model::PartialVolume => {
+            voxelize::inside_fractions(mesh, fine.voxel_grid(), voxelize::FRACTION_LINES_PER_EDGE)
+        }
+    };
+    model::solve_fill(
         &design.grid,
         &fine,
-        &solid,
+        &fill,
         &design.material,
         &design.supports,
         &design.loads,
@@ -107,7 +142,7 @@ pub fn analyze_mesh(design: &Design, mesh: &Mesh, resolution: f64) -> Result<Sol
 
 /// Find the uniform cell fraction `f` on the voxels `cells` whose lattice has volume
 /// `target` (mm³); returns the closest lattice built, its fraction and whether it matched.
-fn match_volume(
+pub fn match_volume(
     builder: &dyn LatticeBuilder,
     cells: &[bool],
     target: f64,

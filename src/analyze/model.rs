@@ -51,6 +51,20 @@ pub const MAX_CG_ITERATIONS: usize = 5000;
 /// converge; the maxima over every node and element are reported beside them.
 pub const LOAD_ZONE_VOXELS: usize = 1;
 
+/// Elements of the partial-volume model filled less than this are void. Why: an element
+/// cut by the surface at a grazing corner holds ~1e-6 of material; its stiffness is then
+/// ~1e6 below its neighbours', which slows CG and adds nothing. 1 % of an element is below
+/// the fraction's own sampling error (one of 16 lines through a 0.16 element-length
+/// sliver), so dropping those elements changes the volume by far less than the
+/// voxelization does (`voxel_volume_fraction` reports what is kept).
+pub const MIN_FILL: f64 = 0.01;
+
+/// Elements filled less than this are left out of the stress summaries (max and
+/// percentile) of the partial-volume model: their strain is that of a soft stand-in for a
+/// sliver of material, which can be large where the sliver bridges a gap, and is not a
+/// stress the material sees. For the thresholded model every element is full.
+pub const STRESS_MIN_FILL: f64 = 0.5;
+
 /// Percentile of element von Mises stresses reported as a singularity-free summary.
 pub const STRESS_PERCENTILE: f64 = 0.99;
 
@@ -301,8 +315,9 @@ fn components(fine: &FineGrid, solid: &[bool]) -> (Vec<u32>, usize) {
 }
 
 /// Solve the structure whose solid fine elements are `solid` under the spec's supports and
-/// loads (coarse node selections on `grid`). `fluid_voxels`: number of design voxels that
-/// are not void (the reference volume of `voxel_volume_fraction`).
+/// loads (coarse node selections on `grid`). `reference_voxels`: number of design voxels
+/// that are not void (the reference volume of `voxel_volume_fraction`). The thresholded
+/// model: [`solve_fill`] with fill 1 on solid elements and 0 elsewhere.
 pub fn solve(
     grid: &Grid,
     fine: &FineGrid,
@@ -312,14 +327,48 @@ pub fn solve(
     loads: &[Load],
     reference_voxels: usize,
 ) -> Result<Solution, Diagnostic> {
+    let fill: Vec<f64> = solid.iter().map(|&s| if s { 1.0 } else { 0.0 }).collect();
+    solve_fill(
+        grid,
+        fine,
+        &fill,
+        material,
+        supports,
+        loads,
+        reference_voxels,
+    )
+}
+
+/// Solve the partial-volume (ersatz-material) model: element `e` has Young's modulus
+/// `E · fill[e]` (its inside volume fraction, in [0, 1]); elements with
+/// `fill < MIN_FILL` are void. Supports, loads, well-posedness and results as in
+/// [`solve`]; `voxel_volume_fraction` is the model's material volume `Σ fill` over the
+/// reference. Stresses are the material's, `E · ε` (not the element average `E·fill·ε`),
+/// and the stress summaries leave out elements less than `STRESS_MIN_FILL` full, whose
+/// strain is that of a soft stand-in, not of the material's surface.
+pub fn solve_fill(
+    grid: &Grid,
+    fine: &FineGrid,
+    fill: &[f64],
+    material: &Material,
+    supports: &[Support],
+    loads: &[Load],
+    reference_voxels: usize,
+) -> Result<Solution, Diagnostic> {
     let t0 = std::time::Instant::now();
     let nel = fine.num_elements();
-    if solid.len() != nel {
+    if fill.len() != nel {
         return Err(Diagnostic::error(
             "fgl::analyze::internal",
-            format!("{} element flags for {nel} elements", solid.len()),
+            format!("{} element fills for {nel} elements", fill.len()),
         ));
     }
+    let fill: Vec<f64> = fill
+        .iter()
+        .map(|&f| if f >= MIN_FILL { f.min(1.0) } else { 0.0 })
+        .collect();
+    let solid: Vec<bool> = fill.iter().map(|&f| f > 0.0).collect();
+    let solid = &solid[..];
     let nnodes = fine.num_nodes();
     let mut around = Vec::with_capacity(8);
     let touches = |ijk: [usize; 3], mask: &dyn Fn(usize) -> bool, around: &mut Vec<usize>| {
@@ -400,6 +449,7 @@ pub fn solve(
         .map(|&c| c != u32::MAX && held[c as usize])
         .collect();
     let solid_count = solid.iter().filter(|s| **s).count();
+    let material_volume: f64 = fill.iter().sum();
     let kept_count = kept.iter().filter(|s| **s).count();
 
     // Loads.
@@ -448,7 +498,8 @@ pub fn solve(
     // Solve.
     let moduli: Vec<f64> = kept
         .iter()
-        .map(|&k| if k { material.youngs_modulus } else { 0.0 })
+        .zip(&fill)
+        .map(|(&k, &f)| if k { material.youngs_modulus * f } else { 0.0 })
         .collect();
     let fem_err = |e: fem::FemError| {
         Diagnostic::error("fgl::analyze::solver", format!("analysis failed: {e}")).with_help(
@@ -491,7 +542,13 @@ pub fn solve(
     // Forces sit only on free DOFs of kept material (the selection was mapped that way,
     // and a fixed DOF's force is a reaction the solver ignores), so fᵀu is the compliance.
     let compliance = fem::par::dot(&force, &u);
-    let von_mises = solver.element_von_mises(&u, &moduli);
+    // Material stress E·ε on every kept element (the solver scales by the modulus given).
+    let full: Vec<f64> = kept
+        .iter()
+        .map(|&k| if k { material.youngs_modulus } else { 0.0 })
+        .collect();
+    let von_mises = solver.element_von_mises(&u, &full);
+    drop(full);
 
     // The load zone: loaded nodes dilated by `LOAD_ZONE_VOXELS` voxels per axis, as a
     // node mask; an element is in it when all eight of its nodes are.
@@ -516,7 +573,7 @@ pub fn solve(
     let mut max_far = 0.0f64;
     let mut all: Vec<f64> = Vec::with_capacity(kept_count);
     for e in 0..nel {
-        if kept[e] {
+        if kept[e] && fill[e] >= STRESS_MIN_FILL {
             let s = von_mises[e];
             max_all = max_all.max(s);
             if !excluded[e] {
@@ -540,7 +597,7 @@ pub fn solve(
             max_von_mises_all_mpa: max_all,
             von_mises_p99_mpa: p99,
             voxel_volume_fraction: if reference > 0 {
-                solid_count as f64 / reference as f64
+                material_volume / reference as f64
             } else {
                 0.0
             },

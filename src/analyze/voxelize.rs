@@ -77,12 +77,12 @@ fn perturbed_orient(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> i32 {
     }
 }
 
-/// `true` for element centres inside `mesh`, indexed by `VoxelGrid::index`.
-///
-/// The mesh should be closed and outward; for an open mesh the answer is that of its
-/// winding number, which is still well defined but may not mean "inside".
-pub fn voxelize(mesh: &Mesh, grid: VoxelGrid) -> Vec<bool> {
-    let h = grid.h;
+/// Per column of a regular grid of vertical lines (line `(i, j)` at x = (i + ½)·`spacing`,
+/// y = (j + ½)·`spacing`, `i < cols[0]`, `j < cols[1]`), every crossing of the mesh
+/// surface along +z: height and winding step, sorted by height (ties: leaving first, so a
+/// zero-length touch adds nothing). Index `i + cols[0]·j`.
+fn column_hits(mesh: &Mesh, cols: [usize; 2], spacing: f64) -> Vec<Vec<(f64, i32)>> {
+    let h = spacing;
     let cx = |i: usize| (i as f64 + 0.5) * h;
     // Crossings per triangle chunk, gathered in triangle order: deterministic.
     const CHUNK: usize = 4096;
@@ -112,9 +112,9 @@ pub fn voxelize(mesh: &Mesh, grid: VoxelGrid) -> Vec<bool> {
                 let lo_y = a[1].min(b[1]).min(cc[1]);
                 let hi_y = a[1].max(b[1]).max(cc[1]);
                 let i0 = ((lo_x / h - 0.5).floor().max(0.0)) as usize;
-                let i1 = ((hi_x / h - 0.5).ceil()).min(grid.nx as f64 - 1.0);
+                let i1 = ((hi_x / h - 0.5).ceil()).min(cols[0] as f64 - 1.0);
                 let j0 = ((lo_y / h - 0.5).floor().max(0.0)) as usize;
-                let j1 = ((hi_y / h - 0.5).ceil()).min(grid.ny as f64 - 1.0);
+                let j1 = ((hi_y / h - 0.5).ceil()).min(cols[1] as f64 - 1.0);
                 if i1 < 0.0 || j1 < 0.0 {
                     continue;
                 }
@@ -130,7 +130,7 @@ pub fn voxelize(mesh: &Mesh, grid: VoxelGrid) -> Vec<bool> {
                             // Height of the triangle's plane over p.
                             let z = a[2] - (n[0] * (p[0] - a[0]) + n[1] * (p[1] - a[1])) / n[2];
                             out.push(Crossing {
-                                column: i + grid.nx * j,
+                                column: i + cols[0] * j,
                                 z,
                                 sign,
                             });
@@ -141,19 +141,31 @@ pub fn voxelize(mesh: &Mesh, grid: VoxelGrid) -> Vec<bool> {
             out
         })
         .collect();
-    let mut per_column: Vec<Vec<(f64, i32)>> = vec![Vec::new(); grid.nx * grid.ny];
+    let mut per_column: Vec<Vec<(f64, i32)>> = vec![Vec::new(); cols[0] * cols[1]];
     for chunk in chunks {
         for c in chunk {
             per_column[c.column].push((c.z, c.sign));
         }
     }
+    per_column.par_iter_mut().for_each(|hits| {
+        hits.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    });
+    per_column
+}
+
+/// `true` for element centres inside `mesh`, indexed by `VoxelGrid::index`.
+///
+/// The mesh should be closed and outward; for an open mesh the answer is that of its
+/// winding number, which is still well defined but may not mean "inside".
+pub fn voxelize(mesh: &Mesh, grid: VoxelGrid) -> Vec<bool> {
+    let h = grid.h;
+    let per_column = column_hits(mesh, [grid.nx, grid.ny], h);
     let mut solid = vec![false; grid.len()];
     let layer = grid.nx * grid.ny;
     // Columns are independent; each writes only its own cells.
     let column_solid: Vec<Vec<bool>> = per_column
         .into_par_iter()
-        .map(|mut hits| {
-            hits.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        .map(|hits| {
             let mut out = vec![false; grid.nz];
             let mut w = 0i32;
             let mut next = 0;
@@ -174,6 +186,82 @@ pub fn voxelize(mesh: &Mesh, grid: VoxelGrid) -> Vec<bool> {
         }
     }
     solid
+}
+
+/// Sample lines per element edge of [`inside_fractions`]: 4 × 4 = 16 vertical lines per
+/// element, each integrated exactly in z. Why 4: the fraction's sampling error in x and y
+/// is then below ~1/16 of the element's cut area per element and averages out along a
+/// strut; measured on the lattice (docs/paper-reproduction.md), going from 3 to 4 lines
+/// per edge moves the displacement by far less than one refinement of h does.
+pub const FRACTION_LINES_PER_EDGE: usize = 4;
+
+/// Per element, the fraction of its volume inside `mesh`: the mean over `s × s` vertical
+/// lines through the element (at the centres of an `s × s` subdivision of its xy square)
+/// of the length of the line inside the mesh within the element, over `h`. Along each line
+/// the inside intervals come from the exact crossings of [`column_hits`] (winding number
+/// > 0), so the fraction is exact in z and a midpoint rule of `s²` points in x and y.
+pub fn inside_fractions(mesh: &Mesh, grid: VoxelGrid, s: usize) -> Vec<f64> {
+    let s = s.max(1);
+    let h = grid.h;
+    let cols = [grid.nx * s, grid.ny * s];
+    let per_column = column_hits(mesh, cols, h / s as f64);
+    let layer = grid.nx * grid.ny;
+    // Inside length per element of one element column (i, j), summed over its s² lines.
+    let columns: Vec<Vec<f64>> = (0..layer)
+        .into_par_iter()
+        .map(|col| {
+            let (i, j) = (col % grid.nx, col / grid.nx);
+            let mut len = vec![0.0f64; grid.nz];
+            for b in 0..s {
+                for a in 0..s {
+                    let hits = &per_column[(i * s + a) + cols[0] * (j * s + b)];
+                    let mut w = 0i32;
+                    let mut from = 0.0f64; // start of the current inside interval
+                    for &(z, step) in hits {
+                        let was = w > 0;
+                        w += step;
+                        let is = w > 0;
+                        if !was && is {
+                            from = z;
+                        } else if was && !is {
+                            add_interval(&mut len, h, from, z);
+                        }
+                    }
+                    if w > 0 {
+                        add_interval(&mut len, h, from, grid.nz as f64 * h);
+                    }
+                }
+            }
+            let norm = 1.0 / ((s * s) as f64 * h);
+            len.iter().map(|l| (l * norm).clamp(0.0, 1.0)).collect()
+        })
+        .collect();
+    let mut out = vec![0.0; grid.len()];
+    for (col, f) in columns.into_iter().enumerate() {
+        for (k, v) in f.into_iter().enumerate() {
+            out[col + layer * k] = v;
+        }
+    }
+    out
+}
+
+/// Add the part of `[z0, z1]` inside each element `[k·h, (k+1)·h]` of a column to `len`.
+fn add_interval(len: &mut [f64], h: f64, z0: f64, z1: f64) {
+    let nz = len.len();
+    let top = nz as f64 * h;
+    let (z0, z1) = (z0.max(0.0), z1.min(top));
+    if z1 <= z0 {
+        return;
+    }
+    let k0 = ((z0 / h).floor() as usize).min(nz - 1);
+    let k1 = ((z1 / h).ceil() as usize).clamp(k0 + 1, nz);
+    for (k, l) in len.iter_mut().enumerate().take(k1).skip(k0) {
+        let lo = (k as f64 * h).max(z0);
+        let hi = ((k + 1) as f64 * h).min(z1);
+        if hi > lo {
+            *l += hi - lo;
+        }
+    }
 }
 
 /// Sample points per element edge of [`voxelize_matched`].
