@@ -1,19 +1,21 @@
 //! Analysis benchmark and paper reproduction (harness = false). Every number in
 //! docs/paper-reproduction.md comes from one of these commands:
 //!
-//! - `cargo bench --bench analyze` — example 1 (specs/cantilever.fgl): time, peak memory
-//!   (VmHWM), DOFs and CG iterations of the FGL's analysis at voxel/10 and voxel/20, each in
-//!   a fresh child process so VmHWM is that run's own peak.
+//! - `cargo bench --bench analyze` — example 1 (specs/cantilever.fgl): time (wall and
+//!   CPU), peak memory (VmHWM), DOFs and CG iterations of the FGL's analysis with the
+//!   partial-volume and the thresholded model at voxel/10 and voxel/20, each in a fresh child process so VmHWM is
+//!   that run's own peak.
 //! - `cargo bench --bench analyze -- paper [DIV]` — examples 1 and 2: optimize, build the
 //!   FGL, analyse it with `compare = [uniform, optimized_uniform]` at voxel/DIV (default 10);
 //!   prints each case's numbers and the `analyze` report object as JSON.
-//! - `cargo bench --bench analyze -- convergence [specs A,B] [models threshold,pv] DIV...`
+//! - `cargo bench --bench analyze -- convergence [specs A,B] [threshold DIV...] [pv DIV...]`
 //!   — the convergence study as markdown tables (bench/convergence.sh): for each spec
 //!   (default both examples) the FGL and the uniform lattice of the same mesh volume,
 //!   analysed with each model at each voxel/DIV (default 10 15 20), one child process per
 //!   solve (`case`), with DOFs, CG iterations, wall and CPU time, peak memory, and a
 //!   Richardson estimate of the ratio.
-//! - `cargo bench --bench analyze -- one SPEC DIV` — the child run of the default mode.
+//! - `cargo bench --bench analyze -- one SPEC DIV [threshold|pv]` — the child run of the
+//!   default mode (default model: `analyze::DEFAULT_MODEL`).
 //! - `cargo bench --bench analyze -- dump SPEC FILE.stl` — write the FGL mesh.
 //!
 //! The shipped specs have no `analyze` block; these runs add
@@ -312,11 +314,13 @@ fn richardson(h: &[f64], q: &[f64]) -> Option<(f64, f64)> {
 
 /// The convergence study as markdown: per spec, the FGL and the uniform lattice of the same
 /// mesh volume, each model, each voxel/DIV, one child process per solve (so VmHWM is that
-/// solve's own peak). Options before the divisors: `--specs a,b`, `--models threshold,pv`.
+/// solve's own peak). Arguments: `specs A,B`, then `MODEL DIV...` groups (`threshold 10 15
+/// 20 pv 10 15 20 25 30`); divisors without a model apply to both models.
 fn convergence(args: &[String]) {
     let mut specs = vec!["cantilever".to_string(), "cantilever_hole".to_string()];
-    let mut models = vec!["threshold".to_string(), "pv".to_string()];
-    let mut divs = Vec::new();
+    // (model, divisors) in the order given; a bare divisor list applies to both models.
+    let mut plan: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut implicit = false;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
@@ -328,20 +332,37 @@ fn convergence(args: &[String]) {
                     .map(String::from)
                     .collect()
             }
-            "models" => {
-                models = it
-                    .next()
-                    .expect("models list")
-                    .split(',')
-                    .map(String::from)
-                    .collect()
+            "threshold" | "pv" => {
+                implicit = false;
+                plan.push((a.clone(), Vec::new()))
             }
-            d => divs.push(d.parse::<f64>().expect("a divisor")),
+            d => {
+                let d = d
+                    .parse::<f64>()
+                    .expect("a divisor, `threshold`, `pv` or `specs`");
+                if plan.is_empty() {
+                    implicit = true;
+                    plan.push(("threshold".into(), Vec::new()));
+                    plan.push(("pv".into(), Vec::new()));
+                }
+                let n = plan.len();
+                if implicit {
+                    plan[n - 2].1.push(d);
+                }
+                plan[n - 1].1.push(d);
+            }
         }
     }
-    if divs.is_empty() {
-        divs = vec![10.0, 15.0, 20.0];
+    if plan.is_empty() || plan.iter().all(|p| p.1.is_empty()) {
+        plan = vec![
+            ("threshold".into(), vec![10.0, 15.0, 20.0]),
+            ("pv".into(), vec![10.0, 15.0, 20.0]),
+        ];
     }
+    let first_div = plan
+        .iter()
+        .find_map(|p| p.1.first().copied())
+        .unwrap_or(10.0);
     let dir = std::env::temp_dir().join(format!("fglc-convergence-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let commit = std::process::Command::new("git")
@@ -369,7 +390,7 @@ fn convergence(args: &[String]) {
             .trim()
     );
     for spec in &specs {
-        let f = fgl(spec, divs[0], vec![Compare::Uniform]);
+        let f = fgl(spec, first_div, vec![Compare::Uniform]);
         let cells: Vec<bool> = f
             .design
             .voxels
@@ -396,12 +417,15 @@ fn convergence(args: &[String]) {
         println!("| model | resolution | h, mm | FGL max disp., mm | uniform max disp., mm | FGL / uniform | FGL compliance | uniform compliance | FGL / uniform voxel vf | FGL free DOFs / CG | uniform free DOFs / CG | wall s (FGL + uniform) | CPU s | peak RSS MB |");
         println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         let mut summary = Vec::new();
-        for model in &models {
+        for (model, divs) in &plan {
+            if divs.is_empty() {
+                continue;
+            }
             let mut hs = Vec::new();
             let mut ratios = Vec::new();
             let mut fu = Vec::new();
             let mut uu = Vec::new();
-            for &div in &divs {
+            for &div in divs {
                 let a = run_case(spec, &fpath, model, div);
                 let b = run_case(spec, &upath, model, div);
                 let h = f.design.grid.voxel / div;
@@ -444,31 +468,47 @@ fn convergence(args: &[String]) {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-fn one(spec: &str, div: f64) {
+fn one(spec: &str, div: f64, model: analyze::Model) {
     let f = fgl(spec, div, vec![]);
-    let t = Instant::now();
     let res = f.design.grid.voxel / div;
     let fine = analyze::FineGrid::new(&f.design.grid, res).expect("grid");
-    let solid = analyze::voxelize::voxelize_matched(
-        &f.mesh,
-        fine.voxel_grid(),
-        analyze::voxelize::SAMPLES_PER_EDGE,
-        f.mesh.signed_volume(),
-    );
+    let (t, c0) = (Instant::now(), cpu_s());
+    let material = match model {
+        analyze::Model::Threshold => analyze::voxelize::voxelize_matched(
+            &f.mesh,
+            fine.voxel_grid(),
+            analyze::voxelize::SAMPLES_PER_EDGE,
+            f.mesh.signed_volume(),
+        )
+        .iter()
+        .filter(|s| **s)
+        .count() as f64,
+        analyze::Model::PartialVolume => analyze::voxelize::inside_fractions(
+            &f.mesh,
+            fine.voxel_grid(),
+            analyze::voxelize::FRACTION_LINES_PER_EDGE,
+        )
+        .iter()
+        .filter(|x| **x >= analyze::model::MIN_FILL)
+        .count() as f64,
+    };
     let vox_s = t.elapsed().as_secs_f64();
-    let a = analyze::analyze_mesh(&f.design, &f.mesh, res).expect("FGL");
+    let t = Instant::now();
+    let a = analyze::analyze_mesh_with(&f.design, &f.mesh, res, model).expect("FGL");
     let total = t.elapsed().as_secs_f64();
+    let cpu = cpu_s() - c0;
     let c = &a.results;
     println!(
-        "| {spec} | voxel/{div} | {:.4} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.0} | {:.4e} |",
+        "| {spec} | {model:?} | voxel/{div} | {:.4} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} | {:.4e} |",
         fine.h,
         fine.num_elements(),
-        solid.iter().filter(|s| **s).count(),
+        material,
         c.dofs,
         c.cg_iterations,
         vox_s,
         c.solve_s,
-        total - vox_s,
+        total,
+        cpu,
         vm_hwm_mb(),
         c.max_displacement_mm
     );
@@ -484,7 +524,11 @@ fn main() {
         Some("paper") => paper(args.get(1).map_or(10.0, num)),
         Some("convergence") => convergence(&args[1..]),
         Some("case") => case(&args[1], Path::new(&args[2]), &args[3], num(&args[4])),
-        Some("one") => one(&args[1], num(&args[2])),
+        Some("one") => one(
+            &args[1],
+            num(&args[2]),
+            args.get(3).map_or(analyze::DEFAULT_MODEL, |m| model_of(m)),
+        ),
         Some("dump") => {
             // The FGL mesh as binary STL, for `fglc verify`.
             let f = fgl(&args[1], 10.0, vec![]);
@@ -499,13 +543,25 @@ fn main() {
         }
         _ => {
             println!(
-                "| spec | resolution | h mm | fine elements | solid | free DOFs | CG its | voxelize s | solver set-up + solve s | analyze_mesh s | VmHWM MB | max disp mm |"
+                "load average at start {}\n",
+                std::fs::read_to_string("/proc/loadavg")
+                    .unwrap_or_default()
+                    .trim()
             );
-            println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+            println!(
+                "| spec | model | resolution | h mm | fine elements | material elements | free DOFs | CG its | voxelize s | solver set-up + solve s | analyze_mesh s | CPU s (voxelize + analyze_mesh) | VmHWM MB | max disp mm |"
+            );
+            println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+
             let exe = std::env::current_exe().expect("exe");
-            for div in ["10", "20"] {
+            for (div, model) in [
+                ("10", "pv"),
+                ("20", "pv"),
+                ("10", "threshold"),
+                ("20", "threshold"),
+            ] {
                 let out = std::process::Command::new(&exe)
-                    .args(["one", "cantilever", div])
+                    .args(["one", "cantilever", div, model])
                     .output()
                     .expect("child runs");
                 print!("{}", String::from_utf8_lossy(&out.stdout));
