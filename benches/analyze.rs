@@ -14,6 +14,9 @@
 //!   analysed with each model at each voxel/DIV (default 10 15 20), one child process per
 //!   solve (`case`), with DOFs, CG iterations, wall and CPU time, peak memory, and a
 //!   Richardson estimate of the ratio.
+//! - `cargo bench --bench analyze -- frame [A,B]` — only the frame model of the FGL's and
+//!   the uniform lattice's skeletons (`analyze::frame`), the cross-check printed above each
+//!   convergence table.
 //! - `cargo bench --bench analyze -- one SPEC DIV [threshold|pv]` — the child run of the
 //!   default mode (default model: `analyze::DEFAULT_MODEL`).
 //! - `cargo bench --bench analyze -- dump SPEC FILE.stl` — write the FGL mesh.
@@ -52,6 +55,7 @@ fn vm_hwm_mb() -> f64 {
 
 struct Fgl {
     design: Design,
+    fractions: Vec<Option<f64>>,
     rho: Option<Vec<f64>>,
     builder: CellLattice,
     mesh: Mesh,
@@ -86,6 +90,7 @@ fn fgl(spec: &str, div: f64, compare: Vec<Compare>) -> Fgl {
     let lattice_s = t.elapsed().as_secs_f64();
     Fgl {
         design,
+        fractions,
         rho,
         builder,
         mesh,
@@ -336,6 +341,8 @@ fn convergence(args: &[String]) {
                 implicit = false;
                 plan.push((a.clone(), Vec::new()))
             }
+            // The frame model only (no voxel solves).
+            "none" => plan.push(("none".into(), Vec::new())),
             d => {
                 let d = d
                     .parse::<f64>()
@@ -353,7 +360,8 @@ fn convergence(args: &[String]) {
             }
         }
     }
-    if plan.is_empty() || plan.iter().all(|p| p.1.is_empty()) {
+    let frame_only = plan.iter().any(|p| p.0 == "none");
+    if !frame_only && (plan.is_empty() || plan.iter().all(|p| p.1.is_empty())) {
         plan = vec![
             ("threshold".into(), vec![10.0, 15.0, 20.0]),
             ("pv".into(), vec![10.0, 15.0, 20.0]),
@@ -414,8 +422,49 @@ fn convergence(args: &[String]) {
             100.0 * umesh.signed_volume() / reference,
             ucell
         );
-        println!("| model | resolution | h, mm | FGL max disp., mm | uniform max disp., mm | FGL / uniform | FGL compliance | uniform compliance | FGL / uniform voxel vf | FGL free DOFs / CG | uniform free DOFs / CG | wall s (FGL + uniform) | CPU s | peak RSS MB |");
-        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        // The frame model of both skeletons (cheap: solved here, not in a child).
+        let uniform_fractions: Vec<Option<f64>> =
+            cells.iter().map(|&c| c.then_some(ucell)).collect();
+        let frame = |fr: &[Option<f64>]| {
+            let (_, sk) = f
+                .builder
+                .build_with_skeleton(fr)
+                .unwrap_or_else(|e| panic!("skeleton: {e:?}"));
+            let t = Instant::now();
+            let r = analyze::frame::solve(
+                &f.design.grid,
+                &sk,
+                &f.design.material,
+                &f.design.supports,
+                &f.design.loads,
+            )
+            .unwrap_or_else(|d| panic!("frame: {d:?}"));
+            (r, t.elapsed().as_secs_f64())
+        };
+        let (fa, ta) = frame(&f.fractions);
+        let (fb, tb) = frame(&uniform_fractions);
+        println!(
+            "Frame model of the skeletons (`analyze::frame`, Timoshenko beams, rigid joints): \
+             FGL {:.4} mm, uniform {:.4} mm, FGL / uniform **{:.3}**; compliance {:.3} / {:.3} N·mm; \
+             {} / {} beams, {} / {} DOFs, {} / {} CG iterations, {:.1} + {:.1} s.\n",
+            fa.max_displacement_mm,
+            fb.max_displacement_mm,
+            fa.max_displacement_mm / fb.max_displacement_mm,
+            fa.compliance,
+            fb.compliance,
+            fa.beams,
+            fb.beams,
+            fa.dofs,
+            fb.dofs,
+            fa.cg_iterations,
+            fb.cg_iterations,
+            ta,
+            tb
+        );
+        if !frame_only {
+            println!("| model | resolution | h, mm | FGL max disp., mm | uniform max disp., mm | FGL / uniform | FGL compliance | uniform compliance | FGL / uniform voxel vf | FGL free DOFs / CG | uniform free DOFs / CG | wall s (FGL + uniform) | CPU s | peak RSS MB |");
+            println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        }
         let mut summary = Vec::new();
         for (model, divs) in &plan {
             if divs.is_empty() {
@@ -523,6 +572,13 @@ fn main() {
     match args.first().map(String::as_str) {
         Some("paper") => paper(args.get(1).map_or(10.0, num)),
         Some("convergence") => convergence(&args[1..]),
+        Some("frame") => convergence(&[
+            "specs".to_string(),
+            args.get(1)
+                .cloned()
+                .unwrap_or("cantilever,cantilever_hole".into()),
+            "none".to_string(),
+        ]),
         Some("case") => case(&args[1], Path::new(&args[2]), &args[3], num(&args[4])),
         Some("one") => one(
             &args[1],

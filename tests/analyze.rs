@@ -652,3 +652,46 @@ fn partial_volume_converges_on_an_inclined_strut() {
         t16 - t8
     );
 }
+
+/// The frame model against closed forms: a straight beam of 10 Timoshenko elements along
+/// the diagonal of the xy plane, clamped at the origin, end force along x (half axial,
+/// half transverse to the beam): compliance = P²/2 · (L/EA + L³/3EI + L/κGA). Timoshenko
+/// elements with the tip load are exact for this, so the match is to solver precision.
+#[test]
+fn frame_beam_matches_closed_form() {
+    use fglc::lattice::skeleton::{Beam, Skeleton};
+    let g = Grid {
+        nx: 10,
+        ny: 10,
+        nz: 1,
+        voxel: 1.0,
+    };
+    let r = 0.2;
+    let mut sk = Skeleton::default();
+    for k in 0..=10 {
+        sk.nodes.push([k as f64, k as f64, 0.0]);
+    }
+    for k in 0..10 {
+        sk.beams.push(Beam {
+            a: k,
+            b: k + 1,
+            r1: r,
+            r2: r,
+        });
+    }
+    let supports = vec![support("root", vec![g.node_index(0, 0, 0)], [true; 3])];
+    let loads = vec![load("tip", vec![g.node_index(10, 10, 0)], [1.0, 0.0, 0.0])];
+    let res = analyze::frame::solve(&g, &sk, &material(), &supports, &loads).unwrap();
+    let l = 10.0 * 2f64.sqrt();
+    let a = std::f64::consts::PI * r * r;
+    let i = std::f64::consts::PI * r.powi(4) / 4.0;
+    let kappa = 6.0 * (1.0 + NU) / (7.0 + 6.0 * NU);
+    let g_mod = E / (2.0 * (1.0 + NU));
+    let exact = 0.5 * (l / (E * a) + l.powi(3) / (3.0 * E * i) + l / (kappa * g_mod * a));
+    assert!(
+        (res.compliance / exact - 1.0).abs() < 1e-8,
+        "frame {} vs closed form {exact}",
+        res.compliance
+    );
+    assert_eq!((res.nodes, res.beams, res.dofs), (11, 10, 60));
+}

@@ -13,6 +13,7 @@ use crate::diag::Diagnostic;
 use crate::ir::{Design, Grid, Lattice};
 use crate::lattice::assemble::{self, LatticeParams};
 use crate::lattice::grade::{self, VoxelGrading};
+use crate::lattice::skeleton::Skeleton;
 use crate::mesh::Mesh;
 
 /// The design's cells, with the measured volume-fraction ↔ diameter map.
@@ -52,8 +53,12 @@ impl CellLattice {
     }
 }
 
-impl LatticeBuilder for CellLattice {
-    fn build(&self, fractions: &[Option<f64>]) -> Result<Mesh, Vec<Diagnostic>> {
+impl CellLattice {
+    /// The lattice's mesh and skeleton (the frame model's input) for `fractions`.
+    pub fn build_with_skeleton(
+        &self,
+        fractions: &[Option<f64>],
+    ) -> Result<(Mesh, Skeleton), Vec<Diagnostic>> {
         let (lo, hi) = self.reach();
         let clamped: Vec<Option<f64>> = fractions
             .iter()
@@ -86,7 +91,14 @@ impl LatticeBuilder for CellLattice {
             trim: self.lattice.trim,
             joint_offset,
         };
-        Ok(assemble::assemble(&self.grid, &grading, &params, &|_| {})?.mesh)
+        let a = assemble::assemble(&self.grid, &grading, &params, &|_| {})?;
+        Ok((a.mesh, a.skeleton))
+    }
+}
+
+impl LatticeBuilder for CellLattice {
+    fn build(&self, fractions: &[Option<f64>]) -> Result<Mesh, Vec<Diagnostic>> {
+        Ok(self.build_with_skeleton(fractions)?.0)
     }
     fn fraction_range(&self) -> (f64, f64) {
         self.reach()

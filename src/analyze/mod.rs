@@ -9,6 +9,7 @@
 //! (the build driver wraps `crate::lattice`), so analysis depends only on the mesh and the
 //! IR, and tests can use any closed mesh.
 
+pub mod frame;
 pub mod lattice;
 pub mod model;
 pub mod voxelize;

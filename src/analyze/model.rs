@@ -52,11 +52,11 @@ pub const MAX_CG_ITERATIONS: usize = 5000;
 pub const LOAD_ZONE_VOXELS: usize = 1;
 
 /// Elements of the partial-volume model filled less than this are void. Why: an element
-/// cut by the surface at a grazing corner holds ~1e-6 of material; its stiffness is then
-/// ~1e6 below its neighbours', which slows CG and adds nothing. 1 % of an element is below
-/// the fraction's own sampling error (one of 16 lines through a 0.16 element-length
-/// sliver), so dropping those elements changes the volume by far less than the
-/// voxelization does (`voxel_volume_fraction` reports what is kept).
+/// that a surface only grazes holds a tiny sliver; its stiffness is then orders of
+/// magnitude below its neighbours', which slows CG and adds nothing. 1 % of an element is
+/// below the fraction's own resolution in x and y (one of the 16 sample lines is 6 %), so
+/// dropping those elements changes the volume by less than the sampling does
+/// (`voxel_volume_fraction` reports the volume kept).
 pub const MIN_FILL: f64 = 0.01;
 
 /// Elements filled less than this are left out of the stress summaries (max and

@@ -1,19 +1,18 @@
-//! Voxelization of a closed triangle mesh: which elements of a regular grid of cubes have
-//! their centre inside the mesh.
+//! Voxelization of a closed triangle mesh on a regular grid of cubes, exactly: which
+//! sample points are inside (`voxelize`, `sample_counts`, `voxelize_matched` — the
+//! thresholded solid/void model) and what fraction of each element is inside
+//! (`inside_fractions` — the partial-volume model). Which one `analyze` uses, and why, is
+//! in the `analyze` module doc; both are kept so the convergence study can compare them.
 //!
-//! Why centres, not volume fractions: the FE model that follows uses the same 8-node
-//! hexahedra as the optimizer, where an element is either material or void (a fractional
-//! stiffness would be a homogenisation choice of its own). The centre test is exact and
-//! unbiased on average — it converges to the true geometry as the resolution is refined,
-//! which the convergence study in `docs/paper-reproduction.md` measures.
-//!
-//! Method: one ray per column of element centres, cast along +z. Every triangle is tested
-//! only against the columns under its xy bounding box; the point-in-triangle decision uses
-//! exact orientation predicates (`robust::orient2d`) with a symbolic perturbation of the
-//! query point, `p + (ε, ε²)`, so a ray through an edge or a vertex is counted exactly once
-//! by a closed mesh — never twice, never zero times. Crossings carry the sign of the
-//! triangle's z-normal, and a centre is inside when the winding number of the crossings
-//! below it is positive; this is right for nested or overlapping closed bodies too.
+//! Method: vertical lines (one per column of sample points), cast along +z. Every triangle
+//! is tested only against the lines under its xy bounding box; the point-in-triangle
+//! decision uses exact orientation predicates (`robust::orient2d`) with a symbolic
+//! perturbation of the query point, `p + (ε, ε²)`, so a line through an edge or a vertex
+//! is counted exactly once by a closed mesh — never twice, never zero times. Crossings
+//! carry the sign of the triangle's z-normal, and a point is inside when the winding
+//! number of the crossings below it is positive; this is right for nested or overlapping
+//! closed bodies too. The inside intervals of a line (winding > 0) are therefore exact up
+//! to the rounding of each crossing height, and a fraction integrates them exactly in z.
 
 use crate::mesh::Mesh;
 use rayon::prelude::*;
@@ -189,10 +188,12 @@ pub fn voxelize(mesh: &Mesh, grid: VoxelGrid) -> Vec<bool> {
 }
 
 /// Sample lines per element edge of [`inside_fractions`]: 4 × 4 = 16 vertical lines per
-/// element, each integrated exactly in z. Why 4: the fraction's sampling error in x and y
-/// is then below ~1/16 of the element's cut area per element and averages out along a
-/// strut; measured on the lattice (docs/paper-reproduction.md), going from 3 to 4 lines
-/// per edge moves the displacement by far less than one refinement of h does.
+/// element, each integrated exactly in z. Why 4 (with the 27 points of the thresholded
+/// model as the other reference): the fraction is exact in z and a 16-point midpoint rule
+/// in x and y, whose error for a surface crossing the element is a fraction of one line's
+/// share (1/16); along a strut these errors have both signs and average out. On the
+/// lattices the model's volume is within 0.5 % (relative) of the mesh's at voxel/10
+/// (`voxel_volume_fraction`, docs/paper-reproduction.md).
 pub const FRACTION_LINES_PER_EDGE: usize = 4;
 
 /// Per element, the fraction of its volume inside `mesh`: the mean over `s × s` vertical
