@@ -1,9 +1,29 @@
 //! Analysis: the finite-element check of a finished lattice (LANGUAGE.md `analyze`). The
-//! mesh is voxelized at `analyze.resolution` (`voxelize`: 27 exact inside tests per
-//! element, one threshold on their count for the whole model so that its volume is the
-//! mesh's), linear elasticity is solved on that voxel model with the optimizer's solver (`model`, `crate::fem`), and — for `compare = uniform` / `optimized_uniform` — the
-//! comparison lattices of the source paper's Tables 2, 4 and 5 are built at the same
-//! volume and analysed the same way.
+//! mesh becomes a voxel model at `analyze.resolution` (`voxelize`), linear elasticity is
+//! solved on it with the optimizer's solver (`model`, `crate::fem`), and — for
+//! `compare = uniform` / `optimized_uniform` — the comparison lattices of the source
+//! paper's Tables 2, 4 and 5 are built at the same mesh volume and analysed the same way.
+//!
+//! The voxel model ([`Model`], [`DEFAULT_MODEL`]): **partial volume** (ersatz material, as
+//! in fictitious-domain and finite-cell methods): each element's Young's modulus is `E ×`
+//! the fraction of it inside the mesh, from 16 exact lines per element
+//! (`voxelize::inside_fractions`), elements below 1 % void (`model::MIN_FILL`). The
+//! alternative kept beside it is the **thresholded** solid/void model (27 exact inside
+//! samples per element, one count threshold for the whole model so that its volume is the
+//! mesh's). Why partial volume: the lattice's struts are only 2.5–9 elements across at
+//! voxel/10–/20, and a thresholded staircase changes its load path (which element faces
+//! touch along a diagonal strut) from one grid to the next, so its displacement jumps up
+//! and down with the resolution — measured on the shipped examples: the FGL / uniform
+//! ratio 0.551, 0.647, 0.522 at voxel/10, 15, 20 (example 1), and on an inclined strut
+//! (tests/analyze.rs) the compliance goes down then up. The partial-volume model is a
+//! smooth function of the geometry: its stiffness changes continuously as the surface
+//! moves through an element, the uniform lattice's displacement grows monotonically with
+//! refinement, and on the strut and on a cantilever of non-grid depth its error has one
+//! sign and shrinks about like h. Its bias is known and one-sided: smeared surface
+//! material sits farther from a strut's axis than the real material, and trilinear
+//! hexahedra lock in bending, so it is too stiff at coarse grids. Neither voxel model is
+//! converged at the default voxel/10 on these lattices (docs/paper-reproduction.md has
+//! the tables); `frame` (a beam model of the skeleton) is the independent cross-check.
 //!
 //! This module does not build lattices itself: the caller hands in a [`LatticeBuilder`]
 //! (the build driver wraps `crate::lattice`), so analysis depends only on the mesh and the
@@ -65,6 +85,8 @@ pub struct Comparison {
 /// one object per requested comparison.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Results {
+    /// The voxel model used (`"partial_volume"` or `"threshold"`).
+    pub model: Model,
     /// The analysed lattice's mesh volume over the non-void voxels' volume.
     pub volume_fraction: f64,
     #[serde(flatten)]
@@ -241,6 +263,7 @@ pub fn run(
     let main = analyze_mesh(design, mesh, a.resolution).map_err(|d| vec![d])?;
     let fgl_u = main.results.max_displacement_mm;
     let mut results = Results {
+        model: DEFAULT_MODEL,
         volume_fraction: volume / reference,
         case: main.results,
         uniform: None,
