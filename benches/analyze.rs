@@ -495,14 +495,31 @@ fn convergence(args: &[String]) {
             } else {
                 f64::NAN
             };
-            let rich = |q: &[f64]| match richardson(&hs, q) {
-                Some((q0, p)) => format!("{q0:.4} (order {p:.2})"),
-                None => "– (last three not monotone)".to_string(),
+            // Richardson on the grids whose subdivision per voxel has the finest one's
+            // parity: an even subdivision puts the cell centres on element corners, an
+            // odd one inside elements, and the two families sit on different curves.
+            let parity = |d: f64| (d.round() as i64) % 2;
+            let last = parity(divs[n - 1]);
+            let same: Vec<usize> = (0..n).filter(|&i| parity(divs[i]) == last).collect();
+            let pick = |q: &[f64]| -> (Vec<f64>, Vec<f64>) {
+                (
+                    same.iter().map(|&i| hs[i]).collect(),
+                    same.iter().map(|&i| q[i]).collect(),
+                )
             };
+            let rich = |q: &[f64]| {
+                let (h, v) = pick(q);
+                match richardson(&h, &v) {
+                    Some((q0, p)) => format!("{q0:.4} (order {p:.2})"),
+                    None => "– (fewer than three or not monotone)".to_string(),
+                }
+            };
+            let used: Vec<String> = same.iter().map(|&i| format!("/{}", divs[i])).collect();
             summary.push(format!(
                 "- {model}: FGL / uniform at the finest grid {:.3}, change over the last refinement {spread:.3}; \
-                 Richardson: ratio {}, FGL {}, uniform {}",
+                 Richardson on {}: ratio {}, FGL {}, uniform {}",
                 ratios[n - 1],
+                used.join(", "),
                 rich(&ratios),
                 rich(&fu),
                 rich(&uu)

@@ -1,6 +1,8 @@
 //! The voxel FE model of one structure: the fine grid nested in the design voxels, the
 //! spec's supports and loads mapped onto it, the material that can carry load, one linear
-//! solve with `crate::fem`, and the result numbers.
+//! solve with `crate::fem`, and the result numbers. Material is given per element as a
+//! fill in [0, 1] ([`solve_fill`]: modulus `E · fill`, the partial-volume model) or as
+//! solid/void flags ([`solve`]: the thresholded model, fill 0 or 1).
 //!
 //! Fine grid: element edge `h = voxel / s` with `s = round(voxel / resolution)` (at least
 //! 1), so `s³` fine elements fill each design voxel exactly and every coarse grid node is a
