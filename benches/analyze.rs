@@ -1,15 +1,24 @@
 //! Analysis benchmark and paper reproduction (harness = false). Every number in
 //! docs/paper-reproduction.md comes from one of these commands:
 //!
-//! - `cargo bench --bench analyze` — example 1 (specs/cantilever.fgl): time, peak memory
-//!   (VmHWM), DOFs and CG iterations of the FGL's analysis at voxel/10 and voxel/20, each in
-//!   a fresh child process so VmHWM is that run's own peak.
+//! - `cargo bench --bench analyze` — example 1 (specs/cantilever.fgl): time (wall and
+//!   CPU), peak memory (VmHWM), DOFs and CG iterations of the FGL's analysis with the
+//!   partial-volume and the thresholded model at voxel/10 and voxel/20, each in a fresh child process so VmHWM is
+//!   that run's own peak.
 //! - `cargo bench --bench analyze -- paper [DIV]` — examples 1 and 2: optimize, build the
 //!   FGL, analyse it with `compare = [uniform, optimized_uniform]` at voxel/DIV (default 10);
 //!   prints each case's numbers and the `analyze` report object as JSON.
-//! - `cargo bench --bench analyze -- convergence SPEC DIV...` — the FGL and the uniform
-//!   lattice (matched once) analysed at each voxel/DIV.
-//! - `cargo bench --bench analyze -- one SPEC DIV` — the child run of the default mode.
+//! - `cargo bench --bench analyze -- convergence [specs A,B] [threshold DIV...] [pv DIV...]`
+//!   — the convergence study as markdown tables (bench/convergence.sh): for each spec
+//!   (default both examples) the FGL and the uniform lattice of the same mesh volume,
+//!   analysed with each model at each voxel/DIV (default 10 15 20), one child process per
+//!   solve (`case`), with DOFs, CG iterations, wall and CPU time, peak memory, and a
+//!   Richardson estimate of the ratio.
+//! - `cargo bench --bench analyze -- frame [A,B]` — only the frame model of the FGL's and
+//!   the uniform lattice's skeletons (`analyze::frame`), the cross-check printed above each
+//!   convergence table.
+//! - `cargo bench --bench analyze -- one SPEC DIV [threshold|pv]` — the child run of the
+//!   default mode (default model: `analyze::DEFAULT_MODEL`).
 //! - `cargo bench --bench analyze -- dump SPEC FILE.stl` — write the FGL mesh.
 //!
 //! The shipped specs have no `analyze` block; these runs add
@@ -46,6 +55,7 @@ fn vm_hwm_mb() -> f64 {
 
 struct Fgl {
     design: Design,
+    fractions: Vec<Option<f64>>,
     rho: Option<Vec<f64>>,
     builder: CellLattice,
     mesh: Mesh,
@@ -80,6 +90,7 @@ fn fgl(spec: &str, div: f64, compare: Vec<Compare>) -> Fgl {
     let lattice_s = t.elapsed().as_secs_f64();
     Fgl {
         design,
+        fractions,
         rho,
         builder,
         mesh,
@@ -138,67 +149,432 @@ fn paper(div: f64) {
     }
 }
 
-fn convergence(spec: &str, divs: &[f64]) {
-    let f = fgl(spec, divs[0], vec![Compare::Uniform]);
-    // Match the uniform lattice once, at the first resolution.
-    let r = analyze::run(&f.design, &f.mesh, f.rho.as_deref(), &f.builder)
-        .unwrap_or_else(|e| panic!("analyze: {e:?}"))
-        .expect("analyze block");
-    let u = r.uniform.expect("uniform");
-    let cells: Vec<Option<f64>> = f
-        .design
-        .voxels
-        .iter()
-        .map(|k| (*k != fglc::ir::VoxelKind::Void).then_some(u.cell_volume_fraction))
-        .collect();
-    let umesh = f.builder.build(&cells).expect("uniform lattice");
-    println!(
-        "\n== convergence {spec}: FGL vf {:.4}, uniform vf {:.4} (cell {:.4})",
-        r.volume_fraction, u.volume_fraction, u.cell_volume_fraction
-    );
-    for &div in divs {
-        let res = f.design.grid.voxel / div;
-        let a = analyze::analyze_mesh(&f.design, &f.mesh, res).expect("FGL");
-        let b = analyze::analyze_mesh(&f.design, &umesh, res).expect("uniform");
-        print_case(&format!("FGL voxel/{div}"), r.volume_fraction, &a.results);
-        print_case(
-            &format!("uniform voxel/{div}"),
-            u.volume_fraction,
-            &b.results,
-        );
-        println!(
-            "{:<22} ratio {:.3}",
-            "",
-            b.results.max_displacement_mm / a.results.max_displacement_mm
-        );
+/// Raw little-endian dump of a mesh (counts, then f64 positions and u32 triangles): the
+/// child runs of the convergence study read the exact parent mesh back.
+fn write_mesh(mesh: &Mesh, path: &Path) {
+    let mut b = Vec::with_capacity(16 + 24 * mesh.positions.len() + 12 * mesh.triangles.len());
+    b.extend((mesh.positions.len() as u64).to_le_bytes());
+    b.extend((mesh.triangles.len() as u64).to_le_bytes());
+    for p in &mesh.positions {
+        for c in p {
+            b.extend(c.to_le_bytes());
+        }
+    }
+    for t in &mesh.triangles {
+        for v in t {
+            b.extend(v.to_le_bytes());
+        }
+    }
+    std::fs::write(path, b).expect("write mesh");
+}
+
+fn read_mesh(path: &Path) -> Mesh {
+    let b = std::fs::read(path).expect("read mesh");
+    let u64_at = |o: usize| u64::from_le_bytes(b[o..o + 8].try_into().unwrap()) as usize;
+    let (np, nt) = (u64_at(0), u64_at(8));
+    let mut m = Mesh::new();
+    let mut o = 16;
+    for _ in 0..np {
+        let mut p = [0.0; 3];
+        for c in &mut p {
+            *c = f64::from_le_bytes(b[o..o + 8].try_into().unwrap());
+            o += 8;
+        }
+        m.positions.push(p);
+    }
+    for _ in 0..nt {
+        let mut t = [0u32; 3];
+        for v in &mut t {
+            *v = u32::from_le_bytes(b[o..o + 4].try_into().unwrap());
+            o += 4;
+        }
+        m.triangles.push(t);
+    }
+    m
+}
+
+/// User + system CPU seconds of this process (/proc/self/stat, 100 ticks per second —
+/// Linux's USER_HZ on every common build).
+fn cpu_s() -> f64 {
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            let rest = &s[s.rfind(')')? + 2..];
+            let f: Vec<&str> = rest.split_whitespace().collect();
+            Some((f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?) / 100.0)
+        })
+        .unwrap_or(f64::NAN)
+}
+
+fn model_of(name: &str) -> analyze::Model {
+    match name {
+        "threshold" => analyze::Model::Threshold,
+        "pv" | "partial_volume" => analyze::Model::PartialVolume,
+        _ => panic!("model {name}: threshold or pv"),
     }
 }
 
-fn one(spec: &str, div: f64) {
+/// Child of the convergence study: analyse one mesh with one model at voxel/DIV and print
+/// one tab-separated line: max disp, compliance, voxel vf, dofs, cg, wall s, cpu s, VmHWM MB.
+fn case(spec: &str, mesh: &Path, model: &str, div: f64) {
+    let (design, _) = fglc::driver::spec::load_design(&spec_path(spec))
+        .unwrap_or_else(|f| panic!("{spec}: {:?}", f.diagnostics));
+    let mesh = read_mesh(mesh);
+    let (t, c0) = (Instant::now(), cpu_s());
+    let a = analyze::analyze_mesh_with(&design, &mesh, design.grid.voxel / div, model_of(model))
+        .unwrap_or_else(|d| panic!("analyze: {d:?}"));
+    let r = &a.results;
+    println!(
+        "CASE\t{:.6e}\t{:.6e}\t{:.6}\t{}\t{}\t{:.2}\t{:.2}\t{:.0}\t{:.6e}\t{:.6e}",
+        r.max_displacement_mm,
+        r.compliance,
+        r.voxel_volume_fraction,
+        r.dofs,
+        r.cg_iterations,
+        t.elapsed().as_secs_f64(),
+        cpu_s() - c0,
+        vm_hwm_mb(),
+        r.max_von_mises_mpa,
+        r.von_mises_p99_mpa,
+    );
+}
+
+struct Row {
+    u: f64,
+    c: f64,
+    vvf: f64,
+    dofs: usize,
+    cg: usize,
+    wall: f64,
+    cpu: f64,
+    mb: f64,
+}
+
+fn run_case(spec: &str, mesh: &Path, model: &str, div: f64) -> Row {
+    let exe = std::env::current_exe().expect("exe");
+    let out = std::process::Command::new(&exe)
+        .args([
+            "case",
+            spec,
+            mesh.to_str().expect("utf-8 path"),
+            model,
+            &div.to_string(),
+        ])
+        .output()
+        .expect("child runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let Some(line) = text.lines().find(|l| l.starts_with("CASE\t")) else {
+        panic!(
+            "child {spec} {model} voxel/{div} failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    let f: Vec<&str> = line.split('\t').collect();
+    let num = |i: usize| f[i].parse::<f64>().expect("number");
+    Row {
+        u: num(1),
+        c: num(2),
+        vvf: num(3),
+        dofs: num(4) as usize,
+        cg: num(5) as usize,
+        wall: num(6),
+        cpu: num(7),
+        mb: num(8),
+    }
+}
+
+/// Richardson extrapolation of the last three values of a sequence at element sizes `h`
+/// (any refinement ratios): fit `q(h) = q0 + C hᵖ`, solve for p by bisection on the
+/// ratio of differences. `None` when the last three are not monotone (no asymptotic
+/// range) or the order leaves (0.3, 4).
+fn richardson(h: &[f64], q: &[f64]) -> Option<(f64, f64)> {
+    let n = q.len();
+    if n < 3 {
+        return None;
+    }
+    let (h1, h2, h3) = (h[n - 3], h[n - 2], h[n - 1]);
+    let (q1, q2, q3) = (q[n - 3], q[n - 2], q[n - 1]);
+    let (d12, d23) = (q1 - q2, q2 - q3);
+    if d12 * d23 <= 0.0 {
+        return None;
+    }
+    let target = d12 / d23;
+    let g = |p: f64| (h1.powf(p) - h2.powf(p)) / (h2.powf(p) - h3.powf(p)) - target;
+    let (mut lo, mut hi) = (0.3, 4.0);
+    if g(lo) * g(hi) > 0.0 {
+        return None;
+    }
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if g(lo) * g(mid) <= 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let p = 0.5 * (lo + hi);
+    let c = d23 / (h2.powf(p) - h3.powf(p));
+    Some((q3 - c * h3.powf(p), p))
+}
+
+/// The convergence study as markdown: per spec, the FGL and the uniform lattice of the same
+/// mesh volume, each model, each voxel/DIV, one child process per solve (so VmHWM is that
+/// solve's own peak). Arguments: `specs A,B`, then `MODEL DIV...` groups (`threshold 10 15
+/// 20 pv 10 15 20 25 30`); divisors without a model apply to both models.
+fn convergence(args: &[String]) {
+    let mut specs = vec!["cantilever".to_string(), "cantilever_hole".to_string()];
+    // (model, divisors) in the order given; a bare divisor list applies to both models.
+    let mut plan: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut implicit = false;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "specs" => {
+                specs = it
+                    .next()
+                    .expect("specs list")
+                    .split(',')
+                    .map(String::from)
+                    .collect()
+            }
+            "threshold" | "pv" => {
+                implicit = false;
+                plan.push((a.clone(), Vec::new()))
+            }
+            // The frame model only (no voxel solves).
+            "none" => plan.push(("none".into(), Vec::new())),
+            d => {
+                let d = d
+                    .parse::<f64>()
+                    .expect("a divisor, `threshold`, `pv` or `specs`");
+                if plan.is_empty() {
+                    implicit = true;
+                    plan.push(("threshold".into(), Vec::new()));
+                    plan.push(("pv".into(), Vec::new()));
+                }
+                let n = plan.len();
+                if implicit {
+                    plan[n - 2].1.push(d);
+                }
+                plan[n - 1].1.push(d);
+            }
+        }
+    }
+    let frame_only = plan.iter().any(|p| p.0 == "none");
+    if !frame_only && (plan.is_empty() || plan.iter().all(|p| p.1.is_empty())) {
+        plan = vec![
+            ("threshold".into(), vec![10.0, 15.0, 20.0]),
+            ("pv".into(), vec![10.0, 15.0, 20.0]),
+        ];
+    }
+    let first_div = plan
+        .iter()
+        .find_map(|p| p.1.first().copied())
+        .unwrap_or(10.0);
+    let dir = std::env::temp_dir().join(format!("fglc-convergence-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let commit = std::process::Command::new("git")
+        .args(["rev-parse", "--short", "HEAD"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .ok()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_default();
+    let dirty = std::process::Command::new("git")
+        .args(["status", "--porcelain", "--untracked-files=no"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .ok()
+        .is_some_and(|o| !o.stdout.is_empty());
+    println!(
+        "Convergence study, commit {commit}{}; load average at start {}.\n",
+        if dirty {
+            " (with uncommitted changes)"
+        } else {
+            ""
+        },
+        std::fs::read_to_string("/proc/loadavg")
+            .unwrap_or_default()
+            .trim()
+    );
+    for spec in &specs {
+        let f = fgl(spec, first_div, vec![Compare::Uniform]);
+        let cells: Vec<bool> = f
+            .design
+            .voxels
+            .iter()
+            .map(|k| *k != fglc::ir::VoxelKind::Void)
+            .collect();
+        let nref = cells.iter().filter(|c| **c).count();
+        let reference = nref as f64 * f.design.grid.voxel.powi(3);
+        let (umesh, ucell, matched) =
+            analyze::match_volume(&f.builder, &cells, f.mesh.signed_volume(), reference, nref)
+                .unwrap_or_else(|e| panic!("uniform: {e:?}"));
+        let fpath = dir.join(format!("{spec}-fgl.mesh"));
+        let upath = dir.join(format!("{spec}-uniform.mesh"));
+        write_mesh(&f.mesh, &fpath);
+        write_mesh(&umesh, &upath);
+        println!(
+            "### {spec}: FGL mesh volume {:.4} mm³ ({:.3} %), uniform {:.4} mm³ ({:.3} %, cell fraction {:.4}, matched {matched})\n",
+            f.mesh.signed_volume(),
+            100.0 * f.mesh.signed_volume() / reference,
+            umesh.signed_volume(),
+            100.0 * umesh.signed_volume() / reference,
+            ucell
+        );
+        // The frame model of both skeletons (cheap: solved here, not in a child).
+        let uniform_fractions: Vec<Option<f64>> =
+            cells.iter().map(|&c| c.then_some(ucell)).collect();
+        let frame = |fr: &[Option<f64>]| {
+            let (_, sk) = f
+                .builder
+                .build_with_skeleton(fr)
+                .unwrap_or_else(|e| panic!("skeleton: {e:?}"));
+            let t = Instant::now();
+            let r = analyze::frame::solve(
+                &f.design.grid,
+                &sk,
+                &f.design.material,
+                &f.design.supports,
+                &f.design.loads,
+            )
+            .unwrap_or_else(|d| panic!("frame: {d:?}"));
+            (r, t.elapsed().as_secs_f64())
+        };
+        let (fa, ta) = frame(&f.fractions);
+        let (fb, tb) = frame(&uniform_fractions);
+        println!(
+            "Frame model of the skeletons (`analyze::frame`, Timoshenko beams, rigid joints): \
+             FGL {:.4} mm, uniform {:.4} mm, FGL / uniform **{:.3}**; compliance {:.3} / {:.3} N·mm; \
+             {} / {} beams, {} / {} DOFs, {} / {} CG iterations, {:.1} + {:.1} s.\n",
+            fa.max_displacement_mm,
+            fb.max_displacement_mm,
+            fa.max_displacement_mm / fb.max_displacement_mm,
+            fa.compliance,
+            fb.compliance,
+            fa.beams,
+            fb.beams,
+            fa.dofs,
+            fb.dofs,
+            fa.cg_iterations,
+            fb.cg_iterations,
+            ta,
+            tb
+        );
+        if !frame_only {
+            println!("| model | resolution | h, mm | FGL max disp., mm | uniform max disp., mm | FGL / uniform | FGL compliance | uniform compliance | FGL / uniform voxel vf | FGL free DOFs / CG | uniform free DOFs / CG | wall s (FGL + uniform) | CPU s | peak RSS MB |");
+            println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        }
+        let mut summary = Vec::new();
+        for (model, divs) in &plan {
+            if divs.is_empty() {
+                continue;
+            }
+            let mut hs = Vec::new();
+            let mut ratios = Vec::new();
+            let mut fu = Vec::new();
+            let mut uu = Vec::new();
+            for &div in divs {
+                let a = run_case(spec, &fpath, model, div);
+                let b = run_case(spec, &upath, model, div);
+                let h = f.design.grid.voxel / div;
+                let ratio = a.u / b.u;
+                println!(
+                    "| {model} | voxel/{div} | {h:.4} | {:.4} | {:.4} | **{ratio:.3}** | {:.3} | {:.3} | {:.2} % / {:.2} % | {} / {} | {} / {} | {:.0} + {:.0} | {:.0} + {:.0} | {:.0} / {:.0} |",
+                    a.u, b.u, a.c, b.c, 100.0 * a.vvf, 100.0 * b.vvf,
+                    a.dofs, a.cg, b.dofs, b.cg, a.wall, b.wall, a.cpu, b.cpu, a.mb, b.mb
+                );
+                hs.push(h);
+                ratios.push(ratio);
+                fu.push(a.u);
+                uu.push(b.u);
+            }
+            let n = ratios.len();
+            let spread = if n >= 2 {
+                (ratios[n - 1] - ratios[n - 2]).abs()
+            } else {
+                f64::NAN
+            };
+            // Richardson on the grids whose subdivision per voxel has the finest one's
+            // parity: an even subdivision puts the cell centres on element corners, an
+            // odd one inside elements, and the two families sit on different curves.
+            let parity = |d: f64| (d.round() as i64) % 2;
+            let last = parity(divs[n - 1]);
+            let same: Vec<usize> = (0..n).filter(|&i| parity(divs[i]) == last).collect();
+            let pick = |q: &[f64]| -> (Vec<f64>, Vec<f64>) {
+                (
+                    same.iter().map(|&i| hs[i]).collect(),
+                    same.iter().map(|&i| q[i]).collect(),
+                )
+            };
+            let rich = |q: &[f64]| {
+                let (h, v) = pick(q);
+                match richardson(&h, &v) {
+                    Some((q0, p)) => format!("{q0:.4} (order {p:.2})"),
+                    None => "– (fewer than three or not monotone)".to_string(),
+                }
+            };
+            let used: Vec<String> = same.iter().map(|&i| format!("/{}", divs[i])).collect();
+            summary.push(format!(
+                "- {model}: FGL / uniform at the finest grid {:.3}, change over the last refinement {spread:.3}; \
+                 Richardson on {}: ratio {}, FGL {}, uniform {}",
+                ratios[n - 1],
+                used.join(", "),
+                rich(&ratios),
+                rich(&fu),
+                rich(&uu)
+            ));
+        }
+        println!();
+        for s in summary {
+            println!("{s}");
+        }
+        println!();
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn one(spec: &str, div: f64, model: analyze::Model) {
     let f = fgl(spec, div, vec![]);
-    let t = Instant::now();
     let res = f.design.grid.voxel / div;
     let fine = analyze::FineGrid::new(&f.design.grid, res).expect("grid");
-    let solid = analyze::voxelize::voxelize_matched(
-        &f.mesh,
-        fine.voxel_grid(),
-        analyze::voxelize::SAMPLES_PER_EDGE,
-        f.mesh.signed_volume(),
-    );
+    let (t, c0) = (Instant::now(), cpu_s());
+    let material = match model {
+        analyze::Model::Threshold => analyze::voxelize::voxelize_matched(
+            &f.mesh,
+            fine.voxel_grid(),
+            analyze::voxelize::SAMPLES_PER_EDGE,
+            f.mesh.signed_volume(),
+        )
+        .iter()
+        .filter(|s| **s)
+        .count() as f64,
+        analyze::Model::PartialVolume => analyze::voxelize::inside_fractions(
+            &f.mesh,
+            fine.voxel_grid(),
+            analyze::voxelize::FRACTION_LINES_PER_EDGE,
+        )
+        .iter()
+        .filter(|x| **x >= analyze::model::MIN_FILL)
+        .count() as f64,
+    };
     let vox_s = t.elapsed().as_secs_f64();
-    let a = analyze::analyze_mesh(&f.design, &f.mesh, res).expect("FGL");
+    let t = Instant::now();
+    let a = analyze::analyze_mesh_with(&f.design, &f.mesh, res, model).expect("FGL");
     let total = t.elapsed().as_secs_f64();
+    let cpu = cpu_s() - c0;
     let c = &a.results;
     println!(
-        "| {spec} | voxel/{div} | {:.4} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.0} | {:.4e} |",
+        "| {spec} | {model:?} | voxel/{div} | {:.4} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} | {:.4e} |",
         fine.h,
         fine.num_elements(),
-        solid.iter().filter(|s| **s).count(),
+        material,
         c.dofs,
         c.cg_iterations,
         vox_s,
         c.solve_s,
-        total - vox_s,
+        total,
+        cpu,
         vm_hwm_mb(),
         c.max_displacement_mm
     );
@@ -212,11 +588,20 @@ fn main() {
     let num = |s: &String| s.parse::<f64>().expect("a number");
     match args.first().map(String::as_str) {
         Some("paper") => paper(args.get(1).map_or(10.0, num)),
-        Some("convergence") => {
-            let divs: Vec<f64> = args[2..].iter().map(num).collect();
-            convergence(&args[1], &divs);
-        }
-        Some("one") => one(&args[1], num(&args[2])),
+        Some("convergence") => convergence(&args[1..]),
+        Some("frame") => convergence(&[
+            "specs".to_string(),
+            args.get(1)
+                .cloned()
+                .unwrap_or("cantilever,cantilever_hole".into()),
+            "none".to_string(),
+        ]),
+        Some("case") => case(&args[1], Path::new(&args[2]), &args[3], num(&args[4])),
+        Some("one") => one(
+            &args[1],
+            num(&args[2]),
+            args.get(3).map_or(analyze::DEFAULT_MODEL, |m| model_of(m)),
+        ),
         Some("dump") => {
             // The FGL mesh as binary STL, for `fglc verify`.
             let f = fgl(&args[1], 10.0, vec![]);
@@ -231,13 +616,25 @@ fn main() {
         }
         _ => {
             println!(
-                "| spec | resolution | h mm | fine elements | solid | free DOFs | CG its | voxelize s | solver set-up + solve s | analyze_mesh s | VmHWM MB | max disp mm |"
+                "load average at start {}\n",
+                std::fs::read_to_string("/proc/loadavg")
+                    .unwrap_or_default()
+                    .trim()
             );
-            println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+            println!(
+                "| spec | model | resolution | h mm | fine elements | material elements | free DOFs | CG its | voxelize s | solver set-up + solve s | analyze_mesh s | CPU s (voxelize + analyze_mesh) | VmHWM MB | max disp mm |"
+            );
+            println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+
             let exe = std::env::current_exe().expect("exe");
-            for div in ["10", "20"] {
+            for (div, model) in [
+                ("10", "pv"),
+                ("20", "pv"),
+                ("10", "threshold"),
+                ("20", "threshold"),
+            ] {
                 let out = std::process::Command::new(&exe)
-                    .args(["one", "cantilever", div])
+                    .args(["one", "cantilever", div, model])
                     .output()
                     .expect("child runs");
                 print!("{}", String::from_utf8_lossy(&out.stdout));

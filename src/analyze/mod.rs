@@ -1,14 +1,35 @@
 //! Analysis: the finite-element check of a finished lattice (LANGUAGE.md `analyze`). The
-//! mesh is voxelized at `analyze.resolution` (`voxelize`: 27 exact inside tests per
-//! element, one threshold on their count for the whole model so that its volume is the
-//! mesh's), linear elasticity is solved on that voxel model with the optimizer's solver (`model`, `crate::fem`), and — for `compare = uniform` / `optimized_uniform` — the
-//! comparison lattices of the source paper's Tables 2, 4 and 5 are built at the same
-//! volume and analysed the same way.
+//! mesh becomes a voxel model at `analyze.resolution` (`voxelize`), linear elasticity is
+//! solved on it with the optimizer's solver (`model`, `crate::fem`), and — for
+//! `compare = uniform` / `optimized_uniform` — the comparison lattices of the source
+//! paper's Tables 2, 4 and 5 are built at the same mesh volume and analysed the same way.
+//!
+//! The voxel model ([`Model`], [`DEFAULT_MODEL`]): **partial volume** (ersatz material, as
+//! in fictitious-domain and finite-cell methods): each element's Young's modulus is `E ×`
+//! the fraction of it inside the mesh, from 16 exact lines per element
+//! (`voxelize::inside_fractions`), elements below 1 % void (`model::MIN_FILL`). The
+//! alternative kept beside it is the **thresholded** solid/void model (27 exact inside
+//! samples per element, one count threshold for the whole model so that its volume is the
+//! mesh's). Why partial volume: the lattice's struts are only 2.5–9 elements across at
+//! voxel/10–/20, and a thresholded staircase changes its load path (which element faces
+//! touch along a diagonal strut) from one grid to the next, so its displacement jumps up
+//! and down with the resolution — measured on the shipped examples: the FGL / uniform
+//! ratio 0.551, 0.647, 0.522 at voxel/10, 15, 20 (example 1), and on an inclined strut
+//! (tests/analyze.rs) the compliance goes down then up. The partial-volume model is a
+//! smooth function of the geometry: its stiffness changes continuously as the surface
+//! moves through an element, the uniform lattice's displacement grows monotonically with
+//! refinement, and on the strut and on a cantilever of non-grid depth its error has one
+//! sign and shrinks about like h. Its bias is known and one-sided: smeared surface
+//! material sits farther from a strut's axis than the real material, and trilinear
+//! hexahedra lock in bending, so it is too stiff at coarse grids. Neither voxel model is
+//! converged at the default voxel/10 on these lattices (docs/paper-reproduction.md has
+//! the tables); `frame` (a beam model of the skeleton) is the independent cross-check.
 //!
 //! This module does not build lattices itself: the caller hands in a [`LatticeBuilder`]
 //! (the build driver wraps `crate::lattice`), so analysis depends only on the mesh and the
 //! IR, and tests can use any closed mesh.
 
+pub mod frame;
 pub mod lattice;
 pub mod model;
 pub mod voxelize;
@@ -64,6 +85,8 @@ pub struct Comparison {
 /// one object per requested comparison.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Results {
+    /// The voxel model used (`"partial_volume"` or `"threshold"`).
+    pub model: Model,
     /// The analysed lattice's mesh volume over the non-void voxels' volume.
     pub volume_fraction: f64,
     #[serde(flatten)]
@@ -84,20 +107,55 @@ fn reference_volume(design: &Design) -> (usize, f64) {
     (n, n as f64 * design.grid.voxel.powi(3))
 }
 
-/// Voxelize `mesh` and solve it under the design's supports and loads at `resolution`.
+/// How the lattice geometry becomes an FE model (see the module doc for which one
+/// `analyze` uses and why).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Model {
+    /// Solid/void elements: 27 exact inside samples per element, one count threshold for
+    /// the whole model so that its volume is the mesh's (`voxelize::voxelize_matched`).
+    Threshold,
+    /// Partial volume (ersatz material): each element's modulus is `E ·` its inside
+    /// fraction (`voxelize::inside_fractions`, 16 exact lines per element).
+    PartialVolume,
+}
+
+/// The model `analyze` uses.
+pub const DEFAULT_MODEL: Model = Model::PartialVolume;
+
+/// Voxelize `mesh` and solve it under the design's supports and loads at `resolution`,
+/// with [`DEFAULT_MODEL`].
 pub fn analyze_mesh(design: &Design, mesh: &Mesh, resolution: f64) -> Result<Solution, Diagnostic> {
+    analyze_mesh_with(design, mesh, resolution, DEFAULT_MODEL)
+}
+
+/// [`analyze_mesh`] with a chosen model.
+pub fn analyze_mesh_with(
+    design: &Design,
+    mesh: &Mesh,
+    resolution: f64,
+    model: Model,
+) -> Result<Solution, Diagnostic> {
     let fine = FineGrid::new(&design.grid, resolution)?;
-    let solid = voxelize::voxelize_matched(
-        mesh,
-        fine.voxel_grid(),
-        voxelize::SAMPLES_PER_EDGE,
-        mesh.signed_volume(),
-    );
     let (nref, _) = reference_volume(design);
-    model::solve(
+    let fill: Vec<f64> = match model {
+        Model::Threshold => voxelize::voxelize_matched(
+            mesh,
+            fine.voxel_grid(),
+            voxelize::SAMPLES_PER_EDGE,
+            mesh.signed_volume(),
+        )
+        .into_iter()
+        .map(|s| if s { 1.0 } else { 0.0 })
+        .collect(),
+        Model::PartialVolume => {
+            voxelize::inside_fractions(mesh, fine.voxel_grid(), voxelize::FRACTION_LINES_PER_EDGE)
+        }
+    };
+    model::solve_fill(
         &design.grid,
         &fine,
-        &solid,
+        &fill,
         &design.material,
         &design.supports,
         &design.loads,
@@ -107,7 +165,7 @@ pub fn analyze_mesh(design: &Design, mesh: &Mesh, resolution: f64) -> Result<Sol
 
 /// Find the uniform cell fraction `f` on the voxels `cells` whose lattice has volume
 /// `target` (mm³); returns the closest lattice built, its fraction and whether it matched.
-fn match_volume(
+pub fn match_volume(
     builder: &dyn LatticeBuilder,
     cells: &[bool],
     target: f64,
@@ -205,6 +263,7 @@ pub fn run(
     let main = analyze_mesh(design, mesh, a.resolution).map_err(|d| vec![d])?;
     let fgl_u = main.results.max_displacement_mm;
     let mut results = Results {
+        model: DEFAULT_MODEL,
         volume_fraction: volume / reference,
         case: main.results,
         uniform: None,
