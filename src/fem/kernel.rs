@@ -3,7 +3,8 @@
 //! level). This loop is most of the optimizer's time.
 //!
 //! Every multiply-add is a fused `mul_add` in a fixed order: lane `r` of the element
-//! product accumulates `K̂[q][r]·u_q` for `q = 0, 1, …, 23`, and each node receives
+//! product accumulates `K̂[q][r]·u_q` in [`CHAINS_F64`] (or [`CHAINS_F32`]) interleaved
+//! chains over `q = 0, 1, …, 23`, added in a fixed order at the end, and each node receives
 //! `s_e·(K̂ u_e)` from its voxels in voxel order. The AVX2+FMA build performs exactly these
 //! operations four (f64) or eight (f32) lanes at a time, and the portable build performs
 //! them one at a time, so both give bit-identical results; which one runs depends only on
@@ -89,19 +90,41 @@ fn slab_loop<T: Scalar>(
     }
 }
 
-/// `acc = K̂ u` (K̂ symmetric: accumulate its rows scaled by `u_q`), one lane at a time.
+/// Independent accumulation chains of the element product: f64 sums the 24 terms of each
+/// output in two interleaved chains (`q` even, `q` odd), f32 in four (`q mod 4`). One
+/// chain is a sequence of dependent FMAs, so its latency (4 cycles) rather than the FMA
+/// throughput bounded the kernel: with one chain the f32 kernel was no faster than the
+/// f64 one. The chains are combined as `p0 + p1` and `(p0 + p1) + (p2 + p3)`.
+pub const CHAINS_F64: usize = 2;
+pub const CHAINS_F32: usize = 4;
+
+/// `acc = K̂ u` (K̂ symmetric: accumulate its rows scaled by `u_q`), one lane at a time, in
+/// `C` chains (`C` = 2 or 4) combined as described at [`CHAINS_F64`].
 #[inline(always)]
-fn product_portable<T: Scalar>(ke: &Matrix<T>, ue: &[T; DOFS], acc: &mut [T; DOFS]) {
+fn product_portable<T: Scalar + std::ops::Add<Output = T>, const C: usize>(
+    ke: &Matrix<T>,
+    ue: &[T; DOFS],
+    acc: &mut [T; DOFS],
+) {
+    let mut part = [[T::ZERO; DOFS]; C];
     for q in 0..DOFS {
         let uq = ue[q];
         let row = &ke[q];
+        let pc = &mut part[q % C];
         for r in 0..DOFS {
-            acc[r] = row[r].fma(uq, acc[r]);
+            pc[r] = row[r].fma(uq, pc[r]);
         }
+    }
+    for r in 0..DOFS {
+        acc[r] = if C == 2 {
+            part[0][r] + part[1][r]
+        } else {
+            (part[0][r] + part[1][r]) + (part[2][r] + part[3][r])
+        };
     }
 }
 
-fn slab_portable<T: Scalar>(
+fn slab_portable<T: Scalar + std::ops::Add<Output = T>, const C: usize>(
     ke: &Matrix<T>,
     dims: Dims,
     scale: &[T],
@@ -110,7 +133,7 @@ fn slab_portable<T: Scalar>(
     ys: &mut [T],
 ) {
     slab_loop(dims, scale, ek, x, ys, |ue, acc| {
-        product_portable(ke, ue, acc)
+        product_portable::<T, C>(ke, ue, acc)
     });
 }
 
@@ -131,7 +154,7 @@ pub fn slab_f64(ke: &Matrix<f64>, dims: Dims, scale: &[f64], ek: usize, x: &[f64
         };
         return;
     }
-    slab_portable(ke, dims, scale, ek, x, ys)
+    slab_portable::<f64, CHAINS_F64>(ke, dims, scale, ek, x, ys)
 }
 
 /// Add slab `ek`'s contributions (f32).
@@ -145,17 +168,17 @@ pub fn slab_f32(ke: &Matrix<f32>, dims: Dims, scale: &[f32], ek: usize, x: &[f32
         };
         return;
     }
-    slab_portable(ke, dims, scale, ek, x, ys)
+    slab_portable::<f32, CHAINS_F32>(ke, dims, scale, ek, x, ys)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod x86 {
-    use super::{slab_loop, Dims, Matrix, DOFS};
+    use super::{slab_loop, Dims, Matrix, CHAINS_F32, CHAINS_F64, DOFS};
     use std::arch::x86_64::*;
 
-    /// f64: six 4-lane accumulators hold the 24 outputs; per `q`, one broadcast and six
-    /// FMAs with the (L1-resident) row `q` of `K̂`.
+    /// f64: six 4-lane accumulators per chain hold the 24 outputs; per `q`, one broadcast and
+    /// six FMAs with the (L1-resident) row `q` of `K̂`.
     #[target_feature(enable = "avx2,fma")]
     pub fn slab_f64(
         ke: &Matrix<f64>,
@@ -170,22 +193,25 @@ mod x86 {
             // SAFETY: `k` points at 24·24 contiguous f64 (a `[[f64; 24]; 24]`), and every
             // load reads row `q < 24`, lanes `4i..4i+4 ≤ 24`; `acc` has 24 entries.
             unsafe {
-                let mut a = [_mm256_setzero_pd(); 6];
-                for q in 0..DOFS {
-                    let b = _mm256_set1_pd(ue[q]);
-                    let row = k.add(DOFS * q);
-                    for i in 0..6 {
-                        a[i] = _mm256_fmadd_pd(_mm256_loadu_pd(row.add(4 * i)), b, a[i]);
+                let mut a = [[_mm256_setzero_pd(); 6]; CHAINS_F64];
+                for q in (0..DOFS).step_by(CHAINS_F64) {
+                    for (c, ac) in a.iter_mut().enumerate() {
+                        let b = _mm256_set1_pd(ue[q + c]);
+                        let row = k.add(DOFS * (q + c));
+                        for (i, ai) in ac.iter_mut().enumerate() {
+                            *ai = _mm256_fmadd_pd(_mm256_loadu_pd(row.add(4 * i)), b, *ai);
+                        }
                     }
                 }
                 for i in 0..6 {
-                    _mm256_storeu_pd(acc.as_mut_ptr().add(4 * i), a[i]);
+                    let s = _mm256_add_pd(a[0][i], a[1][i]);
+                    _mm256_storeu_pd(acc.as_mut_ptr().add(4 * i), s);
                 }
             }
         });
     }
 
-    /// f32: three 8-lane accumulators.
+    /// f32: three 8-lane accumulators per chain.
     #[target_feature(enable = "avx2,fma")]
     pub fn slab_f32(
         ke: &Matrix<f32>,
@@ -199,18 +225,56 @@ mod x86 {
         slab_loop(dims, scale, ek, x, ys, |ue, acc| {
             // SAFETY: as in `slab_f64`, with 8-lane loads at `8i..8i+8 ≤ 24`.
             unsafe {
-                let mut a = [_mm256_setzero_ps(); 3];
-                for q in 0..DOFS {
-                    let b = _mm256_set1_ps(ue[q]);
-                    let row = k.add(DOFS * q);
-                    for i in 0..3 {
-                        a[i] = _mm256_fmadd_ps(_mm256_loadu_ps(row.add(8 * i)), b, a[i]);
+                let mut a = [[_mm256_setzero_ps(); 3]; CHAINS_F32];
+                for q in (0..DOFS).step_by(CHAINS_F32) {
+                    for (c, ac) in a.iter_mut().enumerate() {
+                        let b = _mm256_set1_ps(ue[q + c]);
+                        let row = k.add(DOFS * (q + c));
+                        for (i, ai) in ac.iter_mut().enumerate() {
+                            *ai = _mm256_fmadd_ps(_mm256_loadu_ps(row.add(8 * i)), b, *ai);
+                        }
                     }
                 }
                 for i in 0..3 {
-                    _mm256_storeu_ps(acc.as_mut_ptr().add(8 * i), a[i]);
+                    let s01 = _mm256_add_ps(a[0][i], a[1][i]);
+                    let s23 = _mm256_add_ps(a[2][i], a[3][i]);
+                    _mm256_storeu_ps(acc.as_mut_ptr().add(8 * i), _mm256_add_ps(s01, s23));
                 }
             }
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The AVX2+FMA kernels and the portable ones agree bit for bit (same chains, same
+    /// combination order), in both precisions.
+    #[test]
+    fn simd_matches_portable() {
+        let dims = Dims { n: [3, 2, 2] };
+        let [sx, sy, sz] = dims.nodes();
+        let n = 3 * sx * sy * sz;
+        let ke = crate::fem::hex8::unit_stiffness(0.3);
+        let x: Vec<f64> = (0..n)
+            .map(|i| ((i * 7919) % 113) as f64 / 57.0 - 1.0)
+            .collect();
+        let scale: Vec<f64> = (0..dims.num_elements()).map(|e| 0.5 + e as f64).collect();
+        let plane = 3 * sx * sy;
+        let mut a = vec![0.0; 2 * plane];
+        let mut b = vec![0.0; 2 * plane];
+        slab_f64(&ke, dims, &scale, 1, &x, &mut a);
+        slab_portable::<f64, CHAINS_F64>(&ke, dims, &scale, 1, &x, &mut b);
+        assert_eq!(a, b);
+        assert!(a.iter().any(|v| *v != 0.0));
+        let ke32 = ke.map(|r| r.map(|v| v as f32));
+        let x32: Vec<f32> = x.iter().map(|v| *v as f32).collect();
+        let s32: Vec<f32> = scale.iter().map(|v| *v as f32).collect();
+        let mut a = vec![0.0f32; 2 * plane];
+        let mut b = vec![0.0f32; 2 * plane];
+        slab_f32(&ke32, dims, &s32, 1, &x32, &mut a);
+        slab_portable::<f32, CHAINS_F32>(&ke32, dims, &s32, 1, &x32, &mut b);
+        assert_eq!(a, b);
     }
 }

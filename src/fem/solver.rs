@@ -1025,64 +1025,47 @@ fn triple_product(p: &ElementMatrix, k: &ElementMatrix) -> ElementMatrix {
     g
 }
 
-/// `y = S x` for a 27-point block stencil `S` on grid `d`. Interior nodes take a path
-/// without bounds tests: for each (dj, dk) the three x-neighbours' values are nine
-/// contiguous entries and their blocks 27 contiguous ones. Both paths sum in the same
-/// order (dk, dj, di, then the block row), so they agree bit for bit.
+/// `y = S x` for a 27-point block stencil `S` on grid `d`. `x` is first copied into a
+/// grid padded by one zero node on every side, so every node takes the same path without
+/// bounds tests: for each (dj, dk) the three x-neighbours' values are nine contiguous
+/// entries and their blocks 27 contiguous ones. The stencil entries towards nodes outside
+/// the grid are exactly zero (the Galerkin products never write them), so the padded
+/// terms add exact zeros. Coarse grids are thin (a 60×20×4 grid's first coarse level has
+/// three node planes in z), so a separate bounds-tested path for boundary nodes took most
+/// of the coarse levels' time.
 fn apply_stencil(d: Dims, st: &[f32], x: &[f32], y: &mut [f32]) {
     let [sx, sy, sz] = d.nodes();
+    let (px, py) = (sx + 2, sy + 2);
+    let mut xp = vec![0.0f32; 3 * px * py * (sz + 2)];
+    for k in 0..sz {
+        for j in 0..sy {
+            let src = 3 * sx * (j + sy * k);
+            let dst = 3 * (1 + px * ((j + 1) + py * (k + 1)));
+            xp[dst..dst + 3 * sx].copy_from_slice(&x[src..src + 3 * sx]);
+        }
+    }
+    let xp = &xp[..];
     y.par_chunks_mut(3 * sx).enumerate().for_each(|(row, yr)| {
         let j = row % sy;
         let k = row / sy;
-        let interior_row = j >= 1 && j + 1 < sy && k >= 1 && k + 1 < sz;
         for i in 0..sx {
             let node = row * sx + i;
             let s = &st[node * STENCIL_LEN..(node + 1) * STENCIL_LEN];
             let mut acc = [0.0f32; 3];
-            if interior_row && i >= 1 && i + 1 < sx {
-                for dk in 0..3 {
-                    for dj in 0..3 {
-                        let nb0 = (i - 1) + sx * ((j + dj - 1) + sy * (k + dk - 1));
-                        let xs: &[f32; 9] =
-                            x[3 * nb0..3 * nb0 + 9].try_into().expect("nine entries");
-                        let bs: &[f32; 27] = s[9 * (3 * dj + 9 * dk)..][..27]
-                            .try_into()
-                            .expect("27 entries");
-                        for di in 0..3 {
-                            for r in 0..3 {
-                                let b = 9 * di + 3 * r;
-                                acc[r] += bs[b] * xs[3 * di]
-                                    + bs[b + 1] * xs[3 * di + 1]
-                                    + bs[b + 2] * xs[3 * di + 2];
-                            }
-                        }
-                    }
-                }
-                yr[3 * i..3 * i + 3].copy_from_slice(&acc);
-                continue;
-            }
-            for dk in -1isize..=1 {
-                let kk = k as isize + dk;
-                if kk < 0 || kk >= sz as isize {
-                    continue;
-                }
-                for dj in -1isize..=1 {
-                    let jj = j as isize + dj;
-                    if jj < 0 || jj >= sy as isize {
-                        continue;
-                    }
-                    for di in -1isize..=1 {
-                        let ii = i as isize + di;
-                        if ii < 0 || ii >= sx as isize {
-                            continue;
-                        }
-                        let nb = ii as usize + sx * (jj as usize + sy * kk as usize);
-                        let blk = &s[stencil_slot(di, dj, dk) * 9..][..9];
-                        let xv = &x[3 * nb..3 * nb + 3];
+            for dk in 0..3 {
+                for dj in 0..3 {
+                    // Padded index of neighbour (i − 1, j + dj − 1, k + dk − 1).
+                    let nb0 = i + px * ((j + dj) + py * (k + dk));
+                    let xs: &[f32; 9] = xp[3 * nb0..3 * nb0 + 9].try_into().expect("nine entries");
+                    let bs: &[f32; 27] = s[9 * (3 * dj + 9 * dk)..][..27]
+                        .try_into()
+                        .expect("27 entries");
+                    for di in 0..3 {
                         for r in 0..3 {
-                            acc[r] += blk[3 * r] * xv[0]
-                                + blk[3 * r + 1] * xv[1]
-                                + blk[3 * r + 2] * xv[2];
+                            let b = 9 * di + 3 * r;
+                            acc[r] += bs[b] * xs[3 * di]
+                                + bs[b + 1] * xs[3 * di + 1]
+                                + bs[b + 2] * xs[3 * di + 2];
                         }
                     }
                 }
