@@ -46,6 +46,16 @@
 //! * Cost per CG iteration: one f64 product and four f32 products on the fine level, plus
 //!   the coarse levels (≈ 1/8 of that each); every reduction is a fixed-chunk ordered sum
 //!   (`par`), so results are bit-identical for any thread count.
+//! * Where the time goes at 60×20×4 (perf, 1 thread, 20 SIMP iterations): the f32
+//!   element kernel ≈ 33 %, the coarse stencil products ≈ 15–20 %, the f64 kernel ≈ 10 %,
+//!   vector passes, transfers and setup the rest. Tried and dropped (A/B in the same
+//!   session, load 4–5; CPU s/iteration is noisy to ±10 % at that load): the stencil in a
+//!   structure-of-arrays layout with AVX2 across x (its stencil reads are the bound — it
+//!   stayed at ≈ 19 % and 48×24×24 got slower); Chebyshev degree 3 (CG 23.9 → 20.9 per
+//!   solve, ratio 15: 19.9, ratio 30: 19.6) and wider intervals at degree 2 (ratio 15: 23.2,
+//!   30: 23.4) — none cuts the CG count by as much as it adds per iteration; visiting the
+//!   even voxels of a row before the odd ones in the element kernel (so consecutive voxels
+//!   share no node) — no measurable change.
 
 use super::grid::{coarse_support, fine_to_coarse, stencil_slot, Dims, STENCIL_LEN};
 use super::hex8::{self, ElementMatrix, DOFS};
