@@ -92,9 +92,11 @@ fn slab_loop<T: Scalar>(
 
 /// Independent accumulation chains of the element product: f64 sums the 24 terms of each
 /// output in two interleaved chains (`q` even, `q` odd), f32 in four (`q mod 4`). One
-/// chain is a sequence of dependent FMAs, so its latency (4 cycles) rather than the FMA
-/// throughput bounded the kernel: with one chain the f32 kernel was no faster than the
-/// f64 one. The chains are combined as `p0 + p1` and `(p0 + p1) + (p2 + p3)`.
+/// chain is a sequence of dependent FMAs (4 cycles each); with one chain the f32 kernel
+/// took as long per call as the f64 one. Measured (perf, 60×20×4): the chains cut the f32
+/// kernel's time per CG iteration by only ≈ 7 % — the gather/scatter, not the FMA
+/// latency, is most of what remains. The chains are combined as `p0 + p1` and
+/// `(p0 + p1) + (p2 + p3)`.
 pub const CHAINS_F64: usize = 2;
 pub const CHAINS_F32: usize = 4;
 
