@@ -55,6 +55,25 @@ pub fn fine_to_coarse(f: usize, factor: usize) -> [(usize, f64); 2] {
     }
 }
 
+/// Every coarse node with a nonzero trilinear weight for one fine node, given its per-axis
+/// `fine_to_coarse` pairs: `f(cx, cy, cz, wx, wy, wz)`, z outermost and x innermost (the
+/// order every transfer sums in, so results do not depend on who calls).
+#[inline]
+pub fn for_each_coarse_corner(
+    xc: &[(usize, f64); 2],
+    yc: &[(usize, f64); 2],
+    zc: &[(usize, f64); 2],
+    mut f: impl FnMut(usize, usize, usize, f64, f64, f64),
+) {
+    for &(cz, wz) in zc.iter().filter(|p| p.1 != 0.0) {
+        for &(cy, wy) in yc.iter().filter(|p| p.1 != 0.0) {
+            for &(cx, wx) in xc.iter().filter(|p| p.1 != 0.0) {
+                f(cx, cy, cz, wx, wy, wz);
+            }
+        }
+    }
+}
+
 /// The fine nodes (and weights) that coarse node `c` interpolates to, clipped to the fine
 /// node range `0..nf`.
 #[inline]

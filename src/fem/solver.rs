@@ -57,7 +57,9 @@
 //!   even voxels of a row before the odd ones in the element kernel (so consecutive voxels
 //!   share no node) — no measurable change.
 
-use super::grid::{coarse_support, fine_to_coarse, stencil_slot, Dims, STENCIL_LEN};
+use super::grid::{
+    coarse_support, fine_to_coarse, for_each_coarse_corner, stencil_slot, Dims, STENCIL_LEN,
+};
 use super::hex8::{self, ElementMatrix, DOFS};
 use super::kernel::{self, Matrix, Scalar};
 use super::par;
@@ -1126,31 +1128,23 @@ fn galerkin(fd: Dims, fst: &[f64], cd: Dims) -> Vec<f64> {
                                         }
                                         let xc = fine_to_coarse(ni as usize, f[0]);
                                         let blk = &s[stencil_slot(di, dj, dk) * 9..][..9];
-                                        for &(cz, wz) in &zc {
-                                            if wz == 0.0 {
-                                                continue;
-                                            }
-                                            for &(cy, wy) in &yc {
-                                                if wy == 0.0 {
-                                                    continue;
+                                        for_each_coarse_corner(
+                                            &xc,
+                                            &yc,
+                                            &zc,
+                                            |cx, cy, cz, wx, wy, wz| {
+                                                let w = wf * wx * wy * wz;
+                                                let slot = stencil_slot(
+                                                    cx as isize - ci as isize,
+                                                    cy as isize - cj as isize,
+                                                    cz as isize - ck as isize,
+                                                );
+                                                let ob = &mut o[slot * 9..slot * 9 + 9];
+                                                for m in 0..9 {
+                                                    ob[m] += w * blk[m];
                                                 }
-                                                for &(cx, wx) in &xc {
-                                                    if wx == 0.0 {
-                                                        continue;
-                                                    }
-                                                    let w = wf * wx * wy * wz;
-                                                    let slot = stencil_slot(
-                                                        cx as isize - ci as isize,
-                                                        cy as isize - cj as isize,
-                                                        cz as isize - ck as isize,
-                                                    );
-                                                    let ob = &mut o[slot * 9..slot * 9 + 9];
-                                                    for m in 0..9 {
-                                                        ob[m] += w * blk[m];
-                                                    }
-                                                }
-                                            }
-                                        }
+                                            },
+                                        );
                                     }
                                 }
                             }
@@ -1208,26 +1202,13 @@ fn prolong_add(fd: Dims, cd: Dims, xc: &[f32], xf: &mut [f32], mask: &[f32]) {
             for fi in 0..fsx {
                 let xcw = fine_to_coarse(fi, f[0]);
                 let mut acc = [0.0; 3];
-                for &(cz, wz) in &zc {
-                    if wz == 0.0 {
-                        continue;
+                for_each_coarse_corner(&xcw, &yc, &zc, |cx, cy, cz, wx, wy, wz| {
+                    let w = (wx * wy * wz) as f32;
+                    let n = 3 * (cx + csx * (cy + csy * cz));
+                    for d in 0..3 {
+                        acc[d] += w * xc[n + d];
                     }
-                    for &(cy, wy) in &yc {
-                        if wy == 0.0 {
-                            continue;
-                        }
-                        for &(cx, wx) in &xcw {
-                            if wx == 0.0 {
-                                continue;
-                            }
-                            let w = (wx * wy * wz) as f32;
-                            let n = 3 * (cx + csx * (cy + csy * cz));
-                            for d in 0..3 {
-                                acc[d] += w * xc[n + d];
-                            }
-                        }
-                    }
-                }
+                });
                 let node = row * fsx + fi;
                 for d in 0..3 {
                     if mask[3 * node + d] != 0.0 {
