@@ -195,35 +195,6 @@ fn mesh(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Mesh {
     }
 }
 
-/// An axis-aligned box, outward, 8 vertices and 12 triangles.
-fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
-    let p = |i: usize| {
-        [
-            if i & 1 == 0 { lo[0] } else { hi[0] },
-            if i & 2 == 0 { lo[1] } else { hi[1] },
-            if i & 4 == 0 { lo[2] } else { hi[2] },
-        ]
-    };
-    let positions: Vec<[f64; 3]> = (0..8).map(p).collect();
-    let quads = [
-        [0, 2, 3, 1], // z = lo
-        [4, 5, 7, 6], // z = hi
-        [0, 1, 5, 4], // y = lo
-        [2, 6, 7, 3], // y = hi
-        [0, 4, 6, 2], // x = lo
-        [1, 3, 7, 5], // x = hi
-    ];
-    let mut triangles = Vec::new();
-    for q in quads {
-        triangles.push([q[0], q[1], q[2]]);
-        triangles.push([q[0], q[2], q[3]]);
-    }
-    Mesh {
-        positions,
-        triangles,
-    }
-}
-
 /// A ring of quads around the z axis with a square cross-section: `corners` directions
 /// around the axis, the profile (radius, z) as a closed loop. Quads are split in two.
 fn ring(corners: &[[f64; 2]], profile: &[[f64; 2]]) -> Mesh {
@@ -381,7 +352,7 @@ fn sliver_of_area_1e_20_is_not_degenerate() {
 
 #[test]
 fn closed_mesh_with_one_flipped_triangle() {
-    let good = cuboid([0.; 3], [1.; 3]);
+    let good = Mesh::cuboid([0.; 3], [1.; 3]);
     let v = verify(&good, None);
     assert!(v.verify.passed, "{:?}", v.verify);
     assert_eq!(v.details.condition, fglc::verify::ShellCondition::Closed);
@@ -400,8 +371,8 @@ fn closed_mesh_with_one_flipped_triangle() {
 #[test]
 fn two_closed_bodies_touching_at_an_edge() {
     // Two cubes sharing the edge x = 1, y = 1 (separate vertex lists, welded by position).
-    let mut m = cuboid([0.; 3], [1.; 3]);
-    m.append(&cuboid([1., 1., 0.], [2., 2., 1.]));
+    let mut m = Mesh::cuboid([0.; 3], [1.; 3]);
+    m.append(&Mesh::cuboid([1., 1., 0.], [2., 2., 1.]));
     let v = verify(&m, None);
     assert_eq!(v.verify.nonmanifold_edges, 1);
     assert_eq!(v.verify.boundary_edges, 0);
@@ -411,8 +382,8 @@ fn two_closed_bodies_touching_at_an_edge() {
     assert_eq!(v.mesh.vertices, 14);
     assert!(!v.verify.passed);
     // Apart, they are two sound bodies.
-    let mut m = cuboid([0.; 3], [1.; 3]);
-    m.append(&cuboid([1.5, 1.5, 0.], [2., 2., 1.]));
+    let mut m = Mesh::cuboid([0.; 3], [1.; 3]);
+    m.append(&Mesh::cuboid([1.5, 1.5, 0.], [2., 2., 1.]));
     let v = verify(&m, None);
     assert!(v.verify.passed);
     assert_eq!(v.verify.components, 2);
@@ -471,7 +442,7 @@ fn verify_bytes(name: &str, bytes: &[u8]) -> (Option<i32>, String) {
 #[test]
 fn malformed_inputs_exit_2_with_a_clear_message() {
     let mut stl = Vec::new();
-    write_mesh(&cuboid([0.; 3], [1.; 3]), MeshFormat::Stl, &mut stl).unwrap();
+    write_mesh(&Mesh::cuboid([0.; 3], [1.; 3]), MeshFormat::Stl, &mut stl).unwrap();
     let mut lying = stl.clone();
     lying[80] = 13;
     let mut nan = stl.clone();
@@ -532,7 +503,7 @@ fn verify_with_spec_applies_its_dfam_limits() {
     };
     let cube = dir.path().join("cube.stl");
     let mut stl = Vec::new();
-    write_mesh(&cuboid([0.; 3], [10.; 3]), MeshFormat::Stl, &mut stl).unwrap();
+    write_mesh(&Mesh::cuboid([0.; 3], [10.; 3]), MeshFormat::Stl, &mut stl).unwrap();
     std::fs::write(&cube, stl).unwrap();
     let run = |name: &str, dfam: &str| {
         let spec = dir.path().join(name);
@@ -572,7 +543,7 @@ mod readers_never_panic {
 
     fn valid(format: MeshFormat) -> Vec<u8> {
         let mut b = Vec::new();
-        write_mesh(&cuboid([0.; 3], [1.; 3]), format, &mut b).unwrap();
+        write_mesh(&Mesh::cuboid([0.; 3], [1.; 3]), format, &mut b).unwrap();
         b
     }
 
@@ -645,7 +616,7 @@ mod dfam {
 
     #[test]
     fn build_volume() {
-        let cube = cuboid([0.; 3], [1., 2., 3.]);
+        let cube = Mesh::cuboid([0.; 3], [1., 2., 3.]);
         let fits = Dfam {
             build_volume: Some([1., 2., 3.]),
             ..Dfam::default()
@@ -667,7 +638,7 @@ mod dfam {
             ..Dfam::default()
         };
         // A cube on the plate: its bottom rests on the plate, its walls are vertical.
-        assert!(results(&cuboid([0.; 3], [1.; 3]), &d)[0].1);
+        assert!(results(&Mesh::cuboid([0.; 3], [1.; 3]), &d)[0].1);
         // Flat-sloped underside (26.6 deg to the plate) needs support; steep (63.4) does not.
         let r = results(&inverted_pyramid(2.0), &d);
         assert!(!r[0].1, "{r:?}");
@@ -683,7 +654,7 @@ mod dfam {
         };
         assert!(results(&inverted_pyramid(2.0), &down)[0].1);
         // A mesh whose normals cannot be trusted is not judged on overhangs.
-        let mut flipped = cuboid([0.; 3], [1.; 3]);
+        let mut flipped = Mesh::cuboid([0.; 3], [1.; 3]);
         flipped.triangles[0].swap(1, 2);
         let r = results(&flipped, &d);
         assert!(!r[0].1 && r[0].2.contains("cannot be checked"), "{r:?}");
@@ -692,8 +663,8 @@ mod dfam {
     #[test]
     fn min_pore_between_facing_surfaces() {
         // Two cubes 0.1 mm apart.
-        let mut m = cuboid([0.; 3], [1.; 3]);
-        m.append(&cuboid([1.1, 0., 0.], [2.1, 1., 1.]));
+        let mut m = Mesh::cuboid([0.; 3], [1.; 3]);
+        m.append(&Mesh::cuboid([1.1, 0., 0.], [2.1, 1., 1.]));
         let strict = Dfam {
             min_pore: Some(0.2),
             ..Dfam::default()
@@ -711,7 +682,7 @@ mod dfam {
             min_pore: Some(10.0),
             ..Dfam::default()
         };
-        assert!(results(&cuboid([0.; 3], [1.; 3]), &big)[0].1);
+        assert!(results(&Mesh::cuboid([0.; 3], [1.; 3]), &big)[0].1);
     }
 
     #[test]
@@ -721,7 +692,7 @@ mod dfam {
             max_strut_diameter: Some(1.0),
             ..Dfam::default()
         };
-        let v = verify(&cuboid([0.; 3], [1.; 3]), Some(&d));
+        let v = verify(&Mesh::cuboid([0.; 3], [1.; 3]), Some(&d));
         assert!(v.verify.dfam.is_empty());
         assert_eq!(v.details.dfam_not_checked.len(), 2);
         assert!(v.verify.passed);

@@ -340,42 +340,9 @@ pub fn voxelize_matched(mesh: &Mesh, grid: VoxelGrid, s: usize, volume: f64) -> 
 mod tests {
     use super::*;
 
-    /// An axis-aligned box mesh [lo, hi], outward.
-    fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
-        let mut positions = Vec::new();
-        for k in 0..2 {
-            for j in 0..2 {
-                for i in 0..2 {
-                    positions.push([
-                        if i == 0 { lo[0] } else { hi[0] },
-                        if j == 0 { lo[1] } else { hi[1] },
-                        if k == 0 { lo[2] } else { hi[2] },
-                    ]);
-                }
-            }
-        }
-        let quads = [
-            [0, 2, 3, 1], // z = lo
-            [4, 5, 7, 6], // z = hi
-            [0, 1, 5, 4], // y = lo
-            [2, 6, 7, 3], // y = hi
-            [0, 4, 6, 2], // x = lo
-            [1, 3, 7, 5], // x = hi
-        ];
-        let mut triangles = Vec::new();
-        for q in quads {
-            triangles.push([q[0], q[1], q[2]]);
-            triangles.push([q[0], q[2], q[3]]);
-        }
-        Mesh {
-            positions,
-            triangles,
-        }
-    }
-
     #[test]
     fn cuboid_fills_exactly_its_centres() {
-        let m = cuboid([0.2, 0.2, 0.2], [0.8, 0.6, 0.9]);
+        let m = Mesh::cuboid([0.2, 0.2, 0.2], [0.8, 0.6, 0.9]);
         assert!(m.signed_volume() > 0.0);
         let g = VoxelGrid {
             nx: 10,
@@ -414,11 +381,11 @@ mod tests {
             nz: 10,
             h: 0.1,
         };
-        let s = voxelize(&cuboid([0.0; 3], [1.0; 3]), g);
+        let s = voxelize(&Mesh::cuboid([0.0; 3], [1.0; 3]), g);
         assert!(s.iter().all(|&x| x), "all centres lie strictly inside");
         // Side faces through centre columns, corners on centres: the perturbation
         // p + (ε, ε²) puts columns on the low faces inside and on the high faces outside.
-        let s = voxelize(&cuboid([0.15, 0.15, 0.0], [0.55, 0.55, 1.0]), g);
+        let s = voxelize(&Mesh::cuboid([0.15, 0.15, 0.0], [0.55, 0.55, 1.0]), g);
         for k in 0..10 {
             for j in 0..10 {
                 for i in 0..10 {
@@ -432,8 +399,8 @@ mod tests {
     #[test]
     fn nested_and_flipped_bodies_follow_winding() {
         // Two disjoint boxes, one with inverted orientation (a cavity), none overlapping.
-        let mut m = cuboid([0.0, 0.0, 0.0], [1.0, 1.0, 1.0]);
-        let mut hole = cuboid([0.3, 0.3, 0.3], [0.7, 0.7, 0.7]);
+        let mut m = Mesh::cuboid([0.0, 0.0, 0.0], [1.0, 1.0, 1.0]);
+        let mut hole = Mesh::cuboid([0.3, 0.3, 0.3], [0.7, 0.7, 0.7]);
         for t in &mut hole.triangles {
             t.swap(1, 2);
         }

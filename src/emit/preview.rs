@@ -274,24 +274,7 @@ mod tests {
     use super::*;
 
     fn cube() -> Mesh {
-        let mut m = Mesh::new();
-        for i in 0..8u32 {
-            m.positions
-                .push([(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64]);
-        }
-        // Outward faces of the unit cube.
-        for f in [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ] {
-            m.triangles.push([f[0], f[1], f[2]]);
-            m.triangles.push([f[0], f[2], f[3]]);
-        }
-        m
+        Mesh::cuboid([0.0; 3], [1.0; 3])
     }
 
     #[test]

@@ -19,6 +19,30 @@ impl Mesh {
         Mesh::default()
     }
 
+    /// The axis-aligned box [lo, hi] as 8 vertices (vertex `i` takes `hi` on axis `a` when
+    /// bit `a` of `i` is set) and 12 outward triangles.
+    pub fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
+        let positions = (0..8)
+            .map(|i| std::array::from_fn(|a| if i >> a & 1 == 0 { lo[a] } else { hi[a] }))
+            .collect();
+        let quads = [
+            [0, 2, 3, 1], // z = lo
+            [4, 5, 7, 6], // z = hi
+            [0, 1, 5, 4], // y = lo
+            [2, 6, 7, 3], // y = hi
+            [0, 4, 6, 2], // x = lo
+            [1, 3, 7, 5], // x = hi
+        ];
+        let triangles = quads
+            .iter()
+            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+            .collect();
+        Mesh {
+            positions,
+            triangles,
+        }
+    }
+
     pub fn triangle_points(&self, t: usize) -> [[f64; 3]; 3] {
         let [a, b, c] = self.triangles[t];
         [
