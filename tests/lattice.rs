@@ -848,7 +848,7 @@ mod assembly {
     /// be the same mesh, bit for bit, as sweeping the whole mesh plane by plane.
     #[test]
     fn band_trim_equals_the_full_sweep() {
-        use fglc::lattice::trim::{clip_and_cap, compact, trim_to_box, Aabb, Plane, SNAP_REL};
+        use fglc::lattice::trim::{box_planes, clip_and_cap, compact, trim_to_box, Aabb, SNAP_REL};
         let (g, gr) = graded();
         let a =
             assemble::assemble(&g, &gr, &params(&g, &gr, Trim::None), &|_| {}).expect("assembles");
@@ -860,20 +860,8 @@ mod assembly {
         let snap = SNAP_REL * bbox.largest_edge();
         let mut full = a.mesh.clone();
         let mut stats = Default::default();
-        for axis in 0..3 {
-            for keep_below in [false, true] {
-                let value = if keep_below {
-                    bbox.max[axis]
-                } else {
-                    bbox.min[axis]
-                };
-                let plane = Plane {
-                    axis,
-                    value,
-                    keep_below,
-                };
-                clip_and_cap(&mut full, &plane, snap, &mut stats).expect("clips");
-            }
+        for plane in box_planes(&bbox) {
+            clip_and_cap(&mut full, &plane, snap, &mut stats).expect("clips");
         }
         let full = compact(full);
         assert!(fast_stats.split_triangles > 0);

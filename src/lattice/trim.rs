@@ -59,6 +59,23 @@ pub struct Plane {
     pub keep_below: bool,
 }
 
+/// The six faces of `bbox` as cut planes, keeping the inside, in the order the trim cuts
+/// them (x min, x max, y min, …).
+pub fn box_planes(bbox: &Aabb) -> [Plane; 6] {
+    std::array::from_fn(|i| {
+        let (axis, keep_below) = (i / 2, i % 2 == 1);
+        Plane {
+            axis,
+            value: if keep_below {
+                bbox.max[axis]
+            } else {
+                bbox.min[axis]
+            },
+            keep_below,
+        }
+    })
+}
+
 impl Plane {
     /// +1 when the kept side is `x ≤ value` (the outward normal of the box face is +axis),
     /// −1 otherwise. Signed distances `sign·(x − value)` are ≤ 0 on the kept side.
@@ -166,20 +183,8 @@ pub fn trim_to_box(mesh: Mesh, bbox: &Aabb) -> Result<(Mesh, TrimStats), TrimErr
         triangles: band,
     };
     let mut stats = TrimStats::default();
-    for axis in 0..3 {
-        for keep_below in [false, true] {
-            let value = if keep_below {
-                bbox.max[axis]
-            } else {
-                bbox.min[axis]
-            };
-            let plane = Plane {
-                axis,
-                value,
-                keep_below,
-            };
-            clip_and_cap_tracked(&mut work, &plane, snap, &mut stats, Some(&mut origin))?;
-        }
+    for plane in box_planes(bbox) {
+        clip_and_cap_tracked(&mut work, &plane, snap, &mut stats, Some(&mut origin))?;
     }
     // The band's surviving original triangles form a prefix in their original order
     // (every sweep compacts in order and appends new pieces and caps after); merge them
