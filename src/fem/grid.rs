@@ -108,3 +108,66 @@ pub fn stencil_slot(di: isize, dj: isize, dk: isize) -> usize {
 
 /// Doubles per node of a 27-point block stencil (27 neighbours × a 3×3 block).
 pub const STENCIL_LEN: usize = 27 * 9;
+
+/// Lanes of one block of the f32 preconditioner's kernels: that many consecutive elements
+/// (fine level) or nodes (coarse levels) along x are processed together. Fixed, never the
+/// machine's vector width, so every build performs the same operations in the same order.
+pub const LANES: usize = 16;
+
+/// Layout of one level's vectors in the f32 preconditioner: structure of arrays by node
+/// row. Node row `(j, k)` holds its x components, then its y, then its z, each a run of
+/// `p` entries (node `i` at `i`; entries `i ≥ nx + 1` are padding and stay exactly zero),
+/// so `LANES` consecutive nodes of one component are one contiguous load. `p` leaves room
+/// for whole blocks of `LANES` elements whose `+x` nodes are one further along, and for
+/// whole blocks of `LANES` nodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Soa {
+    pub dims: Dims,
+    pub p: usize,
+}
+
+impl Soa {
+    pub fn new(dims: Dims) -> Soa {
+        let sx = dims.nodes()[0];
+        let p = (LANES * dims.n[0].div_ceil(LANES) + 1).max(LANES * sx.div_ceil(LANES));
+        Soa { dims, p }
+    }
+    /// Entries of one vector.
+    pub fn len(&self) -> usize {
+        let [_, sy, sz] = self.dims.nodes();
+        3 * self.p * sy * sz
+    }
+    /// Entries of one node plane (`k` fixed).
+    pub fn plane(&self) -> usize {
+        3 * self.p * self.dims.nodes()[1]
+    }
+    /// Start of node row `(j, k)` (its x components).
+    #[inline]
+    pub fn row(&self, j: usize, k: usize) -> usize {
+        3 * self.p * (j + self.dims.nodes()[1] * k)
+    }
+    /// Component `d` of node `(i, j, k)`.
+    #[inline]
+    pub fn at(&self, i: usize, j: usize, k: usize, d: usize) -> usize {
+        self.row(j, k) + d * self.p + i
+    }
+    /// Blocks of `LANES` elements per element row.
+    pub fn element_blocks(&self) -> usize {
+        self.dims.n[0].div_ceil(LANES)
+    }
+    /// Blocks of `LANES` nodes per node row.
+    pub fn node_blocks(&self) -> usize {
+        self.dims.nodes()[0].div_ceil(LANES)
+    }
+    /// Row stride of per-element data (one modulus per element, padded with zeros to
+    /// whole blocks).
+    pub fn element_stride(&self) -> usize {
+        LANES * self.element_blocks()
+    }
+    /// The AoS DOF `3·node + d` (the numbering of `crate::fem`) in this layout.
+    pub fn from_dof(&self, dof: usize) -> usize {
+        let [sx, sy, _] = self.dims.nodes();
+        let (node, d) = (dof / 3, dof % 3);
+        self.at(node % sx, (node / sx) % sy, node / (sx * sy), d)
+    }
+}

@@ -1,14 +1,14 @@
-//! The element-by-element stiffness product `y += Σ_e s_e K̂ u_e` over one z-slab of voxels,
-//! in f64 (the operator CG iterates with) and f32 (the multigrid preconditioner's fine
-//! level). This loop is most of the optimizer's time.
+//! The f64 element-by-element stiffness product `y += Σ_e s_e K̂ u_e` over one z-slab of
+//! voxels, on vectors in DOF order (the operator CG iterates with). The f32 products of
+//! the preconditioner are in `kernel32`.
 //!
 //! Every multiply-add is a fused `mul_add` in a fixed order: lane `r` of the element
-//! product accumulates `K̂[q][r]·u_q` in [`CHAINS_F64`] (or [`CHAINS_F32`]) interleaved
-//! chains over `q = 0, 1, …, 23`, added in a fixed order at the end, and each node receives
+//! product accumulates `K̂[q][r]·u_q` in [`CHAINS_F64`] interleaved chains over
+//! `q = 0, 1, …, 23`, added in a fixed order at the end, and each node receives
 //! `s_e·(K̂ u_e)` from its voxels in voxel order. The AVX2+FMA build performs exactly these
-//! operations four (f64) or eight (f32) lanes at a time, and the portable build performs
-//! them one at a time, so both give bit-identical results; which one runs depends only on
-//! the CPU, never on the thread count.
+//! operations four lanes at a time, and the portable build performs them one at a time,
+//! so both give bit-identical results; which one runs depends only on the CPU, never on
+//! the thread count.
 //!
 //! Layout: the eight nodes of a voxel are four pairs of x-neighbours, and a pair's six
 //! DOFs are contiguous in the DOF vector, so the 24 gathered values are four contiguous
@@ -90,15 +90,13 @@ fn slab_loop<T: Scalar>(
     }
 }
 
-/// Independent accumulation chains of the element product: f64 sums the 24 terms of each
-/// output in two interleaved chains (`q` even, `q` odd), f32 in four (`q mod 4`). One
-/// chain is a sequence of dependent FMAs (4 cycles each); with one chain the f32 kernel
-/// took as long per call as the f64 one. Measured (perf, 60×20×4): the chains cut the f32
-/// kernel's time per CG iteration by only ≈ 7 % — the gather/scatter, not the FMA
-/// latency, is most of what remains. The chains are combined as `p0 + p1` and
-/// `(p0 + p1) + (p2 + p3)`.
+/// Independent accumulation chains of the element product: the 24 terms of each output
+/// are summed in two interleaved chains (`q` even, `q` odd), combined as `p0 + p1`. One
+/// chain is a sequence of dependent FMAs (4 cycles each). Measured (perf, 60×20×4) on the
+/// former f32 version of this kernel: four chains cut its time by only ≈ 7 % — the
+/// gather/scatter, not the FMA latency, is most of what remains, which is why the f32
+/// products moved to the structure-of-arrays layout of `kernel32`.
 pub const CHAINS_F64: usize = 2;
-pub const CHAINS_F32: usize = 4;
 
 /// `acc = K̂ u` (K̂ symmetric: accumulate its rows scaled by `u_q`), one lane at a time, in
 /// `C` chains (`C` = 2 or 4) combined as described at [`CHAINS_F64`].
@@ -159,24 +157,10 @@ pub fn slab_f64(ke: &Matrix<f64>, dims: Dims, scale: &[f64], ek: usize, x: &[f64
     slab_portable::<f64, CHAINS_F64>(ke, dims, scale, ek, x, ys)
 }
 
-/// Add slab `ek`'s contributions (f32).
-pub fn slab_f32(ke: &Matrix<f32>, dims: Dims, scale: &[f32], ek: usize, x: &[f32], ys: &mut [f32]) {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2_fma() {
-        // SAFETY: as in `slab_f64`.
-        #[allow(unsafe_code)]
-        unsafe {
-            x86::slab_f32(ke, dims, scale, ek, x, ys)
-        };
-        return;
-    }
-    slab_portable::<f32, CHAINS_F32>(ke, dims, scale, ek, x, ys)
-}
-
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod x86 {
-    use super::{slab_loop, Dims, Matrix, CHAINS_F32, CHAINS_F64, DOFS};
+    use super::{slab_loop, Dims, Matrix, CHAINS_F64, DOFS};
     use std::arch::x86_64::*;
 
     /// f64: six 4-lane accumulators per chain hold the 24 outputs; per `q`, one broadcast and
@@ -212,47 +196,14 @@ mod x86 {
             }
         });
     }
-
-    /// f32: three 8-lane accumulators per chain.
-    #[target_feature(enable = "avx2,fma")]
-    pub fn slab_f32(
-        ke: &Matrix<f32>,
-        dims: Dims,
-        scale: &[f32],
-        ek: usize,
-        x: &[f32],
-        ys: &mut [f32],
-    ) {
-        let k = ke.as_ptr() as *const f32;
-        slab_loop(dims, scale, ek, x, ys, |ue, acc| {
-            // SAFETY: as in `slab_f64`, with 8-lane loads at `8i..8i+8 ≤ 24`.
-            unsafe {
-                let mut a = [[_mm256_setzero_ps(); 3]; CHAINS_F32];
-                for q in (0..DOFS).step_by(CHAINS_F32) {
-                    for (c, ac) in a.iter_mut().enumerate() {
-                        let b = _mm256_set1_ps(ue[q + c]);
-                        let row = k.add(DOFS * (q + c));
-                        for (i, ai) in ac.iter_mut().enumerate() {
-                            *ai = _mm256_fmadd_ps(_mm256_loadu_ps(row.add(8 * i)), b, *ai);
-                        }
-                    }
-                }
-                for i in 0..3 {
-                    let s01 = _mm256_add_ps(a[0][i], a[1][i]);
-                    let s23 = _mm256_add_ps(a[2][i], a[3][i]);
-                    _mm256_storeu_ps(acc.as_mut_ptr().add(8 * i), _mm256_add_ps(s01, s23));
-                }
-            }
-        });
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// The AVX2+FMA kernels and the portable ones agree bit for bit (same chains, same
-    /// combination order), in both precisions.
+    /// The AVX2+FMA kernel and the portable one agree bit for bit (same chains, same
+    /// combination order).
     #[test]
     fn simd_matches_portable() {
         let dims = Dims { n: [3, 2, 2] };
@@ -270,13 +221,5 @@ mod tests {
         slab_portable::<f64, CHAINS_F64>(&ke, dims, &scale, 1, &x, &mut b);
         assert_eq!(a, b);
         assert!(a.iter().any(|v| *v != 0.0));
-        let ke32 = ke.map(|r| r.map(|v| v as f32));
-        let x32: Vec<f32> = x.iter().map(|v| *v as f32).collect();
-        let s32: Vec<f32> = scale.iter().map(|v| *v as f32).collect();
-        let mut a = vec![0.0f32; 2 * plane];
-        let mut b = vec![0.0f32; 2 * plane];
-        slab_f32(&ke32, dims, &s32, 1, &x32, &mut a);
-        slab_portable::<f32, CHAINS_F32>(&ke32, dims, &s32, 1, &x32, &mut b);
-        assert_eq!(a, b);
     }
 }

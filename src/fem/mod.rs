@@ -19,6 +19,7 @@
 pub mod grid;
 pub mod hex8;
 pub mod kernel;
+pub mod kernel32;
 pub mod par;
 pub mod solver;
 pub mod stability;

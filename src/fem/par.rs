@@ -9,6 +9,17 @@ use rayon::prelude::*;
 /// the summation order, and hence the rounding, never depends on the machine.
 pub const CHUNK: usize = 4096;
 
+/// Rows per parallel task for a loop whose rows cost about `work` multiply-adds each:
+/// tasks of at least [`TASK_WORK`] (the coarse levels' rows are small, and a task per row
+/// costs more in scheduling than it saves). Only how work is split, never the order of
+/// any sum, depends on this.
+pub fn rows_per_task(work: usize) -> usize {
+    TASK_WORK.div_ceil(work.max(1))
+}
+
+/// Multiply-adds per parallel task, at least (≈ 20 µs).
+pub const TASK_WORK: usize = 65536;
+
 /// `a · b`.
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     debug_assert_eq!(a.len(), b.len());

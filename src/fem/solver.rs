@@ -58,10 +58,11 @@
 //!   share no node) — no measurable change.
 
 use super::grid::{
-    coarse_support, fine_to_coarse, for_each_coarse_corner, stencil_slot, Dims, STENCIL_LEN,
+    coarse_support, fine_to_coarse, for_each_coarse_corner, stencil_slot, Dims, Soa, STENCIL_LEN,
 };
 use super::hex8::{self, ElementMatrix, DOFS};
 use super::kernel::{self, Matrix, Scalar};
+use super::kernel32::{self, Haloed};
 use super::par;
 use rayon::prelude::*;
 
@@ -157,7 +158,8 @@ impl std::fmt::Display for FemError {
 /// One coarse level of the (f32) preconditioner: its grid, Galerkin stencil and smoother
 /// data.
 struct Coarse {
-    dims: Dims,
+    lay: Soa,
+    /// The Galerkin stencil in f32, in `kernel32`'s layout (by node row, slot, entry, node).
     stencil: Vec<f32>,
     inv_diag: Vec<f32>,
     lambda: f32,
@@ -203,15 +205,20 @@ pub struct Solver {
     ke32: Box<Matrix<f32>>,
     /// Fixed DOFs given by the caller (3 per node).
     fixed: Vec<bool>,
-    /// Per voxel: `E_e · h` (the factor in front of `ke`), and its f32 rounding.
+    /// Per voxel: `E_e · h` (the factor in front of `ke`), and its f32 rounding in
+    /// element rows of `lay.element_stride()` (zero-padded).
     scale: Vec<f64>,
     scale32: Vec<f32>,
+    /// Layout of the fine level's f32 vectors.
+    lay: Soa,
     /// Per DOF: free and touched by a voxel with non-zero modulus.
     active: Vec<bool>,
-    /// The inactive DOFs, ascending (the products zero these entries).
+    /// The inactive DOFs, ascending (the products zero these entries), and the same DOFs
+    /// in the f32 layout.
     inactive: Vec<usize>,
-    /// Fine level of the preconditioner: inverse diagonal (0 on inactive DOFs) and the
-    /// Chebyshev bound.
+    inactive32: Vec<usize>,
+    /// Fine level of the preconditioner (f32 layout): inverse diagonal (0 on inactive DOFs
+    /// and padding) and the Chebyshev bound.
     inv_diag: Vec<f32>,
     lambda: f32,
     /// `Pᵀ K̂ P` for the eight child positions of the first coarsening.
@@ -297,10 +304,12 @@ impl Solver {
             ke32,
             active: vec![false; fixed.len()],
             inactive: (0..fixed.len()).collect(),
-            inv_diag: vec![0.0; fixed.len()],
+            inactive32: Vec::new(),
+            inv_diag: vec![0.0; Soa::new(dims).len()],
             fixed,
             scale: vec![0.0; dims.num_elements()],
-            scale32: vec![0.0; dims.num_elements()],
+            scale32: Vec::new(),
+            lay: Soa::new(dims),
             lambda: 1.0,
             child_g,
             masked_index,
@@ -347,17 +356,19 @@ impl Solver {
         self.scale = moduli.iter().map(|e| e * h).collect();
         // A modulus too small for f32 still counts as material (it is in the f64
         // operator): keep it at f32's smallest normal rather than 0.
-        self.scale32 = self
-            .scale
-            .iter()
-            .map(|&s| {
-                if s > 0.0 {
+        let lay = self.lay;
+        let [nx, ny, nz] = self.dims.n;
+        let pe = lay.element_stride();
+        self.scale32 = vec![0.0; pe * ny * nz];
+        for (row, sr) in self.scale32.chunks_mut(pe).enumerate() {
+            for (o, &s) in sr.iter_mut().zip(&self.scale[nx * row..nx * (row + 1)]) {
+                *o = if s > 0.0 {
                     (s as f32).max(f32::MIN_POSITIVE)
                 } else {
                     0.0
-                }
-            })
-            .collect();
+                };
+            }
+        }
         // Fine diagonal and active DOFs.
         let diag = self.fine_diagonal();
         self.active = diag
@@ -368,11 +379,13 @@ impl Solver {
         self.inactive = (0..self.active.len())
             .filter(|&i| !self.active[i])
             .collect();
-        self.inv_diag = diag
-            .iter()
-            .zip(&self.active)
-            .map(|(d, a)| if *a { (1.0 / d) as f32 } else { 0.0 })
-            .collect();
+        self.inactive32 = self.inactive.iter().map(|&i| lay.from_dof(i)).collect();
+        self.inv_diag = vec![0.0; lay.len()];
+        for (dof, (d, a)) in diag.iter().zip(&self.active).enumerate() {
+            if *a {
+                self.inv_diag[lay.from_dof(dof)] = (1.0 / d) as f32;
+            }
+        }
         self.lambda = LAMBDA_SAFETY * self.estimate_lambda(0);
         // Coarse levels: assembled in f64 (each from the previous one's f64 stencil),
         // stored in f32.
@@ -401,20 +414,32 @@ impl Solver {
 
     fn push_coarse(&mut self, dims: Dims, stencil: &[f64]) {
         let nn = dims.num_nodes();
-        let inv_diag = (0..3 * nn)
-            .map(|dof| {
-                let (node, d) = (dof / 3, dof % 3);
-                let v = stencil[node * STENCIL_LEN + stencil_slot(0, 0, 0) * 9 + 4 * d];
-                if v > 0.0 {
-                    (1.0 / v) as f32
-                } else {
-                    0.0
+        let lay = Soa::new(dims);
+        let mut inv_diag = vec![0.0; lay.len()];
+        for dof in 0..3 * nn {
+            let (node, d) = (dof / 3, dof % 3);
+            let v = stencil[node * STENCIL_LEN + stencil_slot(0, 0, 0) * 9 + 4 * d];
+            if v > 0.0 {
+                inv_diag[lay.from_dof(dof)] = (1.0 / v) as f32;
+            }
+        }
+        // Node-major f64 blocks to the f32 layout `[row][slot][entry][node]`.
+        let sx = dims.nodes()[0];
+        let row_len = kernel32::stencil_row_len(&lay);
+        let mut st32 = vec![0.0f32; row_len * (nn / sx)];
+        st32.par_chunks_mut(row_len)
+            .enumerate()
+            .for_each(|(row, out)| {
+                for i in 0..sx {
+                    let src = &stencil[(row * sx + i) * STENCIL_LEN..][..STENCIL_LEN];
+                    for (e, v) in src.iter().enumerate() {
+                        out[e * lay.p + i] = *v as f32;
+                    }
                 }
-            })
-            .collect();
+            });
         self.coarse.push(Coarse {
-            dims,
-            stencil: stencil.par_iter().map(|&v| v as f32).collect(),
+            lay,
+            stencil: st32,
             inv_diag,
             lambda: 1.0,
         });
@@ -424,17 +449,23 @@ impl Solver {
     /// DOFs.
     pub fn apply(&self, x: &[f64], y: &mut [f64]) {
         let (ke, dims, scale) = (&*self.ke, self.dims, &self.scale[..]);
-        apply_ebe(dims, &self.inactive, x, y, |ek, x, ys| {
+        let plane = 3 * dims.nodes()[0] * dims.nodes()[1];
+        apply_ebe(dims.n[2], plane, &self.inactive, x, y, |ek, x, ys| {
             kernel::slab_f64(ke, dims, scale, ek, x, ys)
         });
     }
 
-    /// The same product in f32 (the preconditioner's fine level).
+    /// The same product in f32 on the f32 layout (the preconditioner's fine level).
     fn apply32(&self, x: &[f32], y: &mut [f32]) {
-        let (ke, dims, scale) = (&*self.ke32, self.dims, &self.scale32[..]);
-        apply_ebe(dims, &self.inactive, x, y, |ek, x, ys| {
-            kernel::slab_f32(ke, dims, scale, ek, x, ys)
-        });
+        let (ke, lay, scale) = (&*self.ke32, &self.lay, &self.scale32[..]);
+        apply_ebe(
+            self.dims.n[2],
+            lay.plane(),
+            &self.inactive32,
+            x,
+            y,
+            |ek, x, ys| kernel32::element_slab(ke, lay, scale, ek, x, ys),
+        );
     }
 
     fn fine_diagonal(&self) -> Vec<f64> {
@@ -540,11 +571,16 @@ impl Solver {
         st
     }
 
+    /// Entries of level `l`'s f32 vectors.
     fn level_len(&self, l: usize) -> usize {
+        self.level_lay(l).len()
+    }
+
+    fn level_lay(&self, l: usize) -> Soa {
         if l == 0 {
-            self.fixed.len()
+            self.lay
         } else {
-            3 * self.coarse[l - 1].dims.num_nodes()
+            self.coarse[l - 1].lay
         }
     }
 
@@ -553,7 +589,7 @@ impl Solver {
             self.apply32(x, y)
         } else {
             let c = &self.coarse[l - 1];
-            apply_stencil(c.dims, &c.stencil, x, y)
+            apply_stencil(&c.lay, &c.stencil, x, y)
         }
     }
 
@@ -570,14 +606,6 @@ impl Solver {
             self.lambda
         } else {
             self.coarse[l - 1].lambda
-        }
-    }
-
-    fn level_dims(&self, l: usize) -> Dims {
-        if l == 0 {
-            self.dims
-        } else {
-            self.coarse[l - 1].dims
         }
     }
 
@@ -724,11 +752,11 @@ impl Solver {
     fn vcycle(&self, l: usize, b: &[f32], x: &mut [f32], work: &mut [Work]) {
         if l == self.coarse.len() {
             let direct = self.direct.as_ref().expect("factorised in set_moduli");
-            direct_solve(direct, b, x);
+            direct_solve(direct, &self.level_lay(l), b, x);
             return;
         }
-        let fd = self.level_dims(l);
-        let cd = self.level_dims(l + 1);
+        let fd = self.level_lay(l);
+        let cd = self.level_lay(l + 1);
         {
             let w = &mut work[l];
             x.fill(0.0);
@@ -744,9 +772,9 @@ impl Solver {
         }
         let mut bc = std::mem::take(&mut work[l + 1].b);
         let mut xc = std::mem::take(&mut work[l + 1].x);
-        restrict(fd, cd, &work[l].r, &mut bc);
+        restrict(&fd, &cd, &work[l].r, &mut bc);
         self.vcycle(l + 1, &bc, &mut xc, work);
-        prolong_add(fd, cd, &xc, x, self.level_inv_diag(l));
+        prolong_add(&fd, &cd, &xc, x, self.level_inv_diag(l));
         work[l + 1].b = bc;
         work[l + 1].x = xc;
         let w = &mut work[l];
@@ -802,12 +830,13 @@ impl Solver {
                 relative_residual: 0.0,
             });
         }
+        let n32 = self.lay.len();
         let mut work: Vec<Work> = (0..self.num_levels())
             .map(|l| Work::new(if l == 0 { 0 } else { self.level_len(l) }))
             .collect();
-        work[0].r = vec![0.0; n];
-        work[0].d = vec![0.0; n];
-        work[0].t = vec![0.0; n];
+        work[0].r = vec![0.0; n32];
+        work[0].d = vec![0.0; n32];
+        work[0].t = vec![0.0; n32];
         let mut r = vec![0.0; n];
         self.apply(u, &mut r);
         r.par_iter_mut()
@@ -823,9 +852,11 @@ impl Solver {
         // The preconditioner runs in f32 on a scaled copy of the residual: scaling by
         // 1/‖r‖ keeps f32 far from under- and overflow whatever the units, and the linear
         // V-cycle's output is scaled back.
-        let mut r32 = vec![0.0f32; n];
-        let mut z32 = vec![0.0f32; n];
+        let mut r32 = vec![0.0f32; n32];
+        let mut z32 = vec![0.0f32; n32];
         let mut z = vec![0.0; n];
+        let lay = self.lay;
+        let [sx, sy, _] = self.dims.nodes();
         // Returns rᵀz.
         let precondition = |r: &[f64],
                             rn: f64,
@@ -834,23 +865,31 @@ impl Solver {
                             z: &mut [f64],
                             work: &mut [Work]|
          -> f64 {
+            // Node rows: DOF order (f64) to the f32 layout and back.
             let down = 1.0 / rn;
-            r32.par_chunks_mut(par::CHUNK)
-                .zip(r.par_chunks(par::CHUNK))
+            r32.par_chunks_mut(3 * lay.p)
+                .zip(r.par_chunks(3 * sx))
                 .for_each(|(a, b)| {
-                    for (x, y) in a.iter_mut().zip(b) {
-                        *x = (y * down) as f32;
+                    for i in 0..sx {
+                        for d in 0..3 {
+                            a[d * lay.p + i] = (b[3 * i + d] * down) as f32;
+                        }
                     }
                 });
             self.vcycle(0, r32, z32, work);
+            let z32 = &*z32;
             let parts: Vec<f64> = z
-                .par_chunks_mut(par::CHUNK)
-                .zip(z32.par_chunks(par::CHUNK).zip(r.par_chunks(par::CHUNK)))
-                .map(|(a, (b, c))| {
+                .par_chunks_mut(3 * sx)
+                .zip(r.par_chunks(3 * sx))
+                .enumerate()
+                .map(|(row, (a, c))| {
+                    let zr = &z32[lay.row(row % sy, row / sy)..][..3 * lay.p];
                     let mut s = 0.0;
-                    for ((x, y), ri) in a.iter_mut().zip(b).zip(c) {
-                        *x = *y as f64 * rn;
-                        s += ri * *x;
+                    for i in 0..sx {
+                        for d in 0..3 {
+                            a[3 * i + d] = zr[d * lay.p + i] as f64 * rn;
+                            s += c[3 * i + d] * a[3 * i + d];
+                        }
                     }
                     s
                 })
@@ -1037,54 +1076,21 @@ fn triple_product(p: &ElementMatrix, k: &ElementMatrix) -> ElementMatrix {
     g
 }
 
-/// `y = S x` for a 27-point block stencil `S` on grid `d`. `x` is first copied into a
-/// grid padded by one zero node on every side, so every node takes the same path without
-/// bounds tests: for each (dj, dk) the three x-neighbours' values are nine contiguous
-/// entries and their blocks 27 contiguous ones. The stencil entries towards nodes outside
+/// `y = S x` for a 27-point block stencil `S` (in `kernel32`'s layout) on a coarse grid:
+/// `x` is first copied into a grid padded by one zero node on every side, so every node
+/// takes the same path without bounds tests. The stencil entries towards nodes outside
 /// the grid are exactly zero (the Galerkin products never write them), so the padded
 /// terms add exact zeros. Coarse grids are thin (a 60×20×4 grid's first coarse level has
 /// three node planes in z), so a separate bounds-tested path for boundary nodes took most
 /// of the coarse levels' time.
-fn apply_stencil(d: Dims, st: &[f32], x: &[f32], y: &mut [f32]) {
-    let [sx, sy, sz] = d.nodes();
-    let (px, py) = (sx + 2, sy + 2);
-    let mut xp = vec![0.0f32; 3 * px * py * (sz + 2)];
-    for k in 0..sz {
-        for j in 0..sy {
-            let src = 3 * sx * (j + sy * k);
-            let dst = 3 * (1 + px * ((j + 1) + py * (k + 1)));
-            xp[dst..dst + 3 * sx].copy_from_slice(&x[src..src + 3 * sx]);
-        }
-    }
-    let xp = &xp[..];
-    y.par_chunks_mut(3 * sx).enumerate().for_each(|(row, yr)| {
-        let j = row % sy;
-        let k = row / sy;
-        for i in 0..sx {
-            let node = row * sx + i;
-            let s = &st[node * STENCIL_LEN..(node + 1) * STENCIL_LEN];
-            let mut acc = [0.0f32; 3];
-            for dk in 0..3 {
-                for dj in 0..3 {
-                    // Padded index of neighbour (i − 1, j + dj − 1, k + dk − 1).
-                    let nb0 = i + px * ((j + dj) + py * (k + dk));
-                    let xs: &[f32; 9] = xp[3 * nb0..3 * nb0 + 9].try_into().expect("nine entries");
-                    let bs: &[f32; 27] = s[9 * (3 * dj + 9 * dk)..][..27]
-                        .try_into()
-                        .expect("27 entries");
-                    for di in 0..3 {
-                        for r in 0..3 {
-                            let b = 9 * di + 3 * r;
-                            acc[r] += bs[b] * xs[3 * di]
-                                + bs[b + 1] * xs[3 * di + 1]
-                                + bs[b + 2] * xs[3 * di + 2];
-                        }
-                    }
-                }
-            }
-            yr[3 * i..3 * i + 3].copy_from_slice(&acc);
-        }
-    });
+fn apply_stencil(lay: &Soa, st: &[f32], x: &[f32], y: &mut [f32]) {
+    let mut xh = Haloed::new(lay);
+    xh.fill(lay, x);
+    let xh = &xh;
+    y.par_chunks_mut(3 * lay.p)
+        .enumerate()
+        .with_min_len(par::rows_per_task(27 * 9 * 3 * lay.p))
+        .for_each(|(row, yr)| kernel32::stencil_row(lay, st, xh, row, yr));
 }
 
 /// Galerkin product `Pᵀ S P` of a fine stencil on `fd`, giving the stencil on `cd`.
@@ -1156,13 +1162,15 @@ fn galerkin(fd: Dims, fst: &[f64], cd: Dims) -> Vec<f64> {
     out
 }
 
-/// `bc = Pᵀ rf`.
-fn restrict(fd: Dims, cd: Dims, rf: &[f32], bc: &mut [f32]) {
-    let f = fd.factors();
-    let [fsx, fsy, fsz] = fd.nodes();
-    let [csx, csy, _] = cd.nodes();
-    bc.par_chunks_mut(3 * csx)
+/// `bc = Pᵀ rf` (both in the f32 layout; `bc`'s padding is left as it is, zero).
+fn restrict(fl: &Soa, cl: &Soa, rf: &[f32], bc: &mut [f32]) {
+    let f = fl.dims.factors();
+    let [fsx, fsy, fsz] = fl.dims.nodes();
+    let [csx, csy, _] = cl.dims.nodes();
+    let pc = cl.p;
+    bc.par_chunks_mut(3 * pc)
         .enumerate()
+        .with_min_len(par::rows_per_task(27 * 3 * pc))
         .for_each(|(row, br)| {
             let cj = row % csy;
             let ck = row / csy;
@@ -1173,46 +1181,49 @@ fn restrict(fd: Dims, cd: Dims, rf: &[f32], bc: &mut [f32]) {
                 let mut acc = [0.0; 3];
                 for &(fk, wk) in &zs[..lz] {
                     for &(fj, wj) in &ys[..ly] {
+                        let fr = fl.row(fj, fk);
                         for &(fi, wi) in &xs[..lx] {
                             let w = (wi * wj * wk) as f32;
-                            let n = 3 * (fi + fsx * (fj + fsy * fk));
                             for d in 0..3 {
-                                acc[d] += w * rf[n + d];
+                                acc[d] += w * rf[fr + d * fl.p + fi];
                             }
                         }
                     }
                 }
-                br[3 * ci..3 * ci + 3].copy_from_slice(&acc);
+                for d in 0..3 {
+                    br[d * pc + ci] = acc[d];
+                }
             }
         });
 }
 
-/// `xf += P xc` on the DOFs where `mask` (an inverse diagonal) is non-zero.
-fn prolong_add(fd: Dims, cd: Dims, xc: &[f32], xf: &mut [f32], mask: &[f32]) {
-    let f = fd.factors();
-    let [fsx, fsy, _] = fd.nodes();
-    let [csx, csy, _] = cd.nodes();
-    xf.par_chunks_mut(3 * fsx)
+/// `xf += P xc` on the DOFs where `mask` (an inverse diagonal) is non-zero (f32 layout).
+fn prolong_add(fl: &Soa, cl: &Soa, xc: &[f32], xf: &mut [f32], mask: &[f32]) {
+    let f = fl.dims.factors();
+    let [fsx, fsy, _] = fl.dims.nodes();
+    let pf = fl.p;
+    xf.par_chunks_mut(3 * pf)
         .enumerate()
+        .with_min_len(par::rows_per_task(8 * 3 * pf))
         .for_each(|(row, xr)| {
             let fj = row % fsy;
             let fk = row / fsy;
             let yc = fine_to_coarse(fj, f[1]);
             let zc = fine_to_coarse(fk, f[2]);
+            let mr = &mask[row * 3 * pf..][..3 * pf];
             for fi in 0..fsx {
                 let xcw = fine_to_coarse(fi, f[0]);
                 let mut acc = [0.0; 3];
                 for_each_coarse_corner(&xcw, &yc, &zc, |cx, cy, cz, wx, wy, wz| {
                     let w = (wx * wy * wz) as f32;
-                    let n = 3 * (cx + csx * (cy + csy * cz));
+                    let n = cl.row(cy, cz) + cx;
                     for d in 0..3 {
-                        acc[d] += w * xc[n + d];
+                        acc[d] += w * xc[n + d * cl.p];
                     }
                 });
-                let node = row * fsx + fi;
                 for d in 0..3 {
-                    if mask[3 * node + d] != 0.0 {
-                        xr[3 * fi + d] += acc[d];
+                    if mr[d * pf + fi] != 0.0 {
+                        xr[d * pf + fi] += acc[d];
                     }
                 }
             }
@@ -1301,12 +1312,13 @@ fn factorise(d: Dims, st: &[f64]) -> Result<Direct, FemError> {
     Ok(Direct { n, l: a })
 }
 
-fn direct_solve(dc: &Direct, b: &[f32], x32: &mut [f32]) {
+/// Solve with the coarsest level's factor; `b` and `x32` in that level's f32 layout.
+fn direct_solve(dc: &Direct, lay: &Soa, b: &[f32], x32: &mut [f32]) {
     let n = dc.n;
     let l = &dc.l;
     let mut x = vec![0.0f64; n];
     for i in 0..n {
-        let mut s = b[i] as f64;
+        let mut s = b[lay.from_dof(i)] as f64;
         for m in 0..i {
             s -= l[i * n + m] * x[m];
         }
@@ -1319,25 +1331,24 @@ fn direct_solve(dc: &Direct, b: &[f32], x32: &mut [f32]) {
         }
         x[i] = s / l[i * n + i];
     }
-    for (o, v) in x32.iter_mut().zip(&x) {
-        *o = *v as f32;
+    for (i, v) in x.iter().enumerate() {
+        x32[lay.from_dof(i)] = *v as f32;
     }
 }
 
-/// `y = A x` element by element, on z-slabs of voxels via `slab(ek, x, ys)` (which adds
-/// slab `ek`'s contributions to `ys`, node planes `ek` and `ek + 1`), then zero on the
-/// inactive DOFs. All even slabs run in parallel, then all odd ones: no races, and every
-/// node receives its contributions in the same order for any thread count.
+/// `y = A x` element by element, on the `nz` z-slabs of voxels via `slab(ek, x, ys)`
+/// (which adds slab `ek`'s contributions to `ys`, node planes `ek` and `ek + 1` of
+/// `plane` entries each), then zero on the inactive DOFs. All even slabs run in parallel,
+/// then all odd ones: no races, and every node receives its contributions in the same
+/// order for any thread count.
 fn apply_ebe<T: Scalar>(
-    dims: Dims,
+    nz: usize,
+    plane: usize,
     inactive: &[usize],
     x: &[T],
     y: &mut [T],
     slab: impl Fn(usize, &[T], &mut [T]) + Sync,
 ) {
-    let nz = dims.n[2];
-    let [sx, sy, _] = dims.nodes();
-    let plane = 3 * sx * sy;
     y.fill(T::ZERO);
     y.par_chunks_mut(2 * plane).enumerate().for_each(|(m, ys)| {
         if 2 * m < nz {
