@@ -19,10 +19,10 @@
 pub mod grid;
 pub mod hex8;
 pub mod kernel;
-pub mod kernel32;
 pub mod par;
 pub mod solver;
 pub mod stability;
+pub mod team;
 
 pub use solver::{FemError, SolveOptions, SolveStats, Solver};
 pub use stability::{check_supported, Unsupported};

@@ -61,9 +61,9 @@ use super::grid::{
     coarse_support, fine_to_coarse, for_each_coarse_corner, stencil_slot, Dims, Soa, STENCIL_LEN,
 };
 use super::hex8::{self, ElementMatrix, DOFS};
-use super::kernel::{self, Matrix, Scalar};
-use super::kernel32::{self, Haloed};
+use super::kernel::{self, Haloed, Matrix, Scalar};
 use super::par;
+use super::team::{with_team, Team};
 use rayon::prelude::*;
 
 /// Coarsen until the coarsest level has at most this many DOFs; it is then factorised
@@ -159,7 +159,7 @@ impl std::fmt::Display for FemError {
 /// data.
 struct Coarse {
     lay: Soa,
-    /// The Galerkin stencil in f32, in `kernel32`'s layout (by node row, slot, entry, node).
+    /// The Galerkin stencil in f32, in `kernel`'s layout (by node row, slot, entry, node).
     stencil: Vec<f32>,
     inv_diag: Vec<f32>,
     lambda: f32,
@@ -209,6 +209,8 @@ pub struct Solver {
     /// element rows of `lay.element_stride()` (zero-padded).
     scale: Vec<f64>,
     scale32: Vec<f32>,
+    /// `scale` in the same padded element rows (the f64 product's moduli).
+    scale64: Vec<f64>,
     /// Layout of the fine level's f32 vectors.
     lay: Soa,
     /// Per DOF: free and touched by a voxel with non-zero modulus.
@@ -309,6 +311,7 @@ impl Solver {
             fixed,
             scale: vec![0.0; dims.num_elements()],
             scale32: Vec::new(),
+            scale64: Vec::new(),
             lay: Soa::new(dims),
             lambda: 1.0,
             child_g,
@@ -360,8 +363,16 @@ impl Solver {
         let [nx, ny, nz] = self.dims.n;
         let pe = lay.element_stride();
         self.scale32 = vec![0.0; pe * ny * nz];
-        for (row, sr) in self.scale32.chunks_mut(pe).enumerate() {
-            for (o, &s) in sr.iter_mut().zip(&self.scale[nx * row..nx * (row + 1)]) {
+        self.scale64 = vec![0.0; pe * ny * nz];
+        for (row, (s32, s64)) in self
+            .scale32
+            .chunks_mut(pe)
+            .zip(self.scale64.chunks_mut(pe))
+            .enumerate()
+        {
+            let src = &self.scale[nx * row..nx * (row + 1)];
+            s64[..nx].copy_from_slice(src);
+            for (o, &s) in s32.iter_mut().zip(src) {
                 *o = if s > 0.0 {
                     (s as f32).max(f32::MIN_POSITIVE)
                 } else {
@@ -386,7 +397,8 @@ impl Solver {
                 self.inv_diag[lay.from_dof(dof)] = (1.0 / d) as f32;
             }
         }
-        self.lambda = LAMBDA_SAFETY * self.estimate_lambda(0);
+        let threads = rayon::current_num_threads();
+        self.lambda = LAMBDA_SAFETY * with_team(threads, |team| self.estimate_lambda(team, 0));
         // Coarse levels: assembled in f64 (each from the previous one's f64 stencil),
         // stored in f32.
         self.coarse.clear();
@@ -406,9 +418,11 @@ impl Solver {
             stencil = next;
         }
         let last = self.coarse.len();
-        for l in 1..last {
-            self.coarse[l - 1].lambda = LAMBDA_SAFETY * self.estimate_lambda(l);
-        }
+        with_team(threads, |team| {
+            for l in 1..last {
+                self.coarse[l - 1].lambda = LAMBDA_SAFETY * self.estimate_lambda(team, l);
+            }
+        });
         Ok(())
     }
 
@@ -425,7 +439,7 @@ impl Solver {
         }
         // Node-major f64 blocks to the f32 layout `[row][slot][entry][node]`.
         let sx = dims.nodes()[0];
-        let row_len = kernel32::stencil_row_len(&lay);
+        let row_len = kernel::stencil_row_len(&lay);
         let mut st32 = vec![0.0f32; row_len * (nn / sx)];
         st32.par_chunks_mut(row_len)
             .enumerate()
@@ -445,26 +459,32 @@ impl Solver {
         });
     }
 
-    /// `y = A x` with `A = M K M` (see the module comment). `x` must be zero on inactive
-    /// DOFs.
-    pub fn apply(&self, x: &[f64], y: &mut [f64]) {
-        let (ke, dims, scale) = (&*self.ke, self.dims, &self.scale[..]);
-        let plane = 3 * dims.nodes()[0] * dims.nodes()[1];
-        apply_ebe(dims.n[2], plane, &self.inactive, x, y, |ek, x, ys| {
-            kernel::slab_f64(ke, dims, scale, ek, x, ys)
-        });
-    }
-
-    /// The same product in f32 on the f32 layout (the preconditioner's fine level).
-    fn apply32(&self, x: &[f32], y: &mut [f32]) {
-        let (ke, lay, scale) = (&*self.ke32, &self.lay, &self.scale32[..]);
+    /// `y = A x` with `A = M K M` (see the module comment), on the solver's layout
+    /// (`self.lay`). `x` must be zero on inactive DOFs and padding.
+    fn apply64(&self, team: &Team, x: &[f64], y: &mut [f64]) {
+        let (ke, lay, scale) = (&*self.ke, &self.lay, &self.scale64[..]);
         apply_ebe(
+            team,
             self.dims.n[2],
             lay.plane(),
             &self.inactive32,
             x,
             y,
-            |ek, x, ys| kernel32::element_slab(ke, lay, scale, ek, x, ys),
+            |ek, x, ys| kernel::element_slab_f64(ke, lay, scale, ek, x, ys),
+        );
+    }
+
+    /// The same product in f32 on the f32 layout (the preconditioner's fine level).
+    fn apply32(&self, team: &Team, x: &[f32], y: &mut [f32]) {
+        let (ke, lay, scale) = (&*self.ke32, &self.lay, &self.scale32[..]);
+        apply_ebe(
+            team,
+            self.dims.n[2],
+            lay.plane(),
+            &self.inactive32,
+            x,
+            y,
+            |ek, x, ys| kernel::element_slab_f32(ke, lay, scale, ek, x, ys),
         );
     }
 
@@ -584,12 +604,12 @@ impl Solver {
         }
     }
 
-    fn apply_level(&self, l: usize, x: &[f32], y: &mut [f32]) {
+    fn apply_level(&self, team: &Team, l: usize, x: &[f32], y: &mut [f32]) {
         if l == 0 {
-            self.apply32(x, y)
+            self.apply32(team, x, y)
         } else {
             let c = &self.coarse[l - 1];
-            apply_stencil(&c.lay, &c.stencil, x, y)
+            apply_stencil(team, &c.lay, &c.stencil, x, y)
         }
     }
 
@@ -610,14 +630,14 @@ impl Solver {
     }
 
     /// Largest eigenvalue of `D⁻¹A` on level `l` by power iteration from a fixed start.
-    fn estimate_lambda(&mut self, l: usize) -> f32 {
+    fn estimate_lambda(&mut self, team: &Team, l: usize) -> f32 {
         let n = self.level_len(l);
         let warm = self
             .eigvecs
             .get_mut(l)
             .map(std::mem::take)
             .filter(|v| v.len() == n);
-        let (lambda, v) = self.power_iteration(l, warm);
+        let (lambda, v) = self.power_iteration(team, l, warm);
         if self.eigvecs.len() <= l {
             self.eigvecs.resize(l + 1, Vec::new());
         }
@@ -625,7 +645,7 @@ impl Solver {
         lambda
     }
 
-    fn power_iteration(&self, l: usize, warm: Option<Vec<f32>>) -> (f32, Vec<f32>) {
+    fn power_iteration(&self, team: &Team, l: usize, warm: Option<Vec<f32>>) -> (f32, Vec<f32>) {
         let n = self.level_len(l);
         let inv = self.level_inv_diag(l);
         let iterations = if warm.is_some() {
@@ -671,7 +691,7 @@ impl Solver {
         let inv_nv = (1.0 / nv) as f32;
         v.par_iter_mut().for_each(|x| *x *= inv_nv);
         for _ in 0..iterations {
-            self.apply_level(l, &v, &mut w);
+            self.apply_level(team, l, &v, &mut w);
             w.par_iter_mut()
                 .zip(inv.par_iter())
                 .for_each(|(a, b)| *a *= b);
@@ -691,8 +711,10 @@ impl Solver {
     /// Chebyshev smoothing of `A x = b` on level `l`; `x` is updated in place
     /// (`x_zero`: `x` is known to be zero, which saves a product). Each step is one
     /// product and one fused pass over the vectors.
+    #[allow(clippy::too_many_arguments)]
     fn smooth(
         &self,
+        team: &Team,
         l: usize,
         b: &[f32],
         x: &mut [f32],
@@ -711,7 +733,7 @@ impl Solver {
         let c0 = (1.0 / theta) as f32;
         if x_zero {
             // r = b, d = D⁻¹r/θ, x = d.
-            chunks4(x, d, r, b, |xc, dc, rc, bc, o| {
+            chunks4(team, x, d, r, b, |xc, dc, rc, bc, o| {
                 for i in 0..xc.len() {
                     rc[i] = bc[i];
                     dc[i] = bc[i] * inv[o + i] * c0;
@@ -719,10 +741,10 @@ impl Solver {
                 }
             });
         } else {
-            self.apply_level(l, x, t);
+            self.apply_level(team, l, x, t);
             // r = b − A x, d = D⁻¹r/θ, x += d.
             let t = &*t;
-            chunks4(x, d, r, b, |xc, dc, rc, bc, o| {
+            chunks4(team, x, d, r, b, |xc, dc, rc, bc, o| {
                 for i in 0..xc.len() {
                     rc[i] = bc[i] - t[o + i];
                     dc[i] = rc[i] * inv[o + i] * c0;
@@ -731,13 +753,13 @@ impl Solver {
             });
         }
         for _ in 1..CHEBYSHEV_DEGREE {
-            self.apply_level(l, d, t);
+            self.apply_level(team, l, d, t);
             let rho_new = 1.0 / (2.0 * sigma - rho);
             let c1 = (rho_new * rho) as f32;
             let c2 = (2.0 * rho_new / delta) as f32;
             // r −= A d, d = c1 d + c2 D⁻¹r, x += d.
             let t = &*t;
-            chunks4(x, d, r, b, |xc, dc, rc, _, o| {
+            chunks4(team, x, d, r, b, |xc, dc, rc, _, o| {
                 for i in 0..xc.len() {
                     rc[i] -= t[o + i];
                     dc[i] = c1 * dc[i] + c2 * rc[i] * inv[o + i];
@@ -749,7 +771,7 @@ impl Solver {
     }
 
     /// One V-cycle from level `l`: `x ≈ A_l⁻¹ b`. `work[m]` holds level `m`'s vectors.
-    fn vcycle(&self, l: usize, b: &[f32], x: &mut [f32], work: &mut [Work]) {
+    fn vcycle(&self, team: &Team, l: usize, b: &[f32], x: &mut [f32], work: &mut [Work]) {
         if l == self.coarse.len() {
             let direct = self.direct.as_ref().expect("factorised in set_moduli");
             direct_solve(direct, &self.level_lay(l), b, x);
@@ -759,30 +781,31 @@ impl Solver {
         let cd = self.level_lay(l + 1);
         {
             let w = &mut work[l];
-            x.fill(0.0);
-            self.smooth(l, b, x, true, &mut w.r, &mut w.d, &mut w.t);
-            self.apply_level(l, x, &mut w.t);
-            w.r.par_chunks_mut(par::CHUNK)
-                .zip(b.par_chunks(par::CHUNK).zip(w.t.par_chunks(par::CHUNK)))
-                .for_each(|(rc, (bc, tc))| {
-                    for ((ri, bi), ti) in rc.iter_mut().zip(bc).zip(tc) {
-                        *ri = bi - ti;
-                    }
-                });
+            self.smooth(team, l, b, x, true, &mut w.r, &mut w.d, &mut w.t);
+            self.apply_level(team, l, x, &mut w.t);
+            let t = &w.t[..];
+            team.chunks([&mut w.r[..]], par::CHUNK, |c, [rc]| {
+                let o = c * par::CHUNK;
+                for (i, ri) in rc.iter_mut().enumerate() {
+                    *ri = b[o + i] - t[o + i];
+                }
+            });
         }
         let mut bc = std::mem::take(&mut work[l + 1].b);
         let mut xc = std::mem::take(&mut work[l + 1].x);
-        restrict(&fd, &cd, &work[l].r, &mut bc);
-        self.vcycle(l + 1, &bc, &mut xc, work);
-        prolong_add(&fd, &cd, &xc, x, self.level_inv_diag(l));
+        restrict(team, &fd, &cd, &work[l].r, &mut bc);
+        self.vcycle(team, l + 1, &bc, &mut xc, work);
+        prolong_add(team, &fd, &cd, &xc, x, self.level_inv_diag(l));
         work[l + 1].b = bc;
         work[l + 1].x = xc;
         let w = &mut work[l];
-        self.smooth(l, b, x, false, &mut w.r, &mut w.d, &mut w.t);
+        self.smooth(team, l, b, x, false, &mut w.r, &mut w.d, &mut w.t);
     }
 
     /// Solve `K u = f` by multigrid-preconditioned CG, starting from `u` (warm start).
     /// Components of `f` on fixed DOFs are ignored (reactions); `u` is zero there.
+    /// Vectors are in DOF order; CG itself runs on the solver's layout (`self.lay`), into
+    /// which `f` and `u` are copied on entry and `u` is copied back on return.
     pub fn solve(
         &self,
         f: &[f64],
@@ -812,17 +835,53 @@ impl Solver {
                 detail: "a force is not finite".into(),
             });
         }
-        let b: Vec<f64> = f
-            .iter()
-            .zip(&self.active)
-            .map(|(v, a)| if *a { *v } else { 0.0 })
-            .collect();
-        u.iter_mut().zip(&self.active).for_each(|(v, a)| {
-            if !*a || !v.is_finite() {
-                *v = 0.0
-            }
-        });
-        let bnorm = par::norm(&b);
+        let lay = self.lay;
+        let [sx, _, _] = self.dims.nodes();
+        let n32 = lay.len();
+        // DOF order to the layout (node rows), keeping only active DOFs (and finite
+        // starting values).
+        let to_layout = |v: &[f64]| -> Vec<f64> {
+            let mut out = vec![0.0; n32];
+            out.par_chunks_mut(3 * lay.p)
+                .zip(v.par_chunks(3 * sx).zip(self.active.par_chunks(3 * sx)))
+                .for_each(|(o, (vr, ar))| {
+                    for i in 0..sx {
+                        for d in 0..3 {
+                            let x = vr[3 * i + d];
+                            if ar[3 * i + d] && x.is_finite() {
+                                o[d * lay.p + i] = x;
+                            }
+                        }
+                    }
+                });
+            out
+        };
+        let b = to_layout(f);
+        let mut us = to_layout(u);
+        let threads = rayon::current_num_threads();
+        let result = with_team(threads, |team| self.cg(team, &b, &mut us, opts));
+        u.par_chunks_mut(3 * sx)
+            .zip(us.par_chunks(3 * lay.p))
+            .for_each(|(o, vr)| {
+                for i in 0..sx {
+                    for d in 0..3 {
+                        o[3 * i + d] = vr[d * lay.p + i];
+                    }
+                }
+            });
+        result
+    }
+
+    /// CG on the layout `self.lay` (`b` and `u` zero on inactive DOFs and padding).
+    fn cg(
+        &self,
+        team: &Team,
+        b: &[f64],
+        u: &mut [f64],
+        opts: SolveOptions,
+    ) -> Result<SolveStats, FemError> {
+        let n32 = self.lay.len();
+        let bnorm = team.dot(b, b).sqrt();
         if bnorm == 0.0 {
             u.fill(0.0);
             return Ok(SolveStats {
@@ -830,19 +889,21 @@ impl Solver {
                 relative_residual: 0.0,
             });
         }
-        let n32 = self.lay.len();
         let mut work: Vec<Work> = (0..self.num_levels())
             .map(|l| Work::new(if l == 0 { 0 } else { self.level_len(l) }))
             .collect();
         work[0].r = vec![0.0; n32];
         work[0].d = vec![0.0; n32];
         work[0].t = vec![0.0; n32];
-        let mut r = vec![0.0; n];
-        self.apply(u, &mut r);
-        r.par_iter_mut()
-            .zip(b.par_iter())
-            .for_each(|(ri, bi)| *ri = bi - *ri);
-        let mut rel = par::norm(&r) / bnorm;
+        let mut r = vec![0.0; n32];
+        self.apply64(team, u, &mut r);
+        team.chunks([&mut r[..]], par::CHUNK, |c, [rc]| {
+            let o = c * par::CHUNK;
+            for (i, ri) in rc.iter_mut().enumerate() {
+                *ri = b[o + i] - *ri;
+            }
+        });
+        let mut rel = team.dot(&r, &r).sqrt() / bnorm;
         if rel <= opts.tolerance {
             return Ok(SolveStats {
                 iterations: 0,
@@ -854,9 +915,7 @@ impl Solver {
         // V-cycle's output is scaled back.
         let mut r32 = vec![0.0f32; n32];
         let mut z32 = vec![0.0f32; n32];
-        let mut z = vec![0.0; n];
-        let lay = self.lay;
-        let [sx, sy, _] = self.dims.nodes();
+        let mut z = vec![0.0; n32];
         // Returns rᵀz.
         let precondition = |r: &[f64],
                             rn: f64,
@@ -865,44 +924,33 @@ impl Solver {
                             z: &mut [f64],
                             work: &mut [Work]|
          -> f64 {
-            // Node rows: DOF order (f64) to the f32 layout and back.
             let down = 1.0 / rn;
-            r32.par_chunks_mut(3 * lay.p)
-                .zip(r.par_chunks(3 * sx))
-                .for_each(|(a, b)| {
-                    for i in 0..sx {
-                        for d in 0..3 {
-                            a[d * lay.p + i] = (b[3 * i + d] * down) as f32;
-                        }
-                    }
-                });
-            self.vcycle(0, r32, z32, work);
+            team.chunks([r32], par::CHUNK, |c, [a]| {
+                let o = c * par::CHUNK;
+                for (i, x) in a.iter_mut().enumerate() {
+                    *x = (r[o + i] * down) as f32;
+                }
+            });
+            self.vcycle(team, 0, r32, z32, work);
             let z32 = &*z32;
-            let parts: Vec<f64> = z
-                .par_chunks_mut(3 * sx)
-                .zip(r.par_chunks(3 * sx))
-                .enumerate()
-                .map(|(row, (a, c))| {
-                    let zr = &z32[lay.row(row % sy, row / sy)..][..3 * lay.p];
-                    let mut s = 0.0;
-                    for i in 0..sx {
-                        for d in 0..3 {
-                            a[3 * i + d] = zr[d * lay.p + i] as f64 * rn;
-                            s += c[3 * i + d] * a[3 * i + d];
-                        }
-                    }
-                    s
-                })
-                .collect();
+            let parts = team.chunks([z], par::CHUNK, |c, [a]| {
+                let o = c * par::CHUNK;
+                let mut s = 0.0;
+                for (i, x) in a.iter_mut().enumerate() {
+                    *x = z32[o + i] as f64 * rn;
+                    s += r[o + i] * *x;
+                }
+                s
+            });
             parts.into_iter().sum()
         };
         let rn = rel * bnorm;
         let mut rz = precondition(&r, rn, &mut r32, &mut z32, &mut z, &mut work);
         let mut p = z.clone();
-        let mut q = vec![0.0; n];
+        let mut q = vec![0.0; n32];
         for it in 1..=opts.max_iterations {
-            self.apply(&p, &mut q);
-            let pq = par::dot(&p, &q);
+            self.apply64(team, &p, &mut q);
+            let pq = team.dot(&p, &q);
             if !(pq > 0.0 && pq.is_finite() && rz > 0.0) {
                 return Err(FemError::Singular {
                     detail: format!(
@@ -912,22 +960,18 @@ impl Solver {
             }
             let alpha = rz / pq;
             // u += αp, r −= αq, and the sums rᵀr and rᵀz_old, in one ordered pass.
-            let parts: Vec<(f64, f64)> = u
-                .par_chunks_mut(par::CHUNK)
-                .zip(r.par_chunks_mut(par::CHUNK))
-                .enumerate()
-                .map(|(c, (uc, rc))| {
-                    let o = c * par::CHUNK;
-                    let (mut rr, mut rzo) = (0.0, 0.0);
-                    for i in 0..uc.len() {
-                        uc[i] += alpha * p[o + i];
-                        rc[i] -= alpha * q[o + i];
-                        rr += rc[i] * rc[i];
-                        rzo += rc[i] * z[o + i];
-                    }
-                    (rr, rzo)
-                })
-                .collect();
+            let (pr, qr, zr) = (&p[..], &q[..], &z[..]);
+            let parts = team.chunks([&mut u[..], &mut r[..]], par::CHUNK, |c, [uc, rc]| {
+                let o = c * par::CHUNK;
+                let (mut rr, mut rzo) = (0.0, 0.0);
+                for i in 0..uc.len() {
+                    uc[i] += alpha * pr[o + i];
+                    rc[i] -= alpha * qr[o + i];
+                    rr += rc[i] * rc[i];
+                    rzo += rc[i] * zr[o + i];
+                }
+                (rr, rzo)
+            });
             let (rr, r_zold) = parts
                 .iter()
                 .fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d));
@@ -948,7 +992,13 @@ impl Solver {
             let rz_new = precondition(&r, rr.sqrt(), &mut r32, &mut z32, &mut z, &mut work);
             let beta = (rz_new - r_zold) / rz;
             rz = rz_new;
-            par::xpby(&z, beta, &mut p);
+            let zr = &z[..];
+            team.chunks([&mut p[..]], par::CHUNK, |c, [pc]| {
+                let o = c * par::CHUNK;
+                for (i, v) in pc.iter_mut().enumerate() {
+                    *v = zr[o + i] + beta * *v;
+                }
+            });
         }
         Err(FemError::NotConverged {
             iterations: opts.max_iterations,
@@ -1076,21 +1126,20 @@ fn triple_product(p: &ElementMatrix, k: &ElementMatrix) -> ElementMatrix {
     g
 }
 
-/// `y = S x` for a 27-point block stencil `S` (in `kernel32`'s layout) on a coarse grid:
+/// `y = S x` for a 27-point block stencil `S` (in `kernel`'s layout) on a coarse grid:
 /// `x` is first copied into a grid padded by one zero node on every side, so every node
 /// takes the same path without bounds tests. The stencil entries towards nodes outside
 /// the grid are exactly zero (the Galerkin products never write them), so the padded
 /// terms add exact zeros. Coarse grids are thin (a 60×20×4 grid's first coarse level has
 /// three node planes in z), so a separate bounds-tested path for boundary nodes took most
 /// of the coarse levels' time.
-fn apply_stencil(lay: &Soa, st: &[f32], x: &[f32], y: &mut [f32]) {
+fn apply_stencil(team: &Team, lay: &Soa, st: &[f32], x: &[f32], y: &mut [f32]) {
     let mut xh = Haloed::new(lay);
     xh.fill(lay, x);
     let xh = &xh;
-    y.par_chunks_mut(3 * lay.p)
-        .enumerate()
-        .with_min_len(par::rows_per_task(27 * 9 * 3 * lay.p))
-        .for_each(|(row, yr)| kernel32::stencil_row(lay, st, xh, row, yr));
+    team.chunks([y], 3 * lay.p, |row, [yr]| {
+        kernel::stencil_row(lay, st, xh, row, yr)
+    });
 }
 
 /// Galerkin product `Pᵀ S P` of a fine stencil on `fd`, giving the stencil on `cd`.
@@ -1163,15 +1212,12 @@ fn galerkin(fd: Dims, fst: &[f64], cd: Dims) -> Vec<f64> {
 }
 
 /// `bc = Pᵀ rf` (both in the f32 layout; `bc`'s padding is left as it is, zero).
-fn restrict(fl: &Soa, cl: &Soa, rf: &[f32], bc: &mut [f32]) {
+fn restrict(team: &Team, fl: &Soa, cl: &Soa, rf: &[f32], bc: &mut [f32]) {
     let f = fl.dims.factors();
     let [fsx, fsy, fsz] = fl.dims.nodes();
     let [csx, csy, _] = cl.dims.nodes();
     let pc = cl.p;
-    bc.par_chunks_mut(3 * pc)
-        .enumerate()
-        .with_min_len(par::rows_per_task(27 * 3 * pc))
-        .for_each(|(row, br)| {
+    team.chunks([bc], 3 * pc, |row, [br]| {
             let cj = row % csy;
             let ck = row / csy;
             let (ys, ly) = coarse_support(cj, f[1], fsy);
@@ -1198,14 +1244,11 @@ fn restrict(fl: &Soa, cl: &Soa, rf: &[f32], bc: &mut [f32]) {
 }
 
 /// `xf += P xc` on the DOFs where `mask` (an inverse diagonal) is non-zero (f32 layout).
-fn prolong_add(fl: &Soa, cl: &Soa, xc: &[f32], xf: &mut [f32], mask: &[f32]) {
+fn prolong_add(team: &Team, fl: &Soa, cl: &Soa, xc: &[f32], xf: &mut [f32], mask: &[f32]) {
     let f = fl.dims.factors();
     let [fsx, fsy, _] = fl.dims.nodes();
     let pf = fl.p;
-    xf.par_chunks_mut(3 * pf)
-        .enumerate()
-        .with_min_len(par::rows_per_task(8 * 3 * pf))
-        .for_each(|(row, xr)| {
+    team.chunks([xf], 3 * pf, |row, [xr]| {
             let fj = row % fsy;
             let fk = row / fsy;
             let yc = fine_to_coarse(fj, f[1]);
@@ -1342,6 +1385,7 @@ fn direct_solve(dc: &Direct, lay: &Soa, b: &[f32], x32: &mut [f32]) {
 /// then all odd ones: no races, and every node receives its contributions in the same
 /// order for any thread count.
 fn apply_ebe<T: Scalar>(
+    team: &Team,
     nz: usize,
     plane: usize,
     inactive: &[usize],
@@ -1349,39 +1393,38 @@ fn apply_ebe<T: Scalar>(
     y: &mut [T],
     slab: impl Fn(usize, &[T], &mut [T]) + Sync,
 ) {
-    y.fill(T::ZERO);
-    y.par_chunks_mut(2 * plane).enumerate().for_each(|(m, ys)| {
+    // Even slabs (each first zeroes its two planes; together they cover `y`), then odd.
+    team.chunks([&mut y[..]], 2 * plane, |m, [ys]| {
+        ys.fill(T::ZERO);
         if 2 * m < nz {
             slab(2 * m, x, ys);
         }
     });
     if nz > 1 {
         let (_, rest) = y.split_at_mut(plane);
-        rest.par_chunks_mut(2 * plane)
-            .enumerate()
-            .for_each(|(m, ys)| {
-                if 2 * m + 1 < nz {
-                    slab(2 * m + 1, x, ys);
-                }
-            });
+        team.chunks([rest], 2 * plane, |m, [ys]| {
+            if 2 * m + 1 < nz {
+                slab(2 * m + 1, x, ys);
+            }
+        });
     }
     for &i in inactive {
         y[i] = T::ZERO;
     }
 }
 
-/// Run `f(x, d, r, b, offset)` on matching fixed-size chunks of four vectors in parallel.
+/// Run `f(x, d, r, b, offset)` on matching fixed-size chunks of four vectors, spread over
+/// the team.
 fn chunks4<T: Scalar>(
+    team: &Team,
     x: &mut [T],
     d: &mut [T],
     r: &mut [T],
     b: &[T],
     f: impl Fn(&mut [T], &mut [T], &mut [T], &[T], usize) + Sync,
 ) {
-    x.par_chunks_mut(par::CHUNK)
-        .zip(d.par_chunks_mut(par::CHUNK))
-        .zip(r.par_chunks_mut(par::CHUNK))
-        .zip(b.par_chunks(par::CHUNK))
-        .enumerate()
-        .for_each(|(c, (((xc, dc), rc), bc))| f(xc, dc, rc, bc, c * par::CHUNK));
+    team.chunks([x, d, r], par::CHUNK, |c, [xc, dc, rc]| {
+        let o = c * par::CHUNK;
+        f(xc, dc, rc, &b[o..o + xc.len()], o)
+    });
 }
