@@ -183,13 +183,14 @@ fn element_slab_lanes<T: Scalar, const W: usize>(
     let first = lay.row(0, ek);
     for ej in 0..ny {
         let srow = scale_row(lay, scale, ej, ek);
+        let row_offs = element_offsets(lay, ej, 0);
         for blk in 0..lay.element_stride() / W {
             let i0 = W * blk;
             let s: &[T; W] = srow[i0..i0 + W].try_into().expect("one block");
             if s.iter().all(|v| *v == T::ZERO) {
                 continue;
             }
-            let offs = element_offsets(lay, ej, i0);
+            let offs = row_offs.map(|o| o + i0);
             let mut acc = [[T::ZERO; W]; DOFS];
             for q in 0..DOFS {
                 let u: &[T; W] = x[first + offs[q]..][..W].try_into().expect("block");
@@ -369,6 +370,7 @@ mod x86 {
         let k = ke.as_ptr() as *const f32;
         for ej in 0..ny {
             let srow = scale_row(lay, scale, ej, ek);
+            let row_offs = element_offsets(lay, ej, 0);
             for blk in 0..lay.element_blocks() {
                 let i0 = LANES * blk;
                 // SAFETY (all loads and stores below): `srow` has whole blocks; every
@@ -381,19 +383,18 @@ mod x86 {
                     if _mm512_cmpneq_ps_mask(s, _mm512_setzero_ps()) == 0 {
                         continue;
                     }
-                    let offs = element_offsets(lay, ej, i0);
-                    let xp = x.as_ptr().add(first);
+                    let xp = x.as_ptr().add(first + i0);
                     let mut acc = [_mm512_setzero_ps(); DOFS];
                     for q in 0..DOFS {
-                        let u = _mm512_loadu_ps(xp.add(offs[q]));
+                        let u = _mm512_loadu_ps(xp.add(row_offs[q]));
                         let kq = k.add(DOFS * q);
                         for (r, ar) in acc.iter_mut().enumerate() {
                             *ar = _mm512_fmadd_ps(_mm512_set1_ps(*kq.add(r)), u, *ar);
                         }
                     }
-                    let yp = ys.as_mut_ptr();
+                    let yp = ys.as_mut_ptr().add(i0);
                     for (r, ar) in acc.iter().enumerate() {
-                        let py = yp.add(offs[r]);
+                        let py = yp.add(row_offs[r]);
                         _mm512_storeu_ps(py, _mm512_fmadd_ps(s, *ar, _mm512_loadu_ps(py)));
                     }
                 }
@@ -416,6 +417,7 @@ mod x86 {
         let k = ke.as_ptr() as *const f64;
         for ej in 0..ny {
             let srow = scale_row(lay, scale, ej, ek);
+            let row_offs = element_offsets(lay, ej, 0);
             for blk in 0..lay.element_stride() / LANES_F64 {
                 let i0 = LANES_F64 * blk;
                 // SAFETY: as in `element_slab_f32` (8-lane blocks inside 16-lane padding).
@@ -424,19 +426,18 @@ mod x86 {
                     if _mm512_cmpneq_pd_mask(s, _mm512_setzero_pd()) == 0 {
                         continue;
                     }
-                    let offs = element_offsets(lay, ej, i0);
-                    let xp = x.as_ptr().add(first);
+                    let xp = x.as_ptr().add(first + i0);
                     let mut acc = [_mm512_setzero_pd(); DOFS];
                     for q in 0..DOFS {
-                        let u = _mm512_loadu_pd(xp.add(offs[q]));
+                        let u = _mm512_loadu_pd(xp.add(row_offs[q]));
                         let kq = k.add(DOFS * q);
                         for (r, ar) in acc.iter_mut().enumerate() {
                             *ar = _mm512_fmadd_pd(_mm512_set1_pd(*kq.add(r)), u, *ar);
                         }
                     }
-                    let yp = ys.as_mut_ptr();
+                    let yp = ys.as_mut_ptr().add(i0);
                     for (r, ar) in acc.iter().enumerate() {
-                        let py = yp.add(offs[r]);
+                        let py = yp.add(row_offs[r]);
                         _mm512_storeu_pd(py, _mm512_fmadd_pd(s, *ar, _mm512_loadu_pd(py)));
                     }
                 }

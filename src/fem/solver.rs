@@ -680,30 +680,39 @@ impl Solver {
         };
         let mut w = vec![0.0f32; n];
         let mut lambda = 1.0;
-        let mut nv = par::norm32(&v);
+        let mut nv = team.norm32(&v);
         if !(nv > 0.0 && nv.is_finite()) {
             v = fresh();
-            nv = par::norm32(&v);
+            nv = team.norm32(&v);
         }
         if nv == 0.0 {
             return (1.0, v);
         }
         let inv_nv = (1.0 / nv) as f32;
-        v.par_iter_mut().for_each(|x| *x *= inv_nv);
+        team.chunks([&mut v[..]], par::CHUNK, |_, [vc]| {
+            vc.iter_mut().for_each(|x| *x *= inv_nv)
+        });
         for _ in 0..iterations {
             self.apply_level(team, l, &v, &mut w);
-            w.par_iter_mut()
-                .zip(inv.par_iter())
-                .for_each(|(a, b)| *a *= b);
-            let nw = par::norm32(&w);
+            team.chunks([&mut w[..]], par::CHUNK, |c, [wc]| {
+                let o = c * par::CHUNK;
+                for (i, a) in wc.iter_mut().enumerate() {
+                    *a *= inv[o + i];
+                }
+            });
+            let nw = team.norm32(&w);
             if !(nw > 0.0 && nw.is_finite()) {
                 return (1.0, fresh());
             }
             lambda = nw as f32;
             let inv_nw = (1.0 / nw) as f32;
-            v.par_iter_mut()
-                .zip(w.par_iter())
-                .for_each(|(a, b)| *a = b * inv_nw);
+            let wr = &w[..];
+            team.chunks([&mut v[..]], par::CHUNK, |c, [vc]| {
+                let o = c * par::CHUNK;
+                for (i, a) in vc.iter_mut().enumerate() {
+                    *a = wr[o + i] * inv_nw;
+                }
+            });
         }
         (lambda, v)
     }
@@ -1211,66 +1220,87 @@ fn galerkin(fd: Dims, fst: &[f64], cd: Dims) -> Vec<f64> {
     out
 }
 
-/// `bc = Pᵀ rf` (both in the f32 layout; `bc`'s padding is left as it is, zero).
+/// `bc = Pᵀ rf` (both in the f32 layout; `bc`'s padding is left as it is, zero). Each
+/// coarse node sums its fine nodes z-, then y-, then x-outermost-first (the order of
+/// `for_each_coarse_corner`), one fine row at a time so the inner loop runs along x.
 fn restrict(team: &Team, fl: &Soa, cl: &Soa, rf: &[f32], bc: &mut [f32]) {
     let f = fl.dims.factors();
     let [fsx, fsy, fsz] = fl.dims.nodes();
     let [csx, csy, _] = cl.dims.nodes();
-    let pc = cl.p;
+    let (pf, pc) = (fl.p, cl.p);
+    let xs: Vec<([(usize, f64); 3], usize)> =
+        (0..csx).map(|ci| coarse_support(ci, f[0], fsx)).collect();
     team.chunks([bc], 3 * pc, |row, [br]| {
-            let cj = row % csy;
-            let ck = row / csy;
-            let (ys, ly) = coarse_support(cj, f[1], fsy);
-            let (zs, lz) = coarse_support(ck, f[2], fsz);
-            for ci in 0..csx {
-                let (xs, lx) = coarse_support(ci, f[0], fsx);
-                let mut acc = [0.0; 3];
-                for &(fk, wk) in &zs[..lz] {
-                    for &(fj, wj) in &ys[..ly] {
-                        let fr = fl.row(fj, fk);
-                        for &(fi, wi) in &xs[..lx] {
-                            let w = (wi * wj * wk) as f32;
-                            for d in 0..3 {
-                                acc[d] += w * rf[fr + d * fl.p + fi];
-                            }
+        let cj = row % csy;
+        let ck = row / csy;
+        let (ys, ly) = coarse_support(cj, f[1], fsy);
+        let (zs, lz) = coarse_support(ck, f[2], fsz);
+        br[..3 * pc].fill(0.0);
+        for &(fk, wk) in &zs[..lz] {
+            for &(fj, wj) in &ys[..ly] {
+                let fr = fl.row(fj, fk);
+                for d in 0..3 {
+                    let src = &rf[fr + d * pf..][..pf];
+                    let out = &mut br[d * pc..d * pc + csx];
+                    for (ci, o) in out.iter_mut().enumerate() {
+                        let (xw, lx) = &xs[ci];
+                        for &(fi, wi) in &xw[..*lx] {
+                            *o += ((wi * wj * wk) as f32) * src[fi];
                         }
                     }
                 }
-                for d in 0..3 {
-                    br[d * pc + ci] = acc[d];
-                }
             }
-        });
+        }
+    });
 }
 
 /// `xf += P xc` on the DOFs where `mask` (an inverse diagonal) is non-zero (f32 layout).
+/// Each fine node sums its coarse nodes in the order of `for_each_coarse_corner` (z, y,
+/// then x outermost first), one coarse row at a time so the inner loop runs along x.
 fn prolong_add(team: &Team, fl: &Soa, cl: &Soa, xc: &[f32], xf: &mut [f32], mask: &[f32]) {
     let f = fl.dims.factors();
     let [fsx, fsy, _] = fl.dims.nodes();
-    let pf = fl.p;
+    let (pf, pc) = (fl.p, cl.p);
+    let xw: Vec<[(usize, f64); 2]> = (0..fsx)
+        .map(|fi| {
+            let mut w = fine_to_coarse(fi, f[0]);
+            if w[1].1 == 0.0 {
+                w[1] = w[0];
+            }
+            w
+        })
+        .collect();
     team.chunks([xf], 3 * pf, |row, [xr]| {
-            let fj = row % fsy;
-            let fk = row / fsy;
-            let yc = fine_to_coarse(fj, f[1]);
-            let zc = fine_to_coarse(fk, f[2]);
-            let mr = &mask[row * 3 * pf..][..3 * pf];
-            for fi in 0..fsx {
-                let xcw = fine_to_coarse(fi, f[0]);
-                let mut acc = [0.0; 3];
-                for_each_coarse_corner(&xcw, &yc, &zc, |cx, cy, cz, wx, wy, wz| {
-                    let w = (wx * wy * wz) as f32;
-                    let n = cl.row(cy, cz) + cx;
-                    for d in 0..3 {
-                        acc[d] += w * xc[n + d * cl.p];
-                    }
-                });
+        let fj = row % fsy;
+        let fk = row / fsy;
+        let yc = fine_to_coarse(fj, f[1]);
+        let zc = fine_to_coarse(fk, f[2]);
+        let mr = &mask[row * 3 * pf..][..3 * pf];
+        let mut acc = vec![0.0f32; 3 * fsx];
+        for &(cz, wz) in zc.iter().filter(|p| p.1 != 0.0) {
+            for &(cy, wy) in yc.iter().filter(|p| p.1 != 0.0) {
+                let crow = cl.row(cy, cz);
                 for d in 0..3 {
-                    if mr[d * pf + fi] != 0.0 {
-                        xr[d * pf + fi] += acc[d];
+                    let src = &xc[crow + d * pc..][..pc];
+                    let a = &mut acc[d * fsx..(d + 1) * fsx];
+                    for (fi, ai) in a.iter_mut().enumerate() {
+                        let [(c0, w0), (c1, w1)] = xw[fi];
+                        *ai += ((w0 * wy * wz) as f32) * src[c0];
+                        if c1 != c0 {
+                            *ai += ((w1 * wy * wz) as f32) * src[c1];
+                        }
                     }
                 }
             }
-        });
+        }
+        for d in 0..3 {
+            for fi in 0..fsx {
+                if mr[d * pf + fi] != 0.0 {
+                    xr[d * pf + fi] += acc[d * fsx + fi];
+                }
+            }
+        }
+    });
 }
 
 /// Dense Cholesky of the stencil operator on `d`. DOFs with a zero diagonal (no stiffness,
@@ -1352,6 +1382,12 @@ fn factorise(d: Dims, st: &[f64]) -> Result<Direct, FemError> {
             a[i * n + j] = s / ljj;
         }
     }
+    // Lᵀ in the upper triangle (no longer needed), so the back substitution reads rows.
+    for i in 0..n {
+        for m in i + 1..n {
+            a[i * n + m] = a[m * n + i];
+        }
+    }
     Ok(Direct { n, l: a })
 }
 
@@ -1370,7 +1406,7 @@ fn direct_solve(dc: &Direct, lay: &Soa, b: &[f32], x32: &mut [f32]) {
     for i in (0..n).rev() {
         let mut s = x[i];
         for m in i + 1..n {
-            s -= l[m * n + i] * x[m];
+            s -= l[i * n + m] * x[m];
         }
         x[i] = s / l[i * n + i];
     }

@@ -186,7 +186,10 @@ impl<'a> Team<'a> {
         f: impl Fn(usize, [&mut [T]; M]) -> R + Sync,
     ) -> Vec<R> {
         let len = muts.first().map_or(0, |v| v.len());
-        assert!(muts.iter().all(|v| v.len() == len), "vectors of different lengths");
+        assert!(
+            muts.iter().all(|v| v.len() == len),
+            "vectors of different lengths"
+        );
         assert!(chunk > 0);
         let count = len.div_ceil(chunk);
         let parts = if len < MIN_PARALLEL_LEN {
@@ -229,9 +232,24 @@ impl<'a> Team<'a> {
         let count = a.len().div_ceil(chunk);
         let parts: Vec<f64> = self.map(count, |c| {
             let (lo, hi) = (c * chunk, ((c + 1) * chunk).min(a.len()));
-            a[lo..hi].iter().zip(&b[lo..hi]).map(|(p, q)| p * q).sum::<f64>()
+            a[lo..hi]
+                .iter()
+                .zip(&b[lo..hi])
+                .map(|(p, q)| p * q)
+                .sum::<f64>()
         });
         parts.into_iter().sum()
+    }
+
+    /// Euclidean norm of an f32 vector, accumulated in f64 over the same fixed chunks.
+    pub fn norm32(&self, a: &[f32]) -> f64 {
+        let chunk = super::par::CHUNK;
+        let count = a.len().div_ceil(chunk);
+        let parts: Vec<f64> = self.map(count, |c| {
+            let (lo, hi) = (c * chunk, ((c + 1) * chunk).min(a.len()));
+            a[lo..hi].iter().map(|&v| v as f64 * v as f64).sum::<f64>()
+        });
+        parts.into_iter().sum::<f64>().sqrt()
     }
 
     /// `f(i)` for `i in 0..count`, spread over the team, results in order.
@@ -292,7 +310,11 @@ impl<'a, T> SharedMut<'a, T> {
     #[allow(unsafe_code)]
     #[allow(clippy::mut_from_ref)]
     unsafe fn range(&self, lo: usize, hi: usize) -> &'a mut [T] {
-        assert!(lo <= hi && hi <= self.len, "range {lo}..{hi} of {}", self.len);
+        assert!(
+            lo <= hi && hi <= self.len,
+            "range {lo}..{hi} of {}",
+            self.len
+        );
         // SAFETY: in bounds (asserted); exclusivity is the caller's promise.
         unsafe { std::slice::from_raw_parts_mut(self.ptr.add(lo), hi - lo) }
     }
@@ -304,8 +326,12 @@ mod tests {
 
     #[test]
     fn chunks_and_sums_do_not_depend_on_the_team_size() {
-        let a: Vec<f64> = (0..100_000).map(|i| ((i * 7919) % 1013) as f64 / 1013.0).collect();
-        let b: Vec<f64> = (0..100_000).map(|i| ((i * 104729) % 997) as f64 / 997.0).collect();
+        let a: Vec<f64> = (0..100_000)
+            .map(|i| ((i * 7919) % 1013) as f64 / 1013.0)
+            .collect();
+        let b: Vec<f64> = (0..100_000)
+            .map(|i| ((i * 104729) % 997) as f64 / 997.0)
+            .collect();
         let mut want = None;
         for threads in [1, 2, 3, 5] {
             let (d, v, sums) = with_team(threads, |team| {
@@ -327,7 +353,11 @@ mod tests {
                 }
                 (d, v, sums)
             });
-            let got = (d.to_bits(), v, sums.iter().map(|s| s.to_bits()).collect::<Vec<_>>());
+            let got = (
+                d.to_bits(),
+                v,
+                sums.iter().map(|s| s.to_bits()).collect::<Vec<_>>(),
+            );
             match &want {
                 None => want = Some(got),
                 Some(w) => assert_eq!(w, &got, "{threads} threads"),
