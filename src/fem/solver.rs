@@ -1220,16 +1220,26 @@ fn galerkin(fd: Dims, fst: &[f64], cd: Dims) -> Vec<f64> {
     out
 }
 
-/// `bc = Pᵀ rf` (both in the f32 layout; `bc`'s padding is left as it is, zero). Each
-/// coarse node sums its fine nodes z-, then y-, then x-outermost-first (the order of
-/// `for_each_coarse_corner`), one fine row at a time so the inner loop runs along x.
+/// `bc = Pᵀ rf` (both in the f32 layout; `bc`'s padding is left as it is, zero), one
+/// fine row at a time so the inner loop runs along x. The transfer weights are products
+/// of 1, ½ and 0, exact in f32, so precomputing them changes no rounding.
 fn restrict(team: &Team, fl: &Soa, cl: &Soa, rf: &[f32], bc: &mut [f32]) {
     let f = fl.dims.factors();
     let [fsx, fsy, fsz] = fl.dims.nodes();
     let [csx, csy, _] = cl.dims.nodes();
     let (pf, pc) = (fl.p, cl.p);
-    let xs: Vec<([(usize, f64); 3], usize)> =
-        (0..csx).map(|ci| coarse_support(ci, f[0], fsx)).collect();
+    // Per coarse node along x: its (up to) three fine nodes and weights; a missing one
+    // is fine node 0 with weight 0 (adds an exact zero).
+    let xs: Vec<[(usize, f32); 3]> = (0..csx)
+        .map(|ci| {
+            let (s, len) = coarse_support(ci, f[0], fsx);
+            let mut t = [(0, 0.0f32); 3];
+            for (k, &(fi, w)) in s[..len].iter().enumerate() {
+                t[k] = (fi, w as f32);
+            }
+            t
+        })
+        .collect();
     team.chunks([bc], 3 * pc, |row, [br]| {
         let cj = row % csy;
         let ck = row / csy;
@@ -1238,15 +1248,14 @@ fn restrict(team: &Team, fl: &Soa, cl: &Soa, rf: &[f32], bc: &mut [f32]) {
         br[..3 * pc].fill(0.0);
         for &(fk, wk) in &zs[..lz] {
             for &(fj, wj) in &ys[..ly] {
+                let w = (wj * wk) as f32;
                 let fr = fl.row(fj, fk);
                 for d in 0..3 {
                     let src = &rf[fr + d * pf..][..pf];
                     let out = &mut br[d * pc..d * pc + csx];
-                    for (ci, o) in out.iter_mut().enumerate() {
-                        let (xw, lx) = &xs[ci];
-                        for &(fi, wi) in &xw[..*lx] {
-                            *o += ((wi * wj * wk) as f32) * src[fi];
-                        }
+                    for (o, t) in out.iter_mut().zip(&xs) {
+                        let v = t[0].1 * src[t[0].0] + t[1].1 * src[t[1].0] + t[2].1 * src[t[2].0];
+                        *o += w * v;
                     }
                 }
             }
@@ -1254,21 +1263,17 @@ fn restrict(team: &Team, fl: &Soa, cl: &Soa, rf: &[f32], bc: &mut [f32]) {
     });
 }
 
-/// `xf += P xc` on the DOFs where `mask` (an inverse diagonal) is non-zero (f32 layout).
-/// Each fine node sums its coarse nodes in the order of `for_each_coarse_corner` (z, y,
-/// then x outermost first), one coarse row at a time so the inner loop runs along x.
+/// `xf += P xc` on the DOFs where `mask` (an inverse diagonal) is non-zero (f32 layout),
+/// one coarse row at a time so the inner loop runs along x (weights exact, as in
+/// `restrict`).
 fn prolong_add(team: &Team, fl: &Soa, cl: &Soa, xc: &[f32], xf: &mut [f32], mask: &[f32]) {
     let f = fl.dims.factors();
     let [fsx, fsy, _] = fl.dims.nodes();
     let (pf, pc) = (fl.p, cl.p);
-    let xw: Vec<[(usize, f64); 2]> = (0..fsx)
-        .map(|fi| {
-            let mut w = fine_to_coarse(fi, f[0]);
-            if w[1].1 == 0.0 {
-                w[1] = w[0];
-            }
-            w
-        })
+    // Per fine node along x: two coarse nodes and weights (the second weight 0 where
+    // there is one).
+    let xw: Vec<[(usize, f32); 2]> = (0..fsx)
+        .map(|fi| fine_to_coarse(fi, f[0]).map(|(c, w)| (c, w as f32)))
         .collect();
     team.chunks([xf], 3 * pf, |row, [xr]| {
         let fj = row % fsy;
@@ -1279,24 +1284,26 @@ fn prolong_add(team: &Team, fl: &Soa, cl: &Soa, xc: &[f32], xf: &mut [f32], mask
         let mut acc = vec![0.0f32; 3 * fsx];
         for &(cz, wz) in zc.iter().filter(|p| p.1 != 0.0) {
             for &(cy, wy) in yc.iter().filter(|p| p.1 != 0.0) {
+                let w = (wy * wz) as f32;
                 let crow = cl.row(cy, cz);
                 for d in 0..3 {
                     let src = &xc[crow + d * pc..][..pc];
                     let a = &mut acc[d * fsx..(d + 1) * fsx];
-                    for (fi, ai) in a.iter_mut().enumerate() {
-                        let [(c0, w0), (c1, w1)] = xw[fi];
-                        *ai += ((w0 * wy * wz) as f32) * src[c0];
-                        if c1 != c0 {
-                            *ai += ((w1 * wy * wz) as f32) * src[c1];
-                        }
+                    for (ai, &[(c0, w0), (c1, w1)]) in a.iter_mut().zip(&xw) {
+                        *ai += w * (w0 * src[c0] + w1 * src[c1]);
                     }
                 }
             }
         }
         for d in 0..3 {
-            for fi in 0..fsx {
-                if mr[d * pf + fi] != 0.0 {
-                    xr[d * pf + fi] += acc[d * fsx + fi];
+            let (xd, md, ad) = (
+                &mut xr[d * pf..d * pf + fsx],
+                &mr[d * pf..d * pf + fsx],
+                &acc[d * fsx..(d + 1) * fsx],
+            );
+            for ((x, m), a) in xd.iter_mut().zip(md).zip(ad) {
+                if *m != 0.0 {
+                    *x += a;
                 }
             }
         }
@@ -1358,10 +1365,8 @@ fn factorise(d: Dims, st: &[f64]) -> Result<Direct, FemError> {
     }
     let diag: Vec<f64> = (0..n).map(|r| a[r * n + r]).collect();
     for j in 0..n {
-        let mut s = a[j * n + j];
-        for m in 0..j {
-            s -= a[j * n + m] * a[j * n + m];
-        }
+        let rj = &a[j * n..j * n + j];
+        let s = a[j * n + j] - dot8(rj, rj);
         // Also catches NaN: only a clearly positive pivot passes.
         if s.is_nan() || s <= SINGULAR_PIVOT * diag[j] {
             return Err(FemError::Singular {
@@ -1375,10 +1380,7 @@ fn factorise(d: Dims, st: &[f64]) -> Result<Direct, FemError> {
         let ljj = s.sqrt();
         a[j * n + j] = ljj;
         for i in j + 1..n {
-            let mut s = a[i * n + j];
-            for m in 0..j {
-                s -= a[i * n + m] * a[j * n + m];
-            }
+            let s = a[i * n + j] - dot8(&a[i * n..i * n + j], &a[j * n..j * n + j]);
             a[i * n + j] = s / ljj;
         }
     }
@@ -1391,23 +1393,36 @@ fn factorise(d: Dims, st: &[f64]) -> Result<Direct, FemError> {
     Ok(Direct { n, l: a })
 }
 
+/// `Σ aᵢbᵢ` in eight interleaved partial sums (lane `i mod 8`), combined pairwise: a
+/// fixed order the compiler can vectorise (the dense factorisation of the coarsest level
+/// was one long chain of dependent multiply-adds: ≈ 2 ms of a 60×20×4 design iteration).
+#[inline]
+fn dot8(a: &[f64], b: &[f64]) -> f64 {
+    let mut l = [0.0f64; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for m in 0..8 {
+            l[m] += x[m] * y[m];
+        }
+    }
+    for (m, (x, y)) in ra.iter().zip(rb).enumerate() {
+        l[m] += x * y;
+    }
+    ((l[0] + l[1]) + (l[2] + l[3])) + ((l[4] + l[5]) + (l[6] + l[7]))
+}
+
 /// Solve with the coarsest level's factor; `b` and `x32` in that level's f32 layout.
 fn direct_solve(dc: &Direct, lay: &Soa, b: &[f32], x32: &mut [f32]) {
     let n = dc.n;
     let l = &dc.l;
     let mut x = vec![0.0f64; n];
     for i in 0..n {
-        let mut s = b[lay.from_dof(i)] as f64;
-        for m in 0..i {
-            s -= l[i * n + m] * x[m];
-        }
+        let s = b[lay.from_dof(i)] as f64 - dot8(&l[i * n..i * n + i], &x[..i]);
         x[i] = s / l[i * n + i];
     }
     for i in (0..n).rev() {
-        let mut s = x[i];
-        for m in i + 1..n {
-            s -= l[i * n + m] * x[m];
-        }
+        let s = x[i] - dot8(&l[i * n + i + 1..(i + 1) * n], &x[i + 1..]);
         x[i] = s / l[i * n + i];
     }
     for (i, v) in x.iter().enumerate() {
