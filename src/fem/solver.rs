@@ -159,6 +159,9 @@ impl std::fmt::Display for FemError {
 /// data.
 struct Coarse {
     lay: Soa,
+    /// Scratch for the stencil product's zero-haloed input (kept between products so
+    /// its halo is zeroed once).
+    halo: std::sync::Mutex<Haloed>,
     /// The Galerkin stencil in f32, in `kernel`'s layout (by node row, slot, entry, node).
     stencil: Vec<f32>,
     inv_diag: Vec<f32>,
@@ -452,6 +455,7 @@ impl Solver {
                 }
             });
         self.coarse.push(Coarse {
+            halo: std::sync::Mutex::new(Haloed::new(&lay)),
             lay,
             stencil: st32,
             inv_diag,
@@ -609,7 +613,10 @@ impl Solver {
             self.apply32(team, x, y)
         } else {
             let c = &self.coarse[l - 1];
-            apply_stencil(team, &c.lay, &c.stencil, x, y)
+            // A poisoned lock only means another product panicked mid-fill; the fill
+            // below rewrites every interior entry, so the buffer is still usable.
+            let mut halo = c.halo.lock().unwrap_or_else(|e| e.into_inner());
+            apply_stencil(team, &c.lay, &c.stencil, &mut halo, x, y)
         }
     }
 
@@ -1142,10 +1149,9 @@ fn triple_product(p: &ElementMatrix, k: &ElementMatrix) -> ElementMatrix {
 /// terms add exact zeros. Coarse grids are thin (a 60×20×4 grid's first coarse level has
 /// three node planes in z), so a separate bounds-tested path for boundary nodes took most
 /// of the coarse levels' time.
-fn apply_stencil(team: &Team, lay: &Soa, st: &[f32], x: &[f32], y: &mut [f32]) {
-    let mut xh = Haloed::new(lay);
+fn apply_stencil(team: &Team, lay: &Soa, st: &[f32], xh: &mut Haloed, x: &[f32], y: &mut [f32]) {
     xh.fill(lay, x);
-    let xh = &xh;
+    let xh = &*xh;
     team.chunks([y], 3 * lay.p, |row, [yr]| {
         kernel::stencil_row(lay, st, xh, row, yr)
     });
@@ -1396,8 +1402,26 @@ fn factorise(d: Dims, st: &[f64]) -> Result<Direct, FemError> {
 /// `Σ aᵢbᵢ` in eight interleaved partial sums (lane `i mod 8`), combined pairwise: a
 /// fixed order the compiler can vectorise (the dense factorisation of the coarsest level
 /// was one long chain of dependent multiply-adds: ≈ 2 ms of a 60×20×4 design iteration).
-#[inline]
+/// The same operations run in every build (Rust never contracts `x·y + z` into a fused
+/// multiply-add), so the AVX-512 copy gives the same bits as the portable one.
 fn dot8(a: &[f64], b: &[f64]) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU supports AVX-512F (checked on the line above).
+        #[allow(unsafe_code)]
+        return unsafe { dot8_avx512(a, b) };
+    }
+    dot8_lanes(a, b)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn dot8_avx512(a: &[f64], b: &[f64]) -> f64 {
+    dot8_lanes(a, b)
+}
+
+#[inline(always)]
+fn dot8_lanes(a: &[f64], b: &[f64]) -> f64 {
     let mut l = [0.0f64; 8];
     let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
     let (ra, rb) = (ca.remainder(), cb.remainder());
