@@ -487,7 +487,7 @@ fn sweep_sides_and_diameters_coarse() {
         for d in std::iter::once(0.005).chain(sweep_diameters(p, 6)) {
             let c = cell::standalone(1.0, d, p, 0.02).expect("builds");
             assert_valid_closed(&c.mesh, &format!("standalone P={p} D={d}"));
-            let spec = cell::standalone_struts([0.0; 3], 1.0, 0.25 * 3f64.sqrt(), d, p, 0.02);
+            let spec = cell::standalone_struts([0.0; 3], 0.25 * 3f64.sqrt(), d, p, 0.02);
             let c = cell::build(&spec).expect("builds");
             assert_valid_closed(&c.mesh, &format!("half-diagonal P={p} D={d}"));
         }
@@ -502,7 +502,7 @@ fn sweep_fine() {
         for d in sweep_diameters(p, 16) {
             let c = cell::standalone(1.0, d, p, 0.01).expect("builds");
             assert_valid_closed(&c.mesh, &format!("standalone P={p} D={d}"));
-            let spec = cell::standalone_struts([0.0; 3], 1.0, 0.25 * 3f64.sqrt(), d, p, 0.005);
+            let spec = cell::standalone_struts([0.0; 3], 0.25 * 3f64.sqrt(), d, p, 0.005);
             let c = cell::build(&spec).expect("builds");
             assert_valid_closed(&c.mesh, &format!("half-diagonal P={p} D={d}"));
         }
@@ -669,9 +669,9 @@ fn joint_rings_weld_by_identity() {
         diameter: d1,
         spacing,
     };
-    let mut a = cell::standalone_struts([0.0; 3], 1.0, tc, d1, 8, tol);
+    let mut a = cell::standalone_struts([0.0; 3], tc, d1, 8, tol);
     a.struts[0] = joint;
-    let mut b = cell::standalone_struts(corner, 1.0, 0.35, d2, 8, tol);
+    let mut b = cell::standalone_struts(corner, 0.35, d2, 8, tol);
     for s in &mut b.struts {
         *s = StrutEnd::Cap {
             length: 0.35,
@@ -757,9 +757,9 @@ fn joint_rings_agree_for_odd_sides() {
         diameter: 0.2,
         spacing: 0.01,
     };
-    let mut a = cell::standalone_struts([0.0; 3], 1.0, tc, 0.2, 5, 0.01);
+    let mut a = cell::standalone_struts([0.0; 3], tc, 0.2, 5, 0.01);
     a.struts[0] = joint;
-    let mut b = cell::standalone_struts([0.5; 3], 1.0, 0.4, 0.2, 5, 0.01);
+    let mut b = cell::standalone_struts([0.5; 3], 0.4, 0.2, 5, 0.01);
     b.struts[6] = joint;
     let ca = cell::build(&a).expect("central");
     let cb = cell::build(&b).expect("connecting");
@@ -1000,8 +1000,7 @@ fn node_crease_under_refinement() {
         println!("  tol      level   tris   extraord.  max   away(0.03)  self-x");
         let mut last_ev = f64::INFINITY;
         for tol in [0.02, 0.01, 0.005, 0.0025] {
-            let spec =
-                cell::standalone_struts([0.0; 3], 1.0, cell::corner_distance(1.0), d, p, tol);
+            let spec = cell::standalone_struts([0.0; 3], cell::corner_distance(1.0), d, p, tol);
             let c = cell::build(&spec).expect("builds");
             let ev = c
                 .extraordinary
@@ -1188,7 +1187,7 @@ fn thin_struts_match_first_order_bcc() {
 }
 
 /// The partner of each strut at a joint points the opposite way, and the mid-half-diagonal
-/// joint fits every diameter of the map's range on both sides with the default gap.
+/// joint fits every diameter of the map's range on both sides.
 #[test]
 fn joint_partners_and_fit() {
     for i in 0..8 {
@@ -1205,8 +1204,7 @@ fn joint_partners_and_fit() {
     let half = 0.25 * 3f64.sqrt();
     for p in [4, 6, 8] {
         for d in sweep_diameters(p, 8) {
-            let gap = fglc::cell::net::default_node_gap(1.0, p, d);
-            let need = cell::min_joint_length(p, d, gap, fglc::cell::map::default_joint_spacing(d));
+            let need = cell::min_joint_length(p, d, fglc::cell::map::default_joint_spacing(d));
             assert!(
                 need <= half * (1.0 + 1e-9),
                 "P={p} D={d}: needs {need} > {half}"

@@ -31,7 +31,7 @@ pub fn default_joint_spacing(d: f64) -> f64 {
 pub fn diameter_range(size: f64, sides: usize) -> (f64, f64) {
     // Every length in a node is proportional to D, so the node-plus-joint length per unit
     // diameter is a constant of P.
-    let g = NodeGeom::new(sides, 1.0, super::net::GAP_MIN);
+    let g = NodeGeom::new(sides, 1.0);
     let per_d = g.min_cap_length() + JOINT_SPACING_REL;
     (MIN_DIAMETER_REL * size, 0.5 * corner_distance(size) / per_d)
 }
@@ -45,7 +45,7 @@ pub fn unit_volume(
 ) -> Result<f64, CellError> {
     let half = 0.5 * corner_distance(size);
     let c = super::build(&standalone_struts(
-        [0.0; 3], size, half, diameter, sides, tolerance,
+        [0.0; 3], half, diameter, sides, tolerance,
     ))?;
     Ok(2.0 * c.mesh.signed_volume())
 }

@@ -107,9 +107,8 @@
 //! cells, self-intersections; measured last session). The Doo–Sabin node keeps the paper's
 //! strut and end rows and the tube surfaces exactly, replaces only the collapsed node,
 //! is G1 everywhere, and also raised the map's reach (t₀ from the rings' own room instead
-//! of T2 and a stem gap). `CellSpec::node_gap` and `net::default_node_gap` no longer
-//! shape anything (kept so the lattice compiles unchanged); the `PinchStyle` variants and
-//! the old net are gone (git history has them).
+//! of T2 and a stem gap). The old node's half-gap parameter, the `PinchStyle` variants
+//! and the old net are gone (git history has them).
 //!
 //! # API for the lattice
 //!
@@ -178,10 +177,6 @@ pub struct CellSpec {
     pub diameter: f64,
     /// Sides P of the control polygons (3 to 64).
     pub sides: usize,
-    /// The old collapsed-point node's half-gap, in node diameters. The Doo–Sabin node does
-    /// not use it (any positive value builds the same cell); it stays so that the lattice's
-    /// layout code keeps compiling unchanged. `net::default_node_gap` gives a value.
-    pub node_gap: f64,
     /// Largest allowed distance between the triangles and the exact surface, mm.
     pub tolerance: f64,
     pub struts: [StrutEnd; 8],
@@ -365,14 +360,7 @@ pub fn build(spec: &CellSpec) -> Result<Cell, CellError> {
             }
         }
     }
-    positive("node_gap", spec.node_gap)?;
-    let net = net::build_net(
-        spec.centre,
-        spec.sides,
-        spec.diameter,
-        &spec.struts,
-        spec.node_gap,
-    )?;
+    let net = net::build_net(spec.centre, spec.sides, spec.diameter, &spec.struts)?;
     let t = tess::tessellate(&net, spec.tolerance)?;
     let mut mesh = t.mesh;
     let mut ring_snap_mm: f64 = 0.0;
@@ -406,10 +394,9 @@ pub const MIN_DIAMETER_TO_SIZE: f64 = 1e-4;
 
 /// Shortest skeleton distance from a cell's centre to a Joint end on one of its struts, for
 /// a cell of node diameter `diameter` whose joint rows are `spacing` apart (a Cap end needs
-/// `spacing` less; `node_gap` is ignored, see `CellSpec::node_gap`). The lattice checks
-/// both cells of a joint with it.
-pub fn min_joint_length(sides: usize, diameter: f64, node_gap: f64, spacing: f64) -> f64 {
-    NodeGeom::new(sides, diameter, node_gap).min_cap_length() + spacing
+/// `spacing` less). The lattice checks both cells of a joint with it.
+pub fn min_joint_length(sides: usize, diameter: f64, spacing: f64) -> f64 {
+    NodeGeom::new(sides, diameter).min_cap_length() + spacing
 }
 
 /// The point on strut `strut` at skeleton distance `t` from `centre` (where the lattice
@@ -458,7 +445,6 @@ pub fn standalone(
     }
     build(&standalone_struts(
         [0.0; 3],
-        size,
         corner_distance(size),
         diameter,
         sides,
@@ -466,11 +452,9 @@ pub fn standalone(
     ))
 }
 
-/// A cell of edge `size` whose 8 struts of diameter D all end in caps at skeleton distance
-/// `length`, with the default node gap.
+/// A cell whose 8 struts of diameter D all end in caps at skeleton distance `length`.
 pub fn standalone_struts(
     centre: [f64; 3],
-    size: f64,
     length: f64,
     diameter: f64,
     sides: usize,
@@ -482,7 +466,6 @@ pub fn standalone_struts(
         diameter,
         sides,
         tolerance,
-        node_gap: net::default_node_gap(size, sides, diameter),
         struts: [cap; 8],
     }
 }

@@ -69,17 +69,6 @@ pub const TAN_HALF_NEIGHBOUR: f64 = std::f64::consts::FRAC_1_SQRT_2;
 /// fold.
 pub const RING_FILL: f64 = 0.9;
 
-/// The old node's half-gap parameters, kept only because `CellSpec::node_gap` and the
-/// lattice's gap schedule still carry them; the Doo–Sabin node does not use them.
-pub const GAP_MIN: f64 = 0.03;
-pub const GAP_SMOOTH: f64 = 0.35;
-
-/// The `CellSpec::node_gap` a cell of edge `size` uses (no longer shapes the node; any
-/// positive value builds the same cell).
-pub fn default_node_gap(_size: f64, _sides: usize, _d: f64) -> f64 {
-    GAP_SMOOTH
-}
-
 /// Polygon vertex angles β_k = π/P + 2πk/P, measured from the in-plane direction `a` (the
 /// projection of the vertical cube face's normal into the section plane).
 pub fn vertex_angle(sides: usize, k: usize) -> f64 {
@@ -114,8 +103,7 @@ pub struct NodeGeom {
 }
 
 impl NodeGeom {
-    /// `_gap` is the old node's half-gap (ignored; see `default_node_gap`).
-    pub fn new(sides: usize, diameter: f64, _gap: f64) -> NodeGeom {
+    pub fn new(sides: usize, diameter: f64) -> NodeGeom {
         let r = 0.5 * diameter / (PI / sides as f64).cos();
         // Extent of the ring toward each neighbour (the sector boundaries).
         let e = [PI / 3.0, PI, 5.0 * PI / 3.0]
@@ -303,9 +291,8 @@ pub fn build_net(
     sides: usize,
     diameter: f64,
     ends: &[StrutEnd; 8],
-    gap: f64,
 ) -> Result<Net, CellError> {
-    let node = NodeGeom::new(sides, diameter, gap);
+    let node = NodeGeom::new(sides, diameter);
     let p = sides;
     let mut tubes = Vec::with_capacity(8);
     let mut end_rows = Vec::with_capacity(8);
@@ -546,7 +533,7 @@ mod tests {
             length: 0.8,
             diameter: 0.2,
         };
-        build_net([0.0; 3], p, 0.2, &[cap; 8], GAP_SMOOTH).expect("net")
+        build_net([0.0; 3], p, 0.2, &[cap; 8]).expect("net")
     }
 
     #[test]

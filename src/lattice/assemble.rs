@@ -55,49 +55,17 @@ pub fn joint_spacing(d: f64) -> f64 {
     cell::map::default_joint_spacing(d)
 }
 
-/// The node half-gap of a cell of diameter `d` in a voxel of edge `voxel` (the cell's
-/// schedule, which its map assumes: a tall stem where the half-diagonal allows it).
-pub fn node_gap(voxel: f64, sides: usize, d: f64) -> f64 {
-    cell::net::default_node_gap(voxel, sides, d)
+/// The shortest skeleton distance from a cell of diameter `d` to a joint of diameter
+/// `d_joint`: its node, its node-side rows, and the joint's row pair.
+fn min_joint_length(sides: usize, d: f64, d_joint: f64) -> f64 {
+    cell::min_joint_length(sides, d, joint_spacing(d_joint))
 }
 
-/// The shortest skeleton distance from a cell of diameter `d` with node half-gap `gap` to
-/// a joint of diameter `d_joint`: its node, its node-side rows, and the joint's row pair.
-fn min_joint_length(sides: usize, d: f64, gap: f64, d_joint: f64) -> f64 {
-    NodeGeom::new(sides, d, gap).min_cap_length() + joint_spacing(d_joint)
-}
-
-/// Relative margin under half a half-diagonal that every node-plus-joint keeps. The cell's
-/// gap schedule fills that half exactly, so without a margin the joint at its middle would
-/// be accepted or refused by the last bit of a dot product; 1e-9 is seven orders above
-/// that rounding and changes a node's volume by nothing measurable.
-pub const FIT_MARGIN: f64 = 1e-9;
-
-/// The node half-gap of a cell of diameter `d` whose fattest joint has
-/// diameter `d_joint`. The cell's schedule sizes a node so that it and a joint of its OWN
-/// diameter just fit in half a half-diagonal; a fatter joint (a thin node among fat
-/// central cells) needs a little more room, taken from the gap (the stem wall), never
-/// below the cell's smallest gap.
-pub fn connecting_gap(voxel: f64, sides: usize, d: f64, d_joint: f64) -> f64 {
-    let room = 0.5 * cell::corner_distance(voxel) * (1.0 - FIT_MARGIN);
-    let fits = |g: f64| min_joint_length(sides, d, g, d_joint) <= room;
-    let g0 = node_gap(voxel, sides, d);
-    let g_min = cell::net::GAP_MIN;
-    if fits(g0) || !fits(g_min) {
-        return if fits(g0) { g0 } else { g_min };
-    }
-    // The node grows with the gap: bisect for the largest gap that fits.
-    let (mut a, mut b) = (g_min, g0);
-    for _ in 0..60 {
-        let m = 0.5 * (a + b);
-        if fits(m) {
-            a = m;
-        } else {
-            b = m;
-        }
-    }
-    a
-}
+/// Relative length a capped stub adds over its node's shortest capped strut
+/// (`stub_length`): a guard so that the cell's own check `length ≥ min_cap_length` cannot
+/// refuse the stub by rounding; 1e-6 is ten orders above that rounding and changes a
+/// stub's volume by nothing measurable.
+pub const STUB_MARGIN: f64 = 1e-6;
 
 /// δ for a graded grid: every connecting node must reach its joints (δ ≥ its node plus the
 /// joint rows, for the fattest joint it has) and every central node must too (δ ≤ the
@@ -114,7 +82,7 @@ pub fn joint_offset(grid: &Grid, grading: &VoxelGrading, sides: usize) -> Result
     let mut worst_central: Option<f64> = None;
     for v in 0..grid.num_voxels() {
         if let Some(d) = grading.diameter[v] {
-            let need = min_joint_length(sides, d, connecting_gap(h, sides, d, d), d);
+            let need = min_joint_length(sides, d, d);
             if half - need < hi {
                 hi = half - need;
                 worst_central = Some(d);
@@ -125,14 +93,11 @@ pub fn joint_offset(grid: &Grid, grading: &VoxelGrading, sides: usize) -> Result
         let Some(dn) = grading.node_diameter[n] else {
             continue;
         };
-        let joints = joint_diameters(grid, grading, &layout_table, n);
-        let dj_max = joints.iter().flatten().fold(0.0f64, |a, &b| a.max(b));
-        let gap = connecting_gap(h, sides, dn, dj_max);
-        for dj in joints {
+        for dj in joint_diameters(grid, grading, &layout_table, n) {
             // A stub only needs its node and cap rows; a joint its node and row pair.
             let need = match dj {
-                Some(dj) => min_joint_length(sides, dn, gap, dj),
-                None => stub_length(sides, dn, gap),
+                Some(dj) => min_joint_length(sides, dn, dj),
+                None => stub_length(sides, dn),
             };
             lo = lo.max(need);
         }
@@ -157,9 +122,9 @@ pub fn joint_offset(grid: &Grid, grading: &VoxelGrading, sides: usize) -> Result
 }
 
 /// Length of a capped stub (skeleton distance from its node): the node's shortest capped
-/// strut, with the fit margin so that the cell's own check never fails by rounding.
-pub fn stub_length(sides: usize, d: f64, gap: f64) -> f64 {
-    NodeGeom::new(sides, d, gap).min_cap_length() * (1.0 + 1e3 * FIT_MARGIN)
+/// strut, with `STUB_MARGIN`.
+pub fn stub_length(sides: usize, d: f64) -> f64 {
+    NodeGeom::new(sides, d).min_cap_length() * (1.0 + STUB_MARGIN)
 }
 
 /// The diameters of the central cells that node `n`'s 8 struts point at (`None`: no cell).
@@ -364,7 +329,6 @@ impl<'a> Layout<'a> {
             diameter: d,
             sides: self.params.sides,
             tolerance: self.params.tolerance,
-            node_gap: connecting_gap(self.grid.voxel, self.params.sides, d, d),
             struts: std::array::from_fn(|s| StrutEnd::Joint {
                 at: self.joint_point(v, s),
                 diameter: d,
@@ -377,17 +341,11 @@ impl<'a> Layout<'a> {
     /// every voxel with a cell, a capped stub (`stub_length`) toward every other.
     pub fn node_spec(&self, n: usize) -> CellSpec {
         let dn = self.grading.node_diameter[n].unwrap_or(0.0);
-        let dj_max = joint_diameters(self.grid, self.grading, &self.table, n)
-            .iter()
-            .flatten()
-            .fold(0.0f64, |a, &b| a.max(b));
-        let gap = connecting_gap(self.grid.voxel, self.params.sides, dn, dj_max);
         CellSpec {
             centre: self.grid.node_position(n),
             diameter: dn,
             sides: self.params.sides,
             tolerance: self.params.tolerance,
-            node_gap: gap,
             struts: std::array::from_fn(|s| {
                 match self
                     .voxel_beyond(n, s)
@@ -402,7 +360,7 @@ impl<'a> Layout<'a> {
                     // part's budget does not count, so it should be no longer than it
                     // must be to close the node.
                     None => StrutEnd::Cap {
-                        length: stub_length(self.params.sides, dn, gap),
+                        length: stub_length(self.params.sides, dn),
                         diameter: dn,
                     },
                 }
@@ -701,15 +659,7 @@ fn skeleton(
     for &n in nodes {
         let (i, j, k) = grid.node_ijk(n);
         let dn = grading.node_diameter[n].unwrap_or(0.0);
-        let dj_max = joint_diameters(grid, grading, table, n)
-            .iter()
-            .flatten()
-            .fold(0.0f64, |a, &b| a.max(b));
-        let stub = stub_length(
-            params.sides,
-            dn,
-            connecting_gap(grid.voxel, params.sides, dn, dj_max),
-        );
+        let stub = stub_length(params.sides, dn);
         for s in 0..8 {
             let mut w = [0i64; 3];
             let mut exists = true;
