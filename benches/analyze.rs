@@ -24,6 +24,9 @@
 //! The shipped specs have no `analyze` block; these runs add
 //! `analyze { resolution = voxel/DIV  compare = [uniform, optimized_uniform] }`.
 
+mod common;
+
+use common::{cpu_seconds, load_average_line, vm_hwm_mb};
 use fglc::analyze::{self, lattice::CellLattice, LatticeBuilder};
 use fglc::ir::{Analyze, Compare, Design};
 use fglc::lattice::grade;
@@ -39,18 +42,6 @@ fn spec_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("specs")
         .join(format!("{name}.fgl"))
-}
-
-fn vm_hwm_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1))
-                .and_then(|v| v.parse::<f64>().ok())
-        })
-        .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
 struct Fgl {
@@ -193,19 +184,6 @@ fn read_mesh(path: &Path) -> Mesh {
     m
 }
 
-/// User + system CPU seconds of this process (/proc/self/stat, 100 ticks per second —
-/// Linux's USER_HZ on every common build).
-fn cpu_s() -> f64 {
-    std::fs::read_to_string("/proc/self/stat")
-        .ok()
-        .and_then(|s| {
-            let rest = &s[s.rfind(')')? + 2..];
-            let f: Vec<&str> = rest.split_whitespace().collect();
-            Some((f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?) / 100.0)
-        })
-        .unwrap_or(f64::NAN)
-}
-
 fn model_of(name: &str) -> analyze::Model {
     match name {
         "threshold" => analyze::Model::Threshold,
@@ -220,7 +198,7 @@ fn case(spec: &str, mesh: &Path, model: &str, div: f64) {
     let (design, _) = fglc::driver::spec::load_design(&spec_path(spec))
         .unwrap_or_else(|f| panic!("{spec}: {:?}", f.diagnostics));
     let mesh = read_mesh(mesh);
-    let (t, c0) = (Instant::now(), cpu_s());
+    let (t, c0) = (Instant::now(), cpu_seconds());
     let a = analyze::analyze_mesh_with(&design, &mesh, design.grid.voxel / div, model_of(model))
         .unwrap_or_else(|d| panic!("analyze: {d:?}"));
     let r = &a.results;
@@ -232,7 +210,7 @@ fn case(spec: &str, mesh: &Path, model: &str, div: f64) {
         r.dofs,
         r.cg_iterations,
         t.elapsed().as_secs_f64(),
-        cpu_s() - c0,
+        cpu_seconds() - c0,
         vm_hwm_mb(),
         r.max_von_mises_mpa,
         r.von_mises_p99_mpa,
@@ -393,9 +371,7 @@ fn convergence(args: &[String]) {
         } else {
             ""
         },
-        std::fs::read_to_string("/proc/loadavg")
-            .unwrap_or_default()
-            .trim()
+        load_average_line()
     );
     for spec in &specs {
         let f = fgl(spec, first_div, vec![Compare::Uniform]);
@@ -538,7 +514,7 @@ fn one(spec: &str, div: f64, model: analyze::Model) {
     let f = fgl(spec, div, vec![]);
     let res = f.design.grid.voxel / div;
     let fine = analyze::FineGrid::new(&f.design.grid, res).expect("grid");
-    let (t, c0) = (Instant::now(), cpu_s());
+    let (t, c0) = (Instant::now(), cpu_seconds());
     let material = match model {
         analyze::Model::Threshold => analyze::voxelize::voxelize_matched(
             &f.mesh,
@@ -562,7 +538,7 @@ fn one(spec: &str, div: f64, model: analyze::Model) {
     let t = Instant::now();
     let a = analyze::analyze_mesh_with(&f.design, &f.mesh, res, model).expect("FGL");
     let total = t.elapsed().as_secs_f64();
-    let cpu = cpu_s() - c0;
+    let cpu = cpu_seconds() - c0;
     let c = &a.results;
     println!(
         "| {spec} | {model:?} | voxel/{div} | {:.4} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} | {:.4e} |",
@@ -615,12 +591,7 @@ fn main() {
             );
         }
         _ => {
-            println!(
-                "load average at start {}\n",
-                std::fs::read_to_string("/proc/loadavg")
-                    .unwrap_or_default()
-                    .trim()
-            );
+            println!("load average at start {}\n", load_average_line());
             println!(
                 "| spec | model | resolution | h mm | fine elements | material elements | free DOFs | CG its | voxelize s | solver set-up + solve s | analyze_mesh s | CPU s (voxelize + analyze_mesh) | VmHWM MB | max disp mm |"
             );

@@ -8,31 +8,18 @@
 //! process to attribute it). Peak memory is the process's VmHWM from /proc, printed after
 //! every stage (so a stage's own peak shows as the step from the row before).
 
+mod common;
+
+use common::{cpu_seconds, vm_hwm_kb};
 use fglc::cell::map::VolumeFractionMap;
 use fglc::ir::{Grading, Grid, Trim, VoxelKind};
 use fglc::lattice::assemble::{self, LatticeParams};
 use fglc::lattice::grade;
 use std::time::Instant;
 
+/// The process's peak memory (VmHWM) so far, bytes.
 fn peak_rss_bytes() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
-}
-
-/// The process's CPU time so far (user + system, all threads), seconds, from
-/// /proc/self/stat (clock ticks of 1/100 s, the kernel's USER_HZ on Linux).
-fn cpu_seconds() -> f64 {
-    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else {
-        return 0.0;
-    };
-    // Fields after the command name (which is in parentheses and may hold spaces).
-    let rest = s.rsplit_once(')').map_or("", |x| x.1);
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let tick = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
-    // utime and stime are fields 14 and 15 of the line, 12 and 13 after the name.
-    (tick(11) + tick(12)) / 100.0
+    vm_hwm_kb().map(|kb| kb * 1024)
 }
 
 struct Row {

@@ -14,109 +14,22 @@
 //! top3d at 60×20×4 for 5 iterations in the same run and prints its wall and CPU time per
 //! iteration beside fglc's.
 
-use fglc::ir::{
-    CellKind, Design, Dfam, Grading, Grid, Lattice, Load, Material, MeshFormat, Optimize, Output,
-    Support, Trim, VoxelKind,
-};
-use std::path::PathBuf;
+mod common;
+#[path = "../tests/top3d.rs"]
+mod top3d;
+
+use common::{children_cpu_seconds, cpu_seconds, load_average, vm_hwm_mb};
+use fglc::ir::Design;
 use std::time::Instant;
 
+/// top3d's cantilever (tests/top3d.rs) run for exactly `iterations` design iterations:
+/// tolerance 0, so every run does the same work whatever the change.
 fn cantilever(nx: usize, ny: usize, nz: usize, iterations: usize) -> Design {
-    let grid = Grid {
-        nx,
-        ny,
-        nz,
-        voxel: 1.0,
-    };
-    let mut root = Vec::new();
-    for k in 0..=nz {
-        for j in 0..=ny {
-            root.push(grid.node_index(0, j, k));
-        }
-    }
-    root.sort();
-    let tip: Vec<usize> = (0..=nz).map(|k| grid.node_index(nx, 0, k)).collect();
-    Design {
-        name: "bench".into(),
-        grid,
-        voxels: vec![VoxelKind::Design; grid.num_voxels()],
-        material: Material {
-            youngs_modulus: 1.0,
-            poisson_ratio: 0.3,
-        },
-        supports: vec![Support {
-            name: "root".into(),
-            nodes: root,
-            fix: [true; 3],
-        }],
-        loads: vec![Load {
-            name: "tip".into(),
-            nodes: tip,
-            force: [0.0, -((nz + 1) as f64), 0.0],
-        }],
-        optimize: Some(Optimize {
-            volume_fraction: 0.3,
-            penalty: 3.0,
-            filter_radius: 1.5,
-            max_iterations: iterations,
-            tolerance: 0.0,
-            move_limit: 0.2,
-        }),
-        lattice: Lattice {
-            cell: CellKind::Bcc,
-            grading: Grading::Density {
-                min: 0.2,
-                max: 0.62,
-            },
-            sides: 8,
-            tolerance: 0.01,
-            trim: Trim::Boundary,
-        },
-        dfam: Dfam::default(),
-        analyze: None,
-        output: Output {
-            mesh: PathBuf::from("bench.stl"),
-            mesh_format: MeshFormat::Stl,
-            report: PathBuf::from("bench.json"),
-            preview: None,
-            density: None,
-        },
-    }
-}
-
-/// The 1-minute load average (other jobs on the machine inflate wall times).
-fn load_average() -> String {
-    std::fs::read_to_string("/proc/loadavg")
-        .ok()
-        .and_then(|s| s.split_whitespace().next().map(str::to_string))
-        .unwrap_or_else(|| "?".into())
-}
-
-fn vm_hwm_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1))
-                .and_then(|v| v.parse::<f64>().ok())
-        })
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
-
-/// CPU time of this process (all threads, user + system), s. The machine is shared with
-/// other jobs, so wall time alone overstates the cost; CPU time is what the run consumed.
-fn cpu_seconds() -> f64 {
-    std::fs::read_to_string("/proc/self/stat")
-        .ok()
-        .and_then(|s| {
-            // Fields after the parenthesised command name; utime and stime are 14 and 15.
-            let rest = &s[s.rfind(')')? + 2..];
-            let f: Vec<&str> = rest.split_whitespace().collect();
-            let ticks = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
-            Some(ticks / 100.0)
-        })
-        .unwrap_or(f64::NAN)
+    let mut d = top3d::cantilever(nx, ny, nz);
+    let o = d.optimize.as_mut().expect("top3d's cantilever optimizes");
+    o.max_iterations = iterations;
+    o.tolerance = 0.0;
+    d
 }
 
 /// One measured run (in this process): prints one table row.
@@ -190,20 +103,6 @@ fn top3d_peer(script: &str) -> Option<(f64, f64, String)> {
         .parse()
         .ok()?;
     Some((per, cpu, load))
-}
-
-/// CPU time (user + system) of this process's waited-for children, s.
-fn children_cpu_seconds() -> f64 {
-    std::fs::read_to_string("/proc/self/stat")
-        .ok()
-        .and_then(|s| {
-            // cutime and cstime are fields 16 and 17.
-            let rest = &s[s.rfind(')')? + 2..];
-            let f: Vec<&str> = rest.split_whitespace().collect();
-            let ticks = f.get(13)?.parse::<f64>().ok()? + f.get(14)?.parse::<f64>().ok()?;
-            Some(ticks / 100.0)
-        })
-        .unwrap_or(f64::NAN)
 }
 
 fn parse_list<T: std::str::FromStr>(var: &str, sep: char) -> Option<Vec<T>> {

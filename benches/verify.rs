@@ -9,6 +9,9 @@
 //!
 //! `cargo bench --bench verify` (all cases) or `cargo bench --bench verify -- torus-1m`.
 
+mod common;
+
+use common::{cpu_seconds, vm_hwm_kb};
 use fglc::ir::MeshFormat;
 use fglc::mesh::io::{read_mesh, write_mesh};
 use fglc::mesh::Mesh;
@@ -84,31 +87,6 @@ const CASES: [Case; 3] = [
     },
 ];
 
-fn vmhwm_kb() -> u64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
-        })
-        .unwrap_or(0)
-}
-
-/// CPU time (user + system) of this process so far, seconds (/proc/self/stat, 100 Hz
-/// ticks). With other jobs sharing the cores, CPU time is the steadier figure.
-fn cpu_s() -> f64 {
-    std::fs::read_to_string("/proc/self/stat")
-        .ok()
-        .and_then(|s| {
-            let rest = s.rsplit_once(')')?.1;
-            let f: Vec<&str> = rest.split_whitespace().collect();
-            let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
-            Some(ticks / 100.0)
-        })
-        .unwrap_or(f64::NAN)
-}
-
 /// Child: read the file, weld, time the self-intersection check and the whole verify.
 fn child(path: &Path, threads: usize) {
     rayon::ThreadPoolBuilder::new()
@@ -124,11 +102,11 @@ fn child(path: &Path, threads: usize) {
     let weld_s = t.elapsed().as_secs_f64();
     let skip = vec![false; welded.triangles.len()];
     let t = Instant::now();
-    let c = cpu_s();
+    let c = cpu_seconds();
     let si = fglc::verify::checks::self_intersection::SelfIntersection::check(&welded, &skip);
     let si_s = t.elapsed().as_secs_f64();
-    let si_cpu = cpu_s() - c;
-    let si_hwm = vmhwm_kb();
+    let si_cpu = cpu_seconds() - c;
+    let si_hwm = vm_hwm_kb().unwrap_or(0);
     let t = Instant::now();
     let v = fglc::verify::verify(&welded, None);
     let verify_s = t.elapsed().as_secs_f64();
@@ -140,7 +118,7 @@ fn child(path: &Path, threads: usize) {
         si_s,
         verify_s,
         si_hwm,
-        vmhwm_kb(),
+        vm_hwm_kb().unwrap_or(0),
         v.verify.passed,
         si_cpu
     );

@@ -9,4 +9,5 @@ mod fem;
 mod frontend;
 mod lattice;
 mod optimize;
+mod top3d;
 mod verify;
