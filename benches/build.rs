@@ -31,6 +31,19 @@ struct Row {
     peak: u64,
 }
 
+impl Row {
+    /// The row of a stage that just ended after `seconds`: the process's CPU time and peak
+    /// memory now.
+    fn now(stage: &'static str, seconds: f64) -> Row {
+        Row {
+            stage,
+            seconds,
+            peak: peak_rss_bytes().unwrap_or(0),
+            cpu: cpu_seconds(),
+        }
+    }
+}
+
 fn print(case: &str, rows: &[Row], triangles: usize) {
     println!("\n{case}");
     let total: f64 = rows.iter().map(|r| r.seconds).sum();
@@ -73,20 +86,10 @@ fn cantilever() {
     let t = Instant::now();
     let (design, spans, _src) =
         fglc::driver::spec::load_design_with_spans(&spec).expect("the spec loads");
-    rows.push(Row {
-        stage: "parse",
-        seconds: t.elapsed().as_secs_f64(),
-        peak: peak_rss_bytes().unwrap_or(0),
-        cpu: cpu_seconds(),
-    });
+    rows.push(Row::now("parse", t.elapsed().as_secs_f64()));
     let t = Instant::now();
     let d = fglc::optimize::optimize(&design, &mut |_, _| {}).expect("optimizes");
-    rows.push(Row {
-        stage: "optimize",
-        seconds: t.elapsed().as_secs_f64(),
-        peak: peak_rss_bytes().unwrap_or(0),
-        cpu: cpu_seconds(),
-    });
+    rows.push(Row::now("optimize", t.elapsed().as_secs_f64()));
     let t = Instant::now();
     let lat = design.lattice;
     let map = VolumeFractionMap::new(design.grid.voxel, lat.sides, lat.tolerance).expect("map");
@@ -104,44 +107,19 @@ fn cantilever() {
     )
     .expect("grades");
     let delta = assemble::joint_offset(&design.grid, &gr, lat.sides).expect("fits");
-    rows.push(Row {
-        stage: "grade",
-        seconds: t.elapsed().as_secs_f64(),
-        peak: peak_rss_bytes().unwrap_or(0),
-        cpu: cpu_seconds(),
-    });
+    rows.push(Row::now("grade", t.elapsed().as_secs_f64()));
     let (mesh, cells_s, lattice_s) =
         lattice(&design.grid, &gr, lat.sides, lat.tolerance, lat.trim, delta);
-    rows.push(Row {
-        stage: "cells",
-        seconds: cells_s,
-        peak: peak_rss_bytes().unwrap_or(0),
-        cpu: cpu_seconds(),
-    });
-    rows.push(Row {
-        stage: "lattice",
-        seconds: lattice_s,
-        peak: peak_rss_bytes().unwrap_or(0),
-        cpu: cpu_seconds(),
-    });
+    rows.push(Row::now("cells", cells_s));
+    rows.push(Row::now("lattice", lattice_s));
     let t = Instant::now();
     let v = fglc::verify::verify(&mesh, Some(&design.dfam));
-    rows.push(Row {
-        stage: "verify",
-        seconds: t.elapsed().as_secs_f64(),
-        peak: peak_rss_bytes().unwrap_or(0),
-        cpu: cpu_seconds(),
-    });
+    rows.push(Row::now("verify", t.elapsed().as_secs_f64()));
     let t = Instant::now();
     // Streamed, as the driver writes it (through a buffer to the file), not held.
     let mut stl = std::io::BufWriter::new(std::io::sink());
     fglc::mesh::io::write_stl_binary(&mesh, &mut stl).expect("writes");
-    rows.push(Row {
-        stage: "emit",
-        seconds: t.elapsed().as_secs_f64(),
-        peak: peak_rss_bytes().unwrap_or(0),
-        cpu: cpu_seconds(),
-    });
+    rows.push(Row::now("emit", t.elapsed().as_secs_f64()));
     let vf = mesh.signed_volume() / (gr.central_cells() as f64 * design.grid.voxel.powi(3));
     print(
         &format!(
@@ -209,47 +187,22 @@ fn block(n: usize, verify: bool) {
     )
     .expect("grades");
     let delta = assemble::joint_offset(&grid, &gr, 8).expect("fits");
-    rows.push(Row {
-        stage: "grade",
-        seconds: t.elapsed().as_secs_f64(),
-        peak: peak_rss_bytes().unwrap_or(0),
-        cpu: cpu_seconds(),
-    });
+    rows.push(Row::now("grade", t.elapsed().as_secs_f64()));
     let (mesh, cells_s, lattice_s) = lattice(&grid, &gr, 8, 0.01, Trim::Boundary, delta);
-    rows.push(Row {
-        stage: "cells",
-        seconds: cells_s,
-        peak: peak_rss_bytes().unwrap_or(0),
-        cpu: cpu_seconds(),
-    });
-    rows.push(Row {
-        stage: "lattice",
-        seconds: lattice_s,
-        peak: peak_rss_bytes().unwrap_or(0),
-        cpu: cpu_seconds(),
-    });
+    rows.push(Row::now("cells", cells_s));
+    rows.push(Row::now("lattice", lattice_s));
     let mut passed = "not run";
     if verify {
         let t = Instant::now();
         let v = fglc::verify::verify(&mesh, None);
-        rows.push(Row {
-            stage: "verify",
-            seconds: t.elapsed().as_secs_f64(),
-            peak: peak_rss_bytes().unwrap_or(0),
-            cpu: cpu_seconds(),
-        });
+        rows.push(Row::now("verify", t.elapsed().as_secs_f64()));
         passed = if v.verify.passed { "passed" } else { "FAILED" };
     }
     let t = Instant::now();
     // Streamed, as the driver writes it (through a buffer to the file), not held.
     let mut stl = std::io::BufWriter::new(std::io::sink());
     fglc::mesh::io::write_stl_binary(&mesh, &mut stl).expect("writes");
-    rows.push(Row {
-        stage: "emit",
-        seconds: t.elapsed().as_secs_f64(),
-        peak: peak_rss_bytes().unwrap_or(0),
-        cpu: cpu_seconds(),
-    });
+    rows.push(Row::now("emit", t.elapsed().as_secs_f64()));
     let vf = mesh.signed_volume() / grid.num_voxels() as f64;
     print(
         &format!(
