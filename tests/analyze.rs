@@ -6,7 +6,7 @@
 use fglc::analyze::model::{self, FineGrid};
 use fglc::analyze::{self, voxelize, LatticeBuilder};
 use fglc::diag::{Diagnostic, SourceFile};
-use fglc::ir::{Grid, Load, Material, Support};
+use fglc::ir::{Design, Grid, Load, Material, Support};
 use fglc::mesh::Mesh;
 
 const E: f64 = 2.1e4;
@@ -32,6 +32,21 @@ fn nodes(grid: &Grid, pick: impl Fn(usize, usize, usize) -> bool) -> Vec<usize> 
         }
     }
     out
+}
+
+/// A grid of `nx × ny × nz` voxels of 1 mm.
+fn unit_grid(nx: usize, ny: usize, nz: usize) -> Grid {
+    Grid {
+        nx,
+        ny,
+        nz,
+        voxel: 1.0,
+    }
+}
+
+/// The design of spec text `text` (named `name` in diagnostics).
+fn compile(name: &str, text: &str) -> Design {
+    fglc::lower::compile(&SourceFile::new(name, text)).expect("spec compiles")
 }
 
 fn support(name: &str, nodes: Vec<usize>, fix: [bool; 3]) -> Support {
@@ -68,30 +83,20 @@ fn free_contraction_supports(g: &Grid) -> Vec<Support> {
     ]
 }
 
-fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
-    let p = |c: usize| {
-        [
-            if c & 1 == 0 { lo[0] } else { hi[0] },
-            if c & 2 == 0 { lo[1] } else { hi[1] },
-            if c & 4 == 0 { lo[2] } else { hi[2] },
-        ]
-    };
-    let mut m = Mesh::new();
-    m.positions = (0..8).map(p).collect();
-    // Outward quads split in two.
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
-    for q in quads {
-        m.triangles.push([q[0], q[1], q[2]]);
-        m.triangles.push([q[0], q[2], q[3]]);
-    }
-    m
+/// The all-solid fine grid under `loads`, held by `free_contraction_supports`.
+fn solve_free_contraction(g: &Grid, fine: &FineGrid, loads: &[Load]) -> model::Solution {
+    let solid = vec![true; fine.num_elements()];
+    let supports = free_contraction_supports(g);
+    model::solve(
+        g,
+        fine,
+        &solid,
+        &material(),
+        &supports,
+        loads,
+        g.num_voxels(),
+    )
+    .unwrap()
 }
 
 /// Patch test: uniform traction σ on x = L applied as consistent nodal forces (area
@@ -100,12 +105,7 @@ fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
 /// u = (σx/E, −νσy/E, −νσz/E) and the stress σ in every element, to solver precision.
 #[test]
 fn patch_test_uniform_tension_is_exact() {
-    let g = Grid {
-        nx: 3,
-        ny: 2,
-        nz: 2,
-        voxel: 1.0,
-    };
+    let g = unit_grid(3, 2, 2);
     let fine = FineGrid::new(&g, 1.0).unwrap();
     assert_eq!(fine.sub, 1);
     let sigma = 7.0;
@@ -121,17 +121,7 @@ fn patch_test_uniform_tension_is_exact() {
             ));
         }
     }
-    let solid = vec![true; fine.num_elements()];
-    let sol = model::solve(
-        &g,
-        &fine,
-        &solid,
-        &material(),
-        &free_contraction_supports(&g),
-        &loads,
-        g.num_voxels(),
-    )
-    .unwrap();
+    let sol = solve_free_contraction(&g, &fine, &loads);
     let eps = sigma / E;
     let mut worst = 0.0f64;
     for n in 0..fine.num_nodes() {
@@ -169,27 +159,12 @@ fn patch_test_uniform_tension_is_exact() {
 /// its mean still matches to well under a percent for L = 10 a.
 #[test]
 fn bar_in_tension_matches_fl_over_ea() {
-    let g = Grid {
-        nx: 10,
-        ny: 1,
-        nz: 1,
-        voxel: 1.0,
-    };
+    let g = unit_grid(10, 1, 1);
     let fine = FineGrid::new(&g, 0.25).unwrap();
     assert_eq!((fine.sub, fine.n), (4, [40, 4, 4]));
     let f = 100.0;
     let loads = vec![load("pull", nodes(&g, |i, _, _| i == g.nx), [f, 0.0, 0.0])];
-    let solid = vec![true; fine.num_elements()];
-    let sol = model::solve(
-        &g,
-        &fine,
-        &solid,
-        &material(),
-        &free_contraction_supports(&g),
-        &loads,
-        g.num_voxels(),
-    )
-    .unwrap();
+    let sol = solve_free_contraction(&g, &fine, &loads);
     let delta = f * 10.0 / (E * 1.0);
     // Mid-length, far from both ends, the stress is uniform: u_x(L/2) = δ/2 on the axis.
     let mid = sol.u[3 * fine.node(20, 2, 2)];
@@ -213,12 +188,7 @@ fn bar_in_tension_matches_fl_over_ea() {
 /// through the depth the error is a few percent, and it shrinks with refinement.
 #[test]
 fn slender_cantilever_matches_euler_bernoulli() {
-    let g = Grid {
-        nx: 20,
-        ny: 1,
-        nz: 1,
-        voxel: 1.0,
-    };
+    let g = unit_grid(20, 1, 1);
     let p = 1.0;
     let i_area = 1.0 / 12.0;
     let g_mod = E / (2.0 * (1.0 + NU));
@@ -252,12 +222,7 @@ fn slender_cantilever_matches_euler_bernoulli() {
 /// the total force is kept.
 #[test]
 fn selections_map_to_fine_nodes_on_material() {
-    let g = Grid {
-        nx: 4,
-        ny: 2,
-        nz: 1,
-        voxel: 1.0,
-    };
+    let g = unit_grid(4, 2, 1);
     let fine = FineGrid::new(&g, 0.25).unwrap();
     // Material: everything but the fine column at the far tip that holds the edge's
     // middle, so the edge (x = 4, y = 0) keeps only fine nodes z ∈ {0, 1} and {3, 4}.
@@ -298,12 +263,7 @@ fn selections_map_to_fine_nodes_on_material() {
 /// no support holds; islands without load are dropped and counted.
 #[test]
 fn islands_dropped_and_loads_on_nothing_refused() {
-    let g = Grid {
-        nx: 4,
-        ny: 1,
-        nz: 1,
-        voxel: 1.0,
-    };
+    let g = unit_grid(4, 1, 1);
     let fine = FineGrid::new(&g, 0.5).unwrap();
     // A bar over the first two voxels, and a free block at the far end.
     let mut solid = vec![false; fine.num_elements()];
@@ -352,7 +312,7 @@ fn islands_dropped_and_loads_on_nothing_refused() {
 /// centres inside it, and the chain mesh → voxels → solve equals the direct solve.
 #[test]
 fn voxelized_box_mesh_gives_the_same_model() {
-    let src = SourceFile::new(
+    let design = compile(
         "bar.fgl",
         "design bar {
            domain { size = [10 mm, 2 mm, 1 mm]  voxel = 1 mm }
@@ -363,9 +323,8 @@ fn voxelized_box_mesh_gives_the_same_model() {
            analyze { resolution = 0.25 mm }
          }",
     );
-    let design = fglc::lower::compile(&src).expect("spec compiles");
     // The beam's lower half, 10 × 1 × 1 mm, with faces between element centres.
-    let mesh = cuboid([0.0, 0.0, 0.0], [10.0, 1.06, 1.0]);
+    let mesh = Mesh::cuboid([0.0, 0.0, 0.0], [10.0, 1.06, 1.0]);
     let fine = FineGrid::new(&design.grid, 0.25).unwrap();
     let solid = voxelize::voxelize_matched(
         &mesh,
@@ -413,7 +372,7 @@ impl LatticeBuilder for Slabs {
             if let Some(f) = f {
                 let (i, j, k) = self.grid.voxel_ijk(v);
                 let lo = [i as f64 * h, j as f64 * h, k as f64 * h];
-                m.append(&cuboid(lo, [lo[0] + h, lo[1] + f * h, lo[2] + h]));
+                m.append(&Mesh::cuboid(lo, [lo[0] + h, lo[1] + f * h, lo[2] + h]));
             }
         }
         Ok(m)
@@ -428,7 +387,7 @@ impl LatticeBuilder for Slabs {
 /// and the report object has the §3 keys.
 #[test]
 fn comparisons_match_the_volume() {
-    let src = SourceFile::new(
+    let design = compile(
         "slab.fgl",
         "design slab {
            domain { size = [6 mm, 2 mm, 1 mm]  voxel = 1 mm }
@@ -440,7 +399,6 @@ fn comparisons_match_the_volume() {
            analyze { resolution = 0.25 mm  compare = [uniform, optimized_uniform] }
          }",
     );
-    let design = fglc::lower::compile(&src).expect("spec compiles");
     let g = design.grid;
     let rho: Vec<f64> = (0..g.num_voxels())
         .map(|v| if g.voxel_ijk(v).1 == 0 { 1.0 } else { 0.0 })
@@ -513,8 +471,8 @@ fn oblique_strut(len: f64, y0: f64, z0: f64, dy: f64, r: f64, sides: usize) -> M
     m
 }
 
-fn strut_design() -> fglc::ir::Design {
-    let src = SourceFile::new(
+fn strut_design() -> Design {
+    compile(
         "strut.fgl",
         "design strut {
            domain { size = [3 mm, 3 mm, 1 mm]  voxel = 1 mm }
@@ -524,8 +482,7 @@ fn strut_design() -> fglc::ir::Design {
            lattice { cell = bcc  grading = uniform(30 %) }
            analyze { resolution = 0.25 mm }
          }",
-    );
-    fglc::lower::compile(&src).expect("spec compiles")
+    )
 }
 
 /// The partial-volume fractions of a box not aligned with the grid are its exact overlap
@@ -533,7 +490,7 @@ fn strut_design() -> fglc::ir::Design {
 /// and y faces fall between lines of the same element).
 #[test]
 fn inside_fractions_of_a_box_are_exact() {
-    let mesh = cuboid([0.1, 0.0, 0.03], [0.9, 1.0, 0.37]);
+    let mesh = Mesh::cuboid([0.1, 0.0, 0.03], [0.9, 1.0, 0.37]);
     let g = voxelize::VoxelGrid {
         nx: 4,
         ny: 2,
@@ -576,7 +533,7 @@ fn inside_fractions_of_a_box_are_exact() {
 /// in proportion to h.
 #[test]
 fn partial_volume_cantilever_converges_to_euler_bernoulli() {
-    let src = SourceFile::new(
+    let design = compile(
         "beam.fgl",
         "design beam {
            domain { size = [20 mm, 1 mm, 1 mm]  voxel = 1 mm }
@@ -586,9 +543,8 @@ fn partial_volume_cantilever_converges_to_euler_bernoulli() {
            lattice { cell = bcc  grading = uniform(30 %) }
          }",
     );
-    let design = fglc::lower::compile(&src).expect("spec compiles");
     let d = 0.9;
-    let mesh = cuboid([0.0, 0.0, 0.0], [20.0, d, 1.0]);
+    let mesh = Mesh::cuboid([0.0, 0.0, 0.0], [20.0, d, 1.0]);
     let i_area = d.powi(3) / 12.0;
     let g_mod = E / (2.0 * (1.0 + NU));
     let exact = 20f64.powi(3) / (3.0 * E * i_area) + 20.0 / (5.0 / 6.0 * g_mod * d);
@@ -660,12 +616,7 @@ fn partial_volume_converges_on_an_inclined_strut() {
 #[test]
 fn frame_beam_matches_closed_form() {
     use fglc::lattice::skeleton::{Beam, Skeleton};
-    let g = Grid {
-        nx: 10,
-        ny: 10,
-        nz: 1,
-        voxel: 1.0,
-    };
+    let g = unit_grid(10, 10, 1);
     let r = 0.2;
     let mut sk = Skeleton::default();
     for k in 0..=10 {

@@ -49,62 +49,22 @@ fn corpus_matches_truth() {
         n += 1;
         let b = |name: &str| f[col(name)] == "True";
         let u = |name: &str| f[col(name)].parse::<usize>().expect("a count");
-        let checks: [(&str, String, String); 12] = [
-            (
-                "closed",
-                b("closed").to_string(),
-                v.verify.watertight.to_string(),
-            ),
-            (
-                "oriented",
-                b("oriented").to_string(),
-                v.verify.consistently_oriented.to_string(),
-            ),
-            (
-                "solid",
-                b("solid").to_string(),
-                v.verify.outward.to_string(),
-            ),
-            (
-                "components",
-                u("components").to_string(),
-                v.verify.components.to_string(),
-            ),
-            (
-                "self_intersecting",
-                b("self_intersecting").to_string(),
-                (v.verify.self_intersections > 0).to_string(),
-            ),
-            (
-                "si_pairs",
-                u("si_pairs").to_string(),
-                v.verify.self_intersections.to_string(),
-            ),
-            (
-                "vertices",
-                u("vertices").to_string(),
-                v.mesh.vertices.to_string(),
-            ),
-            (
-                "triangles",
-                u("triangles").to_string(),
-                v.mesh.triangles.to_string(),
-            ),
-            (
-                "boundary_edges",
-                u("boundary_edges").to_string(),
-                v.verify.boundary_edges.to_string(),
-            ),
-            (
-                "nonmanifold_edges",
-                u("nonmanifold_edges").to_string(),
-                v.verify.nonmanifold_edges.to_string(),
-            ),
-            (
-                "nonmanifold_vertices",
-                u("nonmanifold_vertices").to_string(),
-                v.verify.nonmanifold_vertices.to_string(),
-            ),
+        // (column, truth.csv's value, ours).
+        let flag = |name: &'static str, ours: bool| (name, b(name).to_string(), ours.to_string());
+        let count = |name: &'static str, ours: usize| (name, u(name).to_string(), ours.to_string());
+        let (vv, vm) = (&v.verify, &v.mesh);
+        let checks = [
+            flag("closed", vv.watertight),
+            flag("oriented", vv.consistently_oriented),
+            flag("solid", vv.outward),
+            count("components", vv.components),
+            flag("self_intersecting", vv.self_intersections > 0),
+            count("si_pairs", vv.self_intersections),
+            count("vertices", vm.vertices),
+            count("triangles", vm.triangles),
+            count("boundary_edges", vv.boundary_edges),
+            count("nonmanifold_edges", vv.nonmanifold_edges),
+            count("nonmanifold_vertices", vv.nonmanifold_vertices),
             (
                 "volume",
                 f[col("volume")].to_string(),
@@ -113,10 +73,10 @@ fn corpus_matches_truth() {
                 } else {
                     let t: f64 = f[col("volume")].parse().expect("a volume");
                     // truth.csv keeps 10 significant digits.
-                    if (t - v.mesh.volume_mm3).abs() <= 1e-8 * t.abs().max(1.0) {
+                    if (t - vm.volume_mm3).abs() <= 1e-8 * t.abs().max(1.0) {
                         f[col("volume")].to_string()
                     } else {
-                        v.mesh.volume_mm3.to_string()
+                        vm.volume_mm3.to_string()
                     }
                 },
             ),
@@ -186,6 +146,13 @@ fn cli_exit_status_and_json_keys() {
     );
     assert_eq!(j["verify"]["self_intersections"], 1248);
     assert_eq!(j["verify"]["components"], 100);
+}
+
+/// `m` written in `format`, as the bytes of a file.
+fn encoded(m: &Mesh, format: MeshFormat) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    write_mesh(m, format, &mut bytes).expect("writes");
+    bytes
 }
 
 fn mesh(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Mesh {
@@ -441,8 +408,7 @@ fn verify_bytes(name: &str, bytes: &[u8]) -> (Option<i32>, String) {
 
 #[test]
 fn malformed_inputs_exit_2_with_a_clear_message() {
-    let mut stl = Vec::new();
-    write_mesh(&Mesh::cuboid([0.; 3], [1.; 3]), MeshFormat::Stl, &mut stl).unwrap();
+    let stl = encoded(&Mesh::cuboid([0.; 3], [1.; 3]), MeshFormat::Stl);
     let mut lying = stl.clone();
     lying[80] = 13;
     let mut nan = stl.clone();
@@ -502,8 +468,7 @@ fn verify_with_spec_applies_its_dfam_limits() {
         )
     };
     let cube = dir.path().join("cube.stl");
-    let mut stl = Vec::new();
-    write_mesh(&Mesh::cuboid([0.; 3], [10.; 3]), MeshFormat::Stl, &mut stl).unwrap();
+    let stl = encoded(&Mesh::cuboid([0.; 3], [10.; 3]), MeshFormat::Stl);
     std::fs::write(&cube, stl).unwrap();
     let run = |name: &str, dfam: &str| {
         let spec = dir.path().join(name);
@@ -541,12 +506,6 @@ mod readers_never_panic {
     use super::*;
     use proptest::prelude::*;
 
-    fn valid(format: MeshFormat) -> Vec<u8> {
-        let mut b = Vec::new();
-        write_mesh(&Mesh::cuboid([0.; 3], [1.; 3]), format, &mut b).unwrap();
-        b
-    }
-
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(200))]
         #[test]
@@ -563,7 +522,7 @@ mod readers_never_panic {
                 (MeshFormat::Ply, "a.ply"),
                 (MeshFormat::ThreeMf, "a.3mf"),
             ][fmt];
-            let mut b = valid(format);
+            let mut b = encoded(&Mesh::cuboid([0.; 3], [1.; 3]), format);
             for (at, byte) in flips {
                 let i = ((b.len() as f64) * at) as usize % b.len();
                 b[i] = byte;
