@@ -9,10 +9,15 @@
 //! `FGLC_BENCH_THREADS=1,2` thread counts. Each run is a fresh child process so that VmHWM
 //! is that run's own peak.
 //!
+//! A design iteration's cost grows as the design sharpens (CG iterations per solve rise),
+//! so 60×20×4 is also run as top3d's whole 200-iteration run (`FGLC_BENCH_FULL=0` skips
+//! it), the fair figure against top3d, whose direct solve costs the same every iteration.
+//!
 //! Peer: with `FGLC_TOP3D_M=/path/to/top3d_timed.m` (Liu & Tovar's published top3d with
 //! a per-iteration timer; not shipped with fglc) and Octave installed, the bench also runs
-//! top3d at 60×20×4 for 5 iterations in the same run and prints its wall and CPU time per
-//! iteration beside fglc's.
+//! top3d at 60×20×4 for `FGLC_TOP3D_ITERS` iterations (default 20) in the same run, prints
+//! its wall and CPU time per iteration beside fglc's, and the ratio to each fglc
+//! 60×20×4 row.
 
 mod common;
 #[path = "../tests/top3d.rs"]
@@ -77,14 +82,13 @@ fn child(n: [usize; 3], threads: usize, iterations: usize) {
     );
 }
 
-/// top3d under Octave at 60×20×4 for 5 iterations: (wall s/iteration from its own timer,
-/// CPU s/iteration of the whole Octave process including setup, load average).
-fn top3d_peer(script: &str) -> Option<(f64, f64, String)> {
+/// top3d under Octave at 60×20×4 for `its` iterations: (wall s/iteration from its own
+/// timer, CPU s/iteration of the whole Octave process including setup, load average).
+fn top3d_peer(script: &str, its: usize) -> Option<(f64, f64, String)> {
     let path = std::path::Path::new(script);
     let dir = path.parent()?.to_str()?.to_string();
     let name = path.file_stem()?.to_str()?.to_string();
     let load = load_average();
-    let its = 5;
     let c0 = children_cpu_seconds();
     let out = std::process::Command::new("octave")
         .args(["--no-gui", "--no-window-system", "-q", "--eval"])
@@ -138,24 +142,59 @@ fn main() {
     println!("| grid | DOFs | threads | iterations | wall s/iteration (mean) | wall s/iteration (2nd half) | CPU s/iteration | CG its/solve (mean) | CG max | peak RSS MB | compliance | load avg |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let exe = std::env::current_exe().expect("own path");
+    let mut runs: Vec<([usize; 3], usize, usize)> = Vec::new();
     for n in &sizes {
         for &t in &threads {
-            let status = std::process::Command::new(&exe)
-                .arg(format!("child={},{},{},{t},{iterations}", n[0], n[1], n[2]))
-                .env("FGLC_BENCH_ITERS", iterations.to_string())
-                .status()
-                .expect("child runs");
-            if !status.success() {
-                eprintln!("run {n:?} with {t} threads failed: {status}");
+            runs.push((*n, t, iterations));
+        }
+    }
+    if std::env::var("FGLC_BENCH_FULL").map_or(true, |v| v != "0") {
+        for &t in &threads {
+            runs.push(([60, 20, 4], t, 200));
+        }
+    }
+    // (threads, iterations, wall s/iteration) of every 60×20×4 row, for the ratio.
+    let mut small = Vec::new();
+    for (n, t, its) in runs {
+        let out = std::process::Command::new(&exe)
+            .arg(format!("child={},{},{},{t},{its}", n[0], n[1], n[2]))
+            .env("FGLC_BENCH_ITERS", its.to_string())
+            .output()
+            .expect("child runs");
+        let row = String::from_utf8_lossy(&out.stdout);
+        print!("{row}");
+        if !out.status.success() {
+            eprintln!("run {n:?} with {t} threads failed: {}", out.status);
+        } else if n == [60, 20, 4] {
+            if let Some(wall) = row
+                .split('|')
+                .nth(5)
+                .and_then(|w| w.trim().parse::<f64>().ok())
+            {
+                small.push((t, its, wall));
             }
         }
     }
     if let Ok(script) = std::env::var("FGLC_TOP3D_M") {
-        match top3d_peer(&script) {
-            Some((wall, cpu, load)) => println!(
-                "\ntop3d (Octave) 60×20×4, 5 iterations: {wall:.4} s/iteration wall (its timer), \
-                 {cpu:.4} CPU s/iteration (whole process incl. setup), load avg {load}"
-            ),
+        let its: usize = std::env::var("FGLC_TOP3D_ITERS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(20);
+        match top3d_peer(&script, its) {
+            Some((wall, cpu, load)) => {
+                println!(
+                    "\ntop3d (Octave) 60×20×4, {its} iterations: {wall:.4} s/iteration wall \
+                     (its timer), {cpu:.4} CPU s/iteration (whole process incl. setup), load \
+                     avg {load}"
+                );
+                for (t, n, w) in small {
+                    println!(
+                        "fglc 60×20×4, {t} thread(s), {n}-iteration run: {:.1}× faster per \
+                         iteration than top3d",
+                        wall / w
+                    );
+                }
+            }
             None => eprintln!("top3d peer at {script} did not run (is octave installed?)"),
         }
     }

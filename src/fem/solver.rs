@@ -1,12 +1,22 @@
 //! The linear solver: a matrix-free operator for `K(E)` on the voxel grid and a conjugate
 //! gradient (f64) preconditioned by one geometric-multigrid V-cycle run in f32.
 //!
-//! * Fine level: never assembled. `K·x` is element by element (`kernel`): each voxel's 24
-//!   displacements are gathered (four contiguous runs of six), multiplied by the unit
-//!   stiffness `K̂` with AVX2+FMA (f64 for CG, f32 for the V-cycle), scaled by the voxel's
-//!   modulus and scattered. Voxels go in z-slabs; all even slabs run in parallel, then all
-//!   odd ones, so no two tasks write the same node and every node receives its
-//!   contributions in the same order for any thread count.
+//! * Fine level: never assembled. `K·x` is element by element (`kernel`): for a block of
+//!   consecutive voxels along x (8 in f64 for CG, 16 in f32 for the V-cycle: one AVX-512
+//!   register), the 24 inputs are 24 contiguous loads, multiplied by the unit stiffness
+//!   `K̂`, scaled by each voxel's modulus and added to the nodes. Voxels go in z-slabs;
+//!   all even slabs run in parallel, then all odd ones, so no two tasks write the same
+//!   node and every node receives its contributions in the same order for any thread
+//!   count.
+//! * Layout: inside the solver every vector (CG's in f64, each level's in f32) is stored
+//!   by node row with the x, y and z components of the row in separate runs, padded to
+//!   whole blocks (`grid::Soa`); `solve` copies the force and the start vector in and the
+//!   displacements back out in DOF order. The padding and inactive DOFs are kept exactly
+//!   zero.
+//! * Threads: the solver's steps run on a team of spinning threads (`team`), not rayon:
+//!   one CG iteration at 60×20×4 is ~40 steps of 5–100 µs, and rayon's sleeping workers
+//!   cost a wake-up per step. Work is always cut into the same chunks; the team only
+//!   decides who computes which, so the results do not depend on the thread count.
 //! * Fixed DOFs: the operator is `M K M` with `M` the projector on the free DOFs (zero
 //!   rows and columns for fixed DOFs). Every vector the solver builds is kept zero on
 //!   fixed DOFs. DOFs that no voxel with a non-zero modulus touches are treated the same
@@ -41,21 +51,24 @@
 //!   from 30 to 44. A 3×3 node-block Jacobi in place of `D` cut CG counts by 6–10 % and
 //!   CPU by 5 % at 48×24×24 but cost 6 % more CPU and 36 % more memory at 96×48×48 (its
 //!   blocks add traffic once the vectors leave the cache), so it was not kept.
-//! * Coarsest level: dense Cholesky (f64); a pivot that vanishes relative to its diagonal
-//!   means the system is singular (a mechanism), which is reported, not iterated on.
+//! * Coarsest level: dense Cholesky (f64, dot products in eight fixed lanes); a pivot
+//!   that vanishes relative to its diagonal means the system is singular (a mechanism),
+//!   which is reported, not iterated on. At most 300 DOFs: coarsening 60×20×4 once more
+//!   (to 90) raised CG from 32.8 to 36.8 per solve and cost more than it saved.
 //! * Cost per CG iteration: one f64 product and four f32 products on the fine level, plus
-//!   the coarse levels (≈ 1/8 of that each); every reduction is a fixed-chunk ordered sum
-//!   (`par`), so results are bit-identical for any thread count.
-//! * Where the time goes at 60×20×4 (perf, 1 thread, 20 SIMP iterations): the f32
-//!   element kernel ≈ 33 %, the coarse stencil products ≈ 15–20 %, the f64 kernel ≈ 10 %,
-//!   vector passes, transfers and setup the rest. Tried and dropped (A/B in the same
-//!   session, load 4–5; CPU s/iteration is noisy to ±10 % at that load): the stencil in a
-//!   structure-of-arrays layout with AVX2 across x (its stencil reads are the bound — it
-//!   stayed at ≈ 19 % and 48×24×24 got slower); Chebyshev degree 3 (CG 23.9 → 20.9 per
-//!   solve, ratio 15: 19.9, ratio 30: 19.6) and wider intervals at degree 2 (ratio 15: 23.2,
-//!   30: 23.4) — none cuts the CG count by as much as it adds per iteration; visiting the
-//!   even voxels of a row before the odd ones in the element kernel (so consecutive voxels
-//!   share no node) — no measurable change.
+//!   the coarse levels (≈ 1/8 of that each); every reduction is a fixed-chunk ordered sum,
+//!   so results are bit-identical for any thread count.
+//! * Where the time goes at 60×20×4 (perf, 1 thread, top3d's 200 iterations, 0.031 s per
+//!   design iteration): the f32 element kernel 23 %, the f64 one 13 %, the coarse stencil
+//!   products 11 %, transfers, vector passes, setup (Galerkin assembly, factorisation,
+//!   eigenvalue estimates: ≈ 3.5 ms per design iteration) and the optimizer the rest. The
+//!   former array-of-structures kernels (AVX2, gathering a voxel's nodes as four runs of
+//!   six) took 35 % and 10 % of a 0.057 s iteration; the layout, AVX-512 and the thread
+//!   team together made the iteration 1.8× faster on one thread and 2.0× on two (measured
+//!   figures in ARCHITECTURE.md). Tried and dropped earlier (AoS kernels, load 4–5):
+//!   Chebyshev degree 3 (CG 23.9 → 20.9 per solve, ratio 15: 19.9, ratio 30: 19.6) and
+//!   wider intervals at degree 2 (ratio 15: 23.2, 30: 23.4) — none cut the CG count by as
+//!   much as it added per iteration.
 
 use super::grid::{
     coarse_support, fine_to_coarse, for_each_coarse_corner, stencil_slot, Dims, Soa, STENCIL_LEN,
