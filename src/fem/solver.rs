@@ -357,6 +357,11 @@ impl Solver {
     /// Set the Young's modulus of every voxel (≥ 0; 0 = empty) and rebuild the multigrid
     /// hierarchy for it.
     pub fn set_moduli(&mut self, moduli: &[f64]) -> Result<(), FemError> {
+        let threads = rayon::current_num_threads();
+        with_team(threads, |team| self.set_moduli_on(team, moduli))
+    }
+
+    fn set_moduli_on(&mut self, team: &Team, moduli: &[f64]) -> Result<(), FemError> {
         if moduli.len() != self.dims.num_elements() {
             return Err(FemError::BadInput {
                 detail: format!(
@@ -397,7 +402,7 @@ impl Solver {
             }
         }
         // Fine diagonal and active DOFs.
-        let diag = self.fine_diagonal();
+        let diag = self.fine_diagonal(team);
         self.active = diag
             .iter()
             .zip(&self.fixed)
@@ -413,36 +418,33 @@ impl Solver {
                 self.inv_diag[lay.from_dof(dof)] = (1.0 / d) as f32;
             }
         }
-        let threads = rayon::current_num_threads();
-        self.lambda = LAMBDA_SAFETY * with_team(threads, |team| self.estimate_lambda(team, 0));
+        self.lambda = LAMBDA_SAFETY * self.estimate_lambda(team, 0);
         // Coarse levels: assembled in f64 (each from the previous one's f64 stencil),
         // stored in f32.
         self.coarse.clear();
         self.direct = None;
         let mut dims = self.dims.coarsen();
-        let mut stencil = self.assemble_first_coarse(dims);
+        let mut stencil = self.assemble_first_coarse(team, dims);
         loop {
             let fd = dims;
             if 3 * fd.num_nodes() <= COARSEST_MAX_DOFS || fd.factors() == [1, 1, 1] {
                 self.direct = Some(factorise(fd, &stencil)?);
-                self.push_coarse(fd, &stencil);
+                self.push_coarse(team, fd, &stencil);
                 break;
             }
             dims = fd.coarsen();
-            let next = galerkin(fd, &stencil, dims);
-            self.push_coarse(fd, &stencil);
+            let next = galerkin(team, fd, &stencil, dims);
+            self.push_coarse(team, fd, &stencil);
             stencil = next;
         }
         let last = self.coarse.len();
-        with_team(threads, |team| {
-            for l in 1..last {
-                self.coarse[l - 1].lambda = LAMBDA_SAFETY * self.estimate_lambda(team, l);
-            }
-        });
+        for l in 1..last {
+            self.coarse[l - 1].lambda = LAMBDA_SAFETY * self.estimate_lambda(team, l);
+        }
         Ok(())
     }
 
-    fn push_coarse(&mut self, dims: Dims, stencil: &[f64]) {
+    fn push_coarse(&mut self, team: &Team, dims: Dims, stencil: &[f64]) {
         let nn = dims.num_nodes();
         let lay = Soa::new(dims);
         let mut inv_diag = vec![0.0; lay.len()];
@@ -457,16 +459,14 @@ impl Solver {
         let sx = dims.nodes()[0];
         let row_len = kernel::stencil_row_len(&lay);
         let mut st32 = vec![0.0f32; row_len * (nn / sx)];
-        st32.par_chunks_mut(row_len)
-            .enumerate()
-            .for_each(|(row, out)| {
-                for i in 0..sx {
-                    let src = &stencil[(row * sx + i) * STENCIL_LEN..][..STENCIL_LEN];
-                    for (e, v) in src.iter().enumerate() {
-                        out[e * lay.p + i] = *v as f32;
-                    }
+        team.chunks([&mut st32[..]], row_len, |row, [out]| {
+            for i in 0..sx {
+                let src = &stencil[(row * sx + i) * STENCIL_LEN..][..STENCIL_LEN];
+                for (e, v) in src.iter().enumerate() {
+                    out[e * lay.p + i] = *v as f32;
                 }
-            });
+            }
+        });
         self.coarse.push(Coarse {
             halo: std::sync::Mutex::new(Haloed::new(&lay)),
             lay,
@@ -505,98 +505,93 @@ impl Solver {
         );
     }
 
-    fn fine_diagonal(&self) -> Vec<f64> {
+    fn fine_diagonal(&self, team: &Team) -> Vec<f64> {
         let [nx, ny, nz] = self.dims.n;
         let [sx, sy, _] = self.dims.nodes();
         let mut diag = vec![0.0; self.fixed.len()];
-        diag.par_chunks_mut(3 * sx)
-            .enumerate()
-            .for_each(|(row, dr)| {
-                let j = row % sy;
-                let k = row / sy;
-                for i in 0..sx {
-                    for dk in 0..2 {
-                        if k < dk || k - dk >= nz {
+        team.chunks([&mut diag[..]], 3 * sx, |row, [dr]| {
+            let j = row % sy;
+            let k = row / sy;
+            for i in 0..sx {
+                for dk in 0..2 {
+                    if k < dk || k - dk >= nz {
+                        continue;
+                    }
+                    for dj in 0..2 {
+                        if j < dj || j - dj >= ny {
                             continue;
                         }
-                        for dj in 0..2 {
-                            if j < dj || j - dj >= ny {
+                        for di in 0..2 {
+                            if i < di || i - di >= nx {
                                 continue;
                             }
-                            for di in 0..2 {
-                                if i < di || i - di >= nx {
-                                    continue;
-                                }
-                                let s = self.scale[(i - di) + nx * ((j - dj) + ny * (k - dk))];
-                                let a = di + 2 * dj + 4 * dk;
-                                for d in 0..3 {
-                                    dr[3 * i + d] += s * self.ke[3 * a + d][3 * a + d];
-                                }
+                            let s = self.scale[(i - di) + nx * ((j - dj) + ny * (k - dk))];
+                            let a = di + 2 * dj + 4 * dk;
+                            for d in 0..3 {
+                                dr[3 * i + d] += s * self.ke[3 * a + d][3 * a + d];
                             }
                         }
                     }
                 }
-            });
+            }
+        });
         diag
     }
 
     /// The first coarse level, assembled from the voxels: `Pᵀ (M K M) P`.
-    fn assemble_first_coarse(&self, cd: Dims) -> Vec<f64> {
+    fn assemble_first_coarse(&self, team: &Team, cd: Dims) -> Vec<f64> {
         let f = self.dims.factors();
         let fnel = self.dims.n;
         let cn = cd.n;
         let [csx, csy, _] = cd.nodes();
         let mut st = vec![0.0; cd.num_nodes() * STENCIL_LEN];
-        st.par_chunks_mut(STENCIL_LEN * csx)
-            .enumerate()
-            .for_each(|(row, sr)| {
-                let cj = row % csy;
-                let ck = row / csy;
-                for ci in 0..csx {
-                    let out = &mut sr[ci * STENCIL_LEN..(ci + 1) * STENCIL_LEN];
-                    for dk in 0..2 {
-                        if ck < dk || ck - dk >= cn[2] {
+        team.chunks([&mut st[..]], STENCIL_LEN * csx, |row, [sr]| {
+            let cj = row % csy;
+            let ck = row / csy;
+            for ci in 0..csx {
+                let out = &mut sr[ci * STENCIL_LEN..(ci + 1) * STENCIL_LEN];
+                for dk in 0..2 {
+                    if ck < dk || ck - dk >= cn[2] {
+                        continue;
+                    }
+                    for dj in 0..2 {
+                        if cj < dj || cj - dj >= cn[1] {
                             continue;
                         }
-                        for dj in 0..2 {
-                            if cj < dj || cj - dj >= cn[1] {
+                        for di in 0..2 {
+                            if ci < di || ci - di >= cn[0] {
                                 continue;
                             }
-                            for di in 0..2 {
-                                if ci < di || ci - di >= cn[0] {
+                            let a = di + 2 * dj + 4 * dk;
+                            let ce = [ci - di, cj - dj, ck - dk];
+                            for c in 0..8 {
+                                let off = [c & 1, (c >> 1) & 1, (c >> 2) & 1];
+                                if (0..3).any(|ax| off[ax] >= f[ax]) {
                                     continue;
                                 }
-                                let a = di + 2 * dj + 4 * dk;
-                                let ce = [ci - di, cj - dj, ck - dk];
-                                for c in 0..8 {
-                                    let off = [c & 1, (c >> 1) & 1, (c >> 2) & 1];
-                                    if (0..3).any(|ax| off[ax] >= f[ax]) {
-                                        continue;
-                                    }
-                                    let fe = [0, 1, 2].map(|ax| ce[ax] * f[ax] + off[ax]);
-                                    if (0..3).any(|ax| fe[ax] >= fnel[ax]) {
-                                        continue;
-                                    }
-                                    let e = fe[0] + fnel[0] * (fe[1] + fnel[1] * fe[2]);
-                                    let s = self.scale[e];
-                                    if s == 0.0 {
-                                        continue;
-                                    }
-                                    let g = match self.masked_index[e] {
-                                        u32::MAX => &self.child_g[c],
-                                        m => &self.masked_g[m as usize],
-                                    };
-                                    for b in 0..8 {
-                                        let slot = stencil_slot(
-                                            (b & 1) as isize - di as isize,
-                                            ((b >> 1) & 1) as isize - dj as isize,
-                                            ((b >> 2) & 1) as isize - dk as isize,
-                                        );
-                                        for d in 0..3 {
-                                            for d2 in 0..3 {
-                                                out[slot * 9 + 3 * d + d2] +=
-                                                    s * g[3 * a + d][3 * b + d2];
-                                            }
+                                let fe = [0, 1, 2].map(|ax| ce[ax] * f[ax] + off[ax]);
+                                if (0..3).any(|ax| fe[ax] >= fnel[ax]) {
+                                    continue;
+                                }
+                                let e = fe[0] + fnel[0] * (fe[1] + fnel[1] * fe[2]);
+                                let s = self.scale[e];
+                                if s == 0.0 {
+                                    continue;
+                                }
+                                let g = match self.masked_index[e] {
+                                    u32::MAX => &self.child_g[c],
+                                    m => &self.masked_g[m as usize],
+                                };
+                                for b in 0..8 {
+                                    let slot = stencil_slot(
+                                        (b & 1) as isize - di as isize,
+                                        ((b >> 1) & 1) as isize - dj as isize,
+                                        ((b >> 2) & 1) as isize - dk as isize,
+                                    );
+                                    for d in 0..3 {
+                                        for d2 in 0..3 {
+                                            out[slot * 9 + 3 * d + d2] +=
+                                                s * g[3 * a + d][3 * b + d2];
                                         }
                                     }
                                 }
@@ -604,7 +599,8 @@ impl Solver {
                         }
                     }
                 }
-            });
+            }
+        });
         st
     }
 
@@ -1171,71 +1167,69 @@ fn apply_stencil(team: &Team, lay: &Soa, st: &[f32], xh: &mut Haloed, x: &[f32],
 }
 
 /// Galerkin product `Pᵀ S P` of a fine stencil on `fd`, giving the stencil on `cd`.
-fn galerkin(fd: Dims, fst: &[f64], cd: Dims) -> Vec<f64> {
+fn galerkin(team: &Team, fd: Dims, fst: &[f64], cd: Dims) -> Vec<f64> {
     let f = fd.factors();
     let [fsx, fsy, fsz] = fd.nodes();
     let [csx, csy, _] = cd.nodes();
     let mut out = vec![0.0; cd.num_nodes() * STENCIL_LEN];
-    out.par_chunks_mut(STENCIL_LEN * csx)
-        .enumerate()
-        .for_each(|(row, orow)| {
-            let cj = row % csy;
-            let ck = row / csy;
-            for ci in 0..csx {
-                let o = &mut orow[ci * STENCIL_LEN..(ci + 1) * STENCIL_LEN];
-                let (xs, lx) = coarse_support(ci, f[0], fsx);
-                let (ys, ly) = coarse_support(cj, f[1], fsy);
-                let (zs, lz) = coarse_support(ck, f[2], fsz);
-                for &(fk, wk) in &zs[..lz] {
-                    for &(fj, wj) in &ys[..ly] {
-                        for &(fi, wi) in &xs[..lx] {
-                            let wf = wi * wj * wk;
-                            let fnode = fi + fsx * (fj + fsy * fk);
-                            let s = &fst[fnode * STENCIL_LEN..(fnode + 1) * STENCIL_LEN];
-                            for dk in -1isize..=1 {
-                                let nk = fk as isize + dk;
-                                if nk < 0 || nk >= fsz as isize {
+    team.chunks([&mut out[..]], STENCIL_LEN * csx, |row, [orow]| {
+        let cj = row % csy;
+        let ck = row / csy;
+        for ci in 0..csx {
+            let o = &mut orow[ci * STENCIL_LEN..(ci + 1) * STENCIL_LEN];
+            let (xs, lx) = coarse_support(ci, f[0], fsx);
+            let (ys, ly) = coarse_support(cj, f[1], fsy);
+            let (zs, lz) = coarse_support(ck, f[2], fsz);
+            for &(fk, wk) in &zs[..lz] {
+                for &(fj, wj) in &ys[..ly] {
+                    for &(fi, wi) in &xs[..lx] {
+                        let wf = wi * wj * wk;
+                        let fnode = fi + fsx * (fj + fsy * fk);
+                        let s = &fst[fnode * STENCIL_LEN..(fnode + 1) * STENCIL_LEN];
+                        for dk in -1isize..=1 {
+                            let nk = fk as isize + dk;
+                            if nk < 0 || nk >= fsz as isize {
+                                continue;
+                            }
+                            let zc = fine_to_coarse(nk as usize, f[2]);
+                            for dj in -1isize..=1 {
+                                let nj = fj as isize + dj;
+                                if nj < 0 || nj >= fsy as isize {
                                     continue;
                                 }
-                                let zc = fine_to_coarse(nk as usize, f[2]);
-                                for dj in -1isize..=1 {
-                                    let nj = fj as isize + dj;
-                                    if nj < 0 || nj >= fsy as isize {
+                                let yc = fine_to_coarse(nj as usize, f[1]);
+                                for di in -1isize..=1 {
+                                    let ni = fi as isize + di;
+                                    if ni < 0 || ni >= fsx as isize {
                                         continue;
                                     }
-                                    let yc = fine_to_coarse(nj as usize, f[1]);
-                                    for di in -1isize..=1 {
-                                        let ni = fi as isize + di;
-                                        if ni < 0 || ni >= fsx as isize {
-                                            continue;
-                                        }
-                                        let xc = fine_to_coarse(ni as usize, f[0]);
-                                        let blk = &s[stencil_slot(di, dj, dk) * 9..][..9];
-                                        for_each_coarse_corner(
-                                            &xc,
-                                            &yc,
-                                            &zc,
-                                            |cx, cy, cz, wx, wy, wz| {
-                                                let w = wf * wx * wy * wz;
-                                                let slot = stencil_slot(
-                                                    cx as isize - ci as isize,
-                                                    cy as isize - cj as isize,
-                                                    cz as isize - ck as isize,
-                                                );
-                                                let ob = &mut o[slot * 9..slot * 9 + 9];
-                                                for m in 0..9 {
-                                                    ob[m] += w * blk[m];
-                                                }
-                                            },
-                                        );
-                                    }
+                                    let xc = fine_to_coarse(ni as usize, f[0]);
+                                    let blk = &s[stencil_slot(di, dj, dk) * 9..][..9];
+                                    for_each_coarse_corner(
+                                        &xc,
+                                        &yc,
+                                        &zc,
+                                        |cx, cy, cz, wx, wy, wz| {
+                                            let w = wf * wx * wy * wz;
+                                            let slot = stencil_slot(
+                                                cx as isize - ci as isize,
+                                                cy as isize - cj as isize,
+                                                cz as isize - ck as isize,
+                                            );
+                                            let ob = &mut o[slot * 9..slot * 9 + 9];
+                                            for m in 0..9 {
+                                                ob[m] += w * blk[m];
+                                            }
+                                        },
+                                    );
                                 }
                             }
                         }
                     }
                 }
             }
-        });
+        }
+    });
     out
 }
 
