@@ -633,7 +633,7 @@ fn dilate(fine: &FineGrid, seeds: &[usize], r: usize) -> Vec<bool> {
         let mut line = vec![0usize; len + 1];
         for start in 0..mask.len() {
             // Visit each line once, from its first node.
-            if (start / stride) % len != 0 {
+            if !(start / stride).is_multiple_of(len) {
                 continue;
             }
             line[0] = 0;

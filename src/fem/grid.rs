@@ -48,7 +48,7 @@ impl Dims {
 pub fn fine_to_coarse(f: usize, factor: usize) -> [(usize, f64); 2] {
     if factor == 1 {
         [(f, 1.0), (f, 0.0)]
-    } else if f % 2 == 0 {
+    } else if f.is_multiple_of(2) {
         [(f / 2, 1.0), (f / 2, 0.0)]
     } else {
         [((f - 1) / 2, 0.5), (f.div_ceil(2), 0.5)]
@@ -136,6 +136,10 @@ impl Soa {
     pub fn len(&self) -> usize {
         let [_, sy, sz] = self.dims.nodes();
         3 * self.p * sy * sz
+    }
+    /// Never true (a grid has at least one node); here for the `len` convention.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
     /// Entries of one node plane (`k` fixed).
     pub fn plane(&self) -> usize {
