@@ -56,6 +56,9 @@ const OC_L2_START: f64 = 1e9;
 const OC_BISECTION_TOLERANCE: f64 = 1e-3;
 const OC_MAX_BISECTIONS: usize = 400;
 
+/// Up to this many voxels the OC bisection's volume passes run on one thread.
+const SEQUENTIAL_OC_LEN: usize = 1 << 16;
+
 /// One design iteration.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Iteration {
@@ -225,6 +228,12 @@ pub fn optimize(
         fem::par::sum(&masked)
     };
 
+    // The volume's sensitivity through the filter: the same every iteration.
+    let ones: Vec<f64> = design_mask
+        .iter()
+        .map(|&d| if d { 1.0 } else { 0.0 })
+        .collect();
+    let dv = filter.sensitivities(&ones);
     while change > settings.tolerance && iteration < settings.max_iterations {
         iteration += 1;
         // FE analysis.
@@ -267,59 +276,76 @@ pub fn optimize(
             })
             .collect();
         let dc = filter.sensitivities(&dc_raw);
-        let ones: Vec<f64> = design_mask
-            .iter()
-            .map(|&d| if d { 1.0 } else { 0.0 })
-            .collect();
-        let dv = filter.sensitivities(&ones);
         // Optimality criteria with bisection on the volume multiplier.
+        let update_one = |i: usize, lmid: f64| -> f64 {
+            let xi = x[i];
+            if !design_mask[i] {
+                return xi;
+            }
+            let be = ((-dc[i]).max(0.0) / dv[i] / lmid).sqrt();
+            let cand = xi * be;
+            (xi - settings.move_limit)
+                .max(cand.min(xi + settings.move_limit).min(1.0))
+                .max(0.0)
+        };
         let update = |lmid: f64| -> Vec<f64> {
-            x.par_iter()
-                .zip(dc.par_iter().zip(dv.par_iter()))
-                .zip(design_mask.par_iter())
-                .map(|((xi, (dci, dvi)), d)| {
-                    if !*d {
-                        return *xi;
-                    }
-                    let be = ((-dci).max(0.0) / dvi / lmid).sqrt();
-                    let cand = xi * be;
-                    (xi - settings.move_limit)
-                        .max(cand.min(xi + settings.move_limit).min(1.0))
-                        .max(0.0)
-                })
+            (0..x.len())
+                .into_par_iter()
+                .map(|i| update_one(i, lmid))
                 .collect()
         };
         // The filter is linear and symmetric (`H_ij = H_ji` on design voxels), so the
         // filtered volume is `Σ_i (Hx)_i/Hs_i = Σ_j x_j (H(1/Hs))_j = x·dv`: each
         // bisection step costs one pass instead of a filter application. (Equal to the
-        // filtered sum up to rounding.)
-        let filtered_volume = |xv: &[f64]| -> f64 {
-            let masked: Vec<f64> = xv
-                .par_iter()
-                .zip(dv.par_iter().zip(design_mask.par_iter()))
-                .map(|(a, (w, d))| if *d { a * w } else { 0.0 })
-                .collect();
-            fem::par::sum(&masked)
+        // filtered sum up to rounding.) The pass is fused with the update (no vector is
+        // built) and summed over the chunks of `fem::par::sum`, in its order; small grids
+        // run it on one thread (fifty short parallel passes cost more in wake-ups than
+        // they save).
+        let volume_at = |lmid: f64| -> f64 {
+            let n = x.len();
+            let chunk = |c: usize| -> f64 {
+                let (lo, hi) = (c * fem::par::CHUNK, ((c + 1) * fem::par::CHUNK).min(n));
+                (lo..hi)
+                    .map(|i| {
+                        if design_mask[i] {
+                            update_one(i, lmid) * dv[i]
+                        } else {
+                            0.0
+                        }
+                    })
+                    .sum::<f64>()
+            };
+            let count = n.div_ceil(fem::par::CHUNK);
+            let parts: Vec<f64> = if n <= SEQUENTIAL_OC_LEN {
+                (0..count).map(chunk).collect()
+            } else {
+                (0..count).into_par_iter().map(chunk).collect()
+            };
+            parts.into_iter().sum()
         };
         let mut l1 = 0.0f64;
         let mut l2 = OC_L2_START;
         let mut steps = 0;
-        while steps < OC_MAX_BISECTIONS && filtered_volume(&update(l2)) > target {
+        while steps < OC_MAX_BISECTIONS && volume_at(l2) > target {
             l2 *= 10.0;
             steps += 1;
         }
-        let mut x_new = x.clone();
+        let mut last = None;
         steps = 0;
         while (l2 - l1) / (l1 + l2) > OC_BISECTION_TOLERANCE && steps < OC_MAX_BISECTIONS {
             steps += 1;
             let lmid = 0.5 * (l2 + l1);
-            x_new = update(lmid);
-            if filtered_volume(&x_new) > target {
+            last = Some(lmid);
+            if volume_at(lmid) > target {
                 l1 = lmid;
             } else {
                 l2 = lmid;
             }
         }
+        let x_new = match last {
+            Some(lmid) => update(lmid),
+            None => x.clone(),
+        };
         x_phys = filter.densities(&x_new);
         let diffs: Vec<f64> = x_new
             .par_iter()
