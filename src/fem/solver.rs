@@ -357,7 +357,7 @@ impl Solver {
     /// Set the Young's modulus of every voxel (≥ 0; 0 = empty) and rebuild the multigrid
     /// hierarchy for it.
     pub fn set_moduli(&mut self, moduli: &[f64]) -> Result<(), FemError> {
-        let threads = rayon::current_num_threads();
+        let threads = super::team::team_size();
         with_team(threads, |team| self.set_moduli_on(team, moduli))
     }
 
@@ -883,7 +883,7 @@ impl Solver {
         };
         let b = to_layout(f);
         let mut us = to_layout(u);
-        let threads = rayon::current_num_threads();
+        let threads = super::team::team_size();
         let result = with_team(threads, |team| self.cg(team, &b, &mut us, opts));
         u.par_chunks_mut(3 * sx)
             .zip(us.par_chunks(3 * lay.p))

@@ -20,10 +20,10 @@ use std::marker::PhantomData;
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-/// Spins before a waiting member starts yielding its core (≈ 50 µs: longer than the
+/// How long a waiting member spins before it starts yielding its core: longer than the
 /// sequential gaps between a V-cycle's steps, shorter than anything a user would notice
-/// as a busy core).
-const SPINS_BEFORE_YIELD: u32 = 1 << 14;
+/// as a busy core.
+const SPIN_BEFORE_YIELD: std::time::Duration = std::time::Duration::from_micros(50);
 
 /// Below this many entries a step runs on the caller alone (handing it out costs more
 /// than it saves).
@@ -87,16 +87,34 @@ pub fn with_team<R>(threads: usize, body: impl FnOnce(&Team) -> R) -> R {
     })
 }
 
+/// Wait for `ready`: spin for [`SPIN_BEFORE_YIELD`] (the clock is read every 64 spins: a
+/// spin-loop hint costs from a few to ~140 cycles depending on the CPU), then yield the
+/// core between checks.
 fn wait(mut ready: impl FnMut() -> bool) {
     let mut spins = 0u32;
+    let mut start = None;
     while !ready() {
-        if spins < SPINS_BEFORE_YIELD {
-            spins += 1;
+        spins = spins.wrapping_add(1);
+        if !spins.is_multiple_of(64) {
+            std::hint::spin_loop();
+            continue;
+        }
+        let t0 = *start.get_or_insert_with(std::time::Instant::now);
+        if t0.elapsed() < SPIN_BEFORE_YIELD {
             std::hint::spin_loop();
         } else {
             std::thread::yield_now();
         }
     }
+}
+
+/// The team size for a solver call: the caller's thread budget (rayon's, which
+/// `--threads` sets), but never more than the machine's cores — spinning members that
+/// outnumber the cores wait for each other's time slices (measured: `--threads 4` on 2
+/// cores made top3d's 60×20×4 run 20× slower). The size changes no result.
+pub fn team_size() -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    rayon::current_num_threads().min(cores).max(1)
 }
 
 fn helper(st: &State, member: usize) {
