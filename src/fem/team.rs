@@ -383,6 +383,27 @@ mod tests {
         }
     }
 
+    /// A thread budget above the core count (`--threads 64`) gives a team no larger than
+    /// the machine: spinning members beyond the cores would wait on each other's slices.
+    #[test]
+    fn the_team_never_outnumbers_the_cores() {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(64)
+            .build()
+            .expect("pool");
+        let size = pool.install(team_size);
+        assert!(
+            size >= 1 && size <= cores,
+            "team of {size} on {cores} cores"
+        );
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .expect("pool");
+        assert_eq!(one.install(team_size), 1);
+    }
+
     #[test]
     fn a_panic_in_a_helper_reaches_the_caller() {
         let r = std::panic::catch_unwind(|| {
