@@ -61,11 +61,13 @@
 //! * Where the time goes at 60×20×4 (perf, 1 thread, top3d's 200 iterations, 0.031 s per
 //!   design iteration): the f32 element kernel 23 %, the f64 one 13 %, the coarse stencil
 //!   products 11 %, transfers, vector passes, setup (Galerkin assembly, factorisation,
-//!   eigenvalue estimates: ≈ 3.5 ms per design iteration) and the optimizer the rest. The
-//!   former array-of-structures kernels (AVX2, gathering a voxel's nodes as four runs of
-//!   six) took 35 % and 10 % of a 0.057 s iteration; the layout, AVX-512 and the thread
-//!   team together made the iteration 1.8× faster on one thread and 2.0× on two (measured
-//!   figures in ARCHITECTURE.md). Tried and dropped earlier (AoS kernels, load 4–5):
+//!   eigenvalue estimates: ≈ 4 ms per design iteration on one thread, 3 on two) and the
+//!   optimizer the rest. The former array-of-structures kernels (AVX2, gathering a voxel's
+//!   nodes as four runs of six) took 35 % and 10 % of a 0.057 s iteration; the layout,
+//!   AVX-512, the thread team and the coarsest-level and transfer changes together made a
+//!   design iteration 2.0× faster on one thread and 2.3× on two over top3d's first 20
+//!   iterations (0.0466 → 0.0230 s and 0.0414 → 0.0184 s; the bench runs in
+//!   ARCHITECTURE.md). Tried and dropped earlier (AoS kernels, load 4–5):
 //!   Chebyshev degree 3 (CG 23.9 → 20.9 per solve, ratio 15: 19.9, ratio 30: 19.6) and
 //!   wider intervals at degree 2 (ratio 15: 23.2, 30: 23.4) — none cut the CG count by as
 //!   much as it added per iteration.
@@ -480,29 +482,29 @@ impl Solver {
     /// (`self.lay`). `x` must be zero on inactive DOFs and padding.
     fn apply64(&self, team: &Team, x: &[f64], y: &mut [f64]) {
         let (ke, lay, scale) = (&*self.ke, &self.lay, &self.scale64[..]);
-        apply_ebe(
-            team,
-            self.dims.n[2],
-            lay.plane(),
-            &self.inactive32,
-            x,
-            y,
-            |ek, x, ys| kernel::element_slab_f64(ke, lay, scale, ek, x, ys),
-        );
+        self.apply_fine(team, x, y, |ek, x, ys| {
+            kernel::element_slab_f64(ke, lay, scale, ek, x, ys)
+        });
     }
 
-    /// The same product in f32 on the f32 layout (the preconditioner's fine level).
+    /// The same product in f32 (the preconditioner's fine level).
     fn apply32(&self, team: &Team, x: &[f32], y: &mut [f32]) {
         let (ke, lay, scale) = (&*self.ke32, &self.lay, &self.scale32[..]);
-        apply_ebe(
-            team,
-            self.dims.n[2],
-            lay.plane(),
-            &self.inactive32,
-            x,
-            y,
-            |ek, x, ys| kernel::element_slab_f32(ke, lay, scale, ek, x, ys),
-        );
+        self.apply_fine(team, x, y, |ek, x, ys| {
+            kernel::element_slab_f32(ke, lay, scale, ek, x, ys)
+        });
+    }
+
+    /// `y = M K M x` on the fine level with `slab` the element kernel of one z-slab.
+    fn apply_fine<T: Scalar>(
+        &self,
+        team: &Team,
+        x: &[T],
+        y: &mut [T],
+        slab: impl Fn(usize, &[T], &mut [T]) + Sync,
+    ) {
+        let (nz, plane) = (self.dims.n[2], self.lay.plane());
+        apply_ebe(team, nz, plane, &self.inactive32, x, y, slab);
     }
 
     fn fine_diagonal(&self, team: &Team) -> Vec<f64> {

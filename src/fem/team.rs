@@ -158,11 +158,6 @@ impl<'a> Team<'a> {
         }
     }
 
-    /// Members (the caller included).
-    pub fn size(&self) -> usize {
-        self.size
-    }
-
     /// Run `f(part)` for `part in 0..parts` (`parts ≤ size`), part 0 on the caller;
     /// returns when all are done.
     pub fn run(&self, parts: usize, f: &(dyn Fn(usize) + Sync)) {
@@ -216,66 +211,63 @@ impl<'a> Team<'a> {
             self.size.min(count)
         };
         let ptrs = muts.map(|v| SharedMut::new(v));
-        let mut out: Vec<std::mem::MaybeUninit<R>> = Vec::with_capacity(count);
-        out.resize_with(count, std::mem::MaybeUninit::uninit);
-        let results = SharedMut::new(&mut out[..]);
-        self.run(parts, &|p| {
-            for c in share(count, p, parts) {
-                let lo = c * chunk;
-                let hi = (lo + chunk).min(len);
-                // SAFETY: chunk ranges of different `c` are disjoint, and each `c` belongs
-                // to exactly one part.
-                #[allow(unsafe_code)]
-                let slices = ptrs.each_ref().map(|v| unsafe { v.range(lo, hi) });
-                let r = f(c, slices);
-                // SAFETY: as above, entry `c` is written by this call only.
-                #[allow(unsafe_code)]
-                unsafe {
-                    results.range(c, c + 1)[0].write(r);
-                }
-            }
-        });
-        // SAFETY: every entry `0..count` was written exactly once above (each chunk
-        // index lies in exactly one part's share; a panic would have propagated).
-        #[allow(unsafe_code)]
-        out.into_iter()
-            .map(|v| unsafe { v.assume_init() })
-            .collect()
+        self.collect(count, parts, |c| {
+            let lo = c * chunk;
+            let hi = (lo + chunk).min(len);
+            // SAFETY: chunk ranges of different `c` are disjoint, and `collect` calls each
+            // `c` exactly once.
+            #[allow(unsafe_code)]
+            let slices = ptrs.each_ref().map(|v| unsafe { v.range(lo, hi) });
+            f(c, slices)
+        })
     }
 
     /// `Σ a_i b_i` over fixed chunks of [`crate::fem::par::CHUNK`], added in chunk order.
     pub fn dot(&self, a: &[f64], b: &[f64]) -> f64 {
         assert_eq!(a.len(), b.len());
-        let chunk = super::par::CHUNK;
-        let count = a.len().div_ceil(chunk);
-        let parts: Vec<f64> = self.map(count, |c| {
-            let (lo, hi) = (c * chunk, ((c + 1) * chunk).min(a.len()));
+        self.chunk_sums(a.len(), |lo, hi| {
             a[lo..hi]
                 .iter()
                 .zip(&b[lo..hi])
                 .map(|(p, q)| p * q)
                 .sum::<f64>()
-        });
-        parts.into_iter().sum()
+        })
     }
 
     /// Euclidean norm of an f32 vector, accumulated in f64 over the same fixed chunks.
     pub fn norm32(&self, a: &[f32]) -> f64 {
-        let chunk = super::par::CHUNK;
-        let count = a.len().div_ceil(chunk);
-        let parts: Vec<f64> = self.map(count, |c| {
-            let (lo, hi) = (c * chunk, ((c + 1) * chunk).min(a.len()));
+        self.chunk_sums(a.len(), |lo, hi| {
             a[lo..hi].iter().map(|&v| v as f64 * v as f64).sum::<f64>()
+        })
+        .sqrt()
+    }
+
+    /// `Σ_c sum(lo_c, hi_c)` over the fixed chunks `[lo_c, hi_c)` of `0..len`, added in
+    /// chunk order.
+    fn chunk_sums(&self, len: usize, sum: impl Fn(usize, usize) -> f64 + Sync) -> f64 {
+        let chunk = super::par::CHUNK;
+        let parts: Vec<f64> = self.map(len.div_ceil(chunk), |c| {
+            sum(c * chunk, ((c + 1) * chunk).min(len))
         });
-        parts.into_iter().sum::<f64>().sqrt()
+        parts.into_iter().sum()
     }
 
     /// `f(i)` for `i in 0..count`, spread over the team, results in order.
     pub fn map<R: Send>(&self, count: usize, f: impl Fn(usize) -> R + Sync) -> Vec<R> {
+        self.collect(count, self.size.min(count).max(1), f)
+    }
+
+    /// `f(i)` for `i in 0..count`, item `i` on part `share(count, p, parts)`, results in
+    /// order.
+    fn collect<R: Send>(
+        &self,
+        count: usize,
+        parts: usize,
+        f: impl Fn(usize) -> R + Sync,
+    ) -> Vec<R> {
         let mut out: Vec<std::mem::MaybeUninit<R>> = Vec::with_capacity(count);
         out.resize_with(count, std::mem::MaybeUninit::uninit);
         let results = SharedMut::new(&mut out[..]);
-        let parts = self.size.min(count).max(1);
         self.run(parts, &|p| {
             for i in share(count, p, parts) {
                 let r = f(i);
@@ -286,7 +278,8 @@ impl<'a> Team<'a> {
                 }
             }
         });
-        // SAFETY: every entry was written exactly once above.
+        // SAFETY: every entry `0..count` was written exactly once above (each index lies
+        // in exactly one part's share; a panic would have propagated).
         #[allow(unsafe_code)]
         out.into_iter()
             .map(|v| unsafe { v.assume_init() })
