@@ -155,10 +155,6 @@ impl Soa {
     pub fn at(&self, i: usize, j: usize, k: usize, d: usize) -> usize {
         self.row(j, k) + d * self.p + i
     }
-    /// Blocks of `LANES` elements per element row.
-    pub fn element_blocks(&self) -> usize {
-        self.dims.n[0].div_ceil(LANES)
-    }
     /// Blocks of `LANES` nodes per node row.
     pub fn node_blocks(&self) -> usize {
         self.dims.nodes()[0].div_ceil(LANES)
@@ -166,7 +162,7 @@ impl Soa {
     /// Row stride of per-element data (one modulus per element, padded with zeros to
     /// whole blocks).
     pub fn element_stride(&self) -> usize {
-        LANES * self.element_blocks()
+        LANES * self.dims.n[0].div_ceil(LANES)
     }
     /// The AoS DOF `3·node + d` (the numbering of `crate::fem`) in this layout.
     pub fn from_dof(&self, dof: usize) -> usize {

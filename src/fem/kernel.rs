@@ -354,96 +354,82 @@ mod x86 {
         stencil_row_lanes(lay, st, xh, row, yr)
     }
 
-    /// One block per 16-lane register: 24 accumulators, the input vector and the scale
-    /// fit in the 32 registers; `K̂[q][r]` is a broadcast memory operand.
-    #[target_feature(enable = "avx512f")]
-    pub fn element_slab_f32(
-        ke: &Matrix<f32>,
-        lay: &Soa,
-        scale: &[f32],
-        ek: usize,
-        x: &[f32],
-        ys: &mut [f32],
-    ) {
-        let ny = lay.dims.n[1];
-        let first = lay.row(0, ek);
-        let k = ke.as_ptr() as *const f32;
-        for ej in 0..ny {
-            let srow = scale_row(lay, scale, ej, ek);
-            let row_offs = element_offsets(lay, ej, 0);
-            for blk in 0..lay.element_blocks() {
-                let i0 = LANES * blk;
-                // SAFETY (all loads and stores below): `srow` has whole blocks; every
-                // offset is `lay.at(i, j, k, d)` with `i ≤ i0 + 16 ≤ p`, `j ≤ ny`,
-                // `k ≤ ek + 1 ≤ nz`, inside `x` (length ≥ `lay.len()`) and, relative to
-                // plane `ek`, inside `ys` (two planes), as `check_slab` checked; `k` is a
-                // 24×24 array.
-                unsafe {
-                    let s = _mm512_loadu_ps(srow.as_ptr().add(i0));
-                    if _mm512_cmpneq_ps_mask(s, _mm512_setzero_ps()) == 0 {
-                        continue;
-                    }
-                    let xp = x.as_ptr().add(first + i0);
-                    let mut acc = [_mm512_setzero_ps(); DOFS];
-                    for q in 0..DOFS {
-                        let u = _mm512_loadu_ps(xp.add(row_offs[q]));
-                        let kq = k.add(DOFS * q);
-                        for (r, ar) in acc.iter_mut().enumerate() {
-                            *ar = _mm512_fmadd_ps(_mm512_set1_ps(*kq.add(r)), u, *ar);
+    /// The AVX-512 element kernel for one precision: one block of `$w` lanes per
+    /// register; 24 accumulators, the input vector and the scale fit in the 32 registers;
+    /// `K̂[q][r]` is a broadcast memory operand.
+    macro_rules! element_slab_avx512 {
+        ($name:ident, $t:ty, $w:expr, $load:ident, $store:ident, $fmadd:ident, $set1:ident,
+         $zero:ident, $cmpneq:ident) => {
+            #[target_feature(enable = "avx512f")]
+            pub fn $name(
+                ke: &Matrix<$t>,
+                lay: &Soa,
+                scale: &[$t],
+                ek: usize,
+                x: &[$t],
+                ys: &mut [$t],
+            ) {
+                let ny = lay.dims.n[1];
+                let first = lay.row(0, ek);
+                let k = ke.as_ptr() as *const $t;
+                for ej in 0..ny {
+                    let srow = scale_row(lay, scale, ej, ek);
+                    let row_offs = element_offsets(lay, ej, 0);
+                    for blk in 0..lay.element_stride() / $w {
+                        let i0 = $w * blk;
+                        // SAFETY (all loads and stores below): `srow` has whole blocks
+                        // (`$w` divides 16); every offset is `lay.at(i, j, k, d)` with
+                        // `i ≤ i0 + $w ≤ p`, `j ≤ ny`, `k ≤ ek + 1 ≤ nz`, inside `x`
+                        // (length ≥ `lay.len()`) and, relative to plane `ek`, inside `ys`
+                        // (two planes), as `check_slab` checked; `k` is a 24×24 array.
+                        unsafe {
+                            let s = $load(srow.as_ptr().add(i0));
+                            if $cmpneq(s, $zero()) == 0 {
+                                continue;
+                            }
+                            let xp = x.as_ptr().add(first + i0);
+                            let mut acc = [$zero(); DOFS];
+                            for q in 0..DOFS {
+                                let u = $load(xp.add(row_offs[q]));
+                                let kq = k.add(DOFS * q);
+                                for (r, ar) in acc.iter_mut().enumerate() {
+                                    *ar = $fmadd($set1(*kq.add(r)), u, *ar);
+                                }
+                            }
+                            let yp = ys.as_mut_ptr().add(i0);
+                            for (r, ar) in acc.iter().enumerate() {
+                                let py = yp.add(row_offs[r]);
+                                $store(py, $fmadd(s, *ar, $load(py)));
+                            }
                         }
-                    }
-                    let yp = ys.as_mut_ptr().add(i0);
-                    for (r, ar) in acc.iter().enumerate() {
-                        let py = yp.add(row_offs[r]);
-                        _mm512_storeu_ps(py, _mm512_fmadd_ps(s, *ar, _mm512_loadu_ps(py)));
                     }
                 }
             }
-        }
+        };
     }
 
-    /// f64: the same with 8-lane blocks.
-    #[target_feature(enable = "avx512f")]
-    pub fn element_slab_f64(
-        ke: &Matrix<f64>,
-        lay: &Soa,
-        scale: &[f64],
-        ek: usize,
-        x: &[f64],
-        ys: &mut [f64],
-    ) {
-        let ny = lay.dims.n[1];
-        let first = lay.row(0, ek);
-        let k = ke.as_ptr() as *const f64;
-        for ej in 0..ny {
-            let srow = scale_row(lay, scale, ej, ek);
-            let row_offs = element_offsets(lay, ej, 0);
-            for blk in 0..lay.element_stride() / LANES_F64 {
-                let i0 = LANES_F64 * blk;
-                // SAFETY: as in `element_slab_f32` (8-lane blocks inside 16-lane padding).
-                unsafe {
-                    let s = _mm512_loadu_pd(srow.as_ptr().add(i0));
-                    if _mm512_cmpneq_pd_mask(s, _mm512_setzero_pd()) == 0 {
-                        continue;
-                    }
-                    let xp = x.as_ptr().add(first + i0);
-                    let mut acc = [_mm512_setzero_pd(); DOFS];
-                    for q in 0..DOFS {
-                        let u = _mm512_loadu_pd(xp.add(row_offs[q]));
-                        let kq = k.add(DOFS * q);
-                        for (r, ar) in acc.iter_mut().enumerate() {
-                            *ar = _mm512_fmadd_pd(_mm512_set1_pd(*kq.add(r)), u, *ar);
-                        }
-                    }
-                    let yp = ys.as_mut_ptr().add(i0);
-                    for (r, ar) in acc.iter().enumerate() {
-                        let py = yp.add(row_offs[r]);
-                        _mm512_storeu_pd(py, _mm512_fmadd_pd(s, *ar, _mm512_loadu_pd(py)));
-                    }
-                }
-            }
-        }
-    }
+    element_slab_avx512!(
+        element_slab_f32,
+        f32,
+        LANES,
+        _mm512_loadu_ps,
+        _mm512_storeu_ps,
+        _mm512_fmadd_ps,
+        _mm512_set1_ps,
+        _mm512_setzero_ps,
+        _mm512_cmpneq_ps_mask
+    );
+    element_slab_avx512!(
+        element_slab_f64,
+        f64,
+        LANES_F64,
+        _mm512_loadu_pd,
+        _mm512_storeu_pd,
+        _mm512_fmadd_pd,
+        _mm512_set1_pd,
+        _mm512_setzero_pd,
+        _mm512_cmpneq_pd_mask
+    );
 
     /// Nine accumulators (three outputs × three `dk` chains), interleaved.
     #[target_feature(enable = "avx512f")]
