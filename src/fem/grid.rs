@@ -57,7 +57,8 @@ pub fn fine_to_coarse(f: usize, factor: usize) -> [(usize, f64); 2] {
 
 /// Every coarse node with a nonzero trilinear weight for one fine node, given its per-axis
 /// `fine_to_coarse` pairs: `f(cx, cy, cz, wx, wy, wz)`, z outermost and x innermost (the
-/// order every transfer sums in, so results do not depend on who calls).
+/// Galerkin assembly's order; the f32 transfers in `solver` run along whole x rows
+/// instead).
 #[inline]
 pub fn for_each_coarse_corner(
     xc: &[(usize, f64); 2],
