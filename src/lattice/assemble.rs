@@ -27,7 +27,7 @@
 //! does not depend on the thread count.
 
 use super::grade::VoxelGrading;
-use super::skeleton::{Beam, Skeleton};
+use super::skeleton::Skeleton;
 use super::trim::{trim_to_box, Aabb, TrimStats, SNAP_REL};
 use super::voidcut::{self, VoidCutStats};
 use crate::cell::{self, CellSpec, NodeGeom, StrutEnd};
@@ -134,26 +134,26 @@ fn joint_diameters(
     table: &StrutTable,
     n: usize,
 ) -> [Option<f64>; 8] {
+    std::array::from_fn(|s| grading.diameter[voxel_beyond(grid, table, n, s)?])
+}
+
+/// The voxel that node `n`'s strut `s` points at, if it is inside the grid.
+fn voxel_beyond(grid: &Grid, table: &StrutTable, n: usize, s: usize) -> Option<usize> {
     let (i, j, k) = grid.node_ijk(n);
-    std::array::from_fn(|s| {
-        let mut w = [0usize; 3];
-        for a in 0..3 {
-            let c = [i, j, k][a];
-            let lim = [grid.nx, grid.ny, grid.nz][a];
-            if table.sign[s][a] > 0 {
-                if c >= lim {
-                    return None;
-                }
-                w[a] = c;
-            } else {
-                if c == 0 {
-                    return None;
-                }
-                w[a] = c - 1;
-            }
+    let c = [i, j, k];
+    let lim = [grid.nx, grid.ny, grid.nz];
+    let mut v = [0usize; 3];
+    for a in 0..3 {
+        v[a] = if table.sign[s][a] > 0 {
+            c[a]
+        } else {
+            c[a].checked_sub(1)?
+        };
+        if v[a] >= lim[a] {
+            return None;
         }
-        grading.diameter[grid.voxel_index(w[0], w[1], w[2])]
-    })
+    }
+    Some(grid.voxel_index(v[0], v[1], v[2]))
 }
 
 /// The largest strut diameter a lattice of this voxel and P can hold (the cell map's range).
@@ -274,22 +274,24 @@ impl<'a> Layout<'a> {
 
     /// The voxel that node `n`'s strut `s` points at, if it is inside the grid.
     pub fn voxel_beyond(&self, n: usize, s: usize) -> Option<usize> {
-        let g = self.grid;
-        let (i, j, k) = g.node_ijk(n);
-        let c = [i as i64, j as i64, k as i64];
-        let lim = [g.nx as i64, g.ny as i64, g.nz as i64];
-        let mut v = [0i64; 3];
-        for a in 0..3 {
-            v[a] = if self.table.sign[s][a] > 0 {
-                c[a]
-            } else {
-                c[a] - 1
-            };
-            if v[a] < 0 || v[a] >= lim[a] {
-                return None;
-            }
-        }
-        Some(g.voxel_index(v[0] as usize, v[1] as usize, v[2] as usize))
+        voxel_beyond(self.grid, &self.table, n, s)
+    }
+
+    pub fn grid(&self) -> &Grid {
+        self.grid
+    }
+
+    pub fn grading(&self) -> &VoxelGrading {
+        self.grading
+    }
+
+    pub fn params(&self) -> &LatticeParams {
+        &self.params
+    }
+
+    /// Unit direction of strut `s` from its cell's centre.
+    pub fn strut_direction(&self, s: usize) -> [f64; 3] {
+        self.table.dir[s]
     }
 
     /// The joint between voxel `v`'s strut `s` and the node at its corner: computed from
@@ -369,6 +371,66 @@ impl<'a> Layout<'a> {
     }
 }
 
+/// At most this many cell failures are reported (one bad cell usually means many).
+const MAX_ERRORS: usize = 8;
+
+/// Diagnostics of one assembly, capped at [`MAX_ERRORS`].
+#[derive(Default)]
+struct Errors(Vec<Diagnostic>);
+
+impl Errors {
+    fn push(&mut self, d: Diagnostic) {
+        if self.0.len() < MAX_ERRORS {
+            self.0.push(d);
+        }
+    }
+    fn check(&mut self) -> Result<(), Vec<Diagnostic>> {
+        if self.0.is_empty() {
+            Ok(())
+        } else {
+            Err(std::mem::take(&mut self.0))
+        }
+    }
+}
+
+/// Builds cells in parallel batches, counting them for the progress callback and timing
+/// the batches (`Assembly::cells_s`).
+struct CellBatches<'p> {
+    progress: &'p (dyn Fn(usize) + Sync),
+    done: std::sync::atomic::AtomicUsize,
+    seconds: f64,
+}
+
+/// A built cell: its mesh and its joint rings (local ids, per strut).
+type BuiltCell = (Mesh, Vec<Option<Vec<u32>>>);
+
+impl CellBatches<'_> {
+    /// Build `spec(item)` for every item of `chunk` in parallel, then `finish` each result
+    /// (still in parallel); results come back in chunk order.
+    fn run<T: Send>(
+        &mut self,
+        chunk: &[usize],
+        spec: impl Fn(usize) -> (CellSpec, String) + Sync,
+        finish: impl Fn(usize, BuiltCell) -> T + Sync,
+    ) -> Vec<Result<T, Diagnostic>> {
+        let t = std::time::Instant::now();
+        let (done, progress) = (&self.done, self.progress);
+        let built = chunk
+            .par_iter()
+            .map(|&item| {
+                let (s, what) = spec(item);
+                let r = cell::build(&s)
+                    .map(|c| finish(item, (c.mesh, c.rings)))
+                    .map_err(|e| cell_failure(what, e));
+                progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
+                r
+            })
+            .collect();
+        self.seconds += t.elapsed().as_secs_f64();
+        built
+    }
+}
+
 /// Build the lattice mesh of a graded grid. `progress` is told how many cells are done.
 pub fn assemble(
     grid: &Grid,
@@ -377,199 +439,34 @@ pub fn assemble(
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Assembly, Vec<Diagnostic>> {
     let layout = Layout::new(grid, grading, params);
-    let table = StrutTable::new();
-    let delta = params.joint_offset;
     let centrals = layout.centrals();
     let nodes = layout.nodes();
-    let central_spec = |v: usize| layout.central_spec(v);
-    let node_spec = |n: usize| layout.node_spec(n);
-    let voxel_beyond = |n: usize, s: usize| layout.voxel_beyond(n, s);
-
-    let mut cells_s = 0.0;
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let build = |spec: CellSpec, what: &dyn Fn() -> String| {
-        let r = cell::build(&spec)
-            .map(|c| (c.mesh, c.rings))
-            .map_err(|e| cell_failure(what(), e));
-        let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-        progress(k);
-        r
+    let mut batches = CellBatches {
+        progress,
+        done: std::sync::atomic::AtomicUsize::new(0),
+        seconds: 0.0,
     };
-
+    let mut errors = Errors::default();
     let mut mesh = Mesh::new();
-    // Global ids of each central strut's joint ring, at v·8 + s.
-    let mut rings: Vec<Vec<u32>> = vec![Vec::new(); grid.num_voxels() * 8];
-    let mut errors: Vec<Diagnostic> = Vec::new();
-    const MAX_ERRORS: usize = 8;
-
-    for chunk in centrals.chunks(BATCH) {
-        let t = std::time::Instant::now();
-        let built: Vec<_> = chunk
-            .par_iter()
-            .map(|&v| {
-                build(central_spec(v), &|| {
-                    let (i, j, k) = grid.voxel_ijk(v);
-                    format!("central cell of voxel ({i}, {j}, {k})")
-                })
-            })
-            .collect();
-        cells_s += t.elapsed().as_secs_f64();
-        for (&v, r) in chunk.iter().zip(built) {
-            match r {
-                Ok((m, cell_rings)) => {
-                    let off = mesh.positions.len() as u32;
-                    for (s, ring) in cell_rings.into_iter().enumerate().take(8) {
-                        if let Some(ring) = ring {
-                            rings[v * 8 + s] = ring.into_iter().map(|i| i + off).collect();
-                        }
-                    }
-                    mesh.append(&m);
-                }
-                Err(e) if errors.len() < MAX_ERRORS => errors.push(e),
-                Err(_) => {}
-            }
-        }
-    }
-    if !errors.is_empty() {
-        return Err(errors);
-    }
-
-    let mut joints = 0usize;
-    let mut stubs = 0usize;
-    let mut void_cut = VoidCutStats::default();
-    // The box trim's snap distance, so that a void cut and a box cut agree on a plane.
-    let snap = SNAP_REL
-        * grid
-            .size()
-            .iter()
-            .fold(0.0f64, |a, &b| a.max(b))
-            .max(f64::MIN_POSITIVE);
-    let mut ring_edges: Vec<[u32; 2]> = Vec::new();
-    let mut joint_rings: Vec<Vec<u32>> = Vec::new();
-    for chunk in nodes.chunks(BATCH) {
-        let t = std::time::Instant::now();
-        let built: Vec<_> = chunk
-            .par_iter()
-            .map(|&n| {
-                build(node_spec(n), &|| {
-                    let (i, j, k) = grid.node_ijk(n);
-                    format!("connecting cell at node ({i}, {j}, {k})")
-                })
-                .map(|(m, rings)| {
-                    if params.trim != Trim::Boundary {
-                        return (m, rings, CutOutcome::Whole);
-                    }
-                    let raw = layout.kept_octants(n);
-                    if raw == 0xff {
-                        return (m, rings, CutOutcome::Whole);
-                    }
-                    let safe = voidcut::manifold_superset(raw);
-                    let added = (safe & !raw).count_ones() as usize;
-                    let centre = grid.node_position(n);
-                    match voidcut::cut_cell(&m, &rings, centre, safe, snap) {
-                        Some(c) => (
-                            c.mesh,
-                            rings,
-                            CutOutcome::Cut {
-                                added,
-                                caps: c.cap_triangles,
-                            },
-                        ),
-                        None => (m, rings, CutOutcome::Fallback { added }),
-                    }
-                })
-            })
-            .collect();
-        cells_s += t.elapsed().as_secs_f64();
-        for (&n, r) in chunk.iter().zip(built) {
-            let (m, cell_rings) = match r {
-                Ok((m, rings, outcome)) => {
-                    match outcome {
-                        CutOutcome::Whole => {}
-                        CutOutcome::Cut { added, caps } => {
-                            void_cut.cut_cells += 1;
-                            void_cut.octants_kept_for_manifold += added;
-                            void_cut.cap_triangles += caps;
-                        }
-                        CutOutcome::Fallback { added } => {
-                            void_cut.uncut += 1;
-                            void_cut.octants_kept_for_manifold += added;
-                        }
-                    }
-                    (m, rings)
-                }
-                Err(e) => {
-                    if errors.len() < MAX_ERRORS {
-                        errors.push(e);
-                    }
-                    continue;
-                }
-            };
-            // Local → global ids: ring samples map onto the central cell's ring, every
-            // other vertex gets the next fresh id.
-            let mut map = vec![u32::MAX; m.positions.len()];
-            for s in 0..8 {
-                let Some(ring) = cell_rings.get(s).and_then(|r| r.as_ref()) else {
-                    stubs += 1;
-                    continue;
-                };
-                let w = voxel_beyond(n, s);
-                let target = w.map(|w| &rings[w * 8 + table.opposite[s]]);
-                match target {
-                    Some(t) if t.len() == ring.len() && !t.is_empty() => {
-                        for (k, &local) in ring.iter().enumerate() {
-                            map[local as usize] = t[k];
-                        }
-                        for k in 0..t.len() {
-                            ring_edges.push([t[k], t[(k + 1) % t.len()]]);
-                        }
-                        joint_rings.push(t.clone());
-                        joints += 1;
-                    }
-                    _ => {
-                        let (i, j, k) = grid.node_ijk(n);
-                        if errors.len() < MAX_ERRORS {
-                            errors.push(Diagnostic::error(
-                                "fgl::lattice::joint_mismatch",
-                                format!(
-                                    "the joint ring of the connecting cell at node ({i}, {j}, {k}), strut {s}, has {} samples and its central strut's has {}",
-                                    ring.len(),
-                                    target.map_or(0, |t| t.len())
-                                ),
-                            )
-                            .with_help("this is a bug between the cell and lattice stages; please report the spec"));
-                        }
-                    }
-                }
-            }
-            // Only vertices a triangle uses (a void cut leaves the dropped ones behind).
-            let mut used = vec![false; m.positions.len()];
-            for t in &m.triangles {
-                for &v in t {
-                    used[v as usize] = true;
-                }
-            }
-            let mut next = mesh.positions.len() as u32;
-            for (local, p) in m.positions.iter().enumerate() {
-                if map[local] == u32::MAX && used[local] {
-                    map[local] = next;
-                    next += 1;
-                    mesh.positions.push(*p);
-                }
-            }
-            mesh.triangles
-                .extend(m.triangles.iter().map(|t| t.map(|i| map[i as usize])));
-        }
-    }
-    if !errors.is_empty() {
-        return Err(errors);
-    }
+    let rings = append_central_cells(&layout, &centrals, &mut batches, &mut mesh, &mut errors);
+    errors.check()?;
+    let welded = append_connecting_cells(
+        &layout,
+        &nodes,
+        &rings,
+        &mut batches,
+        &mut mesh,
+        &mut errors,
+    );
+    errors.check()?;
+    drop(rings);
 
     let t_crease = std::time::Instant::now();
-    let max_joint_crease_deg = max_dihedral_deg(&mesh, &ring_edges);
+    let max_joint_crease_deg = max_dihedral_deg(&mesh, &welded.ring_edges);
     let crease_s = t_crease.elapsed().as_secs_f64();
-    let skeleton = skeleton(grid, grading, &table, delta, params, &centrals, &nodes);
+    let skeleton = super::skeleton::of_layout(&layout, &centrals, &nodes);
 
+    let mut joint_rings = welded.joint_rings;
     let mut trim_stats = None;
     let t_trim = std::time::Instant::now();
     if params.trim == Trim::Boundary {
@@ -588,109 +485,212 @@ pub fn assemble(
         skeleton,
         central_cells: centrals.len(),
         connecting_cells: nodes.len(),
-        joints,
-        stubs,
+        joints: welded.joints,
+        stubs: welded.stubs,
         max_joint_crease_deg,
         joint_rings,
         trim: trim_stats,
-        void_cut,
-        cells_s,
+        void_cut: welded.void_cut,
+        cells_s: batches.seconds,
         trim_s,
         crease_s,
     })
 }
 
-/// The node-and-beam skeleton of the lattice: voxel centres, corner nodes and joint
-/// points; a beam from each centre to each of its joints (the central strut, radius
-/// `D_v/2`), from each joint to its corner (the connecting strut, `D_v/2` → `D_n/2`), and
-/// a stub beam for each capped strut that stays inside the part.
-fn skeleton(
-    grid: &Grid,
-    grading: &VoxelGrading,
-    table: &StrutTable,
-    delta: f64,
-    params: &LatticeParams,
+/// Build every central cell and append it to `mesh` in voxel order. Returns the global ids
+/// of each central strut's joint ring, at `v·8 + s` (empty where there is none).
+fn append_central_cells(
+    layout: &Layout,
     centrals: &[usize],
+    batches: &mut CellBatches,
+    mesh: &mut Mesh,
+    errors: &mut Errors,
+) -> Vec<Vec<u32>> {
+    let grid = layout.grid;
+    let mut rings: Vec<Vec<u32>> = vec![Vec::new(); grid.num_voxels() * 8];
+    for chunk in centrals.chunks(BATCH) {
+        let spec = |v: usize| {
+            let (i, j, k) = grid.voxel_ijk(v);
+            (
+                layout.central_spec(v),
+                format!("central cell of voxel ({i}, {j}, {k})"),
+            )
+        };
+        let built = batches.run(chunk, spec, |_, c| c);
+        for (&v, r) in chunk.iter().zip(built) {
+            match r {
+                Ok((m, cell_rings)) => {
+                    let off = mesh.positions.len() as u32;
+                    for (s, ring) in cell_rings.into_iter().enumerate().take(8) {
+                        if let Some(ring) = ring {
+                            rings[v * 8 + s] = ring.into_iter().map(|i| i + off).collect();
+                        }
+                    }
+                    mesh.append(&m);
+                }
+                Err(e) => errors.push(e),
+            }
+        }
+    }
+    rings
+}
+
+/// What welding the connecting cells in produced.
+#[derive(Default)]
+struct NodeWelds {
+    joints: usize,
+    stubs: usize,
+    void_cut: VoidCutStats,
+    /// Every shared ring edge (global ids), for the joint-crease measure.
+    ring_edges: Vec<[u32; 2]>,
+    /// The shared rings as global ids (central side's order).
+    joint_rings: Vec<Vec<u32>>,
+}
+
+/// Build every connecting cell (cut flush with void faces under `trim = boundary`) and
+/// weld it into `mesh` in node order: ring samples map onto the central cells' rings
+/// `rings`, every other used vertex gets the next fresh id.
+fn append_connecting_cells(
+    layout: &Layout,
     nodes: &[usize],
-) -> Skeleton {
-    let trim = params.trim;
-    let mut sk = Skeleton::default();
-    let mut node_id = vec![u32::MAX; grid.num_nodes()];
-    for &n in nodes {
-        node_id[n] = sk.nodes.len() as u32;
-        sk.nodes.push(grid.node_position(n));
-    }
-    let size = grid.size();
-    let inside = |p: [f64; 3]| (0..3).all(|k| p[k] >= 0.0 && p[k] <= size[k]);
-    for &v in centrals {
-        let dv = grading.diameter[v].unwrap_or(0.0);
-        let c = sk.nodes.len() as u32;
-        sk.nodes.push(grid.voxel_centre(v));
-        let (i, j, k) = grid.voxel_ijk(v);
-        for s in 0..8 {
-            let ix: [usize; 3] =
-                std::array::from_fn(|a| [i, j, k][a] + (table.sign[s][a] > 0) as usize);
-            let n = grid.node_index(ix[0], ix[1], ix[2]);
-            let p = grid.node_position(n);
-            let d = table.dir[table.opposite[s]];
-            let jp = [
-                p[0] + delta * d[0],
-                p[1] + delta * d[1],
-                p[2] + delta * d[2],
-            ];
-            let jid = sk.nodes.len() as u32;
-            sk.nodes.push(jp);
-            let dn = grading.node_diameter[n].unwrap_or(dv);
-            sk.beams.push(Beam {
-                a: c,
-                b: jid,
-                r1: dv / 2.0,
-                r2: dv / 2.0,
-            });
-            sk.beams.push(Beam {
-                a: jid,
-                b: node_id[n],
-                r1: dv / 2.0,
-                r2: dn / 2.0,
-            });
+    rings: &[Vec<u32>],
+    batches: &mut CellBatches,
+    mesh: &mut Mesh,
+    errors: &mut Errors,
+) -> NodeWelds {
+    let grid = layout.grid;
+    // The box trim's snap distance, so that a void cut and a box cut agree on a plane.
+    let snap = SNAP_REL
+        * grid
+            .size()
+            .iter()
+            .fold(0.0f64, |a, &b| a.max(b))
+            .max(f64::MIN_POSITIVE);
+    let mut out = NodeWelds::default();
+    for chunk in nodes.chunks(BATCH) {
+        let spec = |n: usize| {
+            let (i, j, k) = grid.node_ijk(n);
+            (
+                layout.node_spec(n),
+                format!("connecting cell at node ({i}, {j}, {k})"),
+            )
+        };
+        let built = batches.run(chunk, spec, |n, c| cut_at_voids(layout, n, c, snap));
+        for (&n, r) in chunk.iter().zip(built) {
+            let ((m, cell_rings), outcome) = match r {
+                Ok(x) => x,
+                Err(e) => {
+                    errors.push(e);
+                    continue;
+                }
+            };
+            match outcome {
+                CutOutcome::Whole => {}
+                CutOutcome::Cut { added, caps } => {
+                    out.void_cut.cut_cells += 1;
+                    out.void_cut.octants_kept_for_manifold += added;
+                    out.void_cut.cap_triangles += caps;
+                }
+                CutOutcome::Fallback { added } => {
+                    out.void_cut.uncut += 1;
+                    out.void_cut.octants_kept_for_manifold += added;
+                }
+            }
+            weld_connecting_cell(layout, n, &m, &cell_rings, rings, mesh, &mut out, errors);
         }
     }
-    // Stubs: connecting struts toward a voxel without a cell.
-    for &n in nodes {
-        let (i, j, k) = grid.node_ijk(n);
-        let dn = grading.node_diameter[n].unwrap_or(0.0);
-        let stub = stub_length(params.sides, dn);
-        for s in 0..8 {
-            let mut w = [0i64; 3];
-            let mut exists = true;
-            for a in 0..3 {
-                w[a] = [i, j, k][a] as i64 - (table.sign[s][a] < 0) as i64;
-                exists &= w[a] >= 0 && w[a] < [grid.nx, grid.ny, grid.nz][a] as i64;
+    out
+}
+
+/// The void cut of one connecting cell (`trim = boundary`; see `voidcut`).
+fn cut_at_voids(layout: &Layout, n: usize, cell: BuiltCell, snap: f64) -> (BuiltCell, CutOutcome) {
+    let (m, rings) = cell;
+    if layout.params.trim != Trim::Boundary {
+        return ((m, rings), CutOutcome::Whole);
+    }
+    let raw = layout.kept_octants(n);
+    if raw == 0xff {
+        return ((m, rings), CutOutcome::Whole);
+    }
+    let safe = voidcut::manifold_superset(raw);
+    let added = (safe & !raw).count_ones() as usize;
+    let centre = layout.grid.node_position(n);
+    match voidcut::cut_cell(&m, &rings, centre, safe, snap) {
+        Some(c) => (
+            (c.mesh, rings),
+            CutOutcome::Cut {
+                added,
+                caps: c.cap_triangles,
+            },
+        ),
+        None => ((m, rings), CutOutcome::Fallback { added }),
+    }
+}
+
+/// Append connecting cell `n` (local mesh `m`, rings `cell_rings`) to `mesh`: its joint
+/// rings become the central cells' ring ids (by index: sample k is sample k), the rest of
+/// its used vertices are appended in local order.
+fn weld_connecting_cell(
+    layout: &Layout,
+    n: usize,
+    m: &Mesh,
+    cell_rings: &[Option<Vec<u32>>],
+    rings: &[Vec<u32>],
+    mesh: &mut Mesh,
+    out: &mut NodeWelds,
+    errors: &mut Errors,
+) {
+    let mut map = vec![u32::MAX; m.positions.len()];
+    for s in 0..8 {
+        let Some(ring) = cell_rings.get(s).and_then(|r| r.as_ref()) else {
+            out.stubs += 1;
+            continue;
+        };
+        let target = layout
+            .voxel_beyond(n, s)
+            .map(|w| &rings[w * 8 + layout.opposite(s)]);
+        match target {
+            Some(t) if t.len() == ring.len() && !t.is_empty() => {
+                for (k, &local) in ring.iter().enumerate() {
+                    map[local as usize] = t[k];
+                }
+                for k in 0..t.len() {
+                    out.ring_edges.push([t[k], t[(k + 1) % t.len()]]);
+                }
+                out.joint_rings.push(t.clone());
+                out.joints += 1;
             }
-            let has_cell = exists
-                && grading.diameter[grid.voxel_index(w[0] as usize, w[1] as usize, w[2] as usize)]
-                    .is_some();
-            if has_cell {
-                continue;
+            _ => {
+                let (i, j, k) = layout.grid.node_ijk(n);
+                errors.push(Diagnostic::error(
+                    "fgl::lattice::joint_mismatch",
+                    format!(
+                        "the joint ring of the connecting cell at node ({i}, {j}, {k}), strut {s}, has {} samples and its central strut's has {}",
+                        ring.len(),
+                        target.map_or(0, |t| t.len())
+                    ),
+                )
+                .with_help("this is a bug between the cell and lattice stages; please report the spec"));
             }
-            let p = grid.node_position(n);
-            let d = table.dir[s];
-            let e = [p[0] + stub * d[0], p[1] + stub * d[1], p[2] + stub * d[2]];
-            // With `trim = boundary` stubs outside the box and into void voxels are cut.
-            if trim == Trim::Boundary && (!inside(e) || exists) {
-                continue;
-            }
-            let id = sk.nodes.len() as u32;
-            sk.nodes.push(e);
-            sk.beams.push(Beam {
-                a: node_id[n],
-                b: id,
-                r1: dn / 2.0,
-                r2: dn / 2.0,
-            });
         }
     }
-    sk
+    // Only vertices a triangle uses (a void cut leaves the dropped ones behind).
+    let mut used = vec![false; m.positions.len()];
+    for t in &m.triangles {
+        for &v in t {
+            used[v as usize] = true;
+        }
+    }
+    let mut next = mesh.positions.len() as u32;
+    for (local, p) in m.positions.iter().enumerate() {
+        if map[local] == u32::MAX && used[local] {
+            map[local] = next;
+            next += 1;
+            mesh.positions.push(*p);
+        }
+    }
+    mesh.triangles
+        .extend(m.triangles.iter().map(|t| t.map(|i| map[i as usize])));
 }
 
 /// Largest dihedral angle (degrees) across the given edges: the angle between the

@@ -25,9 +25,9 @@
 //!   cross (only possible if the input self-intersects there) are reported, not patched.
 
 use crate::diag::Diagnostic;
+use crate::geom::cap::{triangulate_region, unmatched_edges, CapError};
+use crate::geom::split::{AxisPlane, Placement, Side, SplitError, Splitter};
 use crate::mesh::Mesh;
-use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
-use std::collections::HashMap;
 
 /// Vertices closer than this fraction of the box's largest edge to a cutting plane are
 /// moved onto the plane. 1e-7 of a 20 mm part is 2 nm: five orders of magnitude below the
@@ -84,6 +84,20 @@ impl Plane {
             1.0
         } else {
             -1.0
+        }
+    }
+    /// The side of the plane the clip keeps.
+    fn kept_side(&self) -> Side {
+        if self.keep_below {
+            Side::Below
+        } else {
+            Side::Above
+        }
+    }
+    fn surface(&self) -> AxisPlane {
+        AxisPlane {
+            axis: self.axis,
+            value: self.value,
         }
     }
     fn describe(&self) -> String {
@@ -230,135 +244,114 @@ fn clip_and_cap_tracked(
     stats: &mut TrimStats,
     mut origin: Option<&mut Vec<u32>>,
 ) -> Result<(), TrimError> {
-    let k = plane.axis;
-    let c = plane.value;
-    let sg = plane.sign();
-
-    // Signed distances, with snapping onto the plane.
-    let mut s: Vec<f64> = Vec::with_capacity(mesh.positions.len());
-    let mut any_not_inside = false;
-    for p in mesh.positions.iter_mut() {
-        let d = sg * (p[k] - c);
-        if !d.is_finite() {
-            return Err(TrimError::BadPoint {
-                plane: *plane,
-                why: format!("vertex ({}, {}, {}) is not finite", p[0], p[1], p[2]),
-            });
-        }
-        if d.abs() <= snap {
-            p[k] = c;
-            s.push(0.0);
-            any_not_inside = true;
-        } else {
-            any_not_inside |= d > 0.0;
-            s.push(d);
-        }
+    let Some(offsets) = clip(mesh, plane, snap, stats, origin.as_deref_mut())? else {
+        return Ok(());
+    };
+    let capped = cap(mesh, plane, &offsets, stats)?;
+    if let Some(o) = origin {
+        o.resize(mesh.triangles.len(), u32::MAX);
     }
-    if !any_not_inside {
+    if !capped {
         return Ok(());
     }
+    // The cut must be closed now; anything else means crossing or touching loops that the
+    // parity rule could not resolve.
+    let still_open = unmatched_edges(&mesh.triangles, |v| offsets[v as usize] == 0.0);
+    if let Some(&(a, _, _)) = still_open.first() {
+        return Err(TrimError::OpenCut {
+            plane: *plane,
+            edges: still_open.len(),
+            at: mesh.positions[a as usize],
+        });
+    }
+    Ok(())
+}
 
-    // Kept triangles are compacted in place (no second copy of a large mesh); the pieces
-    // of split triangles, few, go to `out` and are appended at the end.
+/// Snap, then clip the triangles by `plane`: kept ones are compacted in place (no second
+/// copy of a large mesh), the pieces of split ones (few) appended after them. Returns the
+/// offsets (0 on the plane), or `None` when nothing reaches the plane or beyond it.
+fn clip(
+    mesh: &mut Mesh,
+    plane: &Plane,
+    snap: f64,
+    stats: &mut TrimStats,
+    mut origin: Option<&mut Vec<u32>>,
+) -> Result<Option<Vec<f64>>, TrimError> {
+    let keep = plane.kept_side();
+    let bad = |mesh: &Mesh, e: SplitError| TrimError::BadPoint {
+        plane: *plane,
+        why: match e {
+            SplitError::NotFinite { vertex } => {
+                let p = mesh.positions[vertex];
+                format!("vertex ({}, {}, {}) is not finite", p[0], p[1], p[2])
+            }
+            other => format!("the cut could not be made: {other:?}"),
+        },
+    };
     let mut tris = std::mem::take(&mut mesh.triangles);
+    let mut sp = match Splitter::new(plane.surface(), &mut mesh.positions, snap, None) {
+        Ok(sp) => sp,
+        Err(e) => {
+            mesh.triangles = tris;
+            return Err(bad(mesh, e));
+        }
+    };
+    if !sp.reaches(keep.opposite()) {
+        mesh.triangles = tris;
+        return Ok(None);
+    }
     let mut kept = 0usize;
-    let mut out: Vec<[u32; 3]> = Vec::new();
-    let mut cut_vertex: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut pieces: Vec<[u32; 3]> = Vec::new();
+    let mut failed = None;
     for i in 0..tris.len() {
         let t = tris[i];
-        let sv = [s[t[0] as usize], s[t[1] as usize], s[t[2] as usize]];
-        let has_in = sv.iter().any(|&x| x < 0.0);
-        let has_out = sv.iter().any(|&x| x > 0.0);
-        match (has_in, has_out) {
-            (true, false) => {
-                tris[kept] = t;
-                if let Some(o) = origin.as_deref_mut() {
-                    o[kept] = o[i];
-                }
-                kept += 1;
+        let keep_it = match sp.placement(t) {
+            Placement::On(side) => side == keep,
+            // In the plane: keep it when it faces out of the box.
+            Placement::InSurface => {
+                coplanar_orientation(sp.positions(), t, plane.axis) * plane.sign() > 0.0
             }
-            (false, true) => {}
-            (false, false) => {
-                // In the plane: keep it when it faces out of the box.
-                if coplanar_orientation(&mesh.positions, t, k) * sg > 0.0 {
-                    tris[kept] = t;
-                    if let Some(o) = origin.as_deref_mut() {
-                        o[kept] = o[i];
-                    }
-                    kept += 1;
-                }
-            }
-            (true, true) => {
+            Placement::Straddles => {
                 stats.split_triangles += 1;
-                let mut poly = [0u32; 4];
-                let mut m = 0;
-                for i in 0..3 {
-                    let (a, b) = (t[i], t[(i + 1) % 3]);
-                    let (sa, sb) = (s[a as usize], s[b as usize]);
-                    if sa <= 0.0 {
-                        poly[m] = a;
-                        m += 1;
-                    }
-                    if (sa < 0.0 && sb > 0.0) || (sa > 0.0 && sb < 0.0) {
-                        let key = (a.min(b), a.max(b));
-                        let v = *cut_vertex.entry(key).or_insert_with(|| {
-                            let (lo, hi) = (key.0 as usize, key.1 as usize);
-                            // Always interpolate from the lower index so both triangles
-                            // of the edge would compute the same point.
-                            let (pl, ph) = (mesh.positions[lo], mesh.positions[hi]);
-                            let f = s[lo] / (s[lo] - s[hi]);
-                            let mut p = [
-                                pl[0] + (ph[0] - pl[0]) * f,
-                                pl[1] + (ph[1] - pl[1]) * f,
-                                pl[2] + (ph[2] - pl[2]) * f,
-                            ];
-                            p[k] = c;
-                            mesh.positions.push(p);
-                            s.push(0.0);
-                            (mesh.positions.len() - 1) as u32
-                        });
-                        poly[m] = v;
-                        m += 1;
-                    }
+                if let Err(e) = sp.piece(t, keep, &mut pieces) {
+                    failed = Some(e);
+                    break;
                 }
-                match m {
-                    3 => out.push([poly[0], poly[1], poly[2]]),
-                    4 => {
-                        // Convex quad: split along the shorter diagonal.
-                        let d02 = dist2(
-                            mesh.positions[poly[0] as usize],
-                            mesh.positions[poly[2] as usize],
-                        );
-                        let d13 = dist2(
-                            mesh.positions[poly[1] as usize],
-                            mesh.positions[poly[3] as usize],
-                        );
-                        if d02 <= d13 {
-                            out.push([poly[0], poly[1], poly[2]]);
-                            out.push([poly[0], poly[2], poly[3]]);
-                        } else {
-                            out.push([poly[0], poly[1], poly[3]]);
-                            out.push([poly[1], poly[2], poly[3]]);
-                        }
-                    }
-                    // A triangle with vertices strictly on both sides always leaves 3 or 4
-                    // (one or two kept vertices plus one or two cut points); anything else
-                    // would be caught below as an open cut rather than a panic.
-                    _ => debug_assert!(false, "clipped triangle with {m} vertices"),
-                }
+                false
             }
+        };
+        if keep_it {
+            tris[kept] = t;
+            if let Some(o) = origin.as_deref_mut() {
+                o[kept] = o[i];
+            }
+            kept += 1;
         }
     }
+    let offsets = sp.into_offsets();
     tris.truncate(kept);
-    tris.extend_from_slice(&out);
+    tris.extend_from_slice(&pieces);
     mesh.triangles = tris;
-    if let Some(o) = origin.as_deref_mut() {
+    if let Some(e) = failed {
+        return Err(bad(mesh, e));
+    }
+    if let Some(o) = origin {
         o.truncate(kept);
         o.resize(mesh.triangles.len(), u32::MAX);
     }
+    Ok(Some(offsets))
+}
 
-    // The open edges: on the plane, net use ≠ 0. Cap edges run against them.
-    let open = open_edges_on_plane(&mesh.triangles, &s);
+/// Close the opening the clip left in `plane` with its planar region: cap edges run
+/// against the open edges, and spade's triangulation of them, inside by parity across
+/// every constraint, is appended facing out of the box. False when there was no opening.
+fn cap(
+    mesh: &mut Mesh,
+    plane: &Plane,
+    offsets: &[f64],
+    stats: &mut TrimStats,
+) -> Result<bool, TrimError> {
+    let open = unmatched_edges(&mesh.triangles, |v| offsets[v as usize] == 0.0);
     let mut cap_edges: Vec<[u32; 2]> = Vec::with_capacity(open.len());
     for &(a, b, net) in &open {
         match net {
@@ -374,7 +367,7 @@ fn clip_and_cap_tracked(
         }
     }
     if cap_edges.is_empty() {
-        return Ok(());
+        return Ok(false);
     }
     stats.cut_edges += cap_edges.len();
 
@@ -382,126 +375,41 @@ fn clip_and_cap_tracked(
     let mut ids: Vec<u32> = cap_edges.iter().flatten().copied().collect();
     ids.sort_unstable();
     ids.dedup();
-    let local = |v: u32| ids.binary_search(&v).expect("cap vertex is listed");
-    let (u_axis, v_axis) = ((k + 1) % 3, (k + 2) % 3);
-    let pts: Vec<Point2<f64>> = ids
-        .iter()
-        .map(|&v| {
-            let p = mesh.positions[v as usize];
-            Point2::new(p[u_axis], p[v_axis])
-        })
-        .collect();
+    let local = |v: u32| ids.partition_point(|&w| w < v);
     let edges: Vec<[usize; 2]> = cap_edges
         .iter()
         .map(|e| [local(e[0]), local(e[1])])
         .collect();
-    let mut conflicts: Vec<[usize; 2]> = Vec::new();
-    let cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(pts, edges, |e| {
-        conflicts.push(e)
-    })
-    .map_err(|e| TrimError::BadPoint {
-        plane: *plane,
-        why: format!("spade refused a cut point: {e:?}"),
-    })?;
-    if let Some(e) = conflicts.first() {
-        return Err(TrimError::CrossingLoops {
-            plane: *plane,
-            at: mesh.positions[ids[e[0].min(ids.len() - 1)] as usize],
-        });
-    }
-    if cdt.num_vertices() != ids.len() {
-        // Two distinct vertices at one point of the plane: the input was not welded there.
-        return Err(TrimError::OpenCut {
-            plane: *plane,
-            edges: cap_edges.len(),
-            at: mesh.positions[ids[0] as usize],
-        });
-    }
-
-    // Parity flood fill from the unbounded face.
-    let nf = cdt.num_all_faces();
-    let mut adj: Vec<Vec<(usize, bool)>> = vec![Vec::new(); nf];
-    for e in cdt.directed_edges() {
-        let f = e.face().fix().index();
-        let g = e.rev().face().fix().index();
-        adj[f].push((g, e.as_undirected().is_constraint_edge()));
-    }
-    let mut parity: Vec<Option<bool>> = vec![None; nf];
-    let outer = cdt.outer_face().fix().index();
-    parity[outer] = Some(false);
-    let mut queue = std::collections::VecDeque::from([outer]);
-    while let Some(f) = queue.pop_front() {
-        let pf = parity[f].expect("queued faces have a parity");
-        for &(g, constraint) in &adj[f] {
-            if parity[g].is_none() {
-                parity[g] = Some(pf ^ constraint);
-                queue.push_back(g);
+    let faces =
+        triangulate_region(&mesh.positions, &ids, plane.axis, edges, |_, _, c| c).map_err(|e| {
+            match e {
+                CapError::Refused(why) => TrimError::BadPoint {
+                    plane: *plane,
+                    why: format!("spade refused a cut point: {why}"),
+                },
+                CapError::Crossing { edge } => TrimError::CrossingLoops {
+                    plane: *plane,
+                    at: mesh.positions[ids[edge[0].min(ids.len() - 1)] as usize],
+                },
+                // Two distinct vertices at one point of the plane: the input was not welded.
+                CapError::CoincidentVertices => TrimError::OpenCut {
+                    plane: *plane,
+                    edges: cap_edges.len(),
+                    at: mesh.positions[ids[0] as usize],
+                },
             }
-        }
-    }
-    let before = mesh.triangles.len();
-    for face in cdt.inner_faces() {
-        if parity[face.fix().index()] != Some(true) {
-            continue;
-        }
-        let [a, b, cc] = face.vertices().map(|h| ids[h.fix().index()]);
-        // spade's faces are counter-clockwise in (u, v) = (x[k+1], x[k+2]), i.e. their
-        // normal is +axis; the cap must face out of the box.
-        if sg > 0.0 {
-            mesh.triangles.push([a, b, cc]);
+        })?;
+    stats.cap_triangles += faces.len();
+    // spade's faces are counter-clockwise in (x[k+1], x[k+2]), i.e. their normal is +axis;
+    // the cap must face out of the box.
+    for [a, b, c] in faces {
+        mesh.triangles.push(if plane.keep_below {
+            [a, b, c]
         } else {
-            mesh.triangles.push([a, cc, b]);
-        }
-    }
-    stats.cap_triangles += mesh.triangles.len() - before;
-    if let Some(o) = origin {
-        o.resize(mesh.triangles.len(), u32::MAX);
-    }
-
-    // The cut must be closed now; anything else means crossing or touching loops that the
-    // parity rule could not resolve.
-    let still_open = open_edges_on_plane(&mesh.triangles, &s);
-    if let Some(&(a, _, _)) = still_open.first() {
-        return Err(TrimError::OpenCut {
-            plane: *plane,
-            edges: still_open.len(),
-            at: mesh.positions[a as usize],
+            [a, c, b]
         });
     }
-    Ok(())
-}
-
-/// Edges with both ends on the plane (`s == 0`) whose uses do not cancel: `(lo, hi, net)`
-/// with `net` = (uses lo→hi) − (uses hi→lo), sorted by `(lo, hi)`.
-fn open_edges_on_plane(triangles: &[[u32; 3]], s: &[f64]) -> Vec<(u32, u32, i32)> {
-    let mut on: Vec<(u32, u32, i32)> = Vec::new();
-    for t in triangles {
-        for i in 0..3 {
-            let (a, b) = (t[i], t[(i + 1) % 3]);
-            if s[a as usize] == 0.0 && s[b as usize] == 0.0 {
-                if a < b {
-                    on.push((a, b, 1));
-                } else {
-                    on.push((b, a, -1));
-                }
-            }
-        }
-    }
-    on.sort_unstable();
-    let mut open = Vec::new();
-    let mut i = 0;
-    while i < on.len() {
-        let (a, b, _) = on[i];
-        let mut net = 0;
-        while i < on.len() && on[i].0 == a && on[i].1 == b {
-            net += on[i].2;
-            i += 1;
-        }
-        if net != 0 {
-            open.push((a, b, net));
-        }
-    }
-    open
+    Ok(true)
 }
 
 /// Sign of the normal's `axis` component of a triangle lying in a plane `x[axis] = c`,
@@ -513,10 +421,6 @@ fn coplanar_orientation(pos: &[[f64; 3]], t: [u32; 3], axis: usize) -> f64 {
         robust::Coord { x: p[u], y: p[v] }
     };
     robust::orient2d(q(t[0]), q(t[1]), q(t[2]))
-}
-
-fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
-    (0..3).map(|k| (a[k] - b[k]) * (a[k] - b[k])).sum()
 }
 
 /// Drop vertices no triangle uses, keeping the order of the rest. In place: a trimmed

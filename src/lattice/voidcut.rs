@@ -49,9 +49,9 @@
 //! The build stays correct (the verifier checks the whole mesh); only that node's void
 //! material remains, which the report's achieved volume fraction shows.
 
+use crate::geom::cap::{triangulate_region, unmatched_edges};
+use crate::geom::split::{AxisPlane, Placement, Side, Splitter};
 use crate::mesh::Mesh;
-use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
-use std::collections::HashMap;
 
 /// Octant index of a sign pattern: bit `a` set when the octant lies on the + side of axis
 /// `a` (through the node).
@@ -221,8 +221,8 @@ pub fn cut_cell(
 }
 
 /// Split every triangle that has vertices strictly on both sides of `x[a] = c` into pieces
-/// on either side (both kept). `None` when a protected vertex would move or a protected
-/// edge would be split.
+/// on either side (both kept, in place of the triangle). `None` when a protected vertex
+/// would move or a protected edge would be split.
 fn split_by_plane(
     pos: &mut Vec<[f64; 3]>,
     tris: &mut Vec<[u32; 3]>,
@@ -231,88 +231,16 @@ fn split_by_plane(
     c: f64,
     snap: f64,
 ) -> Option<()> {
-    let mut s: Vec<f64> = Vec::with_capacity(pos.len());
-    for (i, p) in pos.iter_mut().enumerate() {
-        let d = p[a] - c;
-        if !d.is_finite() {
-            return None;
-        }
-        if d.abs() <= snap && d != 0.0 {
-            if protected.get(i).copied().unwrap_or(false) {
-                return None;
-            }
-            p[a] = c;
-            s.push(0.0);
-        } else {
-            s.push(d);
-        }
-    }
-    let is_protected = |v: u32| protected.get(v as usize).copied().unwrap_or(false);
-    let mut cut: HashMap<(u32, u32), u32> = HashMap::new();
+    let plane = AxisPlane { axis: a, value: c };
+    let mut sp = Splitter::new(plane, pos, snap, Some(protected)).ok()?;
     let mut out: Vec<[u32; 3]> = Vec::with_capacity(tris.len() + tris.len() / 4);
     for &t in tris.iter() {
-        let sv = t.map(|v| s[v as usize]);
-        if !(sv.iter().any(|&x| x < 0.0) && sv.iter().any(|&x| x > 0.0)) {
+        if sp.placement(t) != Placement::Straddles {
             out.push(t);
             continue;
         }
-        // Cut points of the crossing edges.
-        let mut cp = [u32::MAX; 3];
-        for i in 0..3 {
-            let (u, w) = (t[i], t[(i + 1) % 3]);
-            let (su, sw) = (s[u as usize], s[w as usize]);
-            if (su < 0.0 && sw > 0.0) || (su > 0.0 && sw < 0.0) {
-                if is_protected(u) && is_protected(w) {
-                    return None;
-                }
-                let key = (u.min(w), u.max(w));
-                cp[i] = *cut.entry(key).or_insert_with(|| {
-                    let (lo, hi) = (key.0 as usize, key.1 as usize);
-                    let (pl, ph) = (pos[lo], pos[hi]);
-                    let f = s[lo] / (s[lo] - s[hi]);
-                    let mut p = [
-                        pl[0] + (ph[0] - pl[0]) * f,
-                        pl[1] + (ph[1] - pl[1]) * f,
-                        pl[2] + (ph[2] - pl[2]) * f,
-                    ];
-                    p[a] = c;
-                    pos.push(p);
-                    s.push(0.0);
-                    (pos.len() - 1) as u32
-                });
-            }
-        }
-        for below in [true, false] {
-            let mut poly = [0u32; 4];
-            let mut m = 0;
-            for i in 0..3 {
-                let v = t[i];
-                let sv = s[v as usize];
-                if (below && sv <= 0.0) || (!below && sv >= 0.0) {
-                    poly[m] = v;
-                    m += 1;
-                }
-                if cp[i] != u32::MAX {
-                    poly[m] = cp[i];
-                    m += 1;
-                }
-            }
-            match m {
-                3 => out.push([poly[0], poly[1], poly[2]]),
-                4 => {
-                    let d02 = dist2(pos[poly[0] as usize], pos[poly[2] as usize]);
-                    let d13 = dist2(pos[poly[1] as usize], pos[poly[3] as usize]);
-                    if d02 <= d13 {
-                        out.push([poly[0], poly[1], poly[2]]);
-                        out.push([poly[0], poly[2], poly[3]]);
-                    } else {
-                        out.push([poly[0], poly[1], poly[3]]);
-                        out.push([poly[1], poly[2], poly[3]]);
-                    }
-                }
-                _ => return None,
-            }
-        }
+        sp.piece(t, Side::Below, &mut out).ok()?;
+        sp.piece(t, Side::Above, &mut out).ok()?;
     }
     *tris = out;
     Some(())
@@ -331,37 +259,21 @@ fn cap_plane(
 ) -> Option<()> {
     let on = |p: [f64; 3], a: usize| p[a] == n[a];
     // Cross-section loops: open edges on the plane of the triangles on its + side.
-    let mut es: Vec<(u32, u32, i32)> = Vec::new();
     let mut used = vec![false; pos.len()];
     for t in all {
         for &v in t {
             used[v as usize] = true;
         }
-        if !t.iter().any(|&v| pos[v as usize][k] > n[k]) {
-            continue;
-        }
-        for i in 0..3 {
-            let (a, b) = (t[i], t[(i + 1) % 3]);
-            if on(pos[a as usize], k) && on(pos[b as usize], k) {
-                es.push(if a < b { (a, b, 1) } else { (b, a, -1) });
-            }
-        }
     }
-    es.sort_unstable();
+    let above = all
+        .iter()
+        .filter(|t| t.iter().any(|&v| pos[v as usize][k] > n[k]));
     let mut loops: Vec<(u32, u32)> = Vec::new();
-    let mut i = 0;
-    while i < es.len() {
-        let (a, b, _) = es[i];
-        let mut net = 0;
-        while i < es.len() && es[i].0 == a && es[i].1 == b {
-            net += es[i].2;
-            i += 1;
+    for (a, b, net) in unmatched_edges(above, |v| on(pos[v as usize], k)) {
+        if net.abs() != 1 {
+            return None;
         }
-        match net {
-            0 => {}
-            1 | -1 => loops.push((a, b)),
-            _ => return None,
-        }
+        loops.push((a, b));
     }
     if loops.is_empty() {
         return Some(());
@@ -409,13 +321,6 @@ fn cap_plane(
     ids.dedup();
     let local = |v: u32| ids.binary_search(&v).ok();
     let (u_axis, v_axis) = ((k + 1) % 3, (k + 2) % 3);
-    let pts: Vec<Point2<f64>> = ids
-        .iter()
-        .map(|&v| {
-            let p = pos[v as usize];
-            Point2::new(p[u_axis], p[v_axis])
-        })
-        .collect();
     let mut loop_set: Vec<(usize, usize)> = Vec::with_capacity(loops.len());
     for &(a, b) in &loops {
         let (a, b) = (local(a)?, local(b)?);
@@ -431,43 +336,10 @@ fn cap_plane(
     }
     edges.sort_unstable();
     edges.dedup();
-    let mut conflict = false;
-    let cdt =
-        ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(pts, edges, |_| {
-            conflict = true
-        })
-        .ok()?;
-    if conflict || cdt.num_vertices() != ids.len() {
-        return None;
-    }
-    // Parity across loop edges only.
-    let nf = cdt.num_all_faces();
-    let mut adj: Vec<Vec<(usize, bool)>> = vec![Vec::new(); nf];
-    for e in cdt.directed_edges() {
-        let f = e.face().fix().index();
-        let g = e.rev().face().fix().index();
-        let [a, b] = [e.from().fix().index(), e.to().fix().index()];
-        let flips = loop_set.binary_search(&(a.min(b), a.max(b))).is_ok();
-        adj[f].push((g, flips));
-    }
-    let mut parity: Vec<Option<bool>> = vec![None; nf];
-    let outer = cdt.outer_face().fix().index();
-    parity[outer] = Some(false);
-    let mut queue = std::collections::VecDeque::from([outer]);
-    while let Some(f) = queue.pop_front() {
-        let pf = parity[f]?;
-        for &(g, flip) in &adj[f] {
-            if parity[g].is_none() {
-                parity[g] = Some(pf ^ flip);
-                queue.push_back(g);
-            }
-        }
-    }
-    for face in cdt.inner_faces() {
-        if parity[face.fix().index()] != Some(true) {
-            continue;
-        }
-        let [a, b, c] = face.vertices().map(|h| ids[h.fix().index()]);
+    // Parity across loop edges only: the half-axes divide the cross-section, not bound it.
+    let is_loop = |a: usize, b: usize, _| loop_set.binary_search(&(a.min(b), a.max(b))).is_ok();
+    let faces = triangulate_region(pos, &ids, k, edges, is_loop).ok()?;
+    for [a, b, c] in faces {
         // The quadrant: signs of the centroid on the other two axes.
         let mut positive = [false; 3];
         for ax in [u_axis, v_axis] {
@@ -530,10 +402,6 @@ fn same_open_edges(a: &Mesh, b: &Mesh) -> bool {
         (Some(x), Some(y)) => x == y,
         _ => false,
     }
-}
-
-fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
-    (0..3).map(|k| (a[k] - b[k]) * (a[k] - b[k])).sum()
 }
 
 #[cfg(test)]
