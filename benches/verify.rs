@@ -103,7 +103,7 @@ fn child(path: &Path, threads: usize) {
     let skip = vec![false; welded.triangles.len()];
     let t = Instant::now();
     let c = cpu_seconds();
-    let si = fglc::verify::checks::self_intersection::SelfIntersection::check(&welded, &skip);
+    let si = fglc::verify::checks::self_intersection::SelfIntersection::check(&welded, &skip, &[]);
     let si_s = t.elapsed().as_secs_f64();
     let si_cpu = cpu_seconds() - c;
     let si_hwm = vm_hwm_kb().unwrap_or(0);
@@ -113,7 +113,7 @@ fn child(path: &Path, threads: usize) {
     println!(
         "{} {} {:.4} {:.4} {:.4} {} {} {} {:.2}",
         welded.triangles.len(),
-        si.pairs.len(),
+        si.count,
         weld_s,
         si_s,
         verify_s,

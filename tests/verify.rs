@@ -391,7 +391,11 @@ fn answers_do_not_depend_on_thread_count() {
     let one = run(1);
     let two = run(3);
     assert_eq!(one, two);
-    assert_eq!(one.self_intersecting_pairs.len(), 338);
+    assert_eq!(one.verify.self_intersections, 338);
+    assert_eq!(
+        one.self_intersection_sample.len(),
+        fglc::verify::checks::self_intersection::SAMPLE
+    );
 }
 
 /// Writes `bytes` to a temporary file called `name` and runs `fglc verify` on it.
@@ -502,37 +506,161 @@ fn verify_with_spec_applies_its_dfam_limits() {
     assert_eq!(out.status.code(), Some(2));
 }
 
+/// Fuzzing of every reader (proptest): arbitrary bytes, and mutations (byte changes,
+/// truncation, splices of a token, repeated slices) of seed files that include the
+/// hostile reproducers of `mod hostile`. Whatever reads must be a well-formed mesh the
+/// verifier accepts without panicking. `FGLC_FUZZ_CASES` sets the cases per target (200
+/// by default; the long runs are in bench/RESULTS.md).
 mod readers_never_panic {
     use super::*;
     use proptest::prelude::*;
 
+    fn cases() -> u32 {
+        std::env::var("FGLC_FUZZ_CASES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(200)
+    }
+
+    const TET_3MF: &str = r#"<?xml version="1.0"?><model unit="millimeter" xmlns="http://schemas.microsoft.com/3dmanufacturing/core/2015/02"><!-- c --><resources><object id="1"><mesh><vertices><vertex x="0" y="0" z="0"/><vertex x="1" y="0" z="0"/><vertex x="0" y="1" z="0"/><vertex x="0" y="0" z="&#49;"/></vertices><triangles><triangle v1="0" v2="2" v3="1"/><triangle v1="0" v2="1" v3="3"/><triangle v1="0" v2="3" v3="2"/><triangle v1="1" v2="2" v3="3"/></triangles></mesh></object><object id="2"><components><component objectid="1" transform="1 0 0 0 1 0 0 0 1 2 0 0"/><component objectid="1"/></components></object></resources><build><item objectid="2" transform="2 0 0 0 2 0 0 0 2 0 0 0"/></build></model>"#;
+
+    /// Seed files per format: (file name, bytes).
+    fn seeds(format: usize) -> Vec<Vec<u8>> {
+        let cube = Mesh::cuboid([0.; 3], [1.; 3]);
+        match format {
+            0 => vec![
+                encoded(&cube, MeshFormat::Stl),
+                b"solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0\0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n".to_vec(),
+            ],
+            1 => vec![
+                encoded(&cube, MeshFormat::Obj),
+                b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 \x1b]0;x\x07\nf -1 -2 -3\nf 1/1 2//3 3/4/5 \\\n".to_vec(),
+            ],
+            2 => vec![
+                encoded(&cube, MeshFormat::Ply),
+                b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement nothing 18446744073709551615\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n".to_vec(),
+            ],
+            3 => vec![b"OFF\n# c\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0 9 9\n3 0 1 2\n4 0 2 3 1 255 0 0\n".to_vec()],
+            _ => vec![TET_3MF.as_bytes().to_vec()],
+        }
+    }
+
+    fn package(model: &[u8]) -> Vec<u8> {
+        use std::io::Write;
+        let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+        let opts = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated);
+        zip.start_file("3D/3dmodel.model", opts).unwrap();
+        zip.write_all(model).unwrap();
+        zip.finish().unwrap().into_inner()
+    }
+
+    /// One mutation of `b`: (kind, position, length, byte), positions as fractions.
+    fn mutate(b: &mut Vec<u8>, (kind, at, len, byte): (u8, f64, usize, u8)) {
+        if b.is_empty() {
+            b.push(byte);
+            return;
+        }
+        let i = ((b.len() as f64) * at) as usize % b.len();
+        const TOKENS: [&[u8]; 10] = [
+            b" -1 ",
+            b"4294967295",
+            b"nan",
+            b"1e308",
+            b"\n",
+            b"<",
+            b"&#0;",
+            b"/>",
+            b"\\",
+            b"\0",
+        ];
+        match kind % 5 {
+            0 => b[i] = byte,
+            1 => b.truncate(i),
+            2 => {
+                let t = TOKENS[byte as usize % TOKENS.len()];
+                b.splice(i..i, t.iter().copied());
+            }
+            3 => {
+                // Repeat a slice (duplicated elements, lines, facets).
+                let end = (i + len % 256).min(b.len());
+                let s: Vec<u8> = b[i..end].to_vec();
+                b.splice(i..i, s);
+            }
+            _ => {
+                let end = (i + len % 64).min(b.len());
+                b.drain(i..end);
+            }
+        }
+    }
+
+    fn check(bytes: &[u8], name: &str) -> Result<(), TestCaseError> {
+        if let Ok(m) = read_mesh(bytes, name) {
+            // Whatever was read is a well-formed mesh the verifier accepts.
+            prop_assert!(m
+                .triangles
+                .iter()
+                .flatten()
+                .all(|&i| (i as usize) < m.positions.len()));
+            prop_assert!(m.positions.iter().flatten().all(|x| x.is_finite()));
+            if m.triangles.len() <= 20_000 {
+                let _ = verify(&m, None);
+            }
+        }
+        Ok(())
+    }
+
+    const NAMES: [&str; 5] = ["a.stl", "a.obj", "a.ply", "a.off", "a.3mf"];
+
+    fn mutations() -> impl Strategy<Value = Vec<(u8, f64, usize, u8)>> {
+        proptest::collection::vec(
+            (any::<u8>(), 0.0f64..1.0, any::<usize>(), any::<u8>()),
+            0..8,
+        )
+    }
+
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(200))]
+        #![proptest_config(ProptestConfig::with_cases(cases()))]
         #[test]
         fn arbitrary_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..400), ext in 0usize..5) {
-            let name = ["a.stl", "a.obj", "a.ply", "a.off", "a.3mf"][ext];
-            let _ = read_mesh(&bytes, name);
+            let _ = read_mesh(&bytes, NAMES[ext]);
         }
 
         #[test]
-        fn corrupted_valid_files(fmt in 0usize..4, cut in 0.0f64..1.0, flips in proptest::collection::vec((0.0f64..1.0, any::<u8>()), 0..6)) {
-            let (format, name) = [
-                (MeshFormat::Stl, "a.stl"),
-                (MeshFormat::Obj, "a.obj"),
-                (MeshFormat::Ply, "a.ply"),
-                (MeshFormat::ThreeMf, "a.3mf"),
-            ][fmt];
-            let mut b = encoded(&Mesh::cuboid([0.; 3], [1.; 3]), format);
-            for (at, byte) in flips {
-                let i = ((b.len() as f64) * at) as usize % b.len();
-                b[i] = byte;
-            }
-            b.truncate(((b.len() as f64) * cut) as usize);
-            if let Ok(m) = read_mesh(&b, name) {
-                // Whatever was read is a well-formed mesh the verifier accepts.
-                prop_assert!(m.triangles.iter().flatten().all(|&i| (i as usize) < m.positions.len()));
-                let _ = verify(&m, None);
-            }
+        fn stl(seed in 0usize..2, m in mutations()) {
+            let mut b = seeds(0)[seed].clone();
+            for x in m { mutate(&mut b, x); }
+            check(&b, NAMES[0])?;
+        }
+
+        #[test]
+        fn obj(seed in 0usize..2, m in mutations()) {
+            let mut b = seeds(1)[seed].clone();
+            for x in m { mutate(&mut b, x); }
+            check(&b, NAMES[1])?;
+        }
+
+        #[test]
+        fn ply(seed in 0usize..2, m in mutations()) {
+            let mut b = seeds(2)[seed].clone();
+            for x in m { mutate(&mut b, x); }
+            check(&b, NAMES[2])?;
+        }
+
+        #[test]
+        fn off(m in mutations()) {
+            let mut b = seeds(3)[0].clone();
+            for x in m { mutate(&mut b, x); }
+            check(&b, NAMES[3])?;
+        }
+
+        /// The XML is mutated, then packaged (mutating the zip bytes mostly stops at its CRC).
+        #[test]
+        fn three_mf(m in mutations(), raw in any::<bool>()) {
+            let mut b = seeds(4)[0].clone();
+            for x in m { mutate(&mut b, x); }
+            let pkg = if raw { b.clone() } else { package(&b) };
+            check(&pkg, NAMES[4])?;
         }
     }
 }
@@ -678,11 +806,413 @@ fn tiled_self_intersection_matches_one_slab() {
         let bytes = std::fs::read(&path).expect("corpus file");
         let mesh = fglc::mesh::weld::weld(&read_mesh(&bytes, file).expect("reads"));
         let skip = vec![false; mesh.triangles.len()];
-        let one = SelfIntersection::check_tiled(&mesh, &skip, usize::MAX);
-        assert!(!one.pairs.is_empty(), "{file}");
+        let copies = fglc::verify::checks::duplicates::Duplicates::check(&mesh).copies;
+        let one = SelfIntersection::check_tiled(&mesh, &skip, &copies, usize::MAX);
+        assert!(one.count > 0, "{file}");
         for per_slab in [3, 17, 200] {
-            let tiled = SelfIntersection::check_tiled(&mesh, &skip, per_slab);
-            assert_eq!(tiled.pairs, one.pairs, "{file} with slabs of {per_slab}");
+            let tiled = SelfIntersection::check_tiled(&mesh, &skip, &copies, per_slab);
+            assert_eq!(
+                (tiled.count, &tiled.sample),
+                (one.count, &one.sample),
+                "{file} with slabs of {per_slab}"
+            );
         }
+    }
+}
+
+/// Hostile inputs (issue "hostile input cannot crash, hang or exhaust memory"): each
+/// reproducer is built here, run through `fglc verify` with a time bound and, where memory
+/// is the point, under `ulimit -v`; each expects its exit status and message.
+mod hostile {
+    use super::{encoded, MeshFormat};
+    use fglc::mesh::Mesh;
+    use std::time::{Duration, Instant};
+
+    /// `fglc verify --json FILE` on `bytes` saved as `name`, under `ulimit -v kb` when
+    /// given. Returns (exit status, stdout, stderr, wall time).
+    fn run(
+        name: &str,
+        bytes: &[u8],
+        mem_kb: Option<u64>,
+    ) -> (Option<i32>, String, String, Duration) {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(name);
+        std::fs::write(&path, bytes).unwrap();
+        run_path(&path, mem_kb)
+    }
+
+    fn run_path(
+        path: &std::path::Path,
+        mem_kb: Option<u64>,
+    ) -> (Option<i32>, String, String, Duration) {
+        let limit = mem_kb.map_or("unlimited".to_string(), |k| k.to_string());
+        let t = Instant::now();
+        let out = std::process::Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "ulimit -v {limit} && exec \"$0\" verify --json \"$1\""
+            ))
+            .arg(crate::common::fglc_bin())
+            .arg(path)
+            .stdin(std::process::Stdio::null())
+            .output()
+            .expect("sh runs");
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+            t.elapsed(),
+        )
+    }
+
+    /// A rendered diagnostic as one line: miette's box drawing and line wrapping removed.
+    fn flat(err: &str) -> String {
+        err.split_whitespace()
+            .filter(|w| !w.chars().all(|c| "│╭╰─×".contains(c)))
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+
+    fn json(stdout: &str) -> serde_json::Value {
+        serde_json::from_str(stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"))
+    }
+
+    fn binary_stl(tris: &[[[f32; 3]; 3]]) -> Vec<u8> {
+        let mut b = vec![0u8; 80];
+        b.extend_from_slice(&(tris.len() as u32).to_le_bytes());
+        for t in tris {
+            b.extend_from_slice(&[0u8; 12]);
+            for p in t {
+                for x in p {
+                    b.extend_from_slice(&x.to_le_bytes());
+                }
+            }
+            b.extend_from_slice(&[0, 0]);
+        }
+        b
+    }
+
+    fn tetra_obj(scale: f64) -> Vec<u8> {
+        let mut s = String::new();
+        for p in [[0., 0., 0.], [1., 0., 0.], [0., 1., 0.], [0., 0., 1.]] {
+            s += &format!(
+                "v {:?} {:?} {:?}\n",
+                p[0] * scale,
+                p[1] * scale,
+                p[2] * scale
+            );
+        }
+        s += "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+        s.into_bytes()
+    }
+
+    const TET: &str = r#"<mesh><vertices><vertex x="0" y="0" z="0"/><vertex x="1" y="0" z="0"/><vertex x="0" y="1" z="0"/><vertex x="0" y="0" z="1"/></vertices><triangles><triangle v1="0" v2="2" v3="1"/><triangle v1="0" v2="1" v3="3"/><triangle v1="0" v2="3" v3="2"/><triangle v1="1" v2="2" v3="3"/></triangles></mesh>"#;
+
+    fn package(model: &str) -> Vec<u8> {
+        use std::io::Write;
+        let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+        let opts = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated);
+        zip.start_file("3D/3dmodel.model", opts).unwrap();
+        zip.write_all(model.as_bytes()).unwrap();
+        zip.finish().unwrap().into_inner()
+    }
+
+    /// Objects 1..=levels, each two components of the one below; object 0 a tetrahedron.
+    fn nested(levels: usize) -> Vec<u8> {
+        let mut objs = format!(r#"<object id="0">{TET}</object>"#);
+        for l in 1..=levels {
+            objs += &format!(
+                r#"<object id="{l}"><components><component objectid="{0}"/><component objectid="{0}"/></components></object>"#,
+                l - 1
+            );
+        }
+        package(&format!(
+            r#"<model><resources>{objs}</resources><build><item objectid="{levels}"/></build></model>"#
+        ))
+    }
+
+    /// Control characters from the file reach the terminal escaped (issue item 3).
+    #[test]
+    fn reader_errors_escape_control_characters() {
+        let obj = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 \x1b]0;pwned\x07\x1b[2J\n";
+        let (code, _, err, t) = run("esc.obj", obj, None);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(!err.bytes().any(|b| b == 0x1b || b == 0x07), "{err:?}");
+        assert!(err.contains(r"\x1b]0;pwned\x07\x1b[2J"), "{err}");
+        assert!(t < Duration::from_secs(10));
+    }
+
+    /// 10,000 identical triangles: no stack overflow, every pair counted, 1 GB is plenty
+    /// (items 5 and 7).
+    #[test]
+    fn identical_triangles_are_counted_not_stored() {
+        let stl = binary_stl(&vec![[[0., 0., 0.], [1., 0., 0.], [0., 1., 0.]]; 10_000]);
+        let (code, out, err, t) = run("ident.stl", &stl, Some(1 << 20));
+        assert_eq!(code, Some(1), "{err}");
+        let j = json(&out);
+        assert_eq!(j["verify"]["self_intersections"], 49_995_000);
+        assert_eq!(j["details"]["duplicate_triangles"], 9_999);
+        assert_eq!(
+            j["details"]["self_intersection_examples"][0]["triangles"],
+            serde_json::json!([0, 1])
+        );
+        assert!(t < Duration::from_secs(20), "{t:?}");
+    }
+
+    /// A 3MF instantiating a tetrahedron 2^16 times through 16 nested levels of two
+    /// components reads and verifies (no recursion, copies counted); 32 levels (2^32
+    /// instances) are refused before anything is allocated (items 5 and 6).
+    #[test]
+    fn nested_3mf_components_are_counted_before_they_are_made() {
+        let (code, out, err, t) = run("nest16.3mf", &nested(16), Some(1 << 20));
+        assert_eq!(code, Some(1), "{err}");
+        let j = json(&out);
+        assert_eq!(j["mesh"]["triangles"], 4 << 16);
+        // Every pair of coincident copies of a face overlaps: 4 · C(2^16, 2).
+        assert_eq!(
+            j["verify"]["self_intersections"],
+            4u64 * 65_536 * 65_535 / 2
+        );
+        assert!(t < Duration::from_secs(30), "{t:?}");
+        let (code, _, err, t) = run("bomb32.3mf", &nested(32), Some(512 << 10));
+        assert_eq!(code, Some(2), "{err}");
+        assert!(
+            flat(&err).contains("instantiates 17179869184 triangles"),
+            "{err}"
+        );
+        assert!(t < Duration::from_secs(10), "{t:?}");
+    }
+
+    /// A part scaled by 1e25 (surface areas past f32's range inside the BVH build): no
+    /// stack overflow, no degenerate tree, the same answer as at scale 1 (item 5).
+    #[test]
+    fn huge_coordinates_build_a_sound_bvh() {
+        let mut m = Mesh::new();
+        for i in 0..16 {
+            for j in 0..16 {
+                for k in 0..16 {
+                    let lo = [i as f64 * 2.0, j as f64 * 2.0, k as f64 * 2.0];
+                    m.append(&Mesh::cuboid(lo, lo.map(|x| x + 1.0)));
+                }
+            }
+        }
+        let mut big = m.clone();
+        for p in &mut big.positions {
+            *p = p.map(|x| x * 1e25);
+        }
+        let (code, out, err, t) = run("big.stl", &encoded(&big, MeshFormat::Stl), Some(2 << 20));
+        assert_eq!(code, Some(0), "{err}");
+        assert_eq!(json(&out)["verify"]["components"], 4096);
+        assert!(t < Duration::from_secs(30), "{t:?}");
+    }
+
+    /// A sparse 1 GB binary STL (20 M triangles) under a 2.5 GB cap: the reader's
+    /// allocations are fallible, so it is an error, not an abort (item 6).
+    #[test]
+    fn sparse_stl_beyond_memory_is_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("sparse.stl");
+        let n: u32 = 20_000_000;
+        let f = std::fs::File::create(&path).unwrap();
+        f.set_len(84 + 50 * u64::from(n)).unwrap();
+        {
+            use std::io::{Seek, SeekFrom, Write};
+            let mut f = f;
+            f.seek(SeekFrom::Start(80)).unwrap();
+            f.write_all(&n.to_le_bytes()).unwrap();
+        }
+        let (code, _, err, t) = run_path(&path, Some(2_500_000));
+        assert_eq!(code, Some(2), "{err}");
+        assert!(flat(&err).contains("not enough memory"), "{err}");
+        assert!(!flat(&err).contains("memory allocation of"), "{err}");
+        assert!(t < Duration::from_secs(60), "{t:?}");
+    }
+
+    /// Fans: an 8,000-vertex polygon and a closed 4,000-segment cylinder (two cap fans of
+    /// 4,000 triangles) are not quadratic (item 7).
+    #[test]
+    fn fans_are_not_quadratic() {
+        let k = 8000;
+        let mut obj = String::new();
+        for i in 0..k {
+            let a = std::f64::consts::TAU * i as f64 / k as f64;
+            obj += &format!("v {:?} {:?} 0\n", a.cos(), a.sin());
+        }
+        obj += "f";
+        for i in 1..=k {
+            obj += &format!(" {i}");
+        }
+        obj += "\n";
+        let (code, out, err, t) = run("polygon.obj", obj.as_bytes(), None);
+        assert_eq!(code, Some(1), "{err}");
+        assert_eq!(json(&out)["verify"]["self_intersections"], 0);
+        assert!(t < Duration::from_secs(20), "{t:?}");
+        let k = 4000;
+        let mut obj = String::new();
+        for z in [0, 1] {
+            for i in 0..k {
+                let a = std::f64::consts::TAU * i as f64 / k as f64;
+                obj += &format!("v {:?} {:?} {z}\n", a.cos(), a.sin());
+            }
+        }
+        obj += "v 0 0 0\nv 0 0 1\n";
+        let (c0, c1) = (2 * k + 1, 2 * k + 2);
+        for i in 0..k {
+            let j = (i + 1) % k;
+            let (a, b, c, d) = (i + 1, j + 1, k + j + 1, k + i + 1);
+            obj += &format!("f {a} {b} {c}\nf {a} {c} {d}\nf {c0} {b} {a}\nf {c1} {d} {c}\n");
+        }
+        let (code, out, err, t) = run("cylinder.obj", obj.as_bytes(), None);
+        assert_eq!(code, Some(0), "{err}{out}");
+        assert!(t < Duration::from_secs(20), "{t:?}");
+    }
+
+    /// A PLY element with no properties and count 2^64 − 1 reads nothing, at once (item 8).
+    #[test]
+    fn ply_element_without_properties_is_skipped() {
+        let ply = b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement nothing 18446744073709551615\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+        let (code, out, err, t) = run("noprops.ply", ply, None);
+        assert_eq!(code, Some(1), "{err}");
+        assert_eq!(json(&out)["mesh"]["triangles"], 1);
+        assert!(t < Duration::from_secs(10), "{t:?}");
+    }
+
+    /// Text formats hold the mesh, not a token list: a 40 MB ASCII PLY and OFF read and
+    /// verify under a cap that their old 16.6× (660 MB of tokens) did not fit (item 14).
+    #[test]
+    fn ascii_formats_do_not_hold_their_tokens() {
+        // A grid of n × n quads in z = 0 (an open sheet), about 40 MB of text each.
+        let n = 700usize;
+        let mut verts = String::new();
+        for i in 0..=n {
+            for j in 0..=n {
+                verts += &format!("{}.123456789 {}.987654321 0.000000001\n", i, j);
+            }
+        }
+        let mut faces = String::new();
+        let id = |i: usize, j: usize| i * (n + 1) + j;
+        for i in 0..n {
+            for j in 0..n {
+                faces += &format!(
+                    "4 {} {} {} {}\n",
+                    id(i, j),
+                    id(i + 1, j),
+                    id(i + 1, j + 1),
+                    id(i, j + 1)
+                );
+            }
+        }
+        let nv = (n + 1) * (n + 1);
+        let off = format!("OFF\n{nv} {} 0\n{verts}{faces}", n * n);
+        let ply = format!("ply\nformat ascii 1.0\nelement vertex {nv}\nproperty double x\nproperty double y\nproperty double z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n{verts}{faces}", n * n);
+        for (name, text) in [("sheet.off", off), ("sheet.ply", ply)] {
+            assert!(text.len() > 30 << 20, "{}", text.len());
+            let (code, out, err, t) = run(name, text.as_bytes(), Some(600 << 10));
+            assert_eq!(code, Some(1), "{name}: {err}");
+            assert_eq!(json(&out)["mesh"]["triangles"], 2 * n * n, "{name}");
+            assert!(t < Duration::from_secs(300), "{name}: {t:?}");
+        }
+    }
+
+    /// A 3MF part is refused past the limit by the size its entry declares (and, below,
+    /// by the bytes it inflates to): no silent cut (item 13). The real limit is 4 GiB;
+    /// `mesh::io`'s unit tests run the same code with a small one.
+    #[test]
+    fn three_mf_part_declaring_too_much_is_refused() {
+        // A zip64 entry of 5 GB of spaces would take minutes to write; the declared size
+        // is what this checks, so write a small zip64 entry and raise the size it declares.
+        use std::io::Write;
+        let model = format!(
+            r#"<model><resources><object id="1">{TET}</object></resources><build><item objectid="1"/></build></model>"#
+        );
+        let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+        let opts = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Stored)
+            .large_file(true);
+        zip.start_file("3D/3dmodel.model", opts).unwrap();
+        zip.write_all(model.as_bytes()).unwrap();
+        let mut bytes = zip.finish().unwrap().into_inner();
+        let declared = model.len() as u64;
+        let mut patched = 0;
+        for i in 0..bytes.len().saturating_sub(8) {
+            if bytes[i..i + 8] == declared.to_le_bytes() {
+                bytes[i..i + 8].copy_from_slice(&5_000_000_000u64.to_le_bytes());
+                patched += 1;
+            }
+        }
+        assert!(patched >= 1, "no zip64 size field found");
+        let (code, _, err, t) = run("declares.3mf", &bytes, None);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(!flat(&err).contains("holds no triangle"), "{err}");
+        assert!(t < Duration::from_secs(10), "{t:?}");
+    }
+
+    /// 3MF coordinates that become infinite after the unit is applied are an error (15).
+    #[test]
+    fn three_mf_coordinates_must_stay_finite_after_units() {
+        let model = format!(
+            r#"<model unit="meter"><resources><object id="1">{}</object></resources><build><item objectid="1"/></build></model>"#,
+            TET.replace(r#"x="1""#, r#"x="1e306""#)
+        );
+        let (code, _, err, _) = run("inf.3mf", &package(&model), None);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(flat(&err).contains("not a finite point"), "{err}");
+    }
+
+    /// The exact predicates never over- or underflow: a unit tetrahedron scaled by 1e103,
+    /// 1e-120 or 1e-200 passes like the unit one; coordinates spanning more than the
+    /// predicates' range are refused with the range stated (item 16).
+    #[test]
+    fn exact_predicates_stay_in_their_range() {
+        for s in [1.0, 1e103, 1e-120, 1e-200, 1e300, 1e-300] {
+            let (code, out, err, _) = run("tetra.obj", &tetra_obj(s), None);
+            assert_eq!(code, Some(0), "×{s}: {err}{out}");
+            let j = json(&out);
+            assert_eq!(j["verify"]["self_intersections"], 0, "×{s}");
+            assert_eq!(j["verify"]["degenerate_triangles"], 0, "×{s}");
+        }
+        let mut wide = tetra_obj(1e150);
+        wide.extend_from_slice(b"v 1e-150 0 0\nv 0 1e-150 0\nv 0 0 1e-150\nf 5 6 7\n");
+        let (code, _, err, _) = run("wide.obj", &wide, None);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(flat(&err).contains("range from 2^-499 to 2^498"), "{err}");
+    }
+
+    /// Smaller reader mistakes (item 18): a NUL in an ASCII STL is an ASCII error at its
+    /// line, not a binary header; an OBJ ending in a continuation keeps its last face; an
+    /// unclosed XML comment is refused, `&#49;` understood, a duplicate object id refused.
+    #[test]
+    fn reader_details() {
+        let stl = b"solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0\0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
+        let (code, _, err, _) = run("nul.stl", stl, None);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(
+            flat(&err).contains("at line 5") && !flat(&err).contains("header says"),
+            "{err}"
+        );
+        let obj = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 \\\n4 \\";
+        let (code, out, err, _) = run("cont.obj", obj, None);
+        assert_eq!(code, Some(0), "{err}");
+        assert_eq!(json(&out)["mesh"]["triangles"], 4);
+        let tet = |extra: &str, item: &str| {
+            package(&format!(
+                r#"<model><resources><object id="1">{}</object>{extra}</resources><build><item objectid="{item}"/></build></model>"#,
+                TET.replace(r#"x="1""#, r#"x="&#49;""#)
+            ))
+        };
+        let (code, out, err, _) = run("charref.3mf", &tet("", "&#49;"), None);
+        assert_eq!(code, Some(0), "{err}");
+        assert_eq!(json(&out)["mesh"]["bbox_mm"][1][0], 1.0);
+        let open = package(&format!(
+            r#"<model><resources><object id="1">{TET}</object></resources><build><item objectid="1"/></build></model><!-- open"#
+        ));
+        let (code, _, err, _) = run("comment.3mf", &open, None);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(flat(&err).contains("not well-formed"), "{err}");
+        let dup = tet(&format!(r#"<object id="1">{TET}</object>"#), "1");
+        let (code, _, err, _) = run("dup.3mf", &dup, None);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(flat(&err).contains("defined twice"), "{err}");
     }
 }

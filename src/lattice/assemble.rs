@@ -704,7 +704,7 @@ pub fn max_dihedral_deg(mesh: &Mesh, edges: &[[u32; 2]]) -> f64 {
     want.sort_unstable();
     want.dedup();
     // Only edges between two ring vertices can be ring edges: a vertex mark spares the
-    // binary search on every other edge (it was 35 s of a 20³ block's lattice stage).
+    // binary search on every other edge (most edges of a large lattice).
     let mut on_ring = vec![false; mesh.positions.len()];
     for e in edges {
         for &v in e {

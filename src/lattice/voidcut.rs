@@ -5,7 +5,7 @@
 //! NON-void voxels only. A connecting cell at a node on the edge of a void still has its
 //! node bulging into the void octants and capped stubs pointing into them (DESIGN.md: "ends
 //! in a short capped stub, or is removed by trimming"); left whole they add material the
-//! budget does not count (example 2 came out 1.2 % over its target). With `trim = boundary`
+//! budget does not count, so the part comes out over its target. With `trim = boundary`
 //! they are removed by trimming, the same way the box faces trim the lattice: flush with
 //! the faces between void and non-void voxels, each cut closed by its planar region.
 //! `trim = none` keeps whole nodes and stubs.

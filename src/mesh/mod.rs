@@ -103,6 +103,56 @@ impl Mesh {
     }
 }
 
+/// Binary exponents (of the nonzero coordinates, `x = m·2^e` with 1 ≤ m < 2) inside which
+/// the exact orientation predicates (`robust`'s orient2d/orient3d, used by the verifier
+/// and the cuts) are exact: their products of up to three coordinate differences and the
+/// expansions of those neither overflow (2^(3·320) is far below 2^1023) nor lose bits to
+/// underflow (the smallest bit of such a product, 2^(3·(−270 − 52)), is above 2^−1022).
+pub const PREDICATE_EXPONENTS: (i32, i32) = (-270, 320);
+
+/// The smallest and largest binary exponent of the nonzero coordinates (subnormal ones
+/// count as −1023), or `None` when every coordinate is zero.
+pub fn exponent_range(positions: &[[f64; 3]]) -> Option<(i32, i32)> {
+    let mut range: Option<(i32, i32)> = None;
+    for x in positions.iter().flatten() {
+        if *x == 0.0 {
+            continue;
+        }
+        let e = ((x.to_bits() >> 52) & 0x7ff) as i32 - 1023;
+        range = Some(match range {
+            None => (e, e),
+            Some((lo, hi)) => (lo.min(e), hi.max(e)),
+        });
+    }
+    range
+}
+
+/// The power of two `s` that brings every nonzero coordinate's exponent into
+/// [`PREDICATE_EXPONENTS`] (0 when they already are); `Err` with the exponent range when
+/// it spans more than that range, so that no exact scaling serves.
+pub fn predicate_scale(positions: &[[f64; 3]]) -> Result<i32, (i32, i32)> {
+    let (lo, hi) = PREDICATE_EXPONENTS;
+    let Some((emin, emax)) = exponent_range(positions) else {
+        return Ok(0);
+    };
+    if emin >= lo && emax <= hi {
+        return Ok(0);
+    }
+    if emax - emin > hi - lo {
+        return Err((emin, emax));
+    }
+    // Centre the range: both ends then land inside.
+    Ok((lo + hi) / 2 - (emin + emax) / 2)
+}
+
+/// `positions` times 2^`s`: exact, for an `s` from [`predicate_scale`].
+pub fn scaled_by_power_of_two(positions: &[[f64; 3]], s: i32) -> Vec<[f64; 3]> {
+    // 2^s in two factors, so that each is a normal number for any |s| < 2046.
+    let (a, b) = (s / 2, s - s / 2);
+    let (fa, fb) = (2f64.powi(a), 2f64.powi(b));
+    positions.iter().map(|p| p.map(|x| x * fa * fb)).collect()
+}
+
 pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }

@@ -74,19 +74,40 @@ pub fn padded(b: [[f64; 3]; 2], margin: f64) -> Aabb {
     )
 }
 
+/// The power of two that brings `largest` (a coordinate magnitude) near 2^10.
+fn bvh_scale(largest: f64) -> f64 {
+    if !(largest.is_finite() && largest > 0.0) {
+        return 1.0;
+    }
+    let e = ((largest.to_bits() >> 52) & 0x7ff) as i32 - 1023;
+    // In two factors so that each is a normal f64 (|10 − e| can pass 1023).
+    let s = (10 - e).clamp(-2000, 2000);
+    2f64.powi(s / 2) * 2f64.powi(s - s / 2)
+}
+
+/// A box times a power of two (exact unless it under- or overflows f64).
+fn scaled(b: [[f64; 3]; 2], s: f64) -> [[f64; 3]; 2] {
+    if s == 1.0 {
+        return b;
+    }
+    b.map(|p| p.map(|x| x * s))
+}
+
 /// Closed f64 box overlap (touching boxes overlap).
 pub fn boxes_overlap(a: &[[f64; 3]; 2], b: &[[f64; 3]; 2], margin: f64) -> bool {
     (0..3).all(|k| a[0][k] - margin <= b[1][k] && b[0][k] - margin <= a[1][k])
 }
 
-/// Below this depth of the self-join, work is split between threads with `rayon::join`;
-/// deeper, it runs sequentially (tasks small enough that splitting costs more than it
-/// gains).
-const PARALLEL_DEPTH: usize = 12;
-
 /// A BVH over some of a mesh's triangles.
+///
+/// Its f32 boxes are those of the triangles scaled by a power of two (`scale`, exact in
+/// f64) that puts the largest coordinate near 2^10: obvhs' build computes surface areas
+/// and Morton codes in f32, which overflow for coordinates past about 1e19 (degenerating
+/// the tree) and lose every distinction for coordinates below about 1e-38. Queries are
+/// scaled the same way.
 pub struct TriangleBvh {
     bvh: Bvh2,
+    scale: f64,
     /// Leaves refer to positions in this list (obvhs' leaf collapse expects primitive
     /// indices `0..n`); it maps them back to triangle numbers.
     ids: Vec<u32>,
@@ -96,17 +117,34 @@ impl TriangleBvh {
     /// Build over the triangles `ids` (each box grown by `margin`, which proximity queries
     /// use; self-intersection uses 0).
     pub fn build(mesh: &Mesh, ids: Vec<u32>, margin: f64) -> TriangleBvh {
+        let mut largest = 0.0f64;
+        for &t in &ids {
+            let b = tri_box(mesh, t as usize);
+            for x in b.iter().flatten() {
+                largest = largest.max(x.abs());
+            }
+        }
+        let scale = bvh_scale(largest + margin);
+        let aabbs: Vec<Aabb> = ids
+            .iter()
+            .map(|&t| padded(scaled(tri_box(mesh, t as usize), scale), margin * scale))
+            .collect();
+        let mut bvh = Self::from_boxes(aabbs, ids);
+        bvh.scale = scale;
+        bvh
+    }
+
+    /// Build over arbitrary boxes, `aabbs[i]` standing for primitive `ids[i]` (the
+    /// self-intersection test's corner arcs at a hub vertex).
+    pub fn from_boxes(aabbs: Vec<Aabb>, ids: Vec<u32>) -> TriangleBvh {
         if ids.is_empty() {
             return TriangleBvh {
                 bvh: Bvh2::default(),
+                scale: 1.0,
                 ids,
             };
         }
         // PLOC pairs `aabbs[i]` with index `i`.
-        let aabbs: Vec<Aabb> = ids
-            .iter()
-            .map(|&t| padded(tri_box(mesh, t as usize), margin))
-            .collect();
         let mut bvh = PlocBuilder::with_capacity(ids.len()).build(
             PlocSearchDistance::Minimum,
             &aabbs,
@@ -116,12 +154,18 @@ impl TriangleBvh {
         );
         obvhs::bvh2::leaf_collapser::collapse(&mut bvh, MAX_PRIMS_PER_LEAF, 1.0);
         drop(aabbs);
-        TriangleBvh { bvh, ids }
+        TriangleBvh {
+            bvh,
+            scale: 1.0,
+            ids,
+        }
     }
 
-    /// Call `f(t)` for every triangle whose (padded) box meets `query`; `f` returns false
-    /// to stop. Order is the BVH's traversal order: callers sort what they keep.
-    pub fn for_each_candidate(&self, query: Aabb, mut f: impl FnMut(u32) -> bool) {
+    /// Call `f(t)` for every triangle whose (padded) box meets the f64 box `query`; `f`
+    /// returns false to stop. Order is the BVH's traversal order: callers sort what they
+    /// keep.
+    pub fn for_each_candidate(&self, query: [[f64; 3]; 2], mut f: impl FnMut(u32) -> bool) {
+        let query = padded(scaled(query, self.scale), 0.0);
         self.bvh.aabb_traverse(query, |bvh, node| {
             let n = &bvh.nodes[node as usize];
             for k in n.first_index..n.first_index + n.prim_count {
@@ -134,162 +178,204 @@ impl TriangleBvh {
     }
 }
 
+/// Below this many tasks the top of the self-join is split further before the tasks run in
+/// parallel (each task then walks its part of the tree with an explicit stack).
+const PARALLEL_TASKS: usize = 256;
+
+/// One unit of the self-join: all pairs within a subtree, or across two subtrees.
+#[derive(Clone, Copy)]
+enum Join {
+    Within(u32),
+    Across(u32, u32),
+}
+
+/// The lowest `cap` pairs seen, and how many were seen: what the self-join keeps instead of
+/// every pair (a mesh of n identical triangles has n²/2 of them).
+#[derive(Clone, Debug, Default)]
+pub struct PairSample {
+    /// Pairs counted.
+    pub count: u64,
+    /// The lowest pairs, at most `cap`, in no particular order until `sorted`.
+    lowest: std::collections::BinaryHeap<(u32, u32)>,
+    cap: usize,
+}
+
+impl PairSample {
+    pub fn new(cap: usize) -> Self {
+        PairSample {
+            count: 0,
+            lowest: std::collections::BinaryHeap::new(),
+            cap,
+        }
+    }
+
+    /// Count `p` and keep it if it is among the lowest `cap`.
+    pub fn push(&mut self, p: (u32, u32)) {
+        self.count += 1;
+        self.keep(p);
+    }
+
+    /// Count `n` pairs of which `lowest` (ascending or not) are the candidates to keep.
+    pub fn push_many(&mut self, n: u64, lowest: impl IntoIterator<Item = (u32, u32)>) {
+        self.count += n;
+        for p in lowest {
+            self.keep(p);
+        }
+    }
+
+    fn keep(&mut self, p: (u32, u32)) {
+        if self.lowest.len() < self.cap {
+            self.lowest.push(p);
+        } else if self.lowest.peek().is_some_and(|&top| p < top) {
+            self.lowest.pop();
+            self.lowest.push(p);
+        }
+    }
+
+    pub fn merge(&mut self, other: PairSample) {
+        self.count += other.count;
+        for p in other.lowest {
+            self.keep(p);
+        }
+    }
+
+    /// The kept pairs, ascending.
+    pub fn sorted(&self) -> Vec<(u32, u32)> {
+        let mut v: Vec<(u32, u32)> = self.lowest.iter().copied().collect();
+        v.sort_unstable();
+        v
+    }
+}
+
 impl TriangleBvh {
     /// Every unordered pair of distinct primitives whose padded boxes overlap, passed to
-    /// `test(a, b)` (triangle numbers, `a < b`); the pairs for which it returns true come
-    /// back sorted. A simultaneous descent of the tree against itself (each overlapping
-    /// node pair visited once) rather than one query per triangle; the top levels run in
-    /// parallel. The sort makes the result independent of the schedule.
-    pub fn self_pairs(&self, test: &(impl Fn(u32, u32) -> bool + Sync)) -> Vec<(u32, u32)> {
+    /// `visit(a, b, sample)` (triangle numbers, `a < b`), which counts in `sample` what it
+    /// finds (the lowest `cap` pairs are kept). A simultaneous descent of the tree against
+    /// itself (each overlapping node pair visited once), split into tasks at the top that
+    /// run in parallel; each task walks with an explicit stack, so the depth of the tree
+    /// (which the input controls: identical boxes make a deep one) never reaches the call
+    /// stack. The count and the kept pairs do not depend on the schedule.
+    pub fn self_pairs(
+        &self,
+        cap: usize,
+        visit: &(impl Fn(u32, u32, &mut PairSample) + Sync),
+    ) -> PairSample {
         if self.bvh.nodes.is_empty() {
-            return Vec::new();
+            return PairSample::new(cap);
         }
-        let mut out = self.self_join(0, 0, test);
-        out.par_sort_unstable();
-        out
+        // Split the top of the join breadth-first into enough tasks for every core.
+        let mut tasks: Vec<Join> = vec![Join::Within(0)];
+        let mut settled: Vec<Join> = Vec::new();
+        while !tasks.is_empty() && tasks.len() + settled.len() < PARALLEL_TASKS {
+            let mut next = Vec::with_capacity(tasks.len() * 3);
+            for t in tasks {
+                if !self.expand(t, &mut next) {
+                    settled.push(t);
+                }
+            }
+            tasks = next;
+        }
+        settled.extend(tasks);
+        settled
+            .par_iter()
+            .map(|&t| {
+                let mut sample = PairSample::new(cap);
+                let mut stack = vec![t];
+                while let Some(j) = stack.pop() {
+                    if !self.expand(j, &mut stack) {
+                        self.leaf_pairs(j, visit, &mut sample);
+                    }
+                }
+                sample
+            })
+            .reduce(
+                || PairSample::new(cap),
+                |mut a, b| {
+                    a.merge(b);
+                    a
+                },
+            )
+    }
+
+    /// Replace `j` by the smaller joins it consists of (pushed onto `out`); false when `j`
+    /// is between leaves (or a leaf with itself) and must be tested pair by pair. Joins of
+    /// disjoint boxes vanish.
+    fn expand(&self, j: Join, out: &mut Vec<Join>) -> bool {
+        let nodes = &self.bvh.nodes;
+        match j {
+            Join::Within(n) => {
+                let node = &nodes[n as usize];
+                if node.is_leaf() {
+                    return false;
+                }
+                let (l, r) = (node.first_index, node.first_index + 1);
+                out.push(Join::Within(l));
+                out.push(Join::Within(r));
+                out.push(Join::Across(l, r));
+                true
+            }
+            Join::Across(a, b) => {
+                let (na, nb) = (&nodes[a as usize], &nodes[b as usize]);
+                if !na.aabb().intersect_aabb(nb.aabb()) {
+                    return true;
+                }
+                // Descend the bigger box (or the one that is not a leaf): fewer, tighter
+                // pairs.
+                let split_a = match (na.is_leaf(), nb.is_leaf()) {
+                    (true, true) => return false,
+                    (true, false) => false,
+                    (false, true) => true,
+                    (false, false) => na.aabb().half_area() >= nb.aabb().half_area(),
+                };
+                if split_a {
+                    out.push(Join::Across(na.first_index, b));
+                    out.push(Join::Across(na.first_index + 1, b));
+                } else {
+                    out.push(Join::Across(a, nb.first_index));
+                    out.push(Join::Across(a, nb.first_index + 1));
+                }
+                true
+            }
+        }
+    }
+
+    /// Test the primitive pairs of a join between leaves.
+    fn leaf_pairs(
+        &self,
+        j: Join,
+        visit: &impl Fn(u32, u32, &mut PairSample),
+        out: &mut PairSample,
+    ) {
+        let mut emit = |pa: usize, pb: usize| {
+            // Leaves hold several triangles: the caller's test starts with their own boxes
+            // (the f64 ones, exact), so no per-primitive f32 boxes are kept.
+            let ia = self.bvh.primitive_indices[pa] as usize;
+            let ib = self.bvh.primitive_indices[pb] as usize;
+            let (a, b) = (self.ids[ia], self.ids[ib]);
+            let (a, b) = if a < b { (a, b) } else { (b, a) };
+            visit(a, b, out);
+        };
+        match j {
+            Join::Within(n) => {
+                let r = self.leaf_prims(n as usize);
+                for pa in r.clone() {
+                    for pb in pa + 1..r.end {
+                        emit(pa, pb);
+                    }
+                }
+            }
+            Join::Across(a, b) => {
+                for pa in self.leaf_prims(a as usize) {
+                    for pb in self.leaf_prims(b as usize) {
+                        emit(pa, pb);
+                    }
+                }
+            }
+        }
     }
 
     fn leaf_prims(&self, node: usize) -> std::ops::Range<usize> {
         let n = &self.bvh.nodes[node];
         n.first_index as usize..(n.first_index + n.prim_count) as usize
-    }
-
-    fn emit(
-        &self,
-        pa: usize,
-        pb: usize,
-        test: &impl Fn(u32, u32) -> bool,
-        out: &mut Vec<(u32, u32)>,
-    ) {
-        // Leaves hold several triangles: the caller's test starts with their own boxes (the
-        // f64 ones, exact), so no per-primitive f32 boxes are kept (32 bytes a triangle).
-        let ia = self.bvh.primitive_indices[pa] as usize;
-        let ib = self.bvh.primitive_indices[pb] as usize;
-        let (a, b) = (self.ids[ia], self.ids[ib]);
-        let (a, b) = if a < b { (a, b) } else { (b, a) };
-        if test(a, b) {
-            out.push((a, b));
-        }
-    }
-
-    fn self_join(
-        &self,
-        node: usize,
-        depth: usize,
-        test: &(impl Fn(u32, u32) -> bool + Sync),
-    ) -> Vec<(u32, u32)> {
-        let n = &self.bvh.nodes[node];
-        if n.is_leaf() {
-            let mut out = Vec::new();
-            let r = self.leaf_prims(node);
-            for pa in r.clone() {
-                for pb in pa + 1..r.end {
-                    self.emit(pa, pb, test, &mut out);
-                }
-            }
-            return out;
-        }
-        let (l, r) = (n.first_index as usize, n.first_index as usize + 1);
-        if depth < PARALLEL_DEPTH {
-            let ((mut a, b), c) = rayon::join(
-                || {
-                    rayon::join(
-                        || self.self_join(l, depth + 1, test),
-                        || self.self_join(r, depth + 1, test),
-                    )
-                },
-                || self.cross_join_par(l, r, depth + 1, test),
-            );
-            a.extend(b);
-            a.extend(c);
-            a
-        } else {
-            let mut out = self.self_join(l, depth + 1, test);
-            out.extend(self.self_join(r, depth + 1, test));
-            self.cross_join(l, r, test, &mut out);
-            out
-        }
-    }
-
-    fn cross_join_par(
-        &self,
-        a: usize,
-        b: usize,
-        depth: usize,
-        test: &(impl Fn(u32, u32) -> bool + Sync),
-    ) -> Vec<(u32, u32)> {
-        let (na, nb) = (&self.bvh.nodes[a], &self.bvh.nodes[b]);
-        if depth >= PARALLEL_DEPTH || na.is_leaf() || nb.is_leaf() {
-            let mut out = Vec::new();
-            self.cross_join(a, b, test, &mut out);
-            return out;
-        }
-        if !na.aabb().intersect_aabb(nb.aabb()) {
-            return Vec::new();
-        }
-        let (a0, a1) = (na.first_index as usize, na.first_index as usize + 1);
-        let (b0, b1) = (nb.first_index as usize, nb.first_index as usize + 1);
-        let ((mut x, y), (z, w)) = rayon::join(
-            || {
-                rayon::join(
-                    || self.cross_join_par(a0, b0, depth + 1, test),
-                    || self.cross_join_par(a0, b1, depth + 1, test),
-                )
-            },
-            || {
-                rayon::join(
-                    || self.cross_join_par(a1, b0, depth + 1, test),
-                    || self.cross_join_par(a1, b1, depth + 1, test),
-                )
-            },
-        );
-        x.extend(y);
-        x.extend(z);
-        x.extend(w);
-        x
-    }
-
-    fn cross_join(
-        &self,
-        a: usize,
-        b: usize,
-        test: &impl Fn(u32, u32) -> bool,
-        out: &mut Vec<(u32, u32)>,
-    ) {
-        let (na, nb) = (&self.bvh.nodes[a], &self.bvh.nodes[b]);
-        if !na.aabb().intersect_aabb(nb.aabb()) {
-            return;
-        }
-        match (na.is_leaf(), nb.is_leaf()) {
-            (true, true) => {
-                for pa in self.leaf_prims(a) {
-                    for pb in self.leaf_prims(b) {
-                        self.emit(pa, pb, test, out);
-                    }
-                }
-            }
-            (true, false) => {
-                let c = nb.first_index as usize;
-                self.cross_join(a, c, test, out);
-                self.cross_join(a, c + 1, test, out);
-            }
-            (false, true) => {
-                let c = na.first_index as usize;
-                self.cross_join(c, b, test, out);
-                self.cross_join(c + 1, b, test, out);
-            }
-            (false, false) => {
-                // Descend the bigger box first: fewer, tighter pairs.
-                if na.aabb().half_area() >= nb.aabb().half_area() {
-                    let c = na.first_index as usize;
-                    self.cross_join(c, b, test, out);
-                    self.cross_join(c + 1, b, test, out);
-                } else {
-                    let c = nb.first_index as usize;
-                    self.cross_join(a, c, test, out);
-                    self.cross_join(a, c + 1, test, out);
-                }
-            }
-        }
     }
 }

@@ -109,9 +109,10 @@ pub struct Verification {
     pub mesh: MeshStats,
     pub verify: Report,
     pub details: Details,
-    /// The intersecting pairs, sorted (not serialised: can be long).
+    /// The lowest intersecting pairs (`checks::self_intersection::SAMPLE` of them at
+    /// most), ascending; `verify.self_intersections` counts them all. Not serialised.
     #[serde(skip)]
-    pub self_intersecting_pairs: Vec<(u32, u32)>,
+    pub self_intersection_sample: Vec<(u32, u32)>,
 }
 
 /// Verify a mesh, with the DFAM limits of a spec if given.
@@ -130,16 +131,37 @@ pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
     let euler = mesh.positions.len() as i64 - topo.edge_count() as i64
         + topo.regular.iter().filter(|&&r| r).count() as i64;
     drop(topo);
-    let degenerate = degenerate::Degenerate::check(&mesh);
+    // The exact decisions run on a copy scaled by a power of two into the predicates'
+    // range when the mesh is outside it (exact: the signs do not change). Readers refuse
+    // meshes that no such scaling serves; for others (not from a file) the largest
+    // coordinates are brought into range, so nothing overflows.
+    let scaled = match crate::mesh::predicate_scale(&mesh.positions) {
+        Ok(0) => None,
+        Ok(s) => Some(s),
+        Err((_, emax)) => Some(crate::mesh::PREDICATE_EXPONENTS.1 - emax),
+    }
+    .map(|s| Mesh {
+        positions: crate::mesh::scaled_by_power_of_two(&mesh.positions, s),
+        triangles: mesh.triangles.clone(),
+    });
+    let exact_mesh: &Mesh = scaled.as_ref().unwrap_or(&mesh);
+    let degenerate = degenerate::Degenerate::check(exact_mesh);
     let duplicates = duplicates::Duplicates::check(&mesh);
     let outward = outward::Outward::check(&mesh);
     let skip = degenerate.mask(mesh.triangles.len());
-    let si = self_intersection::SelfIntersection::check(&mesh, &skip);
+    let si = self_intersection::SelfIntersection::check(exact_mesh, &skip, &duplicates.copies);
+    // The sign of the volume decides `outward`: on the scaled copy too, where the
+    // original's volume would overflow or underflow (it is still what is reported).
+    let volume_sign = match &scaled {
+        Some(m) => outward::Outward::check(m).signed_volume,
+        None => outward.signed_volume,
+    };
+    drop(scaled);
 
     let watertight =
         boundary.edges.is_empty() && nm_edges.edges.is_empty() && nm_vertices.vertices.is_empty();
     let consistently_oriented = nm_edges.edges.is_empty() && orient.inconsistent_edges.is_empty();
-    let is_outward = watertight && consistently_oriented && outward.signed_volume > 0.0;
+    let is_outward = watertight && consistently_oriented && volume_sign > 0.0;
     let condition = if !nm_edges.edges.is_empty() || !nm_vertices.vertices.is_empty() {
         ShellCondition::Irregular
     } else if !orient.inconsistent_edges.is_empty() {
@@ -155,12 +177,12 @@ pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
         None => (Vec::new(), Vec::new()),
     };
     let passed = is_outward
-        && si.pairs.is_empty()
+        && si.count == 0
         && degenerate.count() == 0
         && duplicates.copies.is_empty()
         && dfam_results.iter().all(|r| r.passed);
     let examples = si
-        .pairs
+        .sample
         .iter()
         .take(SI_EXAMPLES)
         .map(|&(a, b)| PairExample {
@@ -203,7 +225,7 @@ pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
             watertight,
             consistently_oriented,
             outward: is_outward,
-            self_intersections: si.pairs.len(),
+            self_intersections: si.count,
             components: comps.by_edge,
             boundary_edges: boundary.edges.len(),
             nonmanifold_edges: nm_edges.edges.len(),
@@ -228,7 +250,7 @@ pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
                 .map(|[a, b]| [mesh.positions[a as usize], mesh.positions[b as usize]]),
             dfam_not_checked,
         },
-        self_intersecting_pairs: si.pairs,
+        self_intersection_sample: si.sample,
     }
 }
 

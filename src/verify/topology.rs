@@ -5,9 +5,8 @@
 //! Compact: the table holds only the half-edge ids (4 bytes each, 12 a triangle); keys are
 //! recomputed from the mesh's triangles when read. It is built by a counting sort on the
 //! smaller vertex (one pass to count, one to place) and a sort of each vertex's few
-//! entries by (larger vertex, id) — the same order a global sort by `(key, id)` gives, at
-//! a quarter of the memory (a 16-byte `(key, id)` table plus run starts were 54 bytes a
-//! triangle, the verifier's peak).
+//! entries by (larger vertex, id) — the same order a global sort by `(key, id)` gives,
+//! without storing the keys.
 //!
 //! Triangles with a repeated vertex index are left out: their "edges" include loops, and
 //! they are reported as degenerate on their own.

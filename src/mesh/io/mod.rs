@@ -62,14 +62,69 @@ impl MeshError {
 }
 
 impl fmt::Display for MeshError {
+    /// The message with every control character escaped (a second line of defence: the
+    /// readers already show input text through [`shown`]), so no byte of a hostile file
+    /// reaches a terminal as a control sequence.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let message = escape_controls(&self.message);
         match self.at {
-            Some(Location::Byte(b)) => write!(f, "at byte {b}: {}", self.message),
-            Some(Location::Line(l)) => write!(f, "at line {l}: {}", self.message),
-            None => f.write_str(&self.message),
+            Some(Location::Byte(b)) => write!(f, "at byte {b}: {message}"),
+            Some(Location::Line(l)) => write!(f, "at line {l}: {message}"),
+            None => f.write_str(&message),
         }
     }
 }
+
+/// Input text as it may appear in a message: decoded as UTF-8 (invalid bytes replaced),
+/// every control character escaped (`\x1b`, `\u{9b}`), and cut after [`SHOWN_CHARS`]
+/// characters with `…`.
+pub(crate) fn shown(text: &[u8]) -> String {
+    let s = String::from_utf8_lossy(text);
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i == SHOWN_CHARS {
+            out.push('…');
+            break;
+        }
+        push_escaped(&mut out, c);
+    }
+    out
+}
+
+/// Characters of input text a message shows before cutting it.
+pub(crate) const SHOWN_CHARS: usize = 64;
+
+/// `text` with every control character escaped: C0 and C1 controls, DEL, and the
+/// bidirectional overrides and isolates (which reorder what a terminal shows).
+pub fn escape_controls(text: &str) -> std::borrow::Cow<'_, str> {
+    if !text.chars().any(needs_escape) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len() + 8);
+    for c in text.chars() {
+        push_escaped(&mut out, c);
+    }
+    std::borrow::Cow::Owned(out)
+}
+
+fn needs_escape(c: char) -> bool {
+    c.is_control() || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
+fn push_escaped(out: &mut String, c: char) {
+    use std::fmt::Write as _;
+    if !needs_escape(c) {
+        out.push(c);
+    } else if (c as u32) < 0x80 {
+        let _ = write!(out, "\\x{:02x}", c as u32);
+    } else {
+        let _ = write!(out, "\\u{{{:x}}}", c as u32);
+    }
+}
+
+/// The most triangles a reader makes (3MF components can repeat an object many times from
+/// a few bytes; the other formats are bounded by the input size). About 15 GB to verify.
+pub const MAX_TRIANGLES: usize = 100_000_000;
 
 impl std::error::Error for MeshError {}
 
@@ -121,6 +176,14 @@ pub fn read_mesh(bytes: &[u8], file_name: &str) -> Result<Mesh, MeshError> {
     if mesh.triangles.is_empty() {
         return Err(MeshError::new("the file holds no triangle"));
     }
+    if let Err((lo, hi)) = super::predicate_scale(&mesh.positions) {
+        let (plo, phi) = super::PREDICATE_EXPONENTS;
+        return Err(MeshError::new(format!(
+            "the coordinates' magnitudes range from 2^{lo} to 2^{hi}: exact predicates decide meshes whose nonzero coordinates lie within a factor 2^{} (about 1e{}) of each other, after scaling by a power of two",
+            phi - plo,
+            ((phi - plo) as f64 * std::f64::consts::LOG10_2) as i32
+        )));
+    }
     debug_assert!(mesh
         .triangles
         .iter()
@@ -157,11 +220,58 @@ pub(crate) fn finite(x: f64, what: &str, at: Location) -> Result<f64, MeshError>
 
 /// Append the fan triangulation of a polygon face (convex faces are what the text formats
 /// promise in practice; a non-convex polygon would need ear clipping, which no format here
-/// requires). Indices are already checked.
-pub(crate) fn push_fan(mesh: &mut Mesh, face: &[u32]) {
+/// requires). Indices are already checked. Refuses to pass [`MAX_TRIANGLES`], and grows
+/// the list fallibly: running out of memory is an error, not an abort.
+pub(crate) fn push_fan(mesh: &mut Mesh, face: &[u32]) -> Result<(), MeshError> {
+    let add = face.len().saturating_sub(2);
+    if mesh.triangles.len() + add > MAX_TRIANGLES {
+        return Err(MeshError::new(format!(
+            "the file holds more than {MAX_TRIANGLES} triangles, the most fglc reads"
+        )));
+    }
+    if mesh.triangles.capacity() - mesh.triangles.len() < add {
+        let want = add
+            .max(mesh.triangles.len())
+            .min(MAX_TRIANGLES - mesh.triangles.len());
+        reserve(mesh, 0, want.max(add))?;
+    }
     for k in 1..face.len().saturating_sub(1) {
         mesh.triangles.push([face[0], face[k], face[k + 1]]);
     }
+    Ok(())
+}
+
+/// Append a vertex, growing the list fallibly and refusing more than `3 ·`
+/// [`MAX_TRIANGLES`] (a triangle soup's count).
+pub(crate) fn push_vertex(mesh: &mut Mesh, p: [f64; 3]) -> Result<(), MeshError> {
+    let len = mesh.positions.len();
+    if len == mesh.positions.capacity() {
+        if len >= 3 * MAX_TRIANGLES {
+            return Err(MeshError::new(format!(
+                "the file holds more than {} vertices, the most fglc reads",
+                3 * MAX_TRIANGLES
+            )));
+        }
+        reserve(mesh, len.max(1024).min(3 * MAX_TRIANGLES - len), 0)?;
+    }
+    mesh.positions.push(p);
+    Ok(())
+}
+
+/// Reserve room for `vertices` more positions and `triangles` more triangles without
+/// aborting when memory is short: the sizes come from the input.
+pub(crate) fn reserve(mesh: &mut Mesh, vertices: usize, triangles: usize) -> Result<(), MeshError> {
+    let fail = |what: &str, n: usize| {
+        MeshError::new(format!(
+            "not enough memory to read {n} {what} (the sizes this file declares)"
+        ))
+    };
+    mesh.positions
+        .try_reserve(vertices)
+        .map_err(|_| fail("vertices", vertices))?;
+    mesh.triangles
+        .try_reserve(triangles)
+        .map_err(|_| fail("triangles", triangles))
 }
 
 #[cfg(test)]

@@ -3,33 +3,15 @@
 //! `nf` faces `n i1 … in` (trailing colour values on a line are ignored). `#` starts a
 //! comment.
 
-use super::text::{coord, count, lines, tokens};
-use super::{push_fan, MeshError};
+use super::text::{coord, count, TokenStream};
+use super::{push_fan, reserve, MeshError};
 use crate::mesh::Mesh;
 
 pub(crate) fn read_off(bytes: &[u8]) -> Result<Mesh, MeshError> {
     // The format is a token stream; lines matter only for messages and to skip the extra
     // values (colours) at the end of a vertex or face line.
-    let toks: Vec<(usize, &[u8])> = lines(bytes)
-        .flat_map(|(line, text)| {
-            let text = match text.iter().position(|&b| b == b'#') {
-                Some(c) => &text[..c],
-                None => text,
-            };
-            tokens(text).map(move |t| (line, t))
-        })
-        .collect();
-    let last_line = toks.last().map_or(1, |t| t.0);
-    let mut pos = 0;
-    let take = |pos: &mut usize| -> (usize, Option<&[u8]>) {
-        let r = match toks.get(*pos) {
-            Some(&(l, t)) => (l, Some(t)),
-            None => (last_line, None),
-        };
-        *pos += 1;
-        r
-    };
-    let (line, head) = take(&mut pos);
+    let mut toks = TokenStream::new(bytes, Some(b'#'), 0);
+    let (line, head) = next(&mut toks);
     let head = head.ok_or_else(|| MeshError::at_line("missing `OFF` header", line))?;
     if !head.ends_with(b"OFF") {
         return Err(MeshError::at_line(
@@ -43,28 +25,22 @@ pub(crate) fn read_off(bytes: &[u8]) -> Result<Mesh, MeshError> {
             line,
         ));
     }
-    let (l, t) = take(&mut pos);
+    let (l, t) = next(&mut toks);
     let nv = count(t, "vertex count", l)?;
-    let (l, t) = take(&mut pos);
+    let (l, t) = next(&mut toks);
     let nf = count(t, "face count", l)?;
-    let (l, t) = take(&mut pos);
+    let (l, t) = next(&mut toks);
     count(t, "edge count", l)?;
-    // Counts come from the file: reserve no more than the tokens could hold.
-    let mut mesh = Mesh {
-        positions: Vec::with_capacity(nv.min(toks.len() / 3)),
-        triangles: Vec::with_capacity(nf.min(toks.len() / 4)),
-    };
-    let skip_rest_of_line = |pos: &mut usize, line: usize| {
-        while toks.get(*pos).is_some_and(|t| t.0 == line) {
-            *pos += 1;
-        }
-    };
+    // Counts come from the file: reserve no more than the bytes could hold (a vertex line
+    // takes at least 6 bytes, a face line 8).
+    let mut mesh = Mesh::new();
+    reserve(&mut mesh, nv.min(bytes.len() / 6), nf.min(bytes.len() / 8))?;
     for v in 0..nv {
-        let (vline, t) = take(&mut pos);
+        let (vline, t) = next(&mut toks);
         let x = coord(t, &format!("x coordinate of vertex {v}"), vline)?;
-        let (l, t) = take(&mut pos);
+        let (l, t) = next(&mut toks);
         let y = coord(t, &format!("y coordinate of vertex {v}"), l)?;
-        let (l, t) = take(&mut pos);
+        let (l, t) = next(&mut toks);
         let z = coord(t, &format!("z coordinate of vertex {v}"), l)?;
         if l != vline {
             return Err(MeshError::at_line(
@@ -72,12 +48,12 @@ pub(crate) fn read_off(bytes: &[u8]) -> Result<Mesh, MeshError> {
                 vline,
             ));
         }
-        skip_rest_of_line(&mut pos, vline);
+        toks.skip_rest_of(vline);
         mesh.positions.push([x, y, z]);
     }
     let mut face = Vec::new();
     for f in 0..nf {
-        let (fline, t) = take(&mut pos);
+        let (fline, t) = next(&mut toks);
         let n = count(t, &format!("vertex count of face {f}"), fline)?;
         if n < 3 {
             return Err(MeshError::at_line(
@@ -87,7 +63,7 @@ pub(crate) fn read_off(bytes: &[u8]) -> Result<Mesh, MeshError> {
         }
         face.clear();
         for _ in 0..n {
-            let (l, t) = take(&mut pos);
+            let (l, t) = next(&mut toks);
             let i = count(t, &format!("vertex index of face {f}"), l)?;
             if i >= nv {
                 return Err(MeshError::at_line(
@@ -97,8 +73,16 @@ pub(crate) fn read_off(bytes: &[u8]) -> Result<Mesh, MeshError> {
             }
             face.push(i as u32);
         }
-        skip_rest_of_line(&mut pos, fline);
-        push_fan(&mut mesh, &face);
+        toks.skip_rest_of(fline);
+        push_fan(&mut mesh, &face)?;
     }
     Ok(mesh)
+}
+
+/// The next token with its line, or the last line and `None` at the end.
+fn next<'a>(toks: &mut TokenStream<'a>) -> (usize, Option<&'a [u8]>) {
+    match toks.next_token() {
+        Some((l, t)) => (l, Some(t)),
+        None => (toks.last_line(), None),
+    }
 }

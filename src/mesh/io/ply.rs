@@ -3,8 +3,8 @@
 //! `vertex_indices` (or `vertex_index`) list are read; every other element and property is
 //! skipped by its declared type. Polygons are fan-triangulated.
 
-use super::text::{as_str, lines, tokens};
-use super::{finite, push_fan, Location, MeshError};
+use super::text::{as_str, tokens, TokenStream};
+use super::{finite, push_fan, push_vertex, reserve, shown, Location, MeshError};
 use crate::mesh::Mesh;
 use std::io::Write;
 
@@ -99,7 +99,13 @@ pub(crate) fn read_ply(bytes: &[u8]) -> Result<Mesh, MeshError> {
                     )));
                 }
             }
-            mesh.positions.reserve(el.count.min(bytes.len() / 3));
+            reserve(&mut mesh, el.count.min(bytes.len() / 3), 0)?;
+        }
+        // An element without properties takes no bytes: its count, however large, reads
+        // nothing (and every other element consumes at least a byte or a token an item,
+        // so the loop below ends with the input).
+        if el.props.is_empty() {
+            continue;
         }
         for item in 0..el.count {
             let mut p = [0.0; 3];
@@ -145,13 +151,13 @@ pub(crate) fn read_ply(bytes: &[u8]) -> Result<Mesh, MeshError> {
                                     at: Some(at),
                                 });
                             }
-                            push_fan(&mut mesh, &face);
+                            push_fan(&mut mesh, &face)?;
                         }
                     }
                 }
             }
             if is_vertex {
-                mesh.positions.push(p);
+                push_vertex(&mut mesh, p)?;
             }
         }
     }
@@ -196,7 +202,7 @@ fn read_header(bytes: &[u8]) -> Result<Header, MeshError> {
                     Some(b"binary_big_endian") => Body::Binary { little: false },
                     other => {
                         return Err(MeshError::at_line(
-                            format!("unknown PLY format `{}`", as_str(other.unwrap_or(b""))),
+                            format!("unknown PLY format `{}`", shown(other.unwrap_or(b""))),
                             line,
                         ))
                     }
@@ -217,7 +223,7 @@ fn read_header(bytes: &[u8]) -> Result<Header, MeshError> {
                 };
                 let bad = |t: Option<&[u8]>| {
                     MeshError::at_line(
-                        format!("unknown PLY type `{}`", as_str(t.unwrap_or(b""))),
+                        format!("unknown PLY type `{}`", shown(t.unwrap_or(b""))),
                         line,
                     )
                 };
@@ -251,7 +257,7 @@ fn read_header(bytes: &[u8]) -> Result<Header, MeshError> {
             Some(b"comment") | Some(b"obj_info") | None => {}
             Some(other) => {
                 return Err(MeshError::at_line(
-                    format!("unexpected `{}` in the PLY header", as_str(other)),
+                    format!("unexpected `{}` in the PLY header", shown(other)),
                     line,
                 ))
             }
@@ -308,40 +314,31 @@ impl Source for BinarySource<'_> {
 }
 
 struct AsciiSource<'a> {
-    toks: Vec<(usize, &'a [u8])>,
-    pos: usize,
-    last_line: usize,
+    toks: TokenStream<'a>,
 }
 
 impl<'a> AsciiSource<'a> {
     fn new(body: &'a [u8], header_lines: usize) -> Self {
-        let toks: Vec<(usize, &[u8])> = lines(body)
-            .flat_map(|(l, text)| tokens(text).map(move |t| (l + header_lines, t)))
-            .collect();
-        let last_line = toks.last().map_or(header_lines, |t| t.0);
         AsciiSource {
-            toks,
-            pos: 0,
-            last_line,
+            toks: TokenStream::new(body, None, header_lines),
         }
     }
 }
 
 impl Source for AsciiSource<'_> {
     fn scalar(&mut self, ty: Scalar) -> Result<(f64, Location), MeshError> {
-        let Some(&(line, t)) = self.toks.get(self.pos) else {
+        let Some((line, t)) = self.toks.next_token() else {
             return Err(MeshError::at_line(
                 "the PLY body ends before all declared elements are read",
-                self.last_line,
+                self.toks.last_line(),
             ));
         };
-        self.pos += 1;
         let x: f64 = as_str(t)
-            .parse()
-            .map_err(|_| MeshError::at_line(format!("`{}` is not a number", as_str(t)), line))?;
+            .and_then(|s| s.parse().ok())
+            .ok_or_else(|| MeshError::at_line(format!("`{}` is not a number", shown(t)), line))?;
         if !matches!(ty, Scalar::F32 | Scalar::F64) && x.fract() != 0.0 {
             return Err(MeshError::at_line(
-                format!("`{}` should be an integer", as_str(t)),
+                format!("`{}` should be an integer", shown(t)),
                 line,
             ));
         }

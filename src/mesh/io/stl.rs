@@ -1,13 +1,18 @@
 //! STL, binary and ASCII. Both are triangle soups: each facet brings three fresh vertices;
 //! the stored facet normal is ignored (the verifier trusts only the vertex order).
 
-use super::text::{as_str, coord, lines, tokens};
-use super::{finite, Location, MeshError};
+use super::text::{coord, lines, tokens};
+use super::{finite, push_fan, push_vertex, reserve, shown, Location, MeshError};
 use crate::mesh::Mesh;
 use std::io::Write;
 
 const HEADER: usize = 80;
 const FACET: usize = 50;
+/// Bytes sniffed to tell ASCII from binary STL.
+const TEXT_SAMPLE: usize = 1024;
+/// Control bytes (not white space) in the sample that still count as text: a binary STL
+/// has dozens there (two zero attribute bytes per facet alone give 36).
+const MAX_STRAY_CONTROL: usize = 2;
 
 /// Read STL, binary or ASCII. Binary wins when the size is exactly what the header's
 /// triangle count needs (many binary files start their header with `solid` too); otherwise a
@@ -23,11 +28,14 @@ pub(crate) fn read_stl(bytes: &[u8]) -> Result<Mesh, MeshError> {
         .iter()
         .position(|b| !b.is_ascii_whitespace())
         .unwrap_or(bytes.len());
-    // A binary file whose header happens to start with `solid` has NUL or other control
-    // bytes soon after; text does not.
-    let looks_text = bytes[..bytes.len().min(1024)]
+    // A binary file whose header happens to start with `solid` has many NUL or other
+    // control bytes soon after (its triangle count, the attribute words, mantissa bytes);
+    // text has none, or a stray one the ASCII reader then points at.
+    let control = bytes[..bytes.len().min(TEXT_SAMPLE)]
         .iter()
-        .all(|&b| b >= 0x20 || b.is_ascii_whitespace());
+        .filter(|&&b| b < 0x20 && !b.is_ascii_whitespace())
+        .count();
+    let looks_text = control <= MAX_STRAY_CONTROL;
     if bytes[start..].starts_with(b"solid") && looks_text {
         return read_ascii(bytes);
     }
@@ -65,10 +73,8 @@ fn binary_count(bytes: &[u8]) -> Option<u32> {
 
 fn read_binary(bytes: &[u8], n: u32) -> Result<Mesh, MeshError> {
     let n = n as usize;
-    let mut mesh = Mesh {
-        positions: Vec::with_capacity(3 * n),
-        triangles: Vec::with_capacity(n),
-    };
+    let mut mesh = Mesh::new();
+    reserve(&mut mesh, 3 * n, n)?;
     for t in 0..n {
         let base = HEADER + 4 + FACET * t;
         for v in 0..3 {
@@ -123,7 +129,7 @@ fn read_ascii(bytes: &[u8]) -> Result<Mesh, MeshError> {
                         line,
                     ));
                 }
-                mesh.positions.push(p);
+                push_vertex(&mut mesh, p)?;
             }
             b"outer" => {
                 if in_loop.is_some() {
@@ -134,7 +140,7 @@ fn read_ascii(bytes: &[u8]) -> Result<Mesh, MeshError> {
             b"endloop" => match in_loop.take() {
                 Some((_, 3)) => {
                     let i = mesh.positions.len() as u32 - 3;
-                    mesh.triangles.push([i, i + 1, i + 2]);
+                    push_fan(&mut mesh, &[i, i + 1, i + 2])?;
                 }
                 Some((start, seen)) => {
                     return Err(MeshError::at_line(
@@ -147,7 +153,7 @@ fn read_ascii(bytes: &[u8]) -> Result<Mesh, MeshError> {
             b"solid" | b"facet" | b"endfacet" | b"endsolid" => {}
             other => {
                 return Err(MeshError::at_line(
-                    format!("unexpected `{}` in an ASCII STL", as_str(other)),
+                    format!("unexpected `{}` in an ASCII STL", shown(other)),
                     line,
                 ))
             }

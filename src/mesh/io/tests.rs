@@ -123,3 +123,32 @@ fn malformed_inputs_say_where() {
         .message
         .contains("unknown mesh format"));
 }
+
+/// A part past the limit is refused, whether its entry declares the size or hides it
+/// (declared small, inflating to more): never cut silently.
+#[test]
+fn three_mf_part_limit_by_declared_and_inflated_size() {
+    let mut bytes = Vec::new();
+    write_mesh(&tetra(), MeshFormat::ThreeMf, &mut bytes).unwrap();
+    let full = super::threemf::read_3mf_limited(&bytes, 1 << 20).expect("within the limit");
+    assert_eq!(full.triangles.len(), 4);
+    let e = super::threemf::read_3mf_limited(&bytes, 200).expect_err("declared size");
+    assert!(e.message.contains("declares"), "{e}");
+    // Lower every size field that holds the model's inflated size: the entry now hides it.
+    let mut zip = zip::ZipArchive::new(std::io::Cursor::new(&bytes[..])).unwrap();
+    let size = zip.by_name("3D/3dmodel.model").unwrap().size() as u32;
+    drop(zip);
+    let mut hidden = bytes.clone();
+    for i in 0..hidden.len() - 4 {
+        if hidden[i..i + 4] == size.to_le_bytes() {
+            hidden[i..i + 4].copy_from_slice(&100u32.to_le_bytes());
+        }
+    }
+    match super::threemf::read_3mf_limited(&hidden, 200) {
+        Ok(m) => panic!(
+            "read {} triangles from a part larger than the limit",
+            m.triangles.len()
+        ),
+        Err(e) => assert!(!e.message.contains("no triangle"), "{e}"),
+    }
+}

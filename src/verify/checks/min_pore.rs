@@ -10,7 +10,7 @@
 //! point measurement (a distance, not a topological decision).
 
 use crate::mesh::{cross, dot, norm, sub, Mesh};
-use crate::verify::bvh::{padded, TriangleBvh};
+use crate::verify::bvh::TriangleBvh;
 use rayon::prelude::*;
 
 /// Triangles per parallel work item.
@@ -81,7 +81,7 @@ impl MinPore {
                     ];
                     let tri = mesh.triangles[t as usize];
                     let mut hit: Option<(f64, u32)> = None;
-                    bvh.for_each_candidate(padded(seg, 0.0), |h| {
+                    bvh.for_each_candidate(seg, |h| {
                         let th = mesh.triangles[h as usize];
                         if h == t || th.iter().any(|v| tri.contains(v)) {
                             return true;
