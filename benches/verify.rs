@@ -100,10 +100,12 @@ fn child(path: &Path, threads: usize) {
     let welded = fglc::mesh::weld::weld(&mesh);
     drop(mesh);
     let weld_s = t.elapsed().as_secs_f64();
-    let skip = vec![false; welded.triangles.len()];
     let t = Instant::now();
     let c = cpu_seconds();
-    let si = fglc::verify::checks::self_intersection::SelfIntersection::check(&welded, &skip, &[]);
+    let si = fglc::verify::self_intersections_tiled(
+        &welded,
+        fglc::verify::SELF_INTERSECTION_SLAB,
+    );
     let si_s = t.elapsed().as_secs_f64();
     let si_cpu = cpu_seconds() - c;
     let si_hwm = vm_hwm_kb().unwrap_or(0);
@@ -113,7 +115,7 @@ fn child(path: &Path, threads: usize) {
     println!(
         "{} {} {:.4} {:.4} {:.4} {} {} {} {:.2}",
         welded.triangles.len(),
-        si.count,
+        si.0,
         weld_s,
         si_s,
         verify_s,

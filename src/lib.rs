@@ -8,7 +8,7 @@ pub mod diag;
 pub mod driver;
 pub mod emit;
 pub mod fem;
-pub mod geom;
+pub(crate) mod geom;
 pub mod ir;
 pub mod lattice;
 pub mod lower;

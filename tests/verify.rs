@@ -394,7 +394,7 @@ fn answers_do_not_depend_on_thread_count() {
     assert_eq!(one.verify.self_intersections, 338);
     assert_eq!(
         one.self_intersection_sample.len(),
-        fglc::verify::checks::self_intersection::SAMPLE
+        fglc::verify::SELF_INTERSECTION_SAMPLE
     );
 }
 
@@ -791,7 +791,6 @@ mod dfam {
 /// pair list with slabs of a few triangles equals the one with a single slab.
 #[test]
 fn tiled_self_intersection_matches_one_slab() {
-    use fglc::verify::checks::self_intersection::SelfIntersection;
     let dir = corpus();
     for file in [
         "manifold/openscad-nonmanifold-crash.obj",
@@ -804,18 +803,12 @@ fn tiled_self_intersection_matches_one_slab() {
     ] {
         let path = dir.join(file);
         let bytes = std::fs::read(&path).expect("corpus file");
-        let mesh = fglc::mesh::weld::weld(&read_mesh(&bytes, file).expect("reads"));
-        let skip = vec![false; mesh.triangles.len()];
-        let copies = fglc::verify::checks::duplicates::Duplicates::check(&mesh).copies;
-        let one = SelfIntersection::check_tiled(&mesh, &skip, &copies, usize::MAX);
-        assert!(one.count > 0, "{file}");
+        let mesh = read_mesh(&bytes, file).expect("reads");
+        let one = fglc::verify::self_intersections_tiled(&mesh, usize::MAX);
+        assert!(one.0 > 0, "{file}");
         for per_slab in [3, 17, 200] {
-            let tiled = SelfIntersection::check_tiled(&mesh, &skip, &copies, per_slab);
-            assert_eq!(
-                (tiled.count, &tiled.sample),
-                (one.count, &one.sample),
-                "{file} with slabs of {per_slab}"
-            );
+            let tiled = fglc::verify::self_intersections_tiled(&mesh, per_slab);
+            assert_eq!(tiled, one, "{file} with slabs of {per_slab}");
         }
     }
 }

@@ -8,7 +8,6 @@
 //! types serialize to: `Report` is generic over them (defaulting to a plain JSON value), so
 //! this module does not depend on those stages and their own key order is kept.
 
-use crate::mesh::Mesh;
 use serde::{Deserialize, Serialize};
 
 /// The whole report.
@@ -95,27 +94,8 @@ pub struct LatticeReport {
     pub reachable_volume_fraction: Option<[f64; 2]>,
 }
 
-/// `mesh`: measures of the emitted mesh.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct MeshReport {
-    pub vertices: usize,
-    pub triangles: usize,
-    pub volume_mm3: f64,
-    pub area_mm2: f64,
-    pub bbox_mm: [[f64; 3]; 2],
-}
-
-impl MeshReport {
-    pub fn of(mesh: &Mesh) -> Self {
-        MeshReport {
-            vertices: mesh.positions.len(),
-            triangles: mesh.triangles.len(),
-            volume_mm3: mesh.signed_volume(),
-            area_mm2: mesh.area(),
-            bbox_mm: mesh.bbox().unwrap_or([[0.0; 3]; 2]),
-        }
-    }
-}
+/// `mesh`: measures of the emitted mesh (the type the verifier reports too).
+pub use crate::mesh::MeshStats as MeshReport;
 
 /// `timings_s`: wall time per stage, seconds. Stages that did not run are omitted.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

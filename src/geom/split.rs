@@ -158,6 +158,7 @@ impl<'m, S: CutSurface> Splitter<'m, S> {
     }
 
     /// The offset of every vertex (cut points included, at 0).
+    #[cfg(test)]
     pub fn offsets(&self) -> &[f64] {
         &self.offsets
     }

@@ -5,7 +5,10 @@
 //! live in `io`; they produce or consume bytes, and the driver does the file I/O.
 
 pub mod io;
+pub mod stats;
 pub mod weld;
+
+pub use stats::MeshStats;
 
 /// An indexed triangle mesh.
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -9,10 +9,14 @@
 //! invariant in its doc comment. Work is parallel (rayon) over fixed blocks whose results
 //! are combined in order, so the report does not depend on the thread count.
 
-pub mod bvh;
-pub mod checks;
-pub mod exact;
-pub mod topology;
+pub(crate) mod bvh;
+pub(crate) mod checks;
+pub(crate) mod exact;
+pub(crate) mod topology;
+
+pub use checks::self_intersection::{
+    SAMPLE as SELF_INTERSECTION_SAMPLE, SLAB_TRIANGLES as SELF_INTERSECTION_SLAB,
+};
 
 use crate::ir::Dfam;
 use crate::mesh::Mesh;
@@ -23,14 +27,7 @@ use serde::Serialize;
 pub const SI_EXAMPLES: usize = 5;
 
 /// The report's `mesh` object (LANGUAGE.md §3), measured after welding.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct MeshStats {
-    pub vertices: usize,
-    pub triangles: usize,
-    pub volume_mm3: f64,
-    pub area_mm2: f64,
-    pub bbox_mm: [[f64; 3]; 2],
-}
+pub use crate::mesh::MeshStats;
 
 /// One DFAM limit's outcome: the report's `verify.dfam` entries.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -131,32 +128,14 @@ pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
     let euler = mesh.positions.len() as i64 - topo.edge_count() as i64
         + topo.regular.iter().filter(|&&r| r).count() as i64;
     drop(topo);
-    // The exact decisions run on a copy scaled by a power of two into the predicates'
-    // range when the mesh is outside it (exact: the signs do not change). Readers refuse
-    // meshes that no such scaling serves; for others (not from a file) the largest
-    // coordinates are brought into range, so nothing overflows.
-    let scaled = match crate::mesh::predicate_scale(&mesh.positions) {
-        Ok(0) => None,
-        Ok(s) => Some(s),
-        Err((_, emax)) => Some(crate::mesh::PREDICATE_EXPONENTS.1 - emax),
-    }
-    .map(|s| Mesh {
-        positions: crate::mesh::scaled_by_power_of_two(&mesh.positions, s),
-        triangles: mesh.triangles.clone(),
-    });
-    let exact_mesh: &Mesh = scaled.as_ref().unwrap_or(&mesh);
-    let degenerate = degenerate::Degenerate::check(exact_mesh);
-    let duplicates = duplicates::Duplicates::check(&mesh);
-    let outward = outward::Outward::check(&mesh);
-    let skip = degenerate.mask(mesh.triangles.len());
-    let si = self_intersection::SelfIntersection::check(exact_mesh, &skip, &duplicates.copies);
-    // The sign of the volume decides `outward`: on the scaled copy too, where the
-    // original's volume would overflow or underflow (it is still what is reported).
-    let volume_sign = match &scaled {
-        Some(m) => outward::Outward::check(m).signed_volume,
-        None => outward.signed_volume,
-    };
-    drop(scaled);
+    let ExactChecks {
+        degenerate,
+        duplicates,
+        outward,
+        skip,
+        si,
+        volume_sign,
+    } = exact_checks(&mesh);
 
     let watertight =
         boundary.edges.is_empty() && nm_edges.edges.is_empty() && nm_vertices.vertices.is_empty();
@@ -191,27 +170,7 @@ pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
             b: mesh.triangle_points(b as usize),
         })
         .collect();
-    let area = {
-        use rayon::prelude::*;
-        // Fixed blocks summed in order: the same bits for any thread count.
-        let parts: Vec<f64> = mesh
-            .triangles
-            .par_chunks(4096)
-            .enumerate()
-            .map(|(c, tris)| {
-                (0..tris.len())
-                    .map(|t| {
-                        let [a, b, cc] = mesh.triangle_points(c * 4096 + t);
-                        0.5 * crate::mesh::norm(crate::mesh::cross(
-                            crate::mesh::sub(b, a),
-                            crate::mesh::sub(cc, a),
-                        ))
-                    })
-                    .sum::<f64>()
-            })
-            .collect();
-        parts.iter().sum::<f64>()
-    };
+    let area = crate::mesh::stats::area_in_blocks(&mesh);
     Verification {
         mesh: MeshStats {
             vertices: mesh.positions.len(),
@@ -252,6 +211,68 @@ pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
         },
         self_intersection_sample: si.sample,
     }
+}
+
+/// The checks decided with exact predicates, and those that share their inputs.
+struct ExactChecks {
+    degenerate: degenerate::Degenerate,
+    duplicates: duplicates::Duplicates,
+    outward: outward::Outward,
+    /// Triangles left out of the intersection and pore tests (degenerate ones).
+    skip: Vec<bool>,
+    si: self_intersection::SelfIntersection,
+    /// The signed volume whose sign decides `outward`.
+    volume_sign: f64,
+}
+
+/// Degenerate, duplicate and self-intersecting triangles and the volume's sign. The exact
+/// decisions run on a copy scaled by a power of two into the predicates' range when the
+/// mesh is outside it (exact: the signs do not change). Readers refuse meshes that no
+/// such scaling serves; for others (not from a file) the largest coordinates are brought
+/// into range, so nothing overflows.
+fn exact_checks(mesh: &Mesh) -> ExactChecks {
+    let scaled = match crate::mesh::predicate_scale(&mesh.positions) {
+        Ok(0) => None,
+        Ok(s) => Some(s),
+        Err((_, emax)) => Some(crate::mesh::PREDICATE_EXPONENTS.1 - emax),
+    }
+    .map(|s| Mesh {
+        positions: crate::mesh::scaled_by_power_of_two(&mesh.positions, s),
+        triangles: mesh.triangles.clone(),
+    });
+    let exact_mesh: &Mesh = scaled.as_ref().unwrap_or(mesh);
+    let degenerate = degenerate::Degenerate::check(exact_mesh);
+    let duplicates = duplicates::Duplicates::check(mesh);
+    let outward = outward::Outward::check(mesh);
+    let skip = degenerate.mask(mesh.triangles.len());
+    let si = self_intersection::SelfIntersection::check(exact_mesh, &skip, &duplicates.copies);
+    // The sign of the volume decides `outward`: on the scaled copy too, where the
+    // original's volume would overflow or underflow (it is still what is reported).
+    let volume_sign = match &scaled {
+        Some(m) => outward::Outward::check(m).signed_volume,
+        None => outward.signed_volume,
+    };
+    ExactChecks {
+        degenerate,
+        duplicates,
+        outward,
+        skip,
+        si,
+        volume_sign,
+    }
+}
+
+/// The self-intersection test alone on `mesh` (welded, degenerate triangles left out,
+/// duplicates grouped, as `verify` runs it) with slabs of about `per_slab` triangles:
+/// the count and the lowest pairs. Tests show with it that the slabs change nothing;
+/// the benchmark times it.
+pub fn self_intersections_tiled(mesh: &Mesh, per_slab: usize) -> (usize, Vec<(u32, u32)>) {
+    let mesh = crate::mesh::weld::weld_cow(mesh);
+    let degenerate = degenerate::Degenerate::check(&mesh);
+    let skip = degenerate.mask(mesh.triangles.len());
+    let copies = duplicates::Duplicates::check(&mesh).copies;
+    let si = self_intersection::SelfIntersection::check_tiled(&mesh, &skip, &copies, per_slab);
+    (si.count, si.sample)
 }
 
 /// The DFAM limits a mesh can show, as pure functions of the (welded) mesh and the limits.

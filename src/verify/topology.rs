@@ -41,9 +41,6 @@ impl HalfEdge {
     pub fn from(self, mesh: &Mesh) -> u32 {
         mesh.triangles[self.tri()][self.slot()]
     }
-    pub fn to(self, mesh: &Mesh) -> u32 {
-        mesh.triangles[self.tri()][(self.slot() + 1) % 3]
-    }
     pub fn vertices(self) -> [u32; 2] {
         [(self.key >> 32) as u32, self.key as u32]
     }
@@ -59,9 +56,6 @@ pub struct Edge<'a> {
 impl<'a> Edge<'a> {
     pub fn len(&self) -> usize {
         self.ids.len()
-    }
-    pub fn is_empty(&self) -> bool {
-        self.ids.is_empty()
     }
     pub fn get(&self, i: usize) -> HalfEdge {
         HalfEdge::of(self.mesh, self.ids[i])
