@@ -102,10 +102,7 @@ fn child(path: &Path, threads: usize) {
     let weld_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let c = cpu_seconds();
-    let si = fglc::verify::self_intersections_tiled(
-        &welded,
-        fglc::verify::SELF_INTERSECTION_SLAB,
-    );
+    let si = fglc::verify::self_intersections_tiled(&welded, fglc::verify::SELF_INTERSECTION_SLAB);
     let si_s = t.elapsed().as_secs_f64();
     let si_cpu = cpu_seconds() - c;
     let si_hwm = vm_hwm_kb().unwrap_or(0);

@@ -1071,39 +1071,20 @@ mod hostile {
         assert!(t < Duration::from_secs(10), "{t:?}");
     }
 
-    /// Text formats hold the mesh, not a token list: a 40 MB ASCII PLY and OFF read and
-    /// verify under a cap that their old 16.6× (660 MB of tokens) did not fit (item 14).
+    /// Text formats hold the mesh, not a token list: 40 MB of short tokens (`1 2 3`,
+    /// `3 0 1 2`), 24 bytes each as a list, read under a 450 MB cap that the token list
+    /// alone overflows (item 14). Every vertex welds to one, so verifying is cheap.
     #[test]
     fn ascii_formats_do_not_hold_their_tokens() {
-        // A grid of n × n quads in z = 0 (an open sheet), about 40 MB of text each.
-        let n = 700usize;
-        let mut verts = String::new();
-        for i in 0..=n {
-            for j in 0..=n {
-                verts += &format!("{}.123456789 {}.987654321 0.000000001\n", i, j);
-            }
-        }
-        let mut faces = String::new();
-        let id = |i: usize, j: usize| i * (n + 1) + j;
-        for i in 0..n {
-            for j in 0..n {
-                faces += &format!(
-                    "4 {} {} {} {}\n",
-                    id(i, j),
-                    id(i + 1, j),
-                    id(i + 1, j + 1),
-                    id(i, j + 1)
-                );
-            }
-        }
-        let nv = (n + 1) * (n + 1);
-        let off = format!("OFF\n{nv} {} 0\n{verts}{faces}", n * n);
-        let ply = format!("ply\nformat ascii 1.0\nelement vertex {nv}\nproperty double x\nproperty double y\nproperty double z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n{verts}{faces}", n * n);
-        for (name, text) in [("sheet.off", off), ("sheet.ply", ply)] {
-            assert!(text.len() > 30 << 20, "{}", text.len());
-            let (code, out, err, t) = run(name, text.as_bytes(), Some(600 << 10));
+        let (nv, nf) = (3_000_000usize, 2_750_000usize);
+        let body = format!("{}{}", "1 2 3\n".repeat(nv), "3 0 1 2\n".repeat(nf));
+        let off = format!("OFF\n{nv} {nf} 0\n{body}");
+        let ply = format!("ply\nformat ascii 1.0\nelement vertex {nv}\nproperty float x\nproperty float y\nproperty float z\nelement face {nf}\nproperty list uchar int vertex_indices\nend_header\n{body}");
+        drop(body);
+        for (name, text) in [("short.off", off), ("short.ply", ply)] {
+            let (code, out, err, t) = run(name, text.as_bytes(), Some(450 << 10));
             assert_eq!(code, Some(1), "{name}: {err}");
-            assert_eq!(json(&out)["mesh"]["triangles"], 2 * n * n, "{name}");
+            assert_eq!(json(&out)["mesh"]["triangles"], nf, "{name}");
             assert!(t < Duration::from_secs(300), "{name}: {t:?}");
         }
     }
