@@ -554,8 +554,39 @@ mod properties {
             let (t1, _) = trim_to_box(m.clone(), &b1).expect("trim succeeds");
             let (t2, _) = trim_to_box(m.clone(), &b2).expect("trim succeeds");
             let sum = t1.signed_volume() + t2.signed_volume();
-            prop_assert!((sum - t.signed_volume()).abs() < 1e-12 * m.signed_volume());
+            prop_assert!((sum - t.signed_volume()).abs() <= additivity_bound(&m, &b), "{sum} vs {}", t.signed_volume());
         }
+    }
+
+    /// How far the two halves' volumes may add up away from the whole: each trim moves
+    /// vertices within `SNAP_REL` of its box's largest edge onto a plane (by design), and
+    /// the halves' boxes are smaller than the whole's, so the three trims snap slightly
+    /// different vertices. Each snap moves at most the surface times the snap distance.
+    fn additivity_bound(m: &Mesh, b: &Aabb) -> f64 {
+        let edge = (0..3).map(|a| b.max[a] - b.min[a]).fold(0.0, f64::max);
+        3.0 * m.area() * fglc::lattice::trim::SNAP_REL * edge + 1e-12 * m.signed_volume()
+    }
+
+    /// The case proptest once shrank to: a box face exactly at a generator's bound
+    /// (z = 0.3), where the whole and the halves snap different vertices.
+    #[test]
+    fn additive_where_the_halves_snap_differently() {
+        let mut m = uv_sphere(24, 12, 0.8, [0.0; 3]);
+        m.append(&tube(20, 0.2, 0.35, [1.1, 1.1], -1.0, 1.5));
+        let b = Aabb {
+            min: [-0.8648371800712878, -1.0995590778027127, -0.3446369766063674],
+            max: [1.136096737820342, 0.6026408488006361, 0.3],
+        };
+        let cut = b.min[1] + 0.37561214391136794 * (b.max[1] - b.min[1]);
+        let (mut b1, mut b2) = (b, b);
+        b1.max[1] = cut;
+        b2.min[1] = cut;
+        let (t, _) = trim_to_box(m.clone(), &b).expect("trim succeeds");
+        let (t1, _) = trim_to_box(m.clone(), &b1).expect("trim succeeds");
+        let (t2, _) = trim_to_box(m.clone(), &b2).expect("trim succeeds");
+        let sum = t1.signed_volume() + t2.signed_volume();
+        let d = (sum - t.signed_volume()).abs();
+        assert!(d <= additivity_bound(&m, &b), "{d}");
     }
 }
 
