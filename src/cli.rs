@@ -14,14 +14,19 @@ pub struct Cli {
     pub command: Command,
 }
 
+/// The most worker threads a run may ask for: far above any core count fglc gains from
+/// (the solver's team never exceeds the cores), and low enough that starting them is
+/// instant.
+pub const MAX_THREADS: u16 = 256;
+
 /// Options shared by the commands that run pipeline stages.
 #[derive(Args, Debug, Clone)]
 pub struct RunOptions {
     /// Write outputs into DIR instead of the spec file's folder.
     #[arg(short = 'o', long = "out-dir", value_name = "DIR")]
     pub out_dir: Option<PathBuf>,
-    /// Number of worker threads (default: all cores).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    /// Number of worker threads, 1 to 256 (default: all cores).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=MAX_THREADS as i64))]
     pub threads: Option<u16>,
     /// No progress bars and no summary.
     #[arg(long)]

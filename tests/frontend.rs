@@ -489,7 +489,8 @@ mod no_panic {
 
 #[test]
 fn load_design_and_the_dfam_step() {
-    use fglc::driver::spec::{check_dfam, load_design, load_design_with_spans};
+    use fglc::driver::spec::{load_design, load_design_with_spans};
+    use fglc::lower::check_dfam_against_map;
     let path = root().join("specs/cantilever.fgl");
     let (design, src) = load_design(&path).expect("loads");
     assert_eq!(design.name, "cantilever");
@@ -498,16 +499,16 @@ fn load_design_and_the_dfam_step() {
     // A map giving 0.1 mm struts at every volume fraction breaks min_strut_diameter
     // (0.15 mm); one giving 0.2 mm passes.
     let thin = |_: f64| 0.1;
-    let fail = check_dfam(&design, &spans, &src, &thin).expect_err("too thin");
-    assert_eq!(fail.exit, 2);
-    assert_eq!(fail.diagnostics[0].code, "fgl::dfam::min_strut");
-    let text = render(&fail.diagnostics, fail.source.as_ref(), false);
+    let diags = check_dfam_against_map(&design, &spans, &thin);
+    assert_eq!(diags.len(), 1);
+    assert_eq!(diags[0].code, "fgl::dfam::min_strut");
+    let text = render(&diags, Some(&src), false);
     assert!(
         text.contains("min = 20 %") && text.contains("min_strut_diameter = 0.15 mm"),
         "{text}"
     );
     let ok = |_: f64| 0.2;
-    assert!(check_dfam(&design, &spans, &src, &ok).is_ok());
+    assert!(check_dfam_against_map(&design, &spans, &ok).is_empty());
     // A broken spec is a Failure with its source, exit 2.
     let bad = root().join("tests/ui/unknown_key.fgl");
     let fail = load_design(&bad).expect_err("fails");

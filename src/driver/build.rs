@@ -1,325 +1,177 @@
-//! `fglc build SPEC [-o DIR] [--threads N] [--quiet]`: the whole pipeline — parse → check →
-//! optimize → grade → cells → lattice → verify → emit — then a short summary. Exit status
-//! per LANGUAGE.md §2: 0 built and verified; 1 built but verification or a DFAM limit
-//! failed (the outputs are still written and the report says why); 2 spec error.
+//! `fglc build SPEC [-o DIR] [--threads N] [--quiet]`: read → pipeline → emit → write, then a
+//! short summary. Exit status per LANGUAGE.md §2: 0 built and verified; 1 built but
+//! verification or a DFAM limit failed, or the grading was clamped (the outputs are still
+//! written and the report says why); 2 spec error.
 //!
-//! This is the only place that sequences the stages and touches files; every stage it
-//! calls is a function from plain data to plain data. All outputs go through
-//! `io::write_atomic`. Progress bars (indicatif) draw on stderr only when it is a terminal
-//! and `--quiet` is not given; the summary goes to stdout unless `--quiet`.
+//! The stages themselves are `pipeline::run`; this file only reads the spec, checks every
+//! output path before any work (`output::resolve`, `Outputs::check`), turns the pipeline's
+//! result into the report and the files, and lands them together (`output::Outputs`). A
+//! spec error, a refused path or an estimate that does not fit writes nothing.
 
-use super::io::write_atomic;
-use crate::cell::map::VolumeFractionMap;
+use super::output::{self, Outputs};
+use super::progress::Bars;
 use crate::cli::RunOptions;
-use crate::diag::{Diagnostic, Failure, SourceFile};
-use crate::emit::report::{LatticeReport, MeshReport, OptimizerReport, Report};
-use crate::ir::{Design, Grading, Trim};
-use crate::lattice::assemble::{self, Assembly, LatticeParams};
-use crate::lattice::grade::{self, VoxelGrading};
-use crate::verify::{DfamResult, Verification};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use crate::diag::Failure;
+use crate::emit::report::{LatticeReport, MeshReport, OptimizerReport, Report, Timings};
+use crate::ir::{Design, Trim};
+use crate::lattice::voidcut::VoidCutStats;
+use crate::pipeline::{self, Built, Config};
 use std::fmt::Write as _;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The report type of a build: the verifier's own report, the analysis as JSON.
+type BuildReport = Report<crate::verify::Report>;
+
 pub fn build(spec: &Path, run: &RunOptions) -> Result<u8, Failure> {
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = run.threads {
-        pool = pool.num_threads(n as usize);
-    }
-    let pool = pool.build().map_err(|e| {
-        Failure::input(
-            Diagnostic::error(
-                "fgl::cli::threads",
-                format!("cannot start the worker threads: {e}"),
-            )
-            .with_help("try a smaller `--threads`"),
-        )
-    })?;
-    pool.install(|| run_build(spec, run))
-}
-
-/// A progress bar that exists only when someone can see it.
-struct Progress {
-    enabled: bool,
-}
-
-impl Progress {
-    fn new(quiet: bool) -> Self {
-        Progress {
-            enabled: !quiet && std::io::stderr().is_terminal(),
-        }
-    }
-    fn bar(&self, len: u64, what: &str) -> ProgressBar {
-        if !self.enabled {
-            return ProgressBar::hidden();
-        }
-        let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
-        if let Ok(style) =
-            ProgressStyle::with_template("{prefix:>10} [{bar:40}] {pos}/{len} {msg} ({elapsed})")
-        {
-            bar.set_style(style.progress_chars("=> "));
-        }
-        bar.set_prefix(what.to_string());
-        bar
-    }
-}
-
-/// Where an output goes: relative paths against `-o DIR` if given, else the spec's folder.
-fn resolve(base: &Path, p: &Path) -> PathBuf {
-    if p.is_absolute() {
-        p.to_path_buf()
-    } else {
-        base.join(p)
-    }
-}
-
-/// DFAM strut-diameter limits checked on the lattice's diameters (a bare mesh cannot show
-/// them): every strut of the lattice has a central cell's diameter or a node's, which is
-/// a mean of central diameters, so the central range bounds them all.
-fn strut_limits(design: &Design, grading: &VoxelGrading) -> Vec<DfamResult> {
-    let mut out = Vec::new();
-    let Some((lo, hi)) = grading.diameter_range() else {
-        return out;
-    };
-    if let Some(min) = design.dfam.min_strut_diameter {
-        out.push(DfamResult {
-            limit: "min_strut_diameter".into(),
-            passed: lo >= min,
-            detail: format!("thinnest strut {lo:.4} mm, limit {min} mm"),
-        });
-    }
-    if let Some(max) = design.dfam.max_strut_diameter {
-        out.push(DfamResult {
-            limit: "max_strut_diameter".into(),
-            passed: hi <= max,
-            detail: format!("thickest strut {hi:.4} mm, limit {max} mm"),
-        });
-    }
-    out
-}
-
-fn in_source(diags: Vec<Diagnostic>, src: &SourceFile) -> Failure {
-    Failure::in_source(diags, src.clone())
-}
-
-fn run_build(spec_path: &Path, run: &RunOptions) -> Result<u8, Failure> {
     let t_total = Instant::now();
-    let progress = Progress::new(run.quiet);
-    let mut timings = crate::emit::report::Timings::default();
-
-    // parse → check
     let t = Instant::now();
-    let (design, spans, src) = super::spec::load_design_with_spans(spec_path)?;
-    timings.parse = Some(t.elapsed().as_secs_f64());
-    let mut report: Report<crate::verify::Report> = Report::new(design.name.clone());
-
-    // optimize
-    let mut densities = None;
-    if design.optimize.is_some() {
-        let t = Instant::now();
-        let max_it = design.optimize.map_or(0, |o| o.max_iterations) as u64;
-        let bar = progress.bar(max_it, "optimize");
-        let d = crate::optimize::optimize(&design, &mut |it, rec| {
-            bar.set_position(it as u64);
-            bar.set_message(format!(
-                "compliance {:.4e}, change {:.4}",
-                rec.compliance, rec.change
-            ));
-        })
-        .map_err(|e| in_source(e, &src))?;
-        bar.finish_and_clear();
-        report.optimizer = Some(OptimizerReport {
-            iterations: d.iterations,
-            compliance: d.compliance,
-            volume_fraction: d.volume_fraction,
-            converged: d.converged,
-        });
-        timings.optimize = Some(t.elapsed().as_secs_f64());
-        densities = Some(d);
-    }
-
-    // grade: the measured map, the pre-geometry DFAM checks, δ, diameters per voxel.
-    let t = Instant::now();
-    let lat = design.lattice;
-    let h = design.grid.voxel;
-    let map = VolumeFractionMap::new(h, lat.sides, lat.tolerance)
-        .map_err(|e| in_source(vec![e.to_diagnostic()], &src))?;
-    // Fractions beyond the cell's reach are built at the nearest reachable one (and the
-    // run says so and exits 1); the DFAM strut limits are checked on what is built.
-    // The top of the range is the diameter whose node and joint exactly fill half a
-    // half-diagonal; stay a hair inside it so the lattice keeps its fit margin there.
-    let reach = {
-        let (lo, hi) = map.vf_range();
-        (lo, lo.max(hi * (1.0 - 1e-6)))
+    let (design, spans, src) = super::spec::load_design_with_spans(spec)?;
+    let parse_s = t.elapsed().as_secs_f64();
+    let targets = Targets::of(spec, run, &design)?;
+    let bars = Bars::new(run.quiet);
+    let config = Config {
+        threads: super::threads(run),
+        tolerance: None,
+        memory_limit: super::io::memory_available(),
+        observer: &bars,
     };
-    let built_diameter = |f: f64| map.diameter(f.clamp(reach.0, reach.1)).unwrap_or(f64::NAN);
-    let dfam_errors = crate::lower::check_dfam_against_map(&design, &spans, &built_diameter);
-    if !dfam_errors.is_empty() {
-        return Err(in_source(dfam_errors, &src));
+    let built = pipeline::run(&design, &spans, &config)
+        .map_err(|e| Failure::in_source(e.into_diagnostics(&spans), src.clone()))?;
+    let (report, written) = emit(&design, &built, &targets, parse_s, t_total)?;
+    if !run.quiet {
+        print!("{}", summary(&report, &built.assembly.void_cut, &written));
     }
-    let rho = densities.as_ref().map(|d| d.rho.as_slice());
-    let grading = grade::grade(
-        &design.grid,
-        &design.voxels,
-        &lat.grading,
-        if matches!(lat.grading, Grading::Density { .. }) {
-            rho
-        } else {
-            None
-        },
-        reach,
-        &|f| map.diameter(f).ok(),
-    )
-    .map_err(|e| in_source(vec![e], &src))?;
-    let joint_offset = assemble::joint_offset(&design.grid, &grading, lat.sides).map_err(|e| {
-        let e = match spans.grading_max {
-            Some(s) => e.with_label(s, "maps to the largest strut"),
-            None => e,
-        };
-        in_source(vec![e], &src)
-    })?;
-    timings.grade = Some(t.elapsed().as_secs_f64());
-
-    // cells → lattice
-    let t = Instant::now();
-    let ncells = grading.central_cells() + grading.connecting_cells();
-    let bar = progress.bar(ncells as u64, "cells");
-    let params = LatticeParams {
-        sides: lat.sides,
-        tolerance: lat.tolerance,
-        trim: lat.trim,
-        joint_offset,
-    };
-    let Assembly {
-        mesh,
-        skeleton: _,
-        central_cells,
-        connecting_cells,
-        joints,
-        stubs,
-        cells_s,
-        void_cut,
-        ..
-    } = assemble::assemble(&design.grid, &grading, &params, &|k| {
-        bar.set_position(k as u64)
+    Ok(if built.passed() && !built.clamped() {
+        0
+    } else {
+        1
     })
-    .map_err(|e| in_source(e, &src))?;
-    bar.finish_and_clear();
-    let lattice_s = t.elapsed().as_secs_f64();
-    timings.cells = Some(cells_s);
-    timings.lattice = Some((lattice_s - cells_s).max(0.0));
-    let cell_voxels = grading.central_cells();
-    let volume = mesh.signed_volume();
-    let lattice_report = LatticeReport {
-        central_cells,
-        connecting_cells,
-        volume_fraction: volume / (cell_voxels.max(1) as f64 * h * h * h),
-        target_volume_fraction: grading.target_volume_fraction(),
-        min_diameter_mm: grading.diameter_range().map_or(0.0, |r| r.0),
-        max_diameter_mm: grading.diameter_range().map_or(0.0, |r| r.1),
-        joint_offset_mm: Some(joint_offset),
-        stubs: Some(stubs),
-        joints: Some(joints),
-        trimmed: Some(lat.trim == Trim::Boundary),
-        requested_volume_fraction: Some(grading.requested_volume_fraction),
-        clamped_voxels: Some(grading.clamped_voxels),
-        reachable_volume_fraction: Some([reach.0, reach.1]),
-    };
-    let clamped = grading.clamped_voxels > 0;
+}
 
-    // verify (+ the strut limits the lattice knows)
-    let t = Instant::now();
-    let bar = progress.bar(1, "verify");
-    let Verification { verify: mut vr, .. } = crate::verify::verify(&mesh, Some(&design.dfam));
-    bar.finish_and_clear();
-    let limits = strut_limits(&design, &grading);
-    if limits.iter().any(|r| !r.passed) {
-        vr.passed = false;
+/// Every file a build writes, resolved inside the output folder and checked before any
+/// work.
+struct Targets {
+    mesh: PathBuf,
+    preview: Option<PathBuf>,
+    density: Option<PathBuf>,
+    report: PathBuf,
+}
+
+impl Targets {
+    fn of(spec: &Path, run: &RunOptions, design: &Design) -> Result<Targets, Failure> {
+        let dir = output::output_dir(spec, run.out_dir.as_deref())?;
+        let out = &design.output;
+        let at = |p: &Path, key: &str| output::resolve(&dir, p, key);
+        let targets = Targets {
+            mesh: at(&out.mesh, "mesh")?,
+            preview: out
+                .preview
+                .as_deref()
+                .map(|p| at(p, "preview"))
+                .transpose()?,
+            // The density field exists only when the optimizer runs.
+            density: match design.optimize {
+                Some(_) => out
+                    .density
+                    .as_deref()
+                    .map(|p| at(p, "density"))
+                    .transpose()?,
+                None => None,
+            },
+            report: at(&out.report, "report")?,
+        };
+        let mut all = vec![targets.mesh.clone()];
+        all.extend(targets.preview.iter().cloned());
+        all.extend(targets.density.iter().cloned());
+        all.push(targets.report.clone());
+        Outputs::check(&all)?;
+        Ok(targets)
     }
-    vr.dfam.extend(limits);
-    timings.verify = Some(t.elapsed().as_secs_f64());
+}
 
-    // analyze (wired by the analysis helper, issue 7): the FE check of the finished lattice
-    // and the comparison lattices the spec's `analyze` block asks for.
-    if design.analyze.is_some() {
-        let t = Instant::now();
-        let bar = progress.bar(1, "analyze");
-        let builder = crate::analyze::lattice::CellLattice::with_map(&design, map.clone());
-        let rho = densities.as_ref().map(|d| d.rho.as_slice());
-        let results =
-            crate::analyze::run(&design, &mesh, rho, &builder).map_err(|e| in_source(e, &src))?;
-        bar.finish_and_clear();
-        report.analyze = results.and_then(|r| serde_json::to_value(r).ok());
-        timings.analyze = Some(t.elapsed().as_secs_f64());
-    }
-
-    // emit
+/// Stage every output, then land them together. Returns the report and the files in the
+/// order written.
+fn emit(
+    design: &Design,
+    built: &Built,
+    targets: &Targets,
+    parse_s: f64,
+    t_total: Instant,
+) -> Result<(BuildReport, Vec<PathBuf>), Failure> {
     let t = Instant::now();
-    let base = match &run.out_dir {
-        Some(d) => {
-            std::fs::create_dir_all(d).map_err(|e| {
-                Failure::input(
-                    Diagnostic::error(
-                        "fgl::io::unwritable",
-                        format!("cannot create the output folder `{}`: {e}", d.display()),
-                    )
-                    .with_help("check the path and its permissions"),
-                )
-            })?;
-            d.clone()
-        }
-        None => spec_path
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_else(|| PathBuf::from(".")),
-    };
-    let out = &design.output;
-    let mut written: Vec<PathBuf> = Vec::new();
-    let mesh_path = resolve(&base, &out.mesh);
-    write_atomic(&mesh_path, |w| {
-        crate::mesh::io::write_mesh(&mesh, out.mesh_format, w)
+    let mesh = &built.assembly.mesh;
+    let mut out = Outputs::new();
+    out.stage(&targets.mesh, |w| {
+        crate::mesh::io::write_mesh(mesh, design.output.mesh_format, w)
     })?;
-    written.push(mesh_path);
-    if let Some(p) = &out.preview {
-        let p = resolve(&base, p);
-        write_atomic(&p, |w| crate::emit::preview::write_preview(&mesh, w))?;
-        written.push(p);
+    if let Some(p) = &targets.preview {
+        out.stage(p, |w| crate::emit::preview::write_preview(mesh, w))?;
     }
-    if let (Some(p), Some(d)) = (&out.density, &densities) {
-        let p = resolve(&base, p);
-        write_atomic(&p, |w| {
+    if let (Some(p), Some(d)) = (&targets.density, &built.densities) {
+        out.stage(p, |w| {
             crate::emit::vti::write_density(w, &design.grid, &d.rho, &design.voxels)
         })?;
-        written.push(p);
     }
-    let passed = vr.passed;
-    report.lattice = Some(lattice_report);
-    report.mesh = Some(MeshReport::of(&mesh));
-    report.verify = Some(vr);
-    timings.emit = Some(t.elapsed().as_secs_f64());
-    timings.total = Some(t_total.elapsed().as_secs_f64());
-    report.timings_s = timings;
-    let report_path = resolve(&base, &out.report);
+    let mut report = report(design, built);
+    let stages = &built.timings;
+    report.timings_s = Timings {
+        parse: Some(parse_s),
+        optimize: stages.optimize,
+        grade: Some(stages.grade),
+        cells: Some(stages.cells),
+        lattice: Some(stages.lattice),
+        verify: Some(stages.verify),
+        analyze: stages.analyze,
+        emit: Some(t.elapsed().as_secs_f64()),
+        total: Some(t_total.elapsed().as_secs_f64()),
+    };
     let json = report.to_json();
-    write_atomic(&report_path, |w| w.write_all(json.as_bytes()))?;
-    written.push(report_path);
-
-    if !run.quiet {
-        print!("{}", summary(&report, &void_cut, &written));
-    }
-    Ok(if passed && !clamped { 0 } else { 1 })
+    out.stage(&targets.report, |w| w.write_all(json.as_bytes()))?;
+    let written = out.commit()?;
+    Ok((report, written))
 }
 
-fn summary(
-    r: &Report<crate::verify::Report>,
-    void_cut: &crate::lattice::voidcut::VoidCutStats,
-    written: &[PathBuf],
-) -> String {
+/// The build report (LANGUAGE.md §3) of a pipeline result, timings left empty.
+fn report(design: &Design, built: &Built) -> BuildReport {
+    let mut r = Report::new(design.name.clone());
+    r.optimizer = built.densities.as_ref().map(OptimizerReport::of);
+    r.lattice = Some(lattice_report(design, built));
+    r.mesh = Some(MeshReport::of(&built.assembly.mesh));
+    r.verify = Some(built.verification.verify.clone());
+    r.analyze = built
+        .analysis
+        .as_ref()
+        .and_then(|a| serde_json::to_value(a).ok());
+    r
+}
+
+fn lattice_report(design: &Design, built: &Built) -> LatticeReport {
+    let (a, grading) = (&built.assembly, &built.grading);
+    let h = design.grid.voxel;
+    let cell_voxels = grading.central_cells();
+    let range = grading.diameter_range();
+    LatticeReport {
+        central_cells: a.central_cells,
+        connecting_cells: a.connecting_cells,
+        volume_fraction: a.mesh.signed_volume() / (cell_voxels.max(1) as f64 * h * h * h),
+        target_volume_fraction: grading.target_volume_fraction(),
+        min_diameter_mm: range.map_or(0.0, |r| r.0),
+        max_diameter_mm: range.map_or(0.0, |r| r.1),
+        joint_offset_mm: Some(built.joint_offset),
+        stubs: Some(a.stubs),
+        joints: Some(a.joints),
+        trimmed: Some(design.lattice.trim == Trim::Boundary),
+        requested_volume_fraction: Some(grading.requested_volume_fraction),
+        clamped_voxels: Some(grading.clamped_voxels),
+        reachable_volume_fraction: Some([built.reach.0, built.reach.1]),
+    }
+}
+
+/// The summary printed on stdout (without `--quiet`).
+fn summary(r: &BuildReport, void_cut: &VoidCutStats, written: &[PathBuf]) -> String {
     let mut s = String::new();
-    let v = r.verify.as_ref();
-    let passed = v.is_some_and(|v| v.passed);
+    let passed = r.verify.as_ref().is_some_and(|v| v.passed);
     let clamped = r
         .lattice
         .as_ref()
@@ -337,48 +189,7 @@ fn summary(
         }
     );
     if let Some(l) = &r.lattice {
-        let _ = writeln!(
-            s,
-            "  cells            {} central + {} connecting, {} joints, {} stubs, joint offset {:.4} mm",
-            l.central_cells,
-            l.connecting_cells,
-            l.joints.unwrap_or(0),
-            l.stubs.unwrap_or(0),
-            l.joint_offset_mm.unwrap_or(0.0)
-        );
-        if void_cut.cut_cells + void_cut.uncut > 0 {
-            let _ = writeln!(
-                s,
-                "  void faces       {} connecting cells cut flush ({} cap triangles), {} kept whole, {} void octants kept for a manifold part",
-                void_cut.cut_cells,
-                void_cut.cap_triangles,
-                void_cut.uncut,
-                void_cut.octants_kept_for_manifold
-            );
-        }
-        let _ = writeln!(
-            s,
-            "  volume fraction  {:.2} % achieved, {:.2} % target (strut diameters {:.4}–{:.4} mm)",
-            100.0 * l.volume_fraction,
-            100.0 * l.target_volume_fraction,
-            l.min_diameter_mm,
-            l.max_diameter_mm
-        );
-        if let (Some(n), Some(req), Some(reach)) = (
-            l.clamped_voxels,
-            l.requested_volume_fraction,
-            l.reachable_volume_fraction,
-        ) {
-            if n > 0 {
-                let _ = writeln!(
-                    s,
-                    "  WARNING          {n} cells asked for a volume fraction outside {:.2}–{:.2} %, what a BCC cell of this voxel size reaches, and were built at the nearest; the spec asked for {:.2} % on average",
-                    100.0 * reach[0],
-                    100.0 * reach[1],
-                    100.0 * req
-                );
-            }
-        }
+        lattice_lines(&mut s, l, void_cut);
     }
     if let Some(o) = &r.optimizer {
         let _ = writeln!(
@@ -397,29 +208,85 @@ fn summary(
             m.triangles, m.vertices, m.volume_mm3, m.area_mm2
         );
     }
-    if let Some(v) = v {
+    if let Some(v) = &r.verify {
+        verify_lines(&mut s, v);
+    }
+    time_line(&mut s, &r.timings_s);
+    for p in written {
+        let _ = writeln!(s, "  wrote            {}", p.display());
+    }
+    s
+}
+
+fn lattice_lines(s: &mut String, l: &LatticeReport, void_cut: &VoidCutStats) {
+    let _ = writeln!(
+        s,
+        "  cells            {} central + {} connecting, {} joints, {} stubs, joint offset {:.4} mm",
+        l.central_cells,
+        l.connecting_cells,
+        l.joints.unwrap_or(0),
+        l.stubs.unwrap_or(0),
+        l.joint_offset_mm.unwrap_or(0.0)
+    );
+    if void_cut.cut_cells + void_cut.uncut > 0 {
         let _ = writeln!(
             s,
-            "  verify           {}: watertight {}, oriented {}, outward {}, {} self-intersections, {} component(s), max crease {:.1}°",
-            if v.passed { "passed" } else { "FAILED" },
-            v.watertight,
-            v.consistently_oriented,
-            v.outward,
-            v.self_intersections,
-            v.components,
-            v.max_crease_deg
+            "  void faces       {} connecting cells cut flush ({} cap triangles), {} kept whole, {} void octants kept for a manifold part",
+            void_cut.cut_cells,
+            void_cut.cap_triangles,
+            void_cut.uncut,
+            void_cut.octants_kept_for_manifold
         );
-        for d in &v.dfam {
+    }
+    let _ = writeln!(
+        s,
+        "  volume fraction  {:.2} % achieved, {:.2} % target (strut diameters {:.4}–{:.4} mm)",
+        100.0 * l.volume_fraction,
+        100.0 * l.target_volume_fraction,
+        l.min_diameter_mm,
+        l.max_diameter_mm
+    );
+    if let (Some(n), Some(req), Some(reach)) = (
+        l.clamped_voxels,
+        l.requested_volume_fraction,
+        l.reachable_volume_fraction,
+    ) {
+        if n > 0 {
             let _ = writeln!(
                 s,
-                "    dfam {:<22} {} — {}",
-                d.limit,
-                if d.passed { "ok" } else { "FAILED" },
-                d.detail
+                "  WARNING          {n} cells asked for a volume fraction outside {:.2}–{:.2} %, what a BCC cell of this voxel size reaches, and were built at the nearest; the spec asked for {:.2} % on average",
+                100.0 * reach[0],
+                100.0 * reach[1],
+                100.0 * req
             );
         }
     }
-    let t = &r.timings_s;
+}
+
+fn verify_lines(s: &mut String, v: &crate::verify::Report) {
+    let _ = writeln!(
+        s,
+        "  verify           {}: watertight {}, oriented {}, outward {}, {} self-intersections, {} component(s), max crease {:.1}°",
+        if v.passed { "passed" } else { "FAILED" },
+        v.watertight,
+        v.consistently_oriented,
+        v.outward,
+        v.self_intersections,
+        v.components,
+        v.max_crease_deg
+    );
+    for d in &v.dfam {
+        let _ = writeln!(
+            s,
+            "    dfam {:<22} {} — {}",
+            d.limit,
+            if d.passed { "ok" } else { "FAILED" },
+            d.detail
+        );
+    }
+}
+
+fn time_line(s: &mut String, t: &Timings) {
     let mut parts = Vec::new();
     for (name, v) in [
         ("parse", t.parse),
@@ -436,8 +303,4 @@ fn summary(
         }
     }
     let _ = writeln!(s, "  time             {}", parts.join(", "));
-    for p in written {
-        let _ = writeln!(s, "  wrote            {}", p.display());
-    }
-    s
 }

@@ -2,6 +2,7 @@
 //! to the corners, each closed by a flat cap; prints D, volume fraction (volume / L³),
 //! triangles and the largest crease angle, and writes the mesh if `-o` is given.
 
+use super::output::Outputs;
 use crate::cell;
 use crate::diag::{Diagnostic, Failure};
 use crate::ir::MeshFormat;
@@ -15,9 +16,13 @@ pub fn cell(
     output: Option<&Path>,
     json: bool,
 ) -> Result<u8, Failure> {
-    // Check the output's format before spending time on geometry.
+    // Check the output's format and folder before spending time on geometry.
     let format = match output {
-        Some(path) => Some(mesh_format(path)?),
+        Some(path) => {
+            let f = mesh_format(path)?;
+            Outputs::check(&[path.to_path_buf()])?;
+            Some(f)
+        }
         None => None,
     };
     let tol = tolerance.unwrap_or(size / 100.0);
@@ -25,7 +30,9 @@ pub fn cell(
         .map_err(|e| Failure::input(e.to_diagnostic()))?;
     let s = c.summary(size, diameter);
     if let (Some(path), Some(format)) = (output, format) {
-        super::io::write_atomic(path, |w| crate::mesh::io::write_mesh(&c.mesh, format, w))?;
+        let mut out = Outputs::new();
+        out.stage(path, |w| crate::mesh::io::write_mesh(&c.mesh, format, w))?;
+        out.commit()?;
     }
     if json {
         let v = serde_json::json!({
@@ -49,16 +56,8 @@ pub fn cell(
 
 /// The mesh format from the output file's extension (LANGUAGE.md §1: STL is binary).
 fn mesh_format(path: &Path) -> Result<MeshFormat, Failure> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase());
-    match ext.as_deref() {
-        Some("stl") => Ok(MeshFormat::Stl),
-        Some("obj") => Ok(MeshFormat::Obj),
-        Some("ply") => Ok(MeshFormat::Ply),
-        Some("3mf") => Ok(MeshFormat::ThreeMf),
-        _ => Err(Failure::input(
+    MeshFormat::of_path(path).ok_or_else(|| {
+        Failure::input(
             Diagnostic::error(
                 "fgl::cell::unknown_format",
                 format!(
@@ -67,6 +66,6 @@ fn mesh_format(path: &Path) -> Result<MeshFormat, Failure> {
                 ),
             )
             .with_help("use a file name ending in .stl, .obj, .ply or .3mf"),
-        )),
-    }
+        )
+    })
 }

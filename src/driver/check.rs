@@ -1,13 +1,24 @@
-//! `fglc check`, `fglc ir`, `fglc fmt`: the front end's commands.
+//! `fglc check`, `fglc ir`, `fglc fmt`: the front end's commands. `check` also says how big
+//! the build will be (`pipeline::estimate`) and refuses, as `build` would, a spec whose
+//! build cannot fit in the memory this machine allows.
 
-use super::io::write_atomic;
-use super::spec::{load_design, load_source};
+use super::io::rewrite_in_place;
+use super::spec::{load_design_with_spans, load_source};
 use crate::diag::Failure;
+use crate::ir::MeshFormat;
+use crate::pipeline::{self, estimate, Config};
 use std::path::Path;
 
-/// Parse and check; exit 0 when the spec is valid, else the diagnostics (exit 2).
+/// Parse and check; exit 0 when the spec is valid (and its build fits), else the
+/// diagnostics (exit 2).
 pub fn check(spec: &Path) -> Result<u8, Failure> {
-    let (design, _) = load_design(spec)?;
+    let (design, spans, src) = load_design_with_spans(spec)?;
+    let config = Config {
+        memory_limit: super::io::memory_available(),
+        ..Config::quiet(pipeline::threads_or_cores(None))
+    };
+    let e = pipeline::estimate(&design, &config)
+        .map_err(|e| Failure::in_source(e.into_diagnostics(&spans), src))?;
     let g = design.grid;
     println!(
         "{}: ok — design `{}`, {} x {} x {} voxels, {} support(s), {} load(s)",
@@ -19,19 +30,34 @@ pub fn check(spec: &Path) -> Result<u8, Failure> {
         design.supports.len(),
         design.loads.len()
     );
+    let format = match design.output.mesh_format {
+        MeshFormat::Stl => "STL",
+        MeshFormat::Obj => "OBJ",
+        MeshFormat::Ply => "PLY",
+        MeshFormat::ThreeMf => "3MF",
+    };
+    println!(
+        "  estimate: about {} triangles ({} central + {} connecting cells), {format} file about {}, peak memory about {}",
+        estimate::count(e.triangles),
+        e.central_cells,
+        e.connecting_cells,
+        estimate::bytes(e.file_bytes),
+        estimate::bytes(e.peak_bytes)
+    );
     Ok(0)
 }
 
 /// Print the lowered IR as stable text.
 pub fn ir(spec: &Path) -> Result<u8, Failure> {
-    let (design, _) = load_design(spec)?;
+    let (design, _) = super::spec::load_design(spec)?;
     print!("{design}");
     Ok(0)
 }
 
 /// Rewrite a spec in canonical layout. With `check`, write nothing and exit 1 if the file
 /// is not canonical. A file that does not parse is an input error (exit 2), and is never
-/// rewritten.
+/// rewritten. The rewrite keeps the file's permissions and, for a symbolic link, rewrites
+/// its target and keeps the link.
 pub fn fmt(spec: &Path, check: bool) -> Result<u8, Failure> {
     let src = load_source(spec)?;
     let ast = crate::syntax::parse(&src.text).map_err(|d| Failure::in_source(d, src.clone()))?;
@@ -47,7 +73,7 @@ pub fn fmt(spec: &Path, check: bool) -> Result<u8, Failure> {
         );
         return Ok(1);
     }
-    write_atomic(spec, |w| w.write_all(formatted.as_bytes()))?;
+    rewrite_in_place(spec, formatted.as_bytes())?;
     eprintln!("{}: formatted", spec.display());
     Ok(0)
 }

@@ -1,19 +1,27 @@
-//! The driver: runs the stages of each command in order. It is the only place that reads
-//! or writes files; every stage it calls is a function from plain data to plain data.
+//! The driver: one entry per command — read the inputs, call the library (the stages, or
+//! `pipeline` for the whole sequence), write the outputs. It is the only place that reads
+//! or writes files; everything it calls takes and returns plain data.
 //!
 //! Each command returns its exit status (LANGUAGE.md §2) or a `Failure` with diagnostics
-//! for `main.rs` to render.
+//! for `main.rs` to render; pipeline errors become diagnostics in `pipeline::Error` only.
 
 pub mod build;
 pub mod cell;
 pub mod check;
 pub mod io;
 pub mod optimize;
+pub mod output;
+pub mod progress;
 pub mod spec;
 pub mod verify;
 
 use crate::cli::{Cli, Command};
 use crate::diag::Failure;
+
+/// The thread count of a run: `--threads`, or all cores.
+pub fn threads(run: &crate::cli::RunOptions) -> usize {
+    crate::pipeline::threads_or_cores(run.threads.map(usize::from))
+}
 
 /// Run one command. `Ok(status)` for a finished run (0, or 1 for "built/verified but
 /// failed a check"); `Err` for input errors to render.

@@ -1,6 +1,8 @@
-//! Reading a spec file for any command: read (UTF-8, size-limited), parse, lower. Every
-//! command that takes a spec (`check`, `ir`, `optimize`, `build`, `verify --spec`) goes
-//! through [`load_design`], so they all report the same diagnostics for the same file.
+//! Reading a spec file for any command: read (UTF-8, size-limited, regular files only),
+//! parse, lower. Every command that takes a spec (`check`, `ir`, `optimize`, `build`,
+//! `verify --spec`) goes through [`load_design`] or [`load_design_with_spans`], so they all
+//! report the same diagnostics for the same file. The checks that need the cell map run in
+//! `pipeline::run`.
 
 use super::io;
 use crate::diag::{Failure, SourceFile};
@@ -27,21 +29,4 @@ pub fn load_design_with_spans(path: &Path) -> Result<(Design, DesignSpans, Sourc
 pub fn load_source(path: &Path) -> Result<SourceFile, Failure> {
     let text = io::read_text(path)?;
     Ok(SourceFile::new(path.display().to_string(), text))
-}
-
-/// The compile-time DFAM rule that needs the cell's volume-fraction → strut-diameter map
-/// (`lower::check_dfam_against_map`), as a driver step: its errors are spec errors
-/// (exit 2) pointing into the spec. Commands that know the map (`build`, `optimize`) call
-/// this right after [`load_design_with_spans`].
-pub fn check_dfam(
-    design: &Design,
-    spans: &DesignSpans,
-    src: &SourceFile,
-    diameter_of: &dyn Fn(f64) -> f64,
-) -> Result<(), Failure> {
-    let diags = crate::lower::check_dfam_against_map(design, spans, diameter_of);
-    if diags.iter().any(|d| d.is_error()) {
-        return Err(Failure::in_source(diags, src.clone()));
-    }
-    Ok(())
 }

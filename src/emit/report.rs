@@ -1,14 +1,16 @@
-//! The build report (LANGUAGE.md §3) as serde types. The key names are a contract that CI
-//! scripts rely on: they are spelled out here once, field by field, and a golden test
-//! pins them. Optional parts are omitted when the command did not produce them (`fglc
-//! optimize` writes only `design`, `optimizer` and `timings_s`; `analyze` appears only
-//! when the spec asks for it).
+//! The report (LANGUAGE.md §3) of `fglc build` and `fglc optimize` as serde types. The key
+//! names are a contract that CI scripts rely on: both commands write through these types
+//! and no other code spells a key; a golden test pins them. Optional parts are omitted
+//! when the command did not produce them (`fglc optimize` writes only `design`,
+//! `optimizer` and `timings_s`; `analyze` appears only when the spec asks for it).
 //!
 //! The `verify` and `analyze` objects are whatever the verifier's and the analysis' report
 //! types serialize to: `Report` is generic over them (defaulting to a plain JSON value), so
-//! this module does not depend on those stages and their own key order is kept.
+//! this module does not depend on those stages. The build passes the verifier's report
+//! as is (its key order kept) and the analysis as a `serde_json::Value`.
 
 use crate::mesh::Mesh;
+use crate::optimize::Densities;
 use serde::{Deserialize, Serialize};
 
 /// The whole report.
@@ -58,6 +60,17 @@ pub struct OptimizerReport {
     /// Mean density over the design voxels at the end.
     pub volume_fraction: f64,
     pub converged: bool,
+}
+
+impl OptimizerReport {
+    pub fn of(d: &Densities) -> Self {
+        OptimizerReport {
+            iterations: d.iterations,
+            compliance: d.compliance,
+            volume_fraction: d.volume_fraction,
+            converged: d.converged,
+        }
+    }
 }
 
 /// `lattice`: what the grading and assembly produced.

@@ -247,12 +247,7 @@ impl fmt::Display for Design {
             None => writeln!(f, "analyze: none")?,
         }
         let o = &self.output;
-        let fmt_name = match o.mesh_format {
-            MeshFormat::Stl => "stl",
-            MeshFormat::Obj => "obj",
-            MeshFormat::Ply => "ply",
-            MeshFormat::ThreeMf => "3mf",
-        };
+        let fmt_name = o.mesh_format.extension();
         let path = |p: &std::path::Path| format!("{:?}", p.display().to_string());
         writeln!(
             f,

@@ -274,6 +274,40 @@ pub enum MeshFormat {
     ThreeMf,
 }
 
+impl MeshFormat {
+    /// Every format, in the order docs and messages list them.
+    pub const ALL: [MeshFormat; 4] = [
+        MeshFormat::Stl,
+        MeshFormat::Obj,
+        MeshFormat::Ply,
+        MeshFormat::ThreeMf,
+    ];
+
+    /// The file extension that names the format (lower case, no dot): the one table from
+    /// extension to format, used by the spec's `output.mesh`, `fglc cell -o` and the mesh
+    /// readers.
+    pub fn extension(self) -> &'static str {
+        match self {
+            MeshFormat::Stl => "stl",
+            MeshFormat::Obj => "obj",
+            MeshFormat::Ply => "ply",
+            MeshFormat::ThreeMf => "3mf",
+        }
+    }
+
+    /// The format an extension names, case-insensitive.
+    pub fn from_extension(ext: &str) -> Option<MeshFormat> {
+        MeshFormat::ALL
+            .into_iter()
+            .find(|f| f.extension().eq_ignore_ascii_case(ext))
+    }
+
+    /// The format of a file name by its extension.
+    pub fn of_path(path: &std::path::Path) -> Option<MeshFormat> {
+        MeshFormat::from_extension(path.extension()?.to_str()?)
+    }
+}
+
 /// Output files, as written in the spec (relative paths are resolved by the driver against
 /// the spec's folder or `-o DIR`). Defaults are filled in by lowering.
 #[derive(Clone, Debug, PartialEq)]

@@ -165,7 +165,6 @@ pub fn max_diameter(voxel: f64, sides: usize) -> f64 {
 #[derive(Clone, Debug)]
 pub struct Assembly {
     pub mesh: Mesh,
-    pub skeleton: Skeleton,
     pub central_cells: usize,
     pub connecting_cells: usize,
     pub joints: usize,
@@ -378,7 +377,6 @@ pub fn assemble(
 ) -> Result<Assembly, Vec<Diagnostic>> {
     let layout = Layout::new(grid, grading, params);
     let table = StrutTable::new();
-    let delta = params.joint_offset;
     let centrals = layout.centrals();
     let nodes = layout.nodes();
     let central_spec = |v: usize| layout.central_spec(v);
@@ -568,7 +566,6 @@ pub fn assemble(
     let t_crease = std::time::Instant::now();
     let max_joint_crease_deg = max_dihedral_deg(&mesh, &ring_edges);
     let crease_s = t_crease.elapsed().as_secs_f64();
-    let skeleton = skeleton(grid, grading, &table, delta, params, &centrals, &nodes);
 
     let mut trim_stats = None;
     let t_trim = std::time::Instant::now();
@@ -585,7 +582,6 @@ pub fn assemble(
     let trim_s = t_trim.elapsed().as_secs_f64();
     Ok(Assembly {
         mesh,
-        skeleton,
         central_cells: centrals.len(),
         connecting_cells: nodes.len(),
         joints,
@@ -598,6 +594,21 @@ pub fn assemble(
         trim_s,
         crease_s,
     })
+}
+
+/// The node-and-beam skeleton of the lattice that [`assemble`] builds with the same
+/// arguments (built on request: the mesh does not need it).
+pub fn skeleton_of(grid: &Grid, grading: &VoxelGrading, params: &LatticeParams) -> Skeleton {
+    let layout = Layout::new(grid, grading, params);
+    skeleton(
+        grid,
+        grading,
+        &StrutTable::new(),
+        params.joint_offset,
+        params,
+        &layout.centrals(),
+        &layout.nodes(),
+    )
 }
 
 /// The node-and-beam skeleton of the lattice: voxel centres, corner nodes and joint

@@ -131,12 +131,24 @@ pub fn grade(
     reach: (f64, f64),
     diameter_of: &dyn Fn(f64) -> Option<f64>,
 ) -> Result<VoxelGrading, Diagnostic> {
-    if voxels.len() != grid.num_voxels() {
+    let requested = volume_fractions(voxels, grading, densities)?;
+    grade_fractions(grid, &requested, reach, diameter_of)
+}
+
+/// [`grade`] from the fraction each voxel asks for (`None`: no cell), as the analysis'
+/// comparison lattices give them.
+pub fn grade_fractions(
+    grid: &Grid,
+    requested: &[Option<f64>],
+    reach: (f64, f64),
+    diameter_of: &dyn Fn(f64) -> Option<f64>,
+) -> Result<VoxelGrading, Diagnostic> {
+    if requested.len() != grid.num_voxels() {
         return Err(Diagnostic::error(
             "fgl::lattice::voxels_size",
             format!(
-                "{} voxel kinds for a {}×{}×{} grid",
-                voxels.len(),
+                "{} voxel fractions for a {}×{}×{} grid",
+                requested.len(),
                 grid.nx,
                 grid.ny,
                 grid.nz
@@ -144,7 +156,6 @@ pub fn grade(
         )
         .with_help("this is a bug in lowering; please report the spec"));
     }
-    let requested = volume_fractions(voxels, grading, densities)?;
     let requested_volume_fraction = mean(requested.iter().flatten().copied());
     let mut clamped_voxels = 0;
     let volume_fraction: Vec<Option<f64>> = requested

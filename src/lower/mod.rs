@@ -895,11 +895,11 @@ impl Lowerer {
         let keys = self.keys(b, &[]);
         let mut out = default_output(design);
         let mut ok = true;
-        const MESH_EXT: &[&str] = &["stl", "obj", "ply", "3mf"];
+        let mesh_ext = MeshFormat::ALL.map(MeshFormat::extension);
         for key in ["mesh", "report", "preview", "density"] {
             let Some(v) = keys.get(key) else { continue };
             let (allowed, example): (&[&str], &str) = match key {
-                "mesh" => (MESH_EXT, "\"part.stl\""),
+                "mesh" => (&mesh_ext[..], "\"part.stl\""),
                 "report" => (&["json"], "\"part.report.json\""),
                 "preview" => (&["png"], "\"part.png\""),
                 _ => (&["vti"], "\"part.vti\""),
@@ -917,12 +917,7 @@ impl Lowerer {
             match ext {
                 Some(e) if valid_name && allowed.contains(&e.as_str()) => match key {
                     "mesh" => {
-                        out.mesh_format = match e.as_str() {
-                            "stl" => MeshFormat::Stl,
-                            "obj" => MeshFormat::Obj,
-                            "ply" => MeshFormat::Ply,
-                            _ => MeshFormat::ThreeMf,
-                        };
+                        out.mesh_format = MeshFormat::from_extension(&e).unwrap_or(MeshFormat::Stl);
                         out.mesh = path;
                     }
                     "report" => out.report = path,

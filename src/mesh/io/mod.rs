@@ -86,14 +86,15 @@ pub enum InputFormat {
 impl InputFormat {
     /// The format for a file name, by its extension (case-insensitive).
     pub fn from_file_name(file_name: &str) -> Option<InputFormat> {
-        let ext = file_name.rsplit_once('.')?.1.to_ascii_lowercase();
-        Some(match ext.as_str() {
-            "stl" => InputFormat::Stl,
-            "obj" => InputFormat::Obj,
-            "ply" => InputFormat::Ply,
-            "off" => InputFormat::Off,
-            "3mf" => InputFormat::ThreeMf,
-            _ => return None,
+        let ext = file_name.rsplit_once('.')?.1;
+        if ext.eq_ignore_ascii_case("off") {
+            return Some(InputFormat::Off);
+        }
+        Some(match MeshFormat::from_extension(ext)? {
+            MeshFormat::Stl => InputFormat::Stl,
+            MeshFormat::Obj => InputFormat::Obj,
+            MeshFormat::Ply => InputFormat::Ply,
+            MeshFormat::ThreeMf => InputFormat::ThreeMf,
         })
     }
 }
