@@ -1,77 +1,85 @@
-//! `cargo bench --bench build`: the whole pipeline of `fglc build`, stage by stage, on
-//! example 1 of the paper (specs/cantilever.fgl) and on a uniform block of N×N×N voxels
-//! (N = 20 by default: 8 000 central + 9 261 connecting cells).
+//! `cargo bench --bench build`: the whole pipeline of `fglc build` (`fglc::pipeline::run`,
+//! then the STL written to a sink as the driver streams it), stage by stage, on example 1
+//! of the paper (specs/cantilever.fgl) and on a uniform block of N×N×N voxels (N = 20 by
+//! default: 8 000 central + 9 261 connecting cells).
 //!
-//! Environment: `FGLC_BENCH_BLOCK=N` sets the block size; `FGLC_BENCH_VERIFY=0` skips the
-//! verifier on the block (it dominates the time at that size); `FGLC_BENCH_CASES=block`
-//! or `=cantilever` runs one case (peak memory is per process, so run one case per
-//! process to attribute it). Peak memory is the process's VmHWM from /proc, printed after
-//! every stage (so a stage's own peak shows as the step from the row before).
+//! Environment: `FGLC_BENCH_BLOCK=N` sets the block size; `FGLC_BENCH_CASES=block` or
+//! `=cantilever` runs one case (peak memory is per process, so run one case per process
+//! to attribute it); `FGLC_BENCH_THREADS=N` sets the pipeline's threads (default: all
+//! cores). The pipeline's observer records the process's CPU time and peak memory
+//! (VmHWM from /proc) as each stage ends, so a stage's own peak shows as the step from
+//! the row before.
 
 mod common;
 
 use common::{cpu_seconds, vm_hwm_kb};
-use fglc::cell::map::VolumeFractionMap;
-use fglc::ir::{Grading, Grid, Trim, VoxelKind};
-use fglc::lattice::assemble::{self, LatticeParams};
-use fglc::lattice::grade;
+use fglc::diag::SourceFile;
+use fglc::pipeline::{self, Built, Config, Observer, Stage};
+use std::sync::Mutex;
 use std::time::Instant;
 
-/// The process's peak memory (VmHWM) so far, bytes.
-fn peak_rss_bytes() -> Option<u64> {
-    vm_hwm_kb().map(|kb| kb * 1024)
-}
-
-struct Row {
-    stage: &'static str,
-    seconds: f64,
-    /// CPU time of the process when the stage ended, s.
+/// The process's CPU time and peak memory when a stage ended.
+#[derive(Clone, Copy)]
+struct Mark {
+    stage: Stage,
     cpu: f64,
-    /// The process's peak memory (VmHWM) when the stage ended, bytes.
     peak: u64,
 }
 
-impl Row {
-    /// The row of a stage that just ended after `seconds`: the process's CPU time and peak
-    /// memory now.
-    fn now(stage: &'static str, seconds: f64) -> Row {
-        Row {
+#[derive(Default)]
+struct Marks(Mutex<Vec<Mark>>);
+
+impl Observer for Marks {
+    fn finished(&self, stage: Stage) {
+        let mark = Mark {
             stage,
-            seconds,
-            peak: peak_rss_bytes().unwrap_or(0),
             cpu: cpu_seconds(),
-        }
+            peak: vm_hwm_kb().map_or(0, |kb| kb * 1024),
+        };
+        self.0.lock().unwrap_or_else(|e| e.into_inner()).push(mark);
     }
 }
 
-fn print(case: &str, rows: &[Row], triangles: usize) {
+fn print(case: &str, built: &Built, marks: &[Mark], parse_s: f64, emit_s: f64) {
+    let t = &built.timings;
+    let triangles = built.assembly.mesh.triangles.len();
     println!("\n{case}");
-    let total: f64 = rows.iter().map(|r| r.seconds).sum();
+    let wall = |s: Stage| match s {
+        Stage::Optimize => t.optimize.unwrap_or(0.0),
+        Stage::Grade => t.grade,
+        Stage::Cells => t.cells + t.lattice,
+        Stage::Verify => t.verify,
+        Stage::Analyze => t.analyze.unwrap_or(0.0),
+    };
+    println!("  {:<10} {parse_s:>9.3} s wall", "parse");
     let mut cpu_before = 0.0;
-    for r in rows {
+    for m in marks {
         println!(
             "  {:<10} {:>9.3} s wall {:>9.3} s CPU   peak so far {:>8.1} MB, {:>6.1} B/triangle",
-            r.stage,
-            r.seconds,
-            r.cpu - std::mem::replace(&mut cpu_before, r.cpu),
-            r.peak as f64 / 1e6,
-            r.peak as f64 / triangles.max(1) as f64
+            m.stage.name(),
+            wall(m.stage),
+            m.cpu - std::mem::replace(&mut cpu_before, m.cpu),
+            m.peak as f64 / 1e6,
+            m.peak as f64 / triangles.max(1) as f64
         );
     }
-    println!("  {:<10} {:>9.3} s", "total", total);
-    let lattice: f64 = rows
-        .iter()
-        .filter(|r| r.stage == "cells" || r.stage == "lattice")
-        .map(|r| r.seconds)
-        .sum();
-    println!("  triangles  {triangles}");
-    if lattice > 0.0 {
+    println!(
+        "  (cells {:.3} s, lattice {:.3} s: trim {:.3} s, joint-crease measure {:.3} s, welding and the rest)",
+        t.cells, t.lattice, built.assembly.trim_s, built.assembly.crease_s
+    );
+    println!("  {:<10} {emit_s:>9.3} s wall", "emit");
+    println!(
+        "  triangles  {triangles} (estimated {})",
+        built.estimate.triangles
+    );
+    if t.cells + t.lattice > 0.0 {
         println!(
             "  triangles/s (cells + lattice) {:.0}",
-            triangles as f64 / lattice
+            triangles as f64 / (t.cells + t.lattice)
         );
     }
-    if let Some(p) = peak_rss_bytes() {
+    if let Some(kb) = vm_hwm_kb() {
+        let p = kb * 1024;
         println!(
             "  peak memory {:.1} MB, {:.1} bytes per triangle",
             p as f64 / 1e6,
@@ -80,139 +88,49 @@ fn print(case: &str, rows: &[Row], triangles: usize) {
     }
 }
 
-fn cantilever() {
-    let mut rows = Vec::new();
-    let spec = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/cantilever.fgl");
+/// Run the pipeline on a spec's text and print its stages.
+fn run(case: &str, name: &str, text: String, threads: usize) {
     let t = Instant::now();
-    let (design, spans, _src) =
-        fglc::driver::spec::load_design_with_spans(&spec).expect("the spec loads");
-    rows.push(Row::now("parse", t.elapsed().as_secs_f64()));
-    let t = Instant::now();
-    let d = fglc::optimize::optimize(&design, &mut |_, _| {}).expect("optimizes");
-    rows.push(Row::now("optimize", t.elapsed().as_secs_f64()));
-    let t = Instant::now();
-    let lat = design.lattice;
-    let map = VolumeFractionMap::new(design.grid.voxel, lat.sides, lat.tolerance).expect("map");
-    let errs = fglc::lower::check_dfam_against_map(&design, &spans, &|f| {
-        map.diameter(f).unwrap_or(f64::NAN)
-    });
-    assert!(errs.is_empty());
-    let gr = grade::grade(
-        &design.grid,
-        &design.voxels,
-        &lat.grading,
-        Some(&d.rho),
-        map.vf_range(),
-        &|f| map.diameter(f).ok(),
-    )
-    .expect("grades");
-    let delta = assemble::joint_offset(&design.grid, &gr, lat.sides).expect("fits");
-    rows.push(Row::now("grade", t.elapsed().as_secs_f64()));
-    let (mesh, cells_s, lattice_s) =
-        lattice(&design.grid, &gr, lat.sides, lat.tolerance, lat.trim, delta);
-    rows.push(Row::now("cells", cells_s));
-    rows.push(Row::now("lattice", lattice_s));
-    let t = Instant::now();
-    let v = fglc::verify::verify(&mesh, Some(&design.dfam));
-    rows.push(Row::now("verify", t.elapsed().as_secs_f64()));
-    let t = Instant::now();
-    // Streamed, as the driver writes it (through a buffer to the file), not held.
-    let mut stl = std::io::BufWriter::new(std::io::sink());
-    fglc::mesh::io::write_stl_binary(&mesh, &mut stl).expect("writes");
-    rows.push(Row::now("emit", t.elapsed().as_secs_f64()));
-    let vf = mesh.signed_volume() / (gr.central_cells() as f64 * design.grid.voxel.powi(3));
-    print(
-        &format!(
-            "example 1 (cantilever 20x10x1): {} central + {} connecting cells, vf {:.4} (target {:.4}), verify {}",
-            gr.central_cells(),
-            gr.connecting_cells(),
-            vf,
-            gr.target_volume_fraction(),
-            if v.verify.passed { "passed" } else { "FAILED" }
-        ),
-        &rows,
-        mesh.triangles.len(),
-    );
-}
-
-fn lattice(
-    grid: &Grid,
-    gr: &grade::VoxelGrading,
-    sides: usize,
-    tolerance: f64,
-    trim: Trim,
-    delta: f64,
-) -> (fglc::mesh::Mesh, f64, f64) {
-    let t = Instant::now();
-    let a = assemble::assemble(
-        grid,
-        gr,
-        &LatticeParams {
-            sides,
-            tolerance,
-            trim,
-            joint_offset: delta,
-        },
-        &|_| {},
-    )
-    .expect("assembles");
-    let total = t.elapsed().as_secs_f64();
-    println!(
-        "  (lattice stage: trim {:.3} s, joint-crease measure {:.3} s, welding and the rest {:.3} s, wall)",
-        a.trim_s,
-        a.crease_s,
-        total - a.cells_s - a.trim_s - a.crease_s
-    );
-    (a.mesh, a.cells_s, total - a.cells_s)
-}
-
-fn block(n: usize, verify: bool) {
-    let mut rows = Vec::new();
-    let grid = Grid {
-        nx: n,
-        ny: n,
-        nz: n,
-        voxel: 1.0,
+    let src = SourceFile::new(name, text);
+    let (design, spans) = fglc::lower::compile_with_spans(&src).expect("the spec compiles");
+    let parse_s = t.elapsed().as_secs_f64();
+    let marks = Marks::default();
+    let config = Config {
+        observer: &marks,
+        ..Config::quiet(threads)
     };
-    let t = Instant::now();
-    let map = VolumeFractionMap::new(1.0, 8, 0.01).expect("map");
-    let kinds = vec![VoxelKind::Design; grid.num_voxels()];
-    let gr = grade::grade(
-        &grid,
-        &kinds,
-        &Grading::Uniform(0.3),
-        None,
-        map.vf_range(),
-        &|f| map.diameter(f).ok(),
-    )
-    .expect("grades");
-    let delta = assemble::joint_offset(&grid, &gr, 8).expect("fits");
-    rows.push(Row::now("grade", t.elapsed().as_secs_f64()));
-    let (mesh, cells_s, lattice_s) = lattice(&grid, &gr, 8, 0.01, Trim::Boundary, delta);
-    rows.push(Row::now("cells", cells_s));
-    rows.push(Row::now("lattice", lattice_s));
-    let mut passed = "not run";
-    if verify {
-        let t = Instant::now();
-        let v = fglc::verify::verify(&mesh, None);
-        rows.push(Row::now("verify", t.elapsed().as_secs_f64()));
-        passed = if v.verify.passed { "passed" } else { "FAILED" };
-    }
+    let built = pipeline::run(&design, &spans, &config).expect("the pipeline runs");
     let t = Instant::now();
     // Streamed, as the driver writes it (through a buffer to the file), not held.
     let mut stl = std::io::BufWriter::new(std::io::sink());
-    fglc::mesh::io::write_stl_binary(&mesh, &mut stl).expect("writes");
-    rows.push(Row::now("emit", t.elapsed().as_secs_f64()));
-    let vf = mesh.signed_volume() / grid.num_voxels() as f64;
+    fglc::mesh::io::write_stl_binary(&built.assembly.mesh, &mut stl).expect("writes");
+    let emit_s = t.elapsed().as_secs_f64();
+    let g = &built.grading;
+    let vf = built.assembly.mesh.signed_volume()
+        / (g.central_cells() as f64 * design.grid.voxel.powi(3));
+    let marks = marks.0.into_inner().unwrap_or_else(|e| e.into_inner());
     print(
         &format!(
-            "uniform block {n}x{n}x{n} at 30 %: {} central + {} connecting cells, vf {vf:.4}, verify {passed}",
-            gr.central_cells(),
-            gr.connecting_cells()
+            "{case}: {} central + {} connecting cells, vf {vf:.4} (target {:.4}), verify {}",
+            g.central_cells(),
+            g.connecting_cells(),
+            g.target_volume_fraction(),
+            if built.passed() { "passed" } else { "FAILED" }
         ),
-        &rows,
-        mesh.triangles.len(),
+        &built,
+        &marks,
+        parse_s,
+        emit_s,
     );
+}
+
+/// A uniform block of n×n×n 1 mm voxels at 30 %, P = 8, the default tolerance.
+fn block_spec(n: usize) -> String {
+    format!(
+        "design block {{\n  domain {{\n    size = [{n} mm, {n} mm, {n} mm]\n    voxel = 1 mm\n  }}\n  \
+         material {{\n    youngs_modulus = 1 GPa\n    poisson_ratio = 0.3\n  }}\n  \
+         lattice {{\n    cell = bcc\n    grading = uniform(30 %)\n  }}\n}}\n"
+    )
 }
 
 fn main() {
@@ -222,15 +140,31 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(20);
-    let verify = std::env::var("FGLC_BENCH_VERIFY").map_or(true, |v| v != "0");
-    println!(
-        "fglc build benchmark, {} threads",
-        rayon::current_num_threads()
+    let threads = pipeline::threads_or_cores(
+        std::env::var("FGLC_BENCH_THREADS")
+            .ok()
+            .and_then(|s| s.parse().ok()),
     );
+    println!("fglc build benchmark, {threads} threads");
     for c in cases.split(',') {
         match c.trim() {
-            "cantilever" => cantilever(),
-            "block" => block(n, verify),
+            "cantilever" => {
+                let path =
+                    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/cantilever.fgl");
+                let text = std::fs::read_to_string(&path).expect("the spec reads");
+                run(
+                    "example 1 (cantilever 20x10x1)",
+                    "cantilever.fgl",
+                    text,
+                    threads,
+                );
+            }
+            "block" => run(
+                &format!("uniform block {n}x{n}x{n} at 30 %"),
+                "block.fgl",
+                block_spec(n),
+                threads,
+            ),
             other => eprintln!("unknown case `{other}` (cantilever, block)"),
         }
     }

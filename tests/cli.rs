@@ -1,6 +1,11 @@
-//! Command-line behaviour common to all commands.
+//! Command-line behaviour common to all commands, and the driver's answers to hostile
+//! input: outputs confined to the output folder, all-or-nothing writing, inputs that are
+//! not regular files, absurd thread counts, builds too large for memory.
 
-use crate::common::fglc;
+use crate::common::{fglc, fglc_bin};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
 
 #[test]
 fn usage_error_exits_2() {
@@ -15,5 +20,387 @@ fn help_lists_every_command() {
     let text = String::from_utf8_lossy(&out.stdout);
     for cmd in ["build", "optimize", "cell", "check", "ir", "verify", "fmt"] {
         assert!(text.contains(cmd), "help lacks `{cmd}`:\n{text}");
+    }
+}
+
+/// A 2×2×1 uniform block with the given `output` block and optional `optimize` physics.
+fn spec(dir: &Path, output: &str, optimize: bool) -> PathBuf {
+    let physics = if optimize {
+        "support s { on = face(x_min) fix = all }\n  load l { on = edge(x_max, y_min) force = [0 N, -1 N, 0 N] }\n  optimize { volume_fraction = 40 % max_iterations = 3 }"
+    } else {
+        ""
+    };
+    let grading = if optimize {
+        "density(min = 12 %, max = 40 %)"
+    } else {
+        "uniform(18 %)"
+    };
+    let text = format!(
+        "design small {{\n  domain {{ size = [2 mm, 2 mm, 1 mm] voxel = 1 mm }}\n  material {{ youngs_modulus = 2 GPa poisson_ratio = 0.3 }}\n  {physics}\n  lattice {{ cell = bcc grading = {grading} }}\n  output {{ {output} }}\n}}\n"
+    );
+    let p = dir.join("small.fgl");
+    std::fs::write(&p, text).expect("spec written");
+    p
+}
+
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Issue 13 item 1: a spec's output path cannot leave the output folder, for `build` and
+/// for `optimize` (report, density), by `..`, an absolute path or a newline; nothing is
+/// written anywhere.
+#[test]
+fn outputs_cannot_leave_the_output_folder() {
+    let root = tempfile::tempdir().expect("dir");
+    let victim = root.path().join("victim");
+    std::fs::create_dir(&victim).expect("dir");
+    std::fs::write(victim.join("keep.stl"), "precious").expect("write");
+    let work = root.path().join("work");
+    std::fs::create_dir(&work).expect("dir");
+    let abs = victim.join("abs.json");
+    let cases = [
+        (
+            "build",
+            r#"mesh = "../victim/keep.stl" report = "r.json""#.to_string(),
+        ),
+        ("build", format!(r#"report = "{}""#, abs.display())),
+        ("build", r#"mesh = "a\nb.stl""#.to_string()),
+        ("optimize", r#"report = "../victim/r.json""#.to_string()),
+        ("optimize", r#"density = "../victim/d.vti""#.to_string()),
+    ];
+    for (cmd, output) in &cases {
+        let p = spec(&work, output, *cmd == "optimize");
+        let out_dir = work.join("out");
+        let o = fglc(&[
+            cmd,
+            p.to_str().expect("utf-8"),
+            "-o",
+            out_dir.to_str().expect("utf-8"),
+            "--quiet",
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{cmd} {output}: {err}");
+        assert!(
+            err.contains("output") || err.contains(".."),
+            "{cmd} {output}: {err}"
+        );
+        assert_eq!(names(&victim), ["keep.stl"], "{cmd} {output}");
+        assert_eq!(
+            std::fs::read_to_string(victim.join("keep.stl")).expect("kept"),
+            "precious"
+        );
+        assert!(
+            !out_dir.exists() || names(&out_dir).is_empty(),
+            "{cmd} {output}: wrote {:?}",
+            names(&out_dir)
+        );
+    }
+}
+
+/// Issue 13 item 4: an output that cannot be written is found before any work, and no
+/// other output of the set is written (an older mesh stays as it was).
+#[test]
+fn an_unwritable_output_stops_the_build_before_any_file_changes() {
+    let dir = tempfile::tempdir().expect("dir");
+    std::fs::write(dir.path().join("small.stl"), "old mesh").expect("write");
+    // The report's target is a folder; the preview's folder does not exist.
+    std::fs::create_dir(dir.path().join("r.json")).expect("dir");
+    for output in [
+        r#"mesh = "small.stl" report = "r.json""#,
+        r#"mesh = "small.stl" preview = "no/such/p.png""#,
+    ] {
+        let p = spec(dir.path(), output, false);
+        let t = Instant::now();
+        let o = fglc(&["build", p.to_str().expect("utf-8"), "--quiet"]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{output}: {err}");
+        assert!(err.contains("fgl::io::"), "{output}: {err}");
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "refused before the work"
+        );
+        assert_eq!(
+            std::fs::read_to_string(dir.path().join("small.stl")).expect("mesh"),
+            "old mesh",
+            "{output}"
+        );
+        assert_eq!(names(dir.path()), ["r.json", "small.fgl", "small.stl"]);
+    }
+}
+
+/// Issue 13 item 4: temporaries of fglc's naming left by a process that is gone are
+/// cleared by the next run in that folder; other files are not touched.
+#[test]
+fn stale_temporaries_are_cleared_by_the_next_build() {
+    let dir = tempfile::tempdir().expect("dir");
+    let p = spec(
+        dir.path(),
+        r#"mesh = "small.stl" report = "small.json""#,
+        false,
+    );
+    // Process ids stop far below this on Linux (pid_max ≤ 2^22).
+    let stale = dir.path().join(".fglc-999999999-Ab3dEf.tmp");
+    std::fs::write(&stale, "left by a killed run").expect("write");
+    let other = dir.path().join(".fglc-notes.tmp.txt");
+    std::fs::write(&other, "mine").expect("write");
+    let o = fglc(&["build", p.to_str().expect("utf-8"), "--quiet"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!stale.exists(), "the stale temporary is gone");
+    assert!(other.exists(), "a file of another naming stays");
+    assert_eq!(
+        names(dir.path()),
+        [
+            ".fglc-notes.tmp.txt",
+            "small.fgl",
+            "small.json",
+            "small.stl"
+        ]
+    );
+}
+
+/// Issue 13 item 4: SIGTERM while the outputs are being written leaves no temporary and
+/// no partial set: either every output or none.
+#[cfg(unix)]
+#[test]
+fn sigterm_while_writing_leaves_no_temporary_and_no_partial_set() {
+    let dir = tempfile::tempdir().expect("dir");
+    // An OBJ (slow text) of a finely tessellated block makes the writing take a while.
+    let p = spec(
+        dir.path(),
+        r#"mesh = "small.obj" report = "small.json" preview = "small.png""#,
+        false,
+    );
+    let text = std::fs::read_to_string(&p).expect("spec");
+    std::fs::write(
+        &p,
+        text.replace("cell = bcc", "cell = bcc tolerance = 0.002 mm"),
+    )
+    .expect("spec");
+    let mut child = Command::new(fglc_bin())
+        .args(["build", p.to_str().expect("utf-8"), "--quiet"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("starts");
+    let t = Instant::now();
+    let mut signalled = false;
+    while t.elapsed() < Duration::from_secs(120) {
+        if child.try_wait().expect("wait").is_some() {
+            break;
+        }
+        if names(dir.path()).iter().any(|n| n.ends_with(".tmp")) {
+            let ok = Command::new("kill")
+                .args(["-TERM", &child.id().to_string()])
+                .status()
+                .expect("kill runs");
+            assert!(ok.success());
+            signalled = true;
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let status = child.wait().expect("ends");
+    let left = names(dir.path());
+    assert!(
+        !left.iter().any(|n| n.starts_with(".fglc-")),
+        "temporaries left: {left:?}"
+    );
+    let outputs = ["small.json", "small.obj", "small.png"];
+    let present: Vec<_> = outputs
+        .iter()
+        .filter(|o| left.contains(&o.to_string()))
+        .collect();
+    assert!(
+        present.is_empty() || present.len() == outputs.len(),
+        "a partial set: {left:?}"
+    );
+    if signalled && present.is_empty() {
+        use std::os::unix::process::ExitStatusExt;
+        assert_eq!(status.signal(), Some(15), "died of the signal: {status:?}");
+    }
+}
+
+/// Issue 13 item 2: `fglc fmt` keeps the spec's permissions and writes through a symbolic
+/// link to its target, keeping the link.
+#[cfg(unix)]
+#[test]
+fn fmt_keeps_permissions_and_symbolic_links() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().expect("dir");
+    let real = spec(dir.path(), r#"mesh = "small.stl""#, false);
+    std::fs::set_permissions(&real, std::fs::Permissions::from_mode(0o600)).expect("chmod");
+    let link = dir.path().join("link.fgl");
+    std::os::unix::fs::symlink("small.fgl", &link).expect("link");
+    let o = fglc(&["fmt", link.to_str().expect("utf-8")]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let meta = std::fs::symlink_metadata(&link).expect("link");
+    assert!(meta.file_type().is_symlink(), "the link is still a link");
+    let mode = std::fs::metadata(&real).expect("spec").permissions().mode() & 0o777;
+    assert_eq!(mode, 0o600);
+    let check = fglc(&["fmt", "--check", real.to_str().expect("utf-8")]);
+    assert_eq!(
+        check.status.code(),
+        Some(0),
+        "the target itself was formatted"
+    );
+}
+
+/// Issue 13 item 12: a FIFO and a device are refused at once (exit 2), not read.
+#[cfg(unix)]
+#[test]
+fn inputs_that_are_not_regular_files_are_refused() {
+    let dir = tempfile::tempdir().expect("dir");
+    let fifo = dir.path().join("pipe.fgl");
+    let made = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success());
+    let fifo_stl = dir.path().join("pipe.stl");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo_stl)
+        .status()
+        .expect("mkfifo runs")
+        .success());
+    let cases: [(&str, &Path); 4] = [
+        ("check", &fifo),
+        ("verify", &fifo_stl),
+        ("check", Path::new("/dev/zero")),
+        ("verify", Path::new("/dev/zero")),
+    ];
+    for (cmd, path) in cases {
+        let t = Instant::now();
+        let o = fglc(&[cmd, path.to_str().expect("utf-8")]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{cmd} {}: {err}", path.display());
+        assert!(err.contains("not a regular file"), "{err}");
+        assert!(t.elapsed() < Duration::from_secs(5), "answered at once");
+    }
+}
+
+/// Issue 13 item 18: an absurd `--threads` is refused at once with exit 2.
+#[test]
+fn absurd_thread_counts_are_refused_at_once() {
+    let dir = tempfile::tempdir().expect("dir");
+    let p = spec(dir.path(), r#"mesh = "small.stl""#, false);
+    for n in ["65535", "257", "0"] {
+        let t = Instant::now();
+        let o = fglc(&["build", p.to_str().expect("utf-8"), "--threads", n]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "--threads {n}: {err}");
+        assert!(err.contains("--threads"), "{err}");
+        assert!(t.elapsed() < Duration::from_secs(2));
+    }
+    assert_eq!(names(dir.path()), ["small.fgl"]);
+}
+
+/// A uniform block of n³ 1 mm voxels.
+fn block(dir: &Path, n: usize) -> PathBuf {
+    let p = dir.join("block.fgl");
+    std::fs::write(
+        &p,
+        format!(
+            "design block {{\n  domain {{ size = [{n} mm, {n} mm, {n} mm] voxel = 1 mm }}\n  material {{ youngs_modulus = 1 GPa poisson_ratio = 0.3 }}\n  lattice {{ cell = bcc grading = uniform(30 %) }}\n}}\n"
+        ),
+    )
+    .expect("spec");
+    p
+}
+
+/// Run `fglc ARGS` under `ulimit -v KB`.
+fn fglc_capped(kb: u64, args: &[&str]) -> std::process::Output {
+    let mut line = format!("ulimit -v {kb} && exec \"$0\"");
+    for i in 0..args.len() {
+        line.push_str(&format!(" \"${}\"", i + 1));
+    }
+    Command::new("sh")
+        .arg("-c")
+        .arg(line)
+        .arg(fglc_bin())
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("sh runs")
+}
+
+/// Issue 13 items 6 and 11: a build that cannot fit in memory is refused from its
+/// estimate before any work, with exit 2, under a 4 GB address-space cap; `fglc check`
+/// refuses it the same way, and prints the estimate for one that fits.
+#[test]
+fn a_build_too_large_for_memory_is_refused_before_the_work() {
+    let dir = tempfile::tempdir().expect("dir");
+    let big = block(dir.path(), 30);
+    for cmd in ["build", "check"] {
+        let t = Instant::now();
+        let o = fglc_capped(4_000_000, &[cmd, big.to_str().expect("utf-8")]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{cmd}: {err}");
+        assert!(err.contains("fgl::lattice::too_large"), "{cmd}: {err}");
+        assert!(err.contains("triangles"), "{err}");
+        assert!(
+            t.elapsed() < Duration::from_secs(30),
+            "{cmd} took {:?}",
+            t.elapsed()
+        );
+    }
+    assert_eq!(names(dir.path()), ["block.fgl"], "nothing written");
+    let small = block(dir.path(), 2);
+    let o = fglc(&["check", small.to_str().expect("utf-8")]);
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        said.contains("estimate: about") && said.contains("STL file about"),
+        "{said}"
+    );
+}
+
+/// The estimate that `check` prints is close to what the build makes.
+#[test]
+fn the_estimate_is_close_to_the_built_triangle_count() {
+    let dir = tempfile::tempdir().expect("dir");
+    let p = block(dir.path(), 2);
+    let text = std::fs::read_to_string(&p).expect("spec");
+    let p2 = dir.path().join("block2.fgl");
+    std::fs::write(
+        &p2,
+        text.replace("lattice {", "output { report = \"b.json\" }\n  lattice {"),
+    )
+    .expect("spec");
+    let (design, spans, _) = fglc::driver::spec::load_design_with_spans(&p2).expect("loads");
+    let config = fglc::pipeline::Config::quiet(2);
+    let before = fglc::pipeline::estimate(&design, &config).expect("estimates");
+    let built = fglc::pipeline::run(&design, &spans, &config).expect("builds");
+    let actual = built.assembly.mesh.triangles.len() as f64;
+    for (what, e) in [
+        ("spec", before.triangles),
+        ("grading", built.estimate.triangles),
+    ] {
+        let ratio = e as f64 / actual;
+        assert!(
+            (0.9..1.6).contains(&ratio),
+            "{what} estimate {e} vs {actual} triangles"
+        );
     }
 }

@@ -603,7 +603,7 @@ fn trim_of_an_open_mesh_is_an_error_not_a_panic() {
 mod assembly {
     use super::check_closed;
     use fglc::cell::map::VolumeFractionMap;
-    use fglc::ir::{Grading, Grid, Trim, VoxelKind};
+    use fglc::ir::{CellKind, Grading, Grid, Lattice, Trim, VoxelKind};
     use fglc::lattice::assemble::{self, LatticeParams, Layout};
     use fglc::lattice::grade::{self, VoxelGrading};
     use fglc::mesh::Mesh;
@@ -651,6 +651,21 @@ mod assembly {
             trim,
             joint_offset: assemble::joint_offset(g, gr, 8).expect("fits"),
         }
+    }
+
+    /// The pipeline's lattice step (δ from the grading's own diameters, then the assembly)
+    /// at P = 8 and 1 % of the voxel.
+    fn lattice(g: &Grid, gr: &VoxelGrading, trim: Trim) -> assemble::Assembly {
+        let lat = Lattice {
+            cell: CellKind::Bcc,
+            grading: Grading::Uniform(0.0),
+            sides: 8,
+            tolerance: 0.01,
+            trim,
+        };
+        let (a, p) = fglc::pipeline::lattice_of(g, gr, &lat).expect("assembles");
+        assert_eq!(p, params(g, gr, trim));
+        a
     }
 
     fn unit(a: [f64; 3]) -> [f64; 3] {
@@ -773,8 +788,7 @@ mod assembly {
     fn graded_lattice_is_closed_and_hits_its_target() {
         let (g, gr) = graded();
         for trim in [Trim::None, Trim::Boundary] {
-            let a =
-                assemble::assemble(&g, &gr, &params(&g, &gr, trim), &|_| {}).expect("assembles");
+            let a = lattice(&g, &gr, trim);
             check_closed(&a.mesh).unwrap_or_else(|e| panic!("{trim:?}: not closed: {e}"));
             assert_eq!(a.central_cells, 8);
             assert_eq!(a.connecting_cells, 27);
@@ -830,8 +844,7 @@ mod assembly {
         .expect("grades");
         assert_eq!(gr.diameter[4], None);
         for trim in [Trim::None, Trim::Boundary] {
-            let a =
-                assemble::assemble(&g, &gr, &params(&g, &gr, trim), &|_| {}).expect("assembles");
+            let a = lattice(&g, &gr, trim);
             check_closed(&a.mesh).unwrap_or_else(|e| panic!("{trim:?}: {e}"));
             // Every node touches a cell; the hole's four corners get stubs into it.
             assert_eq!(a.connecting_cells, 32);
@@ -879,7 +892,7 @@ mod assembly {
             map().diameter(f).ok()
         })
         .expect("grades");
-        assemble::assemble(g, &gr, &params(g, &gr, trim), &|_| {}).expect("assembles")
+        lattice(g, &gr, trim)
     }
 
     /// The mesh is a valid part (the verifier's full check) and nothing of it lies inside
@@ -990,7 +1003,7 @@ mod assembly {
 // ---------------------------------------------------------------- fglc build
 
 mod build {
-    use crate::common::{fglc, root};
+    use crate::common::fglc;
     use std::path::Path;
 
     /// Round every float to 6 significant digits and redact the timings, so a golden
@@ -1016,13 +1029,23 @@ mod build {
         }
     }
 
-    fn fnv1a64(bytes: &[u8]) -> u64 {
+    /// FNV-1a of a file, streamed (the largest shipped mesh is 4.5 GB).
+    fn fnv1a64(path: &Path) -> u64 {
+        use std::io::Read;
+        let mut f =
+            std::io::BufReader::with_capacity(1 << 20, std::fs::File::open(path).expect("file"));
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for &b in bytes {
-            h ^= b as u64;
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        let mut buf = vec![0u8; 1 << 20];
+        loop {
+            let n = f.read(&mut buf).expect("reads");
+            if n == 0 {
+                return h;
+            }
+            for &b in &buf[..n] {
+                h ^= b as u64;
+                h = h.wrapping_mul(0x0000_0100_0000_01b3);
+            }
         }
-        h
     }
 
     fn report(dir: &Path, name: &str) -> serde_json::Value {
@@ -1030,19 +1053,19 @@ mod build {
         serde_json::from_str(&text).expect("report is JSON")
     }
 
-    /// The report of every shipped spec, timings redacted, floats rounded. Each build of a
-    /// paper spec is millions of triangles (about two minutes with verification on a busy
-    /// 2-core machine), so this runs with `--features heavy-tests`; the small spec below
-    /// keeps a report golden in the default run.
-    #[cfg(feature = "heavy-tests")]
+    /// The report of every shipped spec, timings redacted, floats rounded, with a hash of
+    /// the emitted mesh file: what `fglc build` ships, checked in the default test run.
+    /// top3d_60x20x4 is the long one (about 90 M triangles, a 4.5 GB STL).
     #[test]
     fn shipped_specs_report_goldens() {
         insta::with_settings!({snapshot_path => "../golden/report", prepend_module_to_snapshot => false}, {
             insta::glob!("../specs", "*.fgl", |path| {
                 let dir = tempfile::tempdir().expect("temp dir");
+                let t = std::time::Instant::now();
                 let out = fglc(&["build", path.to_str().expect("utf-8 path"), "-o", dir.path().to_str().expect("utf-8"), "--quiet"]);
                 let stderr = String::from_utf8_lossy(&out.stderr);
                 assert!(matches!(out.status.code(), Some(0) | Some(1)), "{}: {stderr}", path.display());
+                eprintln!("golden {}: built in {:.1} s", path.display(), t.elapsed().as_secs_f64());
                 let text = std::fs::read_to_string(path).expect("spec");
                 let name = text.split("design ").nth(1).and_then(|s| s.split_whitespace().next()).expect("design name");
                 let mut r = report(dir.path(), &format!("{name}.report.json"));
@@ -1058,36 +1081,59 @@ mod build {
                 assert!((achieved - target).abs() < 0.01, "{}: {achieved} vs {target}", path.display());
                 normalise(&mut r, None);
                 // Never the whole mesh: a hash of the emitted file pins its bytes.
-                let mesh_file = r["design"].as_str().map(|d| format!("{d}.stl")).unwrap_or_default();
-                if let Ok(bytes) = std::fs::read(dir.path().join(&mesh_file)) {
-                    r["mesh_fnv1a64"] = serde_json::json!(format!("{:016x}", fnv1a64(&bytes)));
-                }
+                let mesh_file = dir.path().join(format!("{name}.stl"));
+                r["mesh_fnv1a64"] = serde_json::json!(format!("{:016x}", fnv1a64(&mesh_file)));
                 insta::assert_json_snapshot!("report", r);
             });
         });
     }
 
-    /// A small spec with every output, written in a temporary folder.
-    fn small_spec(dir: &Path, mesh: &str, extra: &str) -> std::path::PathBuf {
+    /// A small spec with every output, written in a temporary folder. `optimized`: a
+    /// 4×2×1 cantilever graded by the optimizer's densities (with the density field),
+    /// else a 2×2×1 uniform block.
+    fn small_spec(dir: &Path, mesh: &str, extra: &str, optimized: bool) -> std::path::PathBuf {
+        let (size, grading, physics, density) = if optimized {
+            (
+                "[4 mm, 2 mm, 1 mm]",
+                "density(min = 12 %, max = 40 %)",
+                r#"support root {
+    on  = face(x_min)
+    fix = all
+  }
+  load tip {
+    on    = edge(x_max, y_min)
+    force = [0 N, -1 N, 0 N]
+  }
+  optimize {
+    volume_fraction = 40 %
+    max_iterations  = 12
+  }"#,
+                "density = \"small.vti\"",
+            )
+        } else {
+            ("[2 mm, 2 mm, 1 mm]", "uniform(18 %)", "", "")
+        };
         let spec = format!(
             r#"design small {{
   domain {{
-    size  = [2 mm, 2 mm, 1 mm]
+    size  = {size}
     voxel = 1 mm
   }}
   material {{
     youngs_modulus = 2 GPa
     poisson_ratio  = 0.3
   }}
+  {physics}
   lattice {{
     cell    = bcc
-    grading = uniform(18 %)
+    grading = {grading}
     {extra}
   }}
   output {{
     mesh    = "{mesh}"
     report  = "small.json"
     preview = "small.png"
+    {density}
   }}
 }}
 "#
@@ -1100,7 +1146,7 @@ mod build {
     #[test]
     fn small_spec_report_golden() {
         let dir = tempfile::tempdir().expect("temp dir");
-        let spec = small_spec(dir.path(), "small.stl", "");
+        let spec = small_spec(dir.path(), "small.stl", "", false);
         let out = fglc(&["build", spec.to_str().expect("utf-8"), "--quiet"]);
         assert_eq!(
             out.status.code(),
@@ -1110,51 +1156,95 @@ mod build {
         );
         let mut r = report(dir.path(), "small.json");
         normalise(&mut r, None);
-        let bytes = std::fs::read(dir.path().join("small.stl")).expect("mesh");
-        r["mesh_fnv1a64"] = serde_json::json!(format!("{:016x}", fnv1a64(&bytes)));
+        r["mesh_fnv1a64"] =
+            serde_json::json!(format!("{:016x}", fnv1a64(&dir.path().join("small.stl"))));
         insta::with_settings!({snapshot_path => "../golden/report", prepend_module_to_snapshot => false}, {
             insta::assert_json_snapshot!("report@small", r);
         });
     }
 
-    #[test]
-    fn build_is_the_same_bytes_whatever_the_thread_count() {
-        let dir = tempfile::tempdir().expect("temp dir");
-        let spec = small_spec(dir.path(), "small.stl", "");
-        let mut outs = Vec::new();
-        for threads in ["1", "2"] {
-            let o = dir.path().join(format!("t{threads}"));
-            let out = fglc(&[
-                "build",
-                spec.to_str().expect("utf-8"),
-                "-o",
-                o.to_str().expect("utf-8"),
-                "--threads",
-                threads,
-                "--quiet",
-            ]);
-            assert_eq!(
-                out.status.code(),
-                Some(0),
-                "{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-            assert!(out.stdout.is_empty(), "--quiet prints nothing");
-            let mut r = report(&o, "small.json");
-            normalise(&mut r, None);
-            outs.push((
-                std::fs::read(o.join("small.stl")).expect("mesh"),
-                std::fs::read(o.join("small.png")).expect("preview"),
-                r,
-            ));
-        }
-        assert!(
-            outs[0].0 == outs[1].0,
-            "STL differs between 1 and 2 threads"
+    /// Every output file of a build and its report without timings.
+    struct Outputs {
+        stl: Vec<u8>,
+        png: Vec<u8>,
+        vti: Vec<u8>,
+        report: serde_json::Value,
+    }
+
+    fn build_with_threads(spec: &Path, out: &Path, threads: &str) -> Outputs {
+        let o = fglc(&[
+            "build",
+            spec.to_str().expect("utf-8"),
+            "-o",
+            out.to_str().expect("utf-8"),
+            "--threads",
+            threads,
+            "--quiet",
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
         );
-        assert!(outs[0].1 == outs[1].1, "preview differs");
-        assert_eq!(outs[0].2, outs[1].2);
-        assert_eq!(&outs[0].1[1..4], b"PNG");
+        assert!(o.stdout.is_empty(), "--quiet prints nothing");
+        let mut report = report(out, "small.json");
+        report
+            .as_object_mut()
+            .expect("an object")
+            .remove("timings_s");
+        Outputs {
+            stl: std::fs::read(out.join("small.stl")).expect("mesh"),
+            png: std::fs::read(out.join("small.png")).expect("preview"),
+            vti: std::fs::read(out.join("small.vti")).unwrap_or_default(),
+            report,
+        }
+    }
+
+    /// The optimizer, the grading, the cells, the preview and the density field come out
+    /// the same bytes on 1, 2 and 3 threads (3 is more threads than this machine's
+    /// cores: the cells' parallel batches split differently, the solver's team is capped
+    /// at the cores); and the optimized build is pinned by a golden.
+    #[test]
+    fn optimized_build_is_the_same_bytes_whatever_the_thread_count() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let spec = small_spec(dir.path(), "small.stl", "", true);
+        let outs: Vec<Outputs> = ["1", "2", "3"]
+            .iter()
+            .map(|t| build_with_threads(&spec, &dir.path().join(format!("t{t}")), t))
+            .collect();
+        let first = &outs[0];
+        assert!(first.report["optimizer"]["iterations"].as_u64() > Some(1));
+        assert_eq!(&first.png[1..4], b"PNG");
+        assert!(first.vti.starts_with(b"<?xml"), "density field written");
+        for (o, t) in outs.iter().zip(["1", "2", "3"]).skip(1) {
+            assert!(o.stl == first.stl, "STL differs between 1 and {t} threads");
+            assert!(
+                o.png == first.png,
+                "preview differs between 1 and {t} threads"
+            );
+            assert!(
+                o.vti == first.vti,
+                "density differs between 1 and {t} threads"
+            );
+            assert_eq!(
+                o.report, first.report,
+                "report differs between 1 and {t} threads"
+            );
+        }
+        let mut r = first.report.clone();
+        normalise(&mut r, None);
+        r["mesh_fnv1a64"] = serde_json::json!(format!(
+            "{:016x}",
+            fnv1a64(&dir.path().join("t1/small.stl"))
+        ));
+        r["density_fnv1a64"] = serde_json::json!(format!(
+            "{:016x}",
+            fnv1a64(&dir.path().join("t1/small.vti"))
+        ));
+        insta::with_settings!({snapshot_path => "../golden/report", prepend_module_to_snapshot => false}, {
+            insta::assert_json_snapshot!("report@small_optimized", r);
+        });
         // The emitted file passes the verifier on its own.
         let v = fglc(&[
             "verify",
@@ -1169,10 +1259,47 @@ mod build {
     }
 
     #[test]
+    fn uniform_build_is_the_same_bytes_on_1_and_3_threads() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let spec = small_spec(dir.path(), "small.stl", "", false);
+        let a = build_with_threads(&spec, &dir.path().join("t1"), "1");
+        let b = build_with_threads(&spec, &dir.path().join("t3"), "3");
+        assert!(a.stl == b.stl && a.png == b.png, "outputs differ");
+        assert_eq!(a.report, b.report);
+    }
+
+    /// The library pipeline itself (no binary): the same mesh, densities and findings on
+    /// 1, 2 and 3 threads.
+    #[test]
+    fn pipeline_is_the_same_whatever_the_thread_count() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let spec = small_spec(dir.path(), "small.stl", "", true);
+        let (design, spans, _) =
+            fglc::driver::spec::load_design_with_spans(&spec).expect("the spec loads");
+        let run = |threads: usize| {
+            fglc::pipeline::run(&design, &spans, &fglc::pipeline::Config::quiet(threads))
+                .unwrap_or_else(|e| panic!("{:?}", e.into_diagnostics(&spans)))
+        };
+        let one = run(1);
+        assert!(one.passed(), "{:?}", one.verification.verify);
+        assert!(one.estimate.triangles > 0);
+        for threads in [2, 3] {
+            let other = run(threads);
+            assert_eq!(other.assembly.mesh, one.assembly.mesh, "{threads} threads");
+            assert_eq!(
+                other.densities.as_ref().map(|d| &d.rho),
+                one.densities.as_ref().map(|d| &d.rho)
+            );
+            assert_eq!(other.grading, one.grading);
+            assert_eq!(other.verification.verify, one.verification.verify);
+        }
+    }
+
+    #[test]
     fn every_mesh_format_is_written_and_verifies() {
         let dir = tempfile::tempdir().expect("temp dir");
         for ext in ["obj", "ply", "3mf"] {
-            let spec = small_spec(dir.path(), &format!("small.{ext}"), "trim = none");
+            let spec = small_spec(dir.path(), &format!("small.{ext}"), "trim = none", false);
             let out = fglc(&["build", spec.to_str().expect("utf-8")]);
             assert_eq!(
                 out.status.code(),
@@ -1206,10 +1333,9 @@ mod build {
     #[test]
     fn a_spec_error_exits_2_and_writes_nothing() {
         let dir = tempfile::tempdir().expect("temp dir");
-        let spec = small_spec(dir.path(), "small.stl", "sides = 2");
+        let spec = small_spec(dir.path(), "small.stl", "sides = 2", false);
         let out = fglc(&["build", spec.to_str().expect("utf-8")]);
         assert_eq!(out.status.code(), Some(2));
         assert!(!dir.path().join("small.stl").exists());
-        let _ = root();
     }
 }

@@ -12,13 +12,17 @@
 //! tessellation's samples along and around a strut each grow as 1/√tolerance), so the
 //! estimate itself stays cheap however fine the spec asks.
 //!
-//! Invariants: the estimate never builds more than [`PROBES`] cells; it ignores what
-//! trimming removes at the box faces and voids, so it errs on the large side there.
+//! A connecting cell counts with the share of its octants the lattice keeps (with `trim =
+//! boundary` the box trim and the void cut remove the octants toward voxels without a
+//! cell), so a face node counts half.
+//!
+//! Invariant: the estimate never builds more than [`PROBES`] cells (beside the map it
+//! reads diameters from).
 
 use crate::cell::{self, map::VolumeFractionMap, CellError};
 use crate::diag::Diagnostic;
-use crate::ir::{Design, Grading, Grid, Lattice, MeshFormat, VoxelKind};
-use crate::lattice::grade::VoxelGrading;
+use crate::ir::{Design, Grading, Grid, Lattice, MeshFormat, Trim, VoxelKind};
+use crate::lattice::grade::{self, VoxelGrading};
 use crate::lower::DesignSpans;
 
 /// The coarsest probe tolerance, in voxels: the default `lattice.tolerance`, at which one
@@ -137,12 +141,12 @@ impl Estimate {
             VoxelKind::Solid => (a, b + 1),
             VoxelKind::Void => (a, b),
         });
-        let connecting = touched_nodes(&design.grid, &design.voxels);
+        let (connecting, kept) =
+            connecting_cells(&design.grid, &design.voxels, design.lattice.trim);
         let central = design_cells + solid_cells;
         let per_typ = per.at(d_typ);
-        let triangles = design_cells as f64 * per_typ
-            + solid_cells as f64 * per.at(d_max)
-            + connecting as f64 * per_typ;
+        let triangles =
+            design_cells as f64 * per_typ + solid_cells as f64 * per.at(d_max) + kept * per_typ;
         Ok(Estimate::new(
             central,
             connecting,
@@ -163,12 +167,13 @@ impl Estimate {
         };
         let per = CellTriangles::measure(lat, grid.voxel, lo, hi)?;
         let central: f64 = grading.diameter.iter().flatten().map(|&d| per.at(d)).sum();
-        let connecting: f64 = grading
-            .node_diameter
-            .iter()
-            .flatten()
-            .map(|&d| per.at(d))
-            .sum();
+        let mut connecting = 0.0;
+        for (n, d) in grading.node_diameter.iter().enumerate() {
+            if let Some(d) = d {
+                connecting +=
+                    kept_share(grid, n, lat.trim, |v| grading.diameter[v].is_some()) * per.at(*d);
+            }
+        }
         Ok(Estimate::new(
             grading.central_cells(),
             grading.connecting_cells(),
@@ -206,19 +211,36 @@ impl Estimate {
     }
 }
 
-/// Grid nodes touched by at least one voxel with a cell (the connecting cells).
-fn touched_nodes(grid: &Grid, voxels: &[VoxelKind]) -> usize {
+/// The share of a connecting cell at node `n` that the lattice keeps: all of it with
+/// `trim = none`; with `trim = boundary` the octants toward voxels with a cell (the box
+/// trim and the void cut remove the others).
+fn kept_share(grid: &Grid, n: usize, trim: Trim, has_cell: impl Fn(usize) -> bool) -> f64 {
+    if trim == Trim::None {
+        return 1.0;
+    }
+    let (i, j, k) = grid.node_ijk(n);
+    let around = grade::voxels_around_node(grid, i, j, k);
+    around.into_iter().filter(|&v| has_cell(v)).count() as f64 / 8.0
+}
+
+/// The connecting cells (grid nodes touched by a voxel with a cell) and the sum of their
+/// kept shares.
+fn connecting_cells(grid: &Grid, voxels: &[VoxelKind], trim: Trim) -> (usize, f64) {
+    let has_cell = |v: usize| voxels[v] != VoxelKind::Void;
     let mut touched = vec![false; grid.num_nodes()];
-    for (v, kind) in voxels.iter().enumerate() {
-        if *kind == VoxelKind::Void {
-            continue;
-        }
+    for v in (0..voxels.len()).filter(|&v| has_cell(v)) {
         let (i, j, k) = grid.voxel_ijk(v);
         for c in 0..8 {
             touched[grid.node_index(i + (c & 1), j + ((c >> 1) & 1), k + (c >> 2))] = true;
         }
     }
-    touched.iter().filter(|t| **t).count()
+    let mut count = 0;
+    let mut kept = 0.0;
+    for n in (0..touched.len()).filter(|&n| touched[n]) {
+        count += 1;
+        kept += kept_share(grid, n, trim, has_cell);
+    }
+    (count, kept)
 }
 
 /// `12.3 M`-style count.
