@@ -14,5 +14,6 @@ pub mod lattice;
 pub mod lower;
 pub mod mesh;
 pub mod optimize;
+pub mod pipeline;
 pub mod syntax;
 pub mod verify;

@@ -165,7 +165,6 @@ pub fn max_diameter(voxel: f64, sides: usize) -> f64 {
 #[derive(Clone, Debug)]
 pub struct Assembly {
     pub mesh: Mesh,
-    pub skeleton: Skeleton,
     pub central_cells: usize,
     pub connecting_cells: usize,
     pub joints: usize,
@@ -464,7 +463,6 @@ pub fn assemble(
     let t_crease = std::time::Instant::now();
     let max_joint_crease_deg = max_dihedral_deg(&mesh, &welded.ring_edges);
     let crease_s = t_crease.elapsed().as_secs_f64();
-    let skeleton = super::skeleton::of_layout(&layout, &centrals, &nodes);
 
     let mut joint_rings = welded.joint_rings;
     let mut trim_stats = None;
@@ -482,7 +480,6 @@ pub fn assemble(
     let trim_s = t_trim.elapsed().as_secs_f64();
     Ok(Assembly {
         mesh,
-        skeleton,
         central_cells: centrals.len(),
         connecting_cells: nodes.len(),
         joints: welded.joints,
@@ -495,6 +492,13 @@ pub fn assemble(
         trim_s,
         crease_s,
     })
+}
+
+/// The node-and-beam skeleton of the lattice that [`assemble`] builds with the same
+/// arguments (built on request: the mesh does not need it).
+pub fn skeleton_of(grid: &Grid, grading: &VoxelGrading, params: &LatticeParams) -> Skeleton {
+    let layout = Layout::new(grid, grading, params);
+    super::skeleton::of_layout(&layout, &layout.centrals(), &layout.nodes())
 }
 
 /// Build every central cell and append it to `mesh` in voxel order. Returns the global ids
