@@ -65,7 +65,7 @@ fn fgl(spec: &str, div: f64, compare: Vec<Compare>) -> Fgl {
     });
     let t = Instant::now();
     let rho = design.optimize.map(|_| {
-        fglc::optimize::optimize(&design, &mut |_, _| {})
+        fglc::optimize::optimize(&design, rayon::current_num_threads(), &mut |_, _| {})
             .unwrap_or_else(|e| panic!("optimize: {e:?}"))
             .rho
     });
@@ -119,9 +119,15 @@ fn paper(div: f64) {
             f.mesh.triangles.len()
         );
         let t = Instant::now();
-        let r = analyze::run(&f.design, &f.mesh, f.rho.as_deref(), &f.builder)
-            .unwrap_or_else(|e| panic!("analyze: {e:?}"))
-            .expect("analyze block");
+        let r = analyze::run(
+            &f.design,
+            &f.mesh,
+            f.rho.as_deref(),
+            &f.builder,
+            rayon::current_num_threads(),
+        )
+        .unwrap_or_else(|e| panic!("analyze: {e:?}"))
+        .expect("analyze block");
         print_case("FGL", r.volume_fraction, &r.case);
         for (name, c) in [
             ("uniform", &r.uniform),
@@ -199,8 +205,14 @@ fn case(spec: &str, mesh: &Path, model: &str, div: f64) {
         .unwrap_or_else(|f| panic!("{spec}: {:?}", f.diagnostics));
     let mesh = read_mesh(mesh);
     let (t, c0) = (Instant::now(), cpu_seconds());
-    let a = analyze::analyze_mesh_with(&design, &mesh, design.grid.voxel / div, model_of(model))
-        .unwrap_or_else(|d| panic!("analyze: {d:?}"));
+    let a = analyze::analyze_mesh_with(
+        &design,
+        &mesh,
+        design.grid.voxel / div,
+        model_of(model),
+        rayon::current_num_threads(),
+    )
+    .unwrap_or_else(|d| panic!("analyze: {d:?}"));
     let r = &a.results;
     println!(
         "CASE\t{:.6e}\t{:.6e}\t{:.6}\t{}\t{}\t{:.2}\t{:.2}\t{:.0}\t{:.6e}\t{:.6e}",
@@ -518,7 +530,7 @@ fn one(spec: &str, div: f64, model: analyze::Model) {
     let material = match model {
         analyze::Model::Threshold => analyze::voxelize::voxelize_matched(
             &f.mesh,
-            fine.voxel_grid(),
+            fine.grid,
             analyze::voxelize::SAMPLES_PER_EDGE,
             f.mesh.signed_volume(),
         )
@@ -527,7 +539,7 @@ fn one(spec: &str, div: f64, model: analyze::Model) {
         .count() as f64,
         analyze::Model::PartialVolume => analyze::voxelize::inside_fractions(
             &f.mesh,
-            fine.voxel_grid(),
+            fine.grid,
             analyze::voxelize::FRACTION_LINES_PER_EDGE,
         )
         .iter()
@@ -536,14 +548,16 @@ fn one(spec: &str, div: f64, model: analyze::Model) {
     };
     let vox_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let a = analyze::analyze_mesh_with(&f.design, &f.mesh, res, model).expect("FGL");
+    let a =
+        analyze::analyze_mesh_with(&f.design, &f.mesh, res, model, rayon::current_num_threads())
+            .expect("FGL");
     let total = t.elapsed().as_secs_f64();
     let cpu = cpu_seconds() - c0;
     let c = &a.results;
     println!(
         "| {spec} | {model:?} | voxel/{div} | {:.4} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} | {:.4e} |",
-        fine.h,
-        fine.num_elements(),
+        fine.h(),
+        fine.grid.num_voxels(),
         material,
         c.dofs,
         c.cg_iterations,

@@ -88,7 +88,8 @@ fn cantilever() {
         fglc::driver::spec::load_design_with_spans(&spec).expect("the spec loads");
     rows.push(Row::now("parse", t.elapsed().as_secs_f64()));
     let t = Instant::now();
-    let d = fglc::optimize::optimize(&design, &mut |_, _| {}).expect("optimizes");
+    let d = fglc::optimize::optimize(&design, rayon::current_num_threads(), &mut |_, _| {})
+        .expect("optimizes");
     rows.push(Row::now("optimize", t.elapsed().as_secs_f64()));
     let t = Instant::now();
     let lat = design.lattice;

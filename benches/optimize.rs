@@ -50,7 +50,9 @@ fn child(n: [usize; 3], threads: usize, iterations: usize) {
     let t0 = Instant::now();
     let r = pool
         .install(|| {
-            fglc::optimize::optimize(&d, &mut |_, _| stamps.push(t0.elapsed().as_secs_f64()))
+            fglc::optimize::optimize(&d, threads, &mut |_, _| {
+                stamps.push(t0.elapsed().as_secs_f64())
+            })
         })
         .expect("optimizes");
     let total = t0.elapsed().as_secs_f64();

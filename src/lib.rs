@@ -13,5 +13,6 @@ pub mod lattice;
 pub mod lower;
 pub mod mesh;
 pub mod optimize;
+pub mod rigid;
 pub mod syntax;
 pub mod verify;

@@ -19,6 +19,26 @@ fn material() -> Material {
     }
 }
 
+/// The FE problem of a model test, on a team of 2 (results do not depend on it).
+fn problem<'a>(
+    grid: &'a Grid,
+    fine: &FineGrid,
+    material: &Material,
+    supports: &'a [Support],
+    loads: &'a [Load],
+    reference_voxels: usize,
+) -> model::Problem<'a> {
+    model::Problem {
+        grid,
+        fine: *fine,
+        material: *material,
+        supports,
+        loads,
+        reference_voxels,
+        threads: 2,
+    }
+}
+
 /// Coarse nodes of `grid` for which `pick(i, j, k)` holds.
 fn nodes(grid: &Grid, pick: impl Fn(usize, usize, usize) -> bool) -> Vec<usize> {
     let mut out = Vec::new();
@@ -85,16 +105,11 @@ fn free_contraction_supports(g: &Grid) -> Vec<Support> {
 
 /// The all-solid fine grid under `loads`, held by `free_contraction_supports`.
 fn solve_free_contraction(g: &Grid, fine: &FineGrid, loads: &[Load]) -> model::Solution {
-    let solid = vec![true; fine.num_elements()];
+    let solid = vec![true; fine.grid.num_voxels()];
     let supports = free_contraction_supports(g);
     model::solve(
-        g,
-        fine,
+        &problem(g, fine, &material(), &supports, loads, g.num_voxels()),
         &solid,
-        &material(),
-        &supports,
-        loads,
-        g.num_voxels(),
     )
     .unwrap()
 }
@@ -124,8 +139,8 @@ fn patch_test_uniform_tension_is_exact() {
     let sol = solve_free_contraction(&g, &fine, &loads);
     let eps = sigma / E;
     let mut worst = 0.0f64;
-    for n in 0..fine.num_nodes() {
-        let [i, j, k] = fine.node_ijk(n);
+    for n in 0..fine.grid.num_nodes() {
+        let [i, j, k] = fine.dims().node_ijk(n);
         let exact = [eps * i as f64, -NU * eps * j as f64, -NU * eps * k as f64];
         for d in 0..3 {
             worst = worst.max((sol.u[3 * n + d] - exact[d]).abs());
@@ -161,13 +176,13 @@ fn patch_test_uniform_tension_is_exact() {
 fn bar_in_tension_matches_fl_over_ea() {
     let g = unit_grid(10, 1, 1);
     let fine = FineGrid::new(&g, 0.25).unwrap();
-    assert_eq!((fine.sub, fine.n), (4, [40, 4, 4]));
+    assert_eq!((fine.sub, fine.dims().n), (4, [40, 4, 4]));
     let f = 100.0;
     let loads = vec![load("pull", nodes(&g, |i, _, _| i == g.nx), [f, 0.0, 0.0])];
     let sol = solve_free_contraction(&g, &fine, &loads);
     let delta = f * 10.0 / (E * 1.0);
     // Mid-length, far from both ends, the stress is uniform: u_x(L/2) = δ/2 on the axis.
-    let mid = sol.u[3 * fine.node(20, 2, 2)];
+    let mid = sol.u[3 * fine.grid.node_index(20, 2, 2)];
     assert!(
         (mid / (0.5 * delta) - 1.0).abs() < 1e-3,
         "u(L/2) = {mid:e} vs FL/2EA = {:e}",
@@ -202,8 +217,12 @@ fn slender_cantilever_matches_euler_bernoulli() {
             nodes(&g, |i, j, _| i == g.nx && j == 0),
             [0.0, -p, 0.0],
         )];
-        let solid = vec![true; fine.num_elements()];
-        let sol = model::solve(&g, &fine, &solid, &material(), &supports, &loads, 20).unwrap();
+        let solid = vec![true; fine.grid.num_voxels()];
+        let sol = model::solve(
+            &problem(&g, &fine, &material(), &supports, &loads, 20),
+            &solid,
+        )
+        .unwrap();
         // The tip itself carries the (line) load: the all-node maximum is the tip
         // deflection; a line load's log singularity is small at these grids.
         let tip = sol.results.max_displacement_all_mm;
@@ -226,11 +245,11 @@ fn selections_map_to_fine_nodes_on_material() {
     let fine = FineGrid::new(&g, 0.25).unwrap();
     // Material: everything but the fine column at the far tip that holds the edge's
     // middle, so the edge (x = 4, y = 0) keeps only fine nodes z ∈ {0, 1} and {3, 4}.
-    let mut solid = vec![true; fine.num_elements()];
-    let [nx, ny, _] = fine.n;
+    let mut solid = vec![true; fine.grid.num_voxels()];
+    let [nx, ny, _] = fine.dims().n;
     for k in 1..3 {
         for j in 0..ny {
-            solid[fine.element(nx - 1, j, k)] = false;
+            solid[fine.grid.voxel_index(nx - 1, j, k)] = false;
         }
     }
     let supports = vec![support("root", nodes(&g, |i, _, _| i == 0), [true; 3])];
@@ -239,23 +258,33 @@ fn selections_map_to_fine_nodes_on_material() {
         nodes(&g, |i, j, _| i == g.nx && j == 0),
         [0.0, -4.0, 0.0],
     )];
-    let sol = model::solve(&g, &fine, &solid, &material(), &supports, &loads, 8).unwrap();
+    let sol = model::solve(
+        &problem(&g, &fine, &material(), &supports, &loads, 8),
+        &solid,
+    )
+    .unwrap();
     // Four fine edge nodes touch material (z = 0, 1, 3, 4); each takes 1 N: fᵀu sums
     // their displacements.
-    let edge: Vec<usize> = [0, 1, 3, 4].map(|k| fine.node(nx, 0, k)).to_vec();
+    let edge: Vec<usize> = [0, 1, 3, 4]
+        .map(|k| fine.grid.node_index(nx, 0, k))
+        .to_vec();
     let c: f64 = edge.iter().map(|&n| -sol.u[3 * n + 1]).sum();
     assert!((sol.results.compliance - c).abs() < 1e-12 * c.abs());
     // The support face: every node of x = 0 is fixed (zero displacement).
-    for k in 0..=fine.n[2] {
+    for k in 0..=fine.dims().n[2] {
         for j in 0..=ny {
-            let n = fine.node(0, j, k);
+            let n = fine.grid.node_index(0, j, k);
             assert_eq!(&sol.u[3 * n..3 * n + 3], &[0.0; 3]);
         }
     }
     // A point load lands on the one fine node of its coarse node.
     let point = vec![load("pt", vec![g.node_index(4, 2, 1)], [0.0, 0.0, 1.0])];
-    let sol = model::solve(&g, &fine, &solid, &material(), &supports, &point, 8).unwrap();
-    let n = fine.node(nx, fine.n[1], fine.n[2]);
+    let sol = model::solve(
+        &problem(&g, &fine, &material(), &supports, &point, 8),
+        &solid,
+    )
+    .unwrap();
+    let n = fine.grid.node_index(nx, fine.dims().n[1], fine.dims().n[2]);
     assert!((sol.results.compliance - sol.u[3 * n + 2]).abs() < 1e-15);
 }
 
@@ -266,35 +295,45 @@ fn islands_dropped_and_loads_on_nothing_refused() {
     let g = unit_grid(4, 1, 1);
     let fine = FineGrid::new(&g, 0.5).unwrap();
     // A bar over the first two voxels, and a free block at the far end.
-    let mut solid = vec![false; fine.num_elements()];
+    let mut solid = vec![false; fine.grid.num_voxels()];
     for k in 0..2 {
         for j in 0..2 {
             for i in 0..4 {
-                solid[fine.element(i, j, k)] = true;
+                solid[fine.grid.voxel_index(i, j, k)] = true;
             }
-            solid[fine.element(7, j, k)] = true;
+            solid[fine.grid.voxel_index(7, j, k)] = true;
         }
     }
     let supports = vec![support("root", nodes(&g, |i, _, _| i == 0), [true; 3])];
     let on_bar = vec![load("mid", nodes(&g, |i, _, _| i == 2), [0.0, -1.0, 0.0])];
-    let sol = model::solve(&g, &fine, &solid, &material(), &supports, &on_bar, 4).unwrap();
+    let sol = model::solve(
+        &problem(&g, &fine, &material(), &supports, &on_bar, 4),
+        &solid,
+    )
+    .unwrap();
     assert_eq!(sol.results.elements, 16);
     assert_eq!(sol.results.disconnected_elements, 4);
     assert!(sol.results.max_displacement_mm > 0.0);
     let on_island = vec![load("tip", nodes(&g, |i, _, _| i == 4), [0.0, -1.0, 0.0])];
-    let err = model::solve(&g, &fine, &solid, &material(), &supports, &on_island, 4)
-        .err()
-        .expect("island load refused");
+    let err = model::solve(
+        &problem(&g, &fine, &material(), &supports, &on_island, 4),
+        &solid,
+    )
+    .err()
+    .expect("island load refused");
     assert_eq!(err.code, "fgl::analyze::load_not_supported");
     let on_void = vec![load("gap", nodes(&g, |i, _, _| i == 3), [0.0, -1.0, 0.0])];
-    let err = model::solve(&g, &fine, &solid, &material(), &supports, &on_void, 4)
-        .err()
-        .expect("void load refused");
+    let err = model::solve(
+        &problem(&g, &fine, &material(), &supports, &on_void, 4),
+        &solid,
+    )
+    .err()
+    .expect("void load refused");
     assert_eq!(err.code, "fgl::analyze::selection_without_material");
     // A part touching the support only along a line (one fine node row) is a hinge.
-    let mut hinge = vec![false; fine.num_elements()];
+    let mut hinge = vec![false; fine.grid.num_voxels()];
     for i in 0..3 {
-        hinge[fine.element(i, 0, 0)] = true;
+        hinge[fine.grid.voxel_index(i, 0, 0)] = true;
     }
     let pin = vec![support(
         "pin",
@@ -302,7 +341,7 @@ fn islands_dropped_and_loads_on_nothing_refused() {
         [true; 3],
     )];
     let on_hinge = vec![load("h", nodes(&g, |i, _, _| i == 1), [0.0, -1.0, 0.0])];
-    let err = model::solve(&g, &fine, &hinge, &material(), &pin, &on_hinge, 4)
+    let err = model::solve(&problem(&g, &fine, &material(), &pin, &on_hinge, 4), &hinge)
         .err()
         .expect("a part held along one line is a mechanism");
     assert_eq!(err.code, "fgl::analyze::load_not_supported");
@@ -328,29 +367,31 @@ fn voxelized_box_mesh_gives_the_same_model() {
     let fine = FineGrid::new(&design.grid, 0.25).unwrap();
     let solid = voxelize::voxelize_matched(
         &mesh,
-        fine.voxel_grid(),
+        fine.grid,
         voxelize::SAMPLES_PER_EDGE,
         mesh.signed_volume(),
     );
     let count = solid.iter().filter(|s| **s).count();
     assert_eq!(count, 40 * 4 * 4);
-    for k in 0..fine.n[2] {
-        for j in 0..fine.n[1] {
-            for i in 0..fine.n[0] {
-                assert_eq!(solid[fine.element(i, j, k)], j < 4);
+    for k in 0..fine.dims().n[2] {
+        for j in 0..fine.dims().n[1] {
+            for i in 0..fine.dims().n[0] {
+                assert_eq!(solid[fine.grid.voxel_index(i, j, k)], j < 4);
             }
         }
     }
     let chain =
-        analyze::analyze_mesh_with(&design, &mesh, 0.25, analyze::Model::Threshold).unwrap();
+        analyze::analyze_mesh_with(&design, &mesh, 0.25, analyze::Model::Threshold, 2).unwrap();
     let direct = model::solve(
-        &design.grid,
-        &fine,
+        &problem(
+            &design.grid,
+            &fine,
+            &design.material,
+            &design.supports,
+            &design.loads,
+            20,
+        ),
         &solid,
-        &design.material,
-        &design.supports,
-        &design.loads,
-        20,
     )
     .unwrap();
     assert_eq!(chain.u, direct.u);
@@ -406,7 +447,7 @@ fn comparisons_match_the_volume() {
     let builder = Slabs { grid: g };
     let graded: Vec<Option<f64>> = rho.iter().map(|r| Some(0.2 + 0.42 * r)).collect();
     let fgl = builder.build(&graded).unwrap();
-    let r = analyze::run(&design, &fgl, Some(&rho), &builder)
+    let r = analyze::run(&design, &fgl, Some(&rho), &builder, 2)
         .unwrap()
         .expect("the spec asks for analysis");
     assert!((r.volume_fraction - 0.41).abs() < 1e-12);
@@ -440,7 +481,7 @@ fn comparisons_match_the_volume() {
         }
     }
     // The optimized topology needs densities.
-    let err = analyze::run(&design, &fgl, None, &builder).expect_err("no densities");
+    let err = analyze::run(&design, &fgl, None, &builder, 2).expect_err("no densities");
     assert_eq!(err[0].code, "fgl::analyze::no_densities");
 }
 
@@ -491,11 +532,11 @@ fn strut_design() -> Design {
 #[test]
 fn inside_fractions_of_a_box_are_exact() {
     let mesh = Mesh::cuboid([0.1, 0.0, 0.03], [0.9, 1.0, 0.37]);
-    let g = voxelize::VoxelGrid {
+    let g = Grid {
         nx: 4,
         ny: 2,
         nz: 4,
-        h: 0.25,
+        voxel: 0.25,
     };
     let f = voxelize::inside_fractions(&mesh, g, 4);
     let overlap = |lo: f64, hi: f64, a: f64, b: f64| ((hi.min(b) - lo.max(a)).max(0.0)) / 0.25;
@@ -514,7 +555,7 @@ fn inside_fractions_of_a_box_are_exact() {
                     / 4.0;
                 let want =
                     lines_x * overlap(y0, y0 + 0.25, 0.0, 1.0) * overlap(z0, z0 + 0.25, 0.03, 0.37);
-                let got = f[g.index(i, j, k)];
+                let got = f[g.voxel_index(i, j, k)];
                 assert!(
                     (got - want).abs() < 1e-12,
                     "element {i} {j} {k}: {got} vs {want}"
@@ -550,7 +591,7 @@ fn partial_volume_cantilever_converges_to_euler_bernoulli() {
     let exact = 20f64.powi(3) / (3.0 * E * i_area) + 20.0 / (5.0 / 6.0 * g_mod * d);
     // The load is spread over the end face: compliance / F is its mean deflection.
     let err = |m: analyze::Model, res: f64| {
-        let s = analyze::analyze_mesh_with(&design, &mesh, res, m).unwrap();
+        let s = analyze::analyze_mesh_with(&design, &mesh, res, m, 2).unwrap();
         s.results.compliance / 1.0 / exact - 1.0
     };
     use analyze::Model::{PartialVolume as Pv, Threshold as Th};
@@ -584,7 +625,7 @@ fn partial_volume_converges_on_an_inclined_strut() {
     let mesh = oblique_strut(3.0, 0.6, 0.5, 1.8, 0.3, 16);
     assert!(mesh.signed_volume() > 0.0);
     let c = |m: analyze::Model, res: f64| {
-        analyze::analyze_mesh_with(&design, &mesh, res, m)
+        analyze::analyze_mesh_with(&design, &mesh, res, m, 2)
             .unwrap()
             .results
             .compliance

@@ -2,6 +2,7 @@
 //! direct solve, odd and thin grids, singular systems, thread-count independence.
 
 use fglc::fem::{self, hex8, FemError, SolveOptions, Solver};
+use fglc::ir::Dims;
 use nalgebra::{DMatrix, DVector};
 
 fn fixed_face_x0(n: [usize; 3]) -> Vec<bool> {
@@ -99,7 +100,7 @@ fn multigrid_cg_matches_a_dense_solve() {
         let e = moduli(n[0] * n[1] * n[2], 1e-3, 7);
         let fixed = fixed_face_x0(n);
         let f = tip_load(n);
-        let mut s = Solver::new(n, 1.0, 0.3, fixed.clone()).unwrap();
+        let mut s = Solver::new(Dims::new(n), 1.0, 0.3, fixed.clone(), 2).unwrap();
         s.set_moduli(&e).unwrap();
         let mut u = vec![0.0; f.len()];
         let opts = SolveOptions {
@@ -121,7 +122,7 @@ fn multigrid_cg_matches_a_dense_solve() {
 }
 
 fn iterations(n: [usize; 3], e: &[f64]) -> usize {
-    let mut s = Solver::new(n, 1.0, 0.3, fixed_face_x0(n)).unwrap();
+    let mut s = Solver::new(Dims::new(n), 1.0, 0.3, fixed_face_x0(n), 2).unwrap();
     s.set_moduli(e).unwrap();
     let f = tip_load(n);
     let mut u = vec![0.0; f.len()];
@@ -164,7 +165,7 @@ fn odd_thin_and_high_contrast_grids_converge_quickly() {
 #[test]
 fn warm_start_from_the_solution_needs_no_iteration() {
     let n = [8, 4, 2];
-    let mut s = Solver::new(n, 1.0, 0.3, fixed_face_x0(n)).unwrap();
+    let mut s = Solver::new(Dims::new(n), 1.0, 0.3, fixed_face_x0(n), 2).unwrap();
     s.set_moduli(&vec![1.0; 64]).unwrap();
     let f = tip_load(n);
     let mut u = vec![0.0; f.len()];
@@ -180,12 +181,13 @@ fn warm_start_from_the_solution_needs_no_iteration() {
 #[test]
 fn an_unsupported_structure_is_singular_not_a_hang() {
     let n = [6, 3, 2];
-    let mut s = Solver::new(n, 1.0, 0.3, vec![false; 3 * 7 * 4 * 3]).unwrap();
+    let mut s = Solver::new(Dims::new(n), 1.0, 0.3, vec![false; 3 * 7 * 4 * 3], 2).unwrap();
     let err = s.set_moduli(&vec![1.0; 36]).unwrap_err();
     assert!(matches!(err, FemError::Singular { .. }), "{err:?}");
     // The kinematic check says the same before any matrix exists.
     let loaded = [6];
-    let u = fem::check_supported(n, &[true; 36], &vec![false; 3 * 84], &loaded).unwrap_err();
+    let u =
+        fem::check_supported(Dims::new(n), &[true; 36], &vec![false; 3 * 84], &loaded).unwrap_err();
     assert_eq!(u.free_motions, 6);
 }
 
@@ -201,10 +203,10 @@ fn a_pinned_line_leaves_one_rotation_free() {
         }
     }
     let loaded = [4 + sx * 2];
-    let u = fem::check_supported(n, &[true; 16], &fixed, &loaded).unwrap_err();
+    let u = fem::check_supported(Dims::new(n), &[true; 16], &fixed, &loaded).unwrap_err();
     assert_eq!(u.free_motions, 1);
     // A whole face holds it.
-    assert!(fem::check_supported(n, &[true; 16], &fixed_face_x0(n), &loaded).is_ok());
+    assert!(fem::check_supported(Dims::new(n), &[true; 16], &fixed_face_x0(n), &loaded).is_ok());
 }
 
 #[test]
@@ -213,7 +215,7 @@ fn a_load_cut_off_by_empty_voxels_is_detected() {
     let n = [5, 2, 2];
     let material: Vec<bool> = (0..20).map(|e| e % 5 != 2).collect();
     let loaded = [5]; // node (5, 0, 0)
-    let u = fem::check_supported(n, &material, &fixed_face_x0(n), &loaded).unwrap_err();
+    let u = fem::check_supported(Dims::new(n), &material, &fixed_face_x0(n), &loaded).unwrap_err();
     assert_eq!(u.free_motions, 6);
     // With moduli 0 in the slab, the solver agrees: its coarsest level is singular or
     // CG breaks down, either way an error.
@@ -221,7 +223,7 @@ fn a_load_cut_off_by_empty_voxels_is_detected() {
         .iter()
         .map(|&m| if m { 1.0 } else { 0.0 })
         .collect();
-    let mut s = Solver::new(n, 1.0, 0.3, fixed_face_x0(n)).unwrap();
+    let mut s = Solver::new(Dims::new(n), 1.0, 0.3, fixed_face_x0(n), 2).unwrap();
     let res = s.set_moduli(&e).and_then(|_| {
         let f = tip_load(n);
         let mut u = vec![0.0; f.len()];
@@ -235,18 +237,12 @@ fn results_do_not_depend_on_the_thread_count() {
     let n = [30, 14, 9];
     let e = moduli(n[0] * n[1] * n[2], 1e-6, 11);
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            let mut s = Solver::new(n, 1.0, 0.3, fixed_face_x0(n)).unwrap();
-            s.set_moduli(&e).unwrap();
-            let f = tip_load(n);
-            let mut u = vec![0.0; f.len()];
-            s.solve(&f, &mut u, SolveOptions::default()).unwrap();
-            u
-        })
+        let mut s = Solver::new(Dims::new(n), 1.0, 0.3, fixed_face_x0(n), threads).unwrap();
+        s.set_moduli(&e).unwrap();
+        let f = tip_load(n);
+        let mut u = vec![0.0; f.len()];
+        s.solve(&f, &mut u, SolveOptions::default()).unwrap();
+        u
     };
     let a = run(1);
     let b = run(2);
@@ -277,7 +273,7 @@ fn von_mises_of_uniaxial_tension() {
             f[3 * (4 + sx * (j + sy * k))] = 0.25;
         }
     }
-    let mut s = Solver::new(n, 1.0, 0.3, fixed).unwrap();
+    let mut s = Solver::new(Dims::new(n), 1.0, 0.3, fixed, 2).unwrap();
     s.set_moduli(&[2.0; 4]).unwrap();
     let mut u = vec![0.0; f.len()];
     s.solve(

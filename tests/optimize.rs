@@ -12,7 +12,7 @@ fn run_with(d: &Design, threads: usize) -> Densities {
         .num_threads(threads)
         .build()
         .expect("thread pool");
-    pool.install(|| optimize(d, &mut |_, _| {}).expect("optimizes"))
+    pool.install(|| optimize(d, threads, &mut |_, _| {}).expect("optimizes"))
 }
 
 fn run(d: &Design) -> Densities {
@@ -247,7 +247,7 @@ fn passive_solid_voxels_stay_solid_and_are_outside_the_volume() {
 }
 
 fn codes(d: &Design) -> Vec<&'static str> {
-    match optimize(d, &mut |_, _| {}) {
+    match optimize(d, 2, &mut |_, _| {}) {
         Ok(_) => vec![],
         Err(diags) => diags.iter().map(|d| d.code).collect(),
     }

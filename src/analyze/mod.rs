@@ -124,9 +124,14 @@ pub enum Model {
 pub const DEFAULT_MODEL: Model = Model::PartialVolume;
 
 /// Voxelize `mesh` and solve it under the design's supports and loads at `resolution`,
-/// with [`DEFAULT_MODEL`].
-pub fn analyze_mesh(design: &Design, mesh: &Mesh, resolution: f64) -> Result<Solution, Diagnostic> {
-    analyze_mesh_with(design, mesh, resolution, DEFAULT_MODEL)
+/// with [`DEFAULT_MODEL`], on a solver team of `threads`.
+pub fn analyze_mesh(
+    design: &Design,
+    mesh: &Mesh,
+    resolution: f64,
+    threads: usize,
+) -> Result<Solution, Diagnostic> {
+    analyze_mesh_with(design, mesh, resolution, DEFAULT_MODEL, threads)
 }
 
 /// [`analyze_mesh`] with a chosen model.
@@ -135,13 +140,14 @@ pub fn analyze_mesh_with(
     mesh: &Mesh,
     resolution: f64,
     model: Model,
+    threads: usize,
 ) -> Result<Solution, Diagnostic> {
     let fine = FineGrid::new(&design.grid, resolution)?;
     let (nref, _) = reference_volume(design);
     let fill: Vec<f64> = match model {
         Model::Threshold => voxelize::voxelize_matched(
             mesh,
-            fine.voxel_grid(),
+            fine.grid,
             voxelize::SAMPLES_PER_EDGE,
             mesh.signed_volume(),
         )
@@ -149,18 +155,19 @@ pub fn analyze_mesh_with(
         .map(|s| if s { 1.0 } else { 0.0 })
         .collect(),
         Model::PartialVolume => {
-            voxelize::inside_fractions(mesh, fine.voxel_grid(), voxelize::FRACTION_LINES_PER_EDGE)
+            voxelize::inside_fractions(mesh, fine.grid, voxelize::FRACTION_LINES_PER_EDGE)
         }
     };
-    model::solve_fill(
-        &design.grid,
-        &fine,
-        &fill,
-        &design.material,
-        &design.supports,
-        &design.loads,
-        nref,
-    )
+    let problem = model::Problem {
+        grid: &design.grid,
+        fine,
+        material: design.material,
+        supports: &design.supports,
+        loads: &design.loads,
+        reference_voxels: nref,
+        threads,
+    };
+    model::solve_fill(&problem, &fill)
 }
 
 /// Find the uniform cell fraction `f` on the voxels `cells` whose lattice has volume
@@ -230,11 +237,12 @@ fn comparison(
     target: f64,
     resolution: f64,
     fgl_displacement: f64,
+    threads: usize,
 ) -> Result<Comparison, Vec<Diagnostic>> {
     let t0 = std::time::Instant::now();
     let (nref, reference) = reference_volume(design);
     let (mesh, f, matched) = match_volume(builder, cells, target, reference, nref.max(1))?;
-    let sol = analyze_mesh(design, &mesh, resolution).map_err(|d| vec![d])?;
+    let sol = analyze_mesh(design, &mesh, resolution, threads).map_err(|d| vec![d])?;
     Ok(Comparison {
         volume_fraction: mesh.signed_volume() / reference,
         displacement_ratio: sol.results.max_displacement_mm / fgl_displacement,
@@ -248,19 +256,21 @@ fn comparison(
 
 /// The whole `analyze` step: the FGL `mesh`, then each comparison the spec asks for.
 /// `densities`: the optimizer's (filtered) densities per voxel, needed for
-/// `optimized_uniform`. Returns `Ok(None)` when the spec has no `analyze` block.
+/// `optimized_uniform`. Returns `Ok(None)` when the spec has no `analyze` block. `threads`:
+/// the solver's team size (results do not depend on it).
 pub fn run(
     design: &Design,
     mesh: &Mesh,
     densities: Option<&[f64]>,
     builder: &dyn LatticeBuilder,
+    threads: usize,
 ) -> Result<Option<Results>, Vec<Diagnostic>> {
     let Some(a) = &design.analyze else {
         return Ok(None);
     };
     let (_, reference) = reference_volume(design);
     let volume = mesh.signed_volume();
-    let main = analyze_mesh(design, mesh, a.resolution).map_err(|d| vec![d])?;
+    let main = analyze_mesh(design, mesh, a.resolution, threads).map_err(|d| vec![d])?;
     let fgl_u = main.results.max_displacement_mm;
     let mut results = Results {
         model: DEFAULT_MODEL,
@@ -284,6 +294,7 @@ pub fn run(
                     volume,
                     a.resolution,
                     fgl_u,
+                    threads,
                 )?);
             }
             Compare::OptimizedUniform => {
@@ -302,6 +313,7 @@ pub fn run(
                     volume,
                     a.resolution,
                     fgl_u,
+                    threads,
                 )?);
             }
         }

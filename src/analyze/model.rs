@@ -21,9 +21,8 @@
 //! an error, since no support carries it.
 
 use crate::diag::Diagnostic;
-use crate::fem::{self, SolveOptions, Solver};
-use crate::ir::{Grid, Load, Material, Support};
-use nalgebra::{Matrix6, SymmetricEigen, Vector6};
+use crate::fem::{self, Components, SolveOptions, SolveStats, Solver};
+use crate::ir::{Dims, Grid, Load, Material, Support};
 use serde::Serialize;
 
 /// Largest fine model accepted. At ~250 bytes per node of solver state (vectors of CG and
@@ -70,18 +69,12 @@ pub const STRESS_MIN_FILL: f64 = 0.5;
 /// Percentile of element von Mises stresses reported as a singularity-free summary.
 pub const STRESS_PERCENTILE: f64 = 0.99;
 
-/// A component is rigidly supported when the smallest eigenvalue of its normalised
-/// rigid-body Gram matrix is above this fraction of the largest (as in
-/// `fem::stability`: a real constraint gives ≳ (h/L)², rounding ~1e-16).
-const RANK_TOLERANCE: f64 = 1e-12;
-
-/// The fine grid of the FE model.
+/// The fine grid of the FE model: its own voxel grid (the elements) nested in the design
+/// grid.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FineGrid {
-    /// Elements per axis.
-    pub n: [usize; 3],
-    /// Element edge, mm.
-    pub h: f64,
+    /// The elements: `sub` per design voxel edge, edge `voxel / sub` (mm), same origin.
+    pub grid: Grid,
     /// Fine elements per design voxel edge.
     pub sub: usize,
 }
@@ -117,47 +110,40 @@ impl FineGrid {
         }
         let sub = s as usize;
         Ok(FineGrid {
-            n: [grid.nx * sub, grid.ny * sub, grid.nz * sub],
-            h: grid.voxel / s,
+            grid: Grid {
+                nx: grid.nx * sub,
+                ny: grid.ny * sub,
+                nz: grid.nz * sub,
+                voxel: grid.voxel / s,
+            },
             sub,
         })
     }
-    pub fn num_elements(&self) -> usize {
-        self.n[0] * self.n[1] * self.n[2]
+    /// The elements' numbering.
+    pub fn dims(&self) -> Dims {
+        self.grid.dims()
     }
-    pub fn num_nodes(&self) -> usize {
-        (self.n[0] + 1) * (self.n[1] + 1) * (self.n[2] + 1)
+    /// Element edge, mm.
+    pub fn h(&self) -> f64 {
+        self.grid.voxel
     }
-    pub fn node(&self, i: usize, j: usize, k: usize) -> usize {
-        i + (self.n[0] + 1) * (j + (self.n[1] + 1) * k)
-    }
-    pub fn node_ijk(&self, n: usize) -> [usize; 3] {
-        let (sx, sy) = (self.n[0] + 1, self.n[1] + 1);
-        [n % sx, (n / sx) % sy, n / (sx * sy)]
-    }
-    pub fn element(&self, i: usize, j: usize, k: usize) -> usize {
-        i + self.n[0] * (j + self.n[1] * k)
-    }
-    /// The (up to 8) elements around node `(i, j, k)`.
-    fn elements_around(&self, [i, j, k]: [usize; 3], out: &mut Vec<usize>) {
-        out.clear();
-        for ek in k.saturating_sub(1)..=k.min(self.n[2] - 1) {
-            for ej in j.saturating_sub(1)..=j.min(self.n[1] - 1) {
-                for ei in i.saturating_sub(1)..=i.min(self.n[0] - 1) {
-                    out.push(self.element(ei, ej, ek));
-                }
-            }
-        }
-    }
-    /// The voxel grid for `voxelize` (same elements, same order).
-    pub fn voxel_grid(&self) -> super::voxelize::VoxelGrid {
-        super::voxelize::VoxelGrid {
-            nx: self.n[0],
-            ny: self.n[1],
-            nz: self.n[2],
-            h: self.h,
-        }
-    }
+}
+
+/// One structure's FE problem apart from its material: the design grid the spec's
+/// selections are numbered on, the fine grid, material, supports, loads, the reference
+/// volume and the solver's thread count.
+#[derive(Clone, Copy, Debug)]
+pub struct Problem<'a> {
+    pub grid: &'a Grid,
+    pub fine: FineGrid,
+    pub material: Material,
+    pub supports: &'a [Support],
+    pub loads: &'a [Load],
+    /// Design voxels that are not void: the reference volume of `voxel_volume_fraction`.
+    pub reference_voxels: usize,
+    /// Members of the solver's thread team (`fem::team`; the result does not depend on
+    /// it).
+    pub threads: usize,
 }
 
 /// What the solve of one structure gives. Field names follow LANGUAGE.md §3 `analyze`
@@ -226,18 +212,16 @@ fn selection_box(grid: &Grid, fine: &FineGrid, nodes: &[usize]) -> Option<[[usiz
     }
 }
 
-/// The fine nodes in `b` (x fastest, ascending index) for which `touch` holds.
-fn nodes_in_box(
-    fine: &FineGrid,
-    b: [[usize; 2]; 3],
-    mut touch: impl FnMut([usize; 3]) -> bool,
-) -> Vec<usize> {
+/// The fine nodes in `b` (x fastest, ascending index) with an element around them for
+/// which `mask` holds.
+fn nodes_in_box(dims: Dims, b: [[usize; 2]; 3], mask: impl Fn(usize) -> bool) -> Vec<usize> {
     let mut out = Vec::new();
     for k in b[2][0]..=b[2][1] {
         for j in b[1][0]..=b[1][1] {
             for i in b[0][0]..=b[0][1] {
-                if touch([i, j, k]) {
-                    out.push(fine.node(i, j, k));
+                let around = dims.voxels_around(i, j, k);
+                if around.into_iter().flatten().any(&mask) {
+                    out.push(dims.node(i, j, k));
                 }
             }
         }
@@ -250,7 +234,7 @@ fn no_material(kind: &str, name: &str, fine: &FineGrid) -> Diagnostic {
         "fgl::analyze::selection_without_material",
         format!(
             "{kind} `{name}`: no node of the {:.4} mm analysis grid in its region touches the lattice",
-            fine.h
+            fine.h()
         ),
     )
     .with_help(
@@ -259,106 +243,26 @@ fn no_material(kind: &str, name: &str, fine: &FineGrid) -> Diagnostic {
     )
 }
 
-/// Union-find root with path halving.
-fn find(p: &mut [u32], mut a: usize) -> usize {
-    while p[a] as usize != a {
-        p[a] = p[p[a] as usize];
-        a = p[a] as usize;
-    }
-    a
-}
-
-/// Per solid element, its face-connected component id (ids in order of first element),
-/// `u32::MAX` for empty elements; and the number of components.
-fn components(fine: &FineGrid, solid: &[bool]) -> (Vec<u32>, usize) {
-    let [nx, ny, nz] = fine.n;
-    let nel = fine.num_elements();
-    let mut parent: Vec<u32> = (0..nel as u32).collect();
-    for k in 0..nz {
-        for j in 0..ny {
-            for i in 0..nx {
-                let e = fine.element(i, j, k);
-                if !solid[e] {
-                    continue;
-                }
-                let link = |f: usize, parent: &mut Vec<u32>| {
-                    if solid[f] {
-                        let (ra, rb) = (find(parent, e), find(parent, f));
-                        if ra != rb {
-                            parent[ra.max(rb)] = ra.min(rb) as u32;
-                        }
-                    }
-                };
-                if i + 1 < nx {
-                    link(e + 1, &mut parent);
-                }
-                if j + 1 < ny {
-                    link(e + nx, &mut parent);
-                }
-                if k + 1 < nz {
-                    link(e + nx * ny, &mut parent);
-                }
-            }
-        }
-    }
-    let mut id = vec![u32::MAX; nel];
-    let mut count = 0usize;
-    for e in 0..nel {
-        if solid[e] {
-            let r = find(&mut parent, e);
-            if id[r] == u32::MAX {
-                id[r] = count as u32;
-                count += 1;
-            }
-            id[e] = id[r];
-        }
-    }
-    (id, count)
-}
-
-/// Solve the structure whose solid fine elements are `solid` under the spec's supports and
-/// loads (coarse node selections on `grid`). `reference_voxels`: number of design voxels
-/// that are not void (the reference volume of `voxel_volume_fraction`). The thresholded
-/// model: [`solve_fill`] with fill 1 on solid elements and 0 elsewhere.
-pub fn solve(
-    grid: &Grid,
-    fine: &FineGrid,
-    solid: &[bool],
-    material: &Material,
-    supports: &[Support],
-    loads: &[Load],
-    reference_voxels: usize,
-) -> Result<Solution, Diagnostic> {
+/// Solve the structure whose solid fine elements are `solid`: the thresholded model,
+/// [`solve_fill`] with fill 1 on solid elements and 0 elsewhere.
+pub fn solve(problem: &Problem, solid: &[bool]) -> Result<Solution, Diagnostic> {
     let fill: Vec<f64> = solid.iter().map(|&s| if s { 1.0 } else { 0.0 }).collect();
-    solve_fill(
-        grid,
-        fine,
-        &fill,
-        material,
-        supports,
-        loads,
-        reference_voxels,
-    )
+    solve_fill(problem, &fill)
 }
 
 /// Solve the partial-volume (ersatz-material) model: element `e` has Young's modulus
 /// `E · fill[e]` (its inside volume fraction, in [0, 1]); elements with
-/// `fill < MIN_FILL` are void. Supports, loads, well-posedness and results as in
-/// [`solve`]; `voxel_volume_fraction` is the model's material volume `Σ fill` over the
-/// reference. Stresses are the material's, `E · ε` (not the element average `E·fill·ε`),
-/// and the stress summaries leave out elements less than `STRESS_MIN_FILL` full, whose
-/// strain is that of a soft stand-in, not of the material's surface.
-pub fn solve_fill(
-    grid: &Grid,
-    fine: &FineGrid,
-    fill: &[f64],
-    material: &Material,
-    supports: &[Support],
-    loads: &[Load],
-    reference_voxels: usize,
-) -> Result<Solution, Diagnostic> {
+/// `fill < MIN_FILL` are void. The supports and loads (coarse node selections on
+/// `problem.grid`) are mapped onto the fine nodes that touch material, only the
+/// face-connected pieces a support holds are kept (module doc), and
+/// `voxel_volume_fraction` is the model's material volume `Σ fill` over the reference.
+/// Stresses are the material's, `E · ε` (not the element average `E·fill·ε`), and the
+/// stress summaries leave out elements less than `STRESS_MIN_FILL` full, whose strain is
+/// that of a soft stand-in, not of the material's surface.
+pub fn solve_fill(problem: &Problem, fill: &[f64]) -> Result<Solution, Diagnostic> {
     let t0 = std::time::Instant::now();
-    let nel = fine.num_elements();
+    let fine = &problem.fine;
+    let nel = fine.grid.num_voxels();
     if fill.len() != nel {
         return Err(Diagnostic::error(
             "fgl::analyze::internal",
@@ -370,21 +274,85 @@ pub fn solve_fill(
         .map(|&f| if f >= MIN_FILL { f.min(1.0) } else { 0.0 })
         .collect();
     let solid: Vec<bool> = fill.iter().map(|&f| f > 0.0).collect();
-    let solid = &solid[..];
-    let nnodes = fine.num_nodes();
-    let mut around = Vec::with_capacity(8);
-    let touches = |ijk: [usize; 3], mask: &dyn Fn(usize) -> bool, around: &mut Vec<usize>| {
-        fine.elements_around(ijk, around);
-        around.iter().any(|&e| mask(e))
-    };
+    let fixed = fixed_dofs(problem, &solid)?;
+    let kept = held_material(fine.dims(), &solid, &fixed);
+    let kept_count = kept.iter().filter(|s| **s).count();
+    let (force, loaded) = nodal_forces(problem, &solid, &kept)?;
+    if kept_count == 0 {
+        return Err(Diagnostic::error(
+            "fgl::analyze::nothing_supported",
+            "no lattice material in the analysis model is held by the supports",
+        ));
+    }
+    let moduli: Vec<f64> = kept
+        .iter()
+        .zip(&fill)
+        .map(|(&k, &f)| {
+            if k {
+                problem.material.youngs_modulus * f
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let dofs = free_dofs(fine.dims(), &kept, &fixed);
+    let (solver, u, stats) = linear_solve(problem, fixed, &moduli, &force)?;
+    // Forces sit only on free DOFs of kept material (the selection was mapped that way,
+    // and a fixed DOF's force is a reaction the solver ignores), so fᵀu is the compliance.
+    let compliance = fem::par::dot(&force, &u);
+    // Material stress E·ε on every kept element (the solver scales by the modulus given).
+    let full: Vec<f64> = kept
+        .iter()
+        .map(|&k| {
+            if k {
+                problem.material.youngs_modulus
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let von_mises = solver.element_von_mises(&u, &full);
+    drop(full);
+    let peaks = Peaks::of(fine, &loaded, &u, &von_mises, &kept, &fill);
+    let solid_count = solid.iter().filter(|s| **s).count();
+    let material_volume: f64 = fill.iter().sum();
+    let reference = problem.reference_voxels * fine.sub.pow(3);
+    Ok(Solution {
+        results: CaseResults {
+            max_displacement_mm: peaks.displacement,
+            max_displacement_all_mm: peaks.displacement_all,
+            max_von_mises_mpa: peaks.von_mises,
+            compliance,
+            max_von_mises_all_mpa: peaks.von_mises_all,
+            von_mises_p99_mpa: peaks.von_mises_p99,
+            voxel_volume_fraction: if reference > 0 {
+                material_volume / reference as f64
+            } else {
+                0.0
+            },
+            element_size_mm: fine.h(),
+            elements: kept_count,
+            disconnected_elements: solid_count - kept_count,
+            dofs,
+            cg_iterations: stats.iterations,
+            relative_residual: stats.relative_residual,
+            solve_s: t0.elapsed().as_secs_f64(),
+        },
+        u,
+        von_mises,
+        kept,
+    })
+}
 
-    // Supports.
-    let mut fixed = vec![false; 3 * nnodes];
-    for s in supports {
-        let Some(b) = selection_box(grid, fine, &s.nodes) else {
+/// The fixed DOFs (3 per fine node): each support's fine nodes that touch `solid`.
+fn fixed_dofs(problem: &Problem, solid: &[bool]) -> Result<Vec<bool>, Diagnostic> {
+    let fine = &problem.fine;
+    let mut fixed = vec![false; 3 * fine.grid.num_nodes()];
+    for s in problem.supports {
+        let Some(b) = selection_box(problem.grid, fine, &s.nodes) else {
             return Err(no_material("support", &s.name, fine));
         };
-        let nodes = nodes_in_box(fine, b, |ijk| touches(ijk, &|e| solid[e], &mut around));
+        let nodes = nodes_in_box(fine.dims(), b, |e| solid[e]);
         if nodes.is_empty() {
             return Err(no_material("support", &s.name, fine));
         }
@@ -394,77 +362,42 @@ pub fn solve_fill(
             }
         }
     }
+    Ok(fixed)
+}
 
-    // Components held against all rigid motions.
-    let (comp, ncomp) = components(fine, solid);
-    let mut gram = vec![Matrix6::<f64>::zeros(); ncomp];
-    let ext = [0, 1, 2].map(|a| fine.n[a] as f64 * fine.h);
-    let scale = ext[0].max(ext[1]).max(ext[2]);
-    let mut seen: Vec<u32> = Vec::with_capacity(8);
-    for n in 0..nnodes {
-        let f = [fixed[3 * n], fixed[3 * n + 1], fixed[3 * n + 2]];
-        if !(f[0] || f[1] || f[2]) {
-            continue;
-        }
-        let ijk = fine.node_ijk(n);
-        let q = [0, 1, 2].map(|a| (ijk[a] as f64 * fine.h - 0.5 * ext[a]) / scale);
-        fine.elements_around(ijk, &mut around);
-        seen.clear();
-        for &e in &around {
-            if comp[e] != u32::MAX && !seen.contains(&comp[e]) {
-                seen.push(comp[e]);
-            }
-        }
-        for d in 0..3 {
-            if !f[d] {
-                continue;
-            }
-            // Component d of the six rigid modes at q: translations, then ω × q.
-            let rot = match d {
-                0 => [0.0, q[2], -q[1]],
-                1 => [-q[2], 0.0, q[0]],
-                _ => [q[1], -q[0], 0.0],
-            };
-            let mut r = Vector6::zeros();
-            r[d] = 1.0;
-            r[3] = rot[0];
-            r[4] = rot[1];
-            r[5] = rot[2];
-            let rr = r * r.transpose();
-            for &c in &seen {
-                gram[c as usize] += rr;
-            }
-        }
-    }
-    let held: Vec<bool> = gram
+/// Per element: solid, and in a face-connected piece whose fixed DOFs hold all six rigid
+/// motions (`fem::stability`).
+fn held_material(dims: Dims, solid: &[bool], fixed: &[bool]) -> Vec<bool> {
+    let comps = fem::face_components(dims, solid);
+    let held: Vec<bool> = fem::stability::free_motions(dims, &comps, fixed)
         .into_iter()
-        .map(|g| {
-            let ev = SymmetricEigen::new(g).eigenvalues;
-            let (lo, hi) = ev.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| {
-                (lo.min(x), hi.max(x))
-            });
-            hi > 0.0 && lo > RANK_TOLERANCE * hi
-        })
+        .map(|free| free == 0)
         .collect();
-    let kept: Vec<bool> = comp
+    comps
+        .id
         .iter()
-        .map(|&c| c != u32::MAX && held[c as usize])
-        .collect();
-    let solid_count = solid.iter().filter(|s| **s).count();
-    let material_volume: f64 = fill.iter().sum();
-    let kept_count = kept.iter().filter(|s| **s).count();
+        .map(|&c| c != Components::NONE && held[c as usize])
+        .collect()
+}
 
-    // Loads.
-    let mut force = vec![0.0; 3 * nnodes];
+/// The nodal forces (3 per fine node) and the loaded fine nodes (ascending): each load's
+/// total force shared equally by its fine nodes that touch `kept` material. A load with
+/// no such node is an error that says whether material is there at all.
+fn nodal_forces(
+    problem: &Problem,
+    solid: &[bool],
+    kept: &[bool],
+) -> Result<(Vec<f64>, Vec<usize>), Diagnostic> {
+    let fine = &problem.fine;
+    let mut force = vec![0.0; 3 * fine.grid.num_nodes()];
     let mut loaded: Vec<usize> = Vec::new();
-    for l in loads {
-        let Some(b) = selection_box(grid, fine, &l.nodes) else {
+    for l in problem.loads {
+        let Some(b) = selection_box(problem.grid, fine, &l.nodes) else {
             return Err(no_material("load", &l.name, fine));
         };
-        let nodes = nodes_in_box(fine, b, |ijk| touches(ijk, &|e| kept[e], &mut around));
+        let nodes = nodes_in_box(fine.dims(), b, |e| kept[e]);
         if nodes.is_empty() {
-            let any = nodes_in_box(fine, b, |ijk| touches(ijk, &|e| solid[e], &mut around));
-            if any.is_empty() {
+            if nodes_in_box(fine.dims(), b, |e| solid[e]).is_empty() {
                 return Err(no_material("load", &l.name, fine));
             }
             return Err(Diagnostic::error(
@@ -472,7 +405,8 @@ pub fn solve_fill(
                 format!(
                     "load `{}`: the lattice material under it is not connected to any support \
                      in the {:.4} mm analysis model",
-                    l.name, fine.h
+                    l.name,
+                    fine.h()
                 ),
             )
             .with_help(
@@ -490,144 +424,126 @@ pub fn solve_fill(
     }
     loaded.sort_unstable();
     loaded.dedup();
-    if kept_count == 0 {
-        return Err(Diagnostic::error(
-            "fgl::analyze::nothing_supported",
-            "no lattice material in the analysis model is held by the supports",
-        ));
-    }
+    Ok((force, loaded))
+}
 
-    // Solve.
-    let moduli: Vec<f64> = kept
-        .iter()
-        .zip(&fill)
-        .map(|(&k, &f)| if k { material.youngs_modulus * f } else { 0.0 })
-        .collect();
+/// Free DOFs of the system: the DOFs of nodes of kept elements that no support fixes.
+fn free_dofs(dims: Dims, kept: &[bool], fixed: &[bool]) -> usize {
+    let mut touched = vec![false; dims.num_nodes()];
+    for (e, &k) in kept.iter().enumerate() {
+        if k {
+            let [i, j, kk] = dims.voxel_ijk(e);
+            for n in dims.voxel_nodes(i, j, kk) {
+                touched[n] = true;
+            }
+        }
+    }
+    (0..dims.num_nodes())
+        .filter(|&n| touched[n])
+        .map(|n| (0..3).filter(|&d| !fixed[3 * n + d]).count())
+        .sum()
+}
+
+/// One `fem` solve of the model: the solver (for the stresses), the displacements and
+/// the CG statistics.
+fn linear_solve(
+    problem: &Problem,
+    fixed: Vec<bool>,
+    moduli: &[f64],
+    force: &[f64],
+) -> Result<(Solver, Vec<f64>, SolveStats), Diagnostic> {
     let fem_err = |e: fem::FemError| {
         Diagnostic::error("fgl::analyze::solver", format!("analysis failed: {e}")).with_help(
             "this should not happen for a supported, connected model; please report the spec",
         )
     };
-    let fixed_copy = fixed.clone();
-    let mut solver = Solver::new(fine.n, fine.h, material.poisson_ratio, fixed).map_err(fem_err)?;
-    solver.set_moduli(&moduli).map_err(fem_err)?;
-    let mut u = vec![0.0; 3 * nnodes];
-    let stats = solver
-        .solve(
-            &force,
-            &mut u,
-            SolveOptions {
-                tolerance: SOLVE_TOLERANCE,
-                max_iterations: MAX_CG_ITERATIONS,
-            },
-        )
-        .map_err(fem_err)?;
-    let mut dofs = 0usize;
-    let mut touched = vec![false; nnodes];
-    for (e, &k) in kept.iter().enumerate() {
-        if k {
-            let (i, j, kk) = (
-                e % fine.n[0],
-                (e / fine.n[0]) % fine.n[1],
-                e / (fine.n[0] * fine.n[1]),
-            );
-            for c in 0..8 {
-                touched[fine.node(i + (c & 1), j + ((c >> 1) & 1), kk + (c >> 2))] = true;
-            }
-        }
-    }
-    for n in 0..nnodes {
-        if touched[n] {
-            dofs += (0..3).filter(|&d| !fixed_copy[3 * n + d]).count();
-        }
-    }
-    // Forces sit only on free DOFs of kept material (the selection was mapped that way,
-    // and a fixed DOF's force is a reaction the solver ignores), so fᵀu is the compliance.
-    let compliance = fem::par::dot(&force, &u);
-    // Material stress E·ε on every kept element (the solver scales by the modulus given).
-    let full: Vec<f64> = kept
-        .iter()
-        .map(|&k| if k { material.youngs_modulus } else { 0.0 })
-        .collect();
-    let von_mises = solver.element_von_mises(&u, &full);
-    drop(full);
-
-    // The load zone: loaded nodes dilated by `LOAD_ZONE_VOXELS` voxels per axis, as a
-    // node mask; an element is in it when all eight of its nodes are.
-    let zone_nodes = dilate(fine, &loaded, LOAD_ZONE_VOXELS * fine.sub);
-    let mut max_displacement_all = 0.0f64;
-    let mut max_displacement = 0.0f64;
-    for n in 0..nnodes {
-        let m = (u[3 * n].powi(2) + u[3 * n + 1].powi(2) + u[3 * n + 2].powi(2)).sqrt();
-        max_displacement_all = max_displacement_all.max(m);
-        if !zone_nodes[n] {
-            max_displacement = max_displacement.max(m);
-        }
-    }
-    let [nx, ny, _] = fine.n;
-    let excluded: Vec<bool> = (0..nel)
-        .map(|e| {
-            let (i, j, k) = (e % nx, (e / nx) % ny, e / (nx * ny));
-            (0..8).all(|c| zone_nodes[fine.node(i + (c & 1), j + ((c >> 1) & 1), k + (c >> 2))])
-        })
-        .collect();
-    let mut max_all = 0.0f64;
-    let mut max_far = 0.0f64;
-    let mut all: Vec<f64> = Vec::with_capacity(kept_count);
-    for e in 0..nel {
-        if kept[e] && fill[e] >= STRESS_MIN_FILL {
-            let s = von_mises[e];
-            max_all = max_all.max(s);
-            if !excluded[e] {
-                max_far = max_far.max(s);
-            }
-            all.push(s);
-        }
-    }
-    all.sort_by(f64::total_cmp);
-    let p99 = all
-        .get(((all.len().saturating_sub(1)) as f64 * STRESS_PERCENTILE).round() as usize)
-        .copied()
-        .unwrap_or(0.0);
-    let reference = reference_voxels * fine.sub.pow(3);
-    Ok(Solution {
-        results: CaseResults {
-            max_displacement_mm: max_displacement,
-            max_displacement_all_mm: max_displacement_all,
-            max_von_mises_mpa: max_far,
-            compliance,
-            max_von_mises_all_mpa: max_all,
-            von_mises_p99_mpa: p99,
-            voxel_volume_fraction: if reference > 0 {
-                material_volume / reference as f64
-            } else {
-                0.0
-            },
-            element_size_mm: fine.h,
-            elements: kept_count,
-            disconnected_elements: solid_count - kept_count,
-            dofs,
-            cg_iterations: stats.iterations,
-            relative_residual: stats.relative_residual,
-            solve_s: t0.elapsed().as_secs_f64(),
-        },
-        u,
-        von_mises,
-        kept,
-    })
+    let fine = &problem.fine;
+    let nu = problem.material.poisson_ratio;
+    let mut solver =
+        Solver::new(fine.dims(), fine.h(), nu, fixed, problem.threads).map_err(fem_err)?;
+    solver.set_moduli(moduli).map_err(fem_err)?;
+    let mut u = vec![0.0; force.len()];
+    let opts = SolveOptions {
+        tolerance: SOLVE_TOLERANCE,
+        max_iterations: MAX_CG_ITERATIONS,
+    };
+    let stats = solver.solve(force, &mut u, opts).map_err(fem_err)?;
+    Ok((solver, u, stats))
 }
 
-/// Mask of the fine nodes within `r` nodes (per axis, a box) of any node in `seeds`:
-/// three separable 1D dilations, each by a running count along one axis.
-fn dilate(fine: &FineGrid, seeds: &[usize], r: usize) -> Vec<bool> {
-    let dims = [fine.n[0] + 1, fine.n[1] + 1, fine.n[2] + 1];
-    let mut mask = vec![false; fine.num_nodes()];
+/// The displacement and stress maxima of a solution, with and without the load zone, and
+/// the stress percentile.
+struct Peaks {
+    displacement: f64,
+    displacement_all: f64,
+    von_mises: f64,
+    von_mises_all: f64,
+    von_mises_p99: f64,
+}
+
+impl Peaks {
+    /// The load zone is the loaded nodes dilated by `LOAD_ZONE_VOXELS` design voxels per
+    /// axis, as a node mask; an element is in it when all eight of its nodes are. Stress
+    /// summaries take kept elements at least `STRESS_MIN_FILL` full.
+    fn of(
+        fine: &FineGrid,
+        loaded: &[usize],
+        u: &[f64],
+        von_mises: &[f64],
+        kept: &[bool],
+        fill: &[f64],
+    ) -> Peaks {
+        let dims = fine.dims();
+        let zone_nodes = dilate(dims, loaded, LOAD_ZONE_VOXELS * fine.sub);
+        let mut displacement_all = 0.0f64;
+        let mut displacement = 0.0f64;
+        for n in 0..dims.num_nodes() {
+            let m = (u[3 * n].powi(2) + u[3 * n + 1].powi(2) + u[3 * n + 2].powi(2)).sqrt();
+            displacement_all = displacement_all.max(m);
+            if !zone_nodes[n] {
+                displacement = displacement.max(m);
+            }
+        }
+        let mut von_mises_all = 0.0f64;
+        let mut far = 0.0f64;
+        let mut all: Vec<f64> = Vec::new();
+        for e in 0..dims.num_voxels() {
+            if kept[e] && fill[e] >= STRESS_MIN_FILL {
+                let s = von_mises[e];
+                von_mises_all = von_mises_all.max(s);
+                let [i, j, k] = dims.voxel_ijk(e);
+                if !dims.voxel_nodes(i, j, k).iter().all(|&n| zone_nodes[n]) {
+                    far = far.max(s);
+                }
+                all.push(s);
+            }
+        }
+        all.sort_by(f64::total_cmp);
+        let p99 = all
+            .get(((all.len().saturating_sub(1)) as f64 * STRESS_PERCENTILE).round() as usize)
+            .copied()
+            .unwrap_or(0.0);
+        Peaks {
+            displacement,
+            displacement_all,
+            von_mises: far,
+            von_mises_all,
+            von_mises_p99: p99,
+        }
+    }
+}
+
+/// Mask of the nodes within `r` nodes (per axis, a box) of any node in `seeds`: three
+/// separable 1D dilations, each by a running count along one axis.
+fn dilate(dims: Dims, seeds: &[usize], r: usize) -> Vec<bool> {
+    let nodes = dims.nodes();
+    let mut mask = vec![false; dims.num_nodes()];
     for &n in seeds {
         mask[n] = true;
     }
-    let strides = [1, dims[0], dims[0] * dims[1]];
+    let strides = [1, nodes[0], nodes[0] * nodes[1]];
     for axis in 0..3 {
-        let len = dims[axis];
+        let len = nodes[axis];
         let stride = strides[axis];
         let mut out = vec![false; mask.len()];
         let mut line = vec![0usize; len + 1];

@@ -14,30 +14,9 @@
 //! closed bodies too. The inside intervals of a line (winding > 0) are therefore exact up
 //! to the rounding of each crossing height, and a fraction integrates them exactly in z.
 
+use crate::ir::Grid;
 use crate::mesh::Mesh;
 use rayon::prelude::*;
-
-/// A regular grid of cubic elements with its origin at (0, 0, 0).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct VoxelGrid {
-    pub nx: usize,
-    pub ny: usize,
-    pub nz: usize,
-    /// Element edge length, mm.
-    pub h: f64,
-}
-
-impl VoxelGrid {
-    pub fn len(&self) -> usize {
-        self.nx * self.ny * self.nz
-    }
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-    pub fn index(&self, i: usize, j: usize, k: usize) -> usize {
-        i + self.nx * (j + self.ny * k)
-    }
-}
 
 /// One ray crossing: height and +1 (entering, the surface faces down) or −1 (leaving).
 #[derive(Clone, Copy, Debug)]
@@ -152,14 +131,14 @@ fn column_hits(mesh: &Mesh, cols: [usize; 2], spacing: f64) -> Vec<Vec<(f64, i32
     per_column
 }
 
-/// `true` for element centres inside `mesh`, indexed by `VoxelGrid::index`.
+/// `true` for element centres inside `mesh`, indexed like `grid`'s voxels (`Grid::voxel_index`; the grid's origin is (0, 0, 0)).
 ///
 /// The mesh should be closed and outward; for an open mesh the answer is that of its
 /// winding number, which is still well defined but may not mean "inside".
-pub fn voxelize(mesh: &Mesh, grid: VoxelGrid) -> Vec<bool> {
-    let h = grid.h;
+pub fn voxelize(mesh: &Mesh, grid: Grid) -> Vec<bool> {
+    let h = grid.voxel;
     let per_column = column_hits(mesh, [grid.nx, grid.ny], h);
-    let mut solid = vec![false; grid.len()];
+    let mut solid = vec![false; grid.num_voxels()];
     let layer = grid.nx * grid.ny;
     // Columns are independent; each writes only its own cells.
     let column_solid: Vec<Vec<bool>> = per_column
@@ -201,9 +180,9 @@ pub const FRACTION_LINES_PER_EDGE: usize = 4;
 /// of the length of the line inside the mesh within the element, over `h`. Along each line
 /// the inside intervals come from the exact crossings of [`column_hits`] (winding number
 /// > 0), so the fraction is exact in z and a midpoint rule of `s²` points in x and y.
-pub fn inside_fractions(mesh: &Mesh, grid: VoxelGrid, s: usize) -> Vec<f64> {
+pub fn inside_fractions(mesh: &Mesh, grid: Grid, s: usize) -> Vec<f64> {
     let s = s.max(1);
-    let h = grid.h;
+    let h = grid.voxel;
     let cols = [grid.nx * s, grid.ny * s];
     let per_column = column_hits(mesh, cols, h / s as f64);
     let layer = grid.nx * grid.ny;
@@ -237,7 +216,7 @@ pub fn inside_fractions(mesh: &Mesh, grid: VoxelGrid, s: usize) -> Vec<f64> {
             len.iter().map(|l| (l * norm).clamp(0.0, 1.0)).collect()
         })
         .collect();
-    let mut out = vec![0.0; grid.len()];
+    let mut out = vec![0.0; grid.num_voxels()];
     for (col, f) in columns.into_iter().enumerate() {
         for (k, v) in f.into_iter().enumerate() {
             out[col + layer * k] = v;
@@ -270,27 +249,23 @@ pub const SAMPLES_PER_EDGE: usize = 3;
 
 /// Per element, how many of its `s³` sample points (the centres of a regular
 /// `s × s × s` subdivision) are inside `mesh`, each decided exactly by [`voxelize`].
-pub fn sample_counts(mesh: &Mesh, grid: VoxelGrid, s: usize) -> Vec<u16> {
+pub fn sample_counts(mesh: &Mesh, grid: Grid, s: usize) -> Vec<u16> {
     let s = s.max(1);
-    let sub = VoxelGrid {
+    let sub = Grid {
         nx: grid.nx * s,
         ny: grid.ny * s,
         nz: grid.nz * s,
-        h: grid.h / s as f64,
+        voxel: grid.voxel / s as f64,
     };
     let inside = voxelize(mesh, sub);
-    (0..grid.len())
+    (0..grid.num_voxels())
         .into_par_iter()
         .map(|e| {
-            let (i, j, k) = (
-                e % grid.nx,
-                (e / grid.nx) % grid.ny,
-                e / (grid.nx * grid.ny),
-            );
+            let (i, j, k) = grid.voxel_ijk(e);
             let mut count = 0;
             for c in 0..s {
                 for b in 0..s {
-                    let row = sub.index(i * s, j * s + b, k * s + c);
+                    let row = sub.voxel_index(i * s, j * s + b, k * s + c);
                     count += inside[row..row + s].iter().filter(|x| **x).count();
                 }
             }
@@ -312,7 +287,7 @@ pub fn sample_counts(mesh: &Mesh, grid: VoxelGrid, s: usize) -> Vec<u16> {
 /// lattice's stiffness goes like the square of its density). One global threshold keeps
 /// the rule local and unbiased in space, and makes the model's volume the mesh's to
 /// within one threshold step.
-pub fn voxelize_matched(mesh: &Mesh, grid: VoxelGrid, s: usize, volume: f64) -> Vec<bool> {
+pub fn voxelize_matched(mesh: &Mesh, grid: Grid, s: usize, volume: f64) -> Vec<bool> {
     let s = s.max(1);
     let counts = sample_counts(mesh, grid, s);
     let levels = s * s * s;
@@ -320,7 +295,7 @@ pub fn voxelize_matched(mesh: &Mesh, grid: VoxelGrid, s: usize, volume: f64) -> 
     for &c in &counts {
         hist[c as usize] += 1;
     }
-    let target = volume / grid.h.powi(3);
+    let target = volume / grid.voxel.powi(3);
     // at_least[k] = elements with count ≥ k, for k = 1..=levels; pick the closest (ties:
     // the higher threshold, i.e. the majority side).
     let mut best = (levels / 2 + 1, f64::INFINITY);
@@ -344,11 +319,11 @@ mod tests {
     fn cuboid_fills_exactly_its_centres() {
         let m = Mesh::cuboid([0.2, 0.2, 0.2], [0.8, 0.6, 0.9]);
         assert!(m.signed_volume() > 0.0);
-        let g = VoxelGrid {
+        let g = Grid {
             nx: 10,
             ny: 10,
             nz: 10,
-            h: 0.1,
+            voxel: 0.1,
         };
         let s = voxelize(&m, g);
         for k in 0..10 {
@@ -365,7 +340,7 @@ mod tests {
                         && c[1] < 0.6
                         && c[2] > 0.2
                         && c[2] < 0.9;
-                    assert_eq!(s[g.index(i, j, k)], inside, "element {i} {j} {k}");
+                    assert_eq!(s[g.voxel_index(i, j, k)], inside, "element {i} {j} {k}");
                 }
             }
         }
@@ -375,11 +350,11 @@ mod tests {
     fn rays_through_shared_edges_and_vertices_count_once() {
         // The diagonals of the top and bottom faces of the unit cube pass exactly through
         // the centres (c, c): those columns hit a shared edge of two triangles.
-        let g = VoxelGrid {
+        let g = Grid {
             nx: 10,
             ny: 10,
             nz: 10,
-            h: 0.1,
+            voxel: 0.1,
         };
         let s = voxelize(&Mesh::cuboid([0.0; 3], [1.0; 3]), g);
         assert!(s.iter().all(|&x| x), "all centres lie strictly inside");
@@ -390,7 +365,7 @@ mod tests {
             for j in 0..10 {
                 for i in 0..10 {
                     let inside = (1..=4).contains(&i) && (1..=4).contains(&j);
-                    assert_eq!(s[g.index(i, j, k)], inside, "element {i} {j} {k}");
+                    assert_eq!(s[g.voxel_index(i, j, k)], inside, "element {i} {j} {k}");
                 }
             }
         }
@@ -405,16 +380,16 @@ mod tests {
             t.swap(1, 2);
         }
         m.append(&hole);
-        let g = VoxelGrid {
+        let g = Grid {
             nx: 10,
             ny: 10,
             nz: 10,
-            h: 0.1,
+            voxel: 0.1,
         };
         let s = voxelize(&m, g);
         let count = s.iter().filter(|&&x| x).count();
         assert_eq!(count, 1000 - 64);
-        assert!(!s[g.index(5, 5, 5)]);
-        assert!(s[g.index(0, 0, 0)]);
+        assert!(!s[g.voxel_index(5, 5, 5)]);
+        assert!(s[g.voxel_index(0, 0, 0)]);
     }
 }

@@ -121,7 +121,7 @@ fn run_build(spec_path: &Path, run: &RunOptions) -> Result<u8, Failure> {
         let t = Instant::now();
         let max_it = design.optimize.map_or(0, |o| o.max_iterations) as u64;
         let bar = progress.bar(max_it, "optimize");
-        let d = crate::optimize::optimize(&design, &mut |it, rec| {
+        let d = crate::optimize::optimize(&design, rayon::current_num_threads(), &mut |it, rec| {
             bar.set_position(it as u64);
             bar.set_message(format!(
                 "compliance {:.4e}, change {:.4}",
@@ -249,7 +249,8 @@ fn run_build(spec_path: &Path, run: &RunOptions) -> Result<u8, Failure> {
         let builder = crate::analyze::lattice::CellLattice::with_map(&design, map.clone());
         let rho = densities.as_ref().map(|d| d.rho.as_slice());
         let results =
-            crate::analyze::run(&design, &mesh, rho, &builder).map_err(|e| in_source(e, &src))?;
+            crate::analyze::run(&design, &mesh, rho, &builder, rayon::current_num_threads())
+                .map_err(|e| in_source(e, &src))?;
         bar.finish_and_clear();
         report.analyze = results.and_then(|r| serde_json::to_value(r).ok());
         timings.analyze = Some(t.elapsed().as_secs_f64());

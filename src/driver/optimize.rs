@@ -92,7 +92,7 @@ pub fn run_stage(design: &Design, run: &RunOptions) -> Result<(Densities, f64), 
     };
     let t0 = Instant::now();
     let result = pool.install(|| {
-        crate::optimize::optimize(design, &mut |it, rec| {
+        crate::optimize::optimize(design, pool.current_num_threads(), &mut |it, rec| {
             bar.set_position(it as u64);
             bar.set_message(format!(
                 "c = {:.6e}  change = {:.4}",

@@ -2,31 +2,10 @@
 //! hierarchy, neighbour offsets, and the 1D trilinear transfer weights between a level
 //! and the next coarser one.
 
-/// Elements per axis of one level; nodes are `n + 1` per axis, numbered like the IR
-/// (x fastest).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Dims {
-    pub n: [usize; 3],
-}
+pub use crate::ir::Dims;
 
+/// The multigrid's view of a level's [`Dims`].
 impl Dims {
-    pub fn nodes(&self) -> [usize; 3] {
-        [self.n[0] + 1, self.n[1] + 1, self.n[2] + 1]
-    }
-    pub fn num_nodes(&self) -> usize {
-        let s = self.nodes();
-        s[0] * s[1] * s[2]
-    }
-    pub fn num_elements(&self) -> usize {
-        self.n[0] * self.n[1] * self.n[2]
-    }
-    pub fn node(&self, i: usize, j: usize, k: usize) -> usize {
-        let s = self.nodes();
-        i + s[0] * (j + s[1] * k)
-    }
-    pub fn element(&self, i: usize, j: usize, k: usize) -> usize {
-        i + self.n[0] * (j + self.n[1] * k)
-    }
     /// Coarsening factor per axis: 2 where the axis has at least two elements, else 1
     /// (a one-element-thick axis, as in a 20×10×1 plate, is not coarsened: semi-coarsening
     /// keeps the coarse operator a good approximation of a thin domain).

@@ -500,7 +500,7 @@ mod tests {
                 for j in 0..n[1] {
                     for i in 0..n[0] {
                         // Some empty elements, as in a voxel model with holes.
-                        let e = dims.element(i, j, k);
+                        let e = dims.voxel(i, j, k);
                         scale[pe * (j + n[1] * k) + i] =
                             if e % 5 == 3 { 0.0 } else { 0.5 + e as f32 };
                     }

@@ -19,13 +19,17 @@
 //!
 //! Measured figures: ARCHITECTURE.md (`src/fem/` paragraph) and `benches/optimize.rs`.
 
+mod cg;
+mod dense;
 pub mod grid;
 pub mod hex8;
 pub mod kernel;
+mod multigrid;
+mod operator;
 pub mod par;
 pub mod solver;
 pub mod stability;
 pub mod team;
 
 pub use solver::{FemError, SolveOptions, SolveStats, Solver};
-pub use stability::{check_supported, Unsupported};
+pub use stability::{check_supported, face_components, Components, Unsupported};

@@ -1,23 +1,20 @@
 //! Kinematic stability before any solve: is every loaded node held against rigid-body
 //! motion?
 //!
-//! The material is split into face-connected components of voxels (two voxels that share
-//! only an edge or a corner form a hinge or a ball joint, i.e. a mechanism, so they do not
-//! hold each other). A component is rigidly supported when its fixed DOFs block all six
-//! rigid-body motions: the 6×6 Gram matrix of the rigid-body modes sampled at the fixed
-//! DOFs has full rank. A load is carried when at least one component touching its node is
-//! rigidly supported. This catches an unsupported spec, a support that only pins a line
-//! (rotation about it stays free), and a load on a part that void cuts off from every
-//! support — all of which make the stiffness matrix singular (or, with an ersatz modulus
-//! for void, so ill-conditioned that the answer means nothing).
+//! The material is split into face-connected components of voxels ([`face_components`];
+//! two voxels that share only an edge or a corner form a hinge or a ball joint, i.e. a
+//! mechanism, so they do not hold each other). A component is rigidly supported when its
+//! fixed DOFs block all six rigid-body motions (the rank test of `crate::rigid`, on the
+//! fixed nodes that touch it). A load is carried when at least one component touching
+//! its node is rigidly supported. This catches an unsupported spec, a support that only
+//! pins a line (rotation about it stays free), and a load on a part that void cuts off
+//! from every support — all of which make the stiffness matrix singular (or, with an
+//! ersatz modulus for void, so ill-conditioned that the answer means nothing).
+//! `analyze::model` uses the same two functions to keep only the material a support
+//! holds.
 
-use nalgebra::{Matrix6, SymmetricEigen, Vector6};
-
-/// Eigenvalues of the (normalised) Gram matrix below this fraction of the largest count as
-/// zero. Positions are scaled to the unit box, so a genuine constraint contributes at
-/// least ~(h / L)² ≈ 1e-6 for a 1000-voxel-long part, while rounding on an exactly
-/// rank-deficient matrix is ~1e-16.
-const RANK_TOLERANCE: f64 = 1e-12;
+use super::grid::Dims;
+use crate::rigid::{Constraints, UnitFrame};
 
 /// A loaded node that no rigidly supported material holds.
 #[derive(Clone, Debug, PartialEq)]
@@ -31,134 +28,130 @@ pub struct Unsupported {
     pub component_voxels: usize,
 }
 
-/// Check that every node in `loaded` is held. `n`: voxels per axis; `material`: per voxel,
-/// does it carry stiffness; `fixed`: per DOF (3 per node).
+/// The face-connected components of the material voxels of a grid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Components {
+    /// Per voxel, its component (numbered in the order of their first voxel), or
+    /// [`Components::NONE`] for a voxel without material.
+    pub id: Vec<u32>,
+    /// Voxels per component.
+    pub voxels: Vec<usize>,
+}
+
+impl Components {
+    /// The id of a voxel without material.
+    pub const NONE: u32 = u32::MAX;
+
+    pub fn count(&self) -> usize {
+        self.voxels.len()
+    }
+}
+
+/// Split the voxels with `material` into face-connected components (union–find over the
+/// +x, +y and +z neighbours in index order, the smaller index as root: deterministic).
+/// Grids have fewer than `u32::MAX` voxels (the front end's limit is far below).
+pub fn face_components(dims: Dims, material: &[bool]) -> Components {
+    let [nx, ny, nz] = dims.n;
+    let nel = dims.num_voxels();
+    assert_eq!(material.len(), nel, "one material flag per voxel");
+    fn find(p: &mut [u32], mut a: usize) -> usize {
+        while p[a] as usize != a {
+            p[a] = p[p[a] as usize];
+            a = p[a] as usize;
+        }
+        a
+    }
+    let mut parent: Vec<u32> = (0..nel as u32).collect();
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let e = dims.voxel(i, j, k);
+                if !material[e] {
+                    continue;
+                }
+                let up = [
+                    (i + 1 < nx).then_some(e + 1),
+                    (j + 1 < ny).then_some(e + nx),
+                    (k + 1 < nz).then_some(e + nx * ny),
+                ];
+                for f in up.into_iter().flatten() {
+                    if material[f] {
+                        let (ra, rb) = (find(&mut parent, e), find(&mut parent, f));
+                        if ra != rb {
+                            parent[ra.max(rb)] = ra.min(rb) as u32;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let mut id = vec![Components::NONE; nel];
+    let mut voxels = Vec::new();
+    for e in 0..nel {
+        if material[e] {
+            let r = find(&mut parent, e);
+            if id[r] == Components::NONE {
+                id[r] = voxels.len() as u32;
+                voxels.push(0);
+            }
+            id[e] = id[r];
+            voxels[id[e] as usize] += 1;
+        }
+    }
+    Components { id, voxels }
+}
+
+/// Per component, how many rigid motions its fixed DOFs leave free (0: rigidly
+/// supported). A fixed node counts for every component with a voxel around it, once each;
+/// positions in the unit frame of the grid's box (`crate::rigid`).
+pub fn free_motions(dims: Dims, comps: &Components, fixed: &[bool]) -> Vec<usize> {
+    let mut constraints = vec![Constraints::new(); comps.count()];
+    let frame = UnitFrame::of_box(dims.n.map(|c| c as f64));
+    let mut seen: Vec<u32> = Vec::with_capacity(8);
+    for node in 0..dims.num_nodes() {
+        let f = [0, 1, 2].map(|d| fixed[3 * node + d]);
+        if !f.contains(&true) {
+            continue;
+        }
+        let [i, j, k] = dims.node_ijk(node);
+        seen.clear();
+        for v in dims.voxels_around(i, j, k).into_iter().flatten() {
+            let c = comps.id[v];
+            if c != Components::NONE && !seen.contains(&c) {
+                seen.push(c);
+            }
+        }
+        let p = frame.map([i as f64, j as f64, k as f64]);
+        for &c in &seen {
+            for d in (0..3).filter(|&d| f[d]) {
+                constraints[c as usize].fix(p, d);
+            }
+        }
+    }
+    constraints.iter().map(Constraints::free_motions).collect()
+}
+
+/// Check that every node in `loaded` is held. `dims`: the voxel grid; `material`: per
+/// voxel, does it carry stiffness; `fixed`: per DOF (3 per node).
 pub fn check_supported(
-    n: [usize; 3],
+    dims: Dims,
     material: &[bool],
     fixed: &[bool],
     loaded: &[usize],
 ) -> Result<(), Unsupported> {
-    let [nx, ny, nz] = n;
-    let (sx, sy) = (nx + 1, ny + 1);
-    let nel = nx * ny * nz;
-    // Union-find over face neighbours, deterministic (index order).
-    let mut parent: Vec<usize> = (0..nel).collect();
-    fn find(p: &mut [usize], mut a: usize) -> usize {
-        while p[a] != a {
-            p[a] = p[p[a]];
-            a = p[a];
-        }
-        a
-    }
-    for e in 0..nel {
-        if !material[e] {
-            continue;
-        }
-        let (i, j, k) = (e % nx, (e / nx) % ny, e / (nx * ny));
-        let mut nbrs = [usize::MAX; 3];
-        if i + 1 < nx {
-            nbrs[0] = e + 1;
-        }
-        if j + 1 < ny {
-            nbrs[1] = e + nx;
-        }
-        if k + 1 < nz {
-            nbrs[2] = e + nx * ny;
-        }
-        for f in nbrs {
-            if f != usize::MAX && material[f] {
-                let (ra, rb) = (find(&mut parent, e), find(&mut parent, f));
-                if ra != rb {
-                    parent[ra.max(rb)] = ra.min(rb);
-                }
-            }
-        }
-    }
-    let root: Vec<usize> = (0..nel)
-        .map(|e| {
-            if material[e] {
-                find(&mut parent, e)
-            } else {
-                usize::MAX
-            }
-        })
-        .collect();
-    // Gram matrices of rigid-body modes at fixed DOFs, per component root.
-    let scale = 1.0 / (nx.max(ny).max(nz) as f64);
-    let centre = [nx as f64 / 2.0, ny as f64 / 2.0, nz as f64 / 2.0];
-    let mut gram: std::collections::BTreeMap<usize, (Matrix6<f64>, usize)> =
-        std::collections::BTreeMap::new();
-    for e in 0..nel {
-        if root[e] == usize::MAX {
-            continue;
-        }
-        let entry = gram.entry(root[e]).or_insert((Matrix6::zeros(), 0));
-        entry.1 += 1;
-        let (i, j, k) = (e % nx, (e / nx) % ny, e / (nx * ny));
-        for b in 0..8 {
-            let (ni, nj, nk) = (i + (b & 1), j + ((b >> 1) & 1), k + ((b >> 2) & 1));
-            let node = ni + sx * (nj + sy * nk);
-            let p = [
-                (ni as f64 - centre[0]) * scale,
-                (nj as f64 - centre[1]) * scale,
-                (nk as f64 - centre[2]) * scale,
-            ];
-            for d in 0..3 {
-                if !fixed[3 * node + d] {
-                    continue;
-                }
-                // Mode values at this DOF: translations, then rotations ω × p.
-                let mut r = Vector6::zeros();
-                r[d] = 1.0;
-                match d {
-                    0 => {
-                        r[4] = p[2];
-                        r[5] = -p[1];
-                    }
-                    1 => {
-                        r[3] = -p[2];
-                        r[5] = p[0];
-                    }
-                    _ => {
-                        r[3] = p[1];
-                        r[4] = -p[0];
-                    }
-                }
-                entry.0 += r * r.transpose();
-            }
-        }
-    }
-    let free: std::collections::BTreeMap<usize, usize> = gram
-        .iter()
-        .map(|(&c, (g, _))| {
-            let ev = SymmetricEigen::new(*g).eigenvalues;
-            let top = ev.iter().copied().fold(0.0f64, f64::max);
-            let free = if top <= 0.0 {
-                6
-            } else {
-                ev.iter().filter(|&&l| l <= RANK_TOLERANCE * top).count()
-            };
-            (c, free)
-        })
-        .collect();
+    let comps = face_components(dims, material);
+    let free = free_motions(dims, &comps, fixed);
     for &node in loaded {
-        let (ni, nj, nk) = (node % sx, (node / sx) % sy, node / (sx * sy));
-        let mut best: Option<(usize, usize)> = None;
-        for b in 0..8 {
-            let (di, dj, dk) = (b & 1, (b >> 1) & 1, (b >> 2) & 1);
-            if ni < di || nj < dj || nk < dk {
+        let [ni, nj, nk] = dims.node_ijk(node);
+        // The best-supported component around the node (fewest free motions, then the
+        // first in local-node order).
+        let mut best: Option<(usize, u32)> = None;
+        for v in dims.voxels_around(ni, nj, nk).into_iter().flatten() {
+            let c = comps.id[v];
+            if c == Components::NONE {
                 continue;
             }
-            let (i, j, k) = (ni - di, nj - dj, nk - dk);
-            if i >= nx || j >= ny || k >= nz {
-                continue;
-            }
-            let c = root[i + nx * (j + ny * k)];
-            if c == usize::MAX {
-                continue;
-            }
-            let f = free[&c];
+            let f = free[c as usize];
             if best.is_none_or(|(bf, _)| f < bf) {
                 best = Some((f, c));
             }
@@ -169,7 +162,7 @@ pub fn check_supported(
                 return Err(Unsupported {
                     node,
                     free_motions: f,
-                    component_voxels: gram[&c].1,
+                    component_voxels: comps.voxels[c as usize],
                 })
             }
             None => {

@@ -1,96 +1,257 @@
 //! A small team of threads for the solver's inner loops: the caller and `n − 1` helpers
-//! that spin between jobs, so handing out a job costs a cache-line round trip rather than
-//! a wake-up.
+//! that live for one solver call ([`with_team`]), so that handing out one of a CG
+//! iteration's ~40 short steps (element and stencil products, transfers, vector passes,
+//! 5–100 µs each at top3d's 60×20×4) costs a cache-line round trip rather than a thread
+//! wake-up, as rayon's fork-join would between steps.
 //!
-//! Why not rayon here: one CG iteration of the multigrid solver is about forty short
-//! parallel steps (element products, stencil products, transfers, vector passes), each
-//! 5–100 µs at top3d's 60×20×4. With rayon's fork-join, the idle worker has often gone to
-//! sleep between steps and every step pays a wake-up (measured: 4,300 context switches a
-//! second and ≈ 20 % of the run in the kernel's scheduler, so two threads were only 1.05×
-//! faster than one). A team lives for one call of the solver ([`with_team`]); its helpers
-//! spin (then yield) while the caller runs the sequential parts, which is the point: they
-//! are ready for the next step.
+//! Invariants:
+//! * **Results never depend on the team.** Work is cut into the same chunks whatever the
+//!   team size; the team only decides which member computes which part, and every sum is
+//!   over fixed chunks combined in chunk order. The solo fallback below runs the same
+//!   parts on the caller, so it changes no bit either.
+//! * **Sound by construction.** A [`Team`] is neither `Send` nor `Sync`, and a job is
+//!   `Fn + Sync`, so a job cannot capture the team and call [`Team::run`] from a helper
+//!   (or re-entrantly from the caller) while the helpers read the current job; the
+//!   compiler refuses it:
 //!
-//! Work is always cut into the same chunks whatever the team size; the team only decides
-//! which member computes which chunk. Every sum is over fixed chunks combined in chunk
-//! order, so results are bit-identical for any number of threads.
+//!   ```compile_fail
+//!   fglc::fem::team::with_team(2, &Default::default(), |team| {
+//!       team.run(2, &|_| team.run(2, &|_| {}));
+//!   });
+//!   ```
+//!   (without the inner call it compiles:)
+//!   ```
+//!   fglc::fem::team::with_team(2, &Default::default(), |team| {
+//!       team.run(2, &|_| {});
+//!   });
+//!   ```
+//! * **No member waits for a part nobody started.** Each part of a job is claimed once
+//!   (an atomic per part): a helper takes its own part, then any other still free; the
+//!   caller, after part 0 (always its own), takes every part still free. A helper that
+//!   is asleep or descheduled therefore delays nothing but the parts it has begun.
+//! * **Waiting members do not hold a core.** A member that waits (a helper for the next
+//!   job, the caller for the helpers' parts) spins for [`SPIN_BEFORE_PARK`] and then
+//!   parks (`std::thread::park`, a futex); whoever makes the awaited condition true
+//!   unparks it. On a machine whose cores are busy with other work the spinning would
+//!   otherwise take the time slices the team's own members need.
+//! * **The team measures whether it pays** ([`Pace`]). For each parallel job the caller
+//!   compares the wall time with what the caller alone would have taken (its own part's
+//!   time × parts). When the helpers cost more than they save — other processes hold the
+//!   cores — the team runs solo for a while (doubling up to [`SOLO_MAX`]) and then tries
+//!   again. The state lives in a [`Pace`] that outlives a team (a `Solver` keeps one), so
+//!   the next solver call starts from what the last one learnt.
+//! * Never more members than the machine's cores ([`team_size`]): spinning members that
+//!   outnumber the cores wait for each other's time slices.
 
-use std::cell::UnsafeCell;
+use std::cell::{Cell, UnsafeCell};
 use std::marker::PhantomData;
 use std::ops::Range;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering::SeqCst};
+use std::sync::{Mutex, OnceLock};
+use std::thread::Thread;
+use std::time::{Duration, Instant};
 
-/// How long a waiting member spins before it starts yielding its core: longer than the
-/// sequential gaps between a V-cycle's steps, shorter than anything a user would notice
-/// as a busy core.
-const SPIN_BEFORE_YIELD: std::time::Duration = std::time::Duration::from_micros(50);
+/// How long a waiting member spins before it parks: longer than the sequential gaps
+/// between a V-cycle's steps, short next to a time slice.
+pub const SPIN_BEFORE_PARK: Duration = Duration::from_micros(50);
 
 /// Below this many entries a step runs on the caller alone (handing it out costs more
 /// than it saves).
 pub const MIN_PARALLEL_LEN: usize = 2048;
 
+/// Most members of a team (the part count is packed into the job ticket's low bits).
+pub const MAX_TEAM: usize = 64;
+const PARTS_BITS: u32 = 8;
+const PARTS_MASK: usize = (1 << PARTS_BITS) - 1;
+
+/// The first solo period after the helpers did not pay, and the longest one (each
+/// failed retry doubles it). A retry costs at most [`LOSS_LIMIT`] plus one job.
+pub const SOLO_FIRST: Duration = Duration::from_millis(10);
+pub const SOLO_MAX: Duration = Duration::from_millis(640);
+/// Parallel jobs per verdict: the helpers must have saved time over this many jobs.
+const WINDOW: u32 = 64;
+/// A loss this large ends the window early.
+const LOSS_LIMIT: Duration = Duration::from_millis(1);
+
+/// The team size for a thread budget: never more than the machine's cores (measured:
+/// `--threads 4` on 2 cores made top3d's 60×20×4 run 20× slower with always-spinning
+/// members) nor [`MAX_TEAM`]. The size changes no result.
+pub fn team_size(threads: usize) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    threads.min(cores).clamp(1, MAX_TEAM)
+}
+
+/// What the caller has learnt about whether its helpers pay; kept between teams.
+#[derive(Debug, Default)]
+pub struct Pace {
+    state: Mutex<PaceState>,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct PaceState {
+    /// Run solo until then.
+    solo_until: Option<Instant>,
+    /// The next solo period (0: [`SOLO_FIRST`]).
+    backoff: Duration,
+    /// Time the helpers saved (negative: cost) over the current window, ns.
+    credit_ns: i64,
+    /// Parallel jobs in the current window.
+    runs: u32,
+}
+
+impl PaceState {
+    fn solo(&self, now: Instant) -> bool {
+        self.solo_until.is_some_and(|t| now < t)
+    }
+
+    /// Book one parallel job: `parts` parts, the caller's own part took `own`, the whole
+    /// job `total`.
+    fn record(&mut self, now: Instant, parts: usize, own: Duration, total: Duration) {
+        let alone = own.as_nanos() as i64 * parts as i64;
+        self.credit_ns += alone - total.as_nanos() as i64;
+        self.runs += 1;
+        let lost = self.credit_ns < -(LOSS_LIMIT.as_nanos() as i64);
+        if lost || (self.runs >= WINDOW && self.credit_ns < 0) {
+            let wait = self.backoff.max(SOLO_FIRST);
+            self.solo_until = Some(now + wait);
+            self.backoff = (wait * 2).min(SOLO_MAX);
+            self.credit_ns = 0;
+            self.runs = 0;
+        } else if self.runs >= WINDOW {
+            self.backoff = SOLO_FIRST;
+            self.credit_ns = 0;
+            self.runs = 0;
+        }
+    }
+}
+
 type Job = *const (dyn Fn(usize) + Sync);
 
-struct State {
-    /// Incremented by the caller to publish a job.
-    epoch: AtomicUsize,
-    /// Helpers done with the current job.
-    done: AtomicUsize,
-    job: UnsafeCell<(Option<Job>, usize)>,
-    quit: AtomicBool,
-    panicked: AtomicBool,
+/// A waiting member's flag and handle, for whoever wakes it.
+struct Sleeper {
+    sleeping: AtomicBool,
+    thread: OnceLock<Thread>,
 }
 
-// SAFETY: `job` is written only by the caller while no helper reads it (between a job's
-// completion, observed through `done`, and the next `epoch` increment, which publishes it
-// with release ordering); helpers read it only after observing that increment.
-#[allow(unsafe_code)]
-unsafe impl Sync for State {}
-
-/// The team of one solver call. `Team::solo()` is the one-thread team (no helpers).
-pub struct Team<'a> {
-    state: Option<&'a State>,
-    size: usize,
-}
-
-/// Run `body` with a team of `threads` members (the caller and `threads − 1` helpers).
-pub fn with_team<R>(threads: usize, body: impl FnOnce(&Team) -> R) -> R {
-    if threads <= 1 {
-        return body(&Team::solo());
-    }
-    let state = State {
-        epoch: AtomicUsize::new(0),
-        done: AtomicUsize::new(0),
-        job: UnsafeCell::new((None, 0)),
-        quit: AtomicBool::new(false),
-        panicked: AtomicBool::new(false),
-    };
-    std::thread::scope(|s| {
-        for member in 1..threads {
-            let st = &state;
-            s.spawn(move || helper(st, member));
+impl Sleeper {
+    fn new() -> Sleeper {
+        Sleeper {
+            sleeping: AtomicBool::new(false),
+            thread: OnceLock::new(),
         }
-        let team = Team {
-            state: Some(&state),
-            size: threads,
-        };
-        // Whatever happens in `body`, tell the helpers to leave (else the scope would
-        // wait for them forever).
-        struct Quit<'s>(&'s State);
-        impl Drop for Quit<'_> {
-            fn drop(&mut self) {
-                self.0.quit.store(true, Ordering::Release);
+    }
+
+    /// Unpark the member if it is parked (or about to park). Call after making the
+    /// condition it waits for true (with `SeqCst`).
+    fn wake(&self) {
+        if self.sleeping.load(SeqCst) && self.sleeping.swap(false, SeqCst) {
+            if let Some(t) = self.thread.get() {
+                t.unpark();
             }
         }
-        let _quit = Quit(&state);
-        body(&team)
+    }
+}
+
+struct Shared {
+    /// The current job's ticket: a job counter in the high bits, its part count in the
+    /// low [`PARTS_BITS`]; 0 before the first job.
+    ticket: AtomicUsize,
+    /// The current job; written by the caller only while no helper may read it (see
+    /// [`Team::run`]).
+    job: UnsafeCell<Option<Job>>,
+    /// Per part, the ticket of the last job whose part was claimed (claims raise it).
+    claims: Vec<AtomicUsize>,
+    /// Parts finished by helpers in the current job.
+    done: AtomicUsize,
+    quit: AtomicBool,
+    panicked: AtomicBool,
+    caller: Sleeper,
+    helpers: Vec<Sleeper>,
+}
+
+// SAFETY: `job` is written only by the caller in `Team::run`, before the ticket that
+// publishes it and after every part of the previous job has finished; a helper reads it
+// only after claiming a part of the ticket's job, which the caller then waits for (see
+// `Team::run`). Everything else is atomic or written once before the helpers start.
+#[allow(unsafe_code)]
+unsafe impl Sync for Shared {}
+
+impl Shared {
+    /// Claim part `p` of the job with ticket `t` (fails if taken, or if `t` is stale).
+    fn claim(&self, p: usize, t: usize) -> bool {
+        self.claims[p].fetch_max(t, SeqCst) < t
+    }
+}
+
+/// The team of one solver call. Not `Send`, not `Sync` (see the module doc).
+pub struct Team<'a> {
+    shared: Option<&'a Shared>,
+    size: usize,
+    pace: Cell<PaceState>,
+    /// Tickets issued so far.
+    jobs: Cell<usize>,
+    _not_send_sync: PhantomData<*const ()>,
+}
+
+/// Run `body` with a team of [`team_size`]`(threads)` members (the caller and helpers);
+/// `pace` carries what earlier teams learnt.
+pub fn with_team<R>(threads: usize, pace: &Pace, body: impl FnOnce(&Team) -> R) -> R {
+    let size = team_size(threads);
+    let start = *pace.state.lock().unwrap_or_else(|e| e.into_inner());
+    if size <= 1 {
+        return body(&Team::solo());
+    }
+    let shared = Shared {
+        ticket: AtomicUsize::new(0),
+        job: UnsafeCell::new(None),
+        claims: (0..size).map(|_| AtomicUsize::new(0)).collect(),
+        done: AtomicUsize::new(0),
+        quit: AtomicBool::new(false),
+        panicked: AtomicBool::new(false),
+        caller: Sleeper::new(),
+        helpers: (1..size).map(|_| Sleeper::new()).collect(),
+    };
+    let _ = shared.caller.thread.set(std::thread::current());
+    std::thread::scope(|s| {
+        // Whatever happens in `body`, tell the helpers to leave (else the scope would
+        // wait for them forever).
+        struct Quit<'s>(&'s Shared);
+        impl Drop for Quit<'_> {
+            fn drop(&mut self) {
+                self.0.quit.store(true, SeqCst);
+                self.0.helpers.iter().for_each(Sleeper::wake);
+            }
+        }
+        let _quit = Quit(&shared);
+        let mut members = 1;
+        for member in 1..size {
+            let st = &shared;
+            let spawned = std::thread::Builder::new()
+                .name(format!("fglc-team-{member}"))
+                .spawn_scoped(s, move || helper(st, member));
+            if spawned.is_err() {
+                break; // a smaller team (the OS refused a thread): same results
+            }
+            members += 1;
+        }
+        let team = Team {
+            shared: (members > 1).then_some(&shared),
+            size: members,
+            pace: Cell::new(start),
+            jobs: Cell::new(0),
+            _not_send_sync: PhantomData,
+        };
+        let out = body(&team);
+        *pace.state.lock().unwrap_or_else(|e| e.into_inner()) = team.pace.get();
+        out
     })
 }
 
-/// Wait for `ready`: spin for [`SPIN_BEFORE_YIELD`] (the clock is read every 64 spins: a
-/// spin-loop hint costs from a few to ~140 cycles depending on the CPU), then yield the
-/// core between checks.
-fn wait(mut ready: impl FnMut() -> bool) {
+/// Wait until `ready()`: spin for [`SPIN_BEFORE_PARK`] (the clock is read every 64 spins:
+/// a spin-loop hint costs from a few to ~140 cycles depending on the CPU), then park,
+/// announcing it in `me.sleeping` for the waker ([`Sleeper::wake`]). `ready` must read
+/// with `SeqCst`: then either it sees the waker's write or the waker sees the flag.
+fn wait_until(me: &Sleeper, ready: impl Fn() -> bool) {
     let mut spins = 0u32;
     let mut start = None;
     while !ready() {
@@ -99,92 +260,130 @@ fn wait(mut ready: impl FnMut() -> bool) {
             std::hint::spin_loop();
             continue;
         }
-        let t0 = *start.get_or_insert_with(std::time::Instant::now);
-        if t0.elapsed() < SPIN_BEFORE_YIELD {
+        let t0 = *start.get_or_insert_with(Instant::now);
+        if t0.elapsed() < SPIN_BEFORE_PARK {
             std::hint::spin_loop();
-        } else {
-            std::thread::yield_now();
+            continue;
         }
+        me.sleeping.store(true, SeqCst);
+        if ready() {
+            me.sleeping.store(false, SeqCst);
+            return;
+        }
+        // Returns at once if woken since the flag was set; spurious returns loop.
+        std::thread::park();
     }
 }
 
-/// The team size for a solver call: the caller's thread budget (rayon's, which
-/// `--threads` sets), but never more than the machine's cores — spinning members that
-/// outnumber the cores wait for each other's time slices (measured: `--threads 4` on 2
-/// cores made top3d's 60×20×4 run 20× slower). The size changes no result.
-pub fn team_size() -> usize {
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    rayon::current_num_threads().min(cores).max(1)
-}
-
-fn helper(st: &State, member: usize) {
+fn helper(st: &Shared, member: usize) {
+    let me = &st.helpers[member - 1];
+    let _ = me.thread.set(std::thread::current());
     let mut seen = 0;
     loop {
-        let mut quit = false;
-        wait(|| {
-            if st.epoch.load(Ordering::Acquire) != seen {
-                return true;
-            }
-            quit = st.quit.load(Ordering::Acquire);
-            quit
+        wait_until(me, || {
+            st.ticket.load(SeqCst) != seen || st.quit.load(SeqCst)
         });
-        if quit && st.epoch.load(Ordering::Acquire) == seen {
-            return;
+        let t = st.ticket.load(SeqCst);
+        if t == seen {
+            return; // quit, and no job since the last one
         }
-        seen = st.epoch.load(Ordering::Acquire);
-        // SAFETY: the caller published the job before incrementing `epoch` (release,
-        // observed above with acquire) and does not touch it until every helper has
-        // incremented `done`; the closure outlives the job (the caller waits for `done`).
-        #[allow(unsafe_code)]
-        let (job, parts) = unsafe { *st.job.get() };
-        if let Some(job) = job {
-            if member < parts {
+        seen = t;
+        let parts = t & PARTS_MASK;
+        if member >= parts {
+            continue;
+        }
+        // Own part first, then any other helper part still free.
+        for p in (member..parts).chain(1..member) {
+            if !st.claim(p, t) {
+                continue;
+            }
+            // SAFETY: the claim succeeded for ticket `t`, so `t` is the current job (a
+            // later job's claims would have raised the part's ticket above `t`) and the
+            // caller does not return from it, nor write `job`, before this part's `done`
+            // increment below; it wrote `job` before publishing `t` (SeqCst, read above).
+            #[allow(unsafe_code)]
+            let job = unsafe { *st.job.get() };
+            if let Some(job) = job {
+                // SAFETY: the closure outlives the job (same argument).
                 #[allow(unsafe_code)]
                 let f = unsafe { &*job };
-                if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(member))).is_err() {
-                    st.panicked.store(true, Ordering::Release);
+                if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(p))).is_err() {
+                    st.panicked.store(true, SeqCst);
                 }
             }
+            st.done.fetch_add(1, SeqCst);
+            st.caller.wake();
         }
-        st.done.fetch_add(1, Ordering::Release);
     }
 }
 
 impl<'a> Team<'a> {
+    /// The one-member team (no helpers).
     pub fn solo() -> Team<'static> {
         Team {
-            state: None,
+            shared: None,
             size: 1,
+            pace: Cell::new(PaceState::default()),
+            jobs: Cell::new(0),
+            _not_send_sync: PhantomData,
         }
     }
 
-    /// Run `f(part)` for `part in 0..parts` (`parts ≤ size`), part 0 on the caller;
-    /// returns when all are done.
+    /// Members of the team (1 for the solo team).
+    pub fn size(&self) -> usize {
+        self.size
+    }
+
+    /// Run `f(part)` for every `part in 0..parts.min(size)`, spread over the team (part 0
+    /// on the caller); returns when all are done. Which member runs which part changes
+    /// nothing but the time.
     pub fn run(&self, parts: usize, f: &(dyn Fn(usize) + Sync)) {
         let parts = parts.min(self.size);
-        let Some(st) = self.state.filter(|_| parts > 1) else {
+        let now = Instant::now();
+        let solo = parts <= 1 || self.pace.get().solo(now);
+        let Some(st) = self.shared.filter(|_| !solo) else {
             for p in 0..parts {
                 f(p);
             }
             return;
         };
+        let jobs = self.jobs.get() + 1;
+        self.jobs.set(jobs);
+        let t = (jobs << PARTS_BITS) | parts;
         // SAFETY: lifetime erasure of `f`: this function does not return before every
-        // helper has finished with the job (the `done` wait below), so `f` outlives every
-        // use. No helper reads `job` now: all finished the previous job (same wait).
+        // claimed part has finished (the `done` wait below), so `f` outlives every use.
+        // No helper reads `job` now: the previous job's parts have all finished, and a
+        // helper reads it only after claiming a part of the job it belongs to.
         #[allow(unsafe_code)]
         unsafe {
-            let job: Job = std::mem::transmute::<&(dyn Fn(usize) + Sync), Job>(f);
-            *st.job.get() = (Some(job), parts);
+            *st.job.get() = Some(std::mem::transmute::<&(dyn Fn(usize) + Sync), Job>(f));
         }
-        st.done.store(0, Ordering::Relaxed);
-        st.epoch.fetch_add(1, Ordering::Release);
+        st.done.store(0, SeqCst);
+        st.ticket.store(t, SeqCst);
+        st.helpers[..parts - 1].iter().for_each(Sleeper::wake);
         let mine = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(0)));
-        let helpers = self.size - 1;
-        wait(|| st.done.load(Ordering::Acquire) == helpers);
-        if let Err(e) = mine {
+        let own = now.elapsed();
+        // Every part no helper has claimed yet, from the last (helpers start at their
+        // own). All are claimed before returning, so no helper can start one later; after
+        // a panic they are claimed but not run.
+        let mut helped = 0;
+        let mut rest = Ok(());
+        for p in (1..parts).rev() {
+            if !st.claim(p, t) {
+                helped += 1;
+            } else if mine.is_ok() && rest.is_ok() {
+                rest = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(p)));
+            }
+        }
+        wait_until(&st.caller, || st.done.load(SeqCst) == helped);
+        let end = Instant::now();
+        let mut pace = self.pace.get();
+        pace.record(end, parts, own, end - now);
+        self.pace.set(pace);
+        if let Err(e) = mine.and(rest) {
             std::panic::resume_unwind(e);
         }
-        if st.panicked.load(Ordering::Acquire) {
+        if st.panicked.load(SeqCst) {
             panic!("a solver thread panicked");
         }
     }
@@ -279,7 +478,7 @@ impl<'a> Team<'a> {
             }
         });
         // SAFETY: every entry `0..count` was written exactly once above (each index lies
-        // in exactly one part's share; a panic would have propagated).
+        // in exactly one part's share, every part ran; a panic would have propagated).
         #[allow(unsafe_code)]
         out.into_iter()
             .map(|v| unsafe { v.assume_init() })
@@ -332,82 +531,4 @@ impl<'a, T> SharedMut<'a, T> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn chunks_and_sums_do_not_depend_on_the_team_size() {
-        let a: Vec<f64> = (0..100_000)
-            .map(|i| ((i * 7919) % 1013) as f64 / 1013.0)
-            .collect();
-        let b: Vec<f64> = (0..100_000)
-            .map(|i| ((i * 104729) % 997) as f64 / 997.0)
-            .collect();
-        let mut want = None;
-        for threads in [1, 2, 3, 5] {
-            let (d, v, sums) = with_team(threads, |team| {
-                let mut v = a.clone();
-                let mut w = b.clone();
-                let sums = team.chunks([&mut v[..], &mut w[..]], 4096, |c, [x, y]| {
-                    let mut s = 0.0;
-                    for (p, q) in x.iter_mut().zip(y.iter_mut()) {
-                        *p = *p * 2.0 + c as f64;
-                        *q += *p;
-                        s += *q;
-                    }
-                    s
-                });
-                // Many short jobs in a row (the solver's pattern).
-                let mut d = 0.0;
-                for _ in 0..200 {
-                    d = team.dot(&v, &w);
-                }
-                (d, v, sums)
-            });
-            let got = (
-                d.to_bits(),
-                v,
-                sums.iter().map(|s| s.to_bits()).collect::<Vec<_>>(),
-            );
-            match &want {
-                None => want = Some(got),
-                Some(w) => assert_eq!(w, &got, "{threads} threads"),
-            }
-        }
-    }
-
-    /// A thread budget above the core count (`--threads 64`) gives a team no larger than
-    /// the machine: spinning members beyond the cores would wait on each other's slices.
-    #[test]
-    fn the_team_never_outnumbers_the_cores() {
-        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(64)
-            .build()
-            .expect("pool");
-        let size = pool.install(team_size);
-        assert!(
-            size >= 1 && size <= cores,
-            "team of {size} on {cores} cores"
-        );
-        let one = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .expect("pool");
-        assert_eq!(one.install(team_size), 1);
-    }
-
-    #[test]
-    fn a_panic_in_a_helper_reaches_the_caller() {
-        let r = std::panic::catch_unwind(|| {
-            with_team(2, |team| {
-                team.run(2, &|p| {
-                    if p == 1 {
-                        panic!("helper fails");
-                    }
-                })
-            })
-        });
-        assert!(r.is_err());
-    }
-}
+mod tests;

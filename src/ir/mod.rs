@@ -31,7 +31,79 @@ pub struct Design {
     pub output: Output,
 }
 
-/// The voxel grid of the domain box.
+/// Voxel and node numbering of a box of `n[0] × n[1] × n[2]` voxels, in the convention of
+/// the module doc (x fastest, then y, then z; nodes `n + 1` per axis). The one index type
+/// of every grid in fglc: the design grid ([`Grid::dims`]), the analysis model's fine
+/// grid, the voxelizer's grid and each level of the solver's multigrid hierarchy.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Dims {
+    /// Voxels per axis.
+    pub n: [usize; 3],
+}
+
+impl Dims {
+    pub const fn new(n: [usize; 3]) -> Dims {
+        Dims { n }
+    }
+    /// Nodes per axis.
+    #[inline]
+    pub fn nodes(&self) -> [usize; 3] {
+        self.n.map(|c| c + 1)
+    }
+    pub fn num_voxels(&self) -> usize {
+        self.n[0] * self.n[1] * self.n[2]
+    }
+    pub fn num_nodes(&self) -> usize {
+        let s = self.nodes();
+        s[0] * s[1] * s[2]
+    }
+    /// Index of voxel `(i, j, k)`.
+    #[inline]
+    pub fn voxel(&self, i: usize, j: usize, k: usize) -> usize {
+        i + self.n[0] * (j + self.n[1] * k)
+    }
+    /// Index of node `(i, j, k)`.
+    #[inline]
+    pub fn node(&self, i: usize, j: usize, k: usize) -> usize {
+        let [sx, sy, _] = self.nodes();
+        i + sx * (j + sy * k)
+    }
+    /// `[i, j, k]` of a voxel index.
+    #[inline]
+    pub fn voxel_ijk(&self, v: usize) -> [usize; 3] {
+        let [nx, ny, _] = self.n;
+        [v % nx, (v / nx) % ny, v / (nx * ny)]
+    }
+    /// `[i, j, k]` of a node index.
+    #[inline]
+    pub fn node_ijk(&self, n: usize) -> [usize; 3] {
+        let [sx, sy, _] = self.nodes();
+        [n % sx, (n / sx) % sy, n / (sx * sy)]
+    }
+    /// The nodes of voxel `(i, j, k)` in local order: bit 0 of the local index is +x, bit
+    /// 1 is +y, bit 2 is +z (the hex8 element's node order).
+    #[inline]
+    pub fn voxel_nodes(&self, i: usize, j: usize, k: usize) -> [usize; 8] {
+        let base = self.node(i, j, k);
+        let [sx, sy, _] = self.nodes();
+        let p = sx * sy;
+        [0, 1, sx, sx + 1, p, p + 1, p + sx, p + sx + 1].map(|o| base + o)
+    }
+    /// The voxels around node `(i, j, k)`: entry `b` is the voxel whose local node `b` (the
+    /// order of [`Dims::voxel_nodes`]) it is, `None` outside the grid.
+    #[inline]
+    pub fn voxels_around(&self, i: usize, j: usize, k: usize) -> [Option<usize>; 8] {
+        std::array::from_fn(|b| {
+            let (di, dj, dk) = (b & 1, (b >> 1) & 1, b >> 2);
+            let inside = i >= di && j >= dj && k >= dk;
+            let (vi, vj, vk) = (i.wrapping_sub(di), j.wrapping_sub(dj), k.wrapping_sub(dk));
+            (inside && vi < self.n[0] && vj < self.n[1] && vk < self.n[2])
+                .then(|| self.voxel(vi, vj, vk))
+        })
+    }
+}
+
+/// The voxel grid of the domain box: its numbering ([`Dims`]) and the voxel edge.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Grid {
     pub nx: usize,
@@ -42,31 +114,37 @@ pub struct Grid {
 }
 
 impl Grid {
+    /// A grid of `n` voxels of edge `voxel`.
+    pub fn new(dims: Dims, voxel: f64) -> Grid {
+        let [nx, ny, nz] = dims.n;
+        Grid { nx, ny, nz, voxel }
+    }
+    /// The grid's numbering.
+    #[inline]
+    pub fn dims(&self) -> Dims {
+        Dims::new([self.nx, self.ny, self.nz])
+    }
     pub fn num_voxels(&self) -> usize {
-        self.nx * self.ny * self.nz
+        self.dims().num_voxels()
     }
     pub fn num_nodes(&self) -> usize {
-        (self.nx + 1) * (self.ny + 1) * (self.nz + 1)
+        self.dims().num_nodes()
     }
     pub fn voxel_index(&self, i: usize, j: usize, k: usize) -> usize {
-        i + self.nx * (j + self.ny * k)
+        self.dims().voxel(i, j, k)
     }
     pub fn node_index(&self, i: usize, j: usize, k: usize) -> usize {
-        i + (self.nx + 1) * (j + (self.ny + 1) * k)
+        self.dims().node(i, j, k)
     }
     /// `(i, j, k)` of a node index.
     pub fn node_ijk(&self, n: usize) -> (usize, usize, usize) {
-        let sx = self.nx + 1;
-        let sy = self.ny + 1;
-        (n % sx, (n / sx) % sy, n / (sx * sy))
+        let [i, j, k] = self.dims().node_ijk(n);
+        (i, j, k)
     }
     /// `(i, j, k)` of a voxel index.
     pub fn voxel_ijk(&self, v: usize) -> (usize, usize, usize) {
-        (
-            v % self.nx,
-            (v / self.nx) % self.ny,
-            v / (self.nx * self.ny),
-        )
+        let [i, j, k] = self.dims().voxel_ijk(v);
+        (i, j, k)
     }
     /// Position of a node, mm.
     pub fn node_position(&self, n: usize) -> [f64; 3] {

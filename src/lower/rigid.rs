@@ -5,23 +5,9 @@
 //! it is a spec error that names the motion left free.
 
 use crate::ir::{Grid, Support};
-use nalgebra::{Matrix6, SymmetricEigen, Vector6};
+use crate::rigid::{Constraints, UnitFrame};
 
-/// A rigid motion is free when its share of the constraint matrix is below this fraction
-/// of the matrix's largest eigenvalue. Positions are scaled to the unit box, so a
-/// constrained motion with the least leverage (two fixed nodes one voxel apart in a
-/// domain of a few hundred voxels) scores about 1e-6; a free one scores round-off, 1e-15.
-pub const RIGID_REL_TOL: f64 = 1e-9;
-
-/// The six basis motions, with the words messages use for them.
-pub const MOTIONS: [&str; 6] = [
-    "move along x",
-    "move along y",
-    "move along z",
-    "rotate about x",
-    "rotate about y",
-    "rotate about z",
-];
+pub use crate::rigid::MOTIONS;
 
 /// The result of the check.
 #[derive(Clone, Debug, PartialEq)]
@@ -33,50 +19,24 @@ pub struct Freedom {
     pub basis_free: Vec<usize>,
 }
 
-/// Check how many rigid motions the supports leave free.
+/// Check how many rigid motions the supports leave free (the test of `crate::rigid`).
 pub fn freedom(grid: &Grid, supports: &[Support]) -> Freedom {
-    let size = grid.size();
-    let scale = size[0].max(size[1]).max(size[2]);
-    let centre = [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0];
-    // M = Σ r rᵀ over fixed components; r maps a motion (t, ω) to the displacement
-    // component u_a(p) = t_a + (ω × p)_a = t_a + (p × e_a) · ω.
-    let mut m = Matrix6::<f64>::zeros();
+    let frame = UnitFrame::of_box(grid.size());
+    let mut c = Constraints::new();
     for s in supports {
         for &n in &s.nodes {
-            let q = grid.node_position(n);
-            let p = [
-                (q[0] - centre[0]) / scale,
-                (q[1] - centre[1]) / scale,
-                (q[2] - centre[2]) / scale,
-            ];
+            let p = frame.map(grid.node_position(n));
             for a in 0..3 {
-                if !s.fix[a] {
-                    continue;
+                if s.fix[a] {
+                    c.fix(p, a);
                 }
-                let mut e = [0.0; 3];
-                e[a] = 1.0;
-                let pxe = [
-                    p[1] * e[2] - p[2] * e[1],
-                    p[2] * e[0] - p[0] * e[2],
-                    p[0] * e[1] - p[1] * e[0],
-                ];
-                let r = Vector6::new(e[0], e[1], e[2], pxe[0], pxe[1], pxe[2]);
-                m += r * r.transpose();
             }
         }
     }
-    let eig = SymmetricEigen::new(m);
-    let largest = eig.eigenvalues.iter().cloned().fold(0.0f64, f64::max);
-    if largest <= 0.0 {
-        return Freedom {
-            free: 6,
-            basis_free: (0..6).collect(),
-        };
+    Freedom {
+        free: c.free_motions(),
+        basis_free: c.free_basis(),
     }
-    let tol = RIGID_REL_TOL * largest;
-    let free = eig.eigenvalues.iter().filter(|&&l| l <= tol).count();
-    let basis_free = (0..6).filter(|&i| m[(i, i)] <= tol).collect();
-    Freedom { free, basis_free }
 }
 
 #[cfg(test)]

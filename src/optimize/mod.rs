@@ -25,7 +25,7 @@ pub mod filter;
 
 use crate::diag::Diagnostic;
 use crate::fem::{self, FemError, SolveOptions, Solver};
-use crate::ir::{Design, Grid, VoxelKind};
+use crate::ir::{Design, Grid, Optimize, VoxelKind};
 use filter::Filter;
 use rayon::prelude::*;
 
@@ -87,10 +87,12 @@ pub struct Densities {
     pub converged: bool,
 }
 
-/// Run the optimizer on a design. `progress` is called after every iteration with its
-/// number (from 1) and record.
+/// Run the optimizer on a design, its solver on a team of `threads` (the densities do
+/// not depend on it). `progress` is called after every iteration with its number (from
+/// 1) and record.
 pub fn optimize(
     design: &Design,
+    threads: usize,
     progress: &mut dyn FnMut(usize, &Iteration),
 ) -> Result<Densities, Vec<Diagnostic>> {
     let settings = design.optimize.ok_or_else(|| {
@@ -100,39 +102,46 @@ pub fn optimize(
         )
         .with_help("add `optimize { volume_fraction = 30 % }` to the design")]
     })?;
-    let grid = design.grid;
-    let n = [grid.nx, grid.ny, grid.nz];
-    let nel = grid.num_voxels();
+    let nel = design.grid.num_voxels();
     if design.voxels.len() != nel {
         return Err(vec![internal(format!(
             "{} voxel kinds for {nel} voxels",
             design.voxels.len()
         ))]);
     }
-    let e0 = design.material.youngs_modulus;
-    let emin = EMIN_RATIO * e0;
-    let p = settings.penalty;
+    let (fixed, force) = boundary_conditions(design)?;
+    check_mechanisms(design, &fixed)?;
+    let mut simp = Simp::new(design, settings, fixed, force, threads)?;
+    while !simp.finished
+        && simp.change > settings.tolerance
+        && simp.iteration < settings.max_iterations
+    {
+        let rec = simp.step()?;
+        progress(simp.iteration, &rec);
+    }
+    Ok(simp.finish())
+}
 
-    // Boundary conditions.
-    let ndof = 3 * grid.num_nodes();
-    let mut fixed = vec![false; ndof];
+/// The fixed DOFs and the nodal forces (3 per node) of the supports and loads; an error
+/// when no force acts on a free node.
+fn boundary_conditions(design: &Design) -> Result<(Vec<bool>, Vec<f64>), Vec<Diagnostic>> {
+    let nodes = design.grid.num_nodes();
+    let mut fixed = vec![false; 3 * nodes];
     for s in &design.supports {
-        for &node in &s.nodes {
+        for &node in s.nodes.iter().filter(|&&n| n < nodes) {
             for d in 0..3 {
-                if s.fix[d] && node < grid.num_nodes() {
+                if s.fix[d] {
                     fixed[3 * node + d] = true;
                 }
             }
         }
     }
-    let mut force = vec![0.0; ndof];
+    let mut force = vec![0.0; 3 * nodes];
     for l in &design.loads {
         let pn = l.force_per_node();
-        for &node in &l.nodes {
-            if node < grid.num_nodes() {
-                for d in 0..3 {
-                    force[3 * node + d] += pn[d];
-                }
+        for &node in l.nodes.iter().filter(|&&n| n < nodes) {
+            for d in 0..3 {
+                force[3 * node + d] += pn[d];
             }
         }
     }
@@ -145,7 +154,13 @@ pub fn optimize(
             "give a `load` a non-zero `force` on nodes that no support fixes",
         )]);
     }
-    // Mechanisms: every loaded node must be held by rigidly supported material.
+    Ok((fixed, force))
+}
+
+/// Mechanisms: every loaded node must be held by rigidly supported material
+/// (`fem::check_supported` on the non-void voxels), one diagnostic per load that is not.
+fn check_mechanisms(design: &Design, fixed: &[bool]) -> Result<(), Vec<Diagnostic>> {
+    let grid = design.grid;
     let material: Vec<bool> = design
         .voxels
         .iter()
@@ -156,7 +171,7 @@ pub fn optimize(
         if l.force == [0.0; 3] {
             continue;
         }
-        if let Err(u) = fem::check_supported(n, &material, &fixed, &l.nodes) {
+        if let Err(u) = fem::check_supported(grid.dims(), &material, fixed, &l.nodes) {
             let what = if u.free_motions == 6 {
                 "no support holds the material it acts on".to_string()
             } else {
@@ -183,90 +198,170 @@ pub fn optimize(
             );
         }
     }
-    if !problems.is_empty() {
-        return Err(problems);
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(problems)
+    }
+}
+
+/// The state of one SIMP run between iterations.
+struct Simp {
+    settings: Optimize,
+    grid: Grid,
+    e0: f64,
+    emin: f64,
+    solver: Solver,
+    force: Vec<f64>,
+    filter: Filter,
+    /// Per voxel: a design voxel (not passive).
+    design_mask: Vec<bool>,
+    n_design: usize,
+    /// The volume's sensitivity through the filter (the same every iteration).
+    dv: Vec<f64>,
+    /// The design variables and their filtered densities.
+    x: Vec<f64>,
+    x_phys: Vec<f64>,
+    /// The last displacements (the next solve's start).
+    u: Vec<f64>,
+    history: Vec<Iteration>,
+    compliance: f64,
+    change: f64,
+    iteration: usize,
+    /// Nothing to update (no design voxel): the first analysis is the answer.
+    finished: bool,
+}
+
+impl Simp {
+    fn new(
+        design: &Design,
+        settings: Optimize,
+        fixed: Vec<bool>,
+        force: Vec<f64>,
+        threads: usize,
+    ) -> Result<Simp, Vec<Diagnostic>> {
+        let grid = design.grid;
+        let n = [grid.nx, grid.ny, grid.nz];
+        let e0 = design.material.youngs_modulus;
+        let nu = design.material.poisson_ratio;
+        let solver = Solver::new(grid.dims(), grid.voxel, nu, fixed, threads).map_err(fem_error)?;
+        let design_mask: Vec<bool> = design
+            .voxels
+            .iter()
+            .map(|k| *k == VoxelKind::Design)
+            .collect();
+        let n_design = design_mask.iter().filter(|d| **d).count();
+        let filter = Filter::new(n, settings.filter_radius / grid.voxel, design_mask.clone());
+        let x: Vec<f64> = design
+            .voxels
+            .iter()
+            .map(|&k| match k {
+                VoxelKind::Design => settings.volume_fraction,
+                VoxelKind::Solid => 1.0,
+                VoxelKind::Void => 0.0,
+            })
+            .collect();
+        let ones: Vec<f64> = design_mask
+            .iter()
+            .map(|&d| if d { 1.0 } else { 0.0 })
+            .collect();
+        let dv = filter.sensitivities(&ones);
+        Ok(Simp {
+            settings,
+            grid,
+            e0,
+            emin: EMIN_RATIO * e0,
+            solver,
+            u: vec![0.0; force.len()],
+            force,
+            filter,
+            design_mask,
+            n_design,
+            dv,
+            x_phys: x.clone(),
+            x,
+            history: Vec::new(),
+            compliance: 0.0,
+            change: 1.0,
+            iteration: 0,
+            finished: false,
+        })
     }
 
-    let mut solver =
-        Solver::new(n, grid.voxel, design.material.poisson_ratio, fixed).map_err(fem_error)?;
-    let design_mask: Vec<bool> = design
-        .voxels
-        .iter()
-        .map(|k| *k == VoxelKind::Design)
-        .collect();
-    let n_design = design_mask.iter().filter(|d| **d).count();
-    let filter = Filter::new(n, settings.filter_radius / grid.voxel, design_mask.clone());
-    let passive = |k: VoxelKind| if k == VoxelKind::Solid { 1.0 } else { 0.0 };
-    let mut x: Vec<f64> = design
-        .voxels
-        .iter()
-        .map(|&k| {
-            if k == VoxelKind::Design {
-                settings.volume_fraction
-            } else {
-                passive(k)
-            }
-        })
-        .collect();
-    let mut x_phys = x.clone();
-    let mut u = vec![0.0; ndof];
-    let opts = SolveOptions {
-        tolerance: CG_TOLERANCE,
-        max_iterations: CG_MAX_ITERATIONS,
-    };
-    let mut history = Vec::new();
-    let mut compliance = 0.0;
-    let mut change = 1.0f64;
-    let mut iteration = 0;
-    let target = settings.volume_fraction * n_design as f64;
-    let design_sum = |v: &[f64]| -> f64 {
-        let masked: Vec<f64> = v
-            .par_iter()
-            .zip(design_mask.par_iter())
-            .map(|(a, d)| if *d { *a } else { 0.0 })
-            .collect();
-        fem::par::sum(&masked)
-    };
-
-    // The volume's sensitivity through the filter: the same every iteration.
-    let ones: Vec<f64> = design_mask
-        .iter()
-        .map(|&d| if d { 1.0 } else { 0.0 })
-        .collect();
-    let dv = filter.sensitivities(&ones);
-    while change > settings.tolerance && iteration < settings.max_iterations {
-        iteration += 1;
-        // FE analysis.
-        let moduli: Vec<f64> = x_phys
-            .par_iter()
-            .map(|r| emin + r.powf(p) * (e0 - emin))
-            .collect();
-        solver.set_moduli(&moduli).map_err(fem_error)?;
-        let stats = solver.solve(&force, &mut u, opts).map_err(fem_error)?;
-        let ce = solver.unit_element_energies(&u);
+    /// One design iteration: analysis, sensitivities, OC update; returns its record.
+    fn step(&mut self) -> Result<Iteration, Vec<Diagnostic>> {
+        self.iteration += 1;
+        let (moduli, ce, cg_iterations) = self.analyse()?;
         let energy: Vec<f64> = moduli
             .par_iter()
             .zip(ce.par_iter())
             .map(|(e, c)| e * c)
             .collect();
-        compliance = fem::par::sum(&energy);
-        if n_design == 0 {
+        self.compliance = fem::par::sum(&energy);
+        if self.n_design == 0 {
             // Nothing to update: the analysis of the passive layout is the answer.
-            history.push(Iteration {
-                compliance,
+            self.change = 0.0;
+            self.finished = true;
+            return Ok(self.record(Iteration {
+                compliance: self.compliance,
                 volume_fraction: 0.0,
                 change: 0.0,
-                cg_iterations: stats.iterations,
-            });
-            progress(iteration, history.last().expect("pushed"));
-            change = 0.0;
-            break;
+                cg_iterations,
+            }));
         }
-        // Sensitivities, filtered.
-        let dc_raw: Vec<f64> = x_phys
+        let dc = self.sensitivities(&ce);
+        let x_new = self.oc_update(&dc);
+        self.x_phys = self.filter.densities(&x_new);
+        let diffs: Vec<f64> = x_new
+            .par_iter()
+            .zip(self.x.par_iter())
+            .map(|(a, b)| (a - b).abs())
+            .collect();
+        self.change = fem::par::max(&diffs).max(0.0);
+        self.x = x_new;
+        Ok(self.record(Iteration {
+            compliance: self.compliance,
+            volume_fraction: self.design_sum(&self.x_phys) / self.n_design as f64,
+            change: self.change,
+            cg_iterations,
+        }))
+    }
+
+    fn record(&mut self, rec: Iteration) -> Iteration {
+        self.history.push(rec);
+        rec
+    }
+
+    /// The FE analysis of the current densities: the moduli, the unit element energies
+    /// `u_eᵀK̂_e u_e` and the CG iterations.
+    fn analyse(&mut self) -> Result<(Vec<f64>, Vec<f64>, usize), Vec<Diagnostic>> {
+        let (p, e0, emin) = (self.settings.penalty, self.e0, self.emin);
+        let moduli: Vec<f64> = self
+            .x_phys
+            .par_iter()
+            .map(|r| emin + r.powf(p) * (e0 - emin))
+            .collect();
+        self.solver.set_moduli(&moduli).map_err(fem_error)?;
+        let opts = SolveOptions {
+            tolerance: CG_TOLERANCE,
+            max_iterations: CG_MAX_ITERATIONS,
+        };
+        let stats = self
+            .solver
+            .solve(&self.force, &mut self.u, opts)
+            .map_err(fem_error)?;
+        let ce = self.solver.unit_element_energies(&self.u);
+        Ok((moduli, ce, stats.iterations))
+    }
+
+    /// The compliance sensitivities chained through the filter.
+    fn sensitivities(&self, ce: &[f64]) -> Vec<f64> {
+        let (p, e0, emin) = (self.settings.penalty, self.e0, self.emin);
+        let dc_raw: Vec<f64> = self
+            .x_phys
             .par_iter()
             .zip(ce.par_iter())
-            .zip(design_mask.par_iter())
+            .zip(self.design_mask.par_iter())
             .map(|((r, c), d)| {
                 if *d {
                     -p * (e0 - emin) * r.powf(p - 1.0) * c
@@ -275,58 +370,17 @@ pub fn optimize(
                 }
             })
             .collect();
-        let dc = filter.sensitivities(&dc_raw);
-        // Optimality criteria with bisection on the volume multiplier.
-        let update_one = |i: usize, lmid: f64| -> f64 {
-            let xi = x[i];
-            if !design_mask[i] {
-                return xi;
-            }
-            let be = ((-dc[i]).max(0.0) / dv[i] / lmid).sqrt();
-            let cand = xi * be;
-            (xi - settings.move_limit)
-                .max(cand.min(xi + settings.move_limit).min(1.0))
-                .max(0.0)
-        };
-        let update = |lmid: f64| -> Vec<f64> {
-            (0..x.len())
-                .into_par_iter()
-                .map(|i| update_one(i, lmid))
-                .collect()
-        };
-        // The filter is linear and symmetric (`H_ij = H_ji` on design voxels), so the
-        // filtered volume is `Σ_i (Hx)_i/Hs_i = Σ_j x_j (H(1/Hs))_j = x·dv`: each
-        // bisection step costs one pass instead of a filter application. (Equal to the
-        // filtered sum up to rounding.) The pass is fused with the update (no vector is
-        // built) and summed over the chunks of `fem::par::sum`, in its order; small grids
-        // run it on one thread (fifty short parallel passes cost more in wake-ups than
-        // they save).
-        let volume_at = |lmid: f64| -> f64 {
-            let n = x.len();
-            let chunk = |c: usize| -> f64 {
-                let (lo, hi) = (c * fem::par::CHUNK, ((c + 1) * fem::par::CHUNK).min(n));
-                (lo..hi)
-                    .map(|i| {
-                        if design_mask[i] {
-                            update_one(i, lmid) * dv[i]
-                        } else {
-                            0.0
-                        }
-                    })
-                    .sum::<f64>()
-            };
-            let count = n.div_ceil(fem::par::CHUNK);
-            let parts: Vec<f64> = if n <= SEQUENTIAL_OC_LEN {
-                (0..count).map(chunk).collect()
-            } else {
-                (0..count).into_par_iter().map(chunk).collect()
-            };
-            parts.into_iter().sum()
-        };
+        self.filter.sensitivities(&dc_raw)
+    }
+
+    /// The optimality-criteria update with move limit and top3d's bisection on the volume
+    /// multiplier; the new design variables.
+    fn oc_update(&self, dc: &[f64]) -> Vec<f64> {
+        let target = self.settings.volume_fraction * self.n_design as f64;
         let mut l1 = 0.0f64;
         let mut l2 = OC_L2_START;
         let mut steps = 0;
-        while steps < OC_MAX_BISECTIONS && volume_at(l2) > target {
+        while steps < OC_MAX_BISECTIONS && self.volume_at(dc, l2) > target {
             l2 *= 10.0;
             steps += 1;
         }
@@ -336,47 +390,90 @@ pub fn optimize(
             steps += 1;
             let lmid = 0.5 * (l2 + l1);
             last = Some(lmid);
-            if volume_at(lmid) > target {
+            if self.volume_at(dc, lmid) > target {
                 l1 = lmid;
             } else {
                 l2 = lmid;
             }
         }
-        let x_new = match last {
-            Some(lmid) => update(lmid),
-            None => x.clone(),
-        };
-        x_phys = filter.densities(&x_new);
-        let diffs: Vec<f64> = x_new
-            .par_iter()
-            .zip(x.par_iter())
-            .map(|(a, b)| (a - b).abs())
-            .collect();
-        change = fem::par::max(&diffs).max(0.0);
-        x = x_new;
-        let rec = Iteration {
-            compliance,
-            volume_fraction: design_sum(&x_phys) / n_design as f64,
-            change,
-            cg_iterations: stats.iterations,
-        };
-        history.push(rec);
-        progress(iteration, &rec);
+        match last {
+            Some(lmid) => (0..self.x.len())
+                .into_par_iter()
+                .map(|i| self.update_one(dc, i, lmid))
+                .collect(),
+            None => self.x.clone(),
+        }
     }
-    let volume_fraction = if n_design == 0 {
-        0.0
-    } else {
-        design_sum(&x_phys) / n_design as f64
-    };
-    Ok(Densities {
-        grid,
-        rho: x_phys,
-        history,
-        iterations: iteration,
-        compliance,
-        volume_fraction,
-        converged: change <= settings.tolerance,
-    })
+
+    /// Voxel `i`'s updated variable for multiplier `lmid` (passive voxels unchanged).
+    #[inline]
+    fn update_one(&self, dc: &[f64], i: usize, lmid: f64) -> f64 {
+        let xi = self.x[i];
+        if !self.design_mask[i] {
+            return xi;
+        }
+        let m = self.settings.move_limit;
+        let be = ((-dc[i]).max(0.0) / self.dv[i] / lmid).sqrt();
+        let cand = xi * be;
+        (xi - m).max(cand.min(xi + m).min(1.0)).max(0.0)
+    }
+
+    /// The filtered volume of the update at `lmid`. The filter is linear and symmetric
+    /// (`H_ij = H_ji` on design voxels), so the filtered volume is
+    /// `Σ_i (Hx)_i/Hs_i = Σ_j x_j (H(1/Hs))_j = x·dv`: each bisection step costs one pass
+    /// instead of a filter application (equal to the filtered sum up to rounding). The
+    /// pass is fused with the update (no vector is built) and summed over the chunks of
+    /// `fem::par::sum`, in its order; small grids run it on one thread (fifty short
+    /// parallel passes cost more in wake-ups than they save).
+    fn volume_at(&self, dc: &[f64], lmid: f64) -> f64 {
+        let n = self.x.len();
+        let chunk = |c: usize| -> f64 {
+            let (lo, hi) = (c * fem::par::CHUNK, ((c + 1) * fem::par::CHUNK).min(n));
+            (lo..hi)
+                .map(|i| {
+                    if self.design_mask[i] {
+                        self.update_one(dc, i, lmid) * self.dv[i]
+                    } else {
+                        0.0
+                    }
+                })
+                .sum::<f64>()
+        };
+        let count = n.div_ceil(fem::par::CHUNK);
+        let parts: Vec<f64> = if n <= SEQUENTIAL_OC_LEN {
+            (0..count).map(chunk).collect()
+        } else {
+            (0..count).into_par_iter().map(chunk).collect()
+        };
+        parts.into_iter().sum()
+    }
+
+    /// `Σ v` over the design voxels, in `fem::par::sum`'s order.
+    fn design_sum(&self, v: &[f64]) -> f64 {
+        let masked: Vec<f64> = v
+            .par_iter()
+            .zip(self.design_mask.par_iter())
+            .map(|(a, d)| if *d { *a } else { 0.0 })
+            .collect();
+        fem::par::sum(&masked)
+    }
+
+    fn finish(self) -> Densities {
+        let volume_fraction = if self.n_design == 0 {
+            0.0
+        } else {
+            self.design_sum(&self.x_phys) / self.n_design as f64
+        };
+        Densities {
+            grid: self.grid,
+            converged: self.change <= self.settings.tolerance,
+            rho: self.x_phys,
+            history: self.history,
+            iterations: self.iteration,
+            compliance: self.compliance,
+            volume_fraction,
+        }
+    }
 }
 
 fn internal(msg: String) -> Diagnostic {

@@ -1,0 +1,131 @@
+//! The f32 transfers between a level and the next coarser one: restriction `bc = Pᵀ rf`
+//! and prolongation `xf += P xc`, trilinear (1D weights `grid::fine_to_coarse` and
+//! `grid::coarse_support`), one node row at a time so the inner loops run along x.
+//!
+//! Invariants: the weights are products of 1, ½ and 0, exact in f32, so the tables built
+//! once per level change no rounding; every output entry accumulates its terms in the
+//! order z, then y, then x of the contributing nodes, whatever the blocking, so the
+//! results are the same bits as a straight loop; no allocation per call.
+
+use crate::fem::grid::{coarse_support, fine_to_coarse, Soa};
+use crate::fem::team::Team;
+
+/// Fine nodes along x accumulated at once by the prolongation (a stack buffer).
+const BLOCK: usize = 256;
+
+/// The x tables of one pair of levels.
+pub(crate) struct Transfer {
+    fine: Soa,
+    coarse: Soa,
+    /// Per coarse node along x: its (up to) three fine nodes and weights; a missing one is
+    /// fine node 0 with weight 0 (adds an exact zero).
+    restrict_x: Vec<[(usize, f32); 3]>,
+    /// Per fine node along x: its two coarse nodes and weights (the second weight 0 where
+    /// there is one).
+    prolong_x: Vec<[(usize, f32); 2]>,
+}
+
+impl Transfer {
+    pub fn new(fine: &Soa, coarse: &Soa) -> Transfer {
+        let f = fine.dims.factors();
+        let fsx = fine.dims.nodes()[0];
+        let csx = coarse.dims.nodes()[0];
+        let restrict_x = (0..csx)
+            .map(|ci| {
+                let (s, len) = coarse_support(ci, f[0], fsx);
+                let mut t = [(0, 0.0f32); 3];
+                for (k, &(fi, w)) in s[..len].iter().enumerate() {
+                    t[k] = (fi, w as f32);
+                }
+                t
+            })
+            .collect();
+        let prolong_x = (0..fsx)
+            .map(|fi| fine_to_coarse(fi, f[0]).map(|(c, w)| (c, w as f32)))
+            .collect();
+        Transfer {
+            fine: *fine,
+            coarse: *coarse,
+            restrict_x,
+            prolong_x,
+        }
+    }
+
+    /// `bc = Pᵀ rf` (`bc`'s padding is left as it is, zero).
+    pub fn restrict(&self, team: &Team, rf: &[f32], bc: &mut [f32]) {
+        let (fl, cl) = (&self.fine, &self.coarse);
+        let f = fl.dims.factors();
+        let [_, fsy, fsz] = fl.dims.nodes();
+        let [csx, csy, _] = cl.dims.nodes();
+        let (pf, pc) = (fl.p, cl.p);
+        let xs = &self.restrict_x[..];
+        team.chunks([bc], 3 * pc, |row, [br]| {
+            let cj = row % csy;
+            let ck = row / csy;
+            let (ys, ly) = coarse_support(cj, f[1], fsy);
+            let (zs, lz) = coarse_support(ck, f[2], fsz);
+            br[..3 * pc].fill(0.0);
+            for &(fk, wk) in &zs[..lz] {
+                for &(fj, wj) in &ys[..ly] {
+                    let w = (wj * wk) as f32;
+                    let fr = fl.row(fj, fk);
+                    for d in 0..3 {
+                        let src = &rf[fr + d * pf..][..pf];
+                        let out = &mut br[d * pc..d * pc + csx];
+                        for (o, t) in out.iter_mut().zip(xs) {
+                            let v =
+                                t[0].1 * src[t[0].0] + t[1].1 * src[t[1].0] + t[2].1 * src[t[2].0];
+                            *o += w * v;
+                        }
+                    }
+                }
+            }
+        });
+    }
+
+    /// `xf += P xc` on the DOFs where `mask` (the fine level's inverse diagonal) is
+    /// non-zero. Each fine entry's sum over its coarse rows is formed first (in a stack
+    /// block of [`BLOCK`] nodes) and then added.
+    pub fn prolong_add(&self, team: &Team, xc: &[f32], xf: &mut [f32], mask: &[f32]) {
+        let (fl, cl) = (&self.fine, &self.coarse);
+        let f = fl.dims.factors();
+        let [fsx, fsy, _] = fl.dims.nodes();
+        let (pf, pc) = (fl.p, cl.p);
+        let xw = &self.prolong_x[..];
+        team.chunks([xf], 3 * pf, |row, [xr]| {
+            let fj = row % fsy;
+            let fk = row / fsy;
+            let yc = fine_to_coarse(fj, f[1]);
+            let zc = fine_to_coarse(fk, f[2]);
+            // The (up to four) coarse rows and their weights, z outer, y inner.
+            let mut rows = [(0usize, 0.0f32); 4];
+            let mut nrows = 0;
+            for &(cz, wz) in zc.iter().filter(|p| p.1 != 0.0) {
+                for &(cy, wy) in yc.iter().filter(|p| p.1 != 0.0) {
+                    rows[nrows] = (cl.row(cy, cz), (wy * wz) as f32);
+                    nrows += 1;
+                }
+            }
+            let mr = &mask[row * 3 * pf..][..3 * pf];
+            for d in 0..3 {
+                for lo in (0..fsx).step_by(BLOCK) {
+                    let hi = (lo + BLOCK).min(fsx);
+                    let mut acc = [0.0f32; BLOCK];
+                    let acc = &mut acc[..hi - lo];
+                    for &(crow, w) in &rows[..nrows] {
+                        let src = &xc[crow + d * pc..][..pc];
+                        for (ai, &[(c0, w0), (c1, w1)]) in acc.iter_mut().zip(&xw[lo..hi]) {
+                            *ai += w * (w0 * src[c0] + w1 * src[c1]);
+                        }
+                    }
+                    let xd = &mut xr[d * pf + lo..d * pf + hi];
+                    for ((x, m), a) in xd.iter_mut().zip(&mr[d * pf + lo..]).zip(acc.iter()) {
+                        if *m != 0.0 {
+                            *x += a;
+                        }
+                    }
+                }
+            }
+        });
+    }
+}
