@@ -17,10 +17,9 @@
 //!   `y = s·acc + y` (fused), outputs in the order `r = 0, 1, …, 23` — so node `i` receives
 //!   its element `i`'s contribution (local node with `di = 0`) before element `i − 1`'s.
 //!   Lanes past the last element have `s = 0` and read padding (zero), adding exact zeros.
-//!   Compared with the former node-pair (array-of-structures) kernel, this replaces the
-//!   24 scalar gathers, 96 row loads and 24 scalar scatters per element by 48 vector loads
-//!   and stores per block. Measured (perf, 60×20×4, 1 thread): the f32 product went from
-//!   35 % to 19 % of the optimizer's time and the design iteration from 0.057 s to 0.039 s.
+//!   This replaces the 24 scalar gathers, 96 row loads and 24 scalar scatters per element
+//!   of a node-by-node (array-of-structures) product by 48 vector loads and stores per
+//!   block.
 //! * Stencil product: `x` is copied into a grid with a one-node zero halo (so every node
 //!   takes the same path); output `r` of a block accumulates over the neighbours in three
 //!   chains, one per `dk`, each over `(dj, di, c)` in that order, combined as

@@ -73,9 +73,9 @@ const WINDOW: u32 = 64;
 /// A loss this large ends the window early.
 const LOSS_LIMIT: Duration = Duration::from_millis(1);
 
-/// The team size for a thread budget: never more than the machine's cores (measured:
-/// `--threads 4` on 2 cores made top3d's 60×20×4 run 20× slower with always-spinning
-/// members) nor [`MAX_TEAM`]. The size changes no result.
+/// The team size for a thread budget: never more than the machine's cores (spinning
+/// members beyond them wait for each other's time slices; bench/RESULTS.md) nor
+/// [`MAX_TEAM`]. The size changes no result.
 pub fn team_size(threads: usize) -> usize {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     threads.min(cores).clamp(1, MAX_TEAM)
@@ -196,7 +196,14 @@ pub struct Team<'a> {
 /// Run `body` with a team of [`team_size`]`(threads)` members (the caller and helpers);
 /// `pace` carries what earlier teams learnt.
 pub fn with_team<R>(threads: usize, pace: &Pace, body: impl FnOnce(&Team) -> R) -> R {
-    let size = team_size(threads);
+    with_members(team_size(threads), pace, body)
+}
+
+/// Run `body` with a team of exactly `size` members (at most [`MAX_TEAM`]; fewer if the OS
+/// refuses a thread), whatever the machine's cores (the tests use it to exercise real
+/// helpers on any machine).
+fn with_members<R>(size: usize, pace: &Pace, body: impl FnOnce(&Team) -> R) -> R {
+    let size = size.clamp(1, MAX_TEAM);
     let start = *pace.state.lock().unwrap_or_else(|e| e.into_inner());
     if size <= 1 {
         return body(&Team::solo());

@@ -20,6 +20,12 @@
 //! OC bisection, which tests the volume as `x·dv` — the filter is symmetric, so the mean
 //! filtered density is that dot product — instead of filtering every trial design as
 //! top3d does (≈ 30 filter applications saved per iteration).
+//!
+//! Invariants: the densities and the history are bit-identical for any thread count
+//! (the solver's team cuts its work the same way for every size, and every sum here is
+//! over `fem::par`'s fixed chunks in chunk order); the thread count is the caller's,
+//! passed to [`optimize`]. A spec whose loads no support holds is refused before any
+//! solve (`fem::check_supported`), with one diagnostic per load.
 
 pub mod filter;
 
@@ -33,15 +39,10 @@ use rayon::prelude::*;
 pub const EMIN_RATIO: f64 = 1e-9;
 
 /// CG stops at this relative residual. SIMP needs the compliance and its gradient to a few
-/// digits. Measured on top3d's cantilevers (f32 V-cycle preconditioner): 30×10×2 ends at
-/// iteration 71 with c = 2786.876 (top3d: 71, 2786.88) at 1e-5, 1e-6 and 1e-8 alike;
-/// 60×20×4 ended at iteration 144 with c = 2417.14 (+0.02 % from top3d's 2416.66) at 1e-6
-/// and at 142 with 2418.03 (+0.06 %) at 1e-8, but at 1e-5 it no longer met its stop and
-/// ended after 200 iterations at 2406.24 (−0.43 %). 1e-6 saves a quarter of the CG
-/// iterations of 1e-8 with two decades of margin over the tolerance where answers move.
-/// (With the structure-of-arrays solver, whose sums round differently, 60×20×4 at 1e-6
-/// runs all 200 iterations as top3d does and ends at c = 2416.39, −0.011 %: whether the
-/// change drops below 0.01 near iteration 140 is that sensitive to rounding.)
+/// digits: on top3d's cantilevers the run ends at top3d's iteration and compliance (30×10×2)
+/// or within 0.06 % of its compliance (60×20×4) at 1e-6 and 1e-8 alike, and first moves
+/// away at 1e-5 (the runs are in bench/RESULTS.md). 1e-6 keeps a decade of margin over
+/// that and needs about a quarter fewer CG iterations than 1e-8.
 pub const CG_TOLERANCE: f64 = 1e-6;
 
 /// CG iteration limit per solve: a multigrid-preconditioned solve takes 5–60; hitting this

@@ -1,5 +1,6 @@
 //! The team's tests. Miri runs them (`cargo +nightly miri test --lib fem::team`), with
-//! smaller vectors under `cfg(miri)`.
+//! smaller vectors under `cfg(miri)`. They build teams of a given size (`with_members`),
+//! so real helpers run on any machine, a one-core one (or Miri's) included.
 
 use super::*;
 
@@ -48,7 +49,7 @@ fn chunks_and_sums_do_not_depend_on_the_team_size() {
     let (a, b) = vectors();
     let want = work(&Team::solo(), &a, &b);
     for threads in [2, 3, 5] {
-        let got = with_team(threads, &Pace::default(), |team| work(team, &a, &b));
+        let got = with_members(threads, &Pace::default(), |team| work(team, &a, &b));
         assert_eq!(want, got, "{threads} threads");
     }
 }
@@ -63,7 +64,7 @@ fn the_solo_fallback_gives_the_same_bits() {
         let mut s = pace.state.lock().unwrap();
         s.solo_until = Some(Instant::now() + Duration::from_secs(3600));
     }
-    let got = with_team(2, &pace, |team| work(team, &a, &b));
+    let got = with_members(2, &pace, |team| work(team, &a, &b));
     assert_eq!(want, got);
 }
 
@@ -73,7 +74,8 @@ fn the_solo_fallback_gives_the_same_bits() {
 fn parked_members_are_woken() {
     let (a, b) = vectors();
     let want = Team::solo().dot(&a, &b);
-    with_team(2, &Pace::default(), |team| {
+    with_members(2, &Pace::default(), |team| {
+        assert_eq!(team.size(), 2);
         for _ in 0..3 {
             std::thread::sleep(SPIN_BEFORE_PARK * 4);
             assert_eq!(team.dot(&a, &b).to_bits(), want.to_bits());
@@ -85,6 +87,29 @@ fn parked_members_are_woken() {
             });
         }
     });
+}
+
+/// While the caller is busy with part 0, a helper takes part 1 (the caller waits in part
+/// 0 until part 1 has started, which only a helper can do).
+#[test]
+fn a_helper_runs_the_part_the_caller_is_not_free_for() {
+    let started = AtomicBool::new(false);
+    let caller = std::thread::current().id();
+    let on_helper = AtomicBool::new(false);
+    with_members(2, &Pace::default(), |team| {
+        team.run(2, &|p| {
+            if p == 1 {
+                on_helper.store(std::thread::current().id() != caller, SeqCst);
+                started.store(true, SeqCst);
+            } else {
+                let t0 = Instant::now();
+                while !started.load(SeqCst) && t0.elapsed() < Duration::from_secs(30) {
+                    std::thread::yield_now();
+                }
+            }
+        })
+    });
+    assert!(started.load(SeqCst) && on_helper.load(SeqCst));
 }
 
 /// A thread budget above the core count (`--threads 64`) gives a team no larger than
@@ -106,7 +131,8 @@ fn the_team_never_outnumbers_the_cores() {
 #[test]
 fn a_panic_in_a_helper_reaches_the_caller() {
     let r = std::panic::catch_unwind(|| {
-        with_team(2, &Pace::default(), |team| {
+        with_members(2, &Pace::default(), |team| {
+            assert_eq!(team.size(), 2);
             team.run(2, &|p| {
                 if p == 1 {
                     panic!("a part fails");
@@ -120,7 +146,7 @@ fn a_panic_in_a_helper_reaches_the_caller() {
 #[test]
 fn a_panic_in_the_callers_part_waits_for_the_helpers_and_propagates() {
     let r = std::panic::catch_unwind(|| {
-        with_team(2, &Pace::default(), |team| {
+        with_members(2, &Pace::default(), |team| {
             team.run(2, &|p| {
                 if p == 0 {
                     panic!("the caller's part fails");
