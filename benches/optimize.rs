@@ -200,8 +200,8 @@ fn cli() {
          {rounds} interleaved rounds; load {} at the start",
         common::load_average_line()
     );
-    println!("| build | threads | round | wall s | s/iteration | load avg |");
-    println!("|---|---|---|---|---|---|");
+    println!("| build | threads | round | wall s | s/iteration | CPU s | load avg |");
+    println!("|---|---|---|---|---|---|---|");
     let settings: [Option<&str>; 2] = [Some("1"), None];
     let mut walls = vec![vec![Vec::new(); settings.len()]; builds.len()];
     for round in 1..=rounds {
@@ -217,13 +217,14 @@ fn cli() {
                 if let Some(n) = threads {
                     cmd.args(["--threads", n]);
                 }
-                let t0 = Instant::now();
+                let (t0, c0) = (Instant::now(), children_cpu_seconds());
                 let status = cmd.status().expect("fglc runs");
                 let wall = t0.elapsed().as_secs_f64();
+                let cpu = children_cpu_seconds() - c0;
                 assert!(status.success(), "{bin} failed: {status}");
                 walls[b][t].push(wall);
                 println!(
-                    "| {name} | {} | {round} | {wall:.3} | {:.4} | {} |",
+                    "| {name} | {} | {round} | {wall:.3} | {:.4} | {cpu:.2} | {} |",
                     threads.unwrap_or("default"),
                     wall / iterations as f64,
                     load_average()

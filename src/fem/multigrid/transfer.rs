@@ -11,7 +11,7 @@ use crate::fem::grid::{coarse_support, fine_to_coarse, Soa};
 use crate::fem::team::Team;
 
 /// Fine nodes along x accumulated at once by the prolongation (a stack buffer).
-const BLOCK: usize = 256;
+const BLOCK: usize = 64;
 
 /// The x tables of one pair of levels.
 pub(crate) struct Transfer {
