@@ -315,16 +315,21 @@ pub fn voxelize_matched(mesh: &Mesh, grid: Grid, s: usize, volume: f64) -> Vec<b
 mod tests {
     use super::*;
 
-    #[test]
-    fn cuboid_fills_exactly_its_centres() {
-        let m = Mesh::cuboid([0.2, 0.2, 0.2], [0.8, 0.6, 0.9]);
-        assert!(m.signed_volume() > 0.0);
-        let g = Grid {
+    /// The unit cube in 10 × 10 × 10 voxels.
+    fn tenths() -> Grid {
+        Grid {
             nx: 10,
             ny: 10,
             nz: 10,
             voxel: 0.1,
-        };
+        }
+    }
+
+    #[test]
+    fn cuboid_fills_exactly_its_centres() {
+        let m = Mesh::cuboid([0.2, 0.2, 0.2], [0.8, 0.6, 0.9]);
+        assert!(m.signed_volume() > 0.0);
+        let g = tenths();
         let s = voxelize(&m, g);
         for k in 0..10 {
             for j in 0..10 {
@@ -350,12 +355,7 @@ mod tests {
     fn rays_through_shared_edges_and_vertices_count_once() {
         // The diagonals of the top and bottom faces of the unit cube pass exactly through
         // the centres (c, c): those columns hit a shared edge of two triangles.
-        let g = Grid {
-            nx: 10,
-            ny: 10,
-            nz: 10,
-            voxel: 0.1,
-        };
+        let g = tenths();
         let s = voxelize(&Mesh::cuboid([0.0; 3], [1.0; 3]), g);
         assert!(s.iter().all(|&x| x), "all centres lie strictly inside");
         // Side faces through centre columns, corners on centres: the perturbation
@@ -380,12 +380,7 @@ mod tests {
             t.swap(1, 2);
         }
         m.append(&hole);
-        let g = Grid {
-            nx: 10,
-            ny: 10,
-            nz: 10,
-            voxel: 0.1,
-        };
+        let g = tenths();
         let s = voxelize(&m, g);
         let count = s.iter().filter(|&&x| x).count();
         assert_eq!(count, 1000 - 64);

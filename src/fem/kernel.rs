@@ -99,74 +99,65 @@ fn check_slab<T>(lay: &Soa, scale: &[T], ek: usize, x: &[T], ys: &[T]) {
     );
 }
 
-/// Add slab `ek`'s contributions `Σ_e s_e K̂ u_e` to `ys` (node planes `ek`, `ek + 1`),
-/// f32. `scale` holds one modulus per element in rows of [`Soa::element_stride`],
-/// zero-padded.
-pub fn element_slab_f32(
-    ke: &Matrix<f32>,
-    lay: &Soa,
-    scale: &[f32],
-    ek: usize,
-    x: &[f32],
-    ys: &mut [f32],
-) {
-    check_slab(lay, scale, ek, x, ys);
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked on the line above), and
-            // `check_slab` checked the lengths every offset relies on.
-            #[allow(unsafe_code)]
-            unsafe {
-                x86::element_slab_f32(ke, lay, scale, ek, x, ys)
-            };
-            return;
+/// The public element product of one precision: checks the lengths, then runs the
+/// AVX-512 kernel, the AVX2+FMA build of the lane loops, or the portable lane loops,
+/// whichever the CPU has (all give the same bits).
+macro_rules! element_slab {
+    ($(#[$doc:meta])* $name:ident, $t:ty, $w:expr, $avx512:ident) => {
+        $(#[$doc])*
+        pub fn $name(
+            ke: &Matrix<$t>,
+            lay: &Soa,
+            scale: &[$t],
+            ek: usize,
+            x: &[$t],
+            ys: &mut [$t],
+        ) {
+            check_slab(lay, scale, ek, x, ys);
+            #[cfg(target_arch = "x86_64")]
+            {
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    // SAFETY: the CPU supports AVX-512F (checked on the line above), and
+                    // `check_slab` checked the lengths every offset relies on.
+                    #[allow(unsafe_code)]
+                    unsafe {
+                        x86::$avx512(ke, lay, scale, ek, x, ys)
+                    };
+                    return;
+                }
+                if std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+                {
+                    // SAFETY: the CPU supports AVX2 and FMA (checked above).
+                    #[allow(unsafe_code)]
+                    unsafe {
+                        x86::element_slab_avx2::<$t, { $w }>(ke, lay, scale, ek, x, ys)
+                    };
+                    return;
+                }
+            }
+            element_slab_lanes::<$t, { $w }>(ke, lay, scale, ek, x, ys)
         }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU supports AVX2 and FMA (checked above).
-            #[allow(unsafe_code)]
-            unsafe {
-                x86::element_slab_avx2::<f32, LANES>(ke, lay, scale, ek, x, ys)
-            };
-            return;
-        }
-    }
-    element_slab_lanes::<f32, LANES>(ke, lay, scale, ek, x, ys)
+    };
 }
 
-/// The same product in f64 (blocks of [`LANES_F64`]).
-pub fn element_slab_f64(
-    ke: &Matrix<f64>,
-    lay: &Soa,
-    scale: &[f64],
-    ek: usize,
-    x: &[f64],
-    ys: &mut [f64],
-) {
-    check_slab(lay, scale, ek, x, ys);
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: as in `element_slab_f32`.
-            #[allow(unsafe_code)]
-            unsafe {
-                x86::element_slab_f64(ke, lay, scale, ek, x, ys)
-            };
-            return;
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU supports AVX2 and FMA (checked above).
-            #[allow(unsafe_code)]
-            unsafe {
-                x86::element_slab_avx2::<f64, LANES_F64>(ke, lay, scale, ek, x, ys)
-            };
-            return;
-        }
-    }
-    element_slab_lanes::<f64, LANES_F64>(ke, lay, scale, ek, x, ys)
-}
+element_slab!(
+    /// Add slab `ek`'s contributions `Σ_e s_e K̂ u_e` to `ys` (node planes `ek`, `ek + 1`),
+    /// f32. `scale` holds one modulus per element in rows of [`Soa::element_stride`],
+    /// zero-padded.
+    element_slab_f32,
+    f32,
+    LANES,
+    element_slab_f32
+);
+
+element_slab!(
+    /// The same product in f64 (blocks of [`LANES_F64`]).
+    element_slab_f64,
+    f64,
+    LANES_F64,
+    element_slab_f64
+);
 
 /// The element product lane by lane in blocks of `W` (the reference every build matches).
 #[inline(always)]
