@@ -13,15 +13,6 @@
 //! so 60×20×4 is also run as top3d's whole 200-iteration run (`FGLC_BENCH_FULL=0` skips
 //! it), the fair figure against top3d, whose direct solve costs the same every iteration.
 //!
-//! Busy machine (`cargo bench --bench optimize -- cli`): the release `fglc optimize` of
-//! top3d's 60×20×4 spec for `FGLC_BENCH_ITERS` iterations (default 20), run as a user
-//! runs it, with `FGLC_BENCH_LOOPS` busy-loop processes (default 2) on the machine, for
-//! `--threads 1` and the default thread count, interleaved over `FGLC_BENCH_ROUNDS` rounds
-//! (default 3); prints every run's wall time, the medians per iteration and the ratio
-//! default / single (the target is at most 1.1). `FGLC_BENCH_OTHER=/path/to/fglc` adds
-//! another build of fglc to the same interleaved rounds (a baseline); `FGLC_BENCH_LOOPS=0`
-//! is the quiet-machine comparison of the two builds.
-//!
 //! Peer: with `FGLC_TOP3D_M=/path/to/top3d_timed.m` (Liu & Tovar's published top3d with
 //! a per-iteration timer; not shipped with fglc) and Octave installed, the bench also runs
 //! top3d at 60×20×4 for `FGLC_TOP3D_ITERS` iterations (default 20) in the same run, prints
@@ -126,136 +117,8 @@ fn parse_list<T: std::str::FromStr>(var: &str, sep: char) -> Option<Vec<T>> {
         .map(|v| v.split(sep).filter_map(|x| x.trim().parse().ok()).collect())
 }
 
-/// A process that keeps one core busy until it is killed (a stand-in for other work).
-fn spin() -> ! {
-    let mut x = 1u64;
-    loop {
-        x = x
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        std::hint::black_box(x);
-    }
-}
-
-/// Busy-loop child processes, killed when dropped.
-struct Busy(Vec<std::process::Child>);
-
-impl Drop for Busy {
-    fn drop(&mut self) {
-        for c in &mut self.0 {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
-
-fn env_usize(var: &str, default: usize) -> usize {
-    std::env::var(var)
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    if v.is_empty() {
-        f64::NAN
-    } else {
-        v[v.len() / 2]
-    }
-}
-
-/// The `cli` mode: `fglc optimize` on a busy (or quiet) machine, see the module doc.
-fn cli() {
-    let iterations = env_usize("FGLC_BENCH_ITERS", 20);
-    let loops = env_usize("FGLC_BENCH_LOOPS", 2);
-    let rounds = env_usize("FGLC_BENCH_ROUNDS", 3);
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(root.join("specs/top3d_60x20x4.fgl")).expect("spec");
-    let text = text.replace(
-        "max_iterations  = 200",
-        &format!("max_iterations  = {iterations}"),
-    );
-    let dir = tempfile::tempdir().expect("temporary folder");
-    let spec = dir.path().join("top3d_60x20x4.fgl");
-    std::fs::write(&spec, text).expect("spec written");
-    let mut builds = vec![("this".to_string(), env!("CARGO_BIN_EXE_fglc").to_string())];
-    if let Ok(other) = std::env::var("FGLC_BENCH_OTHER") {
-        builds.push(("other".to_string(), other));
-    }
-    let exe = std::env::current_exe().expect("own path");
-    let busy = Busy(
-        (0..loops)
-            .map(|_| {
-                std::process::Command::new(&exe)
-                    .arg("spin")
-                    .spawn()
-                    .expect("busy loop starts")
-            })
-            .collect(),
-    );
-    std::thread::sleep(std::time::Duration::from_millis(200));
-    println!(
-        "`fglc optimize` top3d 60×20×4, {iterations} iterations, {loops} busy loop(s), \
-         {rounds} interleaved rounds; load {} at the start",
-        common::load_average_line()
-    );
-    println!("| build | threads | round | wall s | s/iteration | CPU s | load avg |");
-    println!("|---|---|---|---|---|---|---|");
-    let settings: [Option<&str>; 2] = [Some("1"), None];
-    let mut walls = vec![vec![Vec::new(); settings.len()]; builds.len()];
-    for round in 1..=rounds {
-        for (b, (name, bin)) in builds.iter().enumerate() {
-            for (t, threads) in settings.iter().enumerate() {
-                let out = dir.path().join(format!("{name}-{t}"));
-                let mut cmd = std::process::Command::new(bin);
-                cmd.arg("optimize")
-                    .arg(&spec)
-                    .arg("-o")
-                    .arg(&out)
-                    .arg("--quiet");
-                if let Some(n) = threads {
-                    cmd.args(["--threads", n]);
-                }
-                let (t0, c0) = (Instant::now(), children_cpu_seconds());
-                let status = cmd.status().expect("fglc runs");
-                let wall = t0.elapsed().as_secs_f64();
-                let cpu = children_cpu_seconds() - c0;
-                assert!(status.success(), "{bin} failed: {status}");
-                walls[b][t].push(wall);
-                println!(
-                    "| {name} | {} | {round} | {wall:.3} | {:.4} | {cpu:.2} | {} |",
-                    threads.unwrap_or("default"),
-                    wall / iterations as f64,
-                    load_average()
-                );
-            }
-        }
-    }
-    drop(busy);
-    println!();
-    for (b, (name, bin)) in builds.iter().enumerate() {
-        let single = median(&mut walls[b][0]);
-        let default = median(&mut walls[b][1]);
-        println!(
-            "{name} ({bin}): median --threads 1 {single:.3} s ({:.4} s/it), default \
-             {default:.3} s ({:.4} s/it), default / single = {:.2}",
-            single / iterations as f64,
-            default / iterations as f64,
-            default / single
-        );
-    }
-}
-
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    if args.iter().any(|a| a == "spin") {
-        spin();
-    }
-    if args.iter().any(|a| a == "cli") {
-        cli();
-        return;
-    }
     let iterations: usize = std::env::var("FGLC_BENCH_ITERS")
         .ok()
         .and_then(|v| v.parse().ok())
