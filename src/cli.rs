@@ -42,11 +42,14 @@ pub enum Command {
         #[command(flatten)]
         run: RunOptions,
     },
-    /// Build one standalone BCC unit cell.
+    /// Build one standalone unit cell.
     Cell {
         /// Strut diameter, mm.
         #[arg(long)]
         diameter: f64,
+        /// Cell topology: bcc, bccz, fcc, fccz or octet.
+        #[arg(long = "cell", value_name = "NAME", default_value = "bcc")]
+        cell: String,
         /// Cell edge length, mm.
         #[arg(long, default_value_t = 1.0)]
         size: f64,

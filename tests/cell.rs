@@ -906,7 +906,7 @@ fn node_chord_error(c: &cell::Cell) -> f64 {
         let q = ds::centroid(&fine, f);
         // Candidates: triangles whose box, grown by the current best, contains q.
         let mut best = f64::INFINITY;
-        let mut r = c.net.node.diameter * 0.05;
+        let mut r = c.net.diameter * 0.05;
         while best.is_infinite() {
             for (i, &t) in node_tris.iter().enumerate() {
                 let b = &boxes[i];
@@ -916,7 +916,7 @@ fn node_chord_error(c: &cell::Cell) -> f64 {
                 }
             }
             r *= 2.0;
-            if r > 10.0 * c.net.node.diameter {
+            if r > 10.0 * c.net.diameter {
                 break;
             }
         }

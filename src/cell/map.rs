@@ -11,7 +11,7 @@
 //! checks it is strictly increasing, and interpolates both ways with monotone cubic Hermite
 //! (Fritsch–Carlson) interpolation, which cannot overshoot between samples.
 
-use super::{corner_distance, net::NodeGeom, standalone_struts, CellError};
+use super::{corner_distance, kinds, net::NodeGeom, standalone_struts, CellError, CellType};
 use rayon::prelude::*;
 
 /// Samples of the map over its diameter range.
@@ -34,6 +34,34 @@ pub fn diameter_range(size: f64, sides: usize) -> (f64, f64) {
     let g = NodeGeom::new(sides, 1.0);
     let per_d = g.min_cap_length() + JOINT_SPACING_REL;
     (MIN_DIAMETER_REL * size, 0.5 * corner_distance(size) / per_d)
+}
+
+/// The diameter range of any cell type (BCC: `diameter_range`): the largest D leaves room
+/// on every half-strut of the repeating unit for its node, rows and a joint.
+pub fn diameter_range_of(kind: CellType, size: f64, sides: usize) -> Result<(f64, f64), CellError> {
+    if kind == CellType::Bcc {
+        return Ok(diameter_range(size, sides));
+    }
+    Ok((MIN_DIAMETER_REL * size, size / kinds::unit_fit(kind, sides)?))
+}
+
+/// Volume of the repeating unit of a uniform lattice of any cell type: the sum of its
+/// node classes' volumes, each node's struts capped at half their length (`kinds`).
+pub fn unit_volume_of(
+    kind: CellType,
+    size: f64,
+    diameter: f64,
+    sides: usize,
+    tolerance: f64,
+) -> Result<f64, CellError> {
+    if kind == CellType::Bcc {
+        return unit_volume(size, diameter, sides, tolerance);
+    }
+    let mut v = 0.0;
+    for spec in kinds::unit_node_specs(kind, size, diameter, sides, tolerance) {
+        v += super::build_node(&spec)?.mesh.signed_volume();
+    }
+    Ok(v)
 }
 
 /// Volume of the repeating unit of a uniform lattice (one central + one connecting cell).
@@ -60,9 +88,10 @@ pub fn unit_volume_fraction(
     Ok(unit_volume(size, diameter, sides, tolerance)? / (size * size * size))
 }
 
-/// The sampled monotone map for one (size, sides, tolerance).
+/// The sampled monotone map for one (cell type, size, sides, tolerance).
 #[derive(Clone, Debug)]
 pub struct VolumeFractionMap {
+    pub cell: CellType,
     pub size: f64,
     pub sides: usize,
     pub tolerance: f64,
@@ -71,8 +100,19 @@ pub struct VolumeFractionMap {
 }
 
 impl VolumeFractionMap {
+    /// The BCC map.
     pub fn new(size: f64, sides: usize, tolerance: f64) -> Result<Self, CellError> {
-        let (lo, hi) = diameter_range(size, sides);
+        Self::for_cell(CellType::Bcc, size, sides, tolerance)
+    }
+
+    /// The map of any cell type.
+    pub fn for_cell(
+        cell: CellType,
+        size: f64,
+        sides: usize,
+        tolerance: f64,
+    ) -> Result<Self, CellError> {
+        let (lo, hi) = diameter_range_of(cell, size, sides)?;
         let diameters: Vec<f64> = (0..MAP_SAMPLES)
             .map(|i| lo + (hi - lo) * i as f64 / (MAP_SAMPLES - 1) as f64)
             .collect();
@@ -80,7 +120,7 @@ impl VolumeFractionMap {
         // depend on the thread count.
         let volume_fractions: Vec<f64> = diameters
             .par_iter()
-            .map(|&d| unit_volume_fraction(size, d, sides, tolerance))
+            .map(|&d| Ok(unit_volume_of(cell, size, d, sides, tolerance)? / size.powi(3)))
             .collect::<Result<_, _>>()?;
         for w in volume_fractions.windows(2) {
             if w[1] <= w[0] {
@@ -88,6 +128,7 @@ impl VolumeFractionMap {
             }
         }
         Ok(VolumeFractionMap {
+            cell,
             size,
             sides,
             tolerance,

@@ -146,14 +146,18 @@
 
 pub mod bspline;
 pub mod ds;
+pub mod hull;
+pub mod kinds;
 pub mod map;
 pub mod net;
+pub mod node;
 pub mod tess;
 
 use crate::diag::Diagnostic;
 use crate::mesh::{cross, dot, norm, sub, Mesh};
 pub use net::{strut_direction, NodeGeom};
-pub use tess::{canonical_ring_point, ring_samples_per_span};
+pub use kinds::CellType;
+pub use tess::{canonical_ring_point, line_ring_point, ring_samples_per_span};
 
 /// How one strut ends.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -190,9 +194,10 @@ pub struct Cell {
     pub rings: Vec<Option<Vec<u32>>>,
     /// Edges of the cap rims: sharp (90°) by design, excluded from the crease figure.
     pub rim_edges: Vec<[u32; 2]>,
-    /// The node's vertices on the cell axis (centroids of the +z and −z cube faces; both
-    /// extraordinary points of the Doo–Sabin surface).
-    pub apex: [u32; 2],
+    /// The centroids of the connector polygons facing most up and most down (BCC: the ±z
+    /// cube faces, on the cell axis; extraordinary points of the Doo–Sabin surface); empty
+    /// for a band (two struts).
+    pub apex: Vec<u32>,
     /// Every extraordinary vertex of the node (see `tess::Tessellation::extraordinary`).
     pub extraordinary: Vec<u32>,
     /// Doo–Sabin level of the node (2^level samples per span at the interface).
@@ -238,6 +243,22 @@ pub enum CellError {
         max: f64,
     },
     NotMonotone,
+    /// A node needs 1 to `hull::MAX_DIRECTIONS` struts.
+    BadValence {
+        struts: usize,
+    },
+    /// Two struts of a node are closer than `node::MIN_STRUT_ANGLE_DEG`.
+    StrutsTooClose {
+        a: usize,
+        b: usize,
+        angle_deg: f64,
+        min_deg: f64,
+    },
+    /// The node's rings cannot straddle all its hull edges with this few sides.
+    TooFewSides {
+        sides: usize,
+        valence: usize,
+    },
     /// A construction invariant failed (a bug, reported instead of a panic).
     Internal {
         what: &'static str,
@@ -296,6 +317,33 @@ impl CellError {
                 "the measured volume fraction does not grow with the diameter at this tolerance",
             )
             .with_help("use a finer lattice tolerance"),
+            CellError::BadValence { struts } => Diagnostic::error(
+                "fgl::cell::bad_valence",
+                format!(
+                    "a node joins 1 to {} struts, this one has {struts}",
+                    hull::MAX_DIRECTIONS
+                ),
+            )
+            .with_help("this is a bug in fglc's cell topology; please report the spec"),
+            CellError::StrutsTooClose {
+                a,
+                b,
+                angle_deg,
+                min_deg,
+            } => Diagnostic::error(
+                "fgl::cell::struts_too_close",
+                format!(
+                    "struts {a} and {b} of a node are {angle_deg:.2}° apart, less than the {min_deg}° a node can join"
+                ),
+            )
+            .with_help("this is a bug in fglc's cell topology; please report the spec"),
+            CellError::TooFewSides { sides, valence } => Diagnostic::error(
+                "fgl::cell::too_few_sides",
+                format!(
+                    "a node of {valence} struts cannot be joined smoothly with {sides}-sided strut polygons"
+                ),
+            )
+            .with_help("use more sides (`sides = 6` or more always works)"),
             CellError::Internal { what } => Diagnostic::error(
                 "fgl::cell::internal",
                 format!("the cell construction failed an internal check: {what}"),
@@ -321,14 +369,66 @@ fn positive(name: &'static str, x: f64) -> Result<(), CellError> {
     }
 }
 
-/// Build and tessellate one cell.
+/// Build and tessellate one BCC cell (the paper's cell: 8 body-diagonal struts).
 pub fn build(spec: &CellSpec) -> Result<Cell, CellError> {
-    positive("diameter", spec.diameter)?;
-    positive("tolerance", spec.tolerance)?;
-    if !(MIN_SIDES..=MAX_SIDES).contains(&spec.sides) {
-        return Err(CellError::BadSides { sides: spec.sides });
+    check_common(spec.diameter, spec.tolerance, spec.sides, spec.centre, &spec.struts)?;
+    let net = net::build_net(spec.centre, spec.sides, spec.diameter, &spec.struts)?;
+    finish(net, &spec.struts, spec.sides, spec.tolerance)
+}
+
+/// One strut of a general node: its direction from the centre as an EXACT vector (any
+/// length > 0; the two nodes of a joint must hand over exactly opposite vectors — e.g.
+/// the integer lattice vectors of `kinds` — since the joint ring is canonical on the line
+/// of that vector, `net::line_frame`), and how it ends.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NodeStrut {
+    pub dir: [f64; 3],
+    pub end: StrutEnd,
+}
+
+/// A node of any valence (1 to `hull::MAX_DIRECTIONS` struts) and its struts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NodeSpec {
+    pub centre: [f64; 3],
+    /// Node diameter D (the node rows; each strut end has its own diameter).
+    pub diameter: f64,
+    pub sides: usize,
+    pub tolerance: f64,
+    pub struts: Vec<NodeStrut>,
+}
+
+/// Build and tessellate a node of any strut directions (`node` module doc). `rings[i]`
+/// is strut i's joint ring in canonical order, as for `build`.
+pub fn build_node(spec: &NodeSpec) -> Result<Cell, CellError> {
+    let ends: Vec<StrutEnd> = spec.struts.iter().map(|s| s.end).collect();
+    check_common(spec.diameter, spec.tolerance, spec.sides, spec.centre, &ends)?;
+    let dirs: Vec<[f64; 3]> = spec.struts.iter().map(|s| s.dir).collect();
+    let lay = node::layout(&dirs, spec.sides)?;
+    let geoms = lay.scaled(spec.diameter);
+    let net = net::assemble_net(
+        spec.centre,
+        spec.sides,
+        spec.diameter,
+        &geoms,
+        &ends,
+        &lay.connector,
+    )?;
+    finish(net, &ends, spec.sides, spec.tolerance)
+}
+
+fn check_common(
+    diameter: f64,
+    tolerance: f64,
+    sides: usize,
+    centre: [f64; 3],
+    struts: &[StrutEnd],
+) -> Result<(), CellError> {
+    positive("diameter", diameter)?;
+    positive("tolerance", tolerance)?;
+    if !(MIN_SIDES..=MAX_SIDES).contains(&sides) {
+        return Err(CellError::BadSides { sides });
     }
-    for c in spec.centre {
+    for c in centre {
         if !c.is_finite() {
             return Err(CellError::BadParameter {
                 name: "centre",
@@ -336,7 +436,7 @@ pub fn build(spec: &CellSpec) -> Result<Cell, CellError> {
             });
         }
     }
-    for s in &spec.struts {
+    for s in struts {
         match *s {
             StrutEnd::Cap { length, diameter } => {
                 positive("length", length)?;
@@ -360,14 +460,23 @@ pub fn build(spec: &CellSpec) -> Result<Cell, CellError> {
             }
         }
     }
-    let net = net::build_net(spec.centre, spec.sides, spec.diameter, &spec.struts)?;
-    let t = tess::tessellate(&net, spec.tolerance)?;
+    Ok(())
+}
+
+/// Tessellate a net and set its joint rings to their canonical positions.
+fn finish(
+    net: net::Net,
+    ends: &[StrutEnd],
+    sides: usize,
+    tolerance: f64,
+) -> Result<Cell, CellError> {
+    let t = tess::tessellate(&net, tolerance)?;
     let mut mesh = t.mesh;
     let mut ring_snap_mm: f64 = 0.0;
     for (s, ring) in t.rings.iter().enumerate() {
-        if let (Some(ring), StrutEnd::Joint { at, diameter, .. }) = (ring, spec.struts[s]) {
-            let moved =
-                tess::snap_ring(&mut mesh, ring, at, s, diameter, spec.sides, spec.tolerance);
+        if let (Some(ring), StrutEnd::Joint { at, diameter, .. }) = (ring, ends[s]) {
+            let line = net.struts[s].line;
+            let moved = tess::snap_ring(&mut mesh, ring, at, line, diameter, sides, tolerance);
             ring_snap_mm = ring_snap_mm.max(moved);
         }
     }
@@ -423,6 +532,34 @@ pub fn standalone(
     sides: usize,
     tolerance: f64,
 ) -> Result<Cell, CellError> {
+    check_standalone(CellType::Bcc, size, diameter, sides)?;
+    build(&standalone_struts(
+        [0.0; 3],
+        corner_distance(size),
+        diameter,
+        sides,
+        tolerance,
+    ))
+}
+
+/// The standalone cell of any type (`kinds` module doc); BCC is `standalone`.
+pub fn standalone_of(
+    kind: CellType,
+    size: f64,
+    diameter: f64,
+    sides: usize,
+    tolerance: f64,
+) -> Result<Cell, CellError> {
+    kinds::standalone(kind, size, diameter, sides, tolerance)
+}
+
+/// A standalone cell's size and diameter must lie in what its map covers.
+pub(crate) fn check_standalone(
+    kind: CellType,
+    size: f64,
+    diameter: f64,
+    sides: usize,
+) -> Result<(), CellError> {
     positive("size", size)?;
     if size > MAX_SIZE_MM {
         return Err(CellError::OutOfRange {
@@ -432,7 +569,7 @@ pub fn standalone(
             max: MAX_SIZE_MM,
         });
     }
-    let (_, d_max) = map::diameter_range(size, sides.clamp(MIN_SIDES, MAX_SIDES));
+    let (_, d_max) = map::diameter_range_of(kind, size, sides.clamp(MIN_SIDES, MAX_SIDES))?;
     let d_min = MIN_DIAMETER_TO_SIZE * size;
     // The relative slack absorbs the rounding of a diameter computed from the range.
     if !(diameter >= d_min && diameter <= d_max * (1.0 + 1e-9)) {
@@ -443,13 +580,7 @@ pub fn standalone(
             max: d_max,
         });
     }
-    build(&standalone_struts(
-        [0.0; 3],
-        corner_distance(size),
-        diameter,
-        sides,
-        tolerance,
-    ))
+    Ok(())
 }
 
 /// A cell whose 8 struts of diameter D all end in caps at skeleton distance `length`.

@@ -21,15 +21,24 @@
 //! meet along the interface with one tangent plane (C1 in the tube's parametrisation),
 //! whatever the connector does inside.
 //!
-//! Connector (truncated-cube topology, any P ≥ 3): the struts run to the 8 corners of a
-//! cube; each corner touches 3 cube faces. Every innermost-ring vertex goes to one of its
-//! corner's 3 faces by its polygon angle β (three 120° sectors centred on the projections
-//! of the 3 face normals, decided exactly in integers, see `sector`). Each cube face gets
-//! ONE polygon: the arcs of its 4 corner rings in order around the face; each of the 12
-//! cube edges one quad joining the two ring edges that straddle the two faces' sector
-//! boundary. V = 8P, E = 8P + 24, F = 18: χ = −6, a sphere with the 8 tube holes. Each
-//! cube face's centroid is an extraordinary point (valence = its polygon's corner count),
-//! as is every ring vertex of valence 3 or 5; Doo–Sabin's limit is G1 at all of them.
+//! Connector. `assemble_net` builds the node mesh from per-strut frames and ring
+//! distances (`StrutGeom`) and a `Connector`: for each ring, its straddles — the ring edges,
+//! in ring order, that a bridging quad joins to a neighbour ring's straddle. The arcs of
+//! ring vertices between consecutive straddles are linked across the quads into the
+//! connector's polygons (`trace_faces`). Two sources of a connector:
+//! - BCC (`build_net`, the paper's cell): the truncated cube. Every innermost-ring vertex
+//!   goes to one of its corner's 3 cube faces by its polygon angle β (three 120° sectors
+//!   centred on the projections of the 3 face normals, decided exactly in integers, see
+//!   `sector`); the straddles are where the sector changes, one per cube edge. Each cube
+//!   face is ONE polygon (the arcs of its 4 corner rings); V = 8P, E = 8P + 24, F = 18:
+//!   χ = −6, a sphere with the 8 tube holes.
+//! - any direction set (`node::layout`): the truncated convex hull of the unit directions,
+//!   the same construction with the hull's faces for the cube's (see `node`).
+//!
+//! Every connector polygon's centroid is an extraordinary point (valence = its corner
+//! count), as is every ring vertex of valence 3 or 5; Doo–Sabin's limit is G1 at all of
+//! them. `assemble_net` checks the node mesh is a consistently oriented sphere with one
+//! hole per strut (χ = 2 − n) and returns `CellError::Internal` otherwise.
 
 use super::bspline::{Surface, SurfacePoint};
 use super::ds::{PolyMesh, NO_TAG};
@@ -206,7 +215,7 @@ pub enum EndRows {
     },
 }
 
-/// The 8 tube surfaces of a cell, addressable as one parameter domain (for checks against
+/// The tube surfaces of a cell, addressable as one parameter domain (for checks against
 /// the exact surface): strut s covers v ∈ [s·(P+1), s·(P+1) + P], u ∈ [0, 3].
 #[derive(Clone, Debug)]
 pub struct Tubes {
@@ -222,7 +231,7 @@ impl Tubes {
     /// Point and partials at a shared-domain parameter (see the type doc).
     pub fn eval(&self, u: f64, v: f64) -> SurfacePoint {
         let stride = (self.sides + 1) as f64;
-        let s = ((v / stride).floor().max(0.0) as usize).min(7);
+        let s = ((v / stride).floor().max(0.0) as usize).min(self.tubes.len() - 1);
         self.tubes[s].eval(u, v - self.v_offset(s))
     }
 }
@@ -233,14 +242,66 @@ pub struct Net {
     /// The tensor-product tubes (`surf.tubes[s]`, `TUBE_NET_ROWS` × P).
     pub surf: Tubes,
     pub sides: usize,
-    pub node: NodeGeom,
+    /// Node diameter D (the node rows' polygons).
+    pub diameter: f64,
+    /// Per strut: frame, ring distance, the line its joint ring is canonical on.
+    pub struts: Vec<StrutGeom>,
     /// The Doo–Sabin control mesh of the node (rows 3 and 4 of every strut, the connector);
     /// its faces are tagged with their strut (tube faces) or `NO_TAG` (connector).
     pub node_mesh: PolyMesh,
-    /// Connector faces of the 6 cube faces, in the order +x, −x, +y, −y, +z, −z.
-    pub cube_faces: [usize; 6],
+    /// The connector's polygons (not the bridging quads), in the order of their normals'
+    /// dominant axis (+x, −x, +y, −y, +z, −z: for BCC the cube faces in that order).
+    pub connector_faces: Vec<usize>,
+    /// The connector polygons whose normals point most up and most down (BCC: the ±z cube
+    /// faces, whose centroids are on the cell's axis); empty without connector polygons.
+    pub apex_faces: Vec<usize>,
     pub ends: Vec<EndRows>,
     pub centre: [f64; 3],
+}
+
+/// One strut's place in the node: its section frame, whether the frame is mirrored
+/// (a × w = +s: the ring runs counter-clockwise seen from outside in DEcreasing β, and the
+/// tube's triangles are flipped), the distance of its innermost node ring from the centre,
+/// and the exact line vector its joint rings are canonical on (`line_frame`).
+#[derive(Clone, Copy, Debug)]
+pub struct StrutGeom {
+    pub frame: StrutFrame,
+    pub mirrored: bool,
+    pub t0: f64,
+    pub line: [f64; 3],
+}
+
+impl StrutGeom {
+    /// Skeleton distance of node row `i` (3 or 4) for node diameter `d`.
+    pub fn row_t(&self, i: usize, d: f64) -> f64 {
+        self.t0 + (4 - i) as f64 * NODE_ROW_STEP * d
+    }
+    /// Shortest strut (skeleton distance of its end from the centre) whose rows fit.
+    pub fn min_cap_length(&self, d: f64) -> f64 {
+        self.row_t(3, d) + STRUT_CLEARANCE * d
+    }
+    /// Ring position (0 = first in counter-clockwise order seen from outside) of polygon
+    /// vertex k, and back (the map is an involution).
+    pub fn ring_pos(&self, k: usize, sides: usize) -> usize {
+        if self.mirrored {
+            (sides - k) % sides
+        } else {
+            k
+        }
+    }
+}
+
+/// How the node's rings are joined (see the module doc).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Connector {
+    /// Per ring, its straddles in ring order: (ring position j of the edge j → j + 1, the
+    /// neighbour strut whose straddle it is joined to).
+    Hull { straddles: Vec<Vec<(usize, usize)>> },
+    /// Two struts: a band of P quads, ring 0's position k facing ring 1's position
+    /// `offset − k` (mod P).
+    Band { offset: usize },
+    /// One strut: the innermost ring closed by one polygon (a rounded end).
+    Dome,
 }
 
 /// One polygon row: centroid, diameter, phase twist (vertices at β_k + twist).
@@ -252,6 +313,34 @@ fn polygon(f: &StrutFrame, c: [f64; 3], diameter: f64, sides: usize, twist: f64)
             add(c, add(scale(f.a, r * b.cos()), scale(f.w, r * b.sin())))
         })
         .collect()
+}
+
+
+/// The exact line vector of BCC strut s (its sign vector: the body diagonal).
+pub fn bcc_line(strut: usize) -> [f64; 3] {
+    strut_direction(strut).map(|x| if x > 0.0 { 1.0 } else { -1.0 })
+}
+
+/// The canonical section frame of a line given by an exact vector `u` (both cells of a
+/// joint must hand over exactly opposite vectors, e.g. integer lattice vectors; negation
+/// is exact): `u` turned so that its last nonzero component is positive and normalised to
+/// `d`, `fa` the projection of +z into the section plane (of +x for a vertical line),
+/// `ft = d × fa`. For a body diagonal's sign vector this is `canonical_frame` bit for bit.
+pub fn line_frame(u: [f64; 3]) -> ([f64; 3], [f64; 3], [f64; 3]) {
+    let flip = if u[2] < 0.0 || (u[2] == 0.0 && (u[1] < 0.0 || (u[1] == 0.0 && u[0] < 0.0))) {
+        -1.0
+    } else {
+        1.0
+    };
+    let d = normalize(scale(u, flip));
+    let r = if u[0] == 0.0 && u[1] == 0.0 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 0.0, 1.0]
+    };
+    let fa = normalize(sub(r, scale(d, dot(r, d))));
+    let ft = normalize(cross(d, fa));
+    (d, fa, ft)
 }
 
 /// The cube corner (signs) of strut s.
@@ -286,6 +375,46 @@ fn sector_axes(s: usize) -> [usize; 3] {
     ax
 }
 
+/// The BCC connector (truncated cube): straddles where the exact sector changes.
+pub fn bcc_connector(sides: usize) -> Result<Connector, CellError> {
+    let p = sides;
+    // sect[s][j]: cube face of the j-th innermost vertex (ccw order) of strut s.
+    let sect: Vec<Vec<usize>> = (0..8)
+        .map(|s| {
+            let axes = sector_axes(s);
+            let c = corner(s);
+            ring_order(s, p)
+                .iter()
+                .map(|&k| {
+                    let ax = axes[sector(p, k)];
+                    face_index(ax, c[ax])
+                })
+                .collect()
+        })
+        .collect();
+    // Neighbour of strut s across the cube edge between faces fa and fb.
+    let across = |s: usize, fa: usize, fb: usize| -> usize {
+        let k = 3 - fa / 2 - fb / 2;
+        let mut c = corner(s);
+        c[k] = -c[k];
+        (0..8).find(|&t| corner(t) == c).unwrap_or(s)
+    };
+    let straddles: Vec<Vec<(usize, usize)>> = (0..8)
+        .map(|s| {
+            (0..p)
+                .filter(|&j| sect[s][j] != sect[s][(j + 1) % p])
+                .map(|j| (j, across(s, sect[s][j], sect[s][(j + 1) % p])))
+                .collect()
+        })
+        .collect();
+    if straddles.iter().any(|st| st.len() != 3) {
+        return Err(CellError::BadSides { sides: p });
+    }
+    Ok(Connector::Hull { straddles })
+}
+
+/// The paper's BCC cell: 8 body-diagonal struts, legacy frames (mirrored below), one ring
+/// distance t₀ (`NodeGeom`), the truncated-cube connector.
 pub fn build_net(
     centre: [f64; 3],
     sides: usize,
@@ -293,19 +422,48 @@ pub fn build_net(
     ends: &[StrutEnd; 8],
 ) -> Result<Net, CellError> {
     let node = NodeGeom::new(sides, diameter);
+    let geoms: Vec<StrutGeom> = (0..8)
+        .map(|s| StrutGeom {
+            frame: strut_frame(s),
+            mirrored: s >= 4,
+            t0: node.t0,
+            line: bcc_line(s),
+        })
+        .collect();
+    let conn = bcc_connector(sides)?;
+    assemble_net(centre, sides, diameter, &geoms, ends, &conn)
+}
+
+/// Tube nets and the node mesh of struts `geoms` with ends `ends`, joined by `conn`.
+pub fn assemble_net(
+    centre: [f64; 3],
+    sides: usize,
+    diameter: f64,
+    geoms: &[StrutGeom],
+    ends: &[StrutEnd],
+    conn: &Connector,
+) -> Result<Net, CellError> {
     let p = sides;
-    let mut tubes = Vec::with_capacity(8);
-    let mut end_rows = Vec::with_capacity(8);
+    let n = geoms.len();
+    if ends.len() != n || n == 0 {
+        return Err(CellError::Internal {
+            what: "strut ends and strut frames differ in number",
+        });
+    }
+    let mut tubes = Vec::with_capacity(n);
+    let mut end_rows = Vec::with_capacity(n);
     // Node mesh vertices: per strut, rings 3 and 4 in counter-clockwise order seen from
-    // outside (increasing β on top struts, decreasing on bottom ones; see `ring_order`).
-    let mut pos: Vec<[f64; 3]> = Vec::with_capacity(8 * 2 * p);
+    // outside (`StrutGeom::ring_pos`).
+    let mut pos: Vec<[f64; 3]> = Vec::with_capacity(n * 2 * p);
     let mut faces: Vec<Vec<u32>> = Vec::new();
     let mut tags: Vec<u32> = Vec::new();
     let vid = |s: usize, ring: usize, k: usize| ((s * 2 + ring) * p + k) as u32;
 
-    for strut in 0..8 {
-        let f = strut_frame(strut);
+    for strut in 0..n {
+        let g = &geoms[strut];
+        let f = g.frame;
         let at = |t: f64| scale(f.s, t);
+        let min_cap = g.min_cap_length(diameter);
         let mut rows: Vec<Vec<[f64; 3]>> = Vec::with_capacity(TUBE_NET_ROWS);
         match &ends[strut] {
             StrutEnd::Cap {
@@ -313,11 +471,11 @@ pub fn build_net(
                 diameter: de,
             } => {
                 let t_end = *length;
-                if t_end < node.min_cap_length() {
+                if t_end < min_cap {
                     return Err(CellError::StrutTooShort {
                         strut,
                         length: t_end,
-                        min: node.min_cap_length(),
+                        min: min_cap,
                     });
                 }
                 let e = at(t_end);
@@ -340,7 +498,7 @@ pub fn build_net(
                 if off > JOINT_ON_AXIS_REL * scale_len || t_end <= 0.0 {
                     return Err(CellError::JointOffAxis { strut, offset: off });
                 }
-                let min = node.min_cap_length() + *spacing;
+                let min = min_cap + *spacing;
                 if t_end < min {
                     return Err(CellError::StrutTooShort {
                         strut,
@@ -348,17 +506,19 @@ pub fn build_net(
                         min,
                     });
                 }
-                let (_, fa, _) = canonical_frame(f.s);
+                let (_, fa, _) = line_frame(g.line);
                 // Own polygon angles are measured from f.a; the canonical ones from fa.
                 // For even P the P-gon is symmetric under a half turn, so the own polygon
                 // is the canonical one either way; for odd P a reversed frame needs π/P.
+                // (A frame whose a IS fa, mirrored or not, holds the canonical polygon:
+                // the angles β_k are symmetric under β → −β.)
                 let twist = if dot(fa, f.a) < 0.0 && p % 2 == 1 {
                     PI / p as f64
                 } else {
                     0.0
                 };
                 let e = at(t_end);
-                let t_mid = 0.5 * (t_end - spacing + node.row_t(3));
+                let t_mid = 0.5 * (t_end - spacing + g.row_t(3, diameter));
                 rows.push(polygon(&f, e, *de, p, twist));
                 rows.push(polygon(&f, at(t_end - spacing), *de, p, twist));
                 // The middle row keeps the end diameter: the rows next to the joint are
@@ -373,7 +533,7 @@ pub fn build_net(
             }
         }
         let node_rows: Vec<Vec<[f64; 3]>> = (3..=4)
-            .map(|i| polygon(&f, at(node.row_t(i)), diameter, p, 0.0))
+            .map(|i| polygon(&f, at(g.row_t(i, diameter)), diameter, p, 0.0))
             .collect();
         rows.push(node_rows[0].clone());
         rows.push(node_rows[1].clone());
@@ -390,10 +550,9 @@ pub fn build_net(
             cols: p,
             ctrl,
         });
-        let order = ring_order(strut, p);
         for ring in node_rows {
-            for &k in &order {
-                pos.push(add(ring[k], centre));
+            for j in 0..p {
+                pos.push(add(ring[g.ring_pos(j, p)], centre));
             }
         }
         // Tube quads of the node strip, outward: [outer_k, outer_k+1, inner_k+1, inner_k].
@@ -409,105 +568,209 @@ pub fn build_net(
         }
     }
 
-    // Connector. sect[s][j]: cube face of the j-th innermost vertex (ccw order) of strut s.
-    let sect: Vec<Vec<usize>> = (0..8)
-        .map(|s| {
-            let axes = sector_axes(s);
-            let c = corner(s);
-            ring_order(s, p)
-                .iter()
-                .map(|&k| {
-                    let ax = axes[sector(p, k)];
-                    face_index(ax, c[ax])
-                })
-                .collect()
-        })
-        .collect();
     let inner = |s: usize, j: usize| vid(s, 1, j % p);
-    // Neighbour of strut s across the cube edge between faces fa and fb.
-    let across = |s: usize, fa: usize, fb: usize| -> usize {
-        let k = 3 - fa / 2 - fb / 2;
-        let mut c = corner(s);
-        c[k] = -c[k];
-        (0..8).find(|&t| corner(t) == c).unwrap_or(s)
-    };
-    // The straddling edges of each ring: (j, face before, face after) in ccw order.
-    let straddles = |s: usize| -> Vec<(usize, usize, usize)> {
-        (0..p)
-            .filter(|&j| sect[s][j] != sect[s][(j + 1) % p])
-            .map(|j| (j, sect[s][j], sect[s][(j + 1) % p]))
-            .collect()
-    };
-    for s in 0..8 {
-        if straddles(s).len() != 3 {
-            return Err(CellError::BadSides { sides: p });
-        }
-    }
-    // Edge quads [x, y, y'', x''], once per cube edge.
-    for s in 0..8 {
-        for (j, fa, fb) in straddles(s) {
-            let t = across(s, fa, fb);
-            if t < s {
-                continue;
+    let mut connector_faces = Vec::new();
+    match conn {
+        Connector::Dome => {
+            if n != 1 {
+                return Err(CellError::Internal {
+                    what: "a dome closes exactly one ring",
+                });
             }
-            let Some(&(j2, _, _)) = straddles(t).iter().find(|x| x.1 == fb && x.2 == fa) else {
-                return Err(CellError::BadSides { sides: p });
-            };
-            faces.push(vec![
-                inner(s, j),
-                inner(s, j + 1),
-                inner(t, j2),
-                inner(t, j2 + 1),
-            ]);
+            connector_faces.push(faces.len());
+            faces.push((0..p).map(|j| inner(0, j)).collect());
             tags.push(NO_TAG);
         }
-    }
-    // Cube-face polygons: the arcs of the 4 corner rings, each in ccw order.
-    let mut cube_faces = [0usize; 6];
-    for (fi, slot) in cube_faces.iter_mut().enumerate() {
-        let (ax, sg) = (fi / 2, if fi % 2 == 0 { 1 } else { -1 });
-        let start = (0..8).find(|&s| corner(s)[ax] == sg).unwrap_or_default();
-        let mut poly = Vec::new();
-        let mut s = start;
-        for _ in 0..4 {
-            // The arc: from the vertex after the straddle that enters fi to the one before
-            // the straddle that leaves it.
-            let st = straddles(s);
-            let Some(&(jin, _, _)) = st.iter().find(|x| x.2 == fi) else {
-                return Err(CellError::BadSides { sides: p });
-            };
-            let Some(&(jout, _, fnext)) = st.iter().find(|x| x.1 == fi) else {
-                return Err(CellError::BadSides { sides: p });
-            };
-            let mut j = jin + 1;
-            loop {
-                poly.push(inner(s, j));
-                if j % p == jout {
-                    break;
+        Connector::Band { offset } => {
+            if n != 2 {
+                return Err(CellError::Internal {
+                    what: "a band joins exactly two rings",
+                });
+            }
+            for k in 0..p {
+                let m = (offset + 2 * p - k - 1) % p;
+                faces.push(vec![inner(0, k), inner(0, k + 1), inner(1, m), inner(1, m + 1)]);
+                tags.push(NO_TAG);
+            }
+        }
+        Connector::Hull { straddles } => {
+            if straddles.len() != n {
+                return Err(CellError::Internal {
+                    what: "connector and struts differ in number",
+                });
+            }
+            // Bridging quads [x, y, y'', x''], once per neighbour pair.
+            for s in 0..n {
+                for &(j, t) in &straddles[s] {
+                    if t < s {
+                        continue;
+                    }
+                    let Some(&(j2, _)) = straddles[t].iter().find(|x| x.1 == s) else {
+                        return Err(CellError::Internal {
+                            what: "a straddle has no partner on its neighbour ring",
+                        });
+                    };
+                    faces.push(vec![inner(s, j), inner(s, j + 1), inner(t, j2), inner(t, j2 + 1)]);
+                    tags.push(NO_TAG);
                 }
-                j += 1;
             }
-            s = across(s, fi, fnext);
-            if s == start {
-                break;
+            // Connector polygons: the arcs between straddles, linked across the quads.
+            let mut polys: Vec<Vec<u32>> = Vec::new();
+            for cycle in trace_faces(straddles, p)? {
+                let mut poly = Vec::new();
+                for &(s, r) in &cycle {
+                    let st = &straddles[s];
+                    let (j_in, j_out) = (st[r].0, st[(r + 1) % st.len()].0);
+                    let mut j = j_in + 1;
+                    loop {
+                        poly.push(inner(s, j));
+                        if j % p == j_out {
+                            break;
+                        }
+                        j += 1;
+                    }
+                }
+                polys.push(poly);
+            }
+            // Deterministic order by the Newell normal's dominant axis and sign.
+            let mut keyed: Vec<((usize, bool, Vec<u32>), Vec<u32>)> = polys
+                .into_iter()
+                .map(|poly| {
+                    let nrm = newell(&pos, &poly);
+                    let ax = (1..3).fold(0, |b, k| if nrm[k].abs() > nrm[b].abs() { k } else { b });
+                    ((ax, nrm[ax] < 0.0, poly.clone()), poly)
+                })
+                .collect();
+            keyed.sort_by(|a, b| a.0.cmp(&b.0));
+            for (_, poly) in keyed {
+                connector_faces.push(faces.len());
+                faces.push(poly);
+                tags.push(NO_TAG);
             }
         }
-        if s != start {
-            return Err(CellError::BadSides { sides: p });
+    }
+    let node_mesh = PolyMesh { pos, faces, tags };
+    check_sphere_with_holes(&node_mesh, n, p)?;
+    let mut apex_faces = Vec::new();
+    if !connector_faces.is_empty() {
+        let nz = |f: usize| {
+            let nrm = newell(&node_mesh.pos, &node_mesh.faces[f]);
+            nrm[2] / norm(nrm)
+        };
+        let mut up = connector_faces[0];
+        let mut down = connector_faces[0];
+        for &f in &connector_faces {
+            if nz(f) > nz(up) {
+                up = f;
+            }
+            if nz(f) < nz(down) {
+                down = f;
+            }
         }
-        *slot = faces.len();
-        faces.push(poly);
-        tags.push(NO_TAG);
+        apex_faces = vec![up, down];
     }
     Ok(Net {
         surf: Tubes { sides: p, tubes },
         sides,
-        node,
-        node_mesh: PolyMesh { pos, faces, tags },
-        cube_faces,
+        diameter,
+        struts: geoms.to_vec(),
+        node_mesh,
+        connector_faces,
+        apex_faces,
         ends: end_rows,
         centre,
     })
+}
+
+/// Newell's normal of a polygon (unnormalised; exact for planar polygons).
+fn newell(pos: &[[f64; 3]], poly: &[u32]) -> [f64; 3] {
+    let mut nrm = [0.0; 3];
+    for i in 0..poly.len() {
+        let a = pos[poly[i] as usize];
+        let b = pos[poly[(i + 1) % poly.len()] as usize];
+        nrm[0] += (a[1] - b[1]) * (a[2] + b[2]);
+        nrm[1] += (a[2] - b[2]) * (a[0] + b[0]);
+        nrm[2] += (a[0] - b[0]) * (a[1] + b[1]);
+    }
+    nrm
+}
+
+/// The connector's polygons as cycles of (ring, arc): arc r of ring s runs from after its
+/// straddle r to its straddle r + 1; the polygon continues on the neighbour ring of that
+/// straddle, with the arc after the neighbour's straddle back to s. Each cycle starts at
+/// its lowest ring. Fails if a polygon would visit a ring twice or an arc were empty.
+pub fn trace_faces(
+    straddles: &[Vec<(usize, usize)>],
+    sides: usize,
+) -> Result<Vec<Vec<(usize, usize)>>, CellError> {
+    let bad = CellError::Internal {
+        what: "the connector's straddles do not form simple polygons",
+    };
+    for st in straddles {
+        if st.is_empty() || st.windows(2).any(|w| w[0].0 >= w[1].0) || st[st.len() - 1].0 >= sides {
+            return Err(bad);
+        }
+    }
+    let next = |s: usize, r: usize| -> Option<(usize, usize)> {
+        let st = &straddles[s];
+        let t = st[(r + 1) % st.len()].1;
+        let q = straddles.get(t)?.iter().position(|x| x.1 == s)?;
+        Some((t, q))
+    };
+    let mut seen: Vec<Vec<bool>> = straddles.iter().map(|st| vec![false; st.len()]).collect();
+    let mut cycles = Vec::new();
+    for s0 in 0..straddles.len() {
+        for r0 in 0..straddles[s0].len() {
+            if seen[s0][r0] {
+                continue;
+            }
+            let mut cyc = Vec::new();
+            let (mut s, mut r) = (s0, r0);
+            loop {
+                if seen[s][r] || cyc.iter().any(|&(x, _)| x == s) {
+                    return Err(bad);
+                }
+                seen[s][r] = true;
+                cyc.push((s, r));
+                let Some(nx) = next(s, r) else {
+                    return Err(bad);
+                };
+                (s, r) = nx;
+                if (s, r) == (s0, r0) {
+                    break;
+                }
+            }
+            if cyc.len() < 2 {
+                return Err(bad);
+            }
+            cycles.push(cyc);
+        }
+    }
+    Ok(cycles)
+}
+
+/// The node mesh must be a consistently oriented sphere with one open ring per strut.
+fn check_sphere_with_holes(m: &PolyMesh, struts: usize, sides: usize) -> Result<(), CellError> {
+    let mut he: Vec<(u32, u32)> = m
+        .faces
+        .iter()
+        .flat_map(|f| (0..f.len()).map(move |i| (f[i], f[(i + 1) % f.len()])))
+        .collect();
+    he.sort_unstable();
+    let once = he.windows(2).all(|w| w[0] != w[1]);
+    let unpaired = he
+        .iter()
+        .filter(|&&(a, b)| he.binary_search(&(b, a)).is_err())
+        .count();
+    let edges = (he.len() + unpaired) / 2;
+    let chi = m.pos.len() as i64 - edges as i64 + m.faces.len() as i64;
+    if once && unpaired == struts * sides && chi == 2 - struts as i64 {
+        Ok(())
+    } else {
+        Err(CellError::Internal {
+            what: "the node's control mesh is not a sphere with one hole per strut",
+        })
+    }
 }
 
 /// Polygon vertex indices of strut s in counter-clockwise order seen from outside the
@@ -578,7 +841,7 @@ mod tests {
             );
             assert_eq!(m.pos.len() as i64 - e as i64 + m.faces.len() as i64, -6);
             // The +z face's centroid is on the axis, above the centre.
-            let c = super::super::ds::centroid(m, n.cube_faces[4]);
+            let c = super::super::ds::centroid(m, n.connector_faces[4]);
             assert!(
                 c[0].abs() < 1e-15 && c[1].abs() < 1e-15 && c[2] > 0.0,
                 "{c:?}"

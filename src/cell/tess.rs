@@ -1,4 +1,4 @@
-//! Tessellation of one cell into an indexed, watertight triangle mesh: the 8 tensor-product
+//! Tessellation of one cell into an indexed, watertight triangle mesh: the tensor-product
 //! tubes by tolerance-driven sampling, the Doo–Sabin node by its centroid mesh, welded
 //! along the interface rings by identity of vertices.
 //!
@@ -24,7 +24,7 @@
 use super::bspline::{clamped_basis, periodic_basis, SpanBasis};
 use super::ds::{self, PolyMesh};
 use super::net::{add, scale, TUBE_NET_ROWS, U_INTERFACE};
-use super::net::{canonical_frame, vertex_angle, EndRows, Net};
+use super::net::{line_frame, vertex_angle, EndRows, Net};
 use super::CellError;
 use crate::mesh::{dot, norm, sub, Mesh};
 use std::f64::consts::{PI, TAU};
@@ -59,8 +59,9 @@ pub struct Tessellation {
     pub rings: Vec<Option<Vec<u32>>>,
     /// Per strut: the cap rim edges (Cap ends), sharp by design.
     pub rim_edges: Vec<[u32; 2]>,
-    /// The centroid-mesh vertices of the +z and −z cube faces (on the cell's axis).
-    pub apex: [u32; 2],
+    /// The centroid-mesh vertices of `Net::apex_faces` (BCC: the ±z cube faces, on the
+    /// cell's axis).
+    pub apex: Vec<u32>,
     /// Every extraordinary vertex of the node (valence ≠ 6 in the triangle mesh is not
     /// the test; these are the centroids of the level-k descendants of non-quad faces and
     /// of the V-faces of non-4-valent control vertices).
@@ -106,7 +107,21 @@ pub fn canonical_ring_point(
     n: usize,
     m: usize,
 ) -> [f64; 3] {
-    let (_, fa, ft) = canonical_frame(dir);
+    let line = dir.map(|x| if x < 0.0 { -1.0 } else { 1.0 });
+    line_ring_point(at, line, diameter, sides, n, m)
+}
+
+/// `canonical_ring_point` for a strut on the line of the exact vector `line`
+/// (`net::line_frame`): what both nodes of a joint of any cell type evaluate.
+pub fn line_ring_point(
+    at: [f64; 3],
+    line: [f64; 3],
+    diameter: f64,
+    sides: usize,
+    n: usize,
+    m: usize,
+) -> [f64; 3] {
+    let (_, fa, ft) = line_frame(line);
     let r = 0.5 * diameter / (PI / sides as f64).cos();
     let vtx = |k: usize| {
         let b = vertex_angle(sides, k % sides);
@@ -332,15 +347,16 @@ pub fn node_at_level(m0: &PolyMesh, k: u32) -> PolyMesh {
 
 pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
     let p = net.sides;
+    let ns = net.struts.len();
     // Node level from the second differences after one step.
     let m1 = ds::subdivide(&net.node_mesh);
     let k = node_level(ds::max_second_difference(&m1), tol);
     let n_iface = 1usize << k;
 
     // Builders per tube (sample counts first, to refuse absurd sizes before allocating).
-    let mut plans = Vec::with_capacity(8);
+    let mut plans = Vec::with_capacity(ns);
     let mut est: u64 = 0;
-    for s in 0..8 {
+    for s in 0..ns {
         let surf = &net.surf.tubes[s];
         let mut req_v = Vec::with_capacity(TUBE_SPANS);
         for i in 0..TUBE_SPANS {
@@ -357,7 +373,7 @@ pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
             tris: Vec::new(),
             tri_params: Vec::new(),
             v_off: net.surf.v_offset(s),
-            flip: s >= 4,
+            flip: net.struts[s].mirrored,
             req_v,
         };
         let mut n_u: Vec<usize> = (0..TUBE_SPANS).map(|i| bld.n_u(i)).collect();
@@ -381,10 +397,10 @@ pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
     let mut pos: Vec<[f64; 3]> = Vec::new();
     let mut tris: Vec<[u32; 3]> = Vec::new();
     let mut tri_params: Vec<[[f64; 2]; 3]> = Vec::new();
-    let mut rings_out: Vec<Option<Vec<u32>>> = vec![None; 8];
+    let mut rings_out: Vec<Option<Vec<u32>>> = vec![None; ns];
     let mut rim_edges = Vec::new();
     // Interface ring per strut: ids and positions, in v order.
-    let mut iface: Vec<Vec<u32>> = Vec::with_capacity(8);
+    let mut iface: Vec<Vec<u32>> = Vec::with_capacity(ns);
 
     for (s, (req_v, n_u)) in plans.into_iter().enumerate() {
         let surf = &net.surf.tubes[s];
@@ -395,7 +411,7 @@ pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
             tris: std::mem::take(&mut tris),
             tri_params: std::mem::take(&mut tri_params),
             v_off: net.surf.v_offset(s),
-            flip: s >= 4,
+            flip: net.struts[s].mirrored,
             req_v,
         };
         let mut us_list = Vec::new();
@@ -417,7 +433,8 @@ pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
                     EndRows::Joint { at, diameter, .. } => {
                         let n = ring_samples_per_span(p, tol, *diameter);
                         let r = bld.ring(u, &move |_, _| n, None);
-                        rings_out[s] = Some(canonical_order(&bld.pos, &r, *at, s, p, n));
+                        let line = net.struts[s].line;
+                        rings_out[s] = Some(canonical_order(&bld.pos, &r, *at, line, p, n));
                         r
                     }
                 }
@@ -454,7 +471,7 @@ pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
     let dual = ds::dual(&mk);
     let mut map = vec![u32::MAX; dual.pos.len()];
     let mut gap: f64 = 0.0;
-    for s in 0..8 {
+    for s in 0..ns {
         let rim: Vec<usize> = (0..dual.pos.len())
             .filter(|&f| dual.on_boundary[f] && mk.tags[f] == s as u32)
             .collect();
@@ -507,8 +524,8 @@ pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
         .map(|f| map[f])
         .collect();
     // F-faces keep their index through subdivision: face i of level 0 is face i at every
-    // level, so the cube faces' centroids are dual vertices cube_faces[4] and [5].
-    let apex = [map[net.cube_faces[4]], map[net.cube_faces[5]]];
+    // level, so the apex faces' centroids are the dual vertices of the same indices.
+    let apex = net.apex_faces.iter().map(|&f| map[f]).collect();
 
     Ok(Tessellation {
         mesh: Mesh {
@@ -530,12 +547,11 @@ fn canonical_order(
     pos: &[[f64; 3]],
     ring: &Ring,
     at: [f64; 3],
-    strut: usize,
+    line: [f64; 3],
     p: usize,
     n: usize,
 ) -> Vec<u32> {
-    let dir = super::net::strut_direction(strut);
-    let (_, fa, ft) = canonical_frame(dir);
+    let (_, fa, ft) = line_frame(line);
     let start = TAU / p as f64;
     // Half the smallest angular spacing between samples is far more than rounding.
     let shift = 0.25 * TAU / (p * n) as f64;
@@ -557,16 +573,15 @@ pub(crate) fn snap_ring(
     mesh: &mut Mesh,
     ring: &[u32],
     at: [f64; 3],
-    strut: usize,
+    line: [f64; 3],
     diameter: f64,
     sides: usize,
     tol: f64,
 ) -> f64 {
     let n = ring_samples_per_span(sides, tol, diameter);
-    let dir = super::net::strut_direction(strut);
     let mut worst: f64 = 0.0;
     for (m, &id) in ring.iter().enumerate() {
-        let c = canonical_ring_point(at, dir, diameter, sides, n, m);
+        let c = line_ring_point(at, line, diameter, sides, n, m);
         worst = worst.max(norm(sub(c, mesh.positions[id as usize])));
         mesh.positions[id as usize] = c;
     }

@@ -1,6 +1,8 @@
-//! `fglc cell`: one standalone BCC unit cell (LANGUAGE.md §2) — node at the centre, 8 struts
-//! to the corners, each closed by a flat cap; prints D, volume fraction (volume / L³),
-//! triangles and the largest crease angle, and writes the mesh if `-o` is given.
+//! `fglc cell`: one standalone unit cell (LANGUAGE.md §2) of the named topology — BCC's node
+//! at the centre with 8 struts to the corners, each closed by a flat cap; for the other
+//! types every strut of the cell with a node wherever two or more meet (`cell::kinds`).
+//! Prints D, volume fraction (volume / L³), triangles and the largest crease angle, and
+//! writes the mesh if `-o` is given.
 
 use crate::cell;
 use crate::diag::{Diagnostic, Failure};
@@ -9,19 +11,30 @@ use std::path::Path;
 
 pub fn cell(
     diameter: f64,
+    kind: &str,
     size: f64,
     sides: usize,
     tolerance: Option<f64>,
     output: Option<&Path>,
     json: bool,
 ) -> Result<u8, Failure> {
+    let Some(kind) = cell::CellType::from_name(kind) else {
+        let names: Vec<&str> = cell::CellType::ALL.iter().map(|c| c.name()).collect();
+        return Err(Failure::input(
+            Diagnostic::error(
+                "fgl::cell::unknown_cell",
+                format!("there is no cell type `{kind}`"),
+            )
+            .with_help(format!("the supported cells are {}", names.join(", "))),
+        ));
+    };
     // Check the output's format before spending time on geometry.
     let format = match output {
         Some(path) => Some(mesh_format(path)?),
         None => None,
     };
     let tol = tolerance.unwrap_or(size / 100.0);
-    let c = cell::standalone(size, diameter, sides, tol)
+    let c = cell::standalone_of(kind, size, diameter, sides, tol)
         .map_err(|e| Failure::input(e.to_diagnostic()))?;
     let s = c.summary(size, diameter);
     if let (Some(path), Some(format)) = (output, format) {
