@@ -113,7 +113,12 @@ fn ccw(dirs: &[[f64; 3]], on: &[usize], normal: [f64; 3]) -> Vec<usize> {
         .iter()
         .map(|&v| {
             let d = sub(dirs[v], c);
-            (dot(d, e2).atan2(dot(d, e1)).rem_euclid(std::f64::consts::TAU), v)
+            (
+                dot(d, e2)
+                    .atan2(dot(d, e1))
+                    .rem_euclid(std::f64::consts::TAU),
+                v,
+            )
         })
         .collect();
     keyed.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -207,7 +212,12 @@ mod tests {
 
     #[test]
     fn flat_sets_have_two_faces() {
-        let sq = units(&[[1.0, 1.0, 0.0], [-1.0, 1.0, 0.0], [-1.0, -1.0, 0.0], [1.0, -1.0, 0.0]]);
+        let sq = units(&[
+            [1.0, 1.0, 0.0],
+            [-1.0, 1.0, 0.0],
+            [-1.0, -1.0, 0.0],
+            [1.0, -1.0, 0.0],
+        ]);
         let h = hull(&sq).expect("hull");
         assert!(h.flat);
         assert_eq!(h.faces.len(), 2);

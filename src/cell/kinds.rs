@@ -127,9 +127,8 @@ impl CellType {
         let diag: Vec<Site> = signs3();
         let vertical: Vec<Site> = vec![[0, 0, -2], [0, 0, 2]];
         let cubo: Vec<Site> = cuboctahedron();
-        let in_plane = |ax: usize| -> Vec<Site> {
-            cubo.iter().copied().filter(|d| d[ax] == 0).collect()
-        };
+        let in_plane =
+            |ax: usize| -> Vec<Site> { cubo.iter().copied().filter(|d| d[ax] == 0).collect() };
         let fcc_faces = || -> Vec<(Site, Vec<Site>)> {
             (0..3)
                 .map(|ax| {
@@ -241,52 +240,59 @@ pub fn standalone(
     if kind == CellType::Bcc {
         return super::standalone(size, diameter, sides, tolerance);
     }
-    let struts = kind.struts();
-    let mut sites: Vec<Site> = struts.iter().flat_map(|&(a, b)| [a, b]).collect();
-    sites.sort_unstable();
-    sites.dedup();
-    let valence = |s: Site| struts.iter().filter(|&&(a, b)| a == s || b == s).count();
-    // Per node site: its struts (index into `struts`, direction, end).
+    let plan = plan(kind, sides)?;
     let spacing = map::default_joint_spacing(diameter);
-    let mut specs: Vec<(NodeSpec, Vec<usize>)> = Vec::new();
-    for &site in sites.iter().filter(|&&s| valence(s) >= 2) {
-        let mut ns = Vec::new();
-        let mut ids = Vec::new();
-        for (k, &(a, b)) in struts.iter().enumerate() {
-            let other = if a == site {
-                b
-            } else if b == site {
-                a
-            } else {
-                continue;
+    // Per strut between two nodes: the joint, placed in the middle of the length the two
+    // nodes leave free, computed once so both nodes receive the same bits.
+    let joints: Vec<Option<[f64; 3]>> = plan
+        .struts
+        .iter()
+        .map(|st| {
+            let (Some(na), Some(nb)) = (st.need[0], st.need[1]) else {
+                return Ok(None);
             };
-            let d = [other[0] - site[0], other[1] - site[1], other[2] - site[2]];
-            let end = if valence(other) == 1 {
-                StrutEnd::Cap {
-                    length: len_i(d) * 0.5 * size,
-                    diameter,
-                }
-            } else {
-                // The midpoint, computed from the strut's two sites in a fixed order so
-                // that both nodes receive the same bits.
-                StrutEnd::Joint {
-                    at: [0, 1, 2].map(|q| (a[q] + b[q]) as f64 * 0.25 * size),
+            let len = len_i(st.dir) * 0.5 * size;
+            let (need_a, need_b) = (na * diameter + spacing, nb * diameter + spacing);
+            if need_a + need_b > len {
+                return Err(CellError::StrutTooShort {
+                    strut: st.id,
+                    length: len,
+                    min: need_a + need_b,
+                });
+            }
+            let t = (need_a + 0.5 * (len - need_a - need_b)) / len;
+            let (pa, pb) = (world(st.ends[0], size), world(st.ends[1], size));
+            Ok(Some([0, 1, 2].map(|q| pa[q] + t * (pb[q] - pa[q]))))
+        })
+        .collect::<Result<_, _>>()?;
+    let mut specs: Vec<(NodeSpec, Vec<usize>)> = Vec::new();
+    for node in &plan.nodes {
+        let mut ns = Vec::new();
+        for &(k, from_a) in &node.struts {
+            let st = &plan.struts[k];
+            let d = if from_a { st.dir } else { st.dir.map(|x| -x) };
+            let end = match joints[k] {
+                Some(at) => StrutEnd::Joint {
+                    at,
                     diameter,
                     spacing,
-                }
+                },
+                None => StrutEnd::Cap {
+                    length: len_i(d) * 0.5 * size,
+                    diameter,
+                },
             };
             ns.push(NodeStrut { dir: fdir(d), end });
-            ids.push(k);
         }
         specs.push((
             NodeSpec {
-                centre: world(site, size),
+                centre: world(node.site, size),
                 diameter,
                 sides,
                 tolerance,
                 struts: ns,
             },
-            ids,
+            node.struts.iter().map(|x| x.0).collect(),
         ));
     }
     let built: Vec<super::Cell> = specs
@@ -294,6 +300,88 @@ pub fn standalone(
         .map(|(s, _)| super::build_node(s))
         .collect::<Result<_, _>>()?;
     weld(built, specs.iter().map(|(_, ids)| ids.clone()).collect())
+}
+
+/// One strut of the standalone cell: its sites, direction from the first to the second,
+/// and per end the node's need per unit diameter (`None`: a capped end, no node).
+struct PlanStrut {
+    id: usize,
+    ends: [Site; 2],
+    dir: Site,
+    need: [Option<f64>; 2],
+}
+
+struct PlanNode {
+    site: Site,
+    /// (strut, whether this node is the strut's first end).
+    struts: Vec<(usize, bool)>,
+}
+
+struct Plan {
+    struts: Vec<PlanStrut>,
+    nodes: Vec<PlanNode>,
+}
+
+/// The standalone cell's nodes and the room each needs on each strut (per unit D, the
+/// joint's row spacing excluded).
+fn plan(kind: CellType, sides: usize) -> Result<Plan, CellError> {
+    let struts = kind.struts();
+    let mut sites: Vec<Site> = struts.iter().flat_map(|&(a, b)| [a, b]).collect();
+    sites.sort_unstable();
+    sites.dedup();
+    let valence = |s: Site| struts.iter().filter(|&&(a, b)| a == s || b == s).count();
+    let mut ps: Vec<PlanStrut> = struts
+        .iter()
+        .enumerate()
+        .map(|(id, &(a, b))| PlanStrut {
+            id,
+            ends: [a, b],
+            dir: [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+            need: [None, None],
+        })
+        .collect();
+    let mut nodes = Vec::new();
+    for &site in sites.iter().filter(|&&s| valence(s) >= 2) {
+        let mine: Vec<(usize, bool)> = struts
+            .iter()
+            .enumerate()
+            .filter(|(_, &(a, b))| a == site || b == site)
+            .map(|(k, &(a, _))| (k, a == site))
+            .collect();
+        let dirs: Vec<[f64; 3]> = mine
+            .iter()
+            .map(|&(k, from_a)| {
+                fdir(if from_a {
+                    ps[k].dir
+                } else {
+                    ps[k].dir.map(|x| -x)
+                })
+            })
+            .collect();
+        let lay = super::node::layout(&dirs, sides)?;
+        for (i, &(k, from_a)) in mine.iter().enumerate() {
+            ps[k].need[usize::from(!from_a)] = Some(lay.min_joint_length(i, 1.0, 0.0));
+        }
+        nodes.push(PlanNode { site, struts: mine });
+    }
+    Ok(Plan { struts: ps, nodes })
+}
+
+/// The largest diameter (cell sizes) at which every strut of the standalone cell of `kind`
+/// holds its two nodes and a joint (BCC: the map's).
+pub fn standalone_max_diameter(kind: CellType, sides: usize) -> Result<f64, CellError> {
+    if kind == CellType::Bcc {
+        return Ok(map::diameter_range(1.0, sides).1);
+    }
+    let p = plan(kind, sides)?;
+    let mut best = f64::INFINITY;
+    for st in &p.struts {
+        if let (Some(a), Some(b)) = (st.need[0], st.need[1]) {
+            let per_d = a + b + 2.0 * map::JOINT_SPACING_REL;
+            best = best.min((1.0 - map::RANGE_MARGIN) * len_i(st.dir) * 0.5 / per_d);
+        }
+    }
+    Ok(best)
 }
 
 /// Weld nodes whose struts (by global strut id) share joint rings: the first node's ring
@@ -372,7 +460,13 @@ fn weld(cells: Vec<super::Cell>, ids: Vec<Vec<usize>>) -> Result<super::Cell, Ce
 
 /// The repeating unit's nodes for a uniform lattice of `kind` (module doc): every strut
 /// of diameter `diameter` capped at half its length.
-pub fn unit_node_specs(kind: CellType, size: f64, diameter: f64, sides: usize, tolerance: f64) -> Vec<NodeSpec> {
+pub fn unit_node_specs(
+    kind: CellType,
+    size: f64,
+    diameter: f64,
+    sides: usize,
+    tolerance: f64,
+) -> Vec<NodeSpec> {
     kind.unit_nodes()
         .into_iter()
         .map(|(site, dirs)| NodeSpec {
@@ -403,7 +497,7 @@ pub fn unit_fit(kind: CellType, sides: usize) -> Result<f64, CellError> {
         let f: Vec<[f64; 3]> = dirs.iter().map(|&d| fdir(d)).collect();
         let lay = super::node::layout(&f, sides)?;
         for (i, &d) in dirs.iter().enumerate() {
-            let need = lay.min_cap_length(i, 1.0) + map::JOINT_SPACING_REL;
+            let need = lay.min_joint_length(i, 1.0, map::JOINT_SPACING_REL);
             worst = worst.max(need / (0.25 * len_i(d)));
         }
     }

@@ -18,6 +18,9 @@ use rayon::prelude::*;
 pub const MAP_SAMPLES: usize = 24;
 /// Smallest diameter the map covers, in cell sizes (volume fraction ≈ 0.002).
 pub const MIN_DIAMETER_REL: f64 = 0.02;
+/// Relative margin below the exact largest diameter of a cell type's range, so that a
+/// diameter at the end of the range fits after rounding.
+pub const RANGE_MARGIN: f64 = 1e-9;
 /// Spacing of the last two rows at a joint, in joint diameters (the lattice's default).
 pub const JOINT_SPACING_REL: f64 = 0.03;
 
@@ -42,7 +45,10 @@ pub fn diameter_range_of(kind: CellType, size: f64, sides: usize) -> Result<(f64
     if kind == CellType::Bcc {
         return Ok(diameter_range(size, sides));
     }
-    Ok((MIN_DIAMETER_REL * size, size / kinds::unit_fit(kind, sides)?))
+    Ok((
+        MIN_DIAMETER_REL * size,
+        (1.0 - RANGE_MARGIN) * size / kinds::unit_fit(kind, sides)?,
+    ))
 }
 
 /// Volume of the repeating unit of a uniform lattice of any cell type: the sum of its

@@ -155,8 +155,8 @@ pub mod tess;
 
 use crate::diag::Diagnostic;
 use crate::mesh::{cross, dot, norm, sub, Mesh};
-pub use net::{strut_direction, NodeGeom};
 pub use kinds::CellType;
+pub use net::{strut_direction, NodeGeom};
 pub use tess::{canonical_ring_point, line_ring_point, ring_samples_per_span};
 
 /// How one strut ends.
@@ -371,7 +371,13 @@ fn positive(name: &'static str, x: f64) -> Result<(), CellError> {
 
 /// Build and tessellate one BCC cell (the paper's cell: 8 body-diagonal struts).
 pub fn build(spec: &CellSpec) -> Result<Cell, CellError> {
-    check_common(spec.diameter, spec.tolerance, spec.sides, spec.centre, &spec.struts)?;
+    check_common(
+        spec.diameter,
+        spec.tolerance,
+        spec.sides,
+        spec.centre,
+        &spec.struts,
+    )?;
     let net = net::build_net(spec.centre, spec.sides, spec.diameter, &spec.struts)?;
     finish(net, &spec.struts, spec.sides, spec.tolerance)
 }
@@ -401,7 +407,13 @@ pub struct NodeSpec {
 /// is strut i's joint ring in canonical order, as for `build`.
 pub fn build_node(spec: &NodeSpec) -> Result<Cell, CellError> {
     let ends: Vec<StrutEnd> = spec.struts.iter().map(|s| s.end).collect();
-    check_common(spec.diameter, spec.tolerance, spec.sides, spec.centre, &ends)?;
+    check_common(
+        spec.diameter,
+        spec.tolerance,
+        spec.sides,
+        spec.centre,
+        &ends,
+    )?;
     let dirs: Vec<[f64; 3]> = spec.struts.iter().map(|s| s.dir).collect();
     let lay = node::layout(&dirs, spec.sides)?;
     let geoms = lay.scaled(spec.diameter);
@@ -569,7 +581,10 @@ pub(crate) fn check_standalone(
             max: MAX_SIZE_MM,
         });
     }
-    let (_, d_max) = map::diameter_range_of(kind, size, sides.clamp(MIN_SIDES, MAX_SIDES))?;
+    let p = sides.clamp(MIN_SIDES, MAX_SIDES);
+    let (_, map_max) = map::diameter_range_of(kind, size, p)?;
+    // The standalone cell's own nodes (fewer struts at its corners) may need more room.
+    let d_max = map_max.min(kinds::standalone_max_diameter(kind, p)? * size);
     let d_min = MIN_DIAMETER_TO_SIZE * size;
     // The relative slack absorbs the rounding of a diameter computed from the range.
     if !(diameter >= d_min && diameter <= d_max * (1.0 + 1e-9)) {

@@ -262,13 +262,19 @@ pub struct Net {
 /// One strut's place in the node: its section frame, whether the frame is mirrored
 /// (a × w = +s: the ring runs counter-clockwise seen from outside in DEcreasing β, and the
 /// tube's triangles are flipped), the distance of its innermost node ring from the centre,
-/// and the exact line vector its joint rings are canonical on (`line_frame`).
+/// the exact line vector its joint rings are canonical on (`line_frame`), and the phase
+/// (radians, in the frame's β) that turns its polygons into the line's canonical ones: the
+/// end rows of a Joint are turned by it, the middle row by half of it.
 #[derive(Clone, Copy, Debug)]
 pub struct StrutGeom {
     pub frame: StrutFrame,
     pub mirrored: bool,
     pub t0: f64,
     pub line: [f64; 3],
+    pub twist: f64,
+    /// Extra length a Joint end needs between its end rows and node rows for the twist
+    /// (0 for the BCC cell, whose odd-P twist the lattice's δ already allows for).
+    pub twist_room: f64,
 }
 
 impl StrutGeom {
@@ -279,6 +285,10 @@ impl StrutGeom {
     /// Shortest strut (skeleton distance of its end from the centre) whose rows fit.
     pub fn min_cap_length(&self, d: f64) -> f64 {
         self.row_t(3, d) + STRUT_CLEARANCE * d
+    }
+    /// Shortest distance to a Joint end whose last two rows are `spacing` apart.
+    pub fn min_joint_length(&self, d: f64, spacing: f64) -> f64 {
+        self.min_cap_length(d) + spacing + self.twist_room
     }
     /// Ring position (0 = first in counter-clockwise order seen from outside) of polygon
     /// vertex k, and back (the map is an involution).
@@ -314,7 +324,6 @@ fn polygon(f: &StrutFrame, c: [f64; 3], diameter: f64, sides: usize, twist: f64)
         })
         .collect()
 }
-
 
 /// The exact line vector of BCC strut s (its sign vector: the body diagonal).
 pub fn bcc_line(strut: usize) -> [f64; 3] {
@@ -423,11 +432,25 @@ pub fn build_net(
 ) -> Result<Net, CellError> {
     let node = NodeGeom::new(sides, diameter);
     let geoms: Vec<StrutGeom> = (0..8)
-        .map(|s| StrutGeom {
-            frame: strut_frame(s),
-            mirrored: s >= 4,
-            t0: node.t0,
-            line: bcc_line(s),
+        .map(|s| {
+            let f = strut_frame(s);
+            let (_, fa, _) = line_frame(bcc_line(s));
+            // Own polygon angles are measured from f.a; the canonical ones from fa. For
+            // even P the P-gon is symmetric under a half turn, so the own polygon is the
+            // canonical one either way; for odd P a reversed frame needs π/P.
+            let twist = if dot(fa, f.a) < 0.0 && sides % 2 == 1 {
+                PI / sides as f64
+            } else {
+                0.0
+            };
+            StrutGeom {
+                frame: f,
+                mirrored: s >= 4,
+                t0: node.t0,
+                line: bcc_line(s),
+                twist,
+                twist_room: 0.0,
+            }
         })
         .collect();
     let conn = bcc_connector(sides)?;
@@ -498,7 +521,7 @@ pub fn assemble_net(
                 if off > JOINT_ON_AXIS_REL * scale_len || t_end <= 0.0 {
                     return Err(CellError::JointOffAxis { strut, offset: off });
                 }
-                let min = min_cap + *spacing;
+                let min = g.min_joint_length(diameter, *spacing);
                 if t_end < min {
                     return Err(CellError::StrutTooShort {
                         strut,
@@ -506,17 +529,7 @@ pub fn assemble_net(
                         min,
                     });
                 }
-                let (_, fa, _) = line_frame(g.line);
-                // Own polygon angles are measured from f.a; the canonical ones from fa.
-                // For even P the P-gon is symmetric under a half turn, so the own polygon
-                // is the canonical one either way; for odd P a reversed frame needs π/P.
-                // (A frame whose a IS fa, mirrored or not, holds the canonical polygon:
-                // the angles β_k are symmetric under β → −β.)
-                let twist = if dot(fa, f.a) < 0.0 && p % 2 == 1 {
-                    PI / p as f64
-                } else {
-                    0.0
-                };
+                let twist = g.twist;
                 let e = at(t_end);
                 let t_mid = 0.5 * (t_end - spacing + g.row_t(3, diameter));
                 rows.push(polygon(&f, e, *de, p, twist));
@@ -589,7 +602,12 @@ pub fn assemble_net(
             }
             for k in 0..p {
                 let m = (offset + 2 * p - k - 1) % p;
-                faces.push(vec![inner(0, k), inner(0, k + 1), inner(1, m), inner(1, m + 1)]);
+                faces.push(vec![
+                    inner(0, k),
+                    inner(0, k + 1),
+                    inner(1, m),
+                    inner(1, m + 1),
+                ]);
                 tags.push(NO_TAG);
             }
         }
@@ -610,7 +628,12 @@ pub fn assemble_net(
                             what: "a straddle has no partner on its neighbour ring",
                         });
                     };
-                    faces.push(vec![inner(s, j), inner(s, j + 1), inner(t, j2), inner(t, j2 + 1)]);
+                    faces.push(vec![
+                        inner(s, j),
+                        inner(s, j + 1),
+                        inner(t, j2),
+                        inner(t, j2 + 1),
+                    ]);
                     tags.push(NO_TAG);
                 }
             }

@@ -44,8 +44,8 @@
 //! D: a node is similar at every diameter.
 
 use super::hull::{self, Hull};
-use super::net::{line_frame, normalize, scale, vertex_angle, Connector, StrutFrame, StrutGeom};
 use super::net::RING_FILL;
+use super::net::{line_frame, normalize, scale, vertex_angle, Connector, StrutFrame, StrutGeom};
 use super::CellError;
 use crate::mesh::{cross, dot, norm, sub};
 use std::f64::consts::{PI, TAU};
@@ -76,7 +76,11 @@ impl Layout {
     pub fn scaled(&self, d: f64) -> Vec<StrutGeom> {
         self.struts
             .iter()
-            .map(|g| StrutGeom { t0: g.t0 * d, ..*g })
+            .map(|g| StrutGeom {
+                t0: g.t0 * d,
+                twist_room: g.twist_room * d,
+                ..*g
+            })
             .collect()
     }
     /// Shortest skeleton distance from the centre to a Cap end of strut `i`, for node
@@ -87,6 +91,11 @@ impl Layout {
             ..self.struts[i]
         }
         .min_cap_length(d)
+    }
+    /// Shortest distance from the centre to a Joint end of strut `i` whose last rows are
+    /// `spacing` apart (the node, its rows, room for the twist to the canonical phase).
+    pub fn min_joint_length(&self, i: usize, d: f64, spacing: f64) -> f64 {
+        self.min_cap_length(i, d) + spacing + self.struts[i].twist_room * d
     }
 }
 
@@ -135,7 +144,7 @@ pub fn layout(dirs: &[[f64; 3]], sides: usize) -> Result<Layout, CellError> {
             }
         }
     }
-    let frames: Vec<StrutFrame> = (0..n)
+    let base: Vec<StrutFrame> = (0..n)
         .map(|i| {
             let (_, fa, _) = line_frame(dirs[i]);
             let s = units[i];
@@ -147,6 +156,40 @@ pub fn layout(dirs: &[[f64; 3]], sides: usize) -> Result<Layout, CellError> {
         })
         .collect();
     let r = 0.5 / (PI / sides as f64).cos();
+    // Per ring: the node-row phase ψ, the connector, the hull neighbours to keep room from.
+    let (psi, connector, neighbours): (Vec<f64>, Connector, Vec<(usize, usize)>) = match n {
+        1 => (vec![0.0], Connector::Dome, Vec::new()),
+        2 => (
+            band_phases(&units, &base, sides),
+            Connector::Band { offset: 0 },
+            vec![(0, 1)],
+        ),
+        _ => {
+            let h = hull::hull(&units).ok_or(CellError::Internal {
+                what: "the convex hull of the strut directions failed",
+            })?;
+            let bounds = hull_bounds(&h, &units, &base, sides)?;
+            let psi: Vec<f64> = bounds
+                .iter()
+                .map(|b| best_phase(&b.iter().map(|x| x.0).collect::<Vec<_>>(), sides))
+                .collect();
+            let mut straddles = Vec::with_capacity(n);
+            for (i, b) in bounds.iter().enumerate() {
+                let th: Vec<f64> = b.iter().map(|x| (x.0 - psi[i]).rem_euclid(TAU)).collect();
+                let edges =
+                    spread(&th, sides).ok_or(CellError::TooFewSides { sides, valence: n })?;
+                let mut st: Vec<(usize, usize)> =
+                    edges.into_iter().zip(b.iter().map(|x| x.1)).collect();
+                st.sort_unstable();
+                straddles.push(st);
+            }
+            if super::net::trace_faces(&straddles, sides).is_err() {
+                return Err(CellError::TooFewSides { sides, valence: n });
+            }
+            (psi, Connector::Hull { straddles }, h.edges())
+        }
+    };
+    let frames: Vec<StrutFrame> = (0..n).map(|i| rotate(&base[i], psi[i])).collect();
     let mut t0 = vec![MIN_RING_DISTANCE; n];
     // Room toward neighbour j of ring i.
     let room = |i: usize, j: usize, t: &mut [f64]| {
@@ -159,25 +202,15 @@ pub fn layout(dirs: &[[f64; 3]], sides: usize) -> Result<Layout, CellError> {
             t[i] = t[i].max(need);
         }
     };
-    let connector = match n {
-        1 => Connector::Dome,
-        2 => {
-            room(0, 1, &mut t0);
-            room(1, 0, &mut t0);
-            Connector::Band {
-                offset: band_offset(&units, &frames, &t0, sides, r),
-            }
-        }
-        _ => {
-            let h = hull::hull(&units).ok_or(CellError::Internal {
-                what: "the convex hull of the strut directions failed",
-            })?;
-            for (i, j) in h.edges() {
-                room(i, j, &mut t0);
-                room(j, i, &mut t0);
-            }
-            hull_connector(&h, &units, &frames, sides)?
-        }
+    for &(i, j) in &neighbours {
+        room(i, j, &mut t0);
+        room(j, i, &mut t0);
+    }
+    let connector = match connector {
+        Connector::Band { .. } => Connector::Band {
+            offset: band_offset(&units, &frames, &t0, sides, r),
+        },
+        c => c,
     };
     let struts = (0..n)
         .map(|i| StrutGeom {
@@ -185,13 +218,123 @@ pub fn layout(dirs: &[[f64; 3]], sides: usize) -> Result<Layout, CellError> {
             mirrored: false,
             t0: t0[i],
             line: dirs[i],
+            twist: -psi[i],
+            twist_room: TWIST_ROOM * r * psi[i].abs(),
         })
         .collect();
     Ok(Layout { struts, connector })
 }
 
+/// The frame turned by ψ about its strut: a' = a cos ψ + w sin ψ, w' = a' × s.
+fn rotate(f: &StrutFrame, psi: f64) -> StrutFrame {
+    let (c, s) = (psi.cos(), psi.sin());
+    StrutFrame {
+        s: f.s,
+        a: [0, 1, 2].map(|k| c * f.a[k] + s * f.w[k]),
+        w: [0, 1, 2].map(|k| c * f.w[k] - s * f.a[k]),
+    }
+}
+
+/// Length a Joint end keeps between its end rows and its node rows per unit of twist arc
+/// (circumradius × twist angle): a twist squeezed into less folds the tube.
+pub const TWIST_ROOM: f64 = 1.0;
+
+/// Weight of the twist (per boundary, rad²/rad²) against the boundaries' distance from
+/// ring-edge midpoints in the phase choice: turn a ring only when it buys much more.
+pub const TWIST_WEIGHT: f64 = 1.0;
+
+/// Steps of the phase search over one polygon span.
+const PHASE_STEPS: usize = 64;
+
+/// The node-row phase that puts the boundaries `theta` nearest to ring-edge midpoints
+/// (least squares), searched on `PHASE_STEPS` points of one span, 0 included; on a tie the
+/// smallest turn.
+fn best_phase(theta: &[f64], sides: usize) -> f64 {
+    let span = TAU / sides as f64;
+    let cost = |psi: f64| -> f64 {
+        theta
+            .iter()
+            .map(|&t| {
+                let x = t - psi;
+                let d = x - (x / span).round() * span;
+                d * d + TWIST_WEIGHT * psi * psi
+            })
+            .sum()
+    };
+    let mut best = (cost(0.0), 0.0f64);
+    for q in 0..PHASE_STEPS {
+        let psi = span * (q as f64 / PHASE_STEPS as f64 - 0.5);
+        let c = cost(psi);
+        if c < best.0 - 1e-12 || (c <= best.0 + 1e-12 && psi.abs() < best.1.abs() - 1e-15) {
+            best = (c, psi);
+        }
+    }
+    best.1
+}
+
+/// Phases of a band's two rings that make them mirror images through the bisector plane
+/// (half the mismatch each).
+fn band_phases(units: &[[f64; 3]], base: &[StrutFrame], sides: usize) -> Vec<f64> {
+    let span = TAU / sides as f64;
+    let nb = sub(units[0], units[1]);
+    let refl = |x: [f64; 3]| -> [f64; 3] {
+        let nb = normalize(nb);
+        let k = 2.0 * dot(x, nb);
+        [x[0] - k * nb[0], x[1] - k * nb[1], x[2] - k * nb[2]]
+    };
+    let mis = |p0: f64, p1: f64| -> f64 {
+        let f0 = rotate(&base[0], p0);
+        let f1 = rotate(&base[1], p1);
+        // Vertex 0 of ring 0, reflected, against ring 1's vertex angles.
+        let b0 = vertex_angle(sides, 0);
+        let v = [0, 1, 2].map(|k| b0.cos() * f0.a[k] + b0.sin() * f0.w[k]);
+        let x = angle_of(refl(v), &f1) - b0;
+        x - (x / span).round() * span
+    };
+    let d = mis(0.0, 0.0);
+    let mut out = vec![0.0, 0.0];
+    let mut slope = (0.0, 0.0);
+    for (s0, s1) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+        let (p0, p1) = (s0 * 0.5 * d, s1 * 0.5 * d);
+        if mis(p0, p1).abs() < 1e-9 {
+            out = vec![p0, p1];
+            slope = (s0, s1);
+            break;
+        }
+    }
+    // The common turn that keeps the mirror (ψ0 + x, ψ1 ± x) and puts an edge midpoint of
+    // ring 0 toward strut 1 (the inside of the bend: the least support there); a straight
+    // pair has no inside and keeps the smallest turns.
+    let pj = perp(units[1], units[0]);
+    if norm(pj) > DEGENERATE && slope != (0.0, 0.0) {
+        let th = angle_of(pj, &base[0]);
+        let x = th - out[0];
+        let x = x - (x / span).round() * span;
+        for c in [1.0, -1.0] {
+            let (p0, p1) = (out[0] + x, out[1] + c * x);
+            if mis(p0, p1).abs() < 1e-9 {
+                // Keep both turns within half a span (the polygons repeat every span).
+                let wrap = |p: f64| p - (p / span).round() * span;
+                let (w0, w1) = (wrap(p0), wrap(p1));
+                if mis(w0, w1).abs() < 1e-9 {
+                    return vec![w0, w1];
+                }
+                return vec![p0, p1];
+            }
+        }
+    }
+    out
+}
+
 /// Ring vertex positions (relative to the centre, unit node diameter) of strut i.
-fn ring(units: &[[f64; 3]], frames: &[StrutFrame], t0: &[f64], sides: usize, r: f64, i: usize) -> Vec<[f64; 3]> {
+fn ring(
+    units: &[[f64; 3]],
+    frames: &[StrutFrame],
+    t0: &[f64],
+    sides: usize,
+    r: f64,
+    i: usize,
+) -> Vec<[f64; 3]> {
     let f = &frames[i];
     (0..sides)
         .map(|k| {
@@ -208,7 +351,13 @@ fn ring(units: &[[f64; 3]], frames: &[StrutFrame], t0: &[f64], sides: usize, r: 
 
 /// The band's pairing: ring 0 position k faces ring 1 position offset − k; the offset with
 /// the shortest band edges (lowest on ties).
-fn band_offset(units: &[[f64; 3]], frames: &[StrutFrame], t0: &[f64], sides: usize, r: f64) -> usize {
+fn band_offset(
+    units: &[[f64; 3]],
+    frames: &[StrutFrame],
+    t0: &[f64],
+    sides: usize,
+    r: f64,
+) -> usize {
     let a = ring(units, frames, t0, sides, r, 0);
     let b = ring(units, frames, t0, sides, r, 1);
     let mut best = (f64::INFINITY, 0);
@@ -235,13 +384,14 @@ fn edge_of(theta: f64, sides: usize) -> usize {
     (t.ceil() as i64 - 1).rem_euclid(sides as i64) as usize
 }
 
-/// The truncated hull's straddles (see the module doc).
-fn hull_connector(
+/// Per ring, the boundary angles (in the frame `frames[i]`) and neighbours of its kept
+/// hull edges, in ring order (see the module doc).
+fn hull_bounds(
     h: &Hull,
     units: &[[f64; 3]],
     frames: &[StrutFrame],
     sides: usize,
-) -> Result<Connector, CellError> {
+) -> Result<Vec<Vec<(f64, usize)>>, CellError> {
     let n = units.len();
     // Per ring: (boundary angle, neighbour) in ring order.
     let mut bounds: Vec<Vec<(f64, usize)>> = Vec::with_capacity(n);
@@ -335,23 +485,16 @@ fn hull_connector(
             None => return Err(CellError::TooFewSides { sides, valence: n }),
         }
     }
-    let mut straddles = Vec::with_capacity(n);
-    for (i, b) in bounds.iter().enumerate() {
-        let kept: Vec<(f64, usize)> = b
-            .iter()
-            .copied()
-            .filter(|&(_, j)| !removed.contains(&(i.min(j), i.max(j))))
-            .collect();
-        let edges = spread(&kept.iter().map(|x| x.0).collect::<Vec<_>>(), sides)
-            .ok_or(CellError::TooFewSides { sides, valence: n })?;
-        let mut st: Vec<(usize, usize)> = edges.into_iter().zip(kept.iter().map(|x| x.1)).collect();
-        st.sort_unstable();
-        straddles.push(st);
-    }
-    if super::net::trace_faces(&straddles, sides).is_err() {
-        return Err(CellError::TooFewSides { sides, valence: n });
-    }
-    Ok(Connector::Hull { straddles })
+    Ok(bounds
+        .iter()
+        .enumerate()
+        .map(|(i, b)| {
+            b.iter()
+                .copied()
+                .filter(|&(_, j)| !removed.contains(&(i.min(j), i.max(j))))
+                .collect()
+        })
+        .collect())
 }
 
 /// Distinct ring edges for boundary angles `theta` (in cyclic ring order), keeping their
@@ -457,7 +600,12 @@ mod tests {
             vec![v(1., 0., 0.), v(-1., 0., 0.)],
             vec![v(1., 1., 1.), v(0., 0., 1.)],
             vec![v(1., 0., 0.), v(0., 1., 0.), v(-1., 0., 0.)],
-            vec![v(1., 1., 0.), v(-1., 1., 0.), v(-1., -1., 0.), v(1., -1., 0.)],
+            vec![
+                v(1., 1., 0.),
+                v(-1., 1., 0.),
+                v(-1., -1., 0.),
+                v(1., -1., 0.),
+            ],
             vec![v(0., -1., -1.), v(-1., 0., -1.), v(-1., -1., 0.)],
         ];
         for p in [3, 4, 6, 8] {
