@@ -1244,3 +1244,432 @@ fn default_tolerance_table() {
         }
     }
 }
+
+// ---------------------------------------------------------------- cell types and nodes
+
+use fglc::cell::{CellType, NodeSpec, NodeStrut};
+
+/// A node at the origin with struts along `dirs`, each capped at `len` (or at a quarter of
+/// its integer length when `len` is None: the repeating unit's half-struts at L = 1).
+fn capped_node(dirs: &[[f64; 3]], d: f64, p: usize, tol: f64, len: Option<f64>) -> NodeSpec {
+    NodeSpec {
+        centre: [0.0; 3],
+        diameter: d,
+        sides: p,
+        tolerance: tol,
+        struts: dirs
+            .iter()
+            .map(|&dir| NodeStrut {
+                dir,
+                end: StrutEnd::Cap {
+                    length: len.unwrap_or_else(|| {
+                        0.25 * (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt()
+                    }),
+                    diameter: d,
+                },
+            })
+            .collect(),
+    }
+}
+
+fn bcc_dirs() -> Vec<[f64; 3]> {
+    (0..8).map(fglc::cell::net::bcc_line).collect()
+}
+
+fn cubo_dirs() -> Vec<[f64; 3]> {
+    let mut v = Vec::new();
+    for a in [1.0, -1.0] {
+        for b in [1.0, -1.0] {
+            v.push([a, b, 0.0]);
+            v.push([a, 0.0, b]);
+            v.push([0.0, a, b]);
+        }
+    }
+    v
+}
+
+/// Positions of two meshes agree as sets to `eps` (brute force; small meshes).
+fn same_point_sets(a: &Mesh, b: &Mesh, eps: f64) -> bool {
+    let key = |p: &[f64; 3]| (p[0] / eps).round() as i64;
+    let mut bs: Vec<(i64, [f64; 3])> = b.positions.iter().map(|p| (key(p), *p)).collect();
+    bs.sort_by_key(|x| x.0);
+    a.positions.iter().all(|p| {
+        let k = key(p);
+        let lo = bs.partition_point(|x| x.0 < k - 1);
+        bs[lo..]
+            .iter()
+            .take_while(|x| x.0 <= k + 1)
+            .any(|x| (0..3).all(|i| (x.1[i] - p[i]).abs() < eps))
+    })
+}
+
+/// The general node on BCC's 8 directions is the paper cell's truncated-cube node: the
+/// same triangles and, up to rounding, the same points and volume (its frames differ: the
+/// general ones are never mirrored, so vertex order differs).
+#[test]
+fn general_node_reduces_to_the_bcc_node() {
+    for p in [4, 6, 8] {
+        for d in [0.1, 0.25] {
+            let legacy = cell::standalone(1.0, d, p, 0.01).expect("legacy");
+            let spec = capped_node(&bcc_dirs(), d, p, 0.01, Some(cell::corner_distance(1.0)));
+            let general = cell::build_node(&spec).expect("general");
+            assert!(
+                general.net.struts.iter().all(|g| g.twist == 0.0),
+                "P={p}: no turn"
+            );
+            assert_eq!(
+                general.mesh.triangles.len(),
+                legacy.mesh.triangles.len(),
+                "P={p} D={d}"
+            );
+            let mut fa: Vec<usize> = general
+                .net
+                .connector_faces
+                .iter()
+                .map(|&f| general.net.node_mesh.faces[f].len())
+                .collect();
+            let mut fb: Vec<usize> = legacy
+                .net
+                .connector_faces
+                .iter()
+                .map(|&f| legacy.net.node_mesh.faces[f].len())
+                .collect();
+            fa.sort_unstable();
+            fb.sort_unstable();
+            assert_eq!(fa, fb, "P={p}: the 6 cube-face polygons");
+            assert_eq!(fa.len(), 6);
+            let (va, vb) = (general.mesh.signed_volume(), legacy.mesh.signed_volume());
+            assert!((va - vb).abs() < 1e-12 * vb, "P={p} D={d}: {va} vs {vb}");
+            assert!(
+                same_point_sets(&general.mesh, &legacy.mesh, 1e-12),
+                "P={p} D={d}"
+            );
+        }
+    }
+}
+
+/// The nasty direction sets: valence 2 straight and bent, T-junctions and flat sets, sets
+/// in one half-space (trimmed nodes), 60° octet angles, valence 14 and 26. Every node is a
+/// closed, oriented, outward, self-intersection-free single surface.
+#[test]
+fn nodes_of_any_direction_set_are_valid() {
+    let deg = |a: f64| [a.to_radians().cos(), a.to_radians().sin(), 0.0];
+    let mut sets: Vec<(String, Vec<[f64; 3]>)> = Vec::new();
+    for a in [60.0, 90.0, 120.0, 150.0, 180.0] {
+        sets.push((format!("valence 2 at {a}°"), vec![deg(0.0), deg(a)]));
+    }
+    sets.push((
+        "bccz corner pair".into(),
+        vec![[-1.0, -1.0, -1.0], [0.0, 0.0, -2.0]],
+    ));
+    sets.push(("T".into(), vec![deg(0.0), deg(90.0), deg(180.0)]));
+    sets.push((
+        "flat square".into(),
+        vec![
+            [1.0, 1.0, 0.0],
+            [-1.0, 1.0, 0.0],
+            [-1.0, -1.0, 0.0],
+            [1.0, -1.0, 0.0],
+        ],
+    ));
+    sets.push((
+        "flat hexagon".into(),
+        (0..6).map(|k| deg(60.0 * k as f64)).collect(),
+    ));
+    sets.push((
+        "fcc corner (3 at 60°)".into(),
+        vec![[0.0, -1.0, -1.0], [-1.0, 0.0, -1.0], [-1.0, -1.0, 0.0]],
+    ));
+    sets.push((
+        "fccz corner in a cell".into(),
+        vec![
+            [0.0, -1.0, -1.0],
+            [-1.0, 0.0, -1.0],
+            [-1.0, -1.0, 0.0],
+            [0.0, 0.0, -2.0],
+        ],
+    ));
+    sets.push((
+        "octet face in a cell (closed half-space)".into(),
+        cubo_dirs().into_iter().filter(|d| d[2] <= 0.0).collect(),
+    ));
+    sets.push((
+        "bcc trimmed to 3".into(),
+        bcc_dirs()
+            .into_iter()
+            .filter(|d| d[0] > 0.0 && (d[1] > 0.0 || d[2] > 0.0))
+            .collect(),
+    ));
+    sets.push(("cuboctahedron".into(), cubo_dirs()));
+    let mut fccz = cubo_dirs();
+    fccz.extend([[0.0, 0.0, 2.0], [0.0, 0.0, -2.0]]);
+    sets.push(("fccz corner (14)".into(), fccz));
+    let mut all26 = Vec::new();
+    for x in -1..=1 {
+        for y in -1..=1 {
+            for z in -1..=1 {
+                if (x, y, z) != (0, 0, 0) {
+                    all26.push([x as f64, y as f64, z as f64]);
+                }
+            }
+        }
+    }
+    sets.push(("26 grid neighbours".into(), all26));
+    for (name, dirs) in &sets {
+        for p in [4, 6, 8] {
+            let d = if dirs.len() > 14 { 0.05 } else { 0.12 };
+            let spec = capped_node(dirs, d, p, 0.01, Some(0.8));
+            let c = match cell::build_node(&spec) {
+                Ok(c) => c,
+                Err(cell::CellError::TooFewSides { .. }) if p == 4 && dirs.len() == 26 => continue,
+                Err(e) => panic!("{name} P={p}: {e:?}"),
+            };
+            let what = format!("{name} P={p}");
+            assert_valid_closed(&c.mesh, &what);
+            assert_valid_closed_own(&c.mesh, &what);
+            assert!(c.interface_gap_mm < 1e-12, "{what}: {}", c.interface_gap_mm);
+        }
+    }
+}
+
+/// Diameters over a cell type's range.
+fn type_diameters(k: CellType, p: usize, n: usize) -> Vec<f64> {
+    let (lo, hi) = fglc::cell::map::diameter_range_of(k, 1.0, p).expect("range");
+    (0..n)
+        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+/// Every cell type × P ∈ {4, 6, 8} at both ends of its map's diameter range (coarse
+/// tolerance): the standalone cell is one closed, oriented, outward surface without
+/// self-intersections, by the verifier; the independent checks of this file on P = 8.
+#[test]
+fn cell_types_are_valid_over_their_range() {
+    for k in CellType::ALL {
+        for p in [4, 6, 8] {
+            for d in type_diameters(k, p, 2) {
+                let c = cell::standalone_of(k, 1.0, d, p, 0.02).expect("builds");
+                let what = format!("{} P={p} D={d:.4}", k.name());
+                assert_valid_closed(&c.mesh, &what);
+                if p == 8 {
+                    assert_valid_closed_own(&c.mesh, &what);
+                }
+            }
+        }
+    }
+}
+
+/// The heavy sweep: 6 diameters over each range at the default tolerance, both checkers.
+#[cfg(feature = "heavy-tests")]
+#[test]
+fn cell_types_sweep_heavy() {
+    for k in CellType::ALL {
+        for p in [4, 6, 8] {
+            for d in type_diameters(k, p, 6) {
+                let c = cell::standalone_of(k, 1.0, d, p, 0.01).expect("builds");
+                let what = format!("{} P={p} D={d:.4}", k.name());
+                assert_valid_closed(&c.mesh, &what);
+                assert_valid_closed_own(&c.mesh, &what);
+            }
+        }
+    }
+}
+
+/// Largest crease of a cell, and at its extraordinary points, per tolerance.
+fn crease_rows(k: CellType, p: usize, tols: &[f64]) -> Vec<serde_json::Value> {
+    let (lo, hi) = fglc::cell::map::diameter_range_of(k, 1.0, p).expect("range");
+    let d = round_sig(0.5 * (lo + hi), 3);
+    let mut rows = Vec::new();
+    let mut all = Vec::new();
+    let mut at_x = Vec::new();
+    for &tol in tols {
+        let c = cell::standalone_of(k, 1.0, d, p, tol).expect("builds");
+        all.push(round_sig(cell::max_crease_deg(&c.mesh, &c.rim_edges), 3));
+        at_x.push(round_sig(
+            c.extraordinary
+                .iter()
+                .map(|&v| cell::crease_at_vertex(&c.mesh, v))
+                .fold(0.0, f64::max),
+            3,
+        ));
+    }
+    // G1: the crease falls as the tolerance shrinks (the node's level steps every 4×, so
+    // neighbouring tolerances may tie); a cone point or a fold would keep it.
+    let n = tols.len() - 1;
+    assert!(all[n] < all[0], "{} P={p}: {all:?}", k.name());
+    assert!(at_x[n] < at_x[0], "{} P={p}: {at_x:?}", k.name());
+    for w in at_x.windows(2) {
+        assert!(w[1] <= w[0] + 0.05, "{} P={p}: {at_x:?}", k.name());
+    }
+    rows.push(serde_json::json!({
+        "cell": k.name(), "sides": p, "diameter": d, "tolerances": tols,
+        "max_crease_deg": all, "at_extraordinary_deg": at_x,
+    }));
+    rows
+}
+
+/// The crease table (P = 8, L/50 … L/200), checked against golden/cell.
+#[test]
+fn cell_types_crease_under_refinement() {
+    let mut out = Vec::new();
+    for k in CellType::ALL {
+        out.extend(crease_rows(k, 8, &[0.02, 0.01, 0.005]));
+    }
+    insta::with_settings!({snapshot_path => "../golden/cell", prepend_module_to_snapshot => false}, {
+        insta::assert_json_snapshot!("cell_types_crease_p8", out);
+    });
+}
+
+/// The heavy crease table: P = 4, 6, 8 down to L/400.
+#[cfg(feature = "heavy-tests")]
+#[test]
+fn cell_types_crease_under_refinement_heavy() {
+    let mut out = Vec::new();
+    for k in CellType::ALL {
+        for p in [4, 6, 8] {
+            out.extend(crease_rows(k, p, &[0.02, 0.01, 0.005, 0.0025]));
+        }
+    }
+    insta::with_settings!({snapshot_path => "../golden/cell", prepend_module_to_snapshot => false}, {
+        insta::assert_json_snapshot!("cell_types_crease_heavy", out);
+    });
+}
+
+/// Closed quadratic B-spline of the regular P-gon of incircle d: its area (dense
+/// shoelace), the tube's cross-section.
+fn spline_polygon_area(p: usize, d: f64) -> f64 {
+    let r = 0.5 * d / (std::f64::consts::PI / p as f64).cos();
+    let v = |k: usize| {
+        let b = fglc::cell::net::vertex_angle(p, k % p);
+        [r * b.cos(), r * b.sin()]
+    };
+    let n = 2000;
+    let mut pts = Vec::with_capacity(p * n);
+    for k in 0..p {
+        for i in 0..n {
+            let w = fglc::cell::bspline::periodic_basis(i as f64 / n as f64)[0];
+            let (a, b, c) = (v(k), v(k + 1), v(k + 2));
+            pts.push([
+                w[0] * a[0] + w[1] * b[0] + w[2] * c[0],
+                w[0] * a[1] + w[1] * b[1] + w[2] * c[1],
+            ]);
+        }
+    }
+    let mut s = 0.0;
+    for i in 0..pts.len() {
+        let (a, b) = (pts[i], pts[(i + 1) % pts.len()]);
+        s += a[0] * b[1] - a[1] * b[0];
+    }
+    0.5 * s.abs()
+}
+
+/// Thin struts: the exact repeating-unit volume fraction is within 3 % of the thin-strut
+/// estimate — total strut length × the tube's cross-section, less at each node of k
+/// struts the k half-diameter stubs inside a ball of the diameter, plus that ball.
+#[test]
+fn thin_struts_match_the_estimate_per_type() {
+    let ds: &[f64] = if cfg!(feature = "heavy-tests") {
+        &[0.02, 0.03, 0.05]
+    } else {
+        &[0.03]
+    };
+    for k in CellType::ALL {
+        for &d in ds {
+            let vf = fglc::cell::map::unit_volume_of(k, 1.0, d, 8, d / 100.0).expect("unit");
+            let a = spline_polygon_area(8, d);
+            let ball = std::f64::consts::PI * d * d * d / 6.0;
+            let nodes: f64 = k
+                .unit_nodes()
+                .iter()
+                .map(|(_, dirs)| dirs.len() as f64 * a * 0.5 * d - ball)
+                .sum();
+            let est = k.strut_length_per_cell() * a - nodes;
+            println!(
+                "{} D={d}: vf {vf:.6}, estimate {est:.6}, ratio {:.4}",
+                k.name(),
+                vf / est
+            );
+            assert!(
+                (vf / est - 1.0).abs() < 0.03,
+                "{} D={d}: {vf} vs {est}",
+                k.name()
+            );
+        }
+    }
+}
+
+/// The maps of the cell types: strictly increasing (the constructor refuses otherwise),
+/// a reachable range, and the inverse inverts the forward map. Default: P = 8 for FCC and
+/// octet; heavy: every type and P, with the ranges in a snapshot.
+#[test]
+fn cell_type_maps() {
+    use fglc::cell::map::VolumeFractionMap;
+    let heavy = cfg!(feature = "heavy-tests");
+    let mut ranges = Vec::new();
+    for k in CellType::ALL {
+        for p in [4, 6, 8] {
+            if !(heavy || p == 8 && matches!(k, CellType::Fcc | CellType::Octet)) {
+                continue;
+            }
+            let m = VolumeFractionMap::for_cell(k, 1.0, p, 0.01).expect("map");
+            let (lo, hi) = m.vf_range();
+            assert!(lo < 0.01 && hi > 0.2, "{} P={p}: [{lo}, {hi}]", k.name());
+            for w in m.volume_fractions.windows(2) {
+                assert!(w[1] > w[0]);
+            }
+            for vf in [0.02, 0.1, 0.2] {
+                let d = m.diameter(vf).expect("inverse");
+                let back = m.volume_fraction(d).expect("forward");
+                assert!(
+                    (back - vf).abs() < 1e-9,
+                    "{} P={p}: {vf} -> {d} -> {back}",
+                    k.name()
+                );
+            }
+            ranges.push(serde_json::json!({
+                "cell": k.name(), "sides": p,
+                "diameter": [round_sig(m.diameters[0], 4), round_sig(*m.diameters.last().expect("samples"), 4)],
+                "volume_fraction": [round_sig(lo, 4), round_sig(hi, 4)],
+            }));
+        }
+    }
+    if heavy {
+        insta::with_settings!({snapshot_path => "../golden/cell", prepend_module_to_snapshot => false}, {
+            insta::assert_json_snapshot!("cell_type_map_ranges", ranges);
+        });
+    }
+}
+
+#[test]
+fn cli_cell_types() {
+    for k in ["bccz", "fcc", "fccz", "octet"] {
+        let o = fglc(&[
+            "cell",
+            "--cell",
+            k,
+            "--diameter",
+            "0.1",
+            "--tolerance",
+            "0.02",
+            "--json",
+        ]);
+        assert!(
+            o.status.success(),
+            "{k}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+        assert!(v["triangles"].as_u64().expect("triangles") > 1000);
+    }
+    let o = fglc(&["cell", "--cell", "kagome", "--diameter", "0.1"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("fgl::cell::unknown_cell") && err.contains("octet"),
+        "{err}"
+    );
+    // FCCZ's range ends below 0.3 L.
+    let o = fglc(&["cell", "--cell", "fccz", "--diameter", "0.3"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("fgl::cell::out_of_range"));
+}

@@ -414,6 +414,12 @@ fn weld(cells: Vec<super::Cell>, ids: Vec<Vec<usize>>) -> Result<super::Cell, Ce
                 });
             }
             for (q, &v) in ring.iter().enumerate() {
+                // Both nodes computed the ring from the same joint data: the same bits.
+                if c.mesh.positions[v as usize] != mesh.positions[t[q] as usize] {
+                    return Err(CellError::Internal {
+                        what: "the two halves of a strut disagree on their joint ring",
+                    });
+                }
                 map[v as usize] = t[q];
             }
         }

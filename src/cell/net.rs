@@ -656,16 +656,18 @@ pub fn assemble_net(
                 polys.push(poly);
             }
             // Deterministic order by the Newell normal's dominant axis and sign.
-            let mut keyed: Vec<((usize, bool, Vec<u32>), Vec<u32>)> = polys
+            // (dominant axis, negative, the polygon itself) sorts the polygons.
+            type Key = (usize, bool, Vec<u32>);
+            let mut keyed: Vec<Key> = polys
                 .into_iter()
                 .map(|poly| {
                     let nrm = newell(&pos, &poly);
                     let ax = (1..3).fold(0, |b, k| if nrm[k].abs() > nrm[b].abs() { k } else { b });
-                    ((ax, nrm[ax] < 0.0, poly.clone()), poly)
+                    (ax, nrm[ax] < 0.0, poly)
                 })
                 .collect();
-            keyed.sort_by(|a, b| a.0.cmp(&b.0));
-            for (_, poly) in keyed {
+            keyed.sort();
+            for (_, _, poly) in keyed {
                 connector_faces.push(faces.len());
                 faces.push(poly);
                 tags.push(NO_TAG);
