@@ -1,23 +1,36 @@
-//! `cargo bench --bench cell`: cells per second and triangles per second for the standalone
-//! B-spline BCC cell, on 1 thread and on all cores (rayon), at two tolerances.
+//! `cargo bench --bench cell`: cells per second and triangles per second — the standalone
+//! B-spline BCC cell on 1 thread and on all cores (rayon) at two tolerances, then per cell
+//! type (`fglc cell --cell NAME`) the standalone cell and the repeating unit's nodes (what
+//! a lattice builds per cell), P = 8, tolerance L/100.
+//!
+//! `FGLC_BENCH_SMOKE=1` runs every row with a tenth of the cells (a check that the bench
+//! works, not a measurement).
 
+use fglc::cell::{self, CellType};
 use rayon::prelude::*;
 use std::time::Instant;
 
-fn run(threads: usize, cells: usize, tol: f64) -> (f64, f64) {
-    let pool = rayon::ThreadPoolBuilder::new()
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .expect("thread pool");
-    // Diameters vary a little so no two cells are the same work.
-    let ds: Vec<f64> = (0..cells)
-        .map(|i| 0.18 + 0.04 * (i % 5) as f64 / 4.0)
-        .collect();
+        .expect("thread pool")
+}
+
+/// Diameters that vary a little around `mid` so no two cells are the same work.
+fn diameters(cells: usize, mid: f64) -> Vec<f64> {
+    (0..cells)
+        .map(|i| mid * (0.9 + 0.2 * (i % 5) as f64 / 4.0))
+        .collect()
+}
+
+fn run(threads: usize, cells: usize, tol: f64) -> (f64, f64) {
+    let ds = diameters(cells, 0.2);
     let t0 = Instant::now();
-    let tris: usize = pool.install(|| {
+    let tris: usize = pool(threads).install(|| {
         ds.par_iter()
             .map(|&d| {
-                fglc::cell::standalone(1.0, d, 8, tol)
+                cell::standalone(1.0, d, 8, tol)
                     .expect("cell builds")
                     .mesh
                     .triangles
@@ -29,7 +42,53 @@ fn run(threads: usize, cells: usize, tol: f64) -> (f64, f64) {
     (cells as f64 / s, tris as f64 / s)
 }
 
+/// One cell type: (standalone cells/s, triangles/s; repeating units/s, triangles/s).
+fn run_type(kind: CellType, threads: usize, cells: usize) -> [f64; 4] {
+    let (lo, hi) = cell::map::diameter_range_of(kind, 1.0, 8).expect("range");
+    let ds = diameters(cells, 0.5 * (lo + hi));
+    let p = pool(threads);
+    let t0 = Instant::now();
+    let tris: usize = p.install(|| {
+        ds.par_iter()
+            .map(|&d| {
+                cell::standalone_of(kind, 1.0, d, 8, 0.01)
+                    .expect("cell builds")
+                    .mesh
+                    .triangles
+                    .len()
+            })
+            .sum()
+    });
+    let s1 = t0.elapsed().as_secs_f64();
+    let t0 = Instant::now();
+    let utris: usize = p.install(|| {
+        ds.par_iter()
+            .map(|&d| {
+                cell::kinds::unit_node_specs(kind, 1.0, d, 8, 0.01)
+                    .iter()
+                    .map(|s| {
+                        cell::build_node(s)
+                            .expect("node builds")
+                            .mesh
+                            .triangles
+                            .len()
+                    })
+                    .sum::<usize>()
+            })
+            .sum()
+    });
+    let s2 = t0.elapsed().as_secs_f64();
+    [
+        cells as f64 / s1,
+        tris as f64 / s1,
+        cells as f64 / s2,
+        utris as f64 / s2,
+    ]
+}
+
 fn main() {
+    let smoke = std::env::var_os("FGLC_BENCH_SMOKE").is_some();
+    let scale = |n: usize| if smoke { (n / 10).max(2) } else { n };
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!("B-spline BCC cell, P = 8, D = 0.18–0.22 L");
     println!(
@@ -37,13 +96,35 @@ fn main() {
         "tolerance", "threads", "cells", "cells/s", "triangles/s", "triangles/cell"
     );
     for (tol, cells) in [(0.01, 200), (0.0025, 40)] {
+        let cells = scale(cells);
         for threads in [1, all] {
             // Warm-up, then the measured run.
-            run(threads, cells / 10, tol);
+            run(threads, (cells / 10).max(1), tol);
             let (c, t) = run(threads, cells, tol);
             println!(
                 "{tol:>10} {threads:>8} {cells:>7} {c:>12.1} {t:>14.0} {:>14.0}",
                 t / c
+            );
+        }
+    }
+    println!();
+    println!("cell types, P = 8, tolerance L/100, D around the middle of each map's range");
+    println!(
+        "{:>6} {:>8} {:>6} {:>12} {:>14} {:>12} {:>14}",
+        "cell", "threads", "cells", "standalone/s", "triangles/s", "units/s", "triangles/s"
+    );
+    for kind in CellType::ALL {
+        let cells = scale(40);
+        for threads in [1, all] {
+            run_type(kind, threads, (cells / 10).max(1));
+            let r = run_type(kind, threads, cells);
+            println!(
+                "{:>6} {threads:>8} {cells:>6} {:>12.1} {:>14.0} {:>12.1} {:>14.0}",
+                kind.name(),
+                r[0],
+                r[1],
+                r[2],
+                r[3]
             );
         }
     }

@@ -1673,3 +1673,46 @@ fn cli_cell_types() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("fgl::cell::out_of_range"));
 }
+
+/// The overhang rule of docs/cells.md, measured by the DFAM overhang check (build
+/// direction +z) on each standalone cell: the fraction of its area that faces down more
+/// steeply than the limit. A strut at elevation φ is flagged (its underside) under a limit
+/// above φ: BCC's and BCCZ's diagonals (35.26°) pass 30° and fail 40°; FCC's
+/// vertical-face diagonals (45°) pass 40° and fail 50°, its horizontal ones (0°) fail
+/// every limit. Every node's lowest region faces straight down, so no cell is free of flags.
+#[test]
+fn overhang_rule_per_cell() {
+    use fglc::verify::checks::overhang::Overhang;
+    let mut rows = Vec::new();
+    for k in CellType::ALL {
+        let c = cell::standalone_of(k, 1.0, 0.1, 8, 0.01).expect("builds");
+        let area = c.mesh.area();
+        let frac =
+            |limit: f64| Overhang::check(&c.mesh, [0.0, 0.0, 1.0], limit.to_radians()).area / area;
+        let (f30, f40, f50) = (frac(30.0), frac(40.0), frac(50.0));
+        println!(
+            "{:6} flagged area: 30° {:.3}, 40° {:.3}, 50° {:.3}",
+            k.name(),
+            f30,
+            f40,
+            f50
+        );
+        rows.push((k, f30, f40, f50));
+    }
+    let get = |k: CellType| *rows.iter().find(|r| r.0 == k).expect("row");
+    let bcc30 = get(CellType::Bcc).1;
+    for k in [CellType::Bcc, CellType::Bccz] {
+        let (_, f30, f40, _) = get(k);
+        // The diagonals' undersides join the flagged area between 30° and 40°.
+        assert!(f40 > 5.0 * f30, "{}: {f30} {f40}", k.name());
+    }
+    for k in [CellType::Fcc, CellType::Fccz, CellType::Octet] {
+        let (_, f30, f40, f50) = get(k);
+        // Horizontal struts are flagged at any limit; the 45° ones join above 45°.
+        assert!(
+            f30 > 5.0 * bcc30 && f50 > 1.5 * f40,
+            "{}: {f30} {f40} {f50}",
+            k.name()
+        );
+    }
+}

@@ -56,8 +56,8 @@ with tempfile.TemporaryDirectory() as tmp:
                 mm = manifold3d.Mesh(vert_properties=np.asarray(m.vertices, dtype=np.float32),
                                      tri_verts=np.asarray(m.faces, dtype=np.uint32))
                 man = manifold3d.Manifold(mm)
-                status = str(man.status())
-                ok_m = status.endswith("NoError") and man.genus() == (2 - chi) // 2
+                ok_m = man.status() == manifold3d.Error.NoError and man.genus() == (2 - chi) // 2
+                status = "ok" if man.status() == manifold3d.Error.NoError else repr(man.status())
                 si = "-"
                 ok_c = True
                 if have_cgal:
@@ -68,7 +68,7 @@ with tempfile.TemporaryDirectory() as tmp:
                 failed += 0 if ok else 1
                 rows += 1
                 print(f"{cell:5} P={p} D={d:.4f} tris={len(m.faces):6} trimesh={'ok' if ok_t else 'FAIL'} "
-                      f"chi={chi} manifold3d={status.split('.')[-1]} genus={man.genus()} cgal={si}"
+                      f"chi={chi} manifold3d={status} genus={man.genus()} cgal={si}"
                       f"{'' if ok else '  <-- FAIL'}")
 print(f"{rows - failed} passed, {failed} failed")
 sys.exit(1 if failed else 0)

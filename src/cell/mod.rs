@@ -1,120 +1,69 @@
-//! The B-spline BCC unit cell (source paper §3.1): 8 degree-2 tensor-product B-spline
-//! tubes — clamped along u at the strut end, periodic along v — from the paper's strut and
-//! end rows, and a node that is the Doo–Sabin limit (the order-3 generalisation of the same
-//! B-splines) of a control mesh with a proper node topology, tessellated into one
-//! watertight indexed mesh at a chord tolerance. This module owns the B-spline basis
-//! (`bspline`), Doo–Sabin subdivision (`ds`), the control structure (`net`), the
-//! tessellation (`tess`), the per-strut cell API the lattice uses (this file), and the
-//! volume-fraction ↔ diameter map (`map`).
+//! The B-spline unit cell (source paper §3.1) and its generalisation to any strut
+//! topology: degree-2 tensor-product B-spline tubes — clamped along u at the strut end,
+//! periodic along v — from the paper's strut and end rows, and a node that is the
+//! Doo–Sabin limit (the order-3 generalisation of the same B-splines) of a control mesh
+//! with a proper node topology, tessellated into one watertight indexed mesh at a chord
+//! tolerance. Modules: the B-spline basis (`bspline`), Doo–Sabin subdivision (`ds`), the
+//! control structure (`net`), the node of any strut directions (`node`, on the convex
+//! hull of `hull`), the tessellation (`tess`), the cell types of LANGUAGE.md v2 (`kinds`),
+//! the volume-fraction ↔ diameter maps (`map`), and here the API the lattice uses.
 //!
 //! # Construction
 //!
-//! The cell centre is the origin, the central axis is +z. The 8 struts run along the body
-//! diagonals, 35.26° to the horizontal; struts 0–3 are the top ones (azimuths 45°, −45°,
-//! −135°, 135°), 4–7 the bottom ones. Each strut has a tube net of regular P-gon rows
-//! (`net` module doc): the paper's sandwich cap rows or the joint rows at its end, then two
-//! node rows of the node diameter at t₀ + 0.05 D and t₀. Its tensor-product surface is
-//! tessellated from the end to the knot line midway between the two node rows (the
-//! interface). The node is a Doo–Sabin control mesh: the two node rows of every strut
-//! (one strip of P quads each) and a connector between the 8 innermost rings with the
-//! topology of a truncated cube — each ring vertex goes to one of its corner's three cube
-//! faces by its polygon angle (three 120° sectors, decided exactly in integers), each cube
-//! face is ONE polygon (the arcs of its 4 corner rings), each cube edge one quad (χ = −6:
-//! a sphere with 8 holes). Along the strip Doo–Sabin is Chaikin across it, so the node's
-//! limit meets the tube at the interface with the same position and cross-derivative:
-//! G1 (C1 in the tube's parametrisation). Every cube-face centroid and every ring vertex of
-//! valence 3 or 5 is an extraordinary point, where Doo–Sabin is G1 — there is no collapsed
-//! point anywhere. The centroid of the +z face (on the axis, where the paper's pinch was)
-//! is `Cell::apex[0]`.
+//! A node is a centre, a node diameter D, P, a tolerance and its struts, each a direction
+//! and an end (a flat cap, or an open joint ring). Each strut has a tube net of regular
+//! P-gon rows (`net` module doc): the paper's sandwich cap rows or the joint rows at its
+//! end, then two node rows of diameter D at t₀ + 0.05 D and t₀. The tube is tessellated
+//! from its end to the knot line midway between the two node rows (the interface). The
+//! node is a Doo–Sabin control mesh: the two node rows of every strut (one strip of P
+//! quads each) and a connector between the innermost rings — the truncated convex hull of
+//! the unit directions: a bridging quad per hull edge, one polygon per hull face made of
+//! the arcs its rings turn toward it (`node`). Along a strip Doo–Sabin is Chaikin across
+//! it, so the node's limit meets the tube at the interface with the same position and
+//! cross-derivative: G1. Every connector polygon's centroid and every ring vertex of
+//! valence 3 or 5 is an extraordinary point, where Doo–Sabin is G1: there is no collapsed
+//! point anywhere. Two struts make a band (a straight or bent tube), one a dome.
 //!
-//! t₀ (`net::NodeGeom`) is the smallest distance at which each innermost ring keeps
-//! `net::RING_FILL` = 0.9 of the room toward each of its 3 neighbours (its support in the
-//! neighbour's direction ≤ 0.9 · t₀ · tan 35.26°): 0.84 D for P = 8, 0.79 D for P = 6,
-//! 1.07 D for P = 4, 1.57 D for P = 3 (a triangle points a vertex at each neighbour). All
-//! node lengths are proportional to D, so the node is similar at every diameter.
+//! The paper's BCC cell (`build`, `CellSpec`: 8 body-diagonal struts) is this node on the
+//! cube's 8 corners — the truncated cube, each cube face one polygon — built with the
+//! frames, ring distance (`net::NodeGeom`) and exact integer sector rule it always had, so
+//! its output is bit for bit what it was. The general node on the same directions gives
+//! the same node up to rounding (`tests/cell.rs`, `general_node_reduces_to_the_bcc_node`).
 //!
-//! Tessellation (`tess`): the tubes by the exact second-derivative bounds of their nets
-//! (as before), the node by `k` Doo–Sabin steps and the centroid mesh (every face
-//! centroid at every level is a limit point; an n-gon face gives a vertex of valence n).
-//! `k` is the fewest steps for which `tess::DS_ERROR_FACTOR`·M₁/4^(k−1) ≤ tolerance, M₁
-//! the largest second difference after one step; the tube's last ring samples the
-//! interface at the same 2^k points per span, and each node rim centroid is replaced by
-//! the tube vertex at its point (they agree to < 1e-13 mm; `Cell::interface_gap_mm`). The
-//! bound is the regular-grid one and is not tight: measured node chord error 0.04–0.09 of
-//! the tolerance (against the centroids of level k + 2: Doo–Sabin has no cheap exact
-//! evaluator). Its margin is kept on purpose: the crease at the node depends only on k
-//! (the node is similar at every D), and one level less would raise it from ≈ 23° to
-//! ≈ 36° (P = 8).
+//! Ring distances: each innermost ring keeps `net::RING_FILL` = 0.9 of the room toward
+//! each hull neighbour (its support toward the neighbour ≤ 0.9 · t₀ · tan(θ/2), θ the
+//! angle between the struts). All node lengths are proportional to D, so a node is similar
+//! at every diameter, and the crease at a node depends only on its Doo–Sabin level.
 //!
-//! P = 3 builds (every sector of a triangle holds exactly one vertex); its node is large
-//! (t₀ = 1.57 D, map up to vf 0.52) and its creases at L/100 are 42–58°.
+//! Tessellation (`tess`): the tubes by the exact second-derivative bounds of their nets,
+//! the node by `k` Doo–Sabin steps and the centroid mesh (every face centroid at every
+//! level is a limit point; an n-gon face gives a vertex of valence n). `k` is the fewest
+//! steps for which `tess::DS_ERROR_FACTOR`·M₁/4^(k−1) ≤ tolerance, M₁ the largest second
+//! difference after one step; the tube's last ring samples the interface at the same 2^k
+//! points per span, and each node rim centroid is replaced by the tube vertex at its point
+//! (`Cell::interface_gap_mm`). The bound is the regular-grid one and is not tight; its
+//! margin is kept on purpose, because the crease at a node falls only with its level.
 //!
-//! # Measured (tests/cell.rs, `--nocapture`; L = 1, default tolerance L/100)
+//! Measured figures (chord errors, creases under refinement, maps, thin-strut checks, the
+//! independent mesh checks) are in `bench/RESULTS.md`, with the tests that produce them.
 //!
-//! `default_tolerance_table` — level, triangles (all / node), largest crease over the
-//! smooth surface (cap rims, 90° by design, left out), unit-lattice volume fraction:
+//! # Invariants
 //!
-//! | P | D/L | level | triangles | node | crease | vf |
-//! |---|---|---|---|---|---|---|
-//! | 4 | 0.1 / 0.2 / 0.372 | 2 / 3 / 3 | 2816 / 6912 / 6784 | 1152 / 4608 / 4608 | 34.4° / 28.1° / 24.0° | 0.054 / 0.214 / 0.706 |
-//! | 6 | 0.1 / 0.2 / 0.495 | 2 / 3 / 3 | 3264 / 8832 / 8832 | 1536 / 6144 / 6144 | 32.2° / 21.1° / 16.4° | 0.049 / 0.182 / 0.814 |
-//! | 8 | 0.1 / 0.2 / 0.464 | 2 / 3 / 4 | 4224 / 10240 / 34048 | 1920 / 7680 / 30720 | 36.4° / 23.4° / 15.4° | 0.049 / 0.182 / 0.756 |
-//!
-//! More sides make the cube faces high-valence extraordinary points (a 4·⌈P/3⌉-gon, about),
-//! where Doo–Sabin's normals converge slowly: at D = 0.2 L the crease is 18.8° for P = 12,
-//! 25.1° for 16, 32.4° for 32, 42.0° for 64 (level 3; node chord error 0.03–0.04 of the
-//! tolerance throughout). At D = 0.05 L the tolerance is a fifth of the diameter and the tubes are 8-sided
-//! prisms (45–53°). The old collapsed pinch had 119–124° at the apex at every tolerance
-//! and 92–111° elsewhere in the node; the cantilever example went from 5.5 M to 3.76 M
-//! triangles.
-//!
-//! `node_crease_under_refinement` — largest crease as the tolerance shrinks (L/50, L/100,
-//! L/200, L/400), and the spread of the centroid mesh's normals around the extraordinary
-//! points as the level grows (G1: it shrinks toward 0, roughly × 0.56 per level; a cone
-//! point keeps it):
-//!
-//! | P, D | crease at L/50 … L/400 | at the extraordinary points | normal spread, levels 1–6 |
-//! |---|---|---|---|
-//! | 8, 0.25 | 23.4°, 23.4°, 15.4°, 12.6° | 20.6°, 20.6°, 11.6°, 11.6° | 66.0°, 38.6°, 22.1°, 12.5°, 7.1°, 4.0° |
-//! | 4, 0.30 | 33.7°, 28.1°, 18.9°, 15.2° | 10.9°, 10.9°, 6.4°, 6.4° | 46.4°, 24.6°, 14.5°, 8.4°, 4.7°, 2.6° |
-//! | 6, 0.40 | 21.1°, 21.1°, 13.0°, 11.0° | 5.3°, 5.3°, 2.7°, 2.7° | 22.7°, 10.9°, 5.4°, 2.7°, 1.3°, 0.7° |
-//!
-//! Volume (`volume_converges_with_tolerance`, P = 8, D = 0.2 L, standalone cell) at
-//! tolerance L/25, L/50, L/100, L/200, L/400, L/800: 0.18495, 0.19722, 0.19720, 0.19962,
-//! 0.20049, 0.20088 L³ (2688 … 45 824 triangles); |V − V_finest| = 1.6e-2, 3.7e-3, 3.7e-3,
-//! 1.3e-3, 4.0e-4 (L/50 and L/100 tie: the node's level steps there, the tubes do not).
-//!
-//! Chord error (`chord_error_meets_tolerance`): tubes 0.54–0.67 of the tolerance, node
-//! 0.04–0.09. Verifier sweep (`sweep_sides_and_diameters_coarse`; `heavy-tests`: P = 4…12,
-//! 16 diameters): closed, oriented, outward, 0 self-intersections, 1 component, 0
-//! degenerate triangles, for P = 3 too.
-//!
-//! # Volume-fraction map (see `map`)
-//!
-//! Measured at tolerance L/100 (`volume_fraction_map`): P = 4 covers D = 0.02–0.372 L,
-//! volume fraction 0.0021–0.706; P = 6 0.02–0.495 L, 0.0018–0.814; P = 8 0.02–0.464 L,
-//! 0.0019–0.756 (the old pinch node: 0.58, 0.713, 0.713). The paper's quadratic fit `D(vf)`
-//! misses our curve by up to 0.030 / 0.035 / 0.033 L (P = 4 / 6 / 8). For thin struts
-//! (P = 8, tolerance D/100, `thin_struts_match_first_order_bcc`) ρ/ρ₁ = 0.997 − 0.76·D/L
-//! against ρ₁ = √3·π·(D/L)²: the first-order formula counts each node region 8 times, the
-//! real nodes hold ≈ 4.1·(D/L)³ less per unit (the 0.3 % at D → 0 is the chord loss of the
-//! spline P-gon against a circle).
-//!
-//! # Decision
-//!
-//! The tensor-product pinch could not be made G1 without a cost the numbers rejected
-//! (tangent-plane and split variants: flat patches with 106–131° rims, non-manifold thin
-//! cells, self-intersections; measured last session). The Doo–Sabin node keeps the paper's
-//! strut and end rows and the tube surfaces exactly, replaces only the collapsed node,
-//! is G1 everywhere, and also raised the map's reach (t₀ from the rings' own room instead
-//! of T2 and a stem gap). The old node's half-gap parameter, the `PinchStyle` variants
-//! and the old net are gone (git history has them).
+//! - Every cell `build`, `build_node` or `standalone_of` returns is closed where every end
+//!   is a Cap, consistently oriented outward (CCW), and its node's control mesh is a sphere
+//!   with one hole per strut (`net::assemble_net` checks χ = 2 − n and refuses otherwise).
+//! - A node depends on its directions only through their unit vectors and exact line
+//!   vectors; every length in it is proportional to D.
+//! - Two cells of a joint that are handed the same `at`, diameter, spacing and line (with
+//!   exactly opposite direction vectors) produce bit-identical joint rings in the same
+//!   canonical order.
+//! - No panic on any input: bad parameters are `CellError`s with diagnostics.
 //!
 //! # API for the lattice
 //!
-//! A cell is a `CellSpec`: centre, node diameter, sides P, chord tolerance, and for each of
-//! the 8 struts (index 0–3 top, 4–7 bottom; `strut_direction(i)` gives its unit direction
-//! from the centre) a `StrutEnd`:
+//! BCC: a cell is a `CellSpec`: centre, node diameter, sides P, chord tolerance, and for
+//! each of the 8 struts (index 0–3 top, 4–7 bottom; `strut_direction(i)` gives its unit
+//! direction from the centre) a `StrutEnd`:
 //! - `Cap { length, diameter }` — the strut ends at skeleton distance `length` from the
 //!   centre in a flat cap perpendicular to it (the paper's sandwich rows);
 //! - `Joint { at, diameter, spacing }` — the strut ends in the plane through the world
@@ -125,24 +74,30 @@
 //!   of this pair through the joint plane: the two surfaces meet with one tangent plane along
 //!   the whole ring (G1; C1 in fact, the parametrisations match).
 //!
-//! Where to put joints: at the middle of each half-diagonal, `t = √3/4 · L` from the voxel
-//! centre (`strut_point`). With the default joint spacing (`map::default_joint_spacing`)
-//! every diameter up to `map::diameter_range(L, P).1` then fits on both sides; check a
-//! graded pair with
-//! `min_joint_length`. Strut `i` of one cell meets strut `(i + 2) % 4 + 4` (i < 4) or
-//! `(i − 4 + 2) % 4` (i ≥ 4) of the cell at its far end: the same line, opposite
-//! `strut_direction` (tests/cell.rs welds strut 0 of a central cell to strut 6 of the
-//! connecting cell at its corner).
+//! Any topology: a node is a `NodeSpec` (centre, D, P, tolerance, and per strut a
+//! `NodeStrut`: an exact direction vector and a `StrutEnd`), built by `build_node`. The
+//! joint contract is the same, with the ring canonical on the line of the direction vector
+//! (`net::line_frame`): the two nodes of a strut must pass exactly opposite vectors (the
+//! integer lattice vectors of `kinds`). `node::layout(dirs, P)` gives, per unit D, each
+//! strut's shortest Cap and Joint lengths (`Layout::min_cap_length`, `min_joint_length`)
+//! for placing joints and checking a graded pair before building.
 //!
-//! `build(&spec)` returns a `Cell`: the mesh (outward CCW winding; closed if every end is a
-//! Cap) and, per Joint strut, `rings[i]` — the end ring's vertex indices in CANONICAL order:
-//! both cells of a joint compute the ring from the same (at, line direction, diameter, P,
-//! tolerance) only, with `ring_samples_per_span(P, tolerance, diameter)` samples per polygon
-//! span, sample 0 at the midpoint of canonical vertices 0 and 1 (`tess::canonical_ring_point`),
-//! and the ring's positions are set to those canonical values. So `a.rings[i][k]` and
-//! `b.rings[j][k]` are bit-identical points for every k, and the lattice welds the two
-//! cells by mapping one ring's indices onto the other's: no Boolean, no search. The two
-//! cells traverse the shared ring edges in opposite directions, as a closed surface needs.
+//! Where to put BCC joints: at the middle of each half-diagonal, `t = √3/4 · L` from the
+//! voxel centre (`strut_point`). With the default joint spacing (`map::default_joint_spacing`)
+//! every diameter up to `map::diameter_range(L, P).1` then fits on both sides; check a
+//! graded pair with `min_joint_length`. Strut `i` of one cell meets strut `(i + 2) % 4 + 4`
+//! (i < 4) or `(i − 4 + 2) % 4` (i ≥ 4) of the cell at its far end: the same line,
+//! opposite `strut_direction`.
+//!
+//! `build(&spec)` / `build_node(&spec)` return a `Cell`: the mesh and, per Joint strut,
+//! `rings[i]` — the end ring's vertex indices in CANONICAL order: both cells of a joint
+//! compute the ring from the same (at, line, diameter, P, tolerance) only, with
+//! `ring_samples_per_span(P, tolerance, diameter)` samples per polygon span, sample 0 at
+//! the midpoint of canonical vertices 0 and 1 (`tess::line_ring_point`), and the ring's
+//! positions are set to those canonical values. So `a.rings[i][k]` and `b.rings[j][k]` are
+//! bit-identical points for every k, and the lattice welds the two cells by mapping one
+//! ring's indices onto the other's: no Boolean, no search. The two cells traverse the
+//! shared ring edges in opposite directions, as a closed surface needs.
 
 pub mod bspline;
 pub mod ds;
