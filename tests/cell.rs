@@ -807,7 +807,7 @@ fn chord_error(c: &cell::Cell) -> f64 {
             continue;
         }
         let umax = par.iter().map(|p| p[0]).fold(f64::MIN, f64::max);
-        let s = ((par[0][1] / stride).floor() as usize).min(7);
+        let s = ((par[0][1] / stride).floor() as usize).min(c.net.ends.len() - 1);
         if umax <= 1.0 && matches!(c.net.ends[s], fglc::cell::net::EndRows::Cap { .. }) {
             continue;
         }
@@ -1714,5 +1714,50 @@ fn overhang_rule_per_cell() {
             "{}: {f30} {f40} {f50}",
             k.name()
         );
+    }
+}
+
+/// The Doo–Sabin level rule keeps general nodes within the tolerance too (measured against
+/// the limit points of two levels deeper, as for BCC; printed with --nocapture). Default:
+/// three nodes at P = 8; heavy: five nodes at P = 8 and P = 4.
+#[test]
+fn general_node_chord_error_meets_tolerance() {
+    let mut fccz = cubo_dirs();
+    fccz.extend([[0.0, 0.0, 2.0], [0.0, 0.0, -2.0]]);
+    let sets: Vec<(&str, Vec<[f64; 3]>)> = vec![
+        ("bent pair", vec![[-1.0, -1.0, -1.0], [0.0, 0.0, -2.0]]),
+        (
+            "fcc corner",
+            vec![[0.0, -1.0, -1.0], [-1.0, 0.0, -1.0], [-1.0, -1.0, 0.0]],
+        ),
+        (
+            "flat square",
+            vec![
+                [1.0, 1.0, 0.0],
+                [-1.0, 1.0, 0.0],
+                [-1.0, -1.0, 0.0],
+                [1.0, -1.0, 0.0],
+            ],
+        ),
+        ("cuboctahedron", cubo_dirs()),
+        ("fccz corner", fccz),
+    ];
+    let heavy = cfg!(feature = "heavy-tests");
+    for (name, dirs) in sets {
+        for (p, d, tol) in [(8, 0.15, 0.01), (4, 0.1, 0.005)] {
+            if !heavy && (p == 4 || name == "fccz corner" || name == "flat square") {
+                continue;
+            }
+            let c = cell::build_node(&capped_node(&dirs, d, p, tol, Some(0.8))).expect("node");
+            let e = chord_error(&c);
+            let en = node_chord_error(&c);
+            println!(
+                "{name} P={p} D={d} tol={tol}: tubes {:.3} tol, node {:.3} tol (level {})",
+                e / tol,
+                en / tol,
+                c.node_level
+            );
+            assert!(e <= tol && en <= tol, "{name} P={p}: {e} {en} > {tol}");
+        }
     }
 }

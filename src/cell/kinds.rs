@@ -27,6 +27,27 @@
 //! capped at half its length. In a uniform lattice the two caps of a strut's halves
 //! coincide and cancel (the rows between them are translates), so the unit's volume is
 //! the sum of those nodes' volumes (`map`).
+//!
+//! # What a lattice of these types needs
+//!
+//! - Nodes are shared: a corner by the 8 cells around it, a face centre by 2, a body centre
+//!   by 1; struts too: a body diagonal or octahedron edge belongs to 1 cell, a face
+//!   diagonal to the 2 cells of its face, a vertical edge to 4. Each lattice node is ONE
+//!   `NodeSpec` with a `NodeStrut` per bond toward material, its direction the bond's
+//!   integer vector (as f64; the far node holds its exact negation).
+//! - Graded diameters meet as in the paper's connecting cell: a bond's diameter is the
+//!   mean of the diameters of the cells that share it, a node's the mean of the cells
+//!   around it; the node rows use the node's, a joint's end polygon the bond's, and both
+//!   nodes of a bond get the same `Joint { at, diameter, spacing }` (`at` computed once).
+//! - A joint fits where each node's `node::Layout::min_joint_length` (per direction set
+//!   and P, proportional to D: cache it) leaves room; `standalone` puts it in the middle
+//!   of the free length. The map's largest diameter is where a uniform lattice's nodes just
+//!   fill every half strut.
+//! - Welding is by ring index (`Cell::rings[i]` in `NodeSpec` order; `weld` here does it
+//!   for one cell); at a void or the box a node keeps capped stubs for the cut (as BCC
+//!   does) or drops those struts (a valid node on the remaining half-space set, whose back
+//!   does not reach its centre when all its struts lie in one open half-space).
+//! - BCC keeps `super::build` (`CellSpec`), whose output is the paper cell's, bit for bit.
 
 use super::{map, CellError, NodeSpec, NodeStrut, StrutEnd};
 use crate::mesh::Mesh;
