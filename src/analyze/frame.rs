@@ -152,10 +152,54 @@ pub fn solve(
     supports: &[Support],
     loads: &[Load],
 ) -> Result<FrameResults, Diagnostic> {
-    let err = |m: String| Diagnostic::error("fgl::analyze::frame", m);
     let nn = sk.nodes.len();
-    let ndof = 6 * nn;
-    let mut fixed = vec![false; ndof];
+    let fixed = fixed_dofs(grid, sk, supports)?;
+    let reach = reachable(sk, &fixed);
+    let (mut force, loaded) = load_vector(grid, sk, loads, &reach)?;
+    let (k, used) = assemble(sk, material, &fixed, &reach);
+    for i in 0..6 * nn {
+        if !k.active[i] {
+            force[i] = 0.0;
+        }
+    }
+    let (u, iterations, rel) = pcg(&k, &force)?;
+    let zone = grid.voxel * crate::analyze::model::LOAD_ZONE_VOXELS as f64 + SNAP;
+    let mut max_u = 0.0f64;
+    for n in 0..nn {
+        if !reach[n] {
+            continue;
+        }
+        let near = loaded
+            .iter()
+            .any(|&m| (0..3).all(|a| (sk.nodes[n][a] - sk.nodes[m][a]).abs() <= zone));
+        if !near {
+            let m = (u[6 * n].powi(2) + u[6 * n + 1].powi(2) + u[6 * n + 2].powi(2)).sqrt();
+            max_u = max_u.max(m);
+        }
+    }
+    Ok(FrameResults {
+        max_displacement_mm: max_u,
+        compliance: dot(&force, &u),
+        nodes: reach.iter().filter(|x| **x).count(),
+        beams: used,
+        dofs: k.active.iter().filter(|x| **x).count(),
+        cg_iterations: iterations,
+        relative_residual: rel,
+    })
+}
+
+fn err(m: String) -> Diagnostic {
+    Diagnostic::error("fgl::analyze::frame", m)
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>()
+}
+
+/// Per DOF (6 per node: translations, rotations) whether a support fixes it; a node whose
+/// three translations are fixed is clamped (its rotations fixed too).
+fn fixed_dofs(grid: &Grid, sk: &Skeleton, supports: &[Support]) -> Result<Vec<bool>, Diagnostic> {
+    let mut fixed = vec![false; 6 * sk.nodes.len()];
     for s in supports {
         let sel = select(grid, sk, &s.nodes);
         if sel.is_empty() {
@@ -172,7 +216,12 @@ pub fn solve(
             }
         }
     }
-    // Nodes connected to a support through beams.
+    Ok(fixed)
+}
+
+/// Per node whether it is connected through beams to a node with a fixed translation.
+fn reachable(sk: &Skeleton, fixed: &[bool]) -> Vec<bool> {
+    let nn = sk.nodes.len();
     let mut adj: Vec<Vec<usize>> = vec![Vec::new(); nn];
     for b in &sk.beams {
         adj[b.a as usize].push(b.b as usize);
@@ -193,7 +242,18 @@ pub fn solve(
             }
         }
     }
-    let mut force = vec![0.0; ndof];
+    reach
+}
+
+/// The force vector (each load shared equally by its supported nodes) and the loaded
+/// nodes.
+fn load_vector(
+    grid: &Grid,
+    sk: &Skeleton,
+    loads: &[Load],
+    reach: &[bool],
+) -> Result<(Vec<f64>, Vec<usize>), Diagnostic> {
+    let mut force = vec![0.0; 6 * sk.nodes.len()];
     let mut loaded = Vec::new();
     for l in loads {
         let sel: Vec<usize> = select(grid, sk, &l.nodes)
@@ -214,6 +274,36 @@ pub fn solve(
         }
         loaded.extend(sel);
     }
+    Ok((force, loaded))
+}
+
+/// The assembled stiffness on the free DOFs, compressed rows; `active`: free with a
+/// positive diagonal (the others are held at zero).
+struct Csr {
+    ptr: Vec<usize>,
+    col: Vec<usize>,
+    val: Vec<f64>,
+    diag: Vec<f64>,
+    active: Vec<bool>,
+}
+
+impl Csr {
+    fn apply(&self, x: &[f64], y: &mut [f64]) {
+        for i in 0..y.len() {
+            y[i] = if self.active[i] {
+                (self.ptr[i]..self.ptr[i + 1])
+                    .map(|k| self.val[k] * x[self.col[k]])
+                    .sum()
+            } else {
+                0.0
+            };
+        }
+    }
+}
+
+/// The global stiffness of the beams with a reached end, and how many beams went in.
+fn assemble(sk: &Skeleton, material: &Material, fixed: &[bool], reach: &[bool]) -> (Csr, usize) {
+    let ndof = fixed.len();
     // Assemble as per-row sorted (column, value) lists.
     let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); ndof];
     let mut used = 0usize;
@@ -258,11 +348,13 @@ pub fn solve(
             }
         }
     }
-    let mut active = vec![false; ndof];
-    let mut csr_ptr = vec![0usize; ndof + 1];
-    let mut csr_col = Vec::new();
-    let mut csr_val = Vec::new();
-    let mut diag = vec![0.0; ndof];
+    let mut k = Csr {
+        ptr: vec![0usize; ndof + 1],
+        col: Vec::new(),
+        val: Vec::new(),
+        diag: vec![0.0; ndof],
+        active: vec![false; ndof],
+    };
     for (i, row) in rows.iter_mut().enumerate() {
         row.sort_by_key(|x| x.0);
         let free_i = !fixed[i];
@@ -272,49 +364,36 @@ pub fn solve(
                 continue;
             }
             if j == last {
-                *csr_val.last_mut().expect("pushed") += v;
+                *k.val.last_mut().expect("pushed") += v;
             } else {
-                csr_col.push(j);
-                csr_val.push(v);
+                k.col.push(j);
+                k.val.push(v);
                 last = j;
             }
         }
-        csr_ptr[i + 1] = csr_col.len();
-        for k in csr_ptr[i]..csr_ptr[i + 1] {
-            if csr_col[k] == i {
-                diag[i] = csr_val[k];
+        k.ptr[i + 1] = k.col.len();
+        for m in k.ptr[i]..k.ptr[i + 1] {
+            if k.col[m] == i {
+                k.diag[i] = k.val[m];
             }
         }
-        active[i] = free_i && diag[i] > 0.0;
+        k.active[i] = free_i && k.diag[i] > 0.0;
     }
-    drop(rows);
-    let apply = |x: &[f64], y: &mut [f64]| {
-        for i in 0..ndof {
-            y[i] = if active[i] {
-                (csr_ptr[i]..csr_ptr[i + 1])
-                    .map(|k| csr_val[k] * x[csr_col[k]])
-                    .sum()
-            } else {
-                0.0
-            };
-        }
-    };
-    for i in 0..ndof {
-        if !active[i] {
-            force[i] = 0.0;
-        }
-    }
-    // Jacobi-preconditioned CG.
-    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    (k, used)
+}
+
+/// Jacobi-preconditioned CG on `k u = force`: the solution, iterations, relative residual.
+fn pcg(k: &Csr, force: &[f64]) -> Result<(Vec<f64>, usize, f64), Diagnostic> {
+    let ndof = force.len();
     let mut u = vec![0.0; ndof];
-    let mut r = force.clone();
-    let fnorm = dot(&force, &force).sqrt();
+    let mut r = force.to_vec();
+    let fnorm = dot(force, force).sqrt();
     if fnorm == 0.0 {
         return Err(err("no force on the frame".into()));
     }
     let precond = |r: &[f64]| -> Vec<f64> {
         (0..ndof)
-            .map(|i| if active[i] { r[i] / diag[i] } else { 0.0 })
+            .map(|i| if k.active[i] { r[i] / k.diag[i] } else { 0.0 })
             .collect()
     };
     let mut z = precond(&r);
@@ -324,7 +403,7 @@ pub fn solve(
     let mut iterations = 0;
     let mut rel = 1.0;
     while iterations < MAX_ITERATIONS {
-        apply(&p, &mut ap);
+        k.apply(&p, &mut ap);
         let pap = dot(&p, &ap);
         if pap <= 0.0 {
             return Err(err("the frame is singular (a mechanism)".into()));
@@ -352,27 +431,5 @@ pub fn solve(
             "the frame solve did not converge in {iterations} iterations ({rel:.2e})"
         )));
     }
-    let zone = grid.voxel * crate::analyze::model::LOAD_ZONE_VOXELS as f64 + SNAP;
-    let mut max_u = 0.0f64;
-    for n in 0..nn {
-        if !reach[n] {
-            continue;
-        }
-        let near = loaded
-            .iter()
-            .any(|&m| (0..3).all(|a| (sk.nodes[n][a] - sk.nodes[m][a]).abs() <= zone));
-        if !near {
-            let m = (u[6 * n].powi(2) + u[6 * n + 1].powi(2) + u[6 * n + 2].powi(2)).sqrt();
-            max_u = max_u.max(m);
-        }
-    }
-    Ok(FrameResults {
-        max_displacement_mm: max_u,
-        compliance: dot(&force, &u),
-        nodes: reach.iter().filter(|x| **x).count(),
-        beams: used,
-        dofs: active.iter().filter(|x| **x).count(),
-        cg_iterations: iterations,
-        relative_residual: rel,
-    })
+    Ok((u, iterations, rel))
 }

@@ -100,6 +100,7 @@
 //! shared ring edges in opposite directions, as a closed surface needs.
 
 pub mod bspline;
+pub mod connector;
 pub mod ds;
 pub mod hull;
 pub mod kinds;
