@@ -2,6 +2,7 @@
 //!
 //! The pipeline and the module that owns each stage are described in ARCHITECTURE.md.
 pub mod analyze;
+pub mod body;
 pub mod cell;
 pub mod cli;
 pub mod diag;

@@ -2,6 +2,7 @@
 //! public library API or the `fglc` binary.
 
 mod analyze;
+mod bodies;
 mod cell;
 mod cli;
 mod common;

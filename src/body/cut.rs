@@ -1,0 +1,463 @@
+//! The lattice of a body: cells cut by the exact (tessellated) surface of the design
+//! space, joined to the part's solid material, as one closed mesh.
+//!
+//! The part is `(L ∩ C) ∪ S`: `L` the lattice, `C` the cut space (the design space — body
+//! less voids — or, with a skin, the design space shrunk by half the skin so that the
+//! struts end inside the skin wall rather than on its surface), `S` the solid material
+//! (solid regions clipped to the design space, and the skin). Requirements on the scene:
+//! `C ⊆ design space` and `design space − C ⊆ S`.
+//!
+//! Only the cells the surfaces cross are cut. Each cell is built on its own and classified
+//! by its bounding box against the surfaces of `C` and `S` (a conservative separating-axis
+//! test, the box grown by `MARGIN_REL` of the voxel):
+//! - `Keep`: wholly inside `C` and outside `S` — appended untouched;
+//! - `Drop`: wholly outside `C`, or wholly inside `S` (absorbed by the solid);
+//! - `Band`: the box meets either surface. Band cells are welded into one mesh, every
+//!   joint ring whose partner cell is not in the band is closed by a temporary fan cap,
+//!   and the Booleans `(band ∩ C) ∪ S` run on that mesh only.
+//! A ring between a band cell and a kept cell lies in the kept cell's box, clear of every
+//! surface by the margin, so its temporary cap comes out of the Booleans untouched, with
+//! its ring vertices' bits unchanged; the caps are then removed (every triangle on a cap
+//! centre) and the band welded back to the kept cells by exact position. A ring to a
+//! dropped cell lies outside `C` or inside `S`, where the Booleans remove its cap.
+//!
+//! Determinism: cells are built in parallel but classified and appended in layout order
+//! (central cells in voxel order, then connecting cells in node order); Boolean results
+//! are canonicalised (`boolean::canonical`).
+
+use super::boolean::{self, Op};
+use super::winding::{InsideTest, Side};
+use crate::cell;
+use crate::diag::Diagnostic;
+use crate::ir::{Grid, VoxelKind};
+use crate::lattice::assemble::{LatticeParams, Layout};
+use crate::lattice::grade::VoxelGrading;
+use crate::mesh::Mesh;
+use rayon::prelude::*;
+use std::collections::HashSet;
+
+/// A cell's box is grown by this fraction of the voxel before it is tested against the
+/// surfaces: far above the rounding of the test (1e-16 relative) and of the Booleans'
+/// symbolic perturbation, far below any feature of a cell.
+pub const MARGIN_REL: f64 = 1e-4;
+
+const BATCH: usize = 512;
+
+/// A closed surface prepared for the two questions the cut asks: does it meet a box, and
+/// which side of it is a point on.
+#[derive(Clone, Debug)]
+pub struct Surface {
+    pub inside: InsideTest,
+    index: BoxIndex,
+}
+
+impl Surface {
+    pub fn new(mesh: &Mesh) -> Surface {
+        Surface {
+            inside: InsideTest::new(mesh),
+            index: BoxIndex::new(mesh),
+        }
+    }
+    pub fn mesh(&self) -> &Mesh {
+        self.inside.mesh()
+    }
+    /// Whether some triangle meets the closed box `[lo − m, hi + m]` (conservative: a
+    /// `true` may be a near miss within rounding of m, a `false` is certain).
+    pub fn touches(&self, lo: [f64; 3], hi: [f64; 3], m: f64) -> bool {
+        self.index.touches(self.mesh(), lo, hi, m)
+    }
+}
+
+/// Triangles bucketed in a uniform 3-D grid over the mesh's box (each triangle in every
+/// bucket its own box overlaps).
+#[derive(Clone, Debug)]
+struct BoxIndex {
+    lo: [f64; 3],
+    size: [f64; 3],
+    n: [usize; 3],
+    start: Vec<u32>,
+    tris: Vec<u32>,
+}
+
+impl BoxIndex {
+    fn new(mesh: &Mesh) -> BoxIndex {
+        let nt = mesh.triangles.len();
+        let [lo, hi] = mesh.bbox().unwrap_or([[0.0; 3], [1.0; 3]]);
+        let side = ((nt as f64).cbrt().ceil() as usize).clamp(1, 128);
+        let n = [side; 3];
+        let size: [f64; 3] =
+            std::array::from_fn(|k| ((hi[k] - lo[k]) / side as f64).max(f64::MIN_POSITIVE));
+        let mut idx = BoxIndex {
+            lo,
+            size,
+            n,
+            start: Vec::new(),
+            tris: Vec::new(),
+        };
+        let ranges: Vec<[[usize; 3]; 2]> = (0..nt)
+            .map(|t| {
+                let p = mesh.triangle_points(t);
+                let tlo: [f64; 3] = std::array::from_fn(|k| p[0][k].min(p[1][k]).min(p[2][k]));
+                let thi: [f64; 3] = std::array::from_fn(|k| p[0][k].max(p[1][k]).max(p[2][k]));
+                [idx.cell(tlo), idx.cell(thi)]
+            })
+            .collect();
+        let nb = n[0] * n[1] * n[2];
+        let mut count = vec![0u32; nb + 1];
+        let each = |r: &[[usize; 3]; 2], f: &mut dyn FnMut(usize)| {
+            for k in r[0][2]..=r[1][2] {
+                for j in r[0][1]..=r[1][1] {
+                    for i in r[0][0]..=r[1][0] {
+                        f(i + n[0] * (j + n[1] * k));
+                    }
+                }
+            }
+        };
+        for r in &ranges {
+            each(r, &mut |b| count[b + 1] += 1);
+        }
+        for k in 1..count.len() {
+            count[k] += count[k - 1];
+        }
+        let mut fill = count.clone();
+        let mut tris = vec![0u32; count[nb] as usize];
+        for (t, r) in ranges.iter().enumerate() {
+            each(r, &mut |b| {
+                tris[fill[b] as usize] = t as u32;
+                fill[b] += 1;
+            });
+        }
+        idx.start = count;
+        idx.tris = tris;
+        idx
+    }
+
+    fn cell(&self, p: [f64; 3]) -> [usize; 3] {
+        std::array::from_fn(|k| {
+            let x = ((p[k] - self.lo[k]) / self.size[k]).floor();
+            if x.is_nan() || x < 0.0 {
+                0
+            } else {
+                (x as usize).min(self.n[k] - 1)
+            }
+        })
+    }
+
+    fn touches(&self, mesh: &Mesh, lo: [f64; 3], hi: [f64; 3], m: f64) -> bool {
+        let lo = lo.map(|x| x - m);
+        let hi = hi.map(|x| x + m);
+        let [mlo, mhi] = match mesh.bbox() {
+            Some(b) => b,
+            None => return false,
+        };
+        if (0..3).any(|k| hi[k] < mlo[k] || lo[k] > mhi[k]) {
+            return false;
+        }
+        let (a, b) = (self.cell(lo), self.cell(hi));
+        let mut seen = HashSet::new();
+        for k in a[2]..=b[2] {
+            for j in a[1]..=b[1] {
+                for i in a[0]..=b[0] {
+                    let bi = i + self.n[0] * (j + self.n[1] * k);
+                    for &t in &self.tris[self.start[bi] as usize..self.start[bi + 1] as usize] {
+                        if seen.insert(t) && tri_box(mesh.triangle_points(t as usize), lo, hi) {
+                            return true;
+                        }
+                    }
+                }
+            }
+        }
+        false
+    }
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Separating-axis triangle–box overlap (Akenine-Möller), closed sets, in floating point:
+/// callers grow the box by a margin far above the rounding, so a miss is certain.
+fn tri_box(t: [[f64; 3]; 3], lo: [f64; 3], hi: [f64; 3]) -> bool {
+    let c: [f64; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+    let h: [f64; 3] = std::array::from_fn(|k| 0.5 * (hi[k] - lo[k]));
+    let v = t.map(|p| sub(p, c));
+    for k in 0..3 {
+        let mn = v[0][k].min(v[1][k]).min(v[2][k]);
+        let mx = v[0][k].max(v[1][k]).max(v[2][k]);
+        if mn > h[k] || mx < -h[k] {
+            return false;
+        }
+    }
+    let e = [sub(v[1], v[0]), sub(v[2], v[1]), sub(v[0], v[2])];
+    let sep = |axis: [f64; 3]| {
+        let p = v.map(|q| dot(q, axis));
+        let r = h[0] * axis[0].abs() + h[1] * axis[1].abs() + h[2] * axis[2].abs();
+        let mn = p[0].min(p[1]).min(p[2]);
+        let mx = p[0].max(p[1]).max(p[2]);
+        mn > r || mx < -r
+    };
+    if sep(cross(e[0], e[1])) {
+        return false;
+    }
+    for ei in e {
+        for k in 0..3 {
+            let mut ax = [0.0; 3];
+            ax[k] = 1.0;
+            let a = cross(ei, ax);
+            if a != [0.0; 3] && sep(a) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// The geometry a body lattice is cut by and joined to (see the module doc).
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// `C`: the lattice is kept inside it.
+    pub cut: Surface,
+    /// `S`: solid material joined to the lattice (solid regions, skin), if any.
+    pub solid: Option<Surface>,
+}
+
+/// How a cell relates to the scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Class {
+    Keep,
+    Band,
+    Drop,
+}
+
+/// What a body lattice build produced.
+#[derive(Clone, Debug)]
+pub struct BodyLattice {
+    pub mesh: Mesh,
+    pub kept_cells: usize,
+    pub band_cells: usize,
+    pub dropped_cells: usize,
+    /// Triangles fed to the Booleans (band cells with their temporary caps).
+    pub band_triangles: usize,
+    pub temporary_caps: usize,
+    pub cells_s: f64,
+    pub boolean_s: f64,
+}
+
+/// Classify a box against the scene (`m`: the margin, mm).
+pub fn classify(scene: &Scene, lo: [f64; 3], hi: [f64; 3], probe: [f64; 3], m: f64) -> Class {
+    if scene.cut.touches(lo, hi, m) || scene.solid.as_ref().is_some_and(|s| s.touches(lo, hi, m)) {
+        return Class::Band;
+    }
+    // No surface meets the box: every point of it is on one side of each.
+    if scene.cut.inside.side(probe) != Side::Inside {
+        return Class::Drop;
+    }
+    match &scene.solid {
+        Some(s) if s.inside.side(probe) == Side::Inside => Class::Drop,
+        _ => Class::Keep,
+    }
+}
+
+/// The lattice voxels of a grid: those whose box is not wholly outside `C` (`Design`), the
+/// rest `Void`. (The optimizer's design voxels are those whose centre is inside; a voxel
+/// the surface crosses with its centre outside still carries a cell, to be cut.)
+pub fn lattice_voxels(grid: &Grid, scene: &Scene) -> Vec<VoxelKind> {
+    let m = MARGIN_REL * grid.voxel;
+    (0..grid.num_voxels())
+        .into_par_iter()
+        .map(|v| {
+            let c = grid.voxel_centre(v);
+            let h = 0.5 * grid.voxel;
+            let lo = c.map(|x| x - h);
+            let hi = c.map(|x| x + h);
+            if scene.cut.touches(lo, hi, m) || scene.cut.inside.side(c) == Side::Inside {
+                VoxelKind::Design
+            } else {
+                VoxelKind::Void
+            }
+        })
+        .collect()
+}
+
+fn bbox_of(m: &Mesh) -> ([f64; 3], [f64; 3]) {
+    let [lo, hi] = m.bbox().unwrap_or([[0.0; 3]; 2]);
+    (lo, hi)
+}
+
+/// Close ring `r` of `cell` with a fan from its centroid, oriented against the cell's own
+/// traversal of the ring edges. Returns the centroid.
+fn cap_ring(cell: &Mesh, r: &[u32], out: &mut Mesh) -> [f64; 3] {
+    let n = r.len();
+    let c = r.iter().fold([0.0; 3], |s, &i| {
+        let p = cell.positions[i as usize];
+        [s[0] + p[0], s[1] + p[1], s[2] + p[2]]
+    });
+    let c = c.map(|x| x / n as f64);
+    // Does the cell traverse r[0] → r[1]?
+    let forward = cell
+        .triangles
+        .iter()
+        .any(|t| (0..3).any(|k| t[k] == r[0] && t[(k + 1) % 3] == r[1]));
+    let off = out.positions.len() as u32;
+    out.positions
+        .extend(r.iter().map(|&i| cell.positions[i as usize]));
+    out.positions.push(c);
+    let ci = off + n as u32;
+    for k in 0..n as u32 {
+        let (a, b) = (off + k, off + (k + 1) % n as u32);
+        out.triangles
+            .push(if forward { [ci, b, a] } else { [ci, a, b] });
+    }
+    c
+}
+
+/// Build the lattice of `grid`/`grading` cut by and joined to `scene`.
+pub fn body_lattice(
+    grid: &Grid,
+    grading: &VoxelGrading,
+    params: &LatticeParams,
+    scene: &Scene,
+) -> Result<BodyLattice, Vec<Diagnostic>> {
+    let layout = Layout::new(grid, grading, params);
+    let centrals = layout.centrals();
+    let nodes = layout.nodes();
+    let m = MARGIN_REL * grid.voxel;
+    let t_cells = std::time::Instant::now();
+
+    // Cell ids: centrals first (index into `centrals`), then nodes.
+    let specs = |id: usize| {
+        if id < centrals.len() {
+            layout.central_spec(centrals[id])
+        } else {
+            layout.node_spec(nodes[id - centrals.len()])
+        }
+    };
+    let total = centrals.len() + nodes.len();
+    let mut class = vec![Class::Drop; total];
+    let mut kept = Mesh::new();
+    let mut band: Vec<(usize, cell::Cell)> = Vec::new();
+    let mut errors = Vec::new();
+    let ids: Vec<usize> = (0..total).collect();
+    for chunk in ids.chunks(BATCH) {
+        let built: Vec<_> = chunk
+            .par_iter()
+            .map(|&id| {
+                let spec = specs(id);
+                cell::build(&spec).map(|c| {
+                    let (lo, hi) = bbox_of(&c.mesh);
+                    let k = classify(scene, lo, hi, c.mesh.positions[0], m);
+                    (k, c)
+                })
+            })
+            .collect();
+        for (&id, r) in chunk.iter().zip(built) {
+            match r {
+                Ok((k, c)) => {
+                    class[id] = k;
+                    match k {
+                        Class::Keep => kept.append(&c.mesh),
+                        Class::Band => band.push((id, c)),
+                        Class::Drop => {}
+                    }
+                }
+                Err(e) => errors.push(e.to_diagnostic()),
+            }
+        }
+        if !errors.is_empty() {
+            return Err(errors);
+        }
+    }
+    let cells_s = t_cells.elapsed().as_secs_f64();
+
+    // The partner cell of a joint ring.
+    let central_id = |v: usize| centrals.binary_search(&v).ok();
+    let node_id = |n: usize| nodes.binary_search(&n).ok().map(|i| i + centrals.len());
+    let partner = |id: usize, s: usize| -> Option<usize> {
+        if id < centrals.len() {
+            node_id(layout.corner_of(centrals[id], s))
+        } else {
+            let n = nodes[id - centrals.len()];
+            layout.voxel_beyond(n, s).and_then(central_id)
+        }
+    };
+
+    let t_bool = std::time::Instant::now();
+    let mut band_mesh = Mesh::new();
+    let mut centres: HashSet<[u64; 3]> = HashSet::new();
+    let mut caps = 0;
+    for (id, c) in &band {
+        band_mesh.append(&c.mesh);
+        for (s, ring) in c.rings.iter().enumerate() {
+            let Some(ring) = ring else { continue };
+            let pc = partner(*id, s).map(|p| class[p]);
+            if pc != Some(Class::Band) {
+                let centre = cap_ring(&c.mesh, ring, &mut band_mesh);
+                centres.insert(centre.map(f64::to_bits));
+                caps += 1;
+            }
+        }
+    }
+    let band_mesh = crate::mesh::weld::weld(&band_mesh);
+    let band_triangles = band_mesh.triangles.len();
+    let fail = |e: String| {
+        vec![Diagnostic::error(
+            "fgl::body::boolean",
+            format!("cutting the lattice by the body failed: {e}"),
+        )]
+    };
+    let mut r = if band_mesh.triangles.is_empty() {
+        Mesh::new()
+    } else {
+        boolean::boolean(&band_mesh, scene.cut.mesh(), Op::Intersection).map_err(fail)?
+    };
+    if let Some(s) = &scene.solid {
+        r = if r.triangles.is_empty() {
+            s.mesh().clone()
+        } else {
+            boolean::boolean(&r, s.mesh(), Op::Union).map_err(fail)?
+        };
+    }
+    // Remove the temporary caps (every triangle on a cap centre).
+    let on_centre: Vec<bool> = r
+        .positions
+        .iter()
+        .map(|p| centres.contains(&p.map(f64::to_bits)))
+        .collect();
+    r.triangles
+        .retain(|t| !t.iter().any(|&i| on_centre[i as usize]));
+    let boolean_s = t_bool.elapsed().as_secs_f64();
+    kept.append(&r);
+    let mesh = crate::mesh::weld::weld(&kept);
+    Ok(BodyLattice {
+        mesh,
+        kept_cells: class.iter().filter(|&&k| k == Class::Keep).count(),
+        band_cells: band.len(),
+        dropped_cells: class.iter().filter(|&&k| k == Class::Drop).count(),
+        band_triangles,
+        temporary_caps: caps,
+        cells_s,
+        boolean_s,
+    })
+}
+
+/// Every coordinate rounded to the nearest f32 (what an STL file holds).
+pub fn round_f32(m: &Mesh) -> Mesh {
+    Mesh {
+        positions: m
+            .positions
+            .iter()
+            .map(|p| p.map(|x| x as f32 as f64))
+            .collect(),
+        triangles: m.triangles.clone(),
+    }
+}

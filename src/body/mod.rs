@@ -1,0 +1,19 @@
+//! The part's own design space: bodies and region shapes as closed triangle meshes, the
+//! exact inside test, the check that a mesh can be a body, and the lattice cut by the
+//! body's surface and joined to its solid material.
+//!
+//! - `shapes`: exact shapes (box, cylinder, rounded block, mesh) and their meshes within a
+//!   tolerance, on the chosen side of the exact surface; analytic offsets.
+//! - `winding`: exact winding-number inside test (voxel centres, region membership).
+//! - `check`: a body's validity, decided by the verifier, as a diagnostic naming the file.
+//! - `boolean`: mesh Booleans (boolmesh) with canonical output order.
+//! - `cut`: the lattice of a body — cells classified against the surfaces, the boundary
+//!   band cut and joined by Booleans, the rest untouched.
+//! - `scene`: a body with voids, solids and a skin → the cut space and the solid material.
+
+pub mod boolean;
+pub mod check;
+pub mod cut;
+pub mod scene;
+pub mod shapes;
+pub mod winding;

@@ -1,0 +1,90 @@
+//! From a part's description — a body, void and solid regions, an optional skin — to the
+//! meshes the cut needs: the design space `D = body − voids`, the cut space `C` and the
+//! solid material `S` (see `cut`'s module doc for `(L ∩ C) ∪ S`).
+//!
+//! Meshing sides (`shapes::Fit`): the body is meshed inside its exact surface and voids
+//! outside theirs, so no material lies outside the exact body or inside an exact void; a
+//! solid region is meshed outside its exact surface, so every point of the exact solid is
+//! material. With a skin of thickness t, the inner surface of the skin is the body shrunk
+//! by t (meshed inside) less the voids grown by t (meshed outside), so the wall is at least
+//! t thick everywhere; the lattice is cut at half the skin (`C`), inside the wall, and
+//! joined to it by the union.
+
+use super::boolean::{self, Op};
+use super::cut::{Scene, Surface};
+use super::shapes::{Fit, Shape};
+use crate::mesh::Mesh;
+
+/// A part: its body and regions, in the grid's frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Part {
+    pub body: Shape,
+    pub voids: Vec<Shape>,
+    pub solids: Vec<Shape>,
+    /// Skin thickness, mm.
+    pub skin: Option<f64>,
+}
+
+/// The meshes of a part.
+#[derive(Clone, Debug)]
+pub struct PartGeometry {
+    /// `D`: body less voids.
+    pub design: Mesh,
+    pub scene: Scene,
+}
+
+fn minus_voids(base: Mesh, voids: &[Shape], grow: f64, tol: f64) -> Result<Mesh, String> {
+    let mut d = base;
+    for (i, v) in voids.iter().enumerate() {
+        let v = if grow != 0.0 {
+            v.offset(grow)
+                .ok_or_else(|| format!("void {i} has no offset surface at {grow} mm"))?
+        } else {
+            v.clone()
+        };
+        d = boolean::boolean(&d, &v.mesh(tol, Fit::Outer), Op::Difference)?;
+    }
+    Ok(d)
+}
+
+/// The part's meshes within chord tolerance `tol`.
+pub fn geometry(part: &Part, tol: f64) -> Result<PartGeometry, String> {
+    let design = minus_voids(part.body.mesh(tol, Fit::Inner), &part.voids, 0.0, tol)?;
+    let shrunk = |d: f64| -> Result<Mesh, String> {
+        let b = part
+            .body
+            .offset(-d)
+            .ok_or_else(|| format!("the body has no inward offset surface at {d} mm"))?;
+        minus_voids(b.mesh(tol, Fit::Inner), &part.voids, d, tol)
+    };
+    let (cut, skin) = match part.skin {
+        Some(t) => {
+            let inner = shrunk(t)?;
+            let wall = boolean::boolean(&design, &inner, Op::Difference)?;
+            (shrunk(0.5 * t)?, Some(wall))
+        }
+        None => (design.clone(), None),
+    };
+    let mut solid: Option<Mesh> = None;
+    for s in &part.solids {
+        let m = boolean::boolean(&s.mesh(tol, Fit::Outer), &design, Op::Intersection)?;
+        solid = Some(match solid {
+            None => m,
+            Some(acc) => boolean::boolean(&acc, &m, Op::Union)?,
+        });
+    }
+    if let Some(w) = skin {
+        solid = Some(match solid {
+            None => w,
+            Some(acc) => boolean::boolean(&acc, &w, Op::Union)?,
+        });
+    }
+    let solid = solid.filter(|m| !m.triangles.is_empty());
+    Ok(PartGeometry {
+        design,
+        scene: Scene {
+            cut: Surface::new(&cut),
+            solid: solid.as_ref().map(Surface::new),
+        },
+    })
+}

@@ -1,0 +1,320 @@
+//! Bodies (issue 14's geometry core): the exact inside test, body checks, and the lattice
+//! cut by a body's surface and joined to solids and skins — every output rounded to f32
+//! (what STL holds) and then verified, as the build will verify what it writes.
+
+use fglc::body::check::check_body;
+use fglc::body::cut::{self, BodyLattice};
+use fglc::body::scene::{self, Part, PartGeometry};
+use fglc::body::shapes::{Fit, Shape};
+use fglc::body::winding::{InsideTest, Side};
+use fglc::cell::map::VolumeFractionMap;
+use fglc::ir::{Grading, Grid, Trim};
+use fglc::lattice::assemble::{self, LatticeParams};
+use fglc::lattice::grade;
+use fglc::mesh::Mesh;
+use std::sync::OnceLock;
+
+fn map() -> &'static VolumeFractionMap {
+    static MAP: OnceLock<VolumeFractionMap> = OnceLock::new();
+    MAP.get_or_init(|| VolumeFractionMap::new(1.0, 8, 0.01).expect("map"))
+}
+
+/// Chord tolerance of the shapes (and the cells), mm, for 1 mm voxels.
+const TOL: f64 = 0.01;
+
+pub struct Built {
+    pub geometry: PartGeometry,
+    pub lattice: BodyLattice,
+    /// The lattice as written (f32 coordinates).
+    pub written: Mesh,
+    pub report: fglc::verify::Verification,
+}
+
+/// Build `part` on an `n`-grid of 1 mm voxels at uniform cell fraction `f`.
+pub fn build(part: &Part, n: [usize; 3], f: f64) -> Built {
+    let grid = Grid {
+        nx: n[0],
+        ny: n[1],
+        nz: n[2],
+        voxel: 1.0,
+    };
+    let geometry = scene::geometry(part, TOL).expect("scene");
+    let kinds = cut::lattice_voxels(&grid, &geometry.scene);
+    let gr = grade::grade(
+        &grid,
+        &kinds,
+        &Grading::Uniform(f),
+        None,
+        (0.0, 1.0),
+        &|x| map().diameter(x).ok(),
+    )
+    .expect("grades");
+    let params = LatticeParams {
+        sides: 8,
+        tolerance: TOL,
+        trim: Trim::None,
+        joint_offset: assemble::joint_offset(&grid, &gr, 8).expect("fits"),
+    };
+    let lattice = cut::body_lattice(&grid, &gr, &params, &geometry.scene).expect("cuts");
+    let written = cut::round_f32(&lattice.mesh);
+    let report = fglc::verify::verify(&written, None);
+    Built {
+        geometry,
+        lattice,
+        written,
+        report,
+    }
+}
+
+/// Distance from `p` to the closest point of triangle `t`.
+fn point_triangle_distance(p: [f64; 3], t: [[f64; 3]; 3]) -> f64 {
+    // Ericson, Real-Time Collision Detection, 5.1.5.
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let add_s =
+        |a: [f64; 3], b: [f64; 3], s: f64| [a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2]];
+    let [a, b, c] = t;
+    let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
+    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
+    let q = if d1 <= 0.0 && d2 <= 0.0 {
+        a
+    } else {
+        let bp = sub(p, b);
+        let (d3, d4) = (dot(ab, bp), dot(ac, bp));
+        if d3 >= 0.0 && d4 <= d3 {
+            b
+        } else {
+            let vc = d1 * d4 - d3 * d2;
+            if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+                add_s(a, ab, d1 / (d1 - d3))
+            } else {
+                let cp = sub(p, c);
+                let (d5, d6) = (dot(ab, cp), dot(ac, cp));
+                if d6 >= 0.0 && d5 <= d6 {
+                    c
+                } else {
+                    let vb = d5 * d2 - d1 * d6;
+                    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+                        add_s(a, ac, d2 / (d2 - d6))
+                    } else {
+                        let va = d3 * d6 - d5 * d4;
+                        if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+                            add_s(b, sub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6)))
+                        } else {
+                            let den = 1.0 / (va + vb + vc);
+                            let (v, w) = (vb * den, vc * den);
+                            add_s(add_s(a, ab, v), ac, w)
+                        }
+                    }
+                }
+            }
+        }
+    };
+    let d = sub(p, q);
+    dot(d, d).sqrt()
+}
+
+pub fn distance_to(m: &Mesh, p: [f64; 3]) -> f64 {
+    (0..m.triangles.len())
+        .map(|t| point_triangle_distance(p, m.triangle_points(t)))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Sample points of a mesh: every vertex and every triangle centroid, at most `max` of
+/// them (evenly strided).
+pub fn samples(m: &Mesh, max: usize) -> Vec<[f64; 3]> {
+    let mut s: Vec<[f64; 3]> = m.positions.clone();
+    s.extend((0..m.triangles.len()).map(|t| {
+        let [a, b, c] = m.triangle_points(t);
+        std::array::from_fn(|k| (a[k] + b[k] + c[k]) / 3.0)
+    }));
+    let step = s.len().div_ceil(max).max(1);
+    s.into_iter().step_by(step).collect()
+}
+
+/// The largest distance outside `region` (0 inside) over the samples.
+pub fn worst_outside(region: &Mesh, pts: &[[f64; 3]]) -> f64 {
+    let t = InsideTest::new(region);
+    pts.iter()
+        .filter(|&&p| t.side(p) == Side::Outside)
+        .map(|&p| distance_to(region, p))
+        .fold(0.0, f64::max)
+}
+
+fn assert_passes(b: &Built, what: &str) {
+    let r = &b.report.verify;
+    assert!(
+        r.passed && r.components == 1,
+        "{what}: {:?} {:?}",
+        r,
+        b.report.details.self_intersection_examples
+    );
+}
+
+// ---------------------------------------------------------------- inside test
+
+#[test]
+fn winding_of_a_cube_inside_outside_and_on() {
+    let m = Mesh::cuboid([0.0; 3], [1.0; 3]);
+    let t = InsideTest::new(&m);
+    assert_eq!(t.side([0.5, 0.5, 0.5]), Side::Inside);
+    assert_eq!(t.winding([0.5, 0.5, 0.5]), Some(1));
+    assert_eq!(t.side([1.5, 0.5, 0.5]), Side::Outside);
+    assert_eq!(t.side([-0.5, 0.5, 0.5]), Side::Outside);
+    assert_eq!(t.side([0.5, 1.5, 0.5]), Side::Outside);
+    // On an x face (seen face-on by the ray): exactly on the surface.
+    assert_eq!(t.side([1.0, 0.5, 0.5]), Side::Surface);
+    assert_eq!(t.side([0.0, 0.3, 0.7]), Side::Surface);
+    // The ray through the face diagonal (an edge of two triangles) and through a corner.
+    assert_eq!(t.side([0.2, 0.5, 0.5]), Side::Inside);
+    assert_eq!(t.side([0.2, 0.25, 0.25]), Side::Inside);
+    assert_eq!(t.side([-1.0, 0.0, 0.0]), Side::Outside);
+    assert_eq!(t.side([-1.0, 1.0, 1.0]), Side::Outside);
+    // Inside out: −1 inside.
+    let mut inv = m.clone();
+    for tr in &mut inv.triangles {
+        tr.swap(1, 2);
+    }
+    assert_eq!(InsideTest::new(&inv).winding([0.5, 0.5, 0.5]), Some(-1));
+}
+
+#[test]
+fn winding_agrees_with_the_exact_cylinder_away_from_its_surface() {
+    let s = Shape::Cylinder {
+        a: [0.0, 0.0, 0.0],
+        b: [0.3, 0.2, 2.0],
+        r: 0.7,
+    };
+    let m = s.mesh(0.001, Fit::Inner);
+    let t = InsideTest::new(&m);
+    let mut k = 0u64;
+    let mut rnd = || {
+        k = k
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (k >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut checked = 0;
+    for _ in 0..4000 {
+        let p = [rnd() * 2.0 - 1.0, rnd() * 2.0 - 1.0, rnd() * 2.4 - 0.2];
+        let (inner, outer) = (s.contains(p, -0.002), s.contains(p, 0.0));
+        if inner == outer {
+            checked += 1;
+            let want = if outer == Some(true) {
+                Side::Inside
+            } else {
+                Side::Outside
+            };
+            assert_eq!(t.side(p), want, "{p:?}");
+        }
+    }
+    assert!(checked > 3900);
+}
+
+// ---------------------------------------------------------------- body checks
+
+#[test]
+fn bad_bodies_are_refused_with_what_was_found() {
+    let good = Mesh::cuboid([0.0; 3], [1.0; 3]);
+    assert!(check_body(&good, "part.stl").is_ok());
+    let msg = |m: &Mesh| check_body(m, "part.stl").unwrap_err().message;
+
+    let mut open = good.clone();
+    open.triangles.pop();
+    let e = msg(&open);
+    assert!(e.contains("part.stl") && e.contains("not closed"), "{e}");
+
+    let mut inverted = good.clone();
+    for t in &mut inverted.triangles {
+        t.swap(1, 2);
+    }
+    assert!(msg(&inverted).contains("inside out"));
+
+    let mut flipped = good.clone();
+    flipped.triangles[0].swap(1, 2);
+    assert!(msg(&flipped).contains("not consistently oriented"));
+
+    let mut two = good.clone();
+    let mut shifted = good.clone();
+    for p in &mut shifted.positions {
+        p[0] += 0.5;
+        p[1] += 0.25;
+        p[2] += 0.125;
+    }
+    two.append(&shifted);
+    assert!(msg(&two).contains("self-intersecting"));
+
+    assert!(check_body(&Mesh::new(), "empty.stl")
+        .unwrap_err()
+        .message
+        .contains("no triangles"));
+}
+
+#[test]
+fn generated_shapes_are_valid_bodies() {
+    for (s, fit) in [
+        (
+            Shape::Cylinder {
+                a: [1.0, 2.0, -1.0],
+                b: [1.0, 2.0, 3.0],
+                r: 1.2,
+            },
+            Fit::Outer,
+        ),
+        (
+            Shape::RoundedBox {
+                lo: [0.0; 3],
+                hi: [5.0, 4.0, 3.0],
+                r: 1.0,
+            },
+            Fit::Inner,
+        ),
+        (
+            Shape::RoundedBox {
+                lo: [0.0; 3],
+                hi: [5.0, 4.0, 3.0],
+                r: 2.0,
+            },
+            Fit::Outer,
+        ),
+    ] {
+        let m = s.mesh(TOL, fit);
+        assert!(check_body(&m, "shape").is_ok(), "{s:?}");
+    }
+}
+
+// ---------------------------------------------------------------- cuts
+
+fn plate_with_bore() -> Part {
+    Part {
+        body: Shape::Box {
+            lo: [0.0; 3],
+            hi: [6.0, 6.0, 2.0],
+        },
+        voids: vec![Shape::Cylinder {
+            a: [3.0, 3.0, -1.0],
+            b: [3.0, 3.0, 3.0],
+            r: 1.2,
+        }],
+        solids: vec![],
+        skin: None,
+    }
+}
+
+#[test]
+fn bore_through_a_plate_is_round_and_verified() {
+    let part = plate_with_bore();
+    let b = build(&part, [6, 6, 2], 0.3);
+    assert_passes(&b, "bore");
+    let pts = samples(&b.written, 20000);
+    // No material outside the design space (beyond f32 rounding).
+    assert!(worst_outside(&b.geometry.design, &pts) < 1e-5);
+    // Bore radius: no material within r of the axis; the bore wall within the tolerance.
+    let bore = &part.voids[0];
+    let mut min_r = f64::INFINITY;
+    for p in &pts {
+        let (_, rho, _, _) = bore.cylinder_coords(*p).unwrap();
+        min_r = min_r.min(rho);
+    }
+    assert!(min_r >= 1.2 - 1e-5 && min_r <= 1.2 + TOL, "{min_r}");
+}
