@@ -19,8 +19,9 @@ fn map() -> &'static VolumeFractionMap {
     MAP.get_or_init(|| VolumeFractionMap::new(1.0, 8, 0.01).expect("map"))
 }
 
-/// Chord tolerance of the shapes (and the cells), mm, for 1 mm voxels.
-const TOL: f64 = 0.01;
+/// Chord tolerance of the shapes (and the cells), mm, for 1 mm voxels: coarser than a
+/// build's default so that the cut cases stay quick (the cut does not depend on it).
+const TOL: f64 = 0.03;
 
 pub struct Built {
     pub geometry: PartGeometry,
@@ -143,8 +144,16 @@ pub fn worst_outside(region: &Mesh, pts: &[[f64; 3]]) -> f64 {
 
 fn assert_passes(b: &Built, what: &str) {
     let r = &b.report.verify;
+    let (solids, cavities, volumes) = solids_and_cavities(&b.written);
+    eprintln!(
+        "{what}: solids {solids}, cavities {cavities}, shell volumes {:?}",
+        volumes
+            .iter()
+            .map(|v| format!("{v:.3e}"))
+            .collect::<Vec<_>>()
+    );
     assert!(
-        r.passed && r.components == 1,
+        r.passed && solids == 1 && r.components == 1 + cavities,
         "{what}: {:?} {:?}",
         r,
         b.report.details.self_intersection_examples
@@ -317,4 +326,350 @@ fn bore_through_a_plate_is_round_and_verified() {
         min_r = min_r.min(rho);
     }
     assert!(min_r >= 1.2 - 1e-5 && min_r <= 1.2 + TOL, "{min_r}");
+}
+
+// ---------------------------------------------------------------- shells
+
+/// (solids, cavities): shells not inside another shell, and shells inside one (exact
+/// winding test of one vertex of each shell against every other shell).
+pub fn solids_and_cavities(m: &Mesh) -> (usize, usize, Vec<f64>) {
+    let m = fglc::mesh::weld::weld(m);
+    let n = m.positions.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], mut x: usize) -> usize {
+        while p[x] != x {
+            p[x] = p[p[x]];
+            x = p[x];
+        }
+        x
+    }
+    for t in &m.triangles {
+        let a = find(&mut parent, t[0] as usize);
+        for &v in &t[1..] {
+            let b = find(&mut parent, v as usize);
+            parent[b] = a;
+        }
+    }
+    let mut shells: std::collections::BTreeMap<usize, Mesh> = Default::default();
+    for t in &m.triangles {
+        let r = find(&mut parent, t[0] as usize);
+        let s = shells.entry(r).or_insert_with(|| Mesh {
+            positions: m.positions.clone(),
+            triangles: vec![],
+        });
+        s.triangles.push(*t);
+    }
+    let shells: Vec<Mesh> = shells.into_values().collect();
+    let tests: Vec<InsideTest> = shells.iter().map(InsideTest::new).collect();
+    let mut solids = 0;
+    let mut cavities = 0;
+    for (i, s) in shells.iter().enumerate() {
+        let p = m.positions[s.triangles[0][0] as usize];
+        let inside = (0..shells.len()).any(|j| j != i && tests[j].side(p) == Side::Inside);
+        if inside {
+            cavities += 1;
+        } else {
+            solids += 1;
+        }
+    }
+    (
+        solids,
+        cavities,
+        shells.iter().map(|s| s.signed_volume()).collect(),
+    )
+}
+
+// ---------------------------------------------------------------- hard cases
+
+/// One joint point of the grid (voxel `v`'s strut `s`) and its strut direction.
+fn joint_of(grid: &Grid, v: usize, s: usize, delta: f64) -> ([f64; 3], [f64; 3]) {
+    let gr = grade::grade(
+        grid,
+        &vec![fglc::ir::VoxelKind::Design; grid.num_voxels()],
+        &Grading::Uniform(0.3),
+        None,
+        (0.0, 1.0),
+        &|x| map().diameter(x).ok(),
+    )
+    .unwrap();
+    let params = LatticeParams {
+        sides: 8,
+        tolerance: TOL,
+        trim: Trim::None,
+        joint_offset: delta,
+    };
+    let layout = assemble::Layout::new(grid, &gr, &params);
+    let j = layout.joint_point(v, s);
+    let c = grid.voxel_centre(v);
+    let d = [c[0] - j[0], c[1] - j[1], c[2] - j[2]];
+    let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    (j, d.map(|x| x / l))
+}
+
+fn grid_of(n: [usize; 3]) -> Grid {
+    Grid {
+        nx: n[0],
+        ny: n[1],
+        nz: n[2],
+        voxel: 1.0,
+    }
+}
+
+fn delta_at(f: f64) -> f64 {
+    let g = grid_of([2, 2, 2]);
+    let gr = grade::grade(
+        &g,
+        &vec![fglc::ir::VoxelKind::Design; 8],
+        &Grading::Uniform(f),
+        None,
+        (0.0, 1.0),
+        &|x| map().diameter(x).ok(),
+    )
+    .unwrap();
+    assemble::joint_offset(&g, &gr, 8).unwrap()
+}
+
+fn box_body(hi: [f64; 3]) -> Part {
+    Part {
+        body: Shape::Box { lo: [0.0; 3], hi },
+        voids: vec![],
+        solids: vec![],
+        skin: None,
+    }
+}
+
+fn check_case(what: &str, part: &Part, n: [usize; 3]) -> Built {
+    let t = std::time::Instant::now();
+    let b = build(part, n, 0.3);
+    let pts = samples(&b.written, 4000);
+    let out = worst_outside(&b.geometry.design, &pts);
+    eprintln!(
+        "{what}: cells keep/band/drop {}/{}/{}, band tris {}, caps {}, cells {:.3}s bool {:.3}s total {:.3}s; f32: passed {} si {} comps {} outside {:.2e}",
+        b.lattice.kept_cells,
+        b.lattice.band_cells,
+        b.lattice.dropped_cells,
+        b.lattice.band_triangles,
+        b.lattice.temporary_caps,
+        b.lattice.cells_s,
+        b.lattice.boolean_s,
+        t.elapsed().as_secs_f64(),
+        b.report.verify.passed,
+        b.report.verify.self_intersections,
+        b.report.verify.components,
+        out
+    );
+    assert_passes(&b, what);
+    assert!(out < 1e-5, "{what}: material {out} mm outside the body");
+    b
+}
+
+#[test]
+fn face_through_node_centres() {
+    check_case("node centres", &box_body([3.0, 3.0, 2.0]), [4, 4, 3]);
+}
+
+#[test]
+fn face_through_joint_rings() {
+    let delta = delta_at(0.3);
+    let (j, _) = joint_of(&grid_of([4, 4, 3]), 0, 0, delta);
+    // Every joint of a +x strut of the grid has the same fractional x offset.
+    let x = 2.0 + (j[0] - j[0].floor());
+    check_case("joint rings", &box_body([x, 3.0, 2.0]), [4, 4, 3]);
+}
+
+#[test]
+fn face_coplanar_with_a_joint_plane() {
+    let delta = delta_at(0.3);
+    let g = grid_of([4, 4, 4]);
+    let v = g.voxel_index(1, 1, 1);
+    let (j, d) = joint_of(&g, v, 0, delta);
+    // A body whose end face is the plane of that joint ring (perpendicular to its strut).
+    let part = Part {
+        body: Shape::Cylinder {
+            a: j,
+            b: std::array::from_fn(|k| j[k] + 3.0 * d[k]),
+            r: 2.0,
+        },
+        voids: vec![],
+        solids: vec![],
+        skin: None,
+    };
+    check_case("joint plane", &part, [4, 4, 4]);
+}
+
+#[test]
+fn face_grazing_a_strut_and_slivers() {
+    // The plane through the outermost vertex of a central cell (touching it from inside),
+    // then a hair beyond and a hair before it, and a hair off the node centres.
+    let g = grid_of([4, 4, 3]);
+    let gr = grade::grade(
+        &g,
+        &vec![fglc::ir::VoxelKind::Design; g.num_voxels()],
+        &Grading::Uniform(0.3),
+        None,
+        (0.0, 1.0),
+        &|x| map().diameter(x).ok(),
+    )
+    .unwrap();
+    let params = LatticeParams {
+        sides: 8,
+        tolerance: TOL,
+        trim: Trim::None,
+        joint_offset: assemble::joint_offset(&g, &gr, 8).unwrap(),
+    };
+    let layout = assemble::Layout::new(&g, &gr, &params);
+    let c = fglc::cell::build(&layout.central_spec(g.voxel_index(1, 1, 1))).unwrap();
+    let xmax = c
+        .mesh
+        .positions
+        .iter()
+        .map(|p| p[0])
+        .fold(f64::MIN, f64::max);
+    for (name, x) in [
+        ("graze", xmax),
+        ("graze+1e-9", xmax + 1e-9),
+        ("graze-1e-9", xmax - 1e-9),
+        ("node+1e-9", 3.0 + 1e-9),
+        ("node-1e-7", 3.0 - 1e-7),
+    ] {
+        check_case(name, &box_body([x, 3.0, 2.0]), [4, 4, 3]);
+    }
+}
+
+#[test]
+fn curved_body_puck() {
+    let part = Part {
+        body: Shape::Cylinder {
+            a: [3.0, 3.0, 0.0],
+            b: [3.0, 3.0, 3.0],
+            r: 2.6,
+        },
+        voids: vec![],
+        solids: vec![],
+        skin: None,
+    };
+    check_case("puck", &part, [6, 6, 3]);
+}
+
+#[test]
+fn bracket_with_bore_and_solid_boss() {
+    let mut part = plate_with_bore();
+    part.voids[0] = Shape::Cylinder {
+        a: [3.0, 3.0, 0.0],
+        b: [3.0, 3.0, 2.0],
+        r: 1.2,
+    };
+    part.solids.push(Shape::Cylinder {
+        a: [3.0, 3.0, 0.0],
+        b: [3.0, 3.0, 2.0],
+        r: 2.0,
+    });
+    let b = check_case("boss (coplanar ends)", &part, [6, 6, 2]);
+    // Points inside the solid region (and outside the void) are inside the output.
+    let out = InsideTest::new(&b.written);
+    for k in 0..200 {
+        let a = k as f64 * 0.7;
+        let r = 1.25 + 0.7 * ((k * 37 % 100) as f64 / 100.0);
+        let z = 0.05 + 1.9 * ((k * 53 % 100) as f64 / 100.0);
+        let p = [3.0 + r * a.cos(), 3.0 + r * a.sin(), z];
+        assert_eq!(out.side(p), Side::Inside, "{p:?}");
+    }
+}
+
+#[test]
+fn rounded_block_with_skin_is_one_solid_with_a_cavity() {
+    let t = 0.3;
+    let part = Part {
+        body: Shape::RoundedBox {
+            lo: [0.0; 3],
+            hi: [6.0, 5.0, 3.0],
+            r: 1.5,
+        },
+        voids: vec![],
+        solids: vec![],
+        skin: Some(t),
+    };
+    let b = check_case("skin", &part, [6, 5, 3]);
+    let (solids, cavities, _) = solids_and_cavities(&b.written);
+    assert_eq!((solids, cavities), (1, 1));
+    eprintln!("skin: {:?}", b.lattice.islands);
+    // Skin thickness: points at depth < t − tol below the exact surface are material.
+    let out = InsideTest::new(&b.written);
+    let exact = &part.body;
+    for k in 0..400 {
+        let u = (k * 7919 % 400) as f64 / 400.0;
+        let w = (k * 104729 % 400) as f64 / 400.0;
+        let depth = (t - TOL) * ((k * 31 % 97) as f64 + 0.5) / 97.0;
+        // A point on the side wall at parameter u, height w, `depth` inside.
+        let shrunk = exact.offset(-depth).unwrap();
+        let Shape::RoundedBox { lo, hi, r } = shrunk else {
+            unreachable!()
+        };
+        let z = lo[2] + 0.01 + (hi[2] - lo[2] - 0.02) * w;
+        // Walk the rounded outline by angle from the centre and take its boundary point.
+        let ang = u * std::f64::consts::TAU;
+        let c = [3.0, 2.5];
+        let mut s = 0.0;
+        let mut e = 10.0;
+        for _ in 0..60 {
+            let m = 0.5 * (s + e);
+            let p = [c[0] + m * ang.cos(), c[1] + m * ang.sin(), z];
+            if (Shape::RoundedBox { lo, hi, r }).contains(p, 0.0) == Some(true) {
+                s = m;
+            } else {
+                e = m;
+            }
+        }
+        let p = [c[0] + s * ang.cos(), c[1] + s * ang.sin(), z];
+        assert_eq!(out.side(p), Side::Inside, "depth {depth} at {p:?}");
+    }
+}
+
+#[test]
+fn booleans_are_deterministic() {
+    // Before ordered ties in the vendored boolmesh, three runs gave three triangulations.
+    let grid = grid_of([2, 2, 2]);
+    let gr = grade::grade(
+        &grid,
+        &vec![fglc::ir::VoxelKind::Design; 8],
+        &Grading::Uniform(0.3),
+        None,
+        (0.0, 1.0),
+        &|x| map().diameter(x).ok(),
+    )
+    .unwrap();
+    let params = LatticeParams {
+        sides: 8,
+        tolerance: TOL,
+        trim: Trim::Boundary,
+        joint_offset: assemble::joint_offset(&grid, &gr, 8).unwrap(),
+    };
+    let a = assemble::assemble(&grid, &gr, &params, &|_| {})
+        .unwrap()
+        .mesh;
+    let c = Shape::Cylinder {
+        a: [1.0, 1.0, -1.0],
+        b: [1.0, 1.0, 3.0],
+        r: 0.77,
+    }
+    .mesh(TOL, Fit::Inner);
+    use fglc::body::boolean::{boolean, Op};
+    let first = boolean(&a, &c, Op::Intersection).unwrap();
+    for _ in 0..2 {
+        assert!(boolean(&a, &c, Op::Intersection).unwrap() == first);
+    }
+}
+
+#[test]
+fn shipped_bodies_survive_stl_and_are_valid() {
+    use fglc::body::parts;
+    for (name, part) in [
+        ("bracket", parts::bracket().unwrap()),
+        ("pad", parts::pad()),
+        ("skinned_block", parts::skinned_block()),
+    ] {
+        let bytes = parts::body_stl(&part, 0.02);
+        let m = fglc::mesh::io::read_mesh(&bytes, "body.stl").unwrap();
+        check_body(&m, name).unwrap();
+    }
 }

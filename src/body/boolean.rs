@@ -48,10 +48,23 @@ pub fn to_mesh(m: &Manifold) -> Mesh {
     })
 }
 
-/// `a op b`.
+/// `a op b` at boolmesh's own precision (1e-12 of the operands' size).
 pub fn boolean(a: &Mesh, b: &Mesh, op: Op) -> Result<Mesh, String> {
-    let ma = manifold(a, "first operand")?;
-    let mb = manifold(b, "second operand")?;
+    boolean_eps(a, b, op, None)
+}
+
+/// `a op b`; with `eps`, new edges shorter than it are collapsed and triangles flatter than
+/// it swapped away (Manifold's tolerance): a result whose coordinates are then rounded to a
+/// grid finer than `eps` (f32) keeps no sliver that the rounding could fold.
+pub fn boolean_eps(a: &Mesh, b: &Mesh, op: Op, eps: Option<f64>) -> Result<Mesh, String> {
+    let mut ma = manifold(a, "first operand")?;
+    let mut mb = manifold(b, "second operand")?;
+    if let Some(e) = eps {
+        for m in [&mut ma, &mut mb] {
+            m.eps = m.eps.max(e);
+            m.tol = m.tol.max(e);
+        }
+    }
     let op = match op {
         Op::Union => OpType::Add,
         Op::Difference => OpType::Subtract,

@@ -43,6 +43,11 @@ pub const MARGIN_REL: f64 = 1e-4;
 
 const BATCH: usize = 512;
 
+/// The Booleans' tolerance, relative to the largest coordinate: 16 half-units of f32's last
+/// place (2⁻²⁰). New edges shorter than it are collapsed and flatter triangles swapped, so
+/// that rounding the result to f32 (what STL holds) moves no vertex across a neighbour.
+pub const EPS_REL: f64 = 1.0 / (1u64 << 20) as f64;
+
 /// A closed surface prepared for the two questions the cut asks: does it meet a box, and
 /// which side of it is a point on.
 #[derive(Clone, Debug)]
@@ -249,6 +254,13 @@ pub struct BodyLattice {
     /// Triangles fed to the Booleans (band cells with their temporary caps).
     pub band_triangles: usize,
     pub temporary_caps: usize,
+    /// Band triangles whose box meets a surface (what a cut restricted to crossing
+    /// triangles would split; the rest of the band only needs a side).
+    pub band_touching: usize,
+    /// Band triangles in octants (of their cell, split at its centre) that meet a surface.
+    pub band_octant_triangles: usize,
+    /// Loose fragments dropped and tiny sealed pockets filled (`drop_islands`).
+    pub islands: Islands,
     pub cells_s: f64,
     pub boolean_s: f64,
 }
@@ -392,6 +404,32 @@ pub fn body_lattice(
     };
 
     let t_bool = std::time::Instant::now();
+    // For the cost model: band triangles in the octants of their cell (split at the cell's
+    // centre) whose box meets a surface — what an octant split would feed the Booleans.
+    let band_octant_triangles: usize = band
+        .par_iter()
+        .map(|(_, c)| {
+            let (lo, hi) = bbox_of(&c.mesh);
+            let mid: [f64; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+            let touching: Vec<bool> = (0..8)
+                .map(|o| {
+                    let olo = std::array::from_fn(|k| if o >> k & 1 == 1 { mid[k] } else { lo[k] });
+                    let ohi = std::array::from_fn(|k| if o >> k & 1 == 1 { hi[k] } else { mid[k] });
+                    scene.cut.touches(olo, ohi, m)
+                        || scene.solid.as_ref().is_some_and(|s| s.touches(olo, ohi, m))
+                })
+                .collect();
+            (0..c.mesh.triangles.len())
+                .filter(|&t| {
+                    let p = c.mesh.triangle_points(t);
+                    let o = (0..3).fold(0, |o, k| {
+                        o | (((p[0][k] + p[1][k] + p[2][k]) / 3.0 > mid[k]) as usize) << k
+                    });
+                    touching[o]
+                })
+                .count()
+        })
+        .sum();
     let mut band_mesh = Mesh::new();
     let mut centres: HashSet<[u64; 3]> = HashSet::new();
     let mut caps = 0;
@@ -408,7 +446,14 @@ pub fn body_lattice(
         }
     }
     let band_mesh = crate::mesh::weld::weld(&band_mesh);
+    let extent = [&band_mesh, scene.cut.mesh()]
+        .into_iter()
+        .chain(scene.solid.as_ref().map(|s| s.mesh()))
+        .flat_map(|m| m.positions.iter().flatten())
+        .fold(0.0f64, |a, x| a.max(x.abs()));
+    let eps = EPS_REL * extent;
     let band_triangles = band_mesh.triangles.len();
+    let band_touching = touching_triangles(&band_mesh, scene, m);
     let fail = |e: String| {
         vec![Diagnostic::error(
             "fgl::body::boolean",
@@ -418,13 +463,14 @@ pub fn body_lattice(
     let mut r = if band_mesh.triangles.is_empty() {
         Mesh::new()
     } else {
-        boolean::boolean(&band_mesh, scene.cut.mesh(), Op::Intersection).map_err(fail)?
+        boolean::boolean_eps(&band_mesh, scene.cut.mesh(), Op::Intersection, Some(eps))
+            .map_err(fail)?
     };
     if let Some(s) = &scene.solid {
         r = if r.triangles.is_empty() {
             s.mesh().clone()
         } else {
-            boolean::boolean(&r, s.mesh(), Op::Union).map_err(fail)?
+            boolean::boolean_eps(&r, s.mesh(), Op::Union, Some(eps)).map_err(fail)?
         };
     }
     // Remove the temporary caps (every triangle on a cap centre).
@@ -437,17 +483,124 @@ pub fn body_lattice(
         .retain(|t| !t.iter().any(|&i| on_centre[i as usize]));
     let boolean_s = t_bool.elapsed().as_secs_f64();
     kept.append(&r);
-    let mesh = crate::mesh::weld::weld(&kept);
+    let fill_below = FILL_REL * grid.voxel.powi(3);
+    let (mesh, islands) = drop_islands(&crate::mesh::weld::weld(&kept), fill_below);
     Ok(BodyLattice {
         mesh,
+        islands,
         kept_cells: class.iter().filter(|&&k| k == Class::Keep).count(),
         band_cells: band.len(),
         dropped_cells: class.iter().filter(|&&k| k == Class::Drop).count(),
         band_triangles,
+        band_touching,
+        band_octant_triangles,
         temporary_caps: caps,
         cells_s,
         boolean_s,
     })
+}
+
+/// Cavities smaller than this fraction of a voxel's volume are filled: the pockets a skin
+/// seals between itself and a node's crotch just beneath it (about 5e-5 of a voxel at
+/// 1 mm), powder or resin too little to drain and not worth a report line each.
+pub const FILL_REL: f64 = 1e-3;
+
+/// Shells dropped or filled by `drop_islands`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Islands {
+    /// Solid shells besides the largest (strut fragments a curved cut separates).
+    pub islands: usize,
+    pub island_volume: f64,
+    /// Cavity shells below `fill_below` (removed: their volume becomes solid).
+    pub filled: usize,
+    pub filled_volume: f64,
+}
+
+/// Keep the largest solid shell (by volume) and every cavity shell (negative volume: an
+/// inner shell of a valid solid faces inward) of at least `fill_below` mm³; drop the other
+/// shells. Shells are the vertex-connected triangle sets of a welded mesh.
+pub fn drop_islands(m: &Mesh, fill_below: f64) -> (Mesh, Islands) {
+    let n = m.positions.len();
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            p[x as usize] = p[p[x as usize] as usize];
+            x = p[x as usize];
+        }
+        x
+    }
+    for t in &m.triangles {
+        let a = find(&mut parent, t[0]);
+        for &v in &t[1..] {
+            let b = find(&mut parent, v);
+            if a != b {
+                parent[b as usize] = a;
+            }
+        }
+    }
+    let roots: Vec<u32> = m
+        .triangles
+        .iter()
+        .map(|t| find(&mut parent, t[0]))
+        .collect();
+    let mut volume: std::collections::BTreeMap<u32, f64> = Default::default();
+    for (t, &r) in m.triangles.iter().zip(&roots) {
+        let [a, b, c] = t.map(|i| m.positions[i as usize]);
+        *volume.entry(r).or_default() += dot(a, cross(b, c)) / 6.0;
+    }
+    let Some((&main, _)) = volume
+        .iter()
+        .filter(|(_, &v)| v > 0.0)
+        .max_by(|a, b| a.1.total_cmp(b.1).then(b.0.cmp(a.0)))
+    else {
+        return (m.clone(), Islands::default());
+    };
+    let mut st = Islands::default();
+    let mut gone: HashSet<u32> = HashSet::new();
+    for (&r, &v) in &volume {
+        if r != main && v > 0.0 {
+            st.islands += 1;
+            st.island_volume += v;
+            gone.insert(r);
+        } else if v <= 0.0 && -v < fill_below {
+            st.filled += 1;
+            st.filled_volume -= v;
+            gone.insert(r);
+        }
+    }
+    if gone.is_empty() {
+        return (m.clone(), st);
+    }
+    let triangles = m
+        .triangles
+        .iter()
+        .zip(&roots)
+        .filter(|(_, r)| !gone.contains(r))
+        .map(|(t, _)| *t)
+        .collect();
+    let out = crate::mesh::weld::weld(&Mesh {
+        positions: m.positions.clone(),
+        triangles,
+    });
+    (out, st)
+}
+
+/// Triangles of `m` whose box (grown by `margin`) meets a surface of the scene: the ones an
+/// exact cut restricted to crossing triangles would have to split.
+pub fn touching_triangles(m: &Mesh, scene: &Scene, margin: f64) -> usize {
+    (0..m.triangles.len())
+        .into_par_iter()
+        .filter(|&t| {
+            let p = m.triangle_points(t);
+            let lo: [f64; 3] = std::array::from_fn(|k| p[0][k].min(p[1][k]).min(p[2][k]));
+            let hi: [f64; 3] = std::array::from_fn(|k| p[0][k].max(p[1][k]).max(p[2][k]));
+            scene.cut.touches(lo, hi, margin)
+                || scene
+                    .solid
+                    .as_ref()
+                    .is_some_and(|s| s.touches(lo, hi, margin))
+        })
+        .count()
 }
 
 /// Every coordinate rounded to the nearest f32 (what an STL file holds).

@@ -9,11 +9,13 @@
 //! - `boolean`: mesh Booleans (boolmesh) with canonical output order.
 //! - `cut`: the lattice of a body — cells classified against the surfaces, the boundary
 //!   band cut and joined by Booleans, the rest untouched.
+//! - `parts`: the shipped example parts (bracket, pad, skinned block), made by this code.
 //! - `scene`: a body with voids, solids and a skin → the cut space and the solid material.
 
 pub mod boolean;
 pub mod check;
 pub mod cut;
+pub mod parts;
 pub mod scene;
 pub mod shapes;
 pub mod winding;

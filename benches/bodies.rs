@@ -1,0 +1,114 @@
+//! `cargo bench --bench bodies`: the cost of a body-domain lattice (cells cut by the
+//! body's surface: band cells through the Booleans, the rest untouched) against the same
+//! grid built as a plain box (`trim = boundary`), per cell built; and what the band holds
+//! (its triangles, those in octants that meet the surface, those whose own box meets it),
+//! the numbers that size a finer band.
+//!
+//! Environment: `FGLC_BENCH_BODY_N=N` (default 8): an N×N×(N/2) grid of 1 mm voxels with a
+//! round pad (cylinder of radius 0.45 N, the grid's height) as the body; uniform cells at
+//! 30 %, P = 8, tolerance 0.01 mm.
+
+mod common;
+
+use common::cpu_seconds;
+use fglc::body::cut;
+use fglc::body::scene::{self, Part};
+use fglc::body::shapes::Shape;
+use fglc::cell::map::VolumeFractionMap;
+use fglc::ir::{Grading, Grid, Trim, VoxelKind};
+use fglc::lattice::assemble::{self, LatticeParams};
+use fglc::lattice::grade;
+use std::time::Instant;
+
+fn main() {
+    let n: usize = std::env::var("FGLC_BENCH_BODY_N")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(8)
+        .max(2);
+    let nz = (n / 2).max(1);
+    let map = VolumeFractionMap::new(1.0, 8, 0.01).expect("map");
+    let grid = Grid {
+        nx: n,
+        ny: n,
+        nz,
+        voxel: 1.0,
+    };
+    let h = n as f64;
+    let part = Part {
+        body: Shape::Cylinder {
+            a: [h / 2.0, h / 2.0, 0.0],
+            b: [h / 2.0, h / 2.0, nz as f64],
+            r: 0.45 * h,
+        },
+        voids: vec![],
+        solids: vec![],
+        skin: None,
+    };
+    let diameter = |x: f64| map.diameter(x).ok();
+
+    // Body.
+    let (t, c) = (Instant::now(), cpu_seconds());
+    let geo = scene::geometry(&part, 0.01).expect("scene");
+    let kinds = cut::lattice_voxels(&grid, &geo.scene);
+    let gr = grade::grade(
+        &grid,
+        &kinds,
+        &Grading::Uniform(0.3),
+        None,
+        (0.0, 1.0),
+        &diameter,
+    )
+    .expect("grades");
+    let params = LatticeParams {
+        sides: 8,
+        tolerance: 0.01,
+        trim: Trim::None,
+        joint_offset: assemble::joint_offset(&grid, &gr, 8).expect("fits"),
+    };
+    let bl = cut::body_lattice(&grid, &gr, &params, &geo.scene).expect("cuts");
+    let (body_s, body_cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - c);
+    let body_cells = bl.kept_cells + bl.band_cells + bl.dropped_cells;
+
+    // Plain box of the same grid.
+    let kinds = vec![VoxelKind::Design; grid.num_voxels()];
+    let (t, c) = (Instant::now(), cpu_seconds());
+    let gr = grade::grade(
+        &grid,
+        &kinds,
+        &Grading::Uniform(0.3),
+        None,
+        (0.0, 1.0),
+        &diameter,
+    )
+    .expect("grades");
+    let params = LatticeParams {
+        trim: Trim::Boundary,
+        joint_offset: assemble::joint_offset(&grid, &gr, 8).expect("fits"),
+        ..params
+    };
+    let a = assemble::assemble(&grid, &gr, &params, &|_| {}).expect("assembles");
+    let (box_s, box_cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - c);
+    let box_cells = a.central_cells + a.connecting_cells;
+
+    println!("grid {n}x{n}x{nz}, round pad r = {:.2} mm", 0.45 * h);
+    println!(
+        "body: {body_cells} cells built (keep {} / band {} / drop {}), band {} triangles ({} in touching octants, {} touching), {} temporary caps, {:?}; cells {:.3} s, Booleans {:.3} s; wall {:.3} s, CPU {:.3} s; {} triangles out",
+        bl.kept_cells, bl.band_cells, bl.dropped_cells, bl.band_triangles,
+        bl.band_octant_triangles, bl.band_touching, bl.temporary_caps, bl.islands,
+        bl.cells_s, bl.boolean_s, body_s, body_cpu, bl.mesh.triangles.len()
+    );
+    println!(
+        "box:  {box_cells} cells built; cells {:.3} s, trim {:.3} s; wall {:.3} s, CPU {:.3} s; {} triangles out",
+        a.cells_s, a.trim_s, box_s, box_cpu, a.mesh.triangles.len()
+    );
+    println!(
+        "per cell: body {:.2} ms wall / {:.2} ms CPU, box {:.2} / {:.2}; ratio wall {:.2}, CPU {:.2}",
+        1e3 * body_s / body_cells as f64,
+        1e3 * body_cpu / body_cells as f64,
+        1e3 * box_s / box_cells as f64,
+        1e3 * box_cpu / box_cells as f64,
+        (body_s / body_cells as f64) / (box_s / box_cells as f64),
+        (body_cpu / body_cells as f64) / (box_cpu / box_cells as f64)
+    );
+}
