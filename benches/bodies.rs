@@ -92,6 +92,13 @@ fn main() {
     let box_cells = a.central_cells + a.connecting_cells;
 
     println!("grid {n}x{n}x{nz}, round pad r = {:.2} mm", 0.45 * h);
+    let dv = geo.design.signed_volume();
+    println!(
+        "design space {:.4} mm³, lattice {:.4} mm³: volume fraction {:.4} (cells at 0.30)",
+        dv,
+        bl.mesh.signed_volume(),
+        bl.mesh.signed_volume() / dv
+    );
     println!(
         "body: {body_cells} cells built (keep {} / band {} / drop {}), band {} triangles ({} in touching octants, {} touching), {} temporary caps, {:?}; cells {:.3} s, Booleans {:.3} s; wall {:.3} s, CPU {:.3} s; {} triangles out",
         bl.kept_cells, bl.band_cells, bl.dropped_cells, bl.band_triangles,

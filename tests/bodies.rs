@@ -325,7 +325,7 @@ fn bore_through_a_plate_is_round_and_verified() {
         let (_, rho, _, _) = bore.cylinder_coords(*p).unwrap();
         min_r = min_r.min(rho);
     }
-    assert!(min_r >= 1.2 - 1e-5 && min_r <= 1.2 + TOL, "{min_r}");
+    assert!((1.2 - 1e-5..=1.2 + TOL).contains(&min_r), "{min_r}");
 }
 
 // ---------------------------------------------------------------- shells
@@ -419,7 +419,7 @@ fn delta_at(f: f64) -> f64 {
     let g = grid_of([2, 2, 2]);
     let gr = grade::grade(
         &g,
-        &vec![fglc::ir::VoxelKind::Design; 8],
+        &[fglc::ir::VoxelKind::Design; 8],
         &Grading::Uniform(f),
         None,
         (0.0, 1.0),
@@ -593,13 +593,15 @@ fn rounded_block_with_skin_is_one_solid_with_a_cavity() {
     let (solids, cavities, _) = solids_and_cavities(&b.written);
     assert_eq!((solids, cavities), (1, 1));
     eprintln!("skin: {:?}", b.lattice.islands);
-    // Skin thickness: points at depth < t − tol below the exact surface are material.
+    // Skin thickness ≥ t − tol: every point from depth tol (the body's mesh lies within the
+    // chord tolerance inside the exact surface) to depth t below the exact surface is
+    // material.
     let out = InsideTest::new(&b.written);
     let exact = &part.body;
     for k in 0..400 {
         let u = (k * 7919 % 400) as f64 / 400.0;
         let w = (k * 104729 % 400) as f64 / 400.0;
-        let depth = (t - TOL) * ((k * 31 % 97) as f64 + 0.5) / 97.0;
+        let depth = TOL + (t - TOL) * ((k * 31 % 97) as f64 + 0.5) / 97.0;
         // A point on the side wall at parameter u, height w, `depth` inside.
         let shrunk = exact.offset(-depth).unwrap();
         let Shape::RoundedBox { lo, hi, r } = shrunk else {
@@ -631,7 +633,7 @@ fn booleans_are_deterministic() {
     let grid = grid_of([2, 2, 2]);
     let gr = grade::grade(
         &grid,
-        &vec![fglc::ir::VoxelKind::Design; 8],
+        &[fglc::ir::VoxelKind::Design; 8],
         &Grading::Uniform(0.3),
         None,
         (0.0, 1.0),

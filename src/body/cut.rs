@@ -15,6 +15,7 @@
 //! - `Band`: the box meets either surface. Band cells are welded into one mesh, every
 //!   joint ring whose partner cell is not in the band is closed by a temporary fan cap,
 //!   and the Booleans `(band ∩ C) ∪ S` run on that mesh only.
+//!
 //! A ring between a band cell and a kept cell lies in the kept cell's box, clear of every
 //! surface by the margin, so its temporary cap comes out of the Booleans untouched, with
 //! its ring vertices' bits unchanged; the caps are then removed (every triangle on a cap

@@ -51,13 +51,13 @@ pub enum Shape {
 /// Sides of a polygon approximating a circle of radius `r` within chord error `tol`
 /// (the sagitta r·(1 − cos(π/n)) ≤ tol), a multiple of 4 and at least 8.
 pub fn circle_sides(r: f64, tol: f64) -> usize {
-    if !(r > 0.0) || !(tol > 0.0) {
+    if r.is_nan() || tol.is_nan() || r <= 0.0 || tol <= 0.0 {
         return 8;
     }
     let x = (1.0 - tol / r).clamp(-1.0, 1.0);
     let n = (std::f64::consts::PI / x.acos()).ceil();
     let n = if n.is_finite() { n as usize } else { 4096 };
-    (n.clamp(8, 4096) + 3) / 4 * 4
+    n.clamp(8, 4096).div_ceil(4) * 4
 }
 
 /// Vertex radius of an n-gon for a circle of radius r on the given side.
