@@ -207,7 +207,7 @@ fn thin_and_holed_domains_give_connected_load_paths() {
                 assert_eq!(*rho, 0.0);
             }
         }
-        let target = d.optimize.unwrap().volume_fraction;
+        let target = d.optimize.unwrap().target_density;
         assert!((r.volume_fraction - target).abs() < 2e-3, "{spec}");
         insta::with_settings!({snapshot_path => "../golden/optimize", prepend_module_to_snapshot => false}, {
             insta::assert_snapshot!(format!("summary@{spec}"), summary(&d, &r));

@@ -46,7 +46,7 @@ pub fn cantilever(nx: usize, ny: usize, nz: usize) -> Design {
             force: [0.0, -((nz + 1) as f64), 0.0],
         }],
         optimize: Some(Optimize {
-            volume_fraction: 0.3,
+            target_density: 0.3,
             penalty: 3.0,
             filter_radius: 1.5,
             max_iterations: 200,

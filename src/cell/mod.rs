@@ -305,13 +305,8 @@ impl CellError {
     }
 }
 
-/// Fewest sides: a triangle. The node's connector gives each of the 3 cube faces at a
-/// corner at least one ring vertex for any P ≥ 3.
-pub const MIN_SIDES: usize = 3;
-
-/// More sides than this buys nothing (the spline of a 64-gon is round to 1e-4 D) and only
-/// multiplies the control net.
-pub const MAX_SIDES: usize = 64;
+/// The range of sides P, with its reasons, is the IR's (one copy, which `lower` checks).
+pub use crate::ir::{MAX_SIDES, MIN_SIDES};
 
 fn positive(name: &'static str, x: f64) -> Result<(), CellError> {
     if x.is_finite() && x > 0.0 {

@@ -20,7 +20,7 @@ pub fn cell(
         Some(path) => Some(mesh_format(path)?),
         None => None,
     };
-    let tol = tolerance.unwrap_or(size / 100.0);
+    let tol = tolerance.unwrap_or_else(|| crate::ir::default_tolerance(size));
     let c = cell::standalone(size, diameter, sides, tol)
         .map_err(|e| Failure::input(e.to_diagnostic()))?;
     let s = c.summary(size, diameter);

@@ -97,6 +97,15 @@ fn node_bounds(grid: &Grid, nodes: &[usize]) -> String {
 
 impl fmt::Display for Design {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.write_grid(f)?;
+        self.write_boundary(f)?;
+        self.write_settings(f)
+    }
+}
+
+impl Design {
+    /// The name, the grid, the voxel counts and (for small grids) the voxel map.
+    fn write_grid(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let g = &self.grid;
         writeln!(f, "design {}", self.name)?;
         writeln!(
@@ -145,6 +154,12 @@ impl fmt::Display for Design {
                 "voxel map: omitted (more than {MAP_MAX_VOXELS} voxels or {MAP_MAX_NX} along x)"
             )?;
         }
+        Ok(())
+    }
+
+    /// The material, the supports and the loads.
+    fn write_boundary(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let g = &self.grid;
         writeln!(
             f,
             "material: youngs_modulus {} MPa, poisson_ratio {}",
@@ -180,11 +195,16 @@ impl fmt::Display for Design {
             )?;
             f.write_str(&node_list(&l.nodes, "    "))?;
         }
+        Ok(())
+    }
+
+    /// The optimizer, lattice, DFAM, analysis and output settings.
+    fn write_settings(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match &self.optimize {
             Some(o) => writeln!(
                 f,
                 "optimize: volume_fraction {}, penalty {}, filter_radius {} mm, max_iterations {}, tolerance {}, move_limit {}",
-                num(o.volume_fraction),
+                num(o.target_density),
                 num(o.penalty),
                 num(o.filter_radius),
                 o.max_iterations,

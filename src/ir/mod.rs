@@ -146,7 +146,10 @@ impl Load {
 /// SIMP compliance minimisation settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Optimize {
-    pub volume_fraction: f64,
+    /// The mean density the optimizer aims at over the design voxels (the spec's
+    /// `optimize.volume_fraction`), in (0, 1]. Not a cell's volume fraction (that is the
+    /// grading's), nor the part's achieved one (that is the report's).
+    pub target_density: f64,
     pub penalty: f64,
     /// Density filter radius, mm.
     pub filter_radius: f64,
@@ -160,17 +163,19 @@ pub enum CellKind {
     Bcc,
 }
 
+/// How each design cell's volume fraction (its material volume over its own volume) is
+/// chosen. Fractions lie in (0, 1], `min ≤ max`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Grading {
-    /// Cell volume fraction `min + (max - min)·ρ`.
+    /// Cell volume fraction `min + (max - min)·ρ`, ρ the cell's filtered density.
     Density { min: f64, max: f64 },
-    /// Every design voxel at this volume fraction.
+    /// Every design cell at this volume fraction.
     Uniform(f64),
 }
 
 impl Grading {
-    /// The (smallest, largest) volume fraction this grading can ask for.
-    pub fn range(&self) -> (f64, f64) {
+    /// The (smallest, largest) cell volume fraction this grading can ask for.
+    pub fn cell_fraction_range(&self) -> (f64, f64) {
         match *self {
             Grading::Density { min, max } => (min, max),
             Grading::Uniform(f) => (f, f),
@@ -184,11 +189,27 @@ pub enum Trim {
     None,
 }
 
+/// Fewest sides of a strut control polygon: a triangle. The cell's node connector gives
+/// each of the 3 cube faces at a corner at least one ring vertex for any P ≥ 3.
+pub const MIN_SIDES: usize = 3;
+
+/// Most sides of a strut control polygon. More buys nothing (the spline of a 64-gon is
+/// round to 1e-4 D) and only multiplies the control net and the triangles.
+pub const MAX_SIDES: usize = 64;
+
+/// The default chord tolerance of the lattice surface (LANGUAGE.md `lattice.tolerance`:
+/// chosen for printing) for a unit cell of edge `cell` (mm): one hundredth of the edge,
+/// far below a printer's resolution at the cell sizes fglc builds. The one place this
+/// default is decided; `fglc cell` uses it too.
+pub fn default_tolerance(cell: f64) -> f64 {
+    cell / 100.0
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lattice {
     pub cell: CellKind,
     pub grading: Grading,
-    /// Sides P of the strut control polygons (≥ 3).
+    /// Sides P of the strut control polygons, in `MIN_SIDES..=MAX_SIDES`.
     pub sides: usize,
     /// Largest allowed distance between triangles and the exact surface, mm.
     pub tolerance: f64,

@@ -72,7 +72,7 @@ pub fn volume_fractions(
     grading: &Grading,
     densities: Option<&[f64]>,
 ) -> Result<Vec<Option<f64>>, Diagnostic> {
-    let (lo, hi) = grading.range();
+    let (lo, hi) = grading.cell_fraction_range();
     let rho = match (grading, densities) {
         (Grading::Density { .. }, None) => {
             return Err(Diagnostic::error(

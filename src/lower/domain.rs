@@ -3,7 +3,8 @@
 
 use super::keys::Keys;
 use super::polygon::{self, Defect, MAX_POLYGON_VERTICES};
-use super::values::{num, Bound, Dim};
+use super::table::{BOX, POLYGON, SIZE, VOXEL, Z};
+use super::values::{num, Dim};
 use super::Lowerer;
 use crate::diag::{Diagnostic, Span};
 use crate::ir::{Grid, VoxelKind};
@@ -99,11 +100,8 @@ impl Lowerer {
     pub(super) fn domain(&mut self, block: &Block) {
         self.in_domain = true;
         let keys = self.keys(block, &["void", "solid"]);
-        let voxel = self.require(&keys, "voxel", "1 mm").and_then(|v| {
-            let h = self.quantity(v, Dim::Length, "voxel")?;
-            self.in_range(h, v, "voxel", Bound::Open(0.0), Bound::None, "mm")
-        });
-        let size_v = self.require(&keys, "size", "[20 mm, 10 mm, 1 mm]");
+        let voxel = self.setting(&keys, &VOXEL);
+        let size_v = self.value(&keys, &SIZE);
         if let Some(v) = size_v {
             self.spans.domain_size = Some(v.span);
         }
@@ -119,9 +117,9 @@ impl Lowerer {
     }
 
     fn size(&mut self, v: &Value) -> Option<[f64; 3]> {
-        let xs = self.vector(v, "size", 3, "[20 mm, 10 mm, 1 mm]", |s, item| {
-            let x = s.quantity(item, Dim::Length, "size")?;
-            s.in_range(x, item, "size", Bound::Open(0.0), Bound::None, "mm")
+        let xs = self.vector(v, SIZE.name, 3, "[20 mm, 10 mm, 1 mm]", |s, item| {
+            let x = s.quantity(item, Dim::Length, SIZE.name)?;
+            s.within(&SIZE, x, item)
         })?;
         Some([xs[0], xs[1], xs[2]])
     }
@@ -294,9 +292,9 @@ impl Lowerer {
             b.kind.name,
             b.name.as_ref().map_or("", |n| &n.name)
         );
-        let shape_box = keys.get("box");
-        let shape_poly = keys.get("polygon");
-        let z = keys.get("z");
+        let shape_box = keys.get(BOX.name);
+        let shape_poly = keys.get(POLYGON.name);
+        let z = keys.get(Z.name);
         let region = match (shape_box, shape_poly) {
             (None, None) => {
                 self.err(
@@ -323,63 +321,8 @@ impl Lowerer {
                 );
                 return None;
             }
-            (Some(bv), None) => {
-                if let Some(zv) = z {
-                    self.err(
-                        Diagnostic::error(
-                            "fgl::lower::z_without_polygon",
-                            "`z` limits a polygon's extrusion; a box has its own z range",
-                        )
-                        .with_label(zv.span, "not used by a box")
-                        .with_help("remove `z`, or give the box's z range in its corners"),
-                    );
-                }
-                let [lo, hi] = self.box_corners(bv, "box")?;
-                let h = grid.voxel;
-                Region {
-                    solid,
-                    columns: Columns::Rect(
-                        centre_range(lo[0], hi[0], h, grid.nx),
-                        centre_range(lo[1], hi[1], h, grid.ny),
-                    ),
-                    layers: centre_range(lo[2], hi[2], h, grid.nz),
-                }
-            }
-            (None, Some(pv)) => {
-                let pts = self.polygon(pv)?;
-                let (z0, z1) = match z {
-                    None => (f64::NEG_INFINITY, f64::INFINITY),
-                    Some(zv) => {
-                        let xs = self.vector(zv, "z", 2, "[0 mm, 1 mm]", |s, item| {
-                            s.quantity(item, Dim::Length, "z")
-                        })?;
-                        (xs[0].min(xs[1]), xs[0].max(xs[1]))
-                    }
-                };
-                // Decide each column of voxel centres once, then extrude.
-                let columns = match polygon::fill_columns(&pts, grid.nx, grid.ny, grid.voxel) {
-                    Ok(c) => c,
-                    Err(work) => {
-                        self.err(
-                            Diagnostic::error(
-                                "fgl::lower::region_too_complex",
-                                format!(
-                                    "filling this polygon on the voxel grid would take about {work} edge crossings; fglc allows at most {}",
-                                    polygon::MAX_FILL_CROSSINGS
-                                ),
-                            )
-                            .with_label(pv.span, "too many vertices for this many voxel rows")
-                            .with_help("use fewer vertices or a larger voxel"),
-                        );
-                        return None;
-                    }
-                };
-                Region {
-                    solid,
-                    columns: Columns::Mask(columns),
-                    layers: centre_range(z0, z1, grid.voxel, grid.nz),
-                }
-            }
+            (Some(bv), None) => self.box_region(bv, z, solid, grid)?,
+            (None, Some(pv)) => self.polygon_region(pv, z, solid, grid)?,
         };
         let count = match &region.columns {
             Columns::Rect(ri, rj) => ri.len() * rj.len() * region.layers.len(),
@@ -406,6 +349,80 @@ impl Lowerer {
             return None;
         }
         Some(region)
+    }
+
+    /// A `box` region: the voxels whose centres lie inside the box.
+    fn box_region(
+        &mut self,
+        bv: &Value,
+        z: Option<&Value>,
+        solid: bool,
+        grid: Grid,
+    ) -> Option<Region> {
+        if let Some(zv) = z {
+            self.err(
+                Diagnostic::error(
+                    "fgl::lower::z_without_polygon",
+                    "`z` limits a polygon's extrusion; a box has its own z range",
+                )
+                .with_label(zv.span, "not used by a box")
+                .with_help("remove `z`, or give the box's z range in its corners"),
+            );
+        }
+        let [lo, hi] = self.box_corners(bv, "box")?;
+        let h = grid.voxel;
+        Some(Region {
+            solid,
+            columns: Columns::Rect(
+                centre_range(lo[0], hi[0], h, grid.nx),
+                centre_range(lo[1], hi[1], h, grid.ny),
+            ),
+            layers: centre_range(lo[2], hi[2], h, grid.nz),
+        })
+    }
+
+    /// A `polygon` region: the voxel columns whose centres lie inside the polygon,
+    /// through the whole height or the layers whose centres lie in `z`.
+    fn polygon_region(
+        &mut self,
+        pv: &Value,
+        z: Option<&Value>,
+        solid: bool,
+        grid: Grid,
+    ) -> Option<Region> {
+        let pts = self.polygon(pv)?;
+        let (z0, z1) = match z {
+            None => (f64::NEG_INFINITY, f64::INFINITY),
+            Some(zv) => {
+                let xs = self.vector(zv, "z", 2, "[0 mm, 1 mm]", |s, item| {
+                    s.quantity(item, Dim::Length, "z")
+                })?;
+                (xs[0].min(xs[1]), xs[0].max(xs[1]))
+            }
+        };
+        // Decide each column of voxel centres once, then extrude.
+        let columns = match polygon::fill_columns(&pts, grid.nx, grid.ny, grid.voxel) {
+            Ok(c) => c,
+            Err(work) => {
+                self.err(
+                    Diagnostic::error(
+                        "fgl::lower::region_too_complex",
+                        format!(
+                            "filling this polygon on the voxel grid would take about {work} edge crossings; fglc allows at most {}",
+                            polygon::MAX_FILL_CROSSINGS
+                        ),
+                    )
+                    .with_label(pv.span, "too many vertices for this many voxel rows")
+                    .with_help("use fewer vertices or a larger voxel"),
+                );
+                return None;
+            }
+        };
+        Some(Region {
+            solid,
+            columns: Columns::Mask(columns),
+            layers: centre_range(z0, z1, grid.voxel, grid.nz),
+        })
     }
 
     /// `box([x0, y0, z0], [x1, y1, z1])` → (min corner, max corner), corners in any order.

@@ -1,54 +1,17 @@
 //! The keys of one block: unknown keys (with "did you mean"), duplicate keys (pointing at
-//! both), sub-blocks where none belong, and missing required keys.
+//! both), sub-blocks where none belong, and missing required keys. Which keys a block has
+//! comes from the key table (`table.rs`).
 
 use super::suggest::did_you_mean;
+use super::table;
 use super::values::list;
 use super::Lowerer;
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast::{Assign, Block, Item, Value};
 use std::collections::BTreeMap;
 
-/// Which block each key of the language belongs to, so that a key in the wrong block gets
-/// "`voxel` belongs in `domain`".
-pub const ALL_KEYS: &[(&str, &[&str])] = &[
-    ("domain", &["size", "voxel"]),
-    ("void", &["box", "polygon", "z"]),
-    ("solid", &["box", "polygon", "z"]),
-    ("material", &["youngs_modulus", "poisson_ratio"]),
-    ("support", &["on", "fix"]),
-    ("load", &["on", "force"]),
-    (
-        "optimize",
-        &[
-            "volume_fraction",
-            "penalty",
-            "filter_radius",
-            "max_iterations",
-            "tolerance",
-            "move_limit",
-        ],
-    ),
-    (
-        "lattice",
-        &["cell", "grading", "sides", "tolerance", "trim"],
-    ),
-    (
-        "dfam",
-        &[
-            "min_strut_diameter",
-            "max_strut_diameter",
-            "self_supporting_angle",
-            "build_direction",
-            "min_pore",
-            "build_volume",
-        ],
-    ),
-    ("analyze", &["compare", "resolution"]),
-    ("output", &["mesh", "report", "preview", "density"]),
-];
-
 /// The keys of one block, after unknown and duplicate keys were reported.
-pub struct Keys<'a> {
+pub(super) struct Keys<'a> {
     pub kind: &'a str,
     /// The block's header (kind and name), for "missing key" labels.
     pub header: Span,
@@ -63,19 +26,13 @@ impl<'a> Keys<'a> {
     }
 }
 
-pub fn keys_of(kind: &str) -> &'static [&'static str] {
-    ALL_KEYS
-        .iter()
-        .find(|(k, _)| *k == kind)
-        .map_or(&[], |(_, keys)| *keys)
-}
-
 impl Lowerer {
     /// Sort the items of `block` into keys and allowed sub-blocks, reporting everything
     /// else. `sub_blocks` lists the kinds of sub-block allowed inside.
     pub(super) fn keys<'a>(&mut self, block: &'a Block, sub_blocks: &[&str]) -> Keys<'a> {
         let kind = block.kind.name.as_str();
-        let known = keys_of(kind);
+        let known = table::key_names(kind);
+        let known = known.as_slice();
         let header = match &block.name {
             Some(n) => block.kind.span.join(n.span),
             None => block.kind.span,
@@ -127,11 +84,7 @@ impl Lowerer {
             format!("unknown key `{key}` in `{kind}`"),
         )
         .with_label(a.key.span, "not a key of this block");
-        let elsewhere: Vec<&str> = ALL_KEYS
-            .iter()
-            .filter(|(b, keys)| *b != kind && keys.contains(&key))
-            .map(|(b, _)| *b)
-            .collect();
+        let elsewhere: Vec<&str> = table::blocks_with(key).filter(|b| *b != kind).collect();
         d = if let Some(s) = did_you_mean(key, known) {
             self.misspelt.insert(format!("{kind}.{s}"));
             d.with_help(format!("did you mean `{s}`?"))
@@ -158,7 +111,7 @@ impl Lowerer {
         } else {
             format!("`{parent}` can hold the blocks {}", list(allowed))
         };
-        let help = if super::TOP_BLOCKS.contains(&name) {
+        let help = if table::TOP_BLOCKS.contains(&name) {
             format!("`{name}` is a block of its own inside `design`; move it out of `{parent}`")
         } else {
             help
@@ -186,19 +139,5 @@ impl Lowerer {
             .with_label(keys.header, format!("`{key}` is missing in this block"))
             .with_help(format!("add `{key} = {example}`")),
         );
-    }
-
-    /// A required key's value, or a "missing key" error.
-    pub(super) fn require<'a>(
-        &mut self,
-        keys: &Keys<'a>,
-        key: &str,
-        example: &str,
-    ) -> Option<&'a Value> {
-        let v = keys.get(key);
-        if v.is_none() {
-            self.missing_key(keys, key, example);
-        }
-        v
     }
 }

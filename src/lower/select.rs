@@ -5,7 +5,7 @@ use super::values::{list, num, Dim};
 use super::Lowerer;
 use crate::diag::Diagnostic;
 use crate::ir::{Grid, VoxelKind};
-use crate::syntax::ast::{Value, ValueKind};
+use crate::syntax::ast::{Arg, Value, ValueKind};
 
 /// How far outside a `box` selection a node may lie and still count, relative to the voxel
 /// edge. Node positions are `i·h`; a box written as `box([0 mm, ...], [20 mm, ...])` must
@@ -38,90 +38,10 @@ impl Lowerer {
             return None;
         };
         let all: Vec<usize> = match name.name.as_str() {
-            "face" => {
-                let [f] = self.face_args::<1>(v, args)?;
-                let mut lo = [0, 0, 0];
-                let mut hi = [grid.nx, grid.ny, grid.nz];
-                let at = if f.max { hi[f.axis] } else { 0 };
-                lo[f.axis] = at;
-                hi[f.axis] = at;
-                node_range(grid, lo, hi)
-            }
-            "edge" => {
-                let [f1, f2] = self.face_args::<2>(v, args)?;
-                if f1.axis == f2.axis {
-                    self.err(
-                        Diagnostic::error(
-                            "fgl::lower::parallel_faces",
-                            "an edge needs two faces on different axes",
-                        )
-                        .with_label(v.span, "these faces are parallel and share no node")
-                        .with_help("for example `edge(x_max, y_min)`"),
-                    );
-                    return None;
-                }
-                let mut lo = [0, 0, 0];
-                let mut hi = [grid.nx, grid.ny, grid.nz];
-                for f in [f1, f2] {
-                    let at = if f.max { hi[f.axis] } else { 0 };
-                    lo[f.axis] = at;
-                    hi[f.axis] = at;
-                }
-                node_range(grid, lo, hi)
-            }
-            "point" => {
-                if args.len() != 1 || args[0].name.is_some() {
-                    self.selection_arity(v, "point([x, y, z])");
-                    return None;
-                }
-                let p = self.vec3(&args[0].value, Dim::Length, "point")?;
-                let size = grid.size();
-                let tol = SELECT_REL_TOL * grid.voxel;
-                if (0..3).any(|a| p[a] < -tol || p[a] > size[a] + tol) {
-                    self.err(
-                        Diagnostic::error(
-                            "fgl::lower::point_outside",
-                            format!(
-                                "the point [{} mm, {} mm, {} mm] lies outside the domain",
-                                num(p[0]),
-                                num(p[1]),
-                                num(p[2])
-                            ),
-                        )
-                        .with_label(args[0].value.span, "outside the domain box")
-                        .with_help(format!(
-                            "the domain is [0, {}] × [0, {}] × [0, {}] mm",
-                            num(size[0]),
-                            num(size[1]),
-                            num(size[2])
-                        )),
-                    );
-                    return None;
-                }
-                let n = [grid.nx, grid.ny, grid.nz];
-                let ijk: Vec<usize> = (0..3)
-                    .map(|a| ((p[a] / grid.voxel).round().max(0.0) as usize).min(n[a]))
-                    .collect();
-                vec![grid.node_index(ijk[0], ijk[1], ijk[2])]
-            }
-            "box" => {
-                let [lo, hi] = self.box_corners(v, "on")?;
-                let tol = SELECT_REL_TOL * grid.voxel;
-                let n = [grid.nx, grid.ny, grid.nz];
-                let mut ilo = [0usize; 3];
-                let mut ihi = [0usize; 3];
-                for a in 0..3 {
-                    // Nodes i with lo - tol <= i·h <= hi + tol.
-                    let first = ((lo[a] - tol) / grid.voxel).ceil().max(0.0);
-                    let last = ((hi[a] + tol) / grid.voxel).floor().min(n[a] as f64);
-                    if first > last {
-                        return self.empty_selection(v, key, 0);
-                    }
-                    ilo[a] = first as usize;
-                    ihi[a] = last as usize;
-                }
-                node_range(grid, ilo, ihi)
-            }
+            "face" => self.face_nodes(v, args, grid)?,
+            "edge" => self.edge_nodes(v, args, grid)?,
+            "point" => self.point_node(v, args, grid)?,
+            "box" => self.box_nodes(v, key, grid)?,
             other => {
                 let help = match super::suggest::did_you_mean(other, SELECTIONS) {
                     Some(s) => format!(
@@ -150,6 +70,99 @@ impl Lowerer {
             return self.empty_selection(v, key, total);
         }
         Some(kept)
+    }
+
+    /// `face(F)`: the nodes on that face of the grid box.
+    fn face_nodes(&mut self, v: &Value, args: &[Arg], grid: Grid) -> Option<Vec<usize>> {
+        let [f] = self.face_args::<1>(v, args)?;
+        let mut lo = [0, 0, 0];
+        let mut hi = [grid.nx, grid.ny, grid.nz];
+        let at = if f.max { hi[f.axis] } else { 0 };
+        lo[f.axis] = at;
+        hi[f.axis] = at;
+        Some(node_range(grid, lo, hi))
+    }
+
+    /// `edge(F1, F2)`: the nodes on both faces, which must be on different axes.
+    fn edge_nodes(&mut self, v: &Value, args: &[Arg], grid: Grid) -> Option<Vec<usize>> {
+        let [f1, f2] = self.face_args::<2>(v, args)?;
+        if f1.axis == f2.axis {
+            self.err(
+                Diagnostic::error(
+                    "fgl::lower::parallel_faces",
+                    "an edge needs two faces on different axes",
+                )
+                .with_label(v.span, "these faces are parallel and share no node")
+                .with_help("for example `edge(x_max, y_min)`"),
+            );
+            return None;
+        }
+        let mut lo = [0, 0, 0];
+        let mut hi = [grid.nx, grid.ny, grid.nz];
+        for f in [f1, f2] {
+            let at = if f.max { hi[f.axis] } else { 0 };
+            lo[f.axis] = at;
+            hi[f.axis] = at;
+        }
+        Some(node_range(grid, lo, hi))
+    }
+
+    /// `point([x, y, z])`: the one node nearest a point inside the grid box.
+    fn point_node(&mut self, v: &Value, args: &[Arg], grid: Grid) -> Option<Vec<usize>> {
+        if args.len() != 1 || args[0].name.is_some() {
+            self.selection_arity(v, "point([x, y, z])");
+            return None;
+        }
+        let p = self.vec3(&args[0].value, Dim::Length, "point")?;
+        let size = grid.size();
+        let tol = SELECT_REL_TOL * grid.voxel;
+        if (0..3).any(|a| p[a] < -tol || p[a] > size[a] + tol) {
+            self.err(
+                Diagnostic::error(
+                    "fgl::lower::point_outside",
+                    format!(
+                        "the point [{} mm, {} mm, {} mm] lies outside the domain",
+                        num(p[0]),
+                        num(p[1]),
+                        num(p[2])
+                    ),
+                )
+                .with_label(args[0].value.span, "outside the domain box")
+                .with_help(format!(
+                    "the domain is [0, {}] × [0, {}] × [0, {}] mm",
+                    num(size[0]),
+                    num(size[1]),
+                    num(size[2])
+                )),
+            );
+            return None;
+        }
+        let n = [grid.nx, grid.ny, grid.nz];
+        let ijk: Vec<usize> = (0..3)
+            .map(|a| ((p[a] / grid.voxel).round().max(0.0) as usize).min(n[a]))
+            .collect();
+        Some(vec![grid.node_index(ijk[0], ijk[1], ijk[2])])
+    }
+
+    /// `box([x0, y0, z0], [x1, y1, z1])`: every node inside, boundary included (within
+    /// [`SELECT_REL_TOL`]).
+    fn box_nodes(&mut self, v: &Value, key: &str, grid: Grid) -> Option<Vec<usize>> {
+        let [lo, hi] = self.box_corners(v, "on")?;
+        let tol = SELECT_REL_TOL * grid.voxel;
+        let n = [grid.nx, grid.ny, grid.nz];
+        let mut ilo = [0usize; 3];
+        let mut ihi = [0usize; 3];
+        for a in 0..3 {
+            // Nodes i with lo - tol <= i·h <= hi + tol.
+            let first = ((lo[a] - tol) / grid.voxel).ceil().max(0.0);
+            let last = ((hi[a] + tol) / grid.voxel).floor().min(n[a] as f64);
+            if first > last {
+                return self.empty_selection(v, key, 0);
+            }
+            ilo[a] = first as usize;
+            ihi[a] = last as usize;
+        }
+        Some(node_range(grid, ilo, ihi))
     }
 
     fn empty_selection(&mut self, v: &Value, key: &str, before_void: usize) -> Option<Vec<usize>> {
@@ -186,11 +199,7 @@ impl Lowerer {
         );
     }
 
-    fn face_args<const N: usize>(
-        &mut self,
-        v: &Value,
-        args: &[crate::syntax::ast::Arg],
-    ) -> Option<[Face; N]> {
+    fn face_args<const N: usize>(&mut self, v: &Value, args: &[Arg]) -> Option<[Face; N]> {
         let form = if N == 1 {
             "face(x_min)"
         } else {

@@ -2,6 +2,7 @@
 //! selections, and the DFAM hook with a closed-form cell map.
 
 use super::*;
+use std::path::PathBuf;
 
 /// The cantilever of LANGUAGE.md §1 with `extra` spliced into the design block.
 fn spec(domain_extra: &str, extra: &str) -> String {

@@ -91,10 +91,6 @@ pub enum Bound {
 }
 
 impl Lowerer {
-    pub(super) fn err(&mut self, d: Diagnostic) {
-        self.diags.push(d);
-    }
-
     /// A plain number (no unit), finite.
     pub(super) fn number(&mut self, v: &Value, key: &str) -> Option<f64> {
         match &v.kind {

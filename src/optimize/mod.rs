@@ -202,7 +202,7 @@ pub fn optimize(
         .iter()
         .map(|&k| {
             if k == VoxelKind::Design {
-                settings.volume_fraction
+                settings.target_density
             } else {
                 passive(k)
             }
@@ -218,7 +218,7 @@ pub fn optimize(
     let mut compliance = 0.0;
     let mut change = 1.0f64;
     let mut iteration = 0;
-    let target = settings.volume_fraction * n_design as f64;
+    let target = settings.target_density * n_design as f64;
     let design_sum = |v: &[f64]| -> f64 {
         let masked: Vec<f64> = v
             .par_iter()

@@ -19,7 +19,7 @@
 use super::ast::*;
 
 /// Lines longer than this are broken where the layout can break them (lists).
-pub const MAX_WIDTH: usize = 100;
+pub(crate) const MAX_WIDTH: usize = 100;
 
 /// The canonical text of a parsed spec. `src` is the text `spec` was parsed from.
 pub fn format(spec: &Spec, src: &str) -> String {
@@ -245,7 +245,7 @@ fn value_text(v: &Value, col: usize, indent: &str) -> String {
 }
 
 /// A value on one line.
-pub fn one_line(v: &Value) -> String {
+pub(crate) fn one_line(v: &Value) -> String {
     match &v.kind {
         ValueKind::Quantity { text, unit, .. } => match unit {
             Some(u) => format!("{text} {}", u.name),

@@ -6,6 +6,6 @@
 
 pub mod ast;
 pub mod format;
-pub mod parser;
+mod parser;
 
 pub use parser::parse;

@@ -1,0 +1,85 @@
+//! The `output` block: the files a build writes, each named by a string whose extension
+//! chooses the format. Paths stay as written; the driver resolves them against the spec's
+//! folder or `-o DIR`.
+
+use super::table::{DENSITY, MESH, PREVIEW, REPORT};
+use super::Lowerer;
+use crate::diag::Diagnostic;
+use crate::ir::{MeshFormat, Output};
+use crate::syntax::ast::Block;
+use std::path::PathBuf;
+
+impl Lowerer {
+    pub(super) fn output(&mut self, b: &Block, design: &str) -> Option<Output> {
+        let keys = self.keys(b, &[]);
+        let mut out = default_output(design);
+        let mut ok = true;
+        const MESH_EXT: &[&str] = &["stl", "obj", "ply", "3mf"];
+        for key in [MESH.name, REPORT.name, PREVIEW.name, DENSITY.name] {
+            let Some(v) = keys.get(key) else { continue };
+            let (allowed, example): (&[&str], &str) = match key {
+                "mesh" => (MESH_EXT, "\"part.stl\""),
+                "report" => (&["json"], "\"part.report.json\""),
+                "preview" => (&["png"], "\"part.png\""),
+                _ => (&["vti"], "\"part.vti\""),
+            };
+            let Some(s) = self.string(v, key, example) else {
+                ok = false;
+                continue;
+            };
+            let path = PathBuf::from(s);
+            let ext = path
+                .extension()
+                .and_then(|e| e.to_str())
+                .map(|e| e.to_ascii_lowercase());
+            let valid_name = !s.trim().is_empty() && !s.ends_with('/') && !s.ends_with('\\');
+            match ext {
+                Some(e) if valid_name && allowed.contains(&e.as_str()) => match key {
+                    "mesh" => {
+                        out.mesh_format = match e.as_str() {
+                            "stl" => MeshFormat::Stl,
+                            "obj" => MeshFormat::Obj,
+                            "ply" => MeshFormat::Ply,
+                            _ => MeshFormat::ThreeMf,
+                        };
+                        out.mesh = path;
+                    }
+                    "report" => out.report = path,
+                    "preview" => out.preview = Some(path),
+                    _ => out.density = Some(path),
+                },
+                _ => {
+                    self.err(
+                        Diagnostic::error(
+                            "fgl::lower::bad_extension",
+                            format!(
+                                "`{key}` must be a file name ending in {}",
+                                allowed
+                                    .iter()
+                                    .map(|e| format!("`.{e}`"))
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            ),
+                        )
+                        .with_label(v.span, "the format is chosen by the extension")
+                        .with_help(format!("for example `{key} = {example}`")),
+                    );
+                    ok = false;
+                }
+            }
+        }
+        ok.then_some(out)
+    }
+}
+
+/// The outputs of a spec without an `output` block: `<design>.stl` and
+/// `<design>.report.json` (LANGUAGE.md `output`).
+pub(super) fn default_output(design: &str) -> Output {
+    Output {
+        mesh: PathBuf::from(format!("{design}.stl")),
+        mesh_format: MeshFormat::Stl,
+        report: PathBuf::from(format!("{design}.report.json")),
+        preview: None,
+        density: None,
+    }
+}
