@@ -514,3 +514,191 @@ fn load_design_and_the_dfam_step() {
     assert_eq!(fail.exit, 2);
     assert!(fail.source.is_some());
 }
+
+/// The cantilever of `specs/` with `extra` lines of keys inserted into its `material`.
+fn with_material_keys(n: usize) -> String {
+    let text = std::fs::read_to_string(root().join("specs/cantilever.fgl")).expect("spec");
+    let keys: String = (0..n).map(|i| format!("    bogus_{i} = 1 mm\n")).collect();
+    text.replace(
+        "    poisson_ratio  = 0.3\n",
+        &format!("    poisson_ratio  = 0.3\n{keys}"),
+    )
+}
+
+/// Issue 13.9: thousands of errors of meaning print a screenful and take linear time. (The
+/// front end once took 21 s of CPU and printed 220 000 lines for 20 000 unknown keys, and
+/// did not finish 400 000 in two minutes.)
+#[test]
+fn many_errors_are_capped_and_take_linear_time() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let p = dir.path().join("many.fgl");
+    std::fs::write(&p, with_material_keys(20_000)).expect("write");
+    let start = std::time::Instant::now();
+    let out = fglc(&["check", &p.to_string_lossy()]);
+    let took = start.elapsed();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let lines = err.lines().count();
+    assert!(lines < 400, "{lines} lines for 20 000 errors");
+    assert!(err.contains("19980 more errors not shown"), "{err}");
+    assert!(took.as_secs_f64() < 20.0, "20 000 errors took {took:?}");
+
+    let text = with_material_keys(400_000);
+    let start = std::time::Instant::now();
+    let diags = fglc::lower::compile(&SourceFile::new("many.fgl", text.as_str()))
+        .expect_err("unknown keys");
+    let rendered = render(
+        &diags,
+        Some(&SourceFile::new("many.fgl", text.as_str())),
+        false,
+    );
+    let took = start.elapsed();
+    assert_eq!(diags.len(), fglc::lower::MAX_ERRORS + 1);
+    assert_eq!(diags[0].code, "fgl::lower::unknown_key");
+    assert!(diags[0].message.contains("bogus_0"), "{}", diags[0].message);
+    assert!(
+        diags[19].message.contains("bogus_19"),
+        "{}",
+        diags[19].message
+    );
+    assert_eq!(diags[20].code, "fgl::lower::too_many_errors");
+    assert!(
+        diags[20].message.starts_with("399980 more"),
+        "{}",
+        diags[20].message
+    );
+    assert!(rendered.lines().count() < 400);
+    assert!(took.as_secs_f64() < 30.0, "400 000 errors took {took:?}");
+}
+
+/// A spec larger than the front end reads is refused before parsing.
+#[test]
+fn oversized_spec_is_refused() {
+    let mut text = String::from("design big {\n");
+    while text.len() <= 16 << 20 {
+        text.push_str("# padding padding padding padding padding padding padding padding\n");
+    }
+    text.push_str("}\n");
+    let diags = fglc::syntax::parse(&text).expect_err("too large");
+    assert_eq!(diags[0].code, "fgl::syntax::too_large");
+}
+
+/// Issue 13.3: no control character from input reaches the terminal through a diagnostic —
+/// not from a message, a label, help, the file name, nor the source excerpt.
+#[test]
+fn diagnostics_escape_control_characters() {
+    use fglc::diag::{Diagnostic, Span};
+    let hostile = "\u{1b}]0;owned\u{7}\u{1b}[2J\r\u{202e}";
+    let text = format!("design d {{ # {hostile}\n}}\n");
+    let src = SourceFile::new(format!("a{hostile}.fgl"), text.as_str());
+    let d = Diagnostic::error("fgl::test::hostile", format!("message {hostile}"))
+        .with_label(Span::new(0, 6), format!("label {hostile}"))
+        .with_help(format!("help {hostile}"))
+        .with_note(Span::new(13, 14), format!("note {hostile}"));
+    let out = render(&[d], Some(&src), false);
+    let bad: Vec<char> = out
+        .chars()
+        .filter(|&c| c != '\n' && fglc::diag::is_control(c))
+        .collect();
+    assert!(bad.is_empty(), "control characters {bad:?} in:\n{out}");
+    assert!(out.contains("message \\u{1b}]0;owned\\u{7}"), "{out}");
+    assert!(out.contains("help \\u{1b}"), "{out}");
+
+    // The same through the binary: a file whose name holds an escape sequence.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let p = dir.path().join("x\u{1b}[2J.fgl");
+    std::fs::write(&p, "design d { domain { } }\n").expect("write");
+    let out = fglc(&["check", &p.to_string_lossy()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        !out.stderr.contains(&0x1b),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Issue 13.1: an output path that leaves the output folder stops the build before any
+/// work, and nothing is written outside.
+#[test]
+fn build_refuses_output_paths_outside_the_folder() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out_dir = dir.path().join("out");
+    let spec = root().join("tests/ui/output_path_parent.fgl");
+    let out = fglc(&[
+        "build",
+        &spec.to_string_lossy(),
+        "-o",
+        &out_dir.to_string_lossy(),
+        "--quiet",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("fgl::lower::path_outside"));
+    assert!(!dir.path().join("victim").exists());
+}
+
+/// Issue 13.17: the ranges the front end accepts are ranges the pipeline serves. At the
+/// corners of the voxel, Young's modulus and force ranges, a small design optimizes,
+/// builds and verifies (exit 0); just outside them, `check` refuses with a span.
+#[test]
+fn numeric_range_corners_build() {
+    let spec = |h: f64, e: &str, f: &str| {
+        format!(
+            "design t {{
+  domain {{ size = [{} mm, {} mm, {} mm]  voxel = {h} mm }}
+  material {{ youngs_modulus = {e} MPa  poisson_ratio = 0.3 }}
+  support root {{ on = face(x_min)  fix = all }}
+  load tip {{ on = edge(x_max, y_min)  force = [0 N, -{f} N, 0 N] }}
+  optimize {{ volume_fraction = 30 %  max_iterations = 10 }}
+  lattice {{ cell = bcc  grading = density(min = 20 %, max = 62 %) }}
+}}
+",
+            4.0 * h,
+            2.0 * h,
+            2.0 * h
+        )
+    };
+    let dir = tempfile::tempdir().expect("temp dir");
+    let corners = [
+        (1e-6, "1e-6", "1e12"),
+        (1e-6, "1e7", "1e-9"),
+        (2.5e8, "1e7", "1e-9"),
+        (2.5e8, "1e-6", "1e12"),
+    ];
+    for (i, (h, e, f)) in corners.iter().enumerate() {
+        let p = dir.path().join(format!("c{i}.fgl"));
+        std::fs::write(&p, spec(*h, e, f)).expect("write");
+        let o = dir.path().join(format!("out{i}"));
+        let out = fglc(&[
+            "build",
+            &p.to_string_lossy(),
+            "-o",
+            &o.to_string_lossy(),
+            "--quiet",
+        ]);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "voxel {h} mm, E {e} MPa, F {f} N: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    for (h, e, f) in [
+        (1e-7, "1", "1"),
+        (1.0, "1e8", "1"),
+        (1.0, "1e-7", "1"),
+        (1.0, "1", "1e13"),
+        (1.0, "1", "1e-10"),
+    ] {
+        let text = spec(h, e, f);
+        let codes: Vec<&str> = match fglc::lower::compile(&SourceFile::new("t.fgl", text.as_str()))
+        {
+            Ok(_) => Vec::new(),
+            Err(d) => d.iter().map(|d| d.code).collect(),
+        };
+        assert_eq!(
+            codes,
+            vec!["fgl::lower::out_of_range"],
+            "voxel {h}, E {e}, F {f}"
+        );
+    }
+}

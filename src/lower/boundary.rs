@@ -2,8 +2,8 @@
 //! kind; selections are resolved by `select.rs`; a load's force is the total on its
 //! selection and must not be zero.
 
-use super::table::{FIX, FORCE, LOAD_ON, SUPPORT_ON};
-use super::values::Dim;
+use super::table::{FIX, FORCE, LOAD_ON, MIN_FORCE_N, SUPPORT_ON};
+use super::values::{num, Dim};
 use super::{block_title, Lowerer};
 use crate::diag::{Diagnostic, Span};
 use crate::ir::{Load, Support};
@@ -23,8 +23,8 @@ impl Lowerer {
                         "fgl::lower::duplicate_name",
                         format!("two `{}` blocks are named `{}`", b.kind.name, n.name),
                     )
-                    .with_label(*first, "first named here")
                     .with_label(n.span, "named again here")
+                    .with_note(*first, "first named here")
                     .with_help(format!("give each `{}` its own name", b.kind.name)),
                 );
                 ok = false;
@@ -128,6 +128,22 @@ impl Lowerer {
                     Diagnostic::error("fgl::lower::zero_force", "the force of this load is zero")
                         .with_label(v.span, "all three components are zero")
                         .with_help("give the total force on the selection, e.g. `force = [0 N, -10 N, 0 N]`, or remove the load"),
+                );
+                return None;
+            }
+            let largest = f.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+            if largest < MIN_FORCE_N {
+                self.err(
+                    Diagnostic::error(
+                        "fgl::lower::out_of_range",
+                        format!(
+                            "the force of this load is at most {} N in each direction; fglc needs at least {} N",
+                            num(largest),
+                            num(MIN_FORCE_N)
+                        ),
+                    )
+                    .with_label(v.span, "too small a force")
+                    .with_help("scale the loads up: the optimized shape does not depend on their size, and displacements and stresses scale with it"),
                 );
                 return None;
             }

@@ -117,9 +117,14 @@ impl Lowerer {
     }
 
     fn size(&mut self, v: &Value) -> Option<[f64; 3]> {
-        let xs = self.vector(v, SIZE.name, 3, "[20 mm, 10 mm, 1 mm]", |s, item| {
-            let x = s.quantity(item, Dim::Length, SIZE.name)?;
-            s.within(&SIZE, x, item)
+        if self.bare_list(v, Dim::Length, SIZE.name) {
+            return None;
+        }
+        let xs = self.merging(|s| {
+            s.vector(v, SIZE.name, 3, "[20 mm, 10 mm, 1 mm]", |s, item| {
+                let x = s.quantity(item, Dim::Length, SIZE.name)?;
+                s.within(&SIZE, x, item)
+            })
         })?;
         Some([xs[0], xs[1], xs[2]])
     }
@@ -237,8 +242,8 @@ impl Lowerer {
                         "fgl::lower::duplicate_name",
                         format!("two regions are named `{}`", name.name),
                     )
-                    .with_label(*first, "first named here")
                     .with_label(name.span, "named again here")
+                    .with_note(*first, "first named here")
                     .with_help("give each `void` and `solid` region its own name"),
                 );
                 continue;
@@ -468,20 +473,26 @@ impl Lowerer {
             );
             return None;
         };
+        if self.bare_list(v, Dim::Length, "polygon") {
+            return None;
+        }
         let mut pts = Vec::with_capacity(items.len());
         let mut spans = Vec::with_capacity(items.len());
-        let mut ok = true;
-        for item in items {
-            match self.vector(item, "polygon", 2, example, |s, c| {
-                s.quantity(c, Dim::Length, "polygon")
-            }) {
-                Some(xy) => {
-                    pts.push([xy[0], xy[1]]);
-                    spans.push(item.span);
+        let ok = self.merging(|s| {
+            let mut ok = true;
+            for item in items {
+                match s.vector(item, "polygon", 2, example, |s, c| {
+                    s.quantity(c, Dim::Length, "polygon")
+                }) {
+                    Some(xy) => {
+                        pts.push([xy[0], xy[1]]);
+                        spans.push(item.span);
+                    }
+                    None => ok = false,
                 }
-                None => ok = false,
             }
-        }
+            ok
+        });
         if !ok {
             return None;
         }

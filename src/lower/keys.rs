@@ -57,8 +57,8 @@ impl Lowerer {
                                 "fgl::lower::duplicate_key",
                                 format!("`{key}` is set twice in `{kind}`"),
                             )
-                            .with_label(first.key.span, "first set here")
                             .with_label(a.key.span, "set again here")
+                            .with_note(first.key.span, "first set here")
                             .with_help(format!("keep one `{key}`")),
                         );
                         continue;

@@ -28,6 +28,7 @@ mod select;
 mod suggest;
 mod table;
 mod top;
+mod units;
 mod values;
 
 pub use dfam::check_dfam_against_map;
@@ -36,6 +37,12 @@ use crate::diag::{Diagnostic, SourceFile, Span};
 use crate::ir::*;
 use crate::syntax::ast;
 use std::collections::BTreeMap;
+
+/// Most errors of meaning reported for one file (clang's default error limit); a last one
+/// says how many more there are and where the next is. A file with thousands of errors
+/// (a generated or corrupted one) then prints a screenful, not a book, and rendering —
+/// whose cost grows with the source per error shown — stays linear in the file.
+pub const MAX_ERRORS: usize = 20;
 
 /// Spans of the values that checks after lowering point at (the IR has no spans).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -73,7 +80,8 @@ pub fn lower(spec: &ast::Spec) -> Result<(Design, DesignSpans), Vec<Diagnostic>>
     let mut diags = l.diags;
     // Source order, so the rendered list reads top to bottom; stable, so two errors at one
     // place keep the order they were found in.
-    diags.sort_by_key(|d| d.labels.first().map_or(0, |l| l.span.start));
+    diags.sort_by_key(position);
+    cap(&mut diags, l.dropped);
     match design {
         Some(d) if diags.iter().all(|d| !d.is_error()) => Ok((d, l.spans)),
         _ => {
@@ -88,10 +96,51 @@ pub fn lower(spec: &ast::Spec) -> Result<(Design, DesignSpans), Vec<Diagnostic>>
     }
 }
 
+/// Where a diagnostic sorts: the start of its first label.
+fn position(d: &Diagnostic) -> usize {
+    d.labels.first().map_or(0, |l| l.span.start)
+}
+
+/// While lowering, at most twice this many diagnostics are held: past that, the ones
+/// furthest down the file are dropped (and counted), since only the first
+/// [`MAX_ERRORS`] + 1 are shown. So memory stays bounded however many errors a file has.
+const KEEP_ERRORS: usize = 1024;
+
+/// Keep the first [`MAX_ERRORS`] diagnostics (sorted) and say how many more there are;
+/// `dropped` were dropped earlier for lying further down the file.
+fn cap(diags: &mut Vec<Diagnostic>, dropped: usize) {
+    if diags.len() <= MAX_ERRORS {
+        return;
+    }
+    let more = diags.len() - MAX_ERRORS + dropped;
+    let next = diags[MAX_ERRORS]
+        .labels
+        .first()
+        .map_or(Span::default(), |l| l.span);
+    diags.truncate(MAX_ERRORS);
+    diags.push(
+        Diagnostic::error(
+            "fgl::lower::too_many_errors",
+            format!(
+                "{more} more error{} not shown",
+                if more == 1 { "" } else { "s" }
+            ),
+        )
+        .with_label(next, "the next one is here")
+        .with_help(format!(
+            "fglc shows the first {MAX_ERRORS} errors of a file; fix these and run it again"
+        )),
+    );
+}
+
 /// The state of one lowering run.
 #[derive(Default)]
 pub(crate) struct Lowerer {
     diags: Vec<Diagnostic>,
+    /// Diagnostics dropped for lying further down the file than [`KEEP_ERRORS`] others.
+    dropped: usize,
+    /// While set, diagnostics are not recorded (a block read a second time).
+    quiet: bool,
     /// Voxel edge (mm), once `domain` is lowered; `None` if it failed.
     voxel: Option<f64>,
     /// True while lowering `domain`, where the `voxel` unit is not allowed.
@@ -147,7 +196,16 @@ impl Lowerer {
     }
 
     fn err(&mut self, d: Diagnostic) {
+        if self.quiet {
+            return;
+        }
         self.diags.push(d);
+        if self.diags.len() >= 2 * KEEP_ERRORS {
+            // Stable, so the kept ones keep their order of discovery at equal positions.
+            self.diags.sort_by_key(position);
+            self.dropped += self.diags.len() - KEEP_ERRORS;
+            self.diags.truncate(KEEP_ERRORS);
+        }
     }
 }
 

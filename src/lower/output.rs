@@ -1,6 +1,11 @@
 //! The `output` block: the files a build writes, each named by a string whose extension
 //! chooses the format. Paths stay as written; the driver resolves them against the spec's
 //! folder or `-o DIR`.
+//!
+//! Invariant: every output path stays inside that folder (LANGUAGE.md `output`): it is
+//! relative (no leading `/` or `\`, no drive like `C:`), no part of it is `..` (with `/`
+//! and `\` both taken as separators, as Windows does), and it holds no control character —
+//! so a spec from an untrusted source cannot make fglc overwrite a file elsewhere.
 
 use super::table::{DENSITY, MESH, PREVIEW, REPORT};
 use super::Lowerer;
@@ -27,6 +32,20 @@ impl Lowerer {
                 ok = false;
                 continue;
             };
+            if let Some(problem) = outside(s) {
+                self.err(
+                    Diagnostic::error(
+                        "fgl::lower::path_outside",
+                        format!("`{key}` must name a file inside the output folder"),
+                    )
+                    .with_label(v.span, problem)
+                    .with_help(format!(
+                        "outputs are written to the spec's folder, or to `-o DIR`: give a relative path without `..`, e.g. `{key} = {example}`"
+                    )),
+                );
+                ok = false;
+                continue;
+            }
             let path = PathBuf::from(s);
             let ext = path
                 .extension()
@@ -82,4 +101,20 @@ pub(super) fn default_output(design: &str) -> Output {
         preview: None,
         density: None,
     }
+}
+
+/// Why `path` would leave the output folder, or `None` if it stays inside.
+fn outside(path: &str) -> Option<&'static str> {
+    if path.chars().any(crate::diag::is_control) {
+        return Some("holds a control character");
+    }
+    let bytes = path.as_bytes();
+    let drive = bytes.len() >= 2 && bytes[0].is_ascii_alphabetic() && bytes[1] == b':';
+    if path.starts_with(['/', '\\']) || drive {
+        return Some("an absolute path");
+    }
+    if path.split(['/', '\\']).any(|part| part == "..") {
+        return Some("`..` leads out of the output folder");
+    }
+    None
 }

@@ -32,6 +32,50 @@ pub const MIN_TOLERANCE_REL: f64 = 1e-4;
 /// radius; past 20 voxels it blurs any design into a blob anyway.
 pub const MAX_FILTER_RADIUS_VOXELS: f64 = 20.0;
 
+/// Largest magnitude of any length in a spec, mm (1000 km). The verifier's bounding-volume
+/// hierarchy keeps boxes in f32 and sums their surface areas (squares of extents): past
+/// about 1e19 mm that overflows and the build never ends (a 4e22 mm part did not finish
+/// in two minutes; a 4e18 mm one built and verified). Polygon vertices are compared with
+/// exact predicates whose products must not overflow either. 1e9 mm leaves ten orders of
+/// magnitude to those limits and is far beyond any printer.
+pub const MAX_LENGTH_MM: f64 = 1e9;
+
+/// Smallest voxel edge, mm (a nanometre). The cap triangulation (spade) refuses non-zero
+/// coordinates below 2^-142 and cut points carry round-off of about 1e-16 of the voxel,
+/// so a voxel of 1e-25 mm fails to build (1e-20 mm still builds); a nanometre keeps
+/// fourteen orders of magnitude from that and is far below any printer.
+pub const MIN_VOXEL_MM: f64 = 1e-6;
+
+/// Young's modulus range, MPa (1 Pa to 10 TPa; printed polymers and metals lie between
+/// about 1 and 4e5 MPa). The multigrid preconditioner stores the stiffness stencil, which
+/// scales with E × voxel, in f32, and void-like elements have 1e-9 E: E × voxel outside
+/// about [1e-29, 1e36] MPa·mm under- or overflows f32 and the solver breaks down (E = 1e40
+/// or 1e-40 MPa with 1 mm voxels does). With the voxel range, this range keeps
+/// E × voxel within [1e-12, 1e16].
+pub const MIN_YOUNGS_MODULUS_MPA: f64 = 1e-6;
+/// See [`MIN_YOUNGS_MODULUS_MPA`].
+pub const MAX_YOUNGS_MODULUS_MPA: f64 = 1e7;
+
+/// Largest magnitude of a force component, N. The optimizer's compliance and its
+/// sensitivities grow as force² / (E × voxel) and its solver's residuals as force²: with
+/// E × voxel down to 1e-12 MPa·mm, 1e12 N keeps them below 1e40, far inside f64 (a force
+/// of 1e160 N with E = 21 GPa breaks the solver down).
+pub const MAX_FORCE_N: f64 = 1e12;
+
+/// Smallest total force of a load, N (its largest component): below it, force² underflows
+/// toward f64's smallest numbers for the stiffest designs the ranges allow.
+pub const MIN_FORCE_N: f64 = 1e-9;
+
+/// Poisson's ratio range. The trilinear hexahedron stiffens without bound as ν → 0.5
+/// (its bulk term grows as 1/(1 − 2ν)) and as ν → −1 (its shear term as 1/(1 + ν)), and
+/// conjugate gradients slow to a halt: on top3d's 60×20×4 cantilever, 0.49 and −0.9
+/// converge, 0.499 did not finish in five minutes on a busy machine, and 0.4999 and −0.99
+/// failed.
+/// Rubber-like elastomers near 0.5 need a mixed formulation fglc does not have.
+pub const MIN_POISSON_RATIO: f64 = -0.9;
+/// See [`MIN_POISSON_RATIO`].
+pub const MAX_POISSON_RATIO: f64 = 0.49;
+
 /// What a key's value is. Scalar types are read by the generic readers; the others by the
 /// block's own code, which still takes the default and the example from the row.
 #[derive(Clone, Copy, Debug)]
@@ -113,6 +157,18 @@ pub struct Key {
     pub absent: Absent,
     pub min: Limit,
     pub max: Limit,
+    /// Why the range is what it is, when it is fglc's own rather than LANGUAGE.md's (the
+    /// help of a range error says it).
+    pub why: Option<&'static str>,
+}
+
+impl Key {
+    const fn why(self, why: &'static str) -> Key {
+        Key {
+            why: Some(why),
+            ..self
+        }
+    }
 }
 
 const fn key(name: &'static str, ty: Ty, absent: Absent, min: Limit, max: Limit) -> Key {
@@ -122,6 +178,7 @@ const fn key(name: &'static str, ty: Ty, absent: Absent, min: Limit, max: Limit)
         absent,
         min,
         max,
+        why: None,
     }
 }
 
@@ -144,7 +201,14 @@ pub const SIZE: Key = key(
     POSITIVE,
     Limit::None,
 );
-pub const VOXEL: Key = key("voxel", LENGTH, Required("1 mm"), POSITIVE, Limit::None);
+pub const VOXEL: Key = key(
+    "voxel",
+    LENGTH,
+    Required("1 mm"),
+    Closed(Abs(MIN_VOXEL_MM)),
+    Limit::None,
+)
+.why("smaller voxels underflow the exact cut geometry");
 
 // `void` and `solid` regions (each holds one shape; `domain.rs` checks which)
 pub const BOX: Key = other("box", Optional);
@@ -156,16 +220,18 @@ pub const YOUNGS_MODULUS: Key = key(
     "youngs_modulus",
     Ty::Quantity(Dim::Stress),
     Required("21 GPa"),
-    POSITIVE,
-    Limit::None,
-);
+    Closed(Abs(MIN_YOUNGS_MODULUS_MPA)),
+    Closed(Abs(MAX_YOUNGS_MODULUS_MPA)),
+)
+.why("the solver's single-precision preconditioner cannot hold stiffer or softer elements");
 pub const POISSON_RATIO: Key = key(
     "poisson_ratio",
     Ty::Number,
     Required("0.3"),
-    Open(Abs(-1.0)),
-    Open(Abs(0.5)),
-);
+    Closed(Abs(MIN_POISSON_RATIO)),
+    Closed(Abs(MAX_POISSON_RATIO)),
+)
+.why("closer to 0.5 or -1 the voxel elements lock and the solver does not converge");
 
 // `support NAME`
 pub const SUPPORT_ON: Key = other("on", Required("face(x_min)"));
@@ -271,7 +337,10 @@ pub const SELF_SUPPORTING_ANGLE: Key = key(
     Closed(Abs(90.0)),
 );
 pub const BUILD_DIRECTION: Key = other("build_direction", Optional);
-pub const MIN_PORE: Key = key("min_pore", LENGTH, Optional, POSITIVE, Limit::None);
+/// At most one voxel: no two struts of a lattice of that cell size are further apart, so a
+/// larger limit could only fail, and the verifier's search for near struts grows with it.
+pub const MIN_PORE: Key = key("min_pore", LENGTH, Optional, POSITIVE, Closed(Voxels(1.0)))
+    .why("no two struts of a cell are further apart than one cell");
 pub const BUILD_VOLUME: Key = key(
     "build_volume",
     Ty::Vec3(Dim::Length),
@@ -361,7 +430,8 @@ impl Lowerer {
     pub(super) fn within(&mut self, key: &Key, x: f64, v: &Value) -> Option<f64> {
         let lo = self.bound(key.min)?;
         let hi = self.bound(key.max)?;
-        self.in_range(key.ty.shown(x), v, key.name, lo, hi, key.ty.shown_unit())
+        let unit = key.ty.shown_unit();
+        self.in_range_why(key.ty.shown(x), v, key.name, (lo, hi), unit, key.why)
             .map(|_| x)
     }
 

@@ -92,8 +92,8 @@ impl Lowerer {
                             "fgl::lower::duplicate_block",
                             format!("the design has two `{kind}` blocks"),
                         )
-                        .with_label(first.kind.span, "first here")
-                        .with_label(b.kind.span, "again here")
+                        .with_label(b.kind.span, "defined again here")
+                        .with_note(first.kind.span, "first defined here")
                         .with_help(format!("merge them into one `{kind}` block")),
                     );
                     return;
@@ -242,17 +242,40 @@ impl Lowerer {
             return;
         };
         let s = g.size();
-        let up = match dfam.build_direction.axis {
+        let axis = |a: Axis| match a {
             Axis::X => 0,
             Axis::Y => 1,
             Axis::Z => 2,
         };
-        let flat: Vec<f64> = (0..3).filter(|&a| a != up).map(|a| s[a]).collect();
-        let fits = s[up] <= bv[2]
-            && ((flat[0] <= bv[0] && flat[1] <= bv[1]) || (flat[0] <= bv[1] && flat[1] <= bv[0]));
-        if fits {
+        let fits_along = |up: usize| {
+            let flat: Vec<f64> = (0..3).filter(|&a| a != up).map(|a| s[a]).collect();
+            s[up] <= bv[2]
+                && ((flat[0] <= bv[0] && flat[1] <= bv[1])
+                    || (flat[0] <= bv[1] && flat[1] <= bv[0]))
+        };
+        if fits_along(axis(dfam.build_direction.axis)) {
             return;
         }
+        let others: Vec<String> = [Axis::X, Axis::Y, Axis::Z]
+            .into_iter()
+            .filter(|&a| fits_along(axis(a)))
+            .map(|a| {
+                let name = direction_text(Direction {
+                    axis: a,
+                    positive: true,
+                });
+                format!("`{}` or `-{}`", name, &name[1..])
+            })
+            .collect();
+        let help = if others.is_empty() {
+            "the part does not fit in any orientation: use a larger printer or a smaller domain"
+                .to_string()
+        } else {
+            format!(
+                "it fits when built along {}: set `build_direction` to one of them, or use a larger printer or a smaller domain",
+                others.join(" or ")
+            )
+        };
         let mut d = Diagnostic::error(
             "fgl::dfam::build_volume",
             format!(
@@ -261,7 +284,7 @@ impl Lowerer {
                 direction_text(dfam.build_direction)
             ),
         )
-        .with_help("choose another `build_direction`, a larger printer, or a smaller domain");
+        .with_help(help);
         if let Some(sp) = self.spans.domain_size {
             d = d.with_label(sp, "the part's size");
         }
@@ -307,9 +330,9 @@ impl Lowerer {
 
     /// The keys of a block already checked once, without reporting its problems again.
     fn quiet_keys<'a>(&mut self, b: &'a ast::Block) -> Keys<'a> {
-        let before = self.diags.len();
+        let quiet = std::mem::replace(&mut self.quiet, true);
         let k = self.keys(b, &[]);
-        self.diags.truncate(before);
+        self.quiet = quiet;
         k
     }
 }

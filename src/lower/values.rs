@@ -5,82 +5,12 @@
 //! goes on and finds the file's other errors too.
 
 use super::suggest::did_you_mean;
+use super::table::{MAX_FORCE_N, MAX_LENGTH_MM};
+pub use super::units::Dim;
+use super::units::{Conv, UNITS};
 use super::Lowerer;
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast::{Value, ValueKind};
-
-/// Physical dimensions a value can have.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Dim {
-    Length,
-    Force,
-    Stress,
-    Angle,
-}
-
-impl Dim {
-    pub fn noun(self) -> &'static str {
-        match self {
-            Dim::Length => "a length",
-            Dim::Force => "a force",
-            Dim::Stress => "a stress",
-            Dim::Angle => "an angle",
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            Dim::Length => "length",
-            Dim::Force => "force",
-            Dim::Stress => "stress",
-            Dim::Angle => "angle",
-        }
-    }
-    /// An example value for messages.
-    pub fn example(self) -> &'static str {
-        match self {
-            Dim::Length => "20 mm",
-            Dim::Force => "10 N",
-            Dim::Stress => "21 GPa",
-            Dim::Angle => "45 deg",
-        }
-    }
-    fn units(self) -> Vec<&'static str> {
-        UNITS.iter().filter(|u| u.1 == self).map(|u| u.0).collect()
-    }
-}
-
-/// How a unit converts to the internal unit. Divisions are kept as divisions so that
-/// `30 %` becomes exactly the double nearest 0.3 (30 × 0.01 would not be).
-#[derive(Clone, Copy, Debug)]
-enum Conv {
-    Mul(f64),
-    Div(f64),
-    /// Multiples of `domain.voxel`.
-    Voxel,
-}
-
-const UNITS: &[(&str, Dim, Conv)] = &[
-    ("um", Dim::Length, Conv::Div(1000.0)),
-    ("mm", Dim::Length, Conv::Mul(1.0)),
-    ("cm", Dim::Length, Conv::Mul(10.0)),
-    ("m", Dim::Length, Conv::Mul(1000.0)),
-    ("voxel", Dim::Length, Conv::Voxel),
-    ("N", Dim::Force, Conv::Mul(1.0)),
-    ("kN", Dim::Force, Conv::Mul(1000.0)),
-    ("Pa", Dim::Stress, Conv::Div(1.0e6)),
-    ("kPa", Dim::Stress, Conv::Div(1000.0)),
-    ("MPa", Dim::Stress, Conv::Mul(1.0)),
-    ("GPa", Dim::Stress, Conv::Mul(1000.0)),
-    ("deg", Dim::Angle, Conv::Mul(std::f64::consts::PI / 180.0)),
-    ("rad", Dim::Angle, Conv::Mul(1.0)),
-];
-
-/// Every unit name, for "did you mean" and the fraction's `%`.
-fn all_unit_names() -> Vec<&'static str> {
-    let mut v: Vec<&str> = UNITS.iter().map(|u| u.0).collect();
-    v.push("%");
-    v
-}
 
 /// A bound of an allowed range.
 #[derive(Clone, Copy, Debug)]
@@ -197,7 +127,7 @@ impl Lowerer {
                     .with_help(format!("use one of {}", list(&dim.units()))),
                 );
             } else {
-                self.unknown_unit(&unit.name, unit.span, Some(dim));
+                self.unknown_unit(&unit.name, unit.span, key, Some(dim));
             }
             return None;
         };
@@ -244,31 +174,41 @@ impl Lowerer {
                 x * self.voxel?
             }
         };
-        self.finite(value, text, v.span)
+        let value = self.finite(value, text, v.span)?;
+        self.within_magnitude(value, v, key, dim)
     }
 
-    pub(super) fn unknown_unit(&mut self, name: &str, span: Span, dim: Option<Dim>) {
-        let candidates = match dim {
-            Some(d) => d.units(),
-            None => all_unit_names(),
-        };
-        let help = match did_you_mean(name, &candidates)
-            .or_else(|| did_you_mean(name, &all_unit_names()))
-        {
-            Some(s) => format!("did you mean `{s}`?"),
-            None => format!(
-                "the units are: length {}; force {}; stress {}; angle {}; fraction `%`",
-                list(&Dim::Length.units()),
-                list(&Dim::Force.units()),
-                list(&Dim::Stress.units()),
-                list(&Dim::Angle.units())
+    /// The largest magnitudes of a length and a force anywhere in a spec (see
+    /// [`MAX_LENGTH_MM`] and [`MAX_FORCE_N`] for why).
+    fn within_magnitude(&mut self, x: f64, v: &Value, key: &str, dim: Dim) -> Option<f64> {
+        let (limit, why) = match dim {
+            Dim::Length => (
+                MAX_LENGTH_MM,
+                "fglc's geometry is exact only for parts up to that size",
             ),
+            Dim::Force => (
+                MAX_FORCE_N,
+                "larger forces overflow the optimizer's compliance",
+            ),
+            Dim::Stress | Dim::Angle => return Some(x),
         };
+        if x.abs() <= limit {
+            return Some(x);
+        }
+        let unit = dim.example_unit();
         self.err(
-            Diagnostic::error("fgl::lower::unknown_unit", format!("unknown unit `{name}`"))
-                .with_label(span, "not a unit fglc knows")
-                .with_help(help),
+            Diagnostic::error(
+                "fgl::lower::out_of_range",
+                format!(
+                    "`{key}` is larger than any {} fglc takes ({} {unit})",
+                    dim.name(),
+                    num(limit)
+                ),
+            )
+            .with_label(v.span, format!("{} {unit}", num(x)))
+            .with_help(format!("use a value within ±{} {unit}: {why}", num(limit))),
         );
+        None
     }
 
     /// A fraction: a bare number in [0, 1] or a percentage.
@@ -289,8 +229,14 @@ impl Lowerer {
                         format!("`{key}` is a fraction in [0, 1], found {text}"),
                     )
                     .with_label(v.span, "outside [0, 1]");
-                    if x > 1.0 && x <= 100.0 {
+                    // `30` reads as a percentage; `1.3` does not (it would be 1.3 %, a
+                    // thirtieth of what it looks like).
+                    if (2.0..=100.0).contains(&x) {
                         d = d.with_help(format!("did you mean `{text} %`?"));
+                    } else if x > 1.0 {
+                        d = d.with_help(
+                            "a fraction is at most 1 (100 %): write a number in [0, 1] like `0.3`, or a percentage like `30 %`",
+                        );
                     } else {
                         d = d.with_help("write a number in [0, 1] or a percentage like `30 %`");
                     }
@@ -327,7 +273,7 @@ impl Lowerer {
                         )),
                     );
                 } else {
-                    self.unknown_unit(&u.name, u.span, None);
+                    self.unknown_unit(&u.name, u.span, key, None);
                 }
                 None
             }
@@ -375,6 +321,20 @@ impl Lowerer {
         lo: Bound,
         hi: Bound,
         unit: &str,
+    ) -> Option<f64> {
+        self.in_range_why(x, v, key, (lo, hi), unit, None)
+    }
+
+    /// [`Lowerer::in_range`], with the reason for the range (said in the help) if it is
+    /// fglc's own.
+    pub(super) fn in_range_why(
+        &mut self,
+        x: f64,
+        v: &Value,
+        key: &str,
+        (lo, hi): (Bound, Bound),
+        unit: &str,
+        why: Option<&str>,
     ) -> Option<f64> {
         let ok_lo = match lo {
             Bound::Open(a) => x > a,
@@ -426,7 +386,10 @@ impl Lowerer {
                 format!("`{key}` must be {want}, found {found}"),
             )
             .with_label(v.span, format!("must be {want}"))
-            .with_help(format!("change `{key}` to a value {want}")),
+            .with_help(match why {
+                Some(why) => format!("change `{key}` to a value {want}: {why}"),
+                None => format!("change `{key}` to a value {want}"),
+            }),
         );
         None
     }
@@ -474,10 +437,75 @@ impl Lowerer {
 
     /// Three quantities `[a, b, c]` of one dimension.
     pub(super) fn vec3(&mut self, v: &Value, dim: Dim, key: &str) -> Option<[f64; 3]> {
+        if self.bare_list(v, dim, key) {
+            return None;
+        }
         let e = dim.example();
         let example = format!("[{e}, {e}, {e}]");
-        let xs = self.vector(v, key, 3, &example, |s, item| s.quantity(item, dim, key))?;
+        let xs =
+            self.merging(|s| s.vector(v, key, 3, &example, |s, item| s.quantity(item, dim, key)))?;
         Some([xs[0], xs[1], xs[2]])
+    }
+
+    /// A list (of lists) of two or more numbers that all lack their unit, where
+    /// quantities of `dim` belong: reported once for the list (`[0, -10, 0]` is one
+    /// mistake), with the list as it should be written.
+    pub(super) fn bare_list(&mut self, v: &Value, dim: Dim, key: &str) -> bool {
+        fn bare(v: &Value, leaves: &mut usize) -> bool {
+            match &v.kind {
+                ValueKind::Quantity { unit: None, .. } => {
+                    *leaves += 1;
+                    true
+                }
+                ValueKind::Vector(items) => {
+                    !items.is_empty() && items.iter().all(|i| bare(i, leaves))
+                }
+                _ => false,
+            }
+        }
+        let mut leaves = 0;
+        if !matches!(v.kind, ValueKind::Vector(_)) || !bare(v, &mut leaves) || leaves < 2 {
+            return false;
+        }
+        let unit = dim.example_unit();
+        self.err(
+            Diagnostic::error(
+                "fgl::lower::missing_unit",
+                format!(
+                    "`{key}` needs {}, but these numbers have no unit",
+                    dim.plural()
+                ),
+            )
+            .with_label(v.span, "bare numbers have no unit")
+            .with_help(format!(
+                "add a unit to each number, e.g. `{}`",
+                with_unit(v, unit)
+            )),
+        );
+        true
+    }
+
+    /// Run `f`, then merge the diagnostics it reported that say the same thing (same
+    /// code, message and help) into the first of them, with all their labels: three
+    /// components with the same unknown unit are one mistake, reported once.
+    pub(super) fn merging<T>(&mut self, f: impl FnOnce(&mut Self) -> T) -> T {
+        let outer = std::mem::take(&mut self.diags);
+        let out = f(self);
+        let inner = std::mem::replace(&mut self.diags, outer);
+        let mut merged: Vec<Diagnostic> = Vec::with_capacity(inner.len());
+        for d in inner {
+            let same = merged
+                .iter_mut()
+                .find(|m| m.code == d.code && m.message == d.message && m.help == d.help);
+            match same {
+                Some(m) => m.labels.extend(d.labels),
+                None => merged.push(d),
+            }
+        }
+        for d in merged {
+            self.err(d);
+        }
+        out
     }
 
     /// A bare word out of `allowed`.
@@ -527,6 +555,22 @@ impl Lowerer {
     }
 }
 
+/// A list of bare numbers written with `unit` after each, for help text; long lists are
+/// cut after their first three items.
+fn with_unit(v: &Value, unit: &str) -> String {
+    match &v.kind {
+        ValueKind::Quantity { text, .. } => format!("{text} {unit}"),
+        ValueKind::Vector(items) => {
+            let mut parts: Vec<String> = items.iter().take(3).map(|i| with_unit(i, unit)).collect();
+            if items.len() > 3 {
+                parts.push("...".into());
+            }
+            format!("[{}]", parts.join(", "))
+        }
+        _ => String::new(),
+    }
+}
+
 /// `` `a`, `b` or `c` ``.
 pub fn list(items: &[&str]) -> String {
     let q: Vec<String> = items.iter().map(|s| format!("`{s}`")).collect();
@@ -544,13 +588,34 @@ fn bound_num(b: Bound) -> String {
     }
 }
 
-/// A number for messages and the IR text: at most 12 significant digits, no trailing
-/// zeros, so `0.1 + 0.2` reads `0.3` and exact values read exactly.
+/// A number for messages: as short as it can be while exact enough. A value with at most
+/// 6 significant digits reads as it is (`0.15`, `20.4`, `1e-9`); one with more is rounded
+/// to 6 (`3.33333`), or to as many more as it takes (at most 12) not to look rounder than
+/// it is (`20.0000001` voxels must not read `20`). Magnitudes from a million up and below
+/// 1e-4 are written with an exponent (`1e9`, `1e-6`).
 pub fn num(x: f64) -> String {
     if !x.is_finite() {
         return format!("{x}");
     }
-    let rounded: f64 = format!("{x:.11e}").parse().unwrap_or(x);
-    let r = if rounded == 0.0 { 0.0 } else { rounded };
-    format!("{r}")
+    let x = if x == 0.0 { 0.0 } else { x };
+    let round = |p: usize| -> f64 { format!("{x:.*e}", p - 1).parse().unwrap_or(x) };
+    let digits = |r: f64| -> usize {
+        let m = format!("{r:e}");
+        let mantissa = m.split('e').next().unwrap_or("");
+        mantissa.chars().filter(|c| c.is_ascii_digit()).count()
+    };
+    let shown = if digits(x) <= 6 {
+        x
+    } else {
+        (6..=12)
+            .map(round)
+            .find(|&r| digits(r) >= 6)
+            .unwrap_or_else(|| round(12))
+    };
+    let a = shown.abs();
+    if a != 0.0 && !(1e-4..1e6).contains(&a) {
+        format!("{shown:e}")
+    } else {
+        format!("{shown}")
+    }
 }

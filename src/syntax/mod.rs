@@ -5,6 +5,7 @@
 //! exist; it only knows the generic shape of blocks, assignments and values.
 
 pub mod ast;
+mod errors;
 pub mod format;
 mod parser;
 
