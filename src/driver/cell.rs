@@ -1,7 +1,10 @@
-//! `fglc cell`: one standalone BCC unit cell (LANGUAGE.md §2) — node at the centre, 8 struts
-//! to the corners, each closed by a flat cap; prints D, volume fraction (volume / L³),
-//! triangles and the largest crease angle, and writes the mesh if `-o` is given.
+//! `fglc cell`: one standalone unit cell (LANGUAGE.md §2) of the named topology — BCC's node
+//! at the centre with 8 struts to the corners, each closed by a flat cap; for the other
+//! types every strut of the cell with a node wherever two or more meet (`cell::kinds`).
+//! Prints D, volume fraction (volume / L³), triangles and the largest crease angle, and
+//! writes the mesh if `-o` is given.
 
+use super::output::Outputs;
 use crate::cell;
 use crate::diag::{Diagnostic, Failure};
 use crate::ir::MeshFormat;
@@ -9,23 +12,40 @@ use std::path::Path;
 
 pub fn cell(
     diameter: f64,
+    kind: &str,
     size: f64,
     sides: usize,
     tolerance: Option<f64>,
     output: Option<&Path>,
     json: bool,
 ) -> Result<u8, Failure> {
-    // Check the output's format before spending time on geometry.
+    let Some(kind) = cell::CellType::from_name(kind) else {
+        let names: Vec<&str> = cell::CellType::ALL.iter().map(|c| c.name()).collect();
+        return Err(Failure::input(
+            Diagnostic::error(
+                "fgl::cell::unknown_cell",
+                format!("there is no cell type `{kind}`"),
+            )
+            .with_help(format!("the supported cells are {}", names.join(", "))),
+        ));
+    };
+    // Check the output's format and folder before spending time on geometry.
     let format = match output {
-        Some(path) => Some(mesh_format(path)?),
+        Some(path) => {
+            let f = mesh_format(path)?;
+            Outputs::check(&[path.to_path_buf()])?;
+            Some(f)
+        }
         None => None,
     };
     let tol = tolerance.unwrap_or_else(|| crate::ir::default_tolerance(size));
-    let c = cell::standalone(size, diameter, sides, tol)
+    let c = cell::standalone_of(kind, size, diameter, sides, tol)
         .map_err(|e| Failure::input(e.to_diagnostic()))?;
     let s = c.summary(size, diameter);
     if let (Some(path), Some(format)) = (output, format) {
-        super::io::write_atomic(path, |w| crate::mesh::io::write_mesh(&c.mesh, format, w))?;
+        let mut out = Outputs::new();
+        out.stage(path, |w| crate::mesh::io::write_mesh(&c.mesh, format, w))?;
+        out.commit()?;
     }
     if json {
         let v = serde_json::json!({
@@ -49,16 +69,8 @@ pub fn cell(
 
 /// The mesh format from the output file's extension (LANGUAGE.md §1: STL is binary).
 fn mesh_format(path: &Path) -> Result<MeshFormat, Failure> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase());
-    match ext.as_deref() {
-        Some("stl") => Ok(MeshFormat::Stl),
-        Some("obj") => Ok(MeshFormat::Obj),
-        Some("ply") => Ok(MeshFormat::Ply),
-        Some("3mf") => Ok(MeshFormat::ThreeMf),
-        _ => Err(Failure::input(
+    MeshFormat::of_path(path).ok_or_else(|| {
+        Failure::input(
             Diagnostic::error(
                 "fgl::cell::unknown_format",
                 format!(
@@ -67,6 +79,6 @@ fn mesh_format(path: &Path) -> Result<MeshFormat, Failure> {
                 ),
             )
             .with_help("use a file name ending in .stl, .obj, .ply or .3mf"),
-        )),
-    }
+        )
+    })
 }

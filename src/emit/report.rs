@@ -1,14 +1,15 @@
-//! The build report (LANGUAGE.md §3) as serde types. The key names are a contract that CI
-//! scripts rely on: they are spelled out here once, field by field, and a golden test
-//! pins them. Optional parts are omitted when the command did not produce them (`fglc
-//! optimize` writes only `design`, `optimizer` and `timings_s`; `analyze` appears only
-//! when the spec asks for it).
+//! The report (LANGUAGE.md §3) of `fglc build` and `fglc optimize` as serde types. The key
+//! names are a contract that CI scripts rely on: both commands write through these types
+//! and no other code spells a key; a golden test pins them. Optional parts are omitted
+//! when the command did not produce them (`fglc optimize` writes only `design`,
+//! `optimizer` and `timings_s`; `analyze` appears only when the spec asks for it).
 //!
 //! The `verify` and `analyze` objects are whatever the verifier's and the analysis' report
 //! types serialize to: `Report` is generic over them (defaulting to a plain JSON value), so
-//! this module does not depend on those stages and their own key order is kept.
+//! this module does not depend on those stages. The build passes the verifier's report
+//! as is (its key order kept) and the analysis as a `serde_json::Value`.
 
-use crate::mesh::Mesh;
+use crate::optimize::Densities;
 use serde::{Deserialize, Serialize};
 
 /// The whole report.
@@ -60,6 +61,17 @@ pub struct OptimizerReport {
     pub converged: bool,
 }
 
+impl OptimizerReport {
+    pub fn of(d: &Densities) -> Self {
+        OptimizerReport {
+            iterations: d.iterations,
+            compliance: d.compliance,
+            volume_fraction: d.volume_fraction,
+            converged: d.converged,
+        }
+    }
+}
+
 /// `lattice`: what the grading and assembly produced.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LatticeReport {
@@ -95,27 +107,8 @@ pub struct LatticeReport {
     pub reachable_volume_fraction: Option<[f64; 2]>,
 }
 
-/// `mesh`: measures of the emitted mesh.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct MeshReport {
-    pub vertices: usize,
-    pub triangles: usize,
-    pub volume_mm3: f64,
-    pub area_mm2: f64,
-    pub bbox_mm: [[f64; 3]; 2],
-}
-
-impl MeshReport {
-    pub fn of(mesh: &Mesh) -> Self {
-        MeshReport {
-            vertices: mesh.positions.len(),
-            triangles: mesh.triangles.len(),
-            volume_mm3: mesh.signed_volume(),
-            area_mm2: mesh.area(),
-            bbox_mm: mesh.bbox().unwrap_or([[0.0; 3]; 2]),
-        }
-    }
-}
+/// `mesh`: measures of the emitted mesh (the type the verifier reports too).
+pub use crate::mesh::MeshStats as MeshReport;
 
 /// `timings_s`: wall time per stage, seconds. Stages that did not run are omitted.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

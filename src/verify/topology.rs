@@ -5,9 +5,8 @@
 //! Compact: the table holds only the half-edge ids (4 bytes each, 12 a triangle); keys are
 //! recomputed from the mesh's triangles when read. It is built by a counting sort on the
 //! smaller vertex (one pass to count, one to place) and a sort of each vertex's few
-//! entries by (larger vertex, id) — the same order a global sort by `(key, id)` gives, at
-//! a quarter of the memory (a 16-byte `(key, id)` table plus run starts were 54 bytes a
-//! triangle, the verifier's peak).
+//! entries by (larger vertex, id) — the same order a global sort by `(key, id)` gives,
+//! without storing the keys.
 //!
 //! Triangles with a repeated vertex index are left out: their "edges" include loops, and
 //! they are reported as degenerate on their own.
@@ -42,9 +41,6 @@ impl HalfEdge {
     pub fn from(self, mesh: &Mesh) -> u32 {
         mesh.triangles[self.tri()][self.slot()]
     }
-    pub fn to(self, mesh: &Mesh) -> u32 {
-        mesh.triangles[self.tri()][(self.slot() + 1) % 3]
-    }
     pub fn vertices(self) -> [u32; 2] {
         [(self.key >> 32) as u32, self.key as u32]
     }
@@ -60,9 +56,6 @@ pub struct Edge<'a> {
 impl<'a> Edge<'a> {
     pub fn len(&self) -> usize {
         self.ids.len()
-    }
-    pub fn is_empty(&self) -> bool {
-        self.ids.is_empty()
     }
     pub fn get(&self, i: usize) -> HalfEdge {
         HalfEdge::of(self.mesh, self.ids[i])
