@@ -4,7 +4,7 @@
 
 use super::suggest::did_you_mean;
 use super::table;
-use super::values::list;
+use super::values::list_all;
 use super::Lowerer;
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast::{Assign, Block, Item, Value};
@@ -96,10 +96,10 @@ impl Lowerer {
                     .map(|b| format!("`{b}`"))
                     .collect::<Vec<_>>()
                     .join(" or "),
-                list(known)
+                list_all(known)
             ))
         } else {
-            d.with_help(format!("the keys of `{kind}` are {}", list(known)))
+            d.with_help(format!("the keys of `{kind}` are {}", list_all(known)))
         };
         self.err(d);
     }
@@ -109,7 +109,7 @@ impl Lowerer {
         let help = if allowed.is_empty() {
             format!("`{parent}` holds only keys (`name = value`), no blocks")
         } else {
-            format!("`{parent}` can hold the blocks {}", list(allowed))
+            format!("`{parent}` can hold the blocks {}", list_all(allowed))
         };
         let help = if table::TOP_BLOCKS.contains(&name) {
             format!("`{name}` is a block of its own inside `design`; move it out of `{parent}`")

@@ -1,7 +1,7 @@
 //! Selections (`face`, `edge`, `point`, `box`) resolved to optimizer grid nodes, and the
 //! rule that nodes touching only void voxels are dropped.
 
-use super::values::{list, num, Dim};
+use super::values::{list_all, num, Dim};
 use super::Lowerer;
 use crate::diag::Diagnostic;
 use crate::ir::{Grid, VoxelKind};
@@ -46,9 +46,9 @@ impl Lowerer {
                 let help = match super::suggest::did_you_mean(other, SELECTIONS) {
                     Some(s) => format!(
                         "did you mean `{s}`? The selections are {}",
-                        list(SELECTIONS)
+                        list_all(SELECTIONS)
                     ),
-                    None => format!("the selections are {}", list(SELECTIONS)),
+                    None => format!("the selections are {}", list_all(SELECTIONS)),
                 };
                 self.err(
                     Diagnostic::error(

@@ -5,7 +5,7 @@
 //! `optimize`, the part must fit the printer.
 
 use super::keys::Keys;
-use super::values::{list, num};
+use super::values::{list_all, num};
 use super::{rigid, suggest, table, Lowerer};
 use crate::diag::Diagnostic;
 use crate::ir::*;
@@ -116,7 +116,7 @@ impl Lowerer {
                         self.misspelt.insert(s.to_string());
                         format!("did you mean `{s}`?")
                     }
-                    None => format!("the blocks of a design are {}", list(table::TOP_BLOCKS)),
+                    None => format!("the blocks of a design are {}", list_all(table::TOP_BLOCKS)),
                 };
                 self.err(
                     Diagnostic::error(

@@ -571,13 +571,22 @@ fn with_unit(v: &Value, unit: &str) -> String {
     }
 }
 
-/// `` `a`, `b` or `c` ``.
+/// `` `a`, `b` or `c` ``: a choice among the items.
 pub fn list(items: &[&str]) -> String {
+    joined(items, "or")
+}
+
+/// `` `a`, `b` and `c` ``: all of the items ("the keys of `material` are ...").
+pub fn list_all(items: &[&str]) -> String {
+    joined(items, "and")
+}
+
+fn joined(items: &[&str], last: &str) -> String {
     let q: Vec<String> = items.iter().map(|s| format!("`{s}`")).collect();
     match q.len() {
         0 => String::new(),
         1 => q[0].clone(),
-        n => format!("{} or {}", q[..n - 1].join(", "), q[n - 1]),
+        n => format!("{} {last} {}", q[..n - 1].join(", "), q[n - 1]),
     }
 }
 
