@@ -257,7 +257,7 @@ impl Simp {
             .voxels
             .iter()
             .map(|&k| match k {
-                VoxelKind::Design => settings.volume_fraction,
+                VoxelKind::Design => settings.target_density,
                 VoxelKind::Solid => 1.0,
                 VoxelKind::Void => 0.0,
             })
@@ -377,7 +377,7 @@ impl Simp {
     /// The optimality-criteria update with move limit and top3d's bisection on the volume
     /// multiplier; the new design variables.
     fn oc_update(&self, dc: &[f64]) -> Vec<f64> {
-        let target = self.settings.volume_fraction * self.n_design as f64;
+        let target = self.settings.target_density * self.n_design as f64;
         let mut l1 = 0.0f64;
         let mut l2 = OC_L2_START;
         let mut steps = 0;

@@ -125,11 +125,11 @@ impl Estimate {
     /// expected mean fraction (`min + (max − min) · optimize.volume_fraction`), solid
     /// voxels at the maximum. `map` may be measured at the probe tolerance.
     pub fn of_design(design: &Design, map: &VolumeFractionMap) -> Result<Self, CellError> {
-        let (lo, hi) = design.lattice.grading.range();
+        let (lo, hi) = design.lattice.grading.cell_fraction_range();
         let typical = match design.lattice.grading {
             Grading::Uniform(f) => f,
             Grading::Density { min, max } => {
-                min + (max - min) * design.optimize.map_or(1.0, |o| o.volume_fraction)
+                min + (max - min) * design.optimize.map_or(1.0, |o| o.target_density)
             }
         };
         let (vlo, vhi) = super::reach(map);

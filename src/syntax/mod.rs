@@ -5,7 +5,8 @@
 //! exist; it only knows the generic shape of blocks, assignments and values.
 
 pub mod ast;
+mod errors;
 pub mod format;
-pub mod parser;
+mod parser;
 
 pub use parser::parse;
