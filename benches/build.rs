@@ -47,9 +47,11 @@ fn print(case: &str, built: &Built, marks: &[Mark], parse_s: f64, emit_s: f64) {
     let wall = |s: Stage| match s {
         Stage::Optimize => t.optimize.unwrap_or(0.0),
         Stage::Grade => t.grade,
-        Stage::Cells => t.cells + t.lattice,
+        Stage::Cells => t.cells,
+        Stage::Lattice => t.lattice,
         Stage::Verify => t.verify,
         Stage::Analyze => t.analyze.unwrap_or(0.0),
+        Stage::Emit => 0.0,
     };
     println!("  {:<10} {parse_s:>9.3} s wall", "parse");
     let mut cpu_before = 0.0;

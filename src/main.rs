@@ -1,7 +1,6 @@
 //! `fglc` binary: arguments → driver → rendered diagnostics → exit status. Nothing else.
 
 use clap::Parser;
-use std::io::IsTerminal;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -9,7 +8,7 @@ fn main() -> ExitCode {
     match fglc::driver::run(cli) {
         Ok(status) => ExitCode::from(status),
         Err(failure) => {
-            let color = std::io::stderr().is_terminal();
+            let color = fglc::driver::color::stderr();
             let text = fglc::diag::render(&failure.diagnostics, failure.source.as_ref(), color);
             eprint!("{text}");
             ExitCode::from(failure.exit)

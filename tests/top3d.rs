@@ -71,6 +71,7 @@ pub fn cantilever(nx: usize, ny: usize, nz: usize) -> Design {
             report: PathBuf::from("out.report.json"),
             preview: None,
             density: None,
+            skeleton: None,
         },
     }
 }

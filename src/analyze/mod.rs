@@ -255,6 +255,16 @@ pub fn run(
     densities: Option<&[f64]>,
     builder: &dyn LatticeBuilder,
 ) -> Result<Option<Results>, Vec<Diagnostic>> {
+    Ok(run_with_solution(design, mesh, densities, builder)?.map(|(r, _)| r))
+}
+
+/// [`run`], also returning the FGL's own solution (its fields, for output files).
+pub fn run_with_solution(
+    design: &Design,
+    mesh: &Mesh,
+    densities: Option<&[f64]>,
+    builder: &dyn LatticeBuilder,
+) -> Result<Option<(Results, Solution)>, Vec<Diagnostic>> {
     let Some(a) = &design.analyze else {
         return Ok(None);
     };
@@ -265,7 +275,7 @@ pub fn run(
     let mut results = Results {
         model: DEFAULT_MODEL,
         volume_fraction: volume / reference,
-        case: main.results,
+        case: main.results.clone(),
         uniform: None,
         optimized_uniform: None,
     };
@@ -306,7 +316,7 @@ pub fn run(
             }
         }
     }
-    Ok(Some(results))
+    Ok(Some((results, main)))
 }
 
 /// The optimized topology: non-void voxels that are solid or have density above

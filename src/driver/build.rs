@@ -9,13 +9,14 @@
 //! spec error, a refused path or an estimate that does not fit writes nothing.
 
 use super::output::{self, Outputs};
-use super::progress::Bars;
+use super::progress::{Bars, Counting};
 use crate::cli::RunOptions;
 use crate::diag::Failure;
+use crate::emit::preview;
 use crate::emit::report::{LatticeReport, MeshReport, OptimizerReport, Report, Timings};
 use crate::ir::{Design, Trim};
 use crate::lattice::voidcut::VoidCutStats;
-use crate::pipeline::{self, Built, Config};
+use crate::pipeline::{self, estimate, Built, Config, Observer, Stage};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -28,7 +29,7 @@ pub fn build(spec: &Path, run: &RunOptions) -> Result<u8, Failure> {
     let t = Instant::now();
     let (design, spans, src) = super::spec::load_design_with_spans(spec)?;
     let parse_s = t.elapsed().as_secs_f64();
-    let targets = Targets::of(spec, run, &design)?;
+    let targets = Targets::of(spec, run.out_dir.as_deref(), &design)?;
     let bars = Bars::new(run.quiet);
     let config = Config {
         threads: super::threads(run),
@@ -38,8 +39,13 @@ pub fn build(spec: &Path, run: &RunOptions) -> Result<u8, Failure> {
     };
     let built = pipeline::run(&design, &spans, &config)
         .map_err(|e| Failure::in_source(e.into_diagnostics(&spans), src.clone()))?;
-    let (report, written) = emit(&design, &built, &targets, parse_s, t_total)?;
-    if !run.quiet {
+    let (report, written) = emit(&design, &built, &targets, &bars, parse_s, t_total)?;
+    if run.quiet {
+        // No summary, but a failure still says why, one line per failed check.
+        for line in failure_lines(&report) {
+            eprintln!("fglc build {}: {line}", report.design);
+        }
+    } else {
         print!("{}", summary(&report, &built.assembly.void_cut, &written));
     }
     Ok(if built.passed() && !built.clamped() {
@@ -51,66 +57,130 @@ pub fn build(spec: &Path, run: &RunOptions) -> Result<u8, Failure> {
 
 /// Every file a build writes, resolved inside the output folder and checked before any
 /// work.
-struct Targets {
+pub struct Targets {
     mesh: PathBuf,
     preview: Option<PathBuf>,
+    /// The optimizer's density as a picture, beside the preview (`<preview>.density.png`)
+    /// when both the preview and the density field are asked for.
+    density_preview: Option<PathBuf>,
     density: Option<PathBuf>,
+    skeleton: Option<PathBuf>,
     report: PathBuf,
 }
 
 impl Targets {
-    fn of(spec: &Path, run: &RunOptions, design: &Design) -> Result<Targets, Failure> {
-        let dir = output::output_dir(spec, run.out_dir.as_deref())?;
+    /// Resolve and check every output of `design` for a spec at `spec` (outputs in
+    /// `out_dir`, else the spec's folder): `fglc check` and `fglc build` both refuse a
+    /// path that cannot be written before any work.
+    pub fn of(spec: &Path, out_dir: Option<&Path>, design: &Design) -> Result<Targets, Failure> {
+        let dir = output::output_dir(spec, out_dir)?;
         let out = &design.output;
         let at = |p: &Path, key: &str| output::resolve(&dir, p, key);
+        let opt = |p: &Option<PathBuf>, key: &str| p.as_deref().map(|p| at(p, key)).transpose();
+        let preview = opt(&out.preview, "preview")?;
+        // The density field exists only when the optimizer runs.
+        let density = match design.optimize {
+            Some(_) => opt(&out.density, "density")?,
+            None => None,
+        };
+        let density_preview = match (&preview, &density) {
+            (Some(p), Some(_)) => Some(density_preview_path(p)),
+            _ => None,
+        };
         let targets = Targets {
             mesh: at(&out.mesh, "mesh")?,
-            preview: out
-                .preview
-                .as_deref()
-                .map(|p| at(p, "preview"))
-                .transpose()?,
-            // The density field exists only when the optimizer runs.
-            density: match design.optimize {
-                Some(_) => out
-                    .density
-                    .as_deref()
-                    .map(|p| at(p, "density"))
-                    .transpose()?,
-                None => None,
-            },
+            preview,
+            density_preview,
+            density,
+            skeleton: opt(&out.skeleton, "skeleton")?,
             report: at(&out.report, "report")?,
         };
-        let mut all = vec![targets.mesh.clone()];
-        all.extend(targets.preview.iter().cloned());
-        all.extend(targets.density.iter().cloned());
-        all.push(targets.report.clone());
-        Outputs::check(&all)?;
+        Outputs::check(&targets.all())?;
         Ok(targets)
+    }
+
+    fn all(&self) -> Vec<PathBuf> {
+        let mut all = vec![self.mesh.clone()];
+        for p in [
+            &self.preview,
+            &self.density_preview,
+            &self.density,
+            &self.skeleton,
+        ]
+        .into_iter()
+        .flatten()
+        {
+            all.push(p.clone());
+        }
+        all.push(self.report.clone());
+        all
     }
 }
 
+/// `part.png` → `part.density.png`, in the same folder.
+fn density_preview_path(preview: &Path) -> PathBuf {
+    let stem = preview
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    preview.with_file_name(format!("{stem}.density.png"))
+}
+
 /// Stage every output, then land them together. Returns the report and the files in the
-/// order written.
+/// order written. Each file's bytes are counted into the `emit` progress bar.
 fn emit(
     design: &Design,
     built: &Built,
     targets: &Targets,
+    observer: &dyn Observer,
     parse_s: f64,
     t_total: Instant,
 ) -> Result<(BuildReport, Vec<PathBuf>), Failure> {
     let t = Instant::now();
     let mesh = &built.assembly.mesh;
+    let name = |p: &Path| {
+        p.file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
     let mut out = Outputs::new();
+    let format = design.output.mesh_format;
+    let mesh_bytes = estimate::file_bytes(
+        format,
+        mesh.triangles.len() as u64,
+        mesh.positions.len() as u64,
+    );
+    let note = name(&targets.mesh);
     out.stage(&targets.mesh, |w| {
-        crate::mesh::io::write_mesh(mesh, design.output.mesh_format, w)
+        let mut w = Counting::new(w, observer, mesh_bytes, &note);
+        crate::mesh::io::write_mesh(mesh, format, &mut w)
     })?;
     if let Some(p) = &targets.preview {
-        out.stage(p, |w| crate::emit::preview::write_preview(mesh, w))?;
+        let note = name(p);
+        observer.progress(Stage::Emit, 0, 0, &format!("rendering {note}"));
+        let scene = preview::Scene::of_build(design, &built.grading, mesh);
+        out.stage(p, |w| preview::write_preview(&scene, w))?;
+    }
+    if let (Some(p), Some(d)) = (&targets.density_preview, &built.densities) {
+        out.stage(p, |w| {
+            preview::write_density_preview(&design.grid, &d.rho, &design.voxels, w)
+        })?;
     }
     if let (Some(p), Some(d)) = (&targets.density, &built.densities) {
+        let note = name(p);
         out.stage(p, |w| {
-            crate::emit::vti::write_density(w, &design.grid, &d.rho, &design.voxels)
+            // About 18 bytes a number, six numbers a voxel (more with `analyze`).
+            let guess = 18 * 6 * design.grid.num_voxels() as u64;
+            let mut w = Counting::new(w, observer, guess, &note);
+            write_vti(&mut w, design, built, &d.rho)
+        })?;
+    }
+    if let Some(p) = &targets.skeleton {
+        let note = name(p);
+        observer.progress(Stage::Emit, 0, 0, &format!("skeleton {note}"));
+        let skeleton = built.skeleton(&design.grid);
+        out.stage(p, |w| {
+            crate::emit::beam3mf::write_beam_3mf(&skeleton, &design.name, w)
         })?;
     }
     let mut report = report(design, built);
@@ -129,7 +199,43 @@ fn emit(
     let json = report.to_json();
     out.stage(&targets.report, |w| w.write_all(json.as_bytes()))?;
     let written = out.commit()?;
+    observer.finished(Stage::Emit);
     Ok((report, written))
+}
+
+/// The build's VTI: the optimizer's density and the voxel kinds (the bytes `fglc
+/// optimize` writes), then the lattice's cell volume fraction and strut diameter per
+/// voxel (0 where a voxel has no cell), then, with `analyze`, the displacement per node
+/// and the von Mises stress per voxel.
+fn write_vti(
+    w: &mut dyn std::io::Write,
+    design: &Design,
+    built: &Built,
+    rho: &[f64],
+) -> std::io::Result<()> {
+    use crate::emit::vti::{kind_field, write_fields, Field, Values};
+    let g = &built.grading;
+    let flat = |v: &[Option<f64>]| -> Vec<f64> { v.iter().map(|x| x.unwrap_or(0.0)).collect() };
+    let (fraction, diameter) = (flat(&g.volume_fraction), flat(&g.diameter));
+    let mut cells = vec![
+        Field::scalar("density", rho),
+        kind_field(&design.voxels),
+        Field::scalar("cell_volume_fraction", &fraction),
+        Field::scalar("strut_diameter_mm", &diameter),
+    ];
+    let mut points = Vec::new();
+    let displacement: Vec<f64>;
+    if let Some(f) = &built.fields {
+        displacement = f.displacement.iter().flatten().copied().collect();
+        points.push(Field {
+            name: "displacement_mm",
+            components: 3,
+            values: Values::Float64(&displacement),
+        });
+        cells.push(Field::scalar("von_mises_mean_mpa", &f.von_mises_mean));
+        cells.push(Field::scalar("von_mises_max_mpa", &f.von_mises_max));
+    }
+    write_fields(w, &design.grid, &points, &cells)
 }
 
 /// The build report (LANGUAGE.md §3) of a pipeline result, timings left empty.
@@ -210,6 +316,9 @@ fn summary(r: &BuildReport, void_cut: &VoidCutStats, written: &[PathBuf]) -> Str
     }
     if let Some(v) = &r.verify {
         verify_lines(&mut s, v);
+    }
+    if let Some(a) = &r.analyze {
+        analyze_lines(&mut s, a, r.lattice.as_ref().map(|l| l.volume_fraction));
     }
     time_line(&mut s, &r.timings_s);
     for p in written {
@@ -295,6 +404,7 @@ fn time_line(s: &mut String, t: &Timings) {
         ("cells", t.cells),
         ("lattice", t.lattice),
         ("verify", t.verify),
+        ("analyze", t.analyze),
         ("emit", t.emit),
         ("total", t.total),
     ] {
@@ -303,4 +413,112 @@ fn time_line(s: &mut String, t: &Timings) {
         }
     }
     let _ = writeln!(s, "  time             {}", parts.join(", "));
+}
+
+/// A number of the analysis' JSON object, by key.
+fn num(v: &serde_json::Value, key: &str) -> Option<f64> {
+    v.get(key).and_then(serde_json::Value::as_f64)
+}
+
+/// The analysis' key figures: the lattice's, then each comparison's, and a WARNING for a
+/// comparison that could not be built at the lattice's volume. Read from the report's
+/// `analyze` object by key, so the summary follows what the analysis reports.
+fn analyze_lines(s: &mut String, a: &serde_json::Value, fgl_fraction: Option<f64>) {
+    let figures = |v: &serde_json::Value| {
+        let mut parts = Vec::new();
+        if let Some(u) = num(v, "max_displacement_mm") {
+            parts.push(format!("max displacement {u:.5} mm"));
+        }
+        if let Some(m) = num(v, "max_von_mises_mpa") {
+            parts.push(format!("max von Mises {m:.2} MPa"));
+        }
+        if let Some(c) = num(v, "compliance") {
+            parts.push(format!("compliance {c:.5} N·mm"));
+        }
+        parts.join(", ")
+    };
+    let mut head = figures(a);
+    if let (Some(h), Some(n)) = (
+        num(a, "element_size_mm"),
+        a.get("elements").and_then(serde_json::Value::as_u64),
+    ) {
+        head.push_str(&format!(" ({n} elements of {h} mm)"));
+    }
+    let _ = writeln!(s, "  analyze          {head}");
+    for key in ["uniform", "optimized_uniform"] {
+        let Some(c) = a.get(key) else { continue };
+        let mut line = figures(c);
+        if let Some(f) = num(c, "volume_fraction") {
+            line = format!("volume fraction {:.2} %, {line}", 100.0 * f);
+        }
+        if let Some(r) = num(c, "displacement_ratio") {
+            line.push_str(&format!("; displacement {r:.3}× the graded lattice's"));
+        }
+        let _ = writeln!(s, "    {key:<18} {line}");
+        if c.get("volume_matched") == Some(&serde_json::Value::Bool(false)) {
+            let _ = writeln!(s, "  WARNING          {}", unmatched(key, c, fgl_fraction));
+        }
+    }
+}
+
+/// Why a comparison is not at equal volume, in one sentence.
+fn unmatched(key: &str, c: &serde_json::Value, fgl_fraction: Option<f64>) -> String {
+    let pct = |f: Option<f64>| f.map_or("?".to_string(), |f| format!("{:.2} %", 100.0 * f));
+    format!(
+        "`{key}` could not reach the graded lattice's volume: {} against {} (its cells at \
+         {}, as far as the cell reaches); it is not an equal-volume comparison",
+        pct(num(c, "volume_fraction")),
+        pct(fgl_fraction),
+        pct(num(c, "cell_volume_fraction"))
+    )
+}
+
+/// One line per reason the build exits 1 (failed checks, a clamped grading), for stderr
+/// under `--quiet`; empty when the build passed.
+fn failure_lines(r: &BuildReport) -> Vec<String> {
+    let mut out = Vec::new();
+    if let Some(v) = &r.verify {
+        if !v.watertight {
+            out.push(format!(
+                "verify FAILED: not watertight ({} boundary edges, {} non-manifold edges, {} non-manifold vertices)",
+                v.boundary_edges, v.nonmanifold_edges, v.nonmanifold_vertices
+            ));
+        }
+        if v.watertight && !v.consistently_oriented {
+            out.push("verify FAILED: not consistently oriented".to_string());
+        }
+        if v.watertight && v.consistently_oriented && !v.outward {
+            out.push("verify FAILED: oriented inward (negative volume)".to_string());
+        }
+        if v.self_intersections > 0 {
+            out.push(format!(
+                "verify FAILED: {} self-intersecting triangle pairs",
+                v.self_intersections
+            ));
+        }
+        if v.degenerate_triangles > 0 {
+            out.push(format!(
+                "verify FAILED: {} degenerate triangles",
+                v.degenerate_triangles
+            ));
+        }
+        for d in v.dfam.iter().filter(|d| !d.passed) {
+            out.push(format!("dfam {} FAILED: {}", d.limit, d.detail));
+        }
+        if !v.passed && out.is_empty() {
+            out.push("verify FAILED (the report's `verify` object says which check)".to_string());
+        }
+    }
+    if let Some(l) = &r.lattice {
+        if let (Some(n), Some(reach)) = (l.clamped_voxels, l.reachable_volume_fraction) {
+            if n > 0 {
+                out.push(format!(
+                    "WARNING: {n} cells asked for a volume fraction outside {:.2}–{:.2} % and were built at the nearest",
+                    100.0 * reach[0],
+                    100.0 * reach[1]
+                ));
+            }
+        }
+    }
+    out
 }

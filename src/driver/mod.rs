@@ -8,6 +8,7 @@
 pub mod build;
 pub mod cell;
 pub mod check;
+pub mod color;
 pub mod io;
 pub mod optimize;
 pub mod output;

@@ -20,8 +20,34 @@ pub fn load_design(path: &Path) -> Result<(Design, SourceFile), Failure> {
 pub fn load_design_with_spans(path: &Path) -> Result<(Design, DesignSpans, SourceFile), Failure> {
     let src = load_source(path)?;
     match crate::lower::compile_with_spans(&src) {
-        Ok((design, spans)) => Ok((design, spans, src)),
+        Ok((design, mut spans)) => {
+            load_spans(&src, &mut spans);
+            Ok((design, spans, src))
+        }
         Err(diags) => Err(Failure::in_source(diags, src)),
+    }
+}
+
+/// The `on` value of each `load NAME { ... }` block, for the checks after lowering that
+/// point at a load (the source lowered, so it parses).
+fn load_spans(src: &SourceFile, spans: &mut DesignSpans) {
+    use crate::syntax::ast::Item;
+    let Ok(ast) = crate::syntax::parse(&src.text) else {
+        return;
+    };
+    for item in &ast.items {
+        let Item::Block(b) = item else { continue };
+        let Some(name) = b.name.as_ref().filter(|_| b.kind.name == "load") else {
+            continue;
+        };
+        let on = b.items.iter().find_map(|i| match i {
+            Item::Assign(a) if a.key.name == "on" => Some(a.value.span),
+            _ => None,
+        });
+        spans
+            .loads
+            .entry(name.name.clone())
+            .or_insert(on.unwrap_or(b.span));
     }
 }
 

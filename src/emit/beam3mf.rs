@@ -1,9 +1,13 @@
 //! The lattice skeleton as a 3MF package with the Beam Lattice Extension (3MF Consortium,
 //! beam lattice spec 1.2): one object of type `model` whose mesh holds the nodes as
 //! vertices, no triangles (allowed for lattice-only objects), and a `<beamlattice>` of
-//! beams with their two end radii `r1`/`r2`, butt caps at the free ends being the stub
-//! caps and sphere caps where beams meet. The extension is marked required, as the spec
-//! demands of producers.
+//! beams with their two end radii `r1`/`r2`. Ends are as the lattice's: every beam end is
+//! `butt` (flat: a stub's cap, and the seamless continuation at a joint, where two
+//! collinear beams of one radius meet), and every node where three or more beams meet —
+//! a cell's centre, a connecting node — carries a `<ball>` (`ballmode="mixed"`) of the
+//! largest end radius there, the sphere that closes the node as the lattice's smooth node
+//! does. The extension is marked required, as the spec demands of producers. lib3mf reads
+//! the file in strict mode (tests/lattice.rs).
 //!
 //! The package is deterministic: fixed entry order, fixed timestamps (1980-01-01), numbers
 //! in Rust's shortest round-trip decimal form (never an exponent, which ST_Number allows
@@ -48,9 +52,16 @@ pub fn model_xml(skeleton: &Skeleton, name: &str) -> String {
             p[0], p[1], p[2]
         );
     }
+    let balls = node_balls(skeleton);
+    let ball_radius = balls.iter().map(|b| b.1).fold(0.0, f64::max).max(1e-6);
+    let ball_attrs = if balls.is_empty() {
+        String::new()
+    } else {
+        format!(" ballmode=\"mixed\" ballradius=\"{ball_radius}\"")
+    };
     let _ = write!(
         s,
-        "    </vertices>\n    <b:beamlattice minlength=\"{minlength}\" radius=\"{radius}\" cap=\"sphere\">\n     <b:beams>\n"
+        "    </vertices>\n    <b:beamlattice minlength=\"{minlength}\" radius=\"{radius}\" cap=\"butt\"{ball_attrs}>\n     <b:beams>\n"
     );
     for b in &skeleton.beams {
         let _ = writeln!(
@@ -59,10 +70,37 @@ pub fn model_xml(skeleton: &Skeleton, name: &str) -> String {
             b.a, b.b, b.r1, b.r2
         );
     }
+    s.push_str("     </b:beams>\n");
+    if !balls.is_empty() {
+        s.push_str("     <b:balls>\n");
+        for (v, r) in &balls {
+            let _ = writeln!(s, "      <b:ball vindex=\"{v}\" r=\"{r}\"/>");
+        }
+        s.push_str("     </b:balls>\n");
+    }
     s.push_str(
-        "     </b:beams>\n    </b:beamlattice>\n   </mesh>\n  </object>\n </resources>\n <build>\n  <item objectid=\"1\"/>\n </build>\n</model>\n",
+        "    </b:beamlattice>\n   </mesh>\n  </object>\n </resources>\n <build>\n  <item objectid=\"1\"/>\n </build>\n</model>\n",
     );
     s
+}
+
+/// The balls of a skeleton: (node, radius) for every node where three or more beams end,
+/// of the largest end radius there, in node order.
+pub fn node_balls(skeleton: &Skeleton) -> Vec<(u32, f64)> {
+    let mut degree = vec![0u32; skeleton.nodes.len()];
+    let mut radius = vec![0.0f64; skeleton.nodes.len()];
+    for b in &skeleton.beams {
+        for (n, r) in [(b.a, b.r1), (b.b, b.r2)] {
+            if let (Some(d), Some(x)) = (degree.get_mut(n as usize), radius.get_mut(n as usize)) {
+                *d += 1;
+                *x = x.max(r);
+            }
+        }
+    }
+    (0..skeleton.nodes.len())
+        .filter(|&n| degree[n] >= 3 && radius[n] > 0.0)
+        .map(|n| (n as u32, radius[n]))
+        .collect()
 }
 
 fn xml_escape(t: &str) -> String {

@@ -317,4 +317,6 @@ pub struct Output {
     pub report: PathBuf,
     pub preview: Option<PathBuf>,
     pub density: Option<PathBuf>,
+    /// `output.skeleton`: the lattice as a 3MF Beam Lattice Extension package.
+    pub skeleton: Option<PathBuf>,
 }

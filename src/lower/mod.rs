@@ -71,6 +71,9 @@ pub struct DesignSpans {
     pub grading_max: Option<Span>,
     /// The value of each `dfam` key that is set, by key name.
     pub dfam: BTreeMap<&'static str, Span>,
+    /// The `on` value of each `load` block, by the load's name (`driver::spec` fills it
+    /// from the syntax tree).
+    pub loads: BTreeMap<String, Span>,
 }
 
 /// Parse and lower one spec file: the library entry point of the front end.
@@ -1144,6 +1147,7 @@ fn default_output(design: &str) -> Output {
         report: PathBuf::from(format!("{design}.report.json")),
         preview: None,
         density: None,
+        skeleton: None,
     }
 }
 

@@ -99,19 +99,25 @@ impl CellTriangles {
     }
 }
 
+/// The size of a mesh file of `triangles` and `vertices` in `format`, bytes: exact for
+/// STL, about for the others.
+pub fn file_bytes(format: MeshFormat, triangles: u64, vertices: u64) -> u64 {
+    let t = triangles;
+    match format {
+        MeshFormat::Stl => 84 + 50 * t,
+        // Binary f64 vertices and u8-counted u32 faces.
+        MeshFormat::Ply => 24 * vertices + 13 * t,
+        // Text: about 40 bytes a vertex line and 25 a face line.
+        MeshFormat::Obj => 40 * vertices + 25 * t,
+        // Deflated XML: about a third of its text.
+        MeshFormat::ThreeMf => (70 * vertices + 45 * t) / 3,
+    }
+}
+
 impl Estimate {
     fn new(central: usize, connecting: usize, triangles: f64, format: MeshFormat) -> Self {
         let t = triangles.ceil().max(0.0) as u64;
-        let vertices = t / 2;
-        let file_bytes = match format {
-            MeshFormat::Stl => 84 + 50 * t,
-            // Binary f64 vertices and u8-counted u32 faces.
-            MeshFormat::Ply => 24 * vertices + 13 * t,
-            // Text: about 40 bytes a vertex line and 25 a face line.
-            MeshFormat::Obj => 40 * vertices + 25 * t,
-            // Deflated XML: about a third of its text.
-            MeshFormat::ThreeMf => (70 * vertices + 45 * t) / 3,
-        };
+        let file_bytes = file_bytes(format, t, t / 2);
         Estimate {
             central_cells: central,
             connecting_cells: connecting,

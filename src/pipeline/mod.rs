@@ -18,6 +18,7 @@
 //!   no result depends on its size (each stage's own invariant).
 
 pub mod estimate;
+pub mod fields;
 
 use crate::analyze;
 use crate::cell::map::VolumeFractionMap;
@@ -38,8 +39,12 @@ pub enum Stage {
     Optimize,
     Grade,
     Cells,
+    /// Welding, void cuts and trimming, after the last cell.
+    Lattice,
     Verify,
     Analyze,
+    /// Writing the outputs (the driver reports it: bytes written of the file's size).
+    Emit,
 }
 
 impl Stage {
@@ -49,8 +54,10 @@ impl Stage {
             Stage::Optimize => "optimize",
             Stage::Grade => "grade",
             Stage::Cells => "cells",
+            Stage::Lattice => "lattice",
             Stage::Verify => "verify",
             Stage::Analyze => "analyze",
+            Stage::Emit => "emit",
         }
     }
 }
@@ -58,8 +65,10 @@ impl Stage {
 /// Progress of the pipeline, for a display. Calls may come from worker threads (cells
 /// are built in parallel); an observer changes no result.
 pub trait Observer: Sync {
-    /// `stage` has done `done` of `total` units (optimizer iterations, cells, steps);
-    /// `note` is a short status (the optimizer's compliance and change), or empty.
+    /// `stage` has done `done` of `total` units (optimizer iterations, cells, bytes
+    /// written); `total = 0` says the stage runs without a known amount of work (a
+    /// display shows that it is alive and for how long). `note` is a short status (the
+    /// optimizer's compliance and change, the file being written), or empty.
     fn progress(&self, stage: Stage, done: u64, total: u64, note: &str) {
         let _ = (stage, done, total, note);
     }
@@ -114,7 +123,8 @@ pub enum Error {
     Threads(String),
     /// The cell's volume-fraction map could not be measured for these cell settings.
     Map(CellError),
-    /// The spec violates a DFAM limit that the cell map decides (labels into the spec).
+    /// The spec breaks a rule that only a check after lowering decides: a DFAM limit
+    /// against the cell map, a load on fixed nodes (labels into the spec).
     Dfam(Vec<Diagnostic>),
     /// The estimated build does not fit in the memory allowed.
     TooLarge { estimate: Estimate, limit: u64 },
@@ -192,6 +202,8 @@ pub struct Built {
     pub grading: VoxelGrading,
     /// δ, the distance from a connecting node to its joints, mm.
     pub joint_offset: f64,
+    /// The settings the lattice was built with (`joint_offset` among them).
+    pub params: LatticeParams,
     /// The lattice: its mesh and what the assembly counted.
     pub assembly: Assembly,
     /// The verifier's findings, with the strut-diameter limits the lattice knows merged
@@ -199,6 +211,8 @@ pub struct Built {
     pub verification: Verification,
     /// The `analyze` block's results (`None` without one).
     pub analysis: Option<analyze::Results>,
+    /// The analysis' fields on the design grid (`None` without `analyze`).
+    pub fields: Option<fields::AnalysisFields>,
     /// The estimate made from the graded diameters before the cells were built.
     pub estimate: Estimate,
     pub timings: Timings,
@@ -213,6 +227,30 @@ impl Built {
     pub fn clamped(&self) -> bool {
         self.grading.clamped_voxels > 0
     }
+    /// The node-and-beam skeleton of the lattice built (made on request; `grid` is the
+    /// design's).
+    pub fn skeleton(&self, grid: &Grid) -> crate::lattice::skeleton::Skeleton {
+        assemble::skeleton_of(grid, &self.grading, &self.params)
+    }
+}
+
+/// The design graded, before any cell is built: what [`run`] has when the lattice starts.
+pub struct Graded {
+    pub densities: Option<Densities>,
+    pub map: VolumeFractionMap,
+    pub reach: (f64, f64),
+    pub grading: VoxelGrading,
+    pub params: LatticeParams,
+    /// From the graded diameters.
+    pub estimate: Estimate,
+    pub timings: Timings,
+}
+
+impl Graded {
+    /// The skeleton of the lattice that [`run`] would build from this grading.
+    pub fn skeleton(&self, grid: &Grid) -> crate::lattice::skeleton::Skeleton {
+        assemble::skeleton_of(grid, &self.grading, &self.params)
+    }
 }
 
 /// The design with `config`'s tolerance override applied.
@@ -223,36 +261,41 @@ fn effective_lattice(design: &Design, config: &Config) -> Lattice {
     }
 }
 
+/// `design` with the override, borrowed when there is none.
+fn effective_design<'d>(design: &'d Design, config: &Config) -> std::borrow::Cow<'d, Design> {
+    let lat = effective_lattice(design, config);
+    if lat == design.lattice {
+        std::borrow::Cow::Borrowed(design)
+    } else {
+        std::borrow::Cow::Owned(Design {
+            lattice: lat,
+            ..design.clone()
+        })
+    }
+}
+
 /// The whole pipeline of `fglc build` on one design. `spans` label the spec values that
 /// the map checks point at (`DesignSpans::default()` when there is no source).
 pub fn run(design: &Design, spans: &DesignSpans, config: &Config) -> Result<Built, Error> {
     in_pool(config.threads, || run_in_pool(design, spans, config))?
 }
 
-fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<Built, Error> {
-    let mut timings = Timings::default();
-    let lat = effective_lattice(design, config);
-    let overridden;
-    let design = if lat == design.lattice {
-        design
-    } else {
-        overridden = Design {
-            lattice: lat,
-            ..design.clone()
-        };
-        &overridden
-    };
+/// Everything up to the lattice: the checks before work, the optimizer, the grading, the
+/// joint offset and the estimate from the graded diameters (refused when it does not
+/// fit). `fglc build`'s first half; the skeleton alone needs no more.
+pub fn graded(design: &Design, spans: &DesignSpans, config: &Config) -> Result<Graded, Error> {
+    in_pool(config.threads, || {
+        graded_in_pool(&effective_design(design, config), spans, config)
+    })?
+}
 
-    // Before any work: what the spec alone says about the size of the mesh.
+fn graded_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<Graded, Error> {
+    let mut timings = Timings::default();
+    let lat = design.lattice;
+    // Before any work: what the spec alone says.
     let t = Instant::now();
-    let (_, probe_map) = estimate_in_pool(design, config)?;
-    let map = if probe_map.tolerance == lat.tolerance {
-        probe_map
-    } else {
-        VolumeFractionMap::new(design.grid.voxel, lat.sides, lat.tolerance).map_err(Error::Map)?
-    };
+    let (_, map) = check_in_pool(design, spans, config)?;
     let reach = reach(&map);
-    check_dfam(design, spans, &map, reach)?;
     let mut grade_s = t.elapsed().as_secs_f64();
 
     let densities = match design.optimize {
@@ -274,33 +317,64 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
     grade_s += t.elapsed().as_secs_f64();
     timings.grade = grade_s;
     config.observer.finished(Stage::Grade);
+    Ok(Graded {
+        densities,
+        map,
+        reach,
+        grading,
+        params: lattice_params(&lat, joint_offset),
+        estimate,
+        timings,
+    })
+}
+
+fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<Built, Error> {
+    let design = &*effective_design(design, config);
+    let Graded {
+        densities,
+        map,
+        reach,
+        grading,
+        params,
+        estimate,
+        mut timings,
+    } = graded_in_pool(design, spans, config)?;
 
     let t = Instant::now();
-    let params = lattice_params(&lat, joint_offset);
     let assembly = assemble_lattice(&design.grid, &grading, &params, config.observer)?;
     let lattice_s = t.elapsed().as_secs_f64();
     timings.cells = assembly.cells_s;
     timings.lattice = (lattice_s - assembly.cells_s).max(0.0);
 
     let t = Instant::now();
-    config.observer.progress(Stage::Verify, 0, 1, "");
+    config.observer.progress(Stage::Verify, 0, 0, "");
     let verification = verify(design, &grading, &assembly);
     config.observer.finished(Stage::Verify);
     timings.verify = t.elapsed().as_secs_f64();
 
-    let analysis = match design.analyze {
+    let (analysis, fields) = match design.analyze {
         Some(_) => {
             let t = Instant::now();
-            config.observer.progress(Stage::Analyze, 0, 1, "");
+            config.observer.progress(Stage::Analyze, 0, 0, "");
             let builder = analyze::lattice::CellLattice::with_map(design, map.clone());
             let rho = densities.as_ref().map(|d| d.rho.as_slice());
-            let results = analyze::run(design, &assembly.mesh, rho, &builder)
+            let results = analyze::run_with_solution(design, &assembly.mesh, rho, &builder)
                 .map_err(stage_error(Stage::Analyze))?;
             config.observer.finished(Stage::Analyze);
             timings.analyze = Some(t.elapsed().as_secs_f64());
-            results
+            match results {
+                Some((r, solution)) => {
+                    let f = design
+                        .analyze
+                        .as_ref()
+                        .and_then(|a| analyze::FineGrid::new(&design.grid, a.resolution).ok())
+                        .map(|fine| fields::AnalysisFields::of(&design.grid, &fine, &solution));
+                    (Some(r), f)
+                }
+                None => (None, None),
+            }
         }
-        None => None,
+        None => (None, None),
     };
 
     Ok(Built {
@@ -308,24 +382,101 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
         map,
         reach,
         grading,
-        joint_offset,
+        joint_offset: params.joint_offset,
+        params,
         assembly,
         verification,
         analysis,
+        fields,
         estimate,
         timings,
     })
 }
 
-/// The size of the build from the spec alone (before the optimizer: a density grading at
-/// its expected mean), refused when it does not fit in `config.memory_limit`. `fglc check`
-/// prints it; [`run`] makes the same check before any work.
-pub fn estimate(design: &Design, config: &Config) -> Result<Estimate, Error> {
-    let lat = effective_lattice(design, config);
-    let design = Design {
-        lattice: lat,
-        ..design.clone()
+/// Everything that can be known before the optimizer runs, as `fglc check` and the start
+/// of [`run`] decide it: the strut limits against the cell's map, loads that act only on
+/// fixed nodes, and the size of the build from the spec alone (refused when it does not
+/// fit in `config.memory_limit`). Returns that estimate.
+pub fn check(design: &Design, spans: &DesignSpans, config: &Config) -> Result<Estimate, Error> {
+    in_pool(config.threads, || {
+        check_in_pool(&effective_design(design, config), spans, config)
+    })?
+    .map(|(e, _)| e)
+}
+
+/// [`check`] on the caller's pool; also returns the map the build uses (measured again
+/// when the estimate's probe tolerance is not the lattice's).
+fn check_in_pool(
+    design: &Design,
+    spans: &DesignSpans,
+    config: &Config,
+) -> Result<(Estimate, VolumeFractionMap), Error> {
+    let lat = &design.lattice;
+    let mut errors = loads_on_fixed_nodes(design, spans);
+    let (estimate, probe_map) = estimate_in_pool(design, config)?;
+    let map = if probe_map.tolerance == lat.tolerance {
+        probe_map
+    } else {
+        VolumeFractionMap::new(design.grid.voxel, lat.sides, lat.tolerance).map_err(Error::Map)?
     };
+    errors.extend(dfam_against_map(design, spans, &map, reach(&map)));
+    if errors.is_empty() {
+        Ok((estimate, map))
+    } else {
+        Err(Error::Dfam(errors))
+    }
+}
+
+/// Every load must move something: a load whose every node is fixed, in every component
+/// its force has, only loads the supports.
+fn loads_on_fixed_nodes(design: &Design, spans: &DesignSpans) -> Vec<Diagnostic> {
+    let mut fixed = vec![[false; 3]; design.grid.num_nodes()];
+    for s in &design.supports {
+        for &n in &s.nodes {
+            if let Some(f) = fixed.get_mut(n) {
+                for c in 0..3 {
+                    f[c] |= s.fix[c];
+                }
+            }
+        }
+    }
+    let all_fixed = |l: &crate::ir::Load| {
+        l.nodes.iter().all(|&n| {
+            fixed
+                .get(n)
+                .is_some_and(|f| (0..3).all(|c| l.force[c] == 0.0 || f[c]))
+        })
+    };
+    design
+        .loads
+        .iter()
+        .filter(|l| all_fixed(l))
+        .map(|l| {
+            let d = Diagnostic::error(
+                "fgl::load::on_fixed_nodes",
+                format!(
+                    "load `{}` acts only on nodes that the supports hold fixed in the force's \
+                     direction: the force goes straight into the supports and loads nothing",
+                    l.name
+                ),
+            )
+            .with_help(
+                "select nodes away from the supports for the load's `on`, or fix fewer \
+                 components there (e.g. `fix = [x, z]`)",
+            );
+            match spans.loads.get(&l.name) {
+                Some(&s) => d.with_label(s, "every node of this selection is fixed"),
+                None => d.with_label(spans.design, "in this design"),
+            }
+        })
+        .collect()
+}
+
+/// The size of the build from the spec alone (before the optimizer: a density grading at
+/// its expected mean), refused when it does not fit in `config.memory_limit`. [`check`]
+/// makes this and the other checks before work.
+pub fn estimate(design: &Design, config: &Config) -> Result<Estimate, Error> {
+    let design = effective_design(design, config);
     in_pool(config.threads, || estimate_in_pool(&design, config))?.map(|(e, _)| e)
 }
 
@@ -378,20 +529,72 @@ pub fn reach(map: &VolumeFractionMap) -> (f64, f64) {
 }
 
 /// The compile-time DFAM rule that needs the map, on the diameters actually built
-/// (fractions beyond the reach are built at the nearest reachable one).
-fn check_dfam(
+/// (fractions beyond the reach are built at the nearest reachable one). Each failure's
+/// help names the grading bounds that would meet the limit with this cell and voxel.
+fn dfam_against_map(
     design: &Design,
     spans: &DesignSpans,
     map: &VolumeFractionMap,
     reach: (f64, f64),
-) -> Result<(), Error> {
+) -> Vec<Diagnostic> {
     let built_diameter = |f: f64| map.diameter(f.clamp(reach.0, reach.1)).unwrap_or(f64::NAN);
-    let errors = crate::lower::check_dfam_against_map(design, spans, &built_diameter);
-    if errors.is_empty() {
-        Ok(())
-    } else {
-        Err(Error::Dfam(errors))
+    let mut errors = crate::lower::check_dfam_against_map(design, spans, &built_diameter);
+    let (thinnest, thickest) = (built_diameter(reach.0), built_diameter(reach.1));
+    let pct = |f: f64| format!("{:.1} %", 100.0 * f);
+    // Bounds printed to 0.1 %, rounded toward the side that meets the limit.
+    let up = |f: f64| format!("{:.1} %", (1000.0 * f).ceil() / 10.0);
+    let down = |f: f64| format!("{:.1} %", (1000.0 * f).floor() / 10.0);
+    for e in &mut errors {
+        let help = match e.code {
+            "fgl::dfam::min_strut" => design.dfam.min_strut_diameter.map(|limit| {
+                if limit > thickest {
+                    format!(
+                        "no grading meets it with this voxel: the thickest strut a cell of \
+                         {} mm reaches is {thickest:.4} mm (at {}); use a larger voxel or lower \
+                         `min_strut_diameter`",
+                        design.grid.voxel,
+                        pct(reach.1)
+                    )
+                } else {
+                    let f = map.volume_fraction(limit.max(thinnest)).unwrap_or(reach.0);
+                    format!(
+                        "a grading minimum of {} or more gives struts of at least {limit} mm \
+                         with this voxel (the cell reaches {}–{}); or lower \
+                         `min_strut_diameter`, or use a larger voxel",
+                        up(f),
+                        pct(reach.0),
+                        pct(reach.1)
+                    )
+                }
+            }),
+            "fgl::dfam::max_strut" => design.dfam.max_strut_diameter.map(|limit| {
+                if limit < thinnest {
+                    format!(
+                        "no grading meets it with this voxel: the thinnest strut a cell of \
+                         {} mm reaches is {thinnest:.4} mm (at {}); use a smaller voxel or raise \
+                         `max_strut_diameter`",
+                        design.grid.voxel,
+                        pct(reach.0)
+                    )
+                } else {
+                    let f = map.volume_fraction(limit.min(thickest)).unwrap_or(reach.1);
+                    format!(
+                        "a grading maximum of {} or less gives struts of at most {limit} mm \
+                         with this voxel (the cell reaches {}–{}); or raise \
+                         `max_strut_diameter`, or use a smaller voxel",
+                        down(f),
+                        pct(reach.0),
+                        pct(reach.1)
+                    )
+                }
+            }),
+            _ => None,
+        };
+        if let Some(h) = help {
+            e.help = Some(h);
+        }
     }
+    errors
 }
 
 /// Volume fraction and diameter per voxel from the spec's grading.
@@ -436,10 +639,15 @@ fn assemble_lattice(
 ) -> Result<Assembly, Error> {
     let total = (grading.central_cells() + grading.connecting_cells()) as u64;
     let assembly = assemble::assemble(grid, grading, params, &|k| {
-        observer.progress(Stage::Cells, k as u64, total, "")
+        observer.progress(Stage::Cells, k as u64, total, "");
+        if k as u64 == total {
+            // The last cell: welding, cuts and the trim follow, of no known length.
+            observer.progress(Stage::Lattice, 0, 0, "welding and trimming");
+        }
     })
     .map_err(stage_error(Stage::Cells))?;
     observer.finished(Stage::Cells);
+    observer.finished(Stage::Lattice);
     Ok(assembly)
 }
 
