@@ -68,8 +68,13 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Parse and check a spec.
-    Check { spec: PathBuf },
+    /// Check a spec: everything `build` checks before any work, and the size of the build.
+    Check {
+        spec: PathBuf,
+        /// Check the outputs' paths in DIR instead of the spec file's folder (as `build -o`).
+        #[arg(short = 'o', long = "out-dir", value_name = "DIR")]
+        out_dir: Option<PathBuf>,
+    },
     /// Print the lowered IR of a spec as stable text.
     Ir { spec: PathBuf },
     /// Verify a mesh file (STL, OBJ, PLY, OFF, 3MF).

@@ -404,3 +404,182 @@ fn the_estimate_is_close_to_the_built_triangle_count() {
         );
     }
 }
+
+/// The codes a failing input expects: `# expect: a, b` lines in its header.
+fn expected_codes(text: &str) -> Vec<String> {
+    text.lines()
+        .take_while(|l| l.trim_start().starts_with('#'))
+        .filter_map(|l| {
+            l.trim_start()
+                .trim_start_matches('#')
+                .trim()
+                .strip_prefix("expect:")
+        })
+        .flat_map(|rest| rest.split(',').map(|c| c.trim().to_string()))
+        .filter(|c| !c.is_empty())
+        .collect()
+}
+
+/// Issue 15 item 6: everything that can be known before the optimizer runs is an error
+/// of `fglc check`, and of `build` before any stage (nothing written): each case in
+/// `tests/ui/prework/` fails with the codes its header names, with help, and its rendered
+/// diagnostics are a golden file in `golden/prework/`.
+#[test]
+fn pre_work_errors_give_golden_diagnostics() {
+    use crate::common::root;
+    insta::with_settings!({snapshot_path => "../golden/prework", prepend_module_to_snapshot => false}, {
+        insta::glob!("ui/prework", "*.fgl", |path| {
+            let rel = path.strip_prefix(root()).expect("inside the crate");
+            let text = std::fs::read_to_string(path).expect("case");
+            let expect = expected_codes(&text);
+            assert!(!expect.is_empty(), "{} has no `# expect:`", rel.display());
+            // Relative to the crate root, the test's working folder: stable names.
+            let failure = fglc::driver::check::check_spec(rel, None)
+                .expect_err("a pre-work error");
+            let codes: Vec<&str> = failure.diagnostics.iter().map(|d| d.code).collect();
+            for e in &expect {
+                assert!(codes.contains(&e.as_str()), "{}: {e} not in {codes:?}", rel.display());
+            }
+            assert!(failure.diagnostics.iter().all(|d| d.help.is_some()));
+            insta::assert_snapshot!(
+                "prework",
+                fglc::diag::render(&failure.diagnostics, failure.source.as_ref(), false)
+            );
+            let s = path.to_str().expect("utf-8");
+            assert_eq!(fglc(&["check", s]).status.code(), Some(2), "check {s}");
+            let out = tempfile::tempdir().expect("dir");
+            let t = Instant::now();
+            let o = fglc(&["build", s, "-o", out.path().to_str().expect("utf-8"), "--quiet"]);
+            assert_eq!(o.status.code(), Some(2), "build {s}");
+            assert!(t.elapsed() < Duration::from_secs(20), "refused before the work");
+            assert!(names(out.path()).is_empty(), "build {s} wrote {:?}", names(out.path()));
+        });
+    });
+}
+
+/// `fglc check` prints the estimate of the mesh's triangles and file size.
+#[test]
+fn check_prints_the_estimate() {
+    let spec = crate::common::root().join("specs/cantilever.fgl");
+    let o = fglc(&["check", spec.to_str().expect("utf-8")]);
+    assert_eq!(o.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("estimate: about")
+            && text.contains("triangles")
+            && text.contains("STL file about"),
+        "{text}"
+    );
+}
+
+/// Run `args` under a pseudo-terminal (util-linux `script`), with `env` set; returns what
+/// the terminal showed, or `None` when `script` is not there.
+fn on_a_terminal(args: &[&str], env: &[(&str, &str)]) -> Option<(i32, String)> {
+    let script = ["/usr/bin/script", "/bin/script"]
+        .into_iter()
+        .find(|p| Path::new(p).exists())?;
+    let mut cmd = fglc_bin().display().to_string();
+    for a in args {
+        cmd.push(' ');
+        cmd.push_str(&format!("'{a}'"));
+    }
+    let mut c = Command::new(script);
+    c.args(["-qec", &cmd, "/dev/null"]).stdin(Stdio::null());
+    c.env_remove("NO_COLOR")
+        .env_remove("CLICOLOR_FORCE")
+        .env_remove("CLICOLOR");
+    c.env("TERM", "xterm-256color");
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    let out = c.output().ok()?;
+    Some((
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+    ))
+}
+
+/// Issue 19 item 3: on a terminal, diagnostics are coloured unless `NO_COLOR` is set;
+/// piped, they are plain unless `CLICOLOR_FORCE` is set.
+#[test]
+fn no_color_and_clicolor_force_are_honoured() {
+    let bad = crate::common::root().join("tests/ui/unknown_key.fgl");
+    let bad = bad.to_str().expect("utf-8");
+    let esc = |s: &str| s.contains("\u{1b}[");
+    if let Some((code, shown)) = on_a_terminal(&["check", bad], &[]) {
+        assert_eq!(code, 2);
+        assert!(esc(&shown), "coloured on a terminal: {shown:?}");
+        let (_, plain) = on_a_terminal(&["check", bad], &[("NO_COLOR", "1")]).expect("script");
+        assert!(!esc(&plain), "NO_COLOR on a terminal: {plain:?}");
+        assert!(plain.contains("unknown key"), "{plain}");
+    } else {
+        eprintln!("no `script`: the terminal half of this test did not run");
+    }
+    let piped = |env: &[(&str, &str)]| {
+        let mut c = Command::new(fglc_bin());
+        c.args(["check", bad]).stdin(Stdio::null());
+        c.env_remove("NO_COLOR").env_remove("CLICOLOR_FORCE");
+        for (k, v) in env {
+            c.env(k, v);
+        }
+        String::from_utf8_lossy(&c.output().expect("runs").stderr).into_owned()
+    };
+    assert!(!esc(&piped(&[])), "plain when piped");
+    assert!(
+        esc(&piped(&[("CLICOLOR_FORCE", "1")])),
+        "CLICOLOR_FORCE colours a pipe"
+    );
+    assert!(
+        !esc(&piped(&[("CLICOLOR_FORCE", "1"), ("NO_COLOR", "1")])),
+        "NO_COLOR wins"
+    );
+}
+
+/// Issue 19 item 1: on a terminal a build shows each stage's progress on stderr; piped or
+/// with `--quiet` it shows none.
+#[test]
+fn progress_shows_on_a_terminal_only() {
+    let dir = tempfile::tempdir().expect("dir");
+    let p = spec(dir.path(), r#"mesh = "small.stl""#, true);
+    let s = p.to_str().expect("utf-8");
+    if let Some((code, shown)) = on_a_terminal(&["build", s], &[]) {
+        assert_eq!(code, 0, "{shown}");
+        for stage in ["optimize", "cells", "verify", "emit"] {
+            assert!(shown.contains(stage), "{stage} not shown: {shown:?}");
+        }
+        assert!(shown.contains("built and verified"), "{shown}");
+        let (_, quiet) = on_a_terminal(&["build", s, "--quiet"], &[]).expect("script");
+        assert!(quiet.trim().is_empty(), "--quiet shows nothing: {quiet:?}");
+    } else {
+        eprintln!("no `script`: the terminal half of this test did not run");
+    }
+    let o = fglc(&["build", s]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(
+        o.stderr.is_empty(),
+        "piped: no progress: {:?}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// Issue 19 item 2: `--quiet` says why a build exits 1, one line per reason on stderr.
+#[test]
+fn quiet_still_says_why_it_failed() {
+    let dir = tempfile::tempdir().expect("dir");
+    let p = spec(dir.path(), r#"mesh = "small.stl""#, false);
+    // A uniform fraction beyond what the cell reaches: built, clamped, exit 1.
+    let text = std::fs::read_to_string(&p)
+        .expect("spec")
+        .replace("uniform(18 %)", "uniform(90 %)");
+    std::fs::write(&p, text).expect("spec");
+    let o = fglc(&["build", p.to_str().expect("utf-8"), "--quiet"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(o.stdout.is_empty());
+    let err = String::from_utf8_lossy(&o.stderr);
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    assert!(
+        lines[0].starts_with("fglc build small: WARNING: ") && lines[0].contains("outside"),
+        "{err}"
+    );
+}

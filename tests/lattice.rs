@@ -1178,6 +1178,165 @@ mod build {
         p
     }
 
+    /// Decode a PNG written by a build.
+    fn read_png(path: &Path) -> (u32, u32, Vec<u8>) {
+        let decoder = png::Decoder::new(std::fs::File::open(path).expect("png written"));
+        let mut reader = decoder.read_info().expect("a PNG");
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).expect("a frame");
+        assert_eq!(info.color_type, png::ColorType::Rgb);
+        buf.truncate(info.buffer_size());
+        (info.width, info.height, buf)
+    }
+
+    /// Issue 19 item 4: the preview shows the legend's colours, the supports on the fixed
+    /// face (x = 0: the left of a plate seen along z) and the load at the loaded edge
+    /// (x_max: the right); the density picture is written beside it; the VTI carries the
+    /// lattice's fields after the optimizer's.
+    #[test]
+    fn preview_has_legend_marks_and_density_picture() {
+        use fglc::emit::preview::{palette, LOAD_RGB, SUPPORT_RGB};
+        let dir = tempfile::tempdir().expect("temp dir");
+        let spec = small_spec(dir.path(), "small.stl", "", true);
+        let out = fglc(&["build", spec.to_str().expect("utf-8"), "--quiet"]);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let (w, h, rgb) = read_png(&dir.path().join("small.png"));
+        let pixels = |c: [u8; 3]| -> Vec<(u32, u32)> {
+            (0..w * h)
+                .filter(|&i| rgb[3 * i as usize..3 * i as usize + 3] == c)
+                .map(|i| (i % w, i / w))
+                .collect()
+        };
+        let mean_x =
+            |p: &[(u32, u32)]| p.iter().map(|q| q.0 as f64).sum::<f64>() / p.len().max(1) as f64;
+        for t in [0.0, 0.5, 1.0] {
+            let legend = pixels(palette(t));
+            assert!(
+                legend.len() >= 20,
+                "legend colour at {t}: {} pixels",
+                legend.len()
+            );
+        }
+        let supports = pixels(SUPPORT_RGB);
+        // 3 × 2 nodes on x = 0, each a 9 × 9 square (some overlap), plus the legend's.
+        assert!(supports.len() >= 150, "{} support pixels", supports.len());
+        let loads = pixels(LOAD_RGB);
+        assert!(loads.len() >= 100, "{} load pixels", loads.len());
+        // Supports left of the loads, both in the part's area (left of the legend).
+        let part: Vec<_> = supports.iter().copied().filter(|p| p.0 < w - 260).collect();
+        let part_loads: Vec<_> = loads.iter().copied().filter(|p| p.0 < w - 260).collect();
+        assert!(!part.is_empty() && !part_loads.is_empty());
+        assert!(
+            mean_x(&part) < mean_x(&part_loads),
+            "supports left of the load"
+        );
+        assert!(mean_x(&part) < (w / 3) as f64, "supports on the fixed face");
+        // The density picture, and the VTI's arrays in order.
+        let (dw, dh, _) = read_png(&dir.path().join("small.density.png"));
+        assert!(dw > 100 && dh > 100);
+        let vti = std::fs::read_to_string(dir.path().join("small.vti")).expect("vti");
+        let at = |name: &str| vti.find(&format!("Name=\"{name}\"")).unwrap_or(usize::MAX);
+        assert!(at("density") < at("kind"));
+        assert!(at("kind") < at("cell_volume_fraction"));
+        assert!(at("cell_volume_fraction") < at("strut_diameter_mm"));
+        assert!(at("strut_diameter_mm") < vti.len());
+        assert!(
+            !vti.contains("displacement_mm"),
+            "no analysis, no displacement"
+        );
+    }
+
+    /// Issue 15 item 2: the skeleton of both paper examples as a 3MF Beam Lattice package
+    /// is read by lib3mf in strict mode with the skeleton's beams (count, ends, radii to
+    /// lib3mf's float precision) and a ball on every node where three or more beams meet.
+    /// Needs Python's `lib3mf` (`.ci/run` installs it and sets `FGLC_NEED_LIB3MF`);
+    /// without it the test says so and passes, unless `FGLC_NEED_LIB3MF` is set.
+    #[test]
+    fn skeleton_3mf_is_read_by_lib3mf_in_strict_mode() {
+        let probe = std::process::Command::new("python3")
+            .args(["-c", "import lib3mf"])
+            .output();
+        if !probe.is_ok_and(|o| o.status.success()) {
+            assert!(
+                std::env::var_os("FGLC_NEED_LIB3MF").is_none(),
+                "FGLC_NEED_LIB3MF is set but Python cannot import lib3mf"
+            );
+            eprintln!("python3 with lib3mf not found: the skeleton was not checked by lib3mf");
+            return;
+        }
+        let script = crate::common::root().join("tests/tools/read_beam_3mf.py");
+        for file in ["cantilever.fgl", "cantilever_hole.fgl"] {
+            let path = crate::common::root().join("specs").join(file);
+            let (design, spans, _) =
+                fglc::driver::spec::load_design_with_spans(&path).expect("paper spec");
+            let config = fglc::pipeline::Config::quiet(2);
+            let graded = fglc::pipeline::graded(&design, &spans, &config).expect("grades");
+            let sk = graded.skeleton(&design.grid);
+            let dir = tempfile::tempdir().expect("dir");
+            let out = dir.path().join("beams.3mf");
+            let mut bytes = Vec::new();
+            fglc::emit::beam3mf::write_beam_3mf(&sk, &design.name, &mut bytes).expect("writes");
+            std::fs::write(&out, &bytes).expect("written");
+            let o = std::process::Command::new("python3")
+                .arg(&script)
+                .arg(&out)
+                .output()
+                .expect("python runs");
+            let text = String::from_utf8_lossy(&o.stdout);
+            assert!(
+                o.status.success(),
+                "{file}: lib3mf refused it: {text} {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            let v: serde_json::Value = serde_json::from_str(&text).expect("json");
+            assert_eq!(
+                v["warnings"].as_array().map(Vec::len),
+                Some(0),
+                "{file}: {text}"
+            );
+            let obj = &v["objects"][0];
+            assert_eq!(
+                obj["vertices"].as_u64(),
+                Some(sk.nodes.len() as u64),
+                "{file}"
+            );
+            let beams = obj["beams"].as_array().expect("beams");
+            assert_eq!(beams.len(), sk.beams.len(), "{file}");
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * b.abs().max(1e-3);
+            for (b, s) in beams.iter().zip(&sk.beams) {
+                assert_eq!(b["v"][0].as_u64(), Some(s.a as u64));
+                assert_eq!(b["v"][1].as_u64(), Some(s.b as u64));
+                let r = [
+                    b["r"][0].as_f64().expect("r1"),
+                    b["r"][1].as_f64().expect("r2"),
+                ];
+                assert!(
+                    close(r[0], s.r1) && close(r[1], s.r2),
+                    "{file}: {r:?} vs {s:?}"
+                );
+                assert_eq!(b["cap"], serde_json::json!(["butt", "butt"]));
+            }
+            let balls = fglc::emit::beam3mf::node_balls(&sk);
+            let read = obj["balls"].as_array().expect("balls");
+            assert!(!balls.is_empty());
+            assert_eq!(read.len(), balls.len(), "{file}");
+            for (b, (n, r)) in read.iter().zip(&balls) {
+                assert_eq!(b["v"].as_u64(), Some(*n as u64));
+                assert!(close(b["r"].as_f64().expect("r"), *r));
+            }
+            eprintln!(
+                "{file}: {} beams, {} balls read by lib3mf",
+                beams.len(),
+                read.len()
+            );
+        }
+    }
+
     #[test]
     fn small_spec_report_golden() {
         let dir = tempfile::tempdir().expect("temp dir");

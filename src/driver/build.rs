@@ -522,3 +522,67 @@ fn failure_lines(r: &BuildReport) -> Vec<String> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn verify_report(passed: bool) -> crate::verify::Report {
+        crate::verify::Report {
+            passed,
+            watertight: true,
+            consistently_oriented: true,
+            outward: true,
+            self_intersections: 0,
+            components: 1,
+            boundary_edges: 0,
+            nonmanifold_edges: 0,
+            nonmanifold_vertices: 0,
+            degenerate_triangles: 0,
+            max_crease_deg: 10.0,
+            dfam: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn every_failed_check_is_one_line() {
+        let mut r: BuildReport = Report::new("part");
+        r.verify = Some(verify_report(true));
+        assert!(failure_lines(&r).is_empty());
+        let mut v = verify_report(false);
+        v.watertight = false;
+        v.boundary_edges = 3;
+        v.self_intersections = 2;
+        v.dfam.push(crate::verify::DfamResult {
+            limit: "min_pore".into(),
+            passed: false,
+            detail: "gap 0.1 mm".into(),
+        });
+        r.verify = Some(v);
+        let lines = failure_lines(&r);
+        assert_eq!(lines.len(), 3, "{lines:?}");
+        assert!(lines[0].contains("3 boundary edges"));
+        assert!(lines[1].contains("2 self-intersecting"));
+        assert_eq!(lines[2], "dfam min_pore FAILED: gap 0.1 mm");
+    }
+
+    #[test]
+    fn an_unmatched_comparison_is_a_warning() {
+        let a = serde_json::json!({
+            "max_displacement_mm": 0.1, "max_von_mises_mpa": 50.0, "compliance": 1.0,
+            "optimized_uniform": { "volume_fraction": 0.25, "max_displacement_mm": 0.09,
+                "compliance": 0.9, "cell_volume_fraction": 0.756, "volume_matched": false,
+                "displacement_ratio": 0.9 },
+            "uniform": { "volume_fraction": 0.3258, "volume_matched": true }
+        });
+        let mut s = String::new();
+        analyze_lines(&mut s, &a, Some(0.3258));
+        let warnings: Vec<&str> = s.lines().filter(|l| l.contains("WARNING")).collect();
+        assert_eq!(warnings.len(), 1, "{s}");
+        assert!(
+            warnings[0].contains("`optimized_uniform` could not reach"),
+            "{s}"
+        );
+        assert!(warnings[0].contains("25.00 % against 32.58 %"), "{s}");
+    }
+}

@@ -1,6 +1,8 @@
-//! `fglc check`, `fglc ir`, `fglc fmt`: the front end's commands. `check` also says how big
-//! the build will be (`pipeline::estimate`) and refuses, as `build` would, a spec whose
-//! build cannot fit in the memory this machine allows.
+//! `fglc check`, `fglc ir`, `fglc fmt`: the front end's commands. `check` makes every check
+//! that `build` makes before any stage runs — the spec, the strut limits against the
+//! cell's map, loads on fixed nodes, the build's size against the memory this machine
+//! allows (`pipeline::check`), and every output path (`build::Targets`) — and says how big
+//! the build will be.
 
 use super::io::rewrite_in_place;
 use super::spec::{load_design_with_spans, load_source};
@@ -11,14 +13,8 @@ use std::path::Path;
 
 /// Parse and check; exit 0 when the spec is valid (and its build fits), else the
 /// diagnostics (exit 2).
-pub fn check(spec: &Path) -> Result<u8, Failure> {
-    let (design, spans, src) = load_design_with_spans(spec)?;
-    let config = Config {
-        memory_limit: super::io::memory_available(),
-        ..Config::quiet(pipeline::threads_or_cores(None))
-    };
-    let e = pipeline::estimate(&design, &config)
-        .map_err(|e| Failure::in_source(e.into_diagnostics(&spans), src))?;
+pub fn check(spec: &Path, out_dir: Option<&Path>) -> Result<u8, Failure> {
+    let (design, e) = check_spec(spec, out_dir)?;
     let g = design.grid;
     println!(
         "{}: ok — design `{}`, {} x {} x {} voxels, {} support(s), {} load(s)",
@@ -45,6 +41,24 @@ pub fn check(spec: &Path) -> Result<u8, Failure> {
         estimate::bytes(e.peak_bytes)
     );
     Ok(0)
+}
+
+/// Everything `fglc build` checks before any work, on the spec at `spec` with outputs in
+/// `out_dir` (else the spec's folder): the lowered design and its size estimate, or every
+/// error found.
+pub fn check_spec(
+    spec: &Path,
+    out_dir: Option<&Path>,
+) -> Result<(crate::ir::Design, estimate::Estimate), Failure> {
+    let (design, spans, src) = load_design_with_spans(spec)?;
+    let config = Config {
+        memory_limit: super::io::memory_available(),
+        ..Config::quiet(pipeline::threads_or_cores(None))
+    };
+    let e = pipeline::check(&design, &spans, &config)
+        .map_err(|e| Failure::in_source(e.into_diagnostics(&spans), src))?;
+    super::build::Targets::of(spec, out_dir, &design)?;
+    Ok((design, e))
 }
 
 /// Print the lowered IR as stable text.

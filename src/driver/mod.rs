@@ -38,7 +38,7 @@ pub fn run(cli: Cli) -> Result<u8, Failure> {
             output,
             json,
         } => cell::cell(diameter, size, sides, tolerance, output.as_deref(), json),
-        Command::Check { spec } => check::check(&spec),
+        Command::Check { spec, out_dir } => check::check(&spec, out_dir.as_deref()),
         Command::Ir { spec } => check::ir(&spec),
         Command::Verify { mesh, spec, json } => verify::verify(&mesh, spec.as_deref(), json),
         Command::Fmt { spec, check } => check::fmt(&spec, check),

@@ -101,7 +101,26 @@ pub fn resolve(dir: &Path, rel: &Path, key: &str) -> Result<PathBuf, Failure> {
     };
     let parent = target.parent().unwrap_or(dir);
     let folder = std::fs::canonicalize(dir).map_err(|e| unwritable(dir, &e))?;
-    let holder = std::fs::canonicalize(parent).map_err(|e| unwritable(parent, &e))?;
+    let holder = std::fs::canonicalize(parent).map_err(|e| {
+        let why = if e.kind() == std::io::ErrorKind::NotFound {
+            "is not there".to_string()
+        } else {
+            format!("cannot be opened ({e})")
+        };
+        Failure::input(
+            Diagnostic::error(
+                "fgl::io::unwritable",
+                format!(
+                    "`output.{key}` = `{}` cannot be written: its folder `{}` {why}",
+                    printable(&text),
+                    parent.display()
+                ),
+            )
+            .with_help(
+                "create the folder first: a subfolder named in an output path must already exist",
+            ),
+        )
+    })?;
     if !holder.starts_with(&folder) {
         return Err(outside(
             key,

@@ -151,6 +151,25 @@ mod tests {
     }
 
     #[test]
+    fn nodes_of_three_or_more_beams_get_balls() {
+        let mut sk = two_beams();
+        assert!(node_balls(&sk).is_empty(), "a joint of two beams has none");
+        assert!(!model_xml(&sk, "x").contains("<b:balls>"));
+        sk.nodes.push([1.0, 0.0, 0.5]);
+        sk.beams.push(Beam {
+            a: 1,
+            b: 3,
+            r1: 0.2,
+            r2: 0.05,
+        });
+        assert_eq!(node_balls(&sk), vec![(1, 0.2)]);
+        let xml = model_xml(&sk, "x");
+        assert!(xml.contains("ballmode=\"mixed\" ballradius=\"0.2\""));
+        assert!(xml.contains("<b:ball vindex=\"1\" r=\"0.2\"/>"));
+        assert!(xml.contains("cap=\"butt\""));
+    }
+
+    #[test]
     fn package_is_a_deterministic_zip_with_the_three_parts() {
         let mut a = Vec::new();
         write_beam_3mf(&two_beams(), "x", &mut a).expect("writes");
