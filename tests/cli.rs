@@ -547,6 +547,10 @@ fn progress_shows_on_a_terminal_only() {
         for stage in ["optimize", "cells", "verify", "emit"] {
             assert!(shown.contains(stage), "{stage} not shown: {shown:?}");
         }
+        assert!(
+            shown.contains(" ETA ") && shown.contains("/s "),
+            "done / total, rate and ETA: {shown:?}"
+        );
         assert!(shown.contains("built and verified"), "{shown}");
         let (_, quiet) = on_a_terminal(&["build", s, "--quiet"], &[]).expect("script");
         assert!(quiet.trim().is_empty(), "--quiet shows nothing: {quiet:?}");

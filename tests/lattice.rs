@@ -1251,6 +1251,55 @@ mod build {
         );
     }
 
+    /// Issue 19 items 1 and 5: with `analyze`, the VTI carries the displacement per grid
+    /// node (a 3-vector) and the von Mises stress per voxel beside the lattice's fields,
+    /// and the summary has analyze's time and figures.
+    #[test]
+    fn analyze_adds_displacement_and_stress_to_the_vti_and_the_summary() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let spec = small_spec(dir.path(), "small.stl", "", true);
+        let text = std::fs::read_to_string(&spec).expect("spec").replace(
+            "  output {",
+            "  analyze {\n    resolution = 0.25 mm\n  }\n  output {",
+        );
+        std::fs::write(&spec, text).expect("spec");
+        let out = fglc(&["build", spec.to_str().expect("utf-8")]);
+        let summary = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(out.status.code(), Some(0), "{summary}");
+        let timing = summary
+            .lines()
+            .find(|l| l.trim_start().starts_with("time") && l.contains("analyze"))
+            .unwrap_or_else(|| panic!("no time line with analyze: {summary}"));
+        assert!(timing.contains("emit"), "{timing}");
+        assert!(
+            summary
+                .lines()
+                .any(|l| l.trim_start().starts_with("analyze")
+                    && l.contains("max displacement")
+                    && l.contains("von Mises")),
+            "analyze's figures: {summary}"
+        );
+        let vti = std::fs::read_to_string(dir.path().join("small.vti")).expect("vti");
+        let points = vti.find("<PointData").expect("point data");
+        let cells = vti.find("<CellData").expect("cell data");
+        let at = |name: &str| {
+            vti.find(&format!("Name=\"{name}\""))
+                .unwrap_or_else(|| panic!("{name} not in the VTI"))
+        };
+        let u = at("displacement_mm");
+        assert!(
+            points < u && (u < cells || cells < points),
+            "displacement on the nodes"
+        );
+        assert!(vti[u..]
+            .split('>')
+            .next()
+            .expect("tag")
+            .contains("NumberOfComponents=\"3\""));
+        assert!(cells < at("von_mises_mean_mpa") && cells < at("von_mises_max_mpa"));
+        assert!(at("strut_diameter_mm") < at("von_mises_mean_mpa"));
+    }
+
     /// Issue 15 item 2: the skeleton of both paper examples as a 3MF Beam Lattice package
     /// is read by lib3mf in strict mode with the skeleton's beams (count, ends, radii to
     /// lib3mf's float precision) and a ball on every node where three or more beams meet.

@@ -10,7 +10,7 @@
 //! [`super::color`] (`NO_COLOR`, `CLICOLOR_FORCE`).
 
 use crate::pipeline::{Observer, Stage};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
 use std::io::IsTerminal;
 use std::sync::Mutex;
 use std::time::Duration;
@@ -45,8 +45,8 @@ impl Bars {
 
     fn template(kind: Kind, color: bool) -> &'static str {
         match (kind, color) {
-            (Kind::Count, true) => "{prefix:>9.bold.cyan} [{bar:32.cyan/blue}] {pos}/{len} {per_sec} ETA {eta} {msg} ({elapsed})",
-            (Kind::Count, false) => "{prefix:>9} [{bar:32}] {pos}/{len} {per_sec} ETA {eta} {msg} ({elapsed})",
+            (Kind::Count, true) => "{prefix:>9.bold.cyan} [{bar:32.cyan/blue}] {pos}/{len} {rate} ETA {eta} {msg} ({elapsed})",
+            (Kind::Count, false) => "{prefix:>9} [{bar:32}] {pos}/{len} {rate} ETA {eta} {msg} ({elapsed})",
             (Kind::Bytes, true) => "{prefix:>9.bold.cyan} [{bar:32.cyan/blue}] {binary_bytes}/{binary_total_bytes} {binary_bytes_per_sec} ETA {eta} {msg}",
             (Kind::Bytes, false) => "{prefix:>9} [{bar:32}] {binary_bytes}/{binary_total_bytes} {binary_bytes_per_sec} ETA {eta} {msg}",
             (Kind::Spinner, true) => "{prefix:>9.bold.cyan} {spinner:.cyan} {msg} ({elapsed})",
@@ -61,6 +61,9 @@ impl Bars {
             _ => ProgressBar::with_draw_target(Some(total), target),
         };
         if let Ok(style) = ProgressStyle::with_template(Bars::template(kind, self.color)) {
+            let style = style.with_key("rate", |s: &ProgressState, w: &mut dyn std::fmt::Write| {
+                let _ = w.write_str(&rate(s.per_sec()));
+            });
             bar.set_style(style.progress_chars("=> "));
         }
         bar.set_prefix(stage.name());
@@ -68,6 +71,19 @@ impl Bars {
             bar.enable_steady_tick(TICK);
         }
         bar
+    }
+}
+
+/// A rate with three significant figures at most: `0.52/s`, `61.4/s`, `5972/s`.
+fn rate(per_sec: f64) -> String {
+    if !per_sec.is_finite() || per_sec <= 0.0 {
+        "0/s".to_string()
+    } else if per_sec >= 100.0 {
+        format!("{per_sec:.0}/s")
+    } else if per_sec >= 10.0 {
+        format!("{per_sec:.1}/s")
+    } else {
+        format!("{per_sec:.2}/s")
     }
 }
 
@@ -172,5 +188,19 @@ impl Drop for Counting<'_> {
     fn drop(&mut self) {
         self.observer
             .progress(Stage::Emit, self.done, self.total, self.note);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::rate;
+
+    #[test]
+    fn rates_have_few_digits() {
+        assert_eq!(rate(5971.5345), "5972/s");
+        assert_eq!(rate(61.3728), "61.4/s");
+        assert_eq!(rate(0.5234), "0.52/s");
+        assert_eq!(rate(0.0), "0/s");
+        assert_eq!(rate(f64::NAN), "0/s");
     }
 }
