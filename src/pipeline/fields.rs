@@ -30,7 +30,7 @@ impl AnalysisFields {
         for k in 0..=grid.nz {
             for j in 0..=grid.ny {
                 for i in 0..=grid.nx {
-                    let f = fine.node(i * s, j * s, k * s);
+                    let f = fine.grid.node_index(i * s, j * s, k * s);
                     if let Some(u) = solution.u.get(3 * f..3 * f + 3) {
                         displacement[grid.node_index(i, j, k)] = [u[0], u[1], u[2]];
                     }
@@ -45,7 +45,7 @@ impl AnalysisFields {
             for fk in k * s..(k + 1) * s {
                 for fj in j * s..(j + 1) * s {
                     for fi in i * s..(i + 1) * s {
-                        let e = fine.element(fi, fj, fk);
+                        let e = fine.grid.voxel_index(fi, fj, fk);
                         if solution.kept.get(e).copied().unwrap_or(false) {
                             let vm = solution.von_mises.get(e).copied().unwrap_or(0.0);
                             sum += vm;

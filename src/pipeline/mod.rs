@@ -358,8 +358,9 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
             config.observer.progress(Stage::Analyze, 0, 0, "");
             let builder = analyze::lattice::CellLattice::with_map(design, map.clone());
             let rho = densities.as_ref().map(|d| d.rho.as_slice());
-            let results = analyze::run_with_solution(design, &assembly.mesh, rho, &builder)
-                .map_err(stage_error(Stage::Analyze))?;
+            let results =
+                analyze::run_with_solution(design, &assembly.mesh, rho, &builder, config.threads)
+                    .map_err(stage_error(Stage::Analyze))?;
             config.observer.finished(Stage::Analyze);
             timings.analyze = Some(t.elapsed().as_secs_f64());
             match results {
@@ -503,7 +504,7 @@ pub fn optimize(design: &Design, config: &Config) -> Result<Optimized, Error> {
 fn optimize_in_pool(design: &Design, config: &Config) -> Result<Optimized, Error> {
     let total = design.optimize.map_or(0, |o| o.max_iterations) as u64;
     let t = Instant::now();
-    let densities = crate::optimize::optimize(design, &mut |it, rec| {
+    let densities = crate::optimize::optimize(design, config.threads, &mut |it, rec| {
         let note = format!(
             "compliance {:.4e}, change {:.4}",
             rec.compliance, rec.change
