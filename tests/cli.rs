@@ -552,6 +552,17 @@ fn progress_shows_on_a_terminal_only() {
             "done / total, rate and ETA: {shown:?}"
         );
         assert!(shown.contains("built and verified"), "{shown}");
+        // Colour is SGR (`ESC [ … m`); line clearing (`ESC [2K`) is not colour.
+        let sgr = |t: &str| {
+            t.split("\u{1b}[").skip(1).any(|rest| {
+                let n = rest.find(|c: char| !(c.is_ascii_digit() || c == ';'));
+                n.is_some_and(|n| rest[n..].starts_with('m'))
+            })
+        };
+        assert!(sgr(&shown), "coloured bars on a terminal");
+        let (_, plain) = on_a_terminal(&["build", s], &[("NO_COLOR", "1")]).expect("script");
+        assert!(plain.contains(" ETA "), "{plain:?}");
+        assert!(!sgr(&plain), "NO_COLOR: no colour in the bars: {plain:?}");
         let (_, quiet) = on_a_terminal(&["build", s, "--quiet"], &[]).expect("script");
         assert!(quiet.trim().is_empty(), "--quiet shows nothing: {quiet:?}");
     } else {
