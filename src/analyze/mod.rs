@@ -265,6 +265,17 @@ pub fn run(
     builder: &dyn LatticeBuilder,
     threads: usize,
 ) -> Result<Option<Results>, Vec<Diagnostic>> {
+    Ok(run_with_solution(design, mesh, densities, builder, threads)?.map(|(r, _)| r))
+}
+
+/// [`run`], also returning the FGL's own solution (its fields, for output files).
+pub fn run_with_solution(
+    design: &Design,
+    mesh: &Mesh,
+    densities: Option<&[f64]>,
+    builder: &dyn LatticeBuilder,
+    threads: usize,
+) -> Result<Option<(Results, Solution)>, Vec<Diagnostic>> {
     let Some(a) = &design.analyze else {
         return Ok(None);
     };
@@ -275,7 +286,7 @@ pub fn run(
     let mut results = Results {
         model: DEFAULT_MODEL,
         volume_fraction: volume / reference,
-        case: main.results,
+        case: main.results.clone(),
         uniform: None,
         optimized_uniform: None,
     };
@@ -318,7 +329,7 @@ pub fn run(
             }
         }
     }
-    Ok(Some(results))
+    Ok(Some((results, main)))
 }
 
 /// The optimized topology: non-void voxels that are solid or have density above

@@ -271,10 +271,11 @@ impl Design {
         let path = |p: &std::path::Path| format!("{:?}", p.display().to_string());
         writeln!(
             f,
-            "output: mesh {} ({fmt_name}), report {}, preview {}, density {}",
+            "output: mesh {} ({fmt_name}), report {}, preview {}, skeleton {}, density {}",
             path(&o.mesh),
             path(&o.report),
             o.preview.as_deref().map_or("none".into(), path),
+            o.skeleton.as_deref().map_or("none".into(), path),
             o.density.as_deref().map_or("none".into(), path)
         )
     }

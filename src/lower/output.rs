@@ -7,7 +7,7 @@
 //! and `\` both taken as separators, as Windows does), and it holds no control character —
 //! so a spec from an untrusted source cannot make fglc overwrite a file elsewhere.
 
-use super::table::{DENSITY, MESH, PREVIEW, REPORT};
+use super::table::{DENSITY, MESH, PREVIEW, REPORT, SKELETON};
 use super::Lowerer;
 use crate::diag::Diagnostic;
 use crate::ir::{MeshFormat, Output};
@@ -20,12 +20,19 @@ impl Lowerer {
         let mut out = default_output(design);
         let mut ok = true;
         let mesh_ext = MeshFormat::ALL.map(MeshFormat::extension);
-        for key in [MESH.name, REPORT.name, PREVIEW.name, DENSITY.name] {
+        for key in [
+            MESH.name,
+            REPORT.name,
+            PREVIEW.name,
+            SKELETON.name,
+            DENSITY.name,
+        ] {
             let Some(v) = keys.get(key) else { continue };
             let (allowed, example): (&[&str], &str) = match key {
                 "mesh" => (&mesh_ext[..], "\"part.stl\""),
                 "report" => (&["json"], "\"part.report.json\""),
                 "preview" => (&["png"], "\"part.png\""),
+                "skeleton" => (&["3mf"], "\"part.beams.3mf\""),
                 _ => (&["vti"], "\"part.vti\""),
             };
             let Some(s) = self.string(v, key, example) else {
@@ -60,6 +67,7 @@ impl Lowerer {
                     }
                     "report" => out.report = path,
                     "preview" => out.preview = Some(path),
+                    "skeleton" => out.skeleton = Some(path),
                     _ => out.density = Some(path),
                 },
                 _ => {
@@ -95,6 +103,7 @@ pub(super) fn default_output(design: &str) -> Output {
         report: PathBuf::from(format!("{design}.report.json")),
         preview: None,
         density: None,
+        skeleton: None,
     }
 }
 

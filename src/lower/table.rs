@@ -366,6 +366,7 @@ pub const RESOLUTION: Key = key(
 pub const MESH: Key = other("mesh", Optional);
 pub const REPORT: Key = other("report", Optional);
 pub const PREVIEW: Key = other("preview", Optional);
+pub const SKELETON: Key = other("skeleton", Optional);
 pub const DENSITY: Key = other("density", Optional);
 
 const REGION: &[Key] = &[BOX, POLYGON, Z];
@@ -402,7 +403,7 @@ pub const TABLE: &[(&str, &[Key])] = &[
         ],
     ),
     ("analyze", &[COMPARE, RESOLUTION]),
-    ("output", &[MESH, REPORT, PREVIEW, DENSITY]),
+    ("output", &[MESH, REPORT, PREVIEW, SKELETON, DENSITY]),
 ];
 
 /// The names of the keys of block `kind`, in message order (none for an unknown block).
