@@ -120,6 +120,7 @@ fn cli_exit_status_and_json_keys() {
         keys,
         [
             "boundary_edges",
+            "cavities",
             "components",
             "consistently_oriented",
             "degenerate_triangles",
@@ -130,6 +131,7 @@ fn cli_exit_status_and_json_keys() {
             "outward",
             "passed",
             "self_intersections",
+            "solids",
             "watertight"
         ]
     );
@@ -668,6 +670,8 @@ mod readers_never_panic {
 mod dfam {
     use super::*;
     use fglc::ir::{Axis, Dfam, Direction};
+    use fglc::mesh::skeleton::{Beam, Skeleton};
+    use fglc::verify::{verify_with, DfamResult};
 
     fn results(m: &Mesh, d: &Dfam) -> Vec<(String, bool, String)> {
         verify(m, Some(d))
@@ -747,29 +751,142 @@ mod dfam {
         assert!(!r[0].1 && r[0].2.contains("cannot be checked"), "{r:?}");
     }
 
+    fn beam(a: u32, b: u32, r: f64) -> Beam {
+        Beam { a, b, r1: r, r2: r }
+    }
+
+    /// Two square bars along x, 0.2 mm thick, `gap` apart in y, each with its beam along
+    /// its axis; with `joined`, both bars' beams run on to one node beyond their ends
+    /// (so the two struts share that node).
+    fn two_bars(gap: f64, joined: bool) -> (Mesh, Skeleton) {
+        let mut m = Mesh::cuboid([0.; 3], [1., 0.2, 0.2]);
+        m.append(&Mesh::cuboid([0., 0.2 + gap, 0.], [1., 0.4 + gap, 0.2]));
+        let y2 = 0.3 + gap;
+        let mut sk = Skeleton {
+            nodes: vec![[0., 0.1, 0.1], [1., 0.1, 0.1], [0., y2, 0.1], [1., y2, 0.1]],
+            beams: vec![beam(0, 1, 0.1), beam(2, 3, 0.1)],
+        };
+        if joined {
+            sk.nodes.push([1.5, 0.5 * (0.1 + y2), 0.1]);
+            sk.nodes.push([2.5, 0.5 * (0.1 + y2), 0.1]);
+            sk.beams
+                .extend([beam(1, 4, 0.1), beam(3, 4, 0.1), beam(4, 5, 0.1)]);
+        }
+        (m, sk)
+    }
+
+    fn with_skeleton(m: &Mesh, sk: &Skeleton, d: &Dfam) -> Vec<DfamResult> {
+        verify_with(m, Some(d), Some(sk)).verify.dfam
+    }
+
+    /// `min_pore` is measured between struts that share no node, on the mesh, with the
+    /// place of the smallest gap; struts that share a node are never compared; a bare
+    /// mesh (no skeleton) lists it as not checked.
     #[test]
-    fn min_pore_between_facing_surfaces() {
-        // Two cubes 0.1 mm apart.
-        let mut m = Mesh::cuboid([0.; 3], [1.; 3]);
-        m.append(&Mesh::cuboid([1.1, 0., 0.], [2.1, 1., 1.]));
+    fn min_pore_between_struts_without_a_shared_node() {
         let strict = Dfam {
             min_pore: Some(0.2),
             ..Dfam::default()
         };
-        let r = results(&m, &strict);
-        assert!(!r[0].1, "{r:?}");
-        assert!(r[0].2.contains("smallest gap 0.1000 mm"), "{r:?}");
+        let (m, sk) = two_bars(0.1, false);
+        let r = &with_skeleton(&m, &sk, &strict)[0];
+        assert_eq!((r.limit.as_str(), r.passed), ("min_pore", false), "{r:?}");
+        assert!(r.detail.contains("smallest gap 0.1000 mm"), "{r:?}");
+        let p = &r.places[0];
+        assert_eq!(p.what, "gap");
+        assert!((p.value.unwrap() - 0.1).abs() < 1e-9, "{p:?}");
+        assert!((p.at[1] - 0.25).abs() < 1e-9, "{p:?}");
+        assert!((0.0..=1.0).contains(&p.at[0]) && (0.0..=0.2).contains(&p.at[2]));
+        assert_eq!(p.triangles.len(), 2);
+        // A looser limit passes, and says how near the nearest struts are.
         let loose = Dfam {
             min_pore: Some(0.05),
             ..Dfam::default()
         };
-        assert!(results(&m, &loose)[0].1);
-        // One cube: its own faces are never a pore, however large the limit.
+        let r = &with_skeleton(&m, &sk, &loose)[0];
+        assert!(r.passed && r.places.is_empty(), "{r:?}");
+        // The same bars as two struts of one node: not a pore, however large the limit.
+        let (m, sk) = two_bars(0.1, true);
         let big = Dfam {
             min_pore: Some(10.0),
             ..Dfam::default()
         };
-        assert!(results(&Mesh::cuboid([0.; 3], [1.; 3]), &big)[0].1);
+        let r = &with_skeleton(&m, &sk, &big)[0];
+        assert!(r.passed, "{r:?}");
+        // A bare mesh does not say which surface belongs to which strut.
+        let v = verify(&m, Some(&strict));
+        assert!(v.verify.dfam.is_empty());
+        assert!(v.details.dfam_not_checked[0].starts_with("min_pore"));
+    }
+
+    /// A huge `min_pore` costs what a small one does: only each strut's nearest
+    /// neighbours are measured (the hostile-input bound).
+    #[test]
+    fn min_pore_cost_does_not_grow_with_the_limit() {
+        let (m, sk) = two_bars(0.1, false);
+        for limit in [0.2, 1e3, 1e300, f64::MAX] {
+            let d = Dfam {
+                min_pore: Some(limit),
+                ..Dfam::default()
+            };
+            let t = std::time::Instant::now();
+            let r = &with_skeleton(&m, &sk, &d)[0];
+            assert!(
+                !r.passed && r.detail.contains("0.1000 mm"),
+                "{limit}: {r:?}"
+            );
+            assert!(t.elapsed().as_secs_f64() < 5.0, "{limit}");
+        }
+    }
+
+    /// Struts flatter than `self_supporting_angle` fail with the flattest strut's place
+    /// and angle; steeper ones pass.
+    #[test]
+    fn strut_angles_from_the_skeleton() {
+        let d = Dfam {
+            self_supporting_angle: Some(45f64.to_radians()),
+            ..Dfam::default()
+        };
+        // A horizontal bar lying on the plate: its underside rests on the plate, but the
+        // strut itself is flat.
+        let m = Mesh::cuboid([0.; 3], [1., 0.2, 0.2]);
+        let sk = Skeleton {
+            nodes: vec![[0., 0.1, 0.1], [1., 0.1, 0.1]],
+            beams: vec![beam(0, 1, 0.1)],
+        };
+        let r = &with_skeleton(&m, &sk, &d)[0];
+        assert_eq!(
+            (r.limit.as_str(), r.passed),
+            ("self_supporting_angle", false)
+        );
+        assert!(r.detail.contains("flattest 0.00 deg"), "{r:?}");
+        let p = &r.places[0];
+        assert_eq!(p.what, "strut");
+        assert_eq!(p.points, vec![[0., 0.1, 0.1], [1., 0.1, 0.1]]);
+        assert_eq!(p.at, [0.5, 0.1, 0.1]);
+        assert_eq!(p.value, Some(0.0));
+        // A standing bar: strut at 90 deg, underside on the plate.
+        let m = Mesh::cuboid([0.; 3], [0.2, 0.2, 1.]);
+        let sk = Skeleton {
+            nodes: vec![[0.1, 0.1, 0.], [0.1, 0.1, 1.]],
+            beams: vec![beam(0, 1, 0.1)],
+        };
+        let r = &with_skeleton(&m, &sk, &d)[0];
+        assert!(r.passed && r.places.is_empty(), "{r:?}");
+        // A block floating beside the bar has an underside that nothing carries.
+        let mut m = Mesh::cuboid([0.; 3], [0.2, 0.2, 1.]);
+        m.append(&Mesh::cuboid([1., 0., 0.5], [1.5, 0.5, 0.7]));
+        let r = &with_skeleton(&m, &sk, &d)[0];
+        assert!(!r.passed, "{r:?}");
+        let p = r
+            .places
+            .iter()
+            .find(|p| p.what == "surface")
+            .expect("a surface place");
+        assert!(
+            (p.at[2] - 0.5).abs() < 1e-9 && (p.value.unwrap() - 0.25).abs() < 1e-9,
+            "{p:?}"
+        );
     }
 
     #[test]

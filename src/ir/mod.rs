@@ -238,6 +238,8 @@ pub struct Dfam {
     pub min_pore: Option<f64>,
     /// mm.
     pub build_volume: Option<[f64; 3]>,
+    /// An enclosed cavity fails the part (LANGUAGE.md `dfam.drainable`, default false).
+    pub drainable: bool,
 }
 
 impl Default for Dfam {
@@ -249,6 +251,7 @@ impl Default for Dfam {
             build_direction: Direction::PLUS_Z,
             min_pore: None,
             build_volume: None,
+            drainable: false,
         }
     }
 }

@@ -5,6 +5,7 @@
 //! live in `io`; they produce or consume bytes, and the driver does the file I/O.
 
 pub mod io;
+pub mod skeleton;
 pub mod stats;
 pub mod weld;
 

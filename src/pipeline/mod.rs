@@ -28,7 +28,7 @@ use crate::lattice::assemble::{self, Assembly, LatticeParams};
 use crate::lattice::grade::{self, VoxelGrading};
 use crate::lower::DesignSpans;
 use crate::optimize::Densities;
-use crate::verify::{DfamResult, Verification};
+use crate::verify::Verification;
 pub use estimate::Estimate;
 use std::time::Instant;
 
@@ -194,8 +194,7 @@ pub struct Built {
     pub joint_offset: f64,
     /// The lattice: its mesh and what the assembly counted.
     pub assembly: Assembly,
-    /// The verifier's findings, with the strut-diameter limits the lattice knows merged
-    /// into `verify.dfam` (a bare mesh cannot show them).
+    /// The verifier's findings, its DFAM checks made on the lattice's skeleton.
     pub verification: Verification,
     /// The `analyze` block's results (`None` without one).
     pub analysis: Option<analyze::Results>,
@@ -284,7 +283,7 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
 
     let t = Instant::now();
     config.observer.progress(Stage::Verify, 0, 1, "");
-    let verification = verify(design, &grading, &assembly);
+    let verification = verify(design, &grading, &assembly, &params);
     config.observer.finished(Stage::Verify);
     timings.verify = t.elapsed().as_secs_f64();
 
@@ -458,39 +457,24 @@ pub fn lattice_of(
     Ok((assemble_lattice(grid, grading, &params, &Silent)?, params))
 }
 
-/// Verify the lattice's mesh with the spec's DFAM limits, plus the strut limits that only
-/// the grading can show.
-fn verify(design: &Design, grading: &VoxelGrading, assembly: &Assembly) -> Verification {
-    let mut v = crate::verify::verify(&assembly.mesh, Some(&design.dfam));
-    let limits = strut_limits(design, grading);
-    if limits.iter().any(|r| !r.passed) {
+/// Verify the lattice's mesh with the spec's DFAM limits, reading struts from the
+/// lattice's skeleton (built here when a limit needs struts). A built part passes with
+/// one solid (LANGUAGE.md §3).
+fn verify(
+    design: &Design,
+    grading: &VoxelGrading,
+    assembly: &Assembly,
+    params: &LatticeParams,
+) -> Verification {
+    let d = &design.dfam;
+    let needs_struts = d.self_supporting_angle.is_some()
+        || d.min_pore.is_some()
+        || d.min_strut_diameter.is_some()
+        || d.max_strut_diameter.is_some();
+    let skeleton = needs_struts.then(|| assemble::skeleton_of(&design.grid, grading, params));
+    let mut v = crate::verify::verify_with(&assembly.mesh, Some(d), skeleton.as_ref());
+    if v.verify.solids != 1 {
         v.verify.passed = false;
     }
-    v.verify.dfam.extend(limits);
     v
-}
-
-/// DFAM strut-diameter limits checked on the lattice's diameters (a bare mesh cannot show
-/// them): every strut of the lattice has a central cell's diameter or a node's, which is
-/// a mean of central diameters, so the central range bounds them all.
-fn strut_limits(design: &Design, grading: &VoxelGrading) -> Vec<DfamResult> {
-    let mut out = Vec::new();
-    let Some((lo, hi)) = grading.diameter_range() else {
-        return out;
-    };
-    if let Some(min) = design.dfam.min_strut_diameter {
-        out.push(DfamResult {
-            limit: "min_strut_diameter".into(),
-            passed: lo >= min,
-            detail: format!("thinnest strut {lo:.4} mm, limit {min} mm"),
-        });
-    }
-    if let Some(max) = design.dfam.max_strut_diameter {
-        out.push(DfamResult {
-            limit: "max_strut_diameter".into(),
-            passed: hi <= max,
-            detail: format!("thickest strut {hi:.4} mm, limit {max} mm"),
-        });
-    }
-    out
 }

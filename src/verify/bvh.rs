@@ -134,6 +134,24 @@ impl TriangleBvh {
         bvh
     }
 
+    /// Build over f64 boxes, `boxes[i]` standing for primitive `ids[i]` (the skeleton's
+    /// beams), scaled by a power of two as `build` does.
+    pub fn over_boxes(boxes: &[[[f64; 3]; 2]], ids: Vec<u32>) -> TriangleBvh {
+        let largest = boxes
+            .iter()
+            .flatten()
+            .flatten()
+            .fold(0.0f64, |m, x| m.max(x.abs()));
+        let scale = bvh_scale(largest);
+        let aabbs = boxes
+            .iter()
+            .map(|&b| padded(scaled(b, scale), 0.0))
+            .collect();
+        let mut bvh = Self::from_boxes(aabbs, ids);
+        bvh.scale = scale;
+        bvh
+    }
+
     /// Build over arbitrary boxes, `aabbs[i]` standing for primitive `ids[i]` (the
     /// self-intersection test's corner arcs at a hub vertex).
     pub fn from_boxes(aabbs: Vec<Aabb>, ids: Vec<u32>) -> TriangleBvh {

@@ -238,6 +238,42 @@ pub fn intersect_beyond_shared(ia: [u32; 3], a: [P3; 3], ib: [u32; 3], b: [P3; 3
     }
 }
 
+/// Whether the ray from `p` in the +x direction crosses the closed triangle `t`, decided
+/// exactly with a symbolic perturbation so that every ray crosses a closed surface an odd
+/// number of times exactly when it starts inside: the start point is moved by (ε, ε²)
+/// in (y, z) (so the ray passes through no edge or vertex of any triangle, and crosses
+/// triangles seen edge-on never), and by −ε³ in x (a start point on the triangle counts
+/// as behind it). Simulation of simplicity (Edelsbrunner & Mücke).
+pub fn ray_crosses_x(p: P3, t: [P3; 3]) -> bool {
+    const YZ: Projection = Projection(1, 2);
+    // The side of edge a→b that the perturbed start point lies on, in the (y, z) plane.
+    let side = |a: P3, b: P3| -> Ordering {
+        match YZ.orient(a, b, p) {
+            Ordering::Equal => {
+                // orient2d(a, b, p + (ε, ε²)) = orient2d(a, b, p) − (b_z − a_z) ε + (b_y − a_y) ε².
+                let dz = b[2] - a[2];
+                if dz != 0.0 {
+                    0.0.partial_cmp(&dz).unwrap_or(Ordering::Equal)
+                } else {
+                    (b[1] - a[1]).partial_cmp(&0.0).unwrap_or(Ordering::Equal)
+                }
+            }
+            o => o,
+        }
+    };
+    let s = [side(t[0], t[1]), side(t[1], t[2]), side(t[2], t[0])];
+    if s[0] == Ordering::Equal || s[0] != s[1] || s[1] != s[2] {
+        return false;
+    }
+    // Inside the projection: the plane is crossed at x > p_x exactly when orient3d and
+    // the projected orientation (the sign of the normal's x) agree, or p is on the plane.
+    let nx = YZ.orient(t[0], t[1], t[2]);
+    match orient3d(t[0], t[1], t[2], p) {
+        Ordering::Equal => true,
+        o => o == nx,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -272,6 +308,36 @@ mod tests {
             [-0.5, 0.0, 0.0],
             T
         ));
+    }
+
+    /// A ray from inside a cube crosses its surface once, from outside twice or never,
+    /// also when it runs exactly through the cube's edges and corners.
+    #[test]
+    fn ray_parity_through_edges_and_corners() {
+        let cube = crate::mesh::Mesh::cuboid([0.0; 3], [1.0; 3]);
+        let crossings = |p: P3| {
+            (0..cube.triangles.len())
+                .filter(|&t| ray_crosses_x(p, cube.triangle_points(t)))
+                .count()
+        };
+        for p in [
+            [0.5, 0.5, 0.5],
+            [0.5, 0.0, 0.0],
+            [0.5, 0.5, 0.0],
+            [1.0, 0.5, 0.5],
+        ] {
+            assert_eq!(crossings(p) % 2, 1, "{p:?}");
+        }
+        for p in [
+            [-1.0, 0.5, 0.5],
+            [-1.0, 0.0, 0.0],
+            [-1.0, 1.0, 1.0],
+            [2.0, 0.5, 0.5],
+            [0.25, 1.0, 0.5],
+            [0.0, 0.0, 0.0],
+        ] {
+            assert_eq!(crossings(p) % 2, 0, "{p:?}");
+        }
     }
 
     #[test]

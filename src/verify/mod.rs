@@ -1,8 +1,13 @@
 //! The verifier: a stage that trusts nothing but the mesh in front of it. It welds the
 //! mesh by exact position, then checks that it is a closed, consistently and outwardly
 //! oriented 2-manifold without degenerate or duplicate triangles and without
-//! self-intersections, counts its components, measures its largest crease, and — given a
-//! spec's DFAM limits — checks build volume, overhangs and pore size.
+//! self-intersections, counts its components and how they nest (solids and cavities),
+//! measures its largest crease, and — given a spec's DFAM limits — checks build volume,
+//! overhangs, pore size, strut diameters and drainability. Given the lattice's skeleton
+//! (`mesh::skeleton`, on the build path) the DFAM checks read struts from it: strut
+//! angles and diameters, which surfaces belong to which strut and which struts share a
+//! node. A bare mesh gets the checks it can show (`details.dfam_not_checked` lists the
+//! others). Every failed check lists its first places (`Place`, at most [`PLACES`]).
 //!
 //! Topology and intersection decisions are exact (`exact`, on `robust` predicates); the BVH
 //! (`bvh`, obvhs) only narrows candidates. Each check is its own file in `checks/` with its
@@ -11,7 +16,9 @@
 
 pub(crate) mod bvh;
 pub(crate) mod checks;
+pub mod distance;
 pub(crate) mod exact;
+pub mod struts;
 pub(crate) mod topology;
 
 pub use checks::self_intersection::{
@@ -19,22 +26,55 @@ pub use checks::self_intersection::{
 };
 
 use crate::ir::Dfam;
+use crate::mesh::skeleton::Skeleton;
 use crate::mesh::Mesh;
 use checks::*;
 use serde::Serialize;
+use std::collections::BTreeMap;
 
 /// How many self-intersecting pairs are reported with coordinates.
 pub const SI_EXAMPLES: usize = 5;
 
+/// How many places a failed check lists.
+pub const PLACES: usize = 10;
+
+/// Where a check found something, for a person or a tool to go and look. `at` is always
+/// set; the rest as the check has it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Place {
+    /// What is there: `edge`, `vertex`, `triangle`, `pair` (of triangles), `shell`,
+    /// `strut`, `surface` (a region of triangles) or `gap` (between two struts).
+    pub what: &'static str,
+    /// A point of it, mm: an edge's midpoint, the vertex, a triangle's centroid, a shell's
+    /// first vertex, a strut's midpoint, a region's centroid, a gap's midpoint.
+    pub at: [f64; 3],
+    /// Its defining points: an edge's or a strut's two ends, a gap's two closest points.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub points: Vec<[f64; 3]>,
+    /// Triangle numbers (the file's order): on the edge, the triangle or pair, the
+    /// shell's first, a region's first few, the gap's two.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub triangles: Vec<u32>,
+    /// The measure there: a strut's angle (deg) or diameter (mm), a region's area (mm²),
+    /// a gap's width (mm), the number of triangles on a non-manifold edge or of fans at a
+    /// vertex.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub value: Option<f64>,
+}
+
 /// The report's `mesh` object (LANGUAGE.md §3), measured after welding.
 pub use crate::mesh::MeshStats;
 
-/// One DFAM limit's outcome: the report's `verify.dfam` entries.
+/// One DFAM limit's outcome: the report's `verify.dfam` entries (`limit`, `passed`,
+/// `detail` are the contract; `places` is there when the check has places to show).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DfamResult {
     pub limit: String,
     pub passed: bool,
     pub detail: String,
+    /// The first offending places (at most [`PLACES`] of each kind), for a failed limit.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub places: Vec<Place>,
 }
 
 /// The report's `verify` object (LANGUAGE.md §3); its field names are the contract.
@@ -52,6 +92,10 @@ pub struct Report {
     pub degenerate_triangles: usize,
     pub max_crease_deg: f64,
     pub dfam: Vec<DfamResult>,
+    /// Shells inside no other shell.
+    pub solids: usize,
+    /// Shells inside another closed shell.
+    pub cavities: usize,
 }
 
 /// Where a surface stands in the lattice irregular < manifold < oriented < closed: each
@@ -98,6 +142,12 @@ pub struct Details {
     pub max_crease_edge: Option<[[f64; 3]; 2]>,
     /// DFAM limits in the spec that a bare mesh cannot show, with the reason.
     pub dfam_not_checked: Vec<String>,
+    /// For each check that found something, its first places (at most [`PLACES`]), by the
+    /// name of the report key: `boundary_edges`, `nonmanifold_edges`,
+    /// `nonmanifold_vertices`, `inconsistent_edges`, `degenerate_triangles`,
+    /// `duplicate_triangles`, `self_intersections`, `cavities`, and `solids` when there is
+    /// more than one. DFAM limits keep theirs in their `verify.dfam` entry.
+    pub places: BTreeMap<&'static str, Vec<Place>>,
 }
 
 /// Everything `verify` measured.
@@ -112,8 +162,14 @@ pub struct Verification {
     pub self_intersection_sample: Vec<(u32, u32)>,
 }
 
-/// Verify a mesh, with the DFAM limits of a spec if given.
+/// Verify a mesh, with the DFAM limits of a spec if given (a bare mesh: no skeleton).
 pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
+    verify_with(input, dfam, None)
+}
+
+/// Verify a mesh with the DFAM limits of a spec, reading struts from the lattice's
+/// skeleton when it is given (the build path).
+pub fn verify_with(input: &Mesh, dfam: Option<&Dfam>, skeleton: Option<&Skeleton>) -> Verification {
     // Borrowed when the input is already welded (a lattice is, by construction).
     let mesh = crate::mesh::weld::weld_cow(input);
     let topo = topology::Topology::new(&mesh);
@@ -122,11 +178,70 @@ pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
     let nm_vertices = nonmanifold_vertices::NonmanifoldVertices::check(&mesh, &topo);
     let orient = orientation::Orientation::check(&mesh, &topo);
     let mut comps = components::Components::check(&mesh, &topo);
+    let shells = shells::Shells::check(&mesh, &topo, &comps.label);
     // The per-triangle labels are not reported: free them before the larger checks.
     comps.label = Vec::new();
     let crease = crease::Crease::check(&mesh, &topo);
     let euler = mesh.positions.len() as i64 - topo.edge_count() as i64
         + topo.regular.iter().filter(|&&r| r).count() as i64;
+    let mut places = BTreeMap::new();
+    let edge_place = |e: [u32; 2], value: Option<f64>| {
+        let (p, q) = (mesh.positions[e[0] as usize], mesh.positions[e[1] as usize]);
+        Place {
+            what: "edge",
+            at: [0, 1, 2].map(|k| 0.5 * (p[k] + q[k])),
+            points: vec![p, q],
+            triangles: topo.edge_triangles(e),
+            value,
+        }
+    };
+    let mut put = |key: &'static str, list: Vec<Place>| {
+        if !list.is_empty() {
+            places.insert(key, list);
+        }
+    };
+    put(
+        "boundary_edges",
+        boundary
+            .edges
+            .iter()
+            .take(PLACES)
+            .map(|&e| edge_place(e, None))
+            .collect(),
+    );
+    put(
+        "nonmanifold_edges",
+        nm_edges
+            .edges
+            .iter()
+            .take(PLACES)
+            .map(|&(e, n)| edge_place(e, Some(n as f64)))
+            .collect(),
+    );
+    put(
+        "inconsistent_edges",
+        orient
+            .inconsistent_edges
+            .iter()
+            .take(PLACES)
+            .map(|&e| edge_place(e, None))
+            .collect(),
+    );
+    put(
+        "nonmanifold_vertices",
+        nm_vertices
+            .vertices
+            .iter()
+            .take(PLACES)
+            .map(|&(v, n)| Place {
+                what: "vertex",
+                at: mesh.positions[v as usize],
+                points: Vec::new(),
+                triangles: Vec::new(),
+                value: Some(n as f64),
+            })
+            .collect(),
+    );
     drop(topo);
     let ExactChecks {
         degenerate,
@@ -152,7 +267,17 @@ pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
     };
     let bbox = mesh.bbox().unwrap_or([[0.0; 3]; 2]);
     let (dfam_results, dfam_not_checked) = match dfam {
-        Some(d) => dfam_checks(&mesh, &skip, bbox, d, is_outward),
+        Some(d) => dfam_checks(
+            &DfamInput {
+                mesh: &mesh,
+                skip: &skip,
+                bbox,
+                outward: is_outward,
+                skeleton,
+                shells: &shells,
+            },
+            d,
+        ),
         None => (Vec::new(), Vec::new()),
     };
     let passed = is_outward
@@ -170,6 +295,58 @@ pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
             b: mesh.triangle_points(b as usize),
         })
         .collect();
+    let centroid = |t: u32| {
+        let p = mesh.triangle_points(t as usize);
+        [0, 1, 2].map(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0)
+    };
+    let triangle_place = |what: &'static str, ts: Vec<u32>| Place {
+        what,
+        at: centroid(ts[0]),
+        points: Vec::new(),
+        triangles: ts,
+        value: None,
+    };
+    let mut degenerate_ids: Vec<u32> = degenerate
+        .repeated_index
+        .iter()
+        .chain(&degenerate.zero_area)
+        .copied()
+        .collect();
+    degenerate_ids.sort_unstable();
+    let mut put = |key: &'static str, list: Vec<Place>| {
+        if !list.is_empty() {
+            places.insert(key, list);
+        }
+    };
+    put(
+        "degenerate_triangles",
+        degenerate_ids
+            .iter()
+            .take(PLACES)
+            .map(|&t| triangle_place("triangle", vec![t]))
+            .collect(),
+    );
+    put(
+        "duplicate_triangles",
+        duplicates
+            .copies
+            .iter()
+            .take(PLACES)
+            .map(|&(a, b)| triangle_place("pair", vec![a, b]))
+            .collect(),
+    );
+    put(
+        "self_intersections",
+        si.sample
+            .iter()
+            .take(PLACES)
+            .map(|&(a, b)| triangle_place("pair", vec![a, b]))
+            .collect(),
+    );
+    put("cavities", shells.places(true));
+    if shells.solids > 1 {
+        put("solids", shells.places(false));
+    }
     let area = crate::mesh::stats::area_in_blocks(&mesh);
     Verification {
         mesh: MeshStats {
@@ -192,6 +369,8 @@ pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
             degenerate_triangles: degenerate.count(),
             max_crease_deg: crease.max_deg,
             dfam: dfam_results,
+            solids: shells.solids,
+            cavities: shells.cavities,
         },
         details: Details {
             condition,
@@ -208,6 +387,7 @@ pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
                 .at
                 .map(|[a, b]| [mesh.positions[a as usize], mesh.positions[b as usize]]),
             dfam_not_checked,
+            places,
         },
         self_intersection_sample: si.sample,
     }
@@ -275,18 +455,25 @@ pub fn self_intersections_tiled(mesh: &Mesh, per_slab: usize) -> (usize, Vec<(u3
     (si.count, si.sample)
 }
 
-/// The DFAM limits a mesh can show, as pure functions of the (welded) mesh and the limits.
-/// `outward` says whether normals can be trusted to point out (overhang and pore checks
-/// need that). Returns the results and, separately, the limits that cannot be measured on
-/// a bare mesh (strut diameters: a mesh has no skeleton; `fglc build` checks them on the
-/// lattice's diameters).
-pub fn dfam_checks(
-    mesh: &Mesh,
-    skip: &[bool],
-    bbox: [[f64; 3]; 2],
-    dfam: &Dfam,
-    outward: bool,
-) -> (Vec<DfamResult>, Vec<String>) {
+/// What the DFAM checks read besides the limits.
+pub struct DfamInput<'a> {
+    /// The welded mesh.
+    pub mesh: &'a Mesh,
+    /// Triangles left out (degenerate ones).
+    pub skip: &'a [bool],
+    pub bbox: [[f64; 3]; 2],
+    /// Whether the normals can be trusted to point out (closed, oriented, outward): the
+    /// overhang and pore checks need that.
+    pub outward: bool,
+    /// The lattice's skeleton (the build path), or `None` for a bare mesh.
+    pub skeleton: Option<&'a Skeleton>,
+    pub shells: &'a shells::Shells,
+}
+
+/// The DFAM limits, as pure functions of the (welded) mesh, the skeleton if there is one,
+/// and the limits. Returns the results and, separately, the limits (or parts of them) that
+/// cannot be measured without a skeleton.
+pub fn dfam_checks(input: &DfamInput, dfam: &Dfam) -> (Vec<DfamResult>, Vec<String>) {
     let mut out = Vec::new();
     let mut not_checked = Vec::new();
     let needs_outward = |limit: &str| {
@@ -294,49 +481,96 @@ pub fn dfam_checks(
         limit: limit.into(),
         passed: false,
         detail: "cannot be checked: the mesh is not a closed surface oriented outward, so its normals do not say which side is outside".into(),
+        places: Vec::new(),
     }
     };
+    let struts = input.skeleton.map(struts::Struts::new);
     if let Some(v) = dfam.build_volume {
-        let c = build_volume::BuildVolume::check(bbox, v);
+        let c = build_volume::BuildVolume::check(input.bbox, v);
         out.push(DfamResult {
             limit: "build_volume".into(),
             passed: c.passed(),
             detail: c.detail(),
+            places: Vec::new(),
         });
     }
     if let Some(angle) = dfam.self_supporting_angle {
-        out.push(if outward {
-            let c = overhang::Overhang::check(mesh, dfam.build_direction.unit(), angle);
+        out.push(if input.outward {
+            let c = overhang::SelfSupporting::check(
+                input.mesh,
+                input.skip,
+                dfam.build_direction.unit(),
+                angle,
+                struts.as_ref(),
+            );
             DfamResult {
                 limit: "self_supporting_angle".into(),
                 passed: c.passed(),
                 detail: c.detail(),
+                places: if c.passed() { Vec::new() } else { c.places() },
             }
         } else {
             needs_outward("self_supporting_angle")
         });
+        if struts.is_none() {
+            not_checked.push(
+                "self_supporting_angle (strut angles): a bare mesh has no strut skeleton; its downward surface is checked".into(),
+            );
+        }
     }
     if let Some(pore) = dfam.min_pore {
-        out.push(if outward {
-            let c = min_pore::MinPore::check(mesh, skip, pore);
-            DfamResult {
-                limit: "min_pore".into(),
-                passed: c.passed(),
-                detail: c.detail(),
-            }
-        } else {
-            needs_outward("min_pore")
-        });
-    }
-    for (name, set) in [
-        ("min_strut_diameter", dfam.min_strut_diameter.is_some()),
-        ("max_strut_diameter", dfam.max_strut_diameter.is_some()),
-    ] {
-        if set {
-            not_checked.push(format!(
-                "{name}: a bare mesh has no strut skeleton to measure; `fglc build` checks it on the lattice's diameters"
-            ));
+        match &struts {
+            Some(st) => out.push(if input.outward {
+                let c = min_pore::MinPore::check(input.mesh, input.skip, st, pore);
+                DfamResult {
+                    limit: "min_pore".into(),
+                    passed: c.passed(),
+                    detail: c.detail(),
+                    places: c.places(),
+                }
+            } else {
+                needs_outward("min_pore")
+            }),
+            None => not_checked.push(
+                "min_pore: a bare mesh does not say which surfaces belong to which strut, nor which struts share a node; `fglc build` checks it on the lattice's skeleton".into(),
+            ),
         }
+    }
+    for (name, limit, minimum) in [
+        ("min_strut_diameter", dfam.min_strut_diameter, true),
+        ("max_strut_diameter", dfam.max_strut_diameter, false),
+    ] {
+        let Some(limit) = limit else { continue };
+        match &struts {
+            Some(st) => {
+                let c = strut_diameter::StrutDiameters::check(st, limit, minimum);
+                out.push(DfamResult {
+                    limit: name.into(),
+                    passed: c.passed(),
+                    detail: c.detail(),
+                    places: c.places(),
+                });
+            }
+            None => not_checked.push(format!(
+                "{name}: a bare mesh has no strut skeleton to measure; `fglc build` checks it on the lattice's diameters"
+            )),
+        }
+    }
+    if dfam.drainable {
+        let s = input.shells;
+        out.push(DfamResult {
+            limit: "drainable".into(),
+            passed: s.cavities == 0,
+            detail: if s.cavities == 0 {
+                "no enclosed cavity".into()
+            } else {
+                format!(
+                    "{} enclosed cavities hold powder or resin that cannot drain",
+                    s.cavities
+                )
+            },
+            places: s.places(true),
+        });
     }
     (out, not_checked)
 }

@@ -207,6 +207,21 @@ impl<'m> Topology<'m> {
     pub fn edge_count(&self) -> usize {
         self.edge_count
     }
+
+    /// The triangles on the edge between vertices `e[0]` and `e[1]` (either order),
+    /// ascending; found by binary search in the sorted table.
+    pub fn edge_triangles(&self, e: [u32; 2]) -> Vec<u32> {
+        let key = (u64::from(e[0].min(e[1])) << 32) | u64::from(e[0].max(e[1]));
+        let first = self
+            .ids
+            .partition_point(|&id| HalfEdge::of(self.mesh, id).key < key);
+        self.ids[first..]
+            .iter()
+            .map(|&id| HalfEdge::of(self.mesh, id))
+            .take_while(|h| h.key == key)
+            .map(|h| h.tri() as u32)
+            .collect()
+    }
 }
 
 /// Union–find with path halving and union by index (the smaller root wins, so results do

@@ -15,3 +15,5 @@ pub mod orientation;
 pub mod outward;
 pub mod overhang;
 pub mod self_intersection;
+pub mod shells;
+pub mod strut_diameter;
