@@ -15,5 +15,6 @@ pub mod lower;
 pub mod mesh;
 pub mod optimize;
 pub mod pipeline;
+pub mod rigid;
 pub mod syntax;
 pub mod verify;

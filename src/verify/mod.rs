@@ -21,6 +21,9 @@ pub(crate) mod exact;
 pub mod struts;
 pub(crate) mod topology;
 
+/// The mesh-side overhang measure (downward area under the self-supporting angle), also
+/// used on its own to state each cell type's overhang rule.
+pub use checks::overhang::Overhang;
 pub use checks::self_intersection::{
     SAMPLE as SELF_INTERSECTION_SAMPLE, SLAB_TRIANGLES as SELF_INTERSECTION_SLAB,
 };
