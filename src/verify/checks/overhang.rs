@@ -170,16 +170,35 @@ pub struct Overhang {
 /// A downward triangle flatter than the limit: id, area, angle (rad).
 type Flat = (u32, f64, f64);
 
+/// What may carry a downward triangle flatter than the limit.
+#[derive(Clone, Copy)]
+pub enum Carriers<'a> {
+    /// Nothing: every such triangle off the plate is flagged (the raw measure).
+    Nothing,
+    /// The surface alone (a bare mesh).
+    Surface,
+    /// The lattice's skeleton.
+    Skeleton(&'a Struts<'a>),
+}
+
 impl Overhang {
+    /// The raw mesh-side measure: every downward triangle flatter than `limit` (rad) that
+    /// does not rest on the plate, nothing judged carried (what `docs/cells.md` states
+    /// each cell type's overhang rule with). `d` is the unit build direction.
+    pub fn check(mesh: &Mesh, d: [f64; 3], limit: f64) -> Self {
+        Self::judge(
+            mesh,
+            &vec![false; mesh.triangles.len()],
+            d,
+            limit,
+            Carriers::Nothing,
+        )
+    }
+
     /// `skip[t]` marks triangles to leave out (degenerate ones); `d` is the unit build
-    /// direction, `limit` the self-supporting angle (rad).
-    pub fn check(
-        mesh: &Mesh,
-        skip: &[bool],
-        d: [f64; 3],
-        limit: f64,
-        struts: Option<&Struts>,
-    ) -> Self {
+    /// direction, `limit` the self-supporting angle (rad); `carriers` what may carry a
+    /// flat downward triangle.
+    pub fn judge(mesh: &Mesh, skip: &[bool], d: [f64; 3], limit: f64, carriers: Carriers) -> Self {
         let height = |p: [f64; 3]| dot(p, d);
         let floor = mesh
             .triangles
@@ -207,9 +226,10 @@ impl Overhang {
                 (angle < limit).then_some((t, 0.5 * len, angle))
             })
             .collect();
-        let carried = match struts {
-            Some(st) => carried_by_skeleton(mesh, &flat, st, d, limit, floor),
-            None => carried_by_surface(mesh, &flat, d),
+        let carried = match carriers {
+            Carriers::Nothing => vec![false; flat.len()],
+            Carriers::Skeleton(st) => carried_by_skeleton(mesh, &flat, st, d, limit, floor),
+            Carriers::Surface => carried_by_surface(mesh, &flat, d),
         };
         let mut unsupported = Vec::new();
         let (mut area, mut carried_area, mut n_carried) = (0.0, 0.0, 0);
@@ -298,7 +318,13 @@ impl SelfSupporting {
     ) -> Self {
         SelfSupporting {
             struts: struts.map(|st| StrutAngles::check(st, d, limit)),
-            surface: Overhang::check(mesh, skip, d, limit, struts),
+            surface: Overhang::judge(
+                mesh,
+                skip,
+                d,
+                limit,
+                struts.map_or(Carriers::Surface, Carriers::Skeleton),
+            ),
         }
     }
     pub fn passed(&self) -> bool {
