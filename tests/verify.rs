@@ -1307,3 +1307,185 @@ mod hostile {
         assert!(flat(&err).contains("defined twice"), "{err}");
     }
 }
+
+/// `fglc build` judges the DFAM limits on the lattice's skeleton, both ways: BCC struts
+/// (35.26 deg) fail a 40 deg limit and pass a 30 deg one; a `min_pore` wider than the
+/// lattice's pores fails, with the gap's place and width, and a narrow one passes.
+mod build_dfam {
+    use crate::common::fglc;
+
+    fn build(dfam: &str) -> (Option<i32>, serde_json::Value) {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let spec = dir.path().join("block.fgl");
+        std::fs::write(
+            &spec,
+            format!(
+                r#"design block {{
+  domain {{
+    size  = [2 mm, 2 mm, 1 mm]
+    voxel = 1 mm
+  }}
+  material {{
+    youngs_modulus = 2 GPa
+    poisson_ratio  = 0.3
+  }}
+  lattice {{
+    cell    = bcc
+    grading = uniform(18 %)
+  }}
+  dfam {{
+{dfam}
+  }}
+  output {{
+    mesh   = "block.stl"
+    report = "block.json"
+  }}
+}}
+"#
+            ),
+        )
+        .expect("spec written");
+        let out = fglc(&["build", spec.to_str().expect("utf-8"), "--quiet"]);
+        let text = std::fs::read_to_string(dir.path().join("block.json"))
+            .unwrap_or_else(|_| panic!("no report: {}", String::from_utf8_lossy(&out.stderr)));
+        (
+            out.status.code(),
+            serde_json::from_str(&text).expect("JSON"),
+        )
+    }
+
+    fn result<'a>(r: &'a serde_json::Value, limit: &str) -> &'a serde_json::Value {
+        r["verify"]["dfam"]
+            .as_array()
+            .expect("dfam list")
+            .iter()
+            .find(|x| x["limit"] == limit)
+            .expect("the limit's entry")
+    }
+
+    #[test]
+    fn strut_angle_both_ways() {
+        let (code, r) = build("    self_supporting_angle = 40 deg");
+        assert_eq!(code, Some(1));
+        let e = result(&r, "self_supporting_angle");
+        assert_eq!(e["passed"], false, "{e}");
+        let p = &e["places"][0];
+        assert_eq!(p["what"], "strut", "{e}");
+        let angle = p["value"].as_f64().expect("angle");
+        assert!((angle - 35.26).abs() < 0.01, "{e}");
+        // The place is the strut's midpoint, inside the part.
+        let at: Vec<f64> = p["at"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert!(
+            at.iter()
+                .zip([2.0, 2.0, 1.0])
+                .all(|(&x, hi)| (0.0..=hi).contains(&x)),
+            "{e}"
+        );
+        let (code, r) = build("    self_supporting_angle = 30 deg");
+        let e = result(&r, "self_supporting_angle");
+        assert_eq!(
+            (code, &e["passed"]),
+            (Some(0), &serde_json::json!(true)),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn min_pore_both_ways() {
+        let (code, r) = build("    min_pore = 2 mm");
+        assert_eq!(code, Some(1));
+        let e = result(&r, "min_pore");
+        assert_eq!(e["passed"], false, "{e}");
+        let p = &e["places"][0];
+        assert_eq!(p["what"], "gap", "{e}");
+        let w = p["value"].as_f64().expect("width");
+        assert!(w > 0.0 && w < 2.0, "{e}");
+        assert!(
+            e["detail"]
+                .as_str()
+                .unwrap()
+                .contains(&format!("smallest gap {w:.4} mm")),
+            "{e}"
+        );
+        // The place is the midpoint of the two closest points, one on each strut.
+        let pts: Vec<Vec<f64>> = p["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|q| {
+                q.as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|x| x.as_f64().unwrap())
+                    .collect()
+            })
+            .collect();
+        let d = (0..3)
+            .map(|k| (pts[0][k] - pts[1][k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!((d - w).abs() < 1e-6, "{e}");
+        assert_eq!(p["triangles"].as_array().unwrap().len(), 2, "{e}");
+        let (code, r) = build("    min_pore = 0.01 mm");
+        let e = result(&r, "min_pore");
+        assert_eq!(
+            (code, &e["passed"]),
+            (Some(0), &serde_json::json!(true)),
+            "{e}"
+        );
+    }
+}
+
+/// Every failed check lists its first places, capped at `PLACES`, with coordinates and
+/// triangle numbers; `fglc verify --json` prints them under `details.places`.
+#[test]
+fn failed_checks_list_their_places() {
+    // A cube with one triangle removed: three boundary edges, each on one triangle.
+    let mut open = Mesh::cuboid([0.; 3], [1.; 3]);
+    open.triangles.pop();
+    let v = verify(&open, None);
+    let p = &v.details.places["boundary_edges"];
+    assert_eq!(p.len(), 3);
+    for e in p {
+        assert_eq!(
+            (e.what, e.points.len(), e.triangles.len()),
+            ("edge", 2, 1),
+            "{e:?}"
+        );
+        let mid = [0, 1, 2].map(|k| 0.5 * (e.points[0][k] + e.points[1][k]));
+        assert_eq!(e.at, mid);
+    }
+    assert!(!v.details.places.contains_key("self_intersections"));
+    // Forty separate triangles: 120 boundary edges, ten listed.
+    let mut soup = Mesh::default();
+    for i in 0..40 {
+        let x = 2.0 * i as f64;
+        soup.append(&mesh(
+            &[[x, 0., 0.], [x + 1., 0., 0.], [x, 1., 0.]],
+            &[[0, 1, 2]],
+        ));
+    }
+    let v = verify(&soup, None);
+    assert_eq!(v.verify.boundary_edges, 120);
+    assert_eq!(
+        v.details.places["boundary_edges"].len(),
+        fglc::verify::PLACES
+    );
+    // Through the command line.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("open.stl");
+    std::fs::write(&path, encoded(&open, MeshFormat::Stl)).unwrap();
+    let out = fglc(&["verify", "--json", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let list = j["details"]["places"]["boundary_edges"]
+        .as_array()
+        .expect("places");
+    assert_eq!(list.len(), 3, "{j}");
+    assert_eq!(list[0]["what"], "edge");
+}
