@@ -835,6 +835,7 @@ mod dfam {
                 !r.passed && r.detail.contains("0.1000 mm"),
                 "{limit}: {r:?}"
             );
+            assert!(r.detail.len() < 200, "{r:?}");
             assert!(t.elapsed().as_secs_f64() < 5.0, "{limit}");
         }
     }

@@ -65,6 +65,16 @@ pub struct Place {
     pub value: Option<f64>,
 }
 
+/// A limit as a person reads it: as written for ordinary sizes, in exponent form past
+/// them (a limit of `1e300 mm` is not printed as 301 digits).
+pub(crate) fn limit_text(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// The report's `mesh` object (LANGUAGE.md §3), measured after welding.
 pub use crate::mesh::MeshStats;
 

@@ -32,7 +32,7 @@ use crate::mesh::{cross, dot, norm, sub, Mesh};
 use crate::verify::distance::{closest_between_triangles, segment_segment};
 use crate::verify::exact::{shared, triangles_meet, Shared};
 use crate::verify::struts::{Struts, NONE};
-use crate::verify::{Place, PLACES};
+use crate::verify::{limit_text, Place, PLACES};
 use rayon::prelude::*;
 
 /// Vertices labelled per parallel work item (consecutive vertices are near each other in
@@ -395,14 +395,14 @@ impl MinPore {
             ),
             (Some(g), true) => format!(
                 "no two struts that share no node are closer than {} mm; the nearest are {:.4} mm apart at {} (from the skeleton)",
-                self.limit,
+                limit_text(self.limit),
                 g.width,
                 at(g)
             ),
             (Some(g), false) => format!(
                 "{} struts come closer than {} mm to a strut they share no node with; smallest gap {:.4} mm at {}",
                 self.narrow_struts,
-                self.limit,
+                limit_text(self.limit),
                 g.width,
                 at(g)
             ),

@@ -6,7 +6,7 @@
 //! in `details.dfam_not_checked`.
 
 use crate::verify::struts::{Struts, NONE};
-use crate::verify::{Place, PLACES};
+use crate::verify::{limit_text, Place, PLACES};
 
 pub struct StrutDiameters {
     /// `(diameter, beam)` of the thinnest and of the thickest beam.
@@ -83,8 +83,11 @@ impl StrutDiameters {
             ("thickest", self.thickest)
         };
         let mut s = match worst {
-            Some((d, _)) => format!("{word} strut {d:.4} mm, limit {} mm", self.limit),
-            None => format!("no strut, limit {} mm", self.limit),
+            Some((d, _)) => format!(
+                "{word} strut {d:.4} mm, limit {} mm",
+                limit_text(self.limit)
+            ),
+            None => format!("no strut, limit {} mm", limit_text(self.limit)),
         };
         if !self.passed() {
             s.push_str(&format!(
