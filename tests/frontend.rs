@@ -134,6 +134,29 @@ fn paper_example_numbers() {
 }
 
 #[test]
+fn dfam_drainable_lowers_as_a_word() {
+    let spec = std::fs::read_to_string(root().join("specs/uniform_block.fgl")).expect("spec");
+    let with = |line: &str| {
+        let text = spec.replacen("dfam {", &format!("dfam {{\n    {line}"), 1);
+        assert_ne!(text, spec, "uniform_block.fgl has a dfam block");
+        fglc::lower::compile(&SourceFile::new("drain.fgl", text))
+    };
+    assert!(
+        !fglc::lower::compile(&SourceFile::new("plain.fgl", spec.clone()))
+            .expect("lowers")
+            .dfam
+            .drainable
+    );
+    assert!(with("drainable = true").expect("lowers").dfam.drainable);
+    assert!(!with("drainable = false").expect("lowers").dfam.drainable);
+    let errors = with("drainable = 1").expect_err("a number is not a word");
+    assert!(
+        errors.iter().any(|d| d.code == "fgl::lower::wrong_type"),
+        "{errors:?}"
+    );
+}
+
+#[test]
 fn cli_check_exit_codes() {
     for dir in ["specs", "tests/ui"] {
         let mut entries: Vec<_> = std::fs::read_dir(root().join(dir))

@@ -120,6 +120,7 @@ fn cli_exit_status_and_json_keys() {
         keys,
         [
             "boundary_edges",
+            "cavities",
             "components",
             "consistently_oriented",
             "degenerate_triangles",
@@ -130,6 +131,7 @@ fn cli_exit_status_and_json_keys() {
             "outward",
             "passed",
             "self_intersections",
+            "solids",
             "watertight"
         ]
     );
@@ -668,6 +670,8 @@ mod readers_never_panic {
 mod dfam {
     use super::*;
     use fglc::ir::{Axis, Dfam, Direction};
+    use fglc::mesh::skeleton::{Beam, Skeleton};
+    use fglc::verify::{verify_with, DfamResult};
 
     fn results(m: &Mesh, d: &Dfam) -> Vec<(String, bool, String)> {
         verify(m, Some(d))
@@ -747,29 +751,143 @@ mod dfam {
         assert!(!r[0].1 && r[0].2.contains("cannot be checked"), "{r:?}");
     }
 
+    fn beam(a: u32, b: u32, r: f64) -> Beam {
+        Beam { a, b, r1: r, r2: r }
+    }
+
+    /// Two square bars along x, 0.2 mm thick, `gap` apart in y, each with its beam along
+    /// its axis; with `joined`, both bars' beams run on to one node beyond their ends
+    /// (so the two struts share that node).
+    fn two_bars(gap: f64, joined: bool) -> (Mesh, Skeleton) {
+        let mut m = Mesh::cuboid([0.; 3], [1., 0.2, 0.2]);
+        m.append(&Mesh::cuboid([0., 0.2 + gap, 0.], [1., 0.4 + gap, 0.2]));
+        let y2 = 0.3 + gap;
+        let mut sk = Skeleton {
+            nodes: vec![[0., 0.1, 0.1], [1., 0.1, 0.1], [0., y2, 0.1], [1., y2, 0.1]],
+            beams: vec![beam(0, 1, 0.1), beam(2, 3, 0.1)],
+        };
+        if joined {
+            sk.nodes.push([1.5, 0.5 * (0.1 + y2), 0.1]);
+            sk.nodes.push([2.5, 0.5 * (0.1 + y2), 0.1]);
+            sk.beams
+                .extend([beam(1, 4, 0.1), beam(3, 4, 0.1), beam(4, 5, 0.1)]);
+        }
+        (m, sk)
+    }
+
+    fn with_skeleton(m: &Mesh, sk: &Skeleton, d: &Dfam) -> Vec<DfamResult> {
+        verify_with(m, Some(d), Some(sk)).verify.dfam
+    }
+
+    /// `min_pore` is measured between struts that share no node, on the mesh, with the
+    /// place of the smallest gap; struts that share a node are never compared; a bare
+    /// mesh (no skeleton) lists it as not checked.
     #[test]
-    fn min_pore_between_facing_surfaces() {
-        // Two cubes 0.1 mm apart.
-        let mut m = Mesh::cuboid([0.; 3], [1.; 3]);
-        m.append(&Mesh::cuboid([1.1, 0., 0.], [2.1, 1., 1.]));
+    fn min_pore_between_struts_without_a_shared_node() {
         let strict = Dfam {
             min_pore: Some(0.2),
             ..Dfam::default()
         };
-        let r = results(&m, &strict);
-        assert!(!r[0].1, "{r:?}");
-        assert!(r[0].2.contains("smallest gap 0.1000 mm"), "{r:?}");
+        let (m, sk) = two_bars(0.1, false);
+        let r = &with_skeleton(&m, &sk, &strict)[0];
+        assert_eq!((r.limit.as_str(), r.passed), ("min_pore", false), "{r:?}");
+        assert!(r.detail.contains("smallest gap 0.1000 mm"), "{r:?}");
+        let p = &r.places[0];
+        assert_eq!(p.what, "gap");
+        assert!((p.value.unwrap() - 0.1).abs() < 1e-9, "{p:?}");
+        assert!((p.at[1] - 0.25).abs() < 1e-9, "{p:?}");
+        assert!((0.0..=1.0).contains(&p.at[0]) && (0.0..=0.2).contains(&p.at[2]));
+        assert_eq!(p.triangles.len(), 2);
+        // A looser limit passes, and says how near the nearest struts are.
         let loose = Dfam {
             min_pore: Some(0.05),
             ..Dfam::default()
         };
-        assert!(results(&m, &loose)[0].1);
-        // One cube: its own faces are never a pore, however large the limit.
+        let r = &with_skeleton(&m, &sk, &loose)[0];
+        assert!(r.passed && r.places.is_empty(), "{r:?}");
+        // The same bars as two struts of one node: not a pore, however large the limit.
+        let (m, sk) = two_bars(0.1, true);
         let big = Dfam {
             min_pore: Some(10.0),
             ..Dfam::default()
         };
-        assert!(results(&Mesh::cuboid([0.; 3], [1.; 3]), &big)[0].1);
+        let r = &with_skeleton(&m, &sk, &big)[0];
+        assert!(r.passed, "{r:?}");
+        // A bare mesh does not say which surface belongs to which strut.
+        let v = verify(&m, Some(&strict));
+        assert!(v.verify.dfam.is_empty());
+        assert!(v.details.dfam_not_checked[0].starts_with("min_pore"));
+    }
+
+    /// A huge `min_pore` costs what a small one does: only each strut's nearest
+    /// neighbours are measured (the hostile-input bound).
+    #[test]
+    fn min_pore_cost_does_not_grow_with_the_limit() {
+        let (m, sk) = two_bars(0.1, false);
+        for limit in [0.2, 1e3, 1e300, f64::MAX] {
+            let d = Dfam {
+                min_pore: Some(limit),
+                ..Dfam::default()
+            };
+            let t = std::time::Instant::now();
+            let r = &with_skeleton(&m, &sk, &d)[0];
+            assert!(
+                !r.passed && r.detail.contains("0.1000 mm"),
+                "{limit}: {r:?}"
+            );
+            assert!(r.detail.len() < 200, "{r:?}");
+            assert!(t.elapsed().as_secs_f64() < 5.0, "{limit}");
+        }
+    }
+
+    /// Struts flatter than `self_supporting_angle` fail with the flattest strut's place
+    /// and angle; steeper ones pass.
+    #[test]
+    fn strut_angles_from_the_skeleton() {
+        let d = Dfam {
+            self_supporting_angle: Some(45f64.to_radians()),
+            ..Dfam::default()
+        };
+        // A horizontal bar lying on the plate: its underside rests on the plate, but the
+        // strut itself is flat.
+        let m = Mesh::cuboid([0.; 3], [1., 0.2, 0.2]);
+        let sk = Skeleton {
+            nodes: vec![[0., 0.1, 0.1], [1., 0.1, 0.1]],
+            beams: vec![beam(0, 1, 0.1)],
+        };
+        let r = &with_skeleton(&m, &sk, &d)[0];
+        assert_eq!(
+            (r.limit.as_str(), r.passed),
+            ("self_supporting_angle", false)
+        );
+        assert!(r.detail.contains("flattest 0.00 deg"), "{r:?}");
+        let p = &r.places[0];
+        assert_eq!(p.what, "strut");
+        assert_eq!(p.points, vec![[0., 0.1, 0.1], [1., 0.1, 0.1]]);
+        assert_eq!(p.at, [0.5, 0.1, 0.1]);
+        assert_eq!(p.value, Some(0.0));
+        // A standing bar: strut at 90 deg, underside on the plate.
+        let m = Mesh::cuboid([0.; 3], [0.2, 0.2, 1.]);
+        let sk = Skeleton {
+            nodes: vec![[0.1, 0.1, 0.], [0.1, 0.1, 1.]],
+            beams: vec![beam(0, 1, 0.1)],
+        };
+        let r = &with_skeleton(&m, &sk, &d)[0];
+        assert!(r.passed && r.places.is_empty(), "{r:?}");
+        // A block floating beside the bar has an underside that nothing carries.
+        let mut m = Mesh::cuboid([0.; 3], [0.2, 0.2, 1.]);
+        m.append(&Mesh::cuboid([1., 0., 0.5], [1.5, 0.5, 0.7]));
+        let r = &with_skeleton(&m, &sk, &d)[0];
+        assert!(!r.passed, "{r:?}");
+        let p = r
+            .places
+            .iter()
+            .find(|p| p.what == "surface")
+            .expect("a surface place");
+        assert!(
+            (p.at[2] - 0.5).abs() < 1e-9 && (p.value.unwrap() - 0.25).abs() < 1e-9,
+            "{p:?}"
+        );
     }
 
     #[test]
@@ -1189,4 +1307,186 @@ mod hostile {
         assert_eq!(code, Some(2), "{err}");
         assert!(flat(&err).contains("defined twice"), "{err}");
     }
+}
+
+/// `fglc build` judges the DFAM limits on the lattice's skeleton, both ways: BCC struts
+/// (35.26 deg) fail a 40 deg limit and pass a 30 deg one; a `min_pore` wider than the
+/// lattice's pores fails, with the gap's place and width, and a narrow one passes.
+mod build_dfam {
+    use crate::common::fglc;
+
+    fn build(dfam: &str) -> (Option<i32>, serde_json::Value) {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let spec = dir.path().join("block.fgl");
+        std::fs::write(
+            &spec,
+            format!(
+                r#"design block {{
+  domain {{
+    size  = [2 mm, 2 mm, 1 mm]
+    voxel = 1 mm
+  }}
+  material {{
+    youngs_modulus = 2 GPa
+    poisson_ratio  = 0.3
+  }}
+  lattice {{
+    cell    = bcc
+    grading = uniform(18 %)
+  }}
+  dfam {{
+{dfam}
+  }}
+  output {{
+    mesh   = "block.stl"
+    report = "block.json"
+  }}
+}}
+"#
+            ),
+        )
+        .expect("spec written");
+        let out = fglc(&["build", spec.to_str().expect("utf-8"), "--quiet"]);
+        let text = std::fs::read_to_string(dir.path().join("block.json"))
+            .unwrap_or_else(|_| panic!("no report: {}", String::from_utf8_lossy(&out.stderr)));
+        (
+            out.status.code(),
+            serde_json::from_str(&text).expect("JSON"),
+        )
+    }
+
+    fn result<'a>(r: &'a serde_json::Value, limit: &str) -> &'a serde_json::Value {
+        r["verify"]["dfam"]
+            .as_array()
+            .expect("dfam list")
+            .iter()
+            .find(|x| x["limit"] == limit)
+            .expect("the limit's entry")
+    }
+
+    #[test]
+    fn strut_angle_both_ways() {
+        let (code, r) = build("    self_supporting_angle = 40 deg");
+        assert_eq!(code, Some(1));
+        let e = result(&r, "self_supporting_angle");
+        assert_eq!(e["passed"], false, "{e}");
+        let p = &e["places"][0];
+        assert_eq!(p["what"], "strut", "{e}");
+        let angle = p["value"].as_f64().expect("angle");
+        assert!((angle - 35.26).abs() < 0.01, "{e}");
+        // The place is the strut's midpoint, inside the part.
+        let at: Vec<f64> = p["at"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert!(
+            at.iter()
+                .zip([2.0, 2.0, 1.0])
+                .all(|(&x, hi)| (0.0..=hi).contains(&x)),
+            "{e}"
+        );
+        let (code, r) = build("    self_supporting_angle = 30 deg");
+        let e = result(&r, "self_supporting_angle");
+        assert_eq!(
+            (code, &e["passed"]),
+            (Some(0), &serde_json::json!(true)),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn min_pore_both_ways() {
+        let (code, r) = build("    min_pore = 2 mm");
+        assert_eq!(code, Some(1));
+        let e = result(&r, "min_pore");
+        assert_eq!(e["passed"], false, "{e}");
+        let p = &e["places"][0];
+        assert_eq!(p["what"], "gap", "{e}");
+        let w = p["value"].as_f64().expect("width");
+        assert!(w > 0.0 && w < 2.0, "{e}");
+        assert!(
+            e["detail"]
+                .as_str()
+                .unwrap()
+                .contains(&format!("smallest gap {w:.4} mm")),
+            "{e}"
+        );
+        // The place is the midpoint of the two closest points, one on each strut.
+        let pts: Vec<Vec<f64>> = p["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|q| {
+                q.as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|x| x.as_f64().unwrap())
+                    .collect()
+            })
+            .collect();
+        let d = (0..3)
+            .map(|k| (pts[0][k] - pts[1][k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!((d - w).abs() < 1e-6, "{e}");
+        assert_eq!(p["triangles"].as_array().unwrap().len(), 2, "{e}");
+        let (code, r) = build("    min_pore = 0.01 mm");
+        let e = result(&r, "min_pore");
+        assert_eq!(
+            (code, &e["passed"]),
+            (Some(0), &serde_json::json!(true)),
+            "{e}"
+        );
+    }
+}
+
+/// Every failed check lists its first places, capped at `PLACES`, with coordinates and
+/// triangle numbers; `fglc verify --json` prints them under `details.places`.
+#[test]
+fn failed_checks_list_their_places() {
+    // A cube with one triangle removed: three boundary edges, each on one triangle.
+    let mut open = Mesh::cuboid([0.; 3], [1.; 3]);
+    open.triangles.pop();
+    let v = verify(&open, None);
+    let p = &v.details.places["boundary_edges"];
+    assert_eq!(p.len(), 3);
+    for e in p {
+        assert_eq!(
+            (e.what, e.points.len(), e.triangles.len()),
+            ("edge", 2, 1),
+            "{e:?}"
+        );
+        let mid = [0, 1, 2].map(|k| 0.5 * (e.points[0][k] + e.points[1][k]));
+        assert_eq!(e.at, mid);
+    }
+    assert!(!v.details.places.contains_key("self_intersections"));
+    // Forty separate triangles: 120 boundary edges, ten listed.
+    let mut soup = Mesh::default();
+    for i in 0..40 {
+        let x = 2.0 * i as f64;
+        soup.append(&mesh(
+            &[[x, 0., 0.], [x + 1., 0., 0.], [x, 1., 0.]],
+            &[[0, 1, 2]],
+        ));
+    }
+    let v = verify(&soup, None);
+    assert_eq!(v.verify.boundary_edges, 120);
+    assert_eq!(
+        v.details.places["boundary_edges"].len(),
+        fglc::verify::PLACES
+    );
+    // Through the command line.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("open.stl");
+    std::fs::write(&path, encoded(&open, MeshFormat::Stl)).unwrap();
+    let out = fglc(&["verify", "--json", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let list = j["details"]["places"]["boundary_edges"]
+        .as_array()
+        .expect("places");
+    assert_eq!(list.len(), 3, "{j}");
+    assert_eq!(list[0]["what"], "edge");
 }

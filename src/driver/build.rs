@@ -502,6 +502,12 @@ fn failure_lines(r: &BuildReport) -> Vec<String> {
                 v.degenerate_triangles
             ));
         }
+        if v.watertight && v.solids != 1 {
+            out.push(format!(
+                "verify FAILED: {} solids, not one (shells not inside another)",
+                v.solids
+            ));
+        }
         for d in v.dfam.iter().filter(|d| !d.passed) {
             out.push(format!("dfam {} FAILED: {}", d.limit, d.detail));
         }
@@ -540,6 +546,8 @@ mod tests {
             nonmanifold_vertices: 0,
             degenerate_triangles: 0,
             max_crease_deg: 10.0,
+            solids: 1,
+            cavities: 0,
             dfam: Vec::new(),
         }
     }
@@ -557,6 +565,7 @@ mod tests {
             limit: "min_pore".into(),
             passed: false,
             detail: "gap 0.1 mm".into(),
+            places: Vec::new(),
         });
         r.verify = Some(v);
         let lines = failure_lines(&r);

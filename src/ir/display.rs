@@ -235,7 +235,7 @@ impl Design {
         let d = &self.dfam;
         writeln!(
             f,
-            "dfam: min_strut_diameter {}, max_strut_diameter {}, self_supporting_angle {}, build_direction {}, min_pore {}, build_volume {}",
+            "dfam: min_strut_diameter {}, max_strut_diameter {}, self_supporting_angle {}, build_direction {}, min_pore {}, build_volume {}, drainable {}",
             opt_mm(d.min_strut_diameter),
             opt_mm(d.max_strut_diameter),
             d.self_supporting_angle.map_or("none".into(), |a| format!(
@@ -245,7 +245,8 @@ impl Design {
             )),
             direction(d.build_direction),
             opt_mm(d.min_pore),
-            d.build_volume.map_or("none".into(), |b| format!("{} mm", vec3(b)))
+            d.build_volume.map_or("none".into(), |b| format!("{} mm", vec3(b))),
+            d.drainable
         )?;
         match &self.analyze {
             Some(a) => {

@@ -6,8 +6,8 @@
 //! breaking value and the limit; what only the finished mesh can show is left to `verify`.
 
 use super::table::{
-    self, BUILD_DIRECTION, BUILD_VOLUME, MAX_STRUT_DIAMETER, MIN_PORE, MIN_STRUT_DIAMETER,
-    SELF_SUPPORTING_ANGLE,
+    self, BUILD_DIRECTION, BUILD_VOLUME, DRAINABLE, MAX_STRUT_DIAMETER, MIN_PORE,
+    MIN_STRUT_DIAMETER, SELF_SUPPORTING_ANGLE,
 };
 use super::values::{num, Bound, Dim};
 use super::{DesignSpans, Lowerer};
@@ -74,6 +74,12 @@ impl Lowerer {
                     );
                     ok = false;
                 }
+                None => ok = false,
+            }
+        }
+        if let Some(v) = keys.get(DRAINABLE.name) {
+            match self.word(v, DRAINABLE.name, &["true", "false"]) {
+                Some(w) => d.drainable = w == "true",
                 None => ok = false,
             }
         }

@@ -337,10 +337,8 @@ pub const SELF_SUPPORTING_ANGLE: Key = key(
     Closed(Abs(90.0)),
 );
 pub const BUILD_DIRECTION: Key = other("build_direction", Optional);
-/// At most one voxel: no two struts of a lattice of that cell size are further apart, so a
-/// larger limit could only fail, and the verifier's search for near struts grows with it.
-pub const MIN_PORE: Key = key("min_pore", LENGTH, Optional, POSITIVE, Closed(Voxels(1.0)))
-    .why("no two struts of a cell are further apart than one cell");
+pub const MIN_PORE: Key = key("min_pore", LENGTH, Optional, POSITIVE, Limit::None);
+pub const DRAINABLE: Key = other("drainable", Optional);
 pub const BUILD_VOLUME: Key = key(
     "build_volume",
     Ty::Vec3(Dim::Length),
@@ -400,6 +398,7 @@ pub const TABLE: &[(&str, &[Key])] = &[
             BUILD_DIRECTION,
             MIN_PORE,
             BUILD_VOLUME,
+            DRAINABLE,
         ],
     ),
     ("analyze", &[COMPARE, RESOLUTION]),
