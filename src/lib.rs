@@ -18,4 +18,5 @@ pub mod optimize;
 pub mod pipeline;
 pub mod rigid;
 pub mod syntax;
+pub mod union_find;
 pub mod verify;

@@ -334,19 +334,71 @@ fn cap_ring(cell: &Mesh, r: &[u32], out: &mut Mesh) -> [f64; 3] {
     c
 }
 
-/// Build the lattice of `grid`/`grading` cut by and joined to `scene`.
-pub fn body_lattice(
-    grid: &Grid,
-    grading: &VoxelGrading,
-    params: &LatticeParams,
-    scene: &Scene,
-) -> Result<BodyLattice, Vec<Diagnostic>> {
-    let layout = Layout::new(grid, grading, params);
-    let centrals = layout.centrals();
-    let nodes = layout.nodes();
-    let m = MARGIN_REL * grid.voxel;
-    let t_cells = std::time::Instant::now();
+/// For the cost model: band triangles in the octants of their cell (split at the cell's
+/// centre) whose box meets a surface — what an octant split would feed the Booleans.
+fn octant_triangles(band: &[(usize, cell::Cell)], scene: &Scene, m: f64) -> usize {
+    band.par_iter()
+        .map(|(_, c)| {
+            let (lo, hi) = bbox_of(&c.mesh);
+            let mid: [f64; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+            let touching: Vec<bool> = (0..8)
+                .map(|o| {
+                    let olo = std::array::from_fn(|k| if o >> k & 1 == 1 { mid[k] } else { lo[k] });
+                    let ohi = std::array::from_fn(|k| if o >> k & 1 == 1 { hi[k] } else { mid[k] });
+                    scene.cut.touches(olo, ohi, m)
+                        || scene.solid.as_ref().is_some_and(|s| s.touches(olo, ohi, m))
+                })
+                .collect();
+            (0..c.mesh.triangles.len())
+                .filter(|&t| {
+                    let p = c.mesh.triangle_points(t);
+                    let o = (0..3).fold(0, |o, k| {
+                        o | (((p[0][k] + p[1][k] + p[2][k]) / 3.0 > mid[k]) as usize) << k
+                    });
+                    touching[o]
+                })
+                .count()
+        })
+        .sum()
+}
 
+/// The band cells (welded, joint rings to untouched cells capped) cut by the design
+/// space and joined with the solid material.
+fn cut_band(band_mesh: &Mesh, scene: &Scene, eps: f64) -> Result<Mesh, Vec<Diagnostic>> {
+    let fail = |e: String| {
+        vec![Diagnostic::error(
+            "fgl::body::boolean",
+            format!("cutting the lattice by the body failed: {e}"),
+        )]
+    };
+    let mut r = if band_mesh.triangles.is_empty() {
+        Mesh::new()
+    } else {
+        boolean::boolean_eps(band_mesh, scene.cut.mesh(), Op::Intersection, Some(eps))
+            .map_err(fail)?
+    };
+    if let Some(s) = &scene.solid {
+        r = if r.triangles.is_empty() {
+            s.mesh().clone()
+        } else {
+            boolean::boolean_eps(&r, s.mesh(), Op::Union, Some(eps)).map_err(fail)?
+        };
+    }
+    Ok(r)
+}
+
+/// Every cell of the layout, built in parallel batches and classified by its box against
+/// the scene: per cell id (centrals first, then nodes) its class, the kept cells' mesh, and
+/// the band cells with their ids.
+type Classified = (Vec<Class>, Mesh, Vec<(usize, cell::Cell)>);
+
+fn build_cells(
+    layout: &Layout,
+    centrals: &[usize],
+    nodes: &[usize],
+    scene: &Scene,
+    m: f64,
+) -> Result<Classified, Vec<Diagnostic>> {
     // Cell ids: centrals first (index into `centrals`), then nodes.
     let specs = |id: usize| {
         if id < centrals.len() {
@@ -390,6 +442,23 @@ pub fn body_lattice(
             return Err(errors);
         }
     }
+    Ok((class, kept, band))
+}
+
+/// Build the lattice of `grid`/`grading` cut by and joined to `scene`.
+pub fn body_lattice(
+    grid: &Grid,
+    grading: &VoxelGrading,
+    params: &LatticeParams,
+    scene: &Scene,
+) -> Result<BodyLattice, Vec<Diagnostic>> {
+    let layout = Layout::new(grid, grading, params);
+    let centrals = layout.centrals();
+    let nodes = layout.nodes();
+    let m = MARGIN_REL * grid.voxel;
+    let t_cells = std::time::Instant::now();
+
+    let (class, mut kept, band) = build_cells(&layout, &centrals, &nodes, scene, m)?;
     let cells_s = t_cells.elapsed().as_secs_f64();
 
     // The partner cell of a joint ring.
@@ -407,30 +476,7 @@ pub fn body_lattice(
     let t_bool = std::time::Instant::now();
     // For the cost model: band triangles in the octants of their cell (split at the cell's
     // centre) whose box meets a surface — what an octant split would feed the Booleans.
-    let band_octant_triangles: usize = band
-        .par_iter()
-        .map(|(_, c)| {
-            let (lo, hi) = bbox_of(&c.mesh);
-            let mid: [f64; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
-            let touching: Vec<bool> = (0..8)
-                .map(|o| {
-                    let olo = std::array::from_fn(|k| if o >> k & 1 == 1 { mid[k] } else { lo[k] });
-                    let ohi = std::array::from_fn(|k| if o >> k & 1 == 1 { hi[k] } else { mid[k] });
-                    scene.cut.touches(olo, ohi, m)
-                        || scene.solid.as_ref().is_some_and(|s| s.touches(olo, ohi, m))
-                })
-                .collect();
-            (0..c.mesh.triangles.len())
-                .filter(|&t| {
-                    let p = c.mesh.triangle_points(t);
-                    let o = (0..3).fold(0, |o, k| {
-                        o | (((p[0][k] + p[1][k] + p[2][k]) / 3.0 > mid[k]) as usize) << k
-                    });
-                    touching[o]
-                })
-                .count()
-        })
-        .sum();
+    let band_octant_triangles = octant_triangles(&band, scene, m);
     let mut band_mesh = Mesh::new();
     let mut centres: HashSet<[u64; 3]> = HashSet::new();
     let mut caps = 0;
@@ -455,25 +501,7 @@ pub fn body_lattice(
     let eps = EPS_REL * extent;
     let band_triangles = band_mesh.triangles.len();
     let band_touching = touching_triangles(&band_mesh, scene, m);
-    let fail = |e: String| {
-        vec![Diagnostic::error(
-            "fgl::body::boolean",
-            format!("cutting the lattice by the body failed: {e}"),
-        )]
-    };
-    let mut r = if band_mesh.triangles.is_empty() {
-        Mesh::new()
-    } else {
-        boolean::boolean_eps(&band_mesh, scene.cut.mesh(), Op::Intersection, Some(eps))
-            .map_err(fail)?
-    };
-    if let Some(s) = &scene.solid {
-        r = if r.triangles.is_empty() {
-            s.mesh().clone()
-        } else {
-            boolean::boolean_eps(&r, s.mesh(), Op::Union, Some(eps)).map_err(fail)?
-        };
-    }
+    let mut r = cut_band(&band_mesh, scene, eps)?;
     // Remove the temporary caps (every triangle on a cap centre).
     let on_centre: Vec<bool> = r
         .positions
@@ -522,28 +550,12 @@ pub struct Islands {
 /// shells. Shells are the vertex-connected triangle sets of a welded mesh.
 pub fn drop_islands(m: &Mesh, fill_below: f64) -> (Mesh, Islands) {
     let n = m.positions.len();
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    fn find(p: &mut [u32], mut x: u32) -> u32 {
-        while p[x as usize] != x {
-            p[x as usize] = p[p[x as usize] as usize];
-            x = p[x as usize];
-        }
-        x
-    }
+    let mut uf = crate::union_find::UnionFind::new(n);
     for t in &m.triangles {
-        let a = find(&mut parent, t[0]);
-        for &v in &t[1..] {
-            let b = find(&mut parent, v);
-            if a != b {
-                parent[b as usize] = a;
-            }
-        }
+        uf.union(t[0], t[1]);
+        uf.union(t[0], t[2]);
     }
-    let roots: Vec<u32> = m
-        .triangles
-        .iter()
-        .map(|t| find(&mut parent, t[0]))
-        .collect();
+    let roots: Vec<u32> = m.triangles.iter().map(|t| uf.find(t[0])).collect();
     let mut volume: std::collections::BTreeMap<u32, f64> = Default::default();
     for (t, &r) in m.triangles.iter().zip(&roots) {
         let [a, b, c] = t.map(|i| m.positions[i as usize]);

@@ -346,14 +346,89 @@ pub fn node_at_level(m0: &PolyMesh, k: u32) -> PolyMesh {
 }
 
 pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
-    let p = net.sides;
     let ns = net.struts.len();
     // Node level from the second differences after one step.
     let m1 = ds::subdivide(&net.node_mesh);
     let k = node_level(ds::max_second_difference(&m1), tol);
     let n_iface = 1usize << k;
 
-    // Builders per tube (sample counts first, to refuse absurd sizes before allocating).
+    // Sample counts first, to refuse absurd sizes before allocating.
+    let (plans, mut est) = tube_plans(net, tol, n_iface);
+    let node_faces: u64 = m1.faces.len() as u64;
+    est = est.saturating_add(2 * node_faces.saturating_mul(1u64 << (2 * (k - 1))));
+    if est > MAX_CELL_TRIANGLES {
+        return Err(CellError::TooManyTriangles { estimate: est });
+    }
+
+    let mut parts = Parts {
+        pos: Vec::new(),
+        tris: Vec::new(),
+        tri_params: Vec::new(),
+        rings: vec![None; ns],
+        rim_edges: Vec::new(),
+        iface: Vec::with_capacity(ns),
+    };
+    for (s, (req_v, n_u)) in plans.into_iter().enumerate() {
+        tube(net, s, tol, req_v, &n_u, n_iface, &mut parts);
+    }
+    let Parts {
+        mut pos,
+        mut tris,
+        mut tri_params,
+        rings,
+        rim_edges,
+        iface,
+    } = parts;
+
+    // Node: level k, centroid mesh, rim matched onto the interface rings.
+    let mk = if k == 1 {
+        m1
+    } else {
+        node_at_level(&m1, k - 1)
+    };
+    let dual = ds::dual(&mk);
+    let (map, gap) = stitch_node(&mk, &dual, &iface, &mut pos)?;
+    let nan = [[f64::NAN; 2]; 3];
+    let mut node_tris = Vec::new();
+    for poly in &dual.polys {
+        let ids: Vec<u32> = poly.iter().map(|&f| map[f as usize]).collect();
+        ds::triangulate(&pos, &ids, &mut node_tris);
+    }
+    tri_params.extend(std::iter::repeat_n(nan, node_tris.len()));
+    tris.extend(node_tris);
+
+    // Extraordinary vertices: the level-k faces that are not quads (F-descendants of the
+    // cube-face polygons and of the V-faces of 3- or 5-valent control vertices).
+    let extraordinary: Vec<u32> = (0..mk.faces.len())
+        .filter(|&f| mk.faces[f].len() != 4)
+        .map(|f| map[f])
+        .collect();
+    // F-faces keep their index through subdivision: face i of level 0 is face i at every
+    // level, so the apex faces' centroids are the dual vertices of the same indices.
+    let apex = net.apex_faces.iter().map(|&f| map[f]).collect();
+
+    Ok(Tessellation {
+        mesh: Mesh {
+            positions: pos,
+            triangles: tris,
+        },
+        rings,
+        rim_edges,
+        apex,
+        extraordinary,
+        tri_params,
+        node_level: k,
+        interface_gap_mm: gap,
+    })
+}
+
+/// Per tube, the v samples each (u span, v span) needs and the u steps of each span; and
+/// the estimated triangle count of all tubes.
+type TubePlan = (Vec<Vec<usize>>, Vec<usize>);
+
+fn tube_plans(net: &Net, tol: f64, n_iface: usize) -> (Vec<TubePlan>, u64) {
+    let p = net.sides;
+    let ns = net.struts.len();
     let mut plans = Vec::with_capacity(ns);
     let mut est: u64 = 0;
     for s in 0..ns {
@@ -386,96 +461,107 @@ pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
                 bld.req_v[i].iter().map(|&n| n as u64).sum::<u64>() + (p * n_iface) as u64;
             est = est.saturating_add(2 * nv * n_u[i] as u64);
         }
-        plans.push((bld.req_v.clone(), n_u));
+        plans.push((bld.req_v, n_u));
     }
-    let node_faces: u64 = m1.faces.len() as u64;
-    est = est.saturating_add(2 * node_faces.saturating_mul(1u64 << (2 * (k - 1))));
-    if est > MAX_CELL_TRIANGLES {
-        return Err(CellError::TooManyTriangles { estimate: est });
-    }
+    (plans, est)
+}
 
-    let mut pos: Vec<[f64; 3]> = Vec::new();
-    let mut tris: Vec<[u32; 3]> = Vec::new();
-    let mut tri_params: Vec<[[f64; 2]; 3]> = Vec::new();
-    let mut rings_out: Vec<Option<Vec<u32>>> = vec![None; ns];
-    let mut rim_edges = Vec::new();
-    // Interface ring per strut: ids and positions, in v order.
-    let mut iface: Vec<Vec<u32>> = Vec::with_capacity(ns);
+/// The mesh under construction: vertices, triangles with their (u, v) parameters, each
+/// joint's ring in canonical order, the cap rims' edges and each tube's interface ring.
+struct Parts {
+    pos: Vec<[f64; 3]>,
+    tris: Vec<[u32; 3]>,
+    tri_params: Vec<[[f64; 2]; 3]>,
+    rings: Vec<Option<Vec<u32>>>,
+    rim_edges: Vec<[u32; 2]>,
+    iface: Vec<Vec<u32>>,
+}
 
-    for (s, (req_v, n_u)) in plans.into_iter().enumerate() {
-        let surf = &net.surf.tubes[s];
-        let mut bld = Builder {
-            surf,
-            tol,
-            pos: std::mem::take(&mut pos),
-            tris: std::mem::take(&mut tris),
-            tri_params: std::mem::take(&mut tri_params),
-            v_off: net.surf.v_offset(s),
-            flip: net.struts[s].mirrored,
-            req_v,
-        };
-        let mut us_list = Vec::new();
-        for (i, &n) in n_u.iter().enumerate() {
-            for q in 0..n {
-                us_list.push(i as f64 + q as f64 / n as f64);
-            }
-        }
-        us_list.push(U_INTERFACE);
-        let cap_id = match &net.ends[s] {
-            EndRows::Cap { centre } => Some(bld.vertex(*centre)),
-            EndRows::Joint { .. } => None,
-        };
-        let mut prev: Option<(Ring, f64)> = None;
-        for &u in &us_list {
-            let ring = if u == 0.0 {
-                match &net.ends[s] {
-                    EndRows::Cap { .. } => bld.ring(u, &|_, _| 1, cap_id),
-                    EndRows::Joint { at, diameter, .. } => {
-                        let n = ring_samples_per_span(p, tol, *diameter);
-                        let r = bld.ring(u, &move |_, _| n, None);
-                        let line = net.struts[s].line;
-                        rings_out[s] = Some(canonical_order(&bld.pos, &r, *at, line, p, n));
-                        r
-                    }
-                }
-            } else if u == U_INTERFACE {
-                let r = bld.ring(u, &|_, _| n_iface, None);
-                iface.push(r.id.clone());
-                r
-            } else {
-                bld.ring(u, &|b, kk| b.count_at(u, kk), None)
-            };
-            // Cap rims: the ring one knot in from a capped end.
-            if u == 1.0 && cap_id.is_some() {
-                let n = ring.id.len();
-                for t in 0..n {
-                    rim_edges.push([ring.id[t], ring.id[(t + 1) % n]]);
-                }
-            }
-            if let Some((pr, pu)) = &prev {
-                bld.zip(pr, &ring, *pu, u);
-            }
-            prev = Some((ring, u));
-        }
-        pos = bld.pos;
-        tris = bld.tris;
-        tri_params = bld.tri_params;
-    }
-
-    // Node: level k, centroid mesh, rim matched onto the interface rings.
-    let mk = if k == 1 {
-        m1
-    } else {
-        node_at_level(&m1, k - 1)
+/// Tube `s` from its end to the interface ring, appended to `parts`.
+fn tube(
+    net: &Net,
+    s: usize,
+    tol: f64,
+    req_v: Vec<Vec<usize>>,
+    n_u: &[usize],
+    n_iface: usize,
+    parts: &mut Parts,
+) {
+    let p = net.sides;
+    let surf = &net.surf.tubes[s];
+    let mut bld = Builder {
+        surf,
+        tol,
+        pos: std::mem::take(&mut parts.pos),
+        tris: std::mem::take(&mut parts.tris),
+        tri_params: std::mem::take(&mut parts.tri_params),
+        v_off: net.surf.v_offset(s),
+        flip: net.struts[s].mirrored,
+        req_v,
     };
-    let dual = ds::dual(&mk);
+    let mut us_list = Vec::new();
+    for (i, &n) in n_u.iter().enumerate() {
+        for q in 0..n {
+            us_list.push(i as f64 + q as f64 / n as f64);
+        }
+    }
+    us_list.push(U_INTERFACE);
+    let cap_id = match &net.ends[s] {
+        EndRows::Cap { centre } => Some(bld.vertex(*centre)),
+        EndRows::Joint { .. } => None,
+    };
+    let mut prev: Option<(Ring, f64)> = None;
+    for &u in &us_list {
+        let ring = if u == 0.0 {
+            match &net.ends[s] {
+                EndRows::Cap { .. } => bld.ring(u, &|_, _| 1, cap_id),
+                EndRows::Joint { at, diameter, .. } => {
+                    let n = ring_samples_per_span(p, tol, *diameter);
+                    let r = bld.ring(u, &move |_, _| n, None);
+                    let line = net.struts[s].line;
+                    parts.rings[s] = Some(canonical_order(&bld.pos, &r, *at, line, p, n));
+                    r
+                }
+            }
+        } else if u == U_INTERFACE {
+            let r = bld.ring(u, &|_, _| n_iface, None);
+            parts.iface.push(r.id.clone());
+            r
+        } else {
+            bld.ring(u, &|b, kk| b.count_at(u, kk), None)
+        };
+        // Cap rims: the ring one knot in from a capped end.
+        if u == 1.0 && cap_id.is_some() {
+            let n = ring.id.len();
+            for t in 0..n {
+                parts.rim_edges.push([ring.id[t], ring.id[(t + 1) % n]]);
+            }
+        }
+        if let Some((pr, pu)) = &prev {
+            bld.zip(pr, &ring, *pu, u);
+        }
+        prev = Some((ring, u));
+    }
+    parts.pos = bld.pos;
+    parts.tris = bld.tris;
+    parts.tri_params = bld.tri_params;
+}
+
+/// The node's centroid mesh onto the tubes: each rim vertex of strut s becomes the
+/// nearest vertex of its interface ring (one to one), every other dual vertex a new
+/// vertex in `pos`. Returns the dual-vertex → mesh-vertex map and the largest rim gap.
+fn stitch_node(
+    mk: &PolyMesh,
+    dual: &ds::Dual,
+    iface: &[Vec<u32>],
+    pos: &mut Vec<[f64; 3]>,
+) -> Result<(Vec<u32>, f64), CellError> {
     let mut map = vec![u32::MAX; dual.pos.len()];
     let mut gap: f64 = 0.0;
-    for s in 0..ns {
+    for (s, ring) in iface.iter().enumerate() {
         let rim: Vec<usize> = (0..dual.pos.len())
             .filter(|&f| dual.on_boundary[f] && mk.tags[f] == s as u32)
             .collect();
-        let ring = &iface[s];
         if rim.len() != ring.len() {
             return Err(CellError::Internal {
                 what: "node rim and interface ring differ in length",
@@ -508,38 +594,7 @@ pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
             *m = (pos.len() - 1) as u32;
         }
     }
-    let nan = [[f64::NAN; 2]; 3];
-    let mut node_tris = Vec::new();
-    for poly in &dual.polys {
-        let ids: Vec<u32> = poly.iter().map(|&f| map[f as usize]).collect();
-        ds::triangulate(&pos, &ids, &mut node_tris);
-    }
-    tri_params.extend(std::iter::repeat_n(nan, node_tris.len()));
-    tris.extend(node_tris);
-
-    // Extraordinary vertices: the level-k faces that are not quads (F-descendants of the
-    // cube-face polygons and of the V-faces of 3- or 5-valent control vertices).
-    let extraordinary: Vec<u32> = (0..mk.faces.len())
-        .filter(|&f| mk.faces[f].len() != 4)
-        .map(|f| map[f])
-        .collect();
-    // F-faces keep their index through subdivision: face i of level 0 is face i at every
-    // level, so the apex faces' centroids are the dual vertices of the same indices.
-    let apex = net.apex_faces.iter().map(|&f| map[f]).collect();
-
-    Ok(Tessellation {
-        mesh: Mesh {
-            positions: pos,
-            triangles: tris,
-        },
-        rings: rings_out,
-        rim_edges,
-        apex,
-        extraordinary,
-        tri_params,
-        node_level: k,
-        interface_gap_mm: gap,
-    })
+    Ok((map, gap))
 }
 
 /// Order a joint ring canonically (see `canonical_ring_point`).

@@ -15,6 +15,7 @@
 
 use super::grid::Dims;
 use crate::rigid::{Constraints, UnitFrame};
+use crate::union_find::UnionFind;
 
 /// A loaded node that no rigidly supported material holds.
 #[derive(Clone, Debug, PartialEq)]
@@ -54,14 +55,7 @@ pub fn face_components(dims: Dims, material: &[bool]) -> Components {
     let [nx, ny, nz] = dims.n;
     let nel = dims.num_voxels();
     assert_eq!(material.len(), nel, "one material flag per voxel");
-    fn find(p: &mut [u32], mut a: usize) -> usize {
-        while p[a] as usize != a {
-            p[a] = p[p[a] as usize];
-            a = p[a] as usize;
-        }
-        a
-    }
-    let mut parent: Vec<u32> = (0..nel as u32).collect();
+    let mut uf = UnionFind::new(nel);
     for k in 0..nz {
         for j in 0..ny {
             for i in 0..nx {
@@ -76,10 +70,7 @@ pub fn face_components(dims: Dims, material: &[bool]) -> Components {
                 ];
                 for f in up.into_iter().flatten() {
                     if material[f] {
-                        let (ra, rb) = (find(&mut parent, e), find(&mut parent, f));
-                        if ra != rb {
-                            parent[ra.max(rb)] = ra.min(rb) as u32;
-                        }
+                        uf.union(e as u32, f as u32);
                     }
                 }
             }
@@ -89,7 +80,7 @@ pub fn face_components(dims: Dims, material: &[bool]) -> Components {
     let mut voxels = Vec::new();
     for e in 0..nel {
         if material[e] {
-            let r = find(&mut parent, e);
+            let r = uf.find(e as u32) as usize;
             if id[r] == Components::NONE {
                 id[r] = voxels.len() as u32;
                 voxels.push(0);

@@ -197,64 +197,7 @@ pub fn verify_with(input: &Mesh, dfam: Option<&Dfam>, skeleton: Option<&Skeleton
     let crease = crease::Crease::check(&mesh, &topo);
     let euler = mesh.positions.len() as i64 - topo.edge_count() as i64
         + topo.regular.iter().filter(|&&r| r).count() as i64;
-    let mut places = BTreeMap::new();
-    let edge_place = |e: [u32; 2], value: Option<f64>| {
-        let (p, q) = (mesh.positions[e[0] as usize], mesh.positions[e[1] as usize]);
-        Place {
-            what: "edge",
-            at: [0, 1, 2].map(|k| 0.5 * (p[k] + q[k])),
-            points: vec![p, q],
-            triangles: topo.edge_triangles(e),
-            value,
-        }
-    };
-    let mut put = |key: &'static str, list: Vec<Place>| {
-        if !list.is_empty() {
-            places.insert(key, list);
-        }
-    };
-    put(
-        "boundary_edges",
-        boundary
-            .edges
-            .iter()
-            .take(PLACES)
-            .map(|&e| edge_place(e, None))
-            .collect(),
-    );
-    put(
-        "nonmanifold_edges",
-        nm_edges
-            .edges
-            .iter()
-            .take(PLACES)
-            .map(|&(e, n)| edge_place(e, Some(n as f64)))
-            .collect(),
-    );
-    put(
-        "inconsistent_edges",
-        orient
-            .inconsistent_edges
-            .iter()
-            .take(PLACES)
-            .map(|&e| edge_place(e, None))
-            .collect(),
-    );
-    put(
-        "nonmanifold_vertices",
-        nm_vertices
-            .vertices
-            .iter()
-            .take(PLACES)
-            .map(|&(v, n)| Place {
-                what: "vertex",
-                at: mesh.positions[v as usize],
-                points: Vec::new(),
-                triangles: Vec::new(),
-                value: Some(n as f64),
-            })
-            .collect(),
-    );
+    let mut places = topology_places(&mesh, &topo, &boundary, &nm_edges, &orient, &nm_vertices);
     drop(topo);
     let ExactChecks {
         degenerate,
@@ -308,58 +251,7 @@ pub fn verify_with(input: &Mesh, dfam: Option<&Dfam>, skeleton: Option<&Skeleton
             b: mesh.triangle_points(b as usize),
         })
         .collect();
-    let centroid = |t: u32| {
-        let p = mesh.triangle_points(t as usize);
-        [0, 1, 2].map(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0)
-    };
-    let triangle_place = |what: &'static str, ts: Vec<u32>| Place {
-        what,
-        at: centroid(ts[0]),
-        points: Vec::new(),
-        triangles: ts,
-        value: None,
-    };
-    let mut degenerate_ids: Vec<u32> = degenerate
-        .repeated_index
-        .iter()
-        .chain(&degenerate.zero_area)
-        .copied()
-        .collect();
-    degenerate_ids.sort_unstable();
-    let mut put = |key: &'static str, list: Vec<Place>| {
-        if !list.is_empty() {
-            places.insert(key, list);
-        }
-    };
-    put(
-        "degenerate_triangles",
-        degenerate_ids
-            .iter()
-            .take(PLACES)
-            .map(|&t| triangle_place("triangle", vec![t]))
-            .collect(),
-    );
-    put(
-        "duplicate_triangles",
-        duplicates
-            .copies
-            .iter()
-            .take(PLACES)
-            .map(|&(a, b)| triangle_place("pair", vec![a, b]))
-            .collect(),
-    );
-    put(
-        "self_intersections",
-        si.sample
-            .iter()
-            .take(PLACES)
-            .map(|&(a, b)| triangle_place("pair", vec![a, b]))
-            .collect(),
-    );
-    put("cavities", shells.places(true));
-    if shells.solids > 1 {
-        put("solids", shells.places(false));
-    }
+    triangle_places(&mesh, &degenerate, &duplicates, &si, &shells, &mut places);
     let area = crate::mesh::stats::area_in_blocks(&mesh);
     Verification {
         mesh: MeshStats {
@@ -403,6 +295,143 @@ pub fn verify_with(input: &Mesh, dfam: Option<&Dfam>, skeleton: Option<&Skeleton
             places,
         },
         self_intersection_sample: si.sample,
+    }
+}
+
+/// Records `list` under `key` unless it is empty (a check that found nothing has no entry).
+fn put_places(
+    places: &mut BTreeMap<&'static str, Vec<Place>>,
+    key: &'static str,
+    list: Vec<Place>,
+) {
+    if !list.is_empty() {
+        places.insert(key, list);
+    }
+}
+
+/// The first places of each topological finding (edges and vertices), by report key.
+fn topology_places(
+    mesh: &Mesh,
+    topo: &topology::Topology,
+    boundary: &boundary_edges::BoundaryEdges,
+    nm_edges: &nonmanifold_edges::NonmanifoldEdges,
+    orient: &orientation::Orientation,
+    nm_vertices: &nonmanifold_vertices::NonmanifoldVertices,
+) -> BTreeMap<&'static str, Vec<Place>> {
+    let mut places = BTreeMap::new();
+    let edge_place = |e: [u32; 2], value: Option<f64>| {
+        let (p, q) = (mesh.positions[e[0] as usize], mesh.positions[e[1] as usize]);
+        Place {
+            what: "edge",
+            at: [0, 1, 2].map(|k| 0.5 * (p[k] + q[k])),
+            points: vec![p, q],
+            triangles: topo.edge_triangles(e),
+            value,
+        }
+    };
+    let mut put = |key: &'static str, list: Vec<Place>| put_places(&mut places, key, list);
+    put(
+        "boundary_edges",
+        boundary
+            .edges
+            .iter()
+            .take(PLACES)
+            .map(|&e| edge_place(e, None))
+            .collect(),
+    );
+    put(
+        "nonmanifold_edges",
+        nm_edges
+            .edges
+            .iter()
+            .take(PLACES)
+            .map(|&(e, n)| edge_place(e, Some(n as f64)))
+            .collect(),
+    );
+    put(
+        "inconsistent_edges",
+        orient
+            .inconsistent_edges
+            .iter()
+            .take(PLACES)
+            .map(|&e| edge_place(e, None))
+            .collect(),
+    );
+    put(
+        "nonmanifold_vertices",
+        nm_vertices
+            .vertices
+            .iter()
+            .take(PLACES)
+            .map(|&(v, n)| Place {
+                what: "vertex",
+                at: mesh.positions[v as usize],
+                points: Vec::new(),
+                triangles: Vec::new(),
+                value: Some(n as f64),
+            })
+            .collect(),
+    );
+    places
+}
+
+/// Adds the first places of the triangle findings (degenerate, duplicate and
+/// self-intersecting triangles, cavities, extra solids) to `places`.
+fn triangle_places(
+    mesh: &Mesh,
+    degenerate: &degenerate::Degenerate,
+    duplicates: &duplicates::Duplicates,
+    si: &self_intersection::SelfIntersection,
+    shells: &shells::Shells,
+    places: &mut BTreeMap<&'static str, Vec<Place>>,
+) {
+    let centroid = |t: u32| {
+        let p = mesh.triangle_points(t as usize);
+        [0, 1, 2].map(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0)
+    };
+    let triangle_place = |what: &'static str, ts: Vec<u32>| Place {
+        what,
+        at: centroid(ts[0]),
+        points: Vec::new(),
+        triangles: ts,
+        value: None,
+    };
+    let mut degenerate_ids: Vec<u32> = degenerate
+        .repeated_index
+        .iter()
+        .chain(&degenerate.zero_area)
+        .copied()
+        .collect();
+    degenerate_ids.sort_unstable();
+    let mut put = |key: &'static str, list: Vec<Place>| put_places(places, key, list);
+    put(
+        "degenerate_triangles",
+        degenerate_ids
+            .iter()
+            .take(PLACES)
+            .map(|&t| triangle_place("triangle", vec![t]))
+            .collect(),
+    );
+    put(
+        "duplicate_triangles",
+        duplicates
+            .copies
+            .iter()
+            .take(PLACES)
+            .map(|&(a, b)| triangle_place("pair", vec![a, b]))
+            .collect(),
+    );
+    put(
+        "self_intersections",
+        si.sample
+            .iter()
+            .take(PLACES)
+            .map(|&(a, b)| triangle_place("pair", vec![a, b]))
+            .collect(),
+    );
+    put("cavities", shells.places(true));
+    if shells.solids > 1 {
+        put("solids", shells.places(false));
     }
 }
 

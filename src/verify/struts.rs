@@ -51,6 +51,31 @@ fn finite(p: [f64; 3]) -> bool {
     p.iter().all(|x| x.is_finite())
 }
 
+/// The valid beams at each node, compressed rows (`node_start` has one entry more than
+/// there are nodes; beams ascending).
+fn beams_per_node(skeleton: &Skeleton, valid_ids: &[u32]) -> (Vec<u32>, Vec<u32>) {
+    let nn = skeleton.nodes.len();
+    let mut node_start = vec![0u32; nn + 1];
+    for &i in valid_ids {
+        let b = skeleton.beams[i as usize];
+        node_start[b.a as usize + 1] += 1;
+        node_start[b.b as usize + 1] += 1;
+    }
+    for n in 0..nn {
+        node_start[n + 1] += node_start[n];
+    }
+    let mut fill = node_start.clone();
+    let mut node_beams = vec![0u32; node_start[nn] as usize];
+    for &i in valid_ids {
+        let b = skeleton.beams[i as usize];
+        for n in [b.a, b.b] {
+            node_beams[fill[n as usize] as usize] = i;
+            fill[n as usize] += 1;
+        }
+    }
+    (node_start, node_beams)
+}
+
 impl<'s> Struts<'s> {
     pub fn new(skeleton: &'s Skeleton) -> Struts<'s> {
         let nn = skeleton.nodes.len();
@@ -74,26 +99,7 @@ impl<'s> Struts<'s> {
             .filter(|&i| valid[i as usize])
             .collect();
 
-        // Beams per node (CSR, beams ascending).
-        let mut node_start = vec![0u32; nn + 1];
-        for &i in &valid_ids {
-            let b = skeleton.beams[i as usize];
-            node_start[b.a as usize + 1] += 1;
-            node_start[b.b as usize + 1] += 1;
-        }
-        for n in 0..nn {
-            node_start[n + 1] += node_start[n];
-        }
-        let mut fill = node_start.clone();
-        let mut node_beams = vec![0u32; node_start[nn] as usize];
-        for &i in &valid_ids {
-            let b = skeleton.beams[i as usize];
-            for n in [b.a, b.b] {
-                node_beams[fill[n as usize] as usize] = i;
-                fill[n as usize] += 1;
-            }
-        }
-        drop(fill);
+        let (node_start, node_beams) = beams_per_node(skeleton, &valid_ids);
         let degree = |n: u32| node_start[n as usize + 1] - node_start[n as usize];
 
         // Chains through two-beam nodes.
