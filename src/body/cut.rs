@@ -34,6 +34,7 @@ use crate::ir::{Grid, VoxelKind};
 use crate::lattice::assemble::{LatticeParams, Layout};
 use crate::lattice::grade::VoxelGrading;
 use crate::mesh::Mesh;
+use crate::mesh::{cross, dot, sub};
 use rayon::prelude::*;
 use std::collections::HashSet;
 
@@ -175,20 +176,6 @@ impl BoxIndex {
         }
         false
     }
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// Separating-axis triangle–box overlap (Akenine-Möller), closed sets, in floating point:

@@ -14,6 +14,7 @@
 //! distance-field job, not an analytic one).
 
 use crate::mesh::Mesh;
+use crate::mesh::{cross, sub};
 
 /// Which side of the exact surface a mesh may deviate to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -97,16 +98,6 @@ fn prism(outline: &[[f64; 2]], frame: &dyn Fn(f64, f64, f64) -> [f64; 3]) -> Mes
     m
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
 fn unit(a: [f64; 3]) -> [f64; 3] {
     let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
     [a[0] / l, a[1] / l, a[2] / l]

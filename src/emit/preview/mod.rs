@@ -23,6 +23,7 @@
 use crate::ir::{Design, Grid, VoxelKind};
 use crate::lattice::grade::VoxelGrading;
 use crate::mesh::Mesh;
+use crate::mesh::{cross, dot, sub};
 
 mod density;
 mod overlay;
@@ -75,19 +76,6 @@ const SHININESS: i32 = 32;
 
 type V3 = [f64; 3];
 
-fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: V3, b: V3) -> V3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
 fn normalize(a: V3) -> V3 {
     let l = dot(a, a).sqrt();
     if l > 0.0 {
