@@ -119,22 +119,10 @@ fn brace_skeleton(line: &str) -> Option<String> {
 /// Does `line` open and close as many brackets as it closes (outside strings/comments)?
 fn balanced(line: &str) -> bool {
     let mut depth = 0i64;
-    let mut in_string = false;
-    let mut escaped = false;
-    for c in line.chars() {
-        if in_string {
-            if escaped {
-                escaped = false;
-            } else if c == '\\' {
-                escaped = true;
-            } else if c == '"' {
-                in_string = false;
-            }
-            continue;
-        }
+    let mut chars = unquoted(line);
+    for (_, c) in &mut chars {
         match c {
             '#' => break,
-            '"' => in_string = true,
             '{' | '[' | '(' => depth += 1,
             '}' | ']' | ')' => depth -= 1,
             _ => {}
@@ -143,7 +131,45 @@ fn balanced(line: &str) -> bool {
             return false;
         }
     }
-    depth == 0 && !in_string
+    depth == 0 && !chars.in_string
+}
+
+/// The characters of a line outside string literals (quotes and escapes resolved as the
+/// grammar does), with their byte offsets; `in_string` says whether a string is open.
+struct Unquoted<'a> {
+    chars: std::str::CharIndices<'a>,
+    in_string: bool,
+    escaped: bool,
+}
+
+fn unquoted(line: &str) -> Unquoted<'_> {
+    Unquoted {
+        chars: line.char_indices(),
+        in_string: false,
+        escaped: false,
+    }
+}
+
+impl Iterator for Unquoted<'_> {
+    type Item = (usize, char);
+    fn next(&mut self) -> Option<(usize, char)> {
+        loop {
+            let (i, c) = self.chars.next()?;
+            if self.in_string {
+                if self.escaped {
+                    self.escaped = false;
+                } else if c == '\\' {
+                    self.escaped = true;
+                } else if c == '"' {
+                    self.in_string = false;
+                }
+            } else if c == '"' {
+                self.in_string = true;
+            } else {
+                return Some((i, c));
+            }
+        }
+    }
 }
 
 /// The first syntax error of a text that does not parse, explained with error detail on.
@@ -334,24 +360,10 @@ fn line_at(text: &str, start: usize) -> &str {
 
 /// The code of a line: up to a `#` comment that is not inside a string.
 fn code_of(line: &str) -> &str {
-    let mut in_string = false;
-    let mut escaped = false;
-    for (i, c) in line.char_indices() {
-        if in_string {
-            if escaped {
-                escaped = false;
-            } else if c == '\\' {
-                escaped = true;
-            } else if c == '"' {
-                in_string = false;
-            }
-        } else if c == '"' {
-            in_string = true;
-        } else if c == '#' {
-            return &line[..i];
-        }
+    match unquoted(line).find(|&(_, c)| c == '#') {
+        Some((i, _)) => &line[..i],
+        None => line,
     }
-    line
 }
 
 /// The start of the last line before the line at `start` that holds code (not blank, not
