@@ -381,9 +381,9 @@ pub fn solids_and_cavities(m: &Mesh) -> (usize, usize, Vec<f64>) {
 
 // ---------------------------------------------------------------- hard cases
 
-/// One joint point of the grid (voxel `v`'s strut `s`) and its strut direction.
-fn joint_of(grid: &Grid, v: usize, s: usize, delta: f64) -> ([f64; 3], [f64; 3]) {
-    let gr = grade::grade(
+/// Every voxel a design voxel at cell volume fraction 0.3.
+fn uniform_grading(grid: &Grid) -> grade::VoxelGrading {
+    grade::grade(
         grid,
         &vec![fglc::ir::VoxelKind::Design; grid.num_voxels()],
         &Grading::Uniform(0.3),
@@ -391,7 +391,12 @@ fn joint_of(grid: &Grid, v: usize, s: usize, delta: f64) -> ([f64; 3], [f64; 3])
         (0.0, 1.0),
         &|x| map().diameter(x).ok(),
     )
-    .unwrap();
+    .unwrap()
+}
+
+/// One joint point of the grid (voxel `v`'s strut `s`) and its strut direction.
+fn joint_of(grid: &Grid, v: usize, s: usize, delta: f64) -> ([f64; 3], [f64; 3]) {
+    let gr = uniform_grading(grid);
     let params = LatticeParams {
         sides: 8,
         tolerance: TOL,
@@ -502,15 +507,7 @@ fn face_grazing_a_strut_and_slivers() {
     // The plane through the outermost vertex of a central cell (touching it from inside),
     // then a hair beyond and a hair before it, and a hair off the node centres.
     let g = grid_of([4, 4, 3]);
-    let gr = grade::grade(
-        &g,
-        &vec![fglc::ir::VoxelKind::Design; g.num_voxels()],
-        &Grading::Uniform(0.3),
-        None,
-        (0.0, 1.0),
-        &|x| map().diameter(x).ok(),
-    )
-    .unwrap();
+    let gr = uniform_grading(&g);
     let params = LatticeParams {
         sides: 8,
         tolerance: TOL,
@@ -631,15 +628,7 @@ fn rounded_block_with_skin_is_one_solid_with_a_cavity() {
 fn booleans_are_deterministic() {
     // Before ordered ties in the vendored boolmesh, three runs gave three triangulations.
     let grid = grid_of([2, 2, 2]);
-    let gr = grade::grade(
-        &grid,
-        &[fglc::ir::VoxelKind::Design; 8],
-        &Grading::Uniform(0.3),
-        None,
-        (0.0, 1.0),
-        &|x| map().diameter(x).ok(),
-    )
-    .unwrap();
+    let gr = uniform_grading(&grid);
     let params = LatticeParams {
         sides: 8,
         tolerance: TOL,

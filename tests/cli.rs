@@ -405,21 +405,6 @@ fn the_estimate_is_close_to_the_built_triangle_count() {
     }
 }
 
-/// The codes a failing input expects: `# expect: a, b` lines in its header.
-fn expected_codes(text: &str) -> Vec<String> {
-    text.lines()
-        .take_while(|l| l.trim_start().starts_with('#'))
-        .filter_map(|l| {
-            l.trim_start()
-                .trim_start_matches('#')
-                .trim()
-                .strip_prefix("expect:")
-        })
-        .flat_map(|rest| rest.split(',').map(|c| c.trim().to_string()))
-        .filter(|c| !c.is_empty())
-        .collect()
-}
-
 /// Issue 15 item 6: everything that can be known before the optimizer runs is an error
 /// of `fglc check`, and of `build` before any stage (nothing written): each case in
 /// `tests/ui/prework/` fails with the codes its header names, with help, and its rendered
@@ -431,7 +416,7 @@ fn pre_work_errors_give_golden_diagnostics() {
         insta::glob!("ui/prework", "*.fgl", |path| {
             let rel = path.strip_prefix(root()).expect("inside the crate");
             let text = std::fs::read_to_string(path).expect("case");
-            let expect = expected_codes(&text);
+            let expect = crate::common::expected_codes(&text);
             assert!(!expect.is_empty(), "{} has no `# expect:`", rel.display());
             // Relative to the crate root, the test's working folder: stable names.
             let failure = fglc::driver::check::check_spec(rel, None)

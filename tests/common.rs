@@ -30,3 +30,19 @@ pub fn shared() -> PathBuf {
     }
     root().join("..").join("shared")
 }
+
+/// The codes a failing input expects: `# expect: a, b` lines in its header
+/// (comment and blank lines before the first line of the spec).
+pub fn expected_codes(text: &str) -> Vec<String> {
+    text.lines()
+        .take_while(|l| l.trim_start().starts_with('#') || l.trim().is_empty())
+        .filter_map(|l| {
+            l.trim_start()
+                .trim_start_matches('#')
+                .trim()
+                .strip_prefix("expect:")
+        })
+        .flat_map(|rest| rest.split(',').map(|c| c.trim().to_string()))
+        .filter(|c| !c.is_empty())
+        .collect()
+}

@@ -3,7 +3,7 @@
 //! codes its `# expect:` header names, and its rendered (colourless) diagnostics are a
 //! golden file in `golden/diag/`. Adding a file adds a test.
 
-use crate::common::{fglc, root};
+use crate::common::{expected_codes, fglc, root};
 use fglc::diag::{render, SourceFile};
 use std::path::Path;
 
@@ -23,21 +23,6 @@ fn file_name(path: &Path) -> String {
     path.file_name()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default()
-}
-
-/// The codes a failing input expects: `# expect: a, b` lines in its header.
-fn expected_codes(text: &str) -> Vec<String> {
-    text.lines()
-        .take_while(|l| l.trim_start().starts_with('#') || l.trim().is_empty())
-        .filter_map(|l| {
-            l.trim_start()
-                .trim_start_matches('#')
-                .trim()
-                .strip_prefix("expect:")
-        })
-        .flat_map(|rest| rest.split(',').map(|c| c.trim().to_string()))
-        .filter(|c| !c.is_empty())
-        .collect()
 }
 
 #[test]
