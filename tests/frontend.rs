@@ -377,13 +377,43 @@ mod no_panic {
         "1e-400",
         "99999999999",
         "[[0 mm, 0 mm], [1 mm, 0 mm]]",
+        // Version 2 words, so the mutations reach their (lowered or refused) paths too.
+        "body",
+        "origin",
+        "cylinder([0 mm, 0 mm, 0 mm], [0 mm, 0 mm, 1 mm], 1 mm)",
+        "mesh(\"part.stl\")",
+        "case c { weight = 2 }",
+        "case = c",
+        "cell = octet",
+        "cell_size = 2 voxel",
+        "skin = 0.5 mm",
+        "skeleton = \"s.3mf\"",
+        "drainable = true",
+        "analyze { }",
+        "output { }",
+        "dfam { }",
     ];
 
-    fn specs() -> Vec<String> {
-        ["cantilever.fgl", "cantilever_hole.fgl", "uniform_block.fgl"]
-            .iter()
-            .map(|f| std::fs::read_to_string(root().join("specs").join(f)).expect("spec"))
-            .collect()
+    /// The seeds the mutations start from: every shipped spec and every diagnostic
+    /// reproducer of tests/ui (and its prework cases), in name order.
+    fn specs() -> &'static [String] {
+        static SEEDS: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
+        SEEDS.get_or_init(|| {
+            let mut paths = Vec::new();
+            for dir in ["specs", "tests/ui", "tests/ui/prework"] {
+                for e in std::fs::read_dir(root().join(dir)).expect("seed folder") {
+                    let p = e.expect("entry").path();
+                    if p.extension().is_some_and(|x| x == "fgl") {
+                        paths.push(p);
+                    }
+                }
+            }
+            paths.sort();
+            paths
+                .iter()
+                .map(|p| std::fs::read_to_string(p).expect("seed"))
+                .collect()
+        })
     }
 
     /// Char boundary at or before `i`.
@@ -488,8 +518,9 @@ mod no_panic {
         }
 
         #[test]
-        fn mutated_specs(which in 0usize..3, edits in proptest::collection::vec(edit(), 1..6)) {
-            let text = apply(specs()[which].clone(), &edits);
+        fn mutated_specs(which in any::<usize>(), edits in proptest::collection::vec(edit(), 1..6)) {
+            let seeds = specs();
+            let text = apply(seeds[which % seeds.len()].clone(), &edits);
             exercise(&text);
         }
     }
