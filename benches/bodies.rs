@@ -46,20 +46,24 @@ fn main() {
         skin: None,
     };
     let diameter = |x: f64| map.diameter(x).ok();
+    // Every cell of the given kinds at volume fraction 0.3, both lattices alike.
+    let uniform = |kinds: &[VoxelKind]| {
+        grade::grade(
+            &grid,
+            kinds,
+            &Grading::Uniform(0.3),
+            None,
+            (0.0, 1.0),
+            &diameter,
+        )
+        .expect("grades")
+    };
 
     // Body.
     let (t, c) = (Instant::now(), cpu_seconds());
     let geo = scene::geometry(&part, 0.01).expect("scene");
     let kinds = cut::lattice_voxels(&grid, &geo.scene);
-    let gr = grade::grade(
-        &grid,
-        &kinds,
-        &Grading::Uniform(0.3),
-        None,
-        (0.0, 1.0),
-        &diameter,
-    )
-    .expect("grades");
+    let gr = uniform(&kinds);
     let params = LatticeParams {
         sides: 8,
         tolerance: 0.01,
@@ -73,15 +77,7 @@ fn main() {
     // Plain box of the same grid.
     let kinds = vec![VoxelKind::Design; grid.num_voxels()];
     let (t, c) = (Instant::now(), cpu_seconds());
-    let gr = grade::grade(
-        &grid,
-        &kinds,
-        &Grading::Uniform(0.3),
-        None,
-        (0.0, 1.0),
-        &diameter,
-    )
-    .expect("grades");
+    let gr = uniform(&kinds);
     let params = LatticeParams {
         trim: Trim::Boundary,
         joint_offset: assemble::joint_offset(&grid, &gr, 8).expect("fits"),
