@@ -528,6 +528,41 @@ pub fn reach(map: &VolumeFractionMap) -> (f64, f64) {
     (lo, lo.max(hi * (1.0 - 1e-6)))
 }
 
+/// The words of one strut-diameter limit's help: a minimum is met by thicker struts (a
+/// higher grading minimum, a larger voxel), a maximum by thinner ones.
+struct StrutSide {
+    is_min: bool,
+    key: &'static str,
+    extreme: &'static str,
+    grading: &'static str,
+    beyond: &'static str,
+    meets: &'static str,
+    voxel_fix: &'static str,
+    limit_fix: &'static str,
+}
+
+const MIN_STRUT: StrutSide = StrutSide {
+    is_min: true,
+    key: "min_strut_diameter",
+    extreme: "thickest",
+    grading: "minimum",
+    beyond: "or more",
+    meets: "at least",
+    voxel_fix: "larger",
+    limit_fix: "lower",
+};
+
+const MAX_STRUT: StrutSide = StrutSide {
+    is_min: false,
+    key: "max_strut_diameter",
+    extreme: "thinnest",
+    grading: "maximum",
+    beyond: "or less",
+    meets: "at most",
+    voxel_fix: "smaller",
+    limit_fix: "raise",
+};
+
 /// The compile-time DFAM rule that needs the map, on the diameters actually built
 /// (fractions beyond the reach are built at the nearest reachable one). Each failure's
 /// help names the grading bounds that would meet the limit with this cell and voxel.
@@ -545,54 +580,52 @@ fn dfam_against_map(
     let up = |f: f64| format!("{:.1} %", (1000.0 * f).ceil() / 10.0);
     let down = |f: f64| format!("{:.1} %", (1000.0 * f).floor() / 10.0);
     for e in &mut errors {
-        let help = match e.code {
-            "fgl::dfam::min_strut" => design.dfam.min_strut_diameter.map(|limit| {
-                if limit > thickest {
-                    format!(
-                        "no grading meets it with this voxel: the thickest strut a cell of \
-                         {} mm reaches is {thickest:.4} mm (at {}); use a larger voxel or lower \
-                         `min_strut_diameter`",
-                        design.grid.voxel,
-                        pct(reach.1)
-                    )
-                } else {
-                    let f = map.volume_fraction(limit.max(thinnest)).unwrap_or(reach.0);
-                    format!(
-                        "a grading minimum of {} or more gives struts of at least {limit} mm \
-                         with this voxel (the cell reaches {}–{}); or lower \
-                         `min_strut_diameter`, or use a larger voxel",
-                        up(f),
-                        pct(reach.0),
-                        pct(reach.1)
-                    )
-                }
-            }),
-            "fgl::dfam::max_strut" => design.dfam.max_strut_diameter.map(|limit| {
-                if limit < thinnest {
-                    format!(
-                        "no grading meets it with this voxel: the thinnest strut a cell of \
-                         {} mm reaches is {thinnest:.4} mm (at {}); use a smaller voxel or raise \
-                         `max_strut_diameter`",
-                        design.grid.voxel,
-                        pct(reach.0)
-                    )
-                } else {
-                    let f = map.volume_fraction(limit.min(thickest)).unwrap_or(reach.1);
-                    format!(
-                        "a grading maximum of {} or less gives struts of at most {limit} mm \
-                         with this voxel (the cell reaches {}–{}); or raise \
-                         `max_strut_diameter`, or use a smaller voxel",
-                        down(f),
-                        pct(reach.0),
-                        pct(reach.1)
-                    )
-                }
-            }),
-            _ => None,
+        let (side, limit) = match e.code {
+            "fgl::dfam::min_strut" => (&MIN_STRUT, design.dfam.min_strut_diameter),
+            "fgl::dfam::max_strut" => (&MAX_STRUT, design.dfam.max_strut_diameter),
+            _ => continue,
         };
-        if let Some(h) = help {
-            e.help = Some(h);
-        }
+        let Some(limit) = limit else { continue };
+        let (extreme, at) = if side.is_min {
+            (thickest, reach.1)
+        } else {
+            (thinnest, reach.0)
+        };
+        let unreachable = if side.is_min {
+            limit > thickest
+        } else {
+            limit < thinnest
+        };
+        e.help = Some(if unreachable {
+            format!(
+                "no grading meets it with this voxel: the {} strut a cell of {} mm reaches is \
+                 {extreme:.4} mm (at {}); use a {} voxel or {} `{}`",
+                side.extreme,
+                design.grid.voxel,
+                pct(at),
+                side.voxel_fix,
+                side.limit_fix,
+                side.key
+            )
+        } else {
+            let bound = if side.is_min {
+                up(map.volume_fraction(limit.max(thinnest)).unwrap_or(reach.0))
+            } else {
+                down(map.volume_fraction(limit.min(thickest)).unwrap_or(reach.1))
+            };
+            format!(
+                "a grading {} of {bound} {} gives struts of {} {limit} mm with this voxel (the \
+                 cell reaches {}–{}); or {} `{}`, or use a {} voxel",
+                side.grading,
+                side.beyond,
+                side.meets,
+                pct(reach.0),
+                pct(reach.1),
+                side.limit_fix,
+                side.key,
+                side.voxel_fix
+            )
+        });
     }
     errors
 }
