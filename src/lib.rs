@@ -16,6 +16,7 @@ pub mod lower;
 pub mod mesh;
 pub mod optimize;
 pub mod pipeline;
+pub mod progress;
 pub mod rigid;
 pub mod syntax;
 pub mod union_find;

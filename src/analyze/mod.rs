@@ -32,12 +32,14 @@
 pub mod frame;
 pub mod lattice;
 pub mod model;
+pub mod steps;
 pub mod voxelize;
 
 use crate::diag::Diagnostic;
 use crate::ir::{Compare, Design, VoxelKind};
 use crate::mesh::Mesh;
 pub use model::{CaseResults, FineGrid, Solution};
+pub use steps::Steps;
 use serde::Serialize;
 
 /// Two volume fractions (mesh volume over the non-void voxels' volume) count as equal when
@@ -142,7 +144,20 @@ pub fn analyze_mesh_with(
     model: Model,
     threads: usize,
 ) -> Result<Solution, Diagnostic> {
+    analyze_case(design, mesh, resolution, model, threads, &Steps::silent())
+}
+
+/// [`analyze_mesh_with`], reporting its steps to `steps` (the current case's).
+fn analyze_case(
+    design: &Design,
+    mesh: &Mesh,
+    resolution: f64,
+    model: Model,
+    threads: usize,
+    steps: &Steps,
+) -> Result<Solution, Diagnostic> {
     let fine = FineGrid::new(&design.grid, resolution)?;
+    steps.voxels();
     let (nref, _) = reference_volume(design);
     let fill: Vec<f64> = match model {
         Model::Threshold => voxelize::voxelize_matched(
@@ -167,7 +182,7 @@ pub fn analyze_mesh_with(
         reference_voxels: nref,
         threads,
     };
-    model::solve_fill(&problem, &fill)
+    model::solve_fill_reporting(&problem, &fill, steps)
 }
 
 /// Find the uniform cell fraction `f` on the voxels `cells` whose lattice has volume
@@ -178,6 +193,20 @@ pub fn match_volume(
     target: f64,
     reference: f64,
     reference_voxels: usize,
+) -> Result<(Mesh, f64, bool), Vec<Diagnostic>> {
+    let steps = Steps::silent();
+    steps.case("uniform", true);
+    match_volume_reporting(builder, cells, target, reference, reference_voxels, &steps)
+}
+
+/// [`match_volume`], reporting each build to `steps`.
+fn match_volume_reporting(
+    builder: &dyn LatticeBuilder,
+    cells: &[bool],
+    target: f64,
+    reference: f64,
+    reference_voxels: usize,
+    steps: &Steps,
 ) -> Result<(Mesh, f64, bool), Vec<Diagnostic>> {
     let (lo, hi) = builder.fraction_range();
     let count = cells.iter().filter(|c| **c).count();
@@ -202,7 +231,8 @@ pub fn match_volume(
     let mut f = (target / (count as f64 * voxel_volume)).clamp(lo, hi);
     let mut best: Option<(Mesh, f64, f64)> = None; // mesh, f, error
     let mut prev: Option<(f64, f64)> = None; // f, volume
-    for _ in 0..MAX_MATCH_BUILDS {
+    for k in 0..MAX_MATCH_BUILDS {
+        steps.build(k);
         let mesh = builder.build(&fractions(f))?;
         let v = mesh.signed_volume();
         let err = (v - target) / reference;
@@ -229,20 +259,36 @@ pub fn match_volume(
     Ok((mesh, f, err.abs() <= VOLUME_MATCH_TOLERANCE))
 }
 
+/// What every case of one `analyze` step shares.
+struct Job<'j> {
+    design: &'j Design,
+    builder: &'j dyn LatticeBuilder,
+    resolution: f64,
+    threads: usize,
+    steps: &'j Steps<'j>,
+}
+
 /// Build and analyse one comparison lattice.
 fn comparison(
-    design: &Design,
-    builder: &dyn LatticeBuilder,
+    job: &Job,
     cells: &[bool],
     target: f64,
-    resolution: f64,
     fgl_displacement: f64,
-    threads: usize,
 ) -> Result<Comparison, Vec<Diagnostic>> {
     let t0 = std::time::Instant::now();
+    let design = job.design;
     let (nref, reference) = reference_volume(design);
-    let (mesh, f, matched) = match_volume(builder, cells, target, reference, nref.max(1))?;
-    let sol = analyze_mesh(design, &mesh, resolution, threads).map_err(|d| vec![d])?;
+    let (mesh, f, matched) =
+        match_volume_reporting(job.builder, cells, target, reference, nref.max(1), job.steps)?;
+    let sol = analyze_case(
+        design,
+        &mesh,
+        job.resolution,
+        DEFAULT_MODEL,
+        job.threads,
+        job.steps,
+    )
+    .map_err(|d| vec![d])?;
     Ok(Comparison {
         volume_fraction: mesh.signed_volume() / reference,
         displacement_ratio: sol.results.max_displacement_mm / fgl_displacement,
@@ -276,12 +322,56 @@ pub fn run_with_solution(
     builder: &dyn LatticeBuilder,
     threads: usize,
 ) -> Result<Option<(Results, Solution)>, Vec<Diagnostic>> {
+    run_reporting(design, mesh, densities, builder, threads, None)
+}
+
+/// [`run_with_solution`], telling `sink` how far it is: `(done, total, note)` in the
+/// steps of [`steps`] (lattice builds, voxel models, solver setups, tenths of a decade of
+/// each solve's residual). The results are the same with or without a sink.
+pub fn run_reporting(
+    design: &Design,
+    mesh: &Mesh,
+    densities: Option<&[f64]>,
+    builder: &dyn LatticeBuilder,
+    threads: usize,
+    sink: Option<crate::progress::Sink>,
+) -> Result<Option<(Results, Solution)>, Vec<Diagnostic>> {
     let Some(a) = &design.analyze else {
         return Ok(None);
     };
+    let steps = Steps::new(&a.compare, sink);
+    let job = Job {
+        design,
+        builder,
+        resolution: a.resolution,
+        threads,
+        steps: &steps,
+    };
+    let results = cases(&job, &a.compare, mesh, densities);
+    steps.finish();
+    results.map(Some)
+}
+
+/// The lattice's case, then each comparison in `compare`.
+fn cases(
+    job: &Job,
+    compare: &[Compare],
+    mesh: &Mesh,
+    densities: Option<&[f64]>,
+) -> Result<(Results, Solution), Vec<Diagnostic>> {
+    let design = job.design;
     let (_, reference) = reference_volume(design);
     let volume = mesh.signed_volume();
-    let main = analyze_mesh(design, mesh, a.resolution, threads).map_err(|d| vec![d])?;
+    job.steps.case("lattice", false);
+    let main = analyze_case(
+        design,
+        mesh,
+        job.resolution,
+        DEFAULT_MODEL,
+        job.threads,
+        job.steps,
+    )
+    .map_err(|d| vec![d])?;
     let fgl_u = main.results.max_displacement_mm;
     let mut results = Results {
         model: DEFAULT_MODEL,
@@ -290,7 +380,7 @@ pub fn run_with_solution(
         uniform: None,
         optimized_uniform: None,
     };
-    for c in &a.compare {
+    for c in compare {
         match c {
             Compare::Uniform => {
                 let cells: Vec<bool> = design
@@ -298,15 +388,8 @@ pub fn run_with_solution(
                     .iter()
                     .map(|k| *k != VoxelKind::Void)
                     .collect();
-                results.uniform = Some(comparison(
-                    design,
-                    builder,
-                    &cells,
-                    volume,
-                    a.resolution,
-                    fgl_u,
-                    threads,
-                )?);
+                job.steps.case("uniform", true);
+                results.uniform = Some(comparison(job, &cells, volume, fgl_u)?);
             }
             Compare::OptimizedUniform => {
                 let Some(rho) = densities else {
@@ -317,19 +400,12 @@ pub fn run_with_solution(
                     .with_help("add an `optimize` block to the spec")]);
                 };
                 let cells = optimized_topology(design, rho);
-                results.optimized_uniform = Some(comparison(
-                    design,
-                    builder,
-                    &cells,
-                    volume,
-                    a.resolution,
-                    fgl_u,
-                    threads,
-                )?);
+                job.steps.case("optimized_uniform", true);
+                results.optimized_uniform = Some(comparison(job, &cells, volume, fgl_u)?);
             }
         }
     }
-    Ok(Some((results, main)))
+    Ok((results, main))
 }
 
 /// The optimized topology: non-void voxels that are solid or have density above

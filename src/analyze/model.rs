@@ -260,6 +260,15 @@ pub fn solve(problem: &Problem, solid: &[bool]) -> Result<Solution, Diagnostic> 
 /// stress summaries leave out elements less than `STRESS_MIN_FILL` full, whose strain is
 /// that of a soft stand-in, not of the material's surface.
 pub fn solve_fill(problem: &Problem, fill: &[f64]) -> Result<Solution, Diagnostic> {
+    solve_fill_reporting(problem, fill, &super::Steps::silent())
+}
+
+/// [`solve_fill`], reporting its setup and CG iterations to `steps`.
+pub fn solve_fill_reporting(
+    problem: &Problem,
+    fill: &[f64],
+    steps: &super::Steps,
+) -> Result<Solution, Diagnostic> {
     let t0 = std::time::Instant::now();
     let fine = &problem.fine;
     let nel = fine.grid.num_voxels();
@@ -296,7 +305,8 @@ pub fn solve_fill(problem: &Problem, fill: &[f64]) -> Result<Solution, Diagnosti
         })
         .collect();
     let dofs = free_dofs(fine.dims(), &kept, &fixed);
-    let (solver, u, stats) = linear_solve(problem, fixed, &moduli, &force)?;
+    steps.setup();
+    let (solver, u, stats) = linear_solve(problem, fixed, &moduli, &force, steps)?;
     // Forces sit only on free DOFs of kept material (the selection was mapped that way,
     // and a fixed DOF's force is a reaction the solver ignores), so fᵀu is the compliance.
     let compliance = fem::par::dot(&force, &u);
@@ -451,6 +461,7 @@ fn linear_solve(
     fixed: Vec<bool>,
     moduli: &[f64],
     force: &[f64],
+    steps: &super::Steps,
 ) -> Result<(Solver, Vec<f64>, SolveStats), Diagnostic> {
     let fem_err = |e: fem::FemError| {
         Diagnostic::error("fgl::analyze::solver", format!("analysis failed: {e}")).with_help(
@@ -467,7 +478,9 @@ fn linear_solve(
         tolerance: SOLVE_TOLERANCE,
         max_iterations: MAX_CG_ITERATIONS,
     };
-    let stats = solver.solve(force, &mut u, opts).map_err(fem_err)?;
+    let stats = solver
+        .solve_reporting(force, &mut u, opts, &|it, rel| steps.iterated(it, rel))
+        .map_err(fem_err)?;
     Ok((solver, u, stats))
 }
 

@@ -1,10 +1,13 @@
 //! `fglc verify MESH [--spec SPEC] [--json]`: read any mesh file, verify it, print a
 //! readable summary (or `{ "mesh", "verify", "details" }` as JSON), and exit 0 when it
-//! passes, 1 when it fails, 2 when the input cannot be read.
+//! passes, 1 when it fails, 2 when the input cannot be read. On a terminal, stderr shows
+//! the verifier's progress as `fglc build` does (`super::progress`).
 
 use crate::diag::{Diagnostic, Failure};
 use crate::mesh::io::read_mesh;
-use crate::verify::{verify as run_verify, Verification};
+use super::progress::Bars;
+use crate::pipeline::{Observer, Stage};
+use crate::verify::{verify_reporting, Verification};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -13,8 +16,10 @@ pub fn verify(mesh_path: &Path, spec: Option<&Path>, json: bool) -> Result<u8, F
         Some(spec) => Some(load_dfam(spec)?),
         None => None,
     };
-    let bytes = super::io::read_bytes(mesh_path)?;
+    let bars = Bars::new(false);
     let name = mesh_path.display().to_string();
+    bars.progress(Stage::Verify, 0, 0, &format!("reading {name}"));
+    let bytes = super::io::read_bytes(mesh_path)?;
     let mesh = read_mesh(&bytes, &name).map_err(|e| {
         Failure::input(
             Diagnostic::error(
@@ -28,7 +33,9 @@ pub fn verify(mesh_path: &Path, spec: Option<&Path>, json: bool) -> Result<u8, F
         )
     })?;
     drop(bytes);
-    let v = run_verify(&mesh, dfam.as_ref());
+    let sink = |done: u64, total: u64, pass: &str| bars.progress(Stage::Verify, done, total, pass);
+    let v = verify_reporting(&mesh, dfam.as_ref(), None, Some(&sink));
+    bars.finished(Stage::Verify);
     let text = if json {
         let mut s =
             serde_json::to_string_pretty(&v).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));

@@ -16,6 +16,7 @@ use super::team::Team;
 /// `apply(x, y)` sets `y = A x`; `precondition(r, ‖r‖, z)` sets `z ≈ A⁻¹ r` and returns
 /// `rᵀz`. Stops when `‖b − A u‖ ≤ tolerance·‖b‖`; a non-positive curvature `pᵀAp` or a
 /// non-finite residual means `A` is singular (or not positive definite) and is an error.
+/// `iterated(it, ‖r‖/‖b‖)` is told of each iteration done (a progress display).
 pub(crate) fn pcg(
     team: &Team,
     b: &[f64],
@@ -23,6 +24,7 @@ pub(crate) fn pcg(
     opts: SolveOptions,
     apply: impl Fn(&[f64], &mut [f64]),
     mut precondition: impl FnMut(&[f64], f64, &mut [f64]) -> f64,
+    iterated: &dyn Fn(usize, f64),
 ) -> Result<SolveStats, FemError> {
     let n = b.len();
     let bnorm = team.dot(b, b).sqrt();
@@ -80,6 +82,7 @@ pub(crate) fn pcg(
             .iter()
             .fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d));
         rel = rr.sqrt() / bnorm;
+        iterated(it, rel);
         if !rel.is_finite() {
             return Err(FemError::Singular {
                 detail: "the residual is not finite".into(),

@@ -181,6 +181,18 @@ impl Solver {
         u: &mut [f64],
         opts: SolveOptions,
     ) -> Result<SolveStats, FemError> {
+        self.solve_reporting(f, u, opts, &|_, _| {})
+    }
+
+    /// [`Solver::solve`], telling `iterated(it, relative residual)` after each CG
+    /// iteration (for a progress display; the answer is the same).
+    pub fn solve_reporting(
+        &self,
+        f: &[f64],
+        u: &mut [f64],
+        opts: SolveOptions,
+        iterated: &dyn Fn(usize, f64),
+    ) -> Result<SolveStats, FemError> {
         let n = self.num_dofs();
         if f.len() != n || u.len() != n {
             return Err(FemError::BadInput {
@@ -217,6 +229,7 @@ impl Solver {
                 opts,
                 |x, y| op.apply64(team, x, y),
                 |r, rn, z| mg.precondition(team, op, r, rn, z, &mut scratch),
+                iterated,
             );
             self.to_dof_order(team, &us, u);
             result

@@ -26,6 +26,13 @@ pub fn weld(mesh: &Mesh) -> Mesh {
 /// positions, no −0.0) comes back borrowed: the verifier of a 200 M-triangle lattice,
 /// which is welded by construction, then holds one copy of it instead of two.
 pub fn weld_cow(mesh: &Mesh) -> Cow<'_, Mesh> {
+    weld_cow_counted(mesh, &|_| {})
+}
+
+/// As `weld_cow`, calling `sorted(n)` as each block of `n` vertices is sorted (from worker
+/// threads, in any order; the blocks add up to the used vertices) — for a progress
+/// display. The result is `weld_cow`'s.
+pub fn weld_cow_counted<'m>(mesh: &'m Mesh, sorted: &(dyn Fn(u64) + Sync)) -> Cow<'m, Mesh> {
     let n = mesh.positions.len();
     let mut used = vec![false; n];
     for t in &mesh.triangles {
@@ -33,13 +40,13 @@ pub fn weld_cow(mesh: &Mesh) -> Cow<'_, Mesh> {
             used[i as usize] = true;
         }
     }
-    let mut order: Vec<u32> = (0..n as u32).filter(|&i| used[i as usize]).collect();
+    let order: Vec<u32> = (0..n as u32).filter(|&i| used[i as usize]).collect();
     // Ties broken by index: the first of each run is the smallest original index.
-    order.par_sort_unstable_by(|&a, &b| {
+    let order = sample_sort(order, &|a, b| {
         key(&mesh.positions[a as usize])
             .cmp(&key(&mesh.positions[b as usize]))
             .then(a.cmp(&b))
-    });
+    }, sorted);
     let all_used = order.len() == n;
     let distinct = order
         .windows(2)
@@ -86,6 +93,67 @@ pub fn weld_cow(mesh: &Mesh) -> Cow<'_, Mesh> {
     })
 }
 
+/// Elements per bucket that [`sample_sort`] aims at.
+const BUCKET: usize = 1 << 16;
+
+/// `v` sorted by `cmp`, a strict total order (no two elements equal), so the result is the
+/// one sorted order whatever the buckets or the threads. A sample sort: splitters from
+/// every k-th element, each element into the bucket between two splitters, the buckets
+/// sorted in parallel — each reported to `sorted` when done, so a display can follow a
+/// sort of many millions.
+fn sample_sort(
+    v: Vec<u32>,
+    cmp: &(dyn Fn(u32, u32) -> std::cmp::Ordering + Sync),
+    sorted: &(dyn Fn(u64) + Sync),
+) -> Vec<u32> {
+    let n = v.len();
+    let buckets = n / BUCKET;
+    if buckets < 2 {
+        let mut v = v;
+        v.sort_unstable_by(|&a, &b| cmp(a, b));
+        sorted(n as u64);
+        return v;
+    }
+    // Sixteen samples a bucket, evenly spaced in the input: splitters that are
+    // distinct elements, so equal keys (ties by index) spread over buckets too.
+    let stride = n / (16 * buckets);
+    let mut sample: Vec<u32> = v.iter().step_by(stride.max(1)).copied().collect();
+    sample.sort_unstable_by(|&a, &b| cmp(a, b));
+    let splitters: Vec<u32> = (1..buckets)
+        .map(|i| sample[i * sample.len() / buckets])
+        .collect();
+    drop(sample);
+    // Bucket b holds the elements x with splitters[b-1] <= x < splitters[b].
+    let bucket_of = |x: u32| splitters.partition_point(|&s| cmp(s, x).is_le()) as u32;
+    let of: Vec<u32> = v.par_iter().map(|&x| bucket_of(x)).collect();
+    let mut start = vec![0usize; buckets + 1];
+    for &b in &of {
+        start[b as usize + 1] += 1;
+    }
+    for b in 0..buckets {
+        start[b + 1] += start[b];
+    }
+    let mut out = vec![0u32; n];
+    let mut fill = start.clone();
+    for (&x, &b) in v.iter().zip(&of) {
+        out[fill[b as usize]] = x;
+        fill[b as usize] += 1;
+    }
+    drop((v, of, fill));
+    let mut pieces: Vec<&mut [u32]> = Vec::with_capacity(buckets);
+    let mut rest: &mut [u32] = &mut out;
+    for b in 0..buckets {
+        let (piece, tail) = rest.split_at_mut(start[b + 1] - start[b]);
+        pieces.push(piece);
+        rest = tail;
+    }
+    pieces.into_par_iter().for_each(|piece| {
+        piece.sort_unstable_by(|&a, &b| cmp(a, b));
+        sorted(piece.len() as u64);
+    });
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -107,5 +175,24 @@ mod tests {
         assert_eq!(w.positions.len(), 4, "{w:?}");
         assert_eq!(w.triangles, vec![[0, 1, 2], [0, 2, 3]]);
         assert_eq!(weld(&w), w);
+    }
+
+    /// The sample sort gives the one sorted order (the comparison is total), with keys
+    /// repeated many times over and spread unevenly, and reports every element once.
+    #[test]
+    fn sample_sort_sorts_and_reports_every_element() {
+        let n = 5 * BUCKET + 123;
+        // Few distinct keys, clustered: ties are broken by the element itself.
+        let keys: Vec<u64> = (0..n as u64).map(|i| (i * 7919 % 97) / 40).collect();
+        let cmp = |a: u32, b: u32| keys[a as usize].cmp(&keys[b as usize]).then(a.cmp(&b));
+        let input: Vec<u32> = (0..n as u32).rev().collect();
+        let reported = std::sync::atomic::AtomicU64::new(0);
+        let got = sample_sort(input.clone(), &cmp, &|k| {
+            reported.fetch_add(k, std::sync::atomic::Ordering::Relaxed);
+        });
+        let mut want = input;
+        want.sort_unstable_by(|&a, &b| cmp(a, b));
+        assert_eq!(got, want);
+        assert_eq!(reported.into_inner(), n as u64);
     }
 }

@@ -346,20 +346,27 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
     timings.lattice = (lattice_s - assembly.cells_s).max(0.0);
 
     let t = Instant::now();
-    config.observer.progress(Stage::Verify, 0, 0, "");
-    let verification = verify(design, &grading, &assembly, &params);
+    let verification = verify(design, &grading, &assembly, &params, config.observer);
     config.observer.finished(Stage::Verify);
     timings.verify = t.elapsed().as_secs_f64();
 
     let (analysis, fields) = match design.analyze {
         Some(_) => {
             let t = Instant::now();
-            config.observer.progress(Stage::Analyze, 0, 0, "");
             let builder = analyze::lattice::CellLattice::with_map(design, map.clone());
             let rho = densities.as_ref().map(|d| d.rho.as_slice());
-            let results =
-                analyze::run_with_solution(design, &assembly.mesh, rho, &builder, config.threads)
-                    .map_err(stage_error(Stage::Analyze))?;
+            let sink = |done: u64, total: u64, step: &str| {
+                config.observer.progress(Stage::Analyze, done, total, step);
+            };
+            let results = analyze::run_reporting(
+                design,
+                &assembly.mesh,
+                rho,
+                &builder,
+                config.threads,
+                Some(&sink),
+            )
+            .map_err(stage_error(Stage::Analyze))?;
             config.observer.finished(Stage::Analyze);
             timings.analyze = Some(t.elapsed().as_secs_f64());
             match results {
@@ -674,14 +681,23 @@ fn verify(
     grading: &VoxelGrading,
     assembly: &Assembly,
     params: &LatticeParams,
+    observer: &dyn Observer,
 ) -> Verification {
     let d = &design.dfam;
     let needs_struts = d.self_supporting_angle.is_some()
         || d.min_pore.is_some()
         || d.min_strut_diameter.is_some()
         || d.max_strut_diameter.is_some();
-    let skeleton = needs_struts.then(|| assemble::skeleton_of(&design.grid, grading, params));
-    let mut v = crate::verify::verify_with(&assembly.mesh, Some(d), skeleton.as_ref());
+    let skeleton = needs_struts.then(|| {
+        // Before the verifier's passes: a spinner (its work is not counted).
+        observer.progress(Stage::Verify, 0, 0, "skeleton");
+        assemble::skeleton_of(&design.grid, grading, params)
+    });
+    let sink = |done: u64, total: u64, pass: &str| {
+        observer.progress(Stage::Verify, done, total, pass);
+    };
+    let mut v =
+        crate::verify::verify_reporting(&assembly.mesh, Some(d), skeleton.as_ref(), Some(&sink));
     if v.verify.solids != 1 {
         v.verify.passed = false;
     }

@@ -8,6 +8,7 @@
 //! decision is made on the f64 coordinates.
 
 use crate::mesh::Mesh;
+use crate::progress::Meter;
 use glam::Vec3A;
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::Bvh2;
@@ -278,6 +279,18 @@ impl TriangleBvh {
         cap: usize,
         visit: &(impl Fn(u32, u32, &mut PairSample) + Sync),
     ) -> PairSample {
+        self.self_pairs_counted(cap, visit, None)
+    }
+
+    /// [`Self::self_pairs`], adding to `counted.0` the primitives below position
+    /// `counted.1` of the build's list as their leaf is joined with itself (each leaf is,
+    /// once, during the walk; so the count ends at that number). It changes nothing else.
+    pub fn self_pairs_counted(
+        &self,
+        cap: usize,
+        visit: &(impl Fn(u32, u32, &mut PairSample) + Sync),
+        counted: Option<(&Meter, usize)>,
+    ) -> PairSample {
         if self.bvh.nodes.is_empty() {
             return PairSample::new(cap);
         }
@@ -299,9 +312,15 @@ impl TriangleBvh {
             .map(|&t| {
                 let mut sample = PairSample::new(cap);
                 let mut stack = vec![t];
+                let mut tally = counted.map(|(m, below)| (m.tally(), below));
                 while let Some(j) = stack.pop() {
                     if !self.expand(j, &mut stack) {
                         self.leaf_pairs(j, visit, &mut sample);
+                        if let (Join::Within(n), Some((tally, below))) = (j, tally.as_mut()) {
+                            let prims = &self.bvh.primitive_indices[self.leaf_prims(n as usize)];
+                            let owned = prims.iter().filter(|&&i| (i as usize) < *below).count();
+                            tally.add(owned as u64);
+                        }
                     }
                 }
                 sample

@@ -18,6 +18,7 @@ pub(crate) mod bvh;
 pub(crate) mod checks;
 pub mod distance;
 pub(crate) mod exact;
+pub mod passes;
 pub mod struts;
 pub(crate) mod topology;
 
@@ -32,6 +33,7 @@ use crate::ir::Dfam;
 use crate::mesh::skeleton::Skeleton;
 use crate::mesh::Mesh;
 use checks::*;
+use passes::{Pass, Passes, Progress};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -183,17 +185,51 @@ pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
 /// Verify a mesh with the DFAM limits of a spec, reading struts from the lattice's
 /// skeleton when it is given (the build path).
 pub fn verify_with(input: &Mesh, dfam: Option<&Dfam>, skeleton: Option<&Skeleton>) -> Verification {
+    verify_reporting(input, dfam, skeleton, None)
+}
+
+/// [`verify_with`], telling `sink` how far it is: `(done, total, pass)` in the units of
+/// [`passes::Passes`] (triangles through each check pass). The result is the same with
+/// or without a sink.
+pub fn verify_reporting(
+    input: &Mesh,
+    dfam: Option<&Dfam>,
+    skeleton: Option<&Skeleton>,
+    sink: Option<crate::progress::Sink>,
+) -> Verification {
+    let passes = Passes::of(input, dfam, skeleton);
+    let meter = crate::progress::Meter::new(passes.total(), sink);
+    let v = verify_metered(input, dfam, skeleton, &Progress::new(&passes, &meter));
+    meter.finish();
+    v
+}
+
+fn verify_metered(
+    input: &Mesh,
+    dfam: Option<&Dfam>,
+    skeleton: Option<&Skeleton>,
+    progress: &Progress,
+) -> Verification {
+    progress.start(Pass::Weld);
     // Borrowed when the input is already welded (a lattice is, by construction).
-    let mesh = crate::mesh::weld::weld_cow(input);
+    let sorted = progress.share(input.positions.len() as u64);
+    let mesh = crate::mesh::weld::weld_cow_counted(input, &|v| sorted.add(v));
+    progress.start(Pass::Table);
     let topo = topology::Topology::new(&mesh);
+    progress.start(Pass::Edges);
     let boundary = boundary_edges::BoundaryEdges::check(&topo);
     let nm_edges = nonmanifold_edges::NonmanifoldEdges::check(&topo);
+    progress.start(Pass::Fans);
     let nm_vertices = nonmanifold_vertices::NonmanifoldVertices::check(&mesh, &topo);
+    progress.start(Pass::Orientation);
     let orient = orientation::Orientation::check(&mesh, &topo);
+    progress.start(Pass::Components);
     let mut comps = components::Components::check(&mesh, &topo);
+    progress.start(Pass::Shells);
     let shells = shells::Shells::check(&mesh, &topo, &comps.label);
     // The per-triangle labels are not reported: free them before the larger checks.
     comps.label = Vec::new();
+    progress.start(Pass::Creases);
     let crease = crease::Crease::check(&mesh, &topo);
     let euler = mesh.positions.len() as i64 - topo.edge_count() as i64
         + topo.regular.iter().filter(|&&r| r).count() as i64;
@@ -206,7 +242,7 @@ pub fn verify_with(input: &Mesh, dfam: Option<&Dfam>, skeleton: Option<&Skeleton
         skip,
         si,
         volume_sign,
-    } = exact_checks(&mesh);
+    } = exact_checks(&mesh, progress);
 
     let watertight =
         boundary.edges.is_empty() && nm_edges.edges.is_empty() && nm_vertices.vertices.is_empty();
@@ -233,6 +269,7 @@ pub fn verify_with(input: &Mesh, dfam: Option<&Dfam>, skeleton: Option<&Skeleton
                 shells: &shells,
             },
             d,
+            &progress,
         ),
         None => (Vec::new(), Vec::new()),
     };
@@ -452,7 +489,7 @@ struct ExactChecks {
 /// mesh is outside it (exact: the signs do not change). Readers refuse meshes that no
 /// such scaling serves; for others (not from a file) the largest coordinates are brought
 /// into range, so nothing overflows.
-fn exact_checks(mesh: &Mesh) -> ExactChecks {
+fn exact_checks(mesh: &Mesh, progress: &Progress) -> ExactChecks {
     let scaled = match crate::mesh::predicate_scale(&mesh.positions) {
         Ok(0) => None,
         Ok(s) => Some(s),
@@ -463,11 +500,20 @@ fn exact_checks(mesh: &Mesh) -> ExactChecks {
         triangles: mesh.triangles.clone(),
     });
     let exact_mesh: &Mesh = scaled.as_ref().unwrap_or(mesh);
+    progress.start(Pass::Degenerate);
     let degenerate = degenerate::Degenerate::check(exact_mesh);
+    progress.start(Pass::Duplicates);
     let duplicates = duplicates::Duplicates::check(mesh);
+    progress.start(Pass::Volume);
     let outward = outward::Outward::check(mesh);
     let skip = degenerate.mask(mesh.triangles.len());
-    let si = self_intersection::SelfIntersection::check(exact_mesh, &skip, &duplicates.copies);
+    progress.start(Pass::SelfIntersection);
+    let si = self_intersection::SelfIntersection::check_metered(
+        exact_mesh,
+        &skip,
+        &duplicates.copies,
+        progress.meter,
+    );
     // The sign of the volume decides `outward`: on the scaled copy too, where the
     // original's volume would overflow or underflow (it is still what is reported).
     let volume_sign = match &scaled {
@@ -515,7 +561,11 @@ pub struct DfamInput<'a> {
 /// The DFAM limits, as pure functions of the (welded) mesh, the skeleton if there is one,
 /// and the limits. Returns the results and, separately, the limits (or parts of them) that
 /// cannot be measured without a skeleton.
-pub fn dfam_checks(input: &DfamInput, dfam: &Dfam) -> (Vec<DfamResult>, Vec<String>) {
+pub fn dfam_checks(
+    input: &DfamInput,
+    dfam: &Dfam,
+    progress: &Progress,
+) -> (Vec<DfamResult>, Vec<String>) {
     let mut out = Vec::new();
     let mut not_checked = Vec::new();
     let needs_outward = |limit: &str| {
@@ -537,6 +587,7 @@ pub fn dfam_checks(input: &DfamInput, dfam: &Dfam) -> (Vec<DfamResult>, Vec<Stri
         });
     }
     if let Some(angle) = dfam.self_supporting_angle {
+        progress.start(Pass::Overhang);
         out.push(if input.outward {
             let c = overhang::SelfSupporting::check(
                 input.mesh,
@@ -561,9 +612,13 @@ pub fn dfam_checks(input: &DfamInput, dfam: &Dfam) -> (Vec<DfamResult>, Vec<Stri
         }
     }
     if let Some(pore) = dfam.min_pore {
+        progress.start(Pass::MinPore);
         match &struts {
             Some(st) => out.push(if input.outward {
-                let c = min_pore::MinPore::check(input.mesh, input.skip, st, pore);
+                let measured = progress.share(st.strut_count() as u64);
+                let c = min_pore::MinPore::check(input.mesh, input.skip, st, pore, &|n| {
+                    measured.add(n)
+                });
                 DfamResult {
                     limit: "min_pore".into(),
                     passed: c.passed(),

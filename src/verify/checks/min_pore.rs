@@ -320,8 +320,15 @@ struct Nearest {
 }
 
 impl MinPore {
-    /// `skip[t]` marks triangles to leave out (degenerate ones).
-    pub fn check(mesh: &Mesh, skip: &[bool], st: &Struts, limit: f64) -> Self {
+    /// `skip[t]` marks triangles to leave out (degenerate ones); `measured(n)` is told of
+    /// each strut done (progress only).
+    pub fn check(
+        mesh: &Mesh,
+        skip: &[bool],
+        st: &Struts,
+        limit: f64,
+        measured: &(dyn Fn(u64) + Sync),
+    ) -> Self {
         let skeleton = st.skeleton;
         let labels = label_vertices(mesh, st);
         let unlabelled_vertices = labels.iter().filter(|&&l| l == NONE).count();
@@ -341,7 +348,11 @@ impl MinPore {
         let far = st.radius_max + surfaces.stand_out_max;
         let per_strut: Vec<Nearest> = (0..st.strut_count() as u32)
             .into_par_iter()
-            .map(|i| nearest(st, &surfaces, i, limit, extent, far))
+            .map(|i| {
+                let n = nearest(st, &surfaces, i, limit, extent, far);
+                measured(1);
+                n
+            })
             .collect();
 
         let mut narrow: Vec<Gap> = per_strut.iter().filter_map(|n| n.gap).collect();

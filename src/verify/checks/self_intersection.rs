@@ -30,6 +30,7 @@
 //! high degree, the apex of a fan, whose boxes all overlap there (see `Hubs`).
 
 use crate::mesh::Mesh;
+use crate::progress::Meter;
 use crate::verify::bvh::{boxes_overlap, padded, tri_box, PairSample, TriangleBvh};
 use crate::verify::exact::{intersect_beyond_shared, shared, Shared};
 use obvhs::aabb::Aabb;
@@ -115,14 +116,26 @@ impl Slabs {
 
 impl SelfIntersection {
     /// `skip[t]` marks triangles to leave out (degenerate ones); `copies` lists duplicate
-    /// triangles as `(first, copy)` (`checks::duplicates`).
-    pub fn check(mesh: &Mesh, skip: &[bool], copies: &[(u32, u32)]) -> Self {
-        Self::check_tiled(mesh, skip, copies, SLAB_TRIANGLES)
+    /// triangles as `(first, copy)` (`checks::duplicates`). Slabs of [`SLAB_TRIANGLES`];
+    /// `meter` counts each triangle once, as its BVH leaf is done in the slab that holds
+    /// it first (skipped ones at the start).
+    pub fn check_metered(mesh: &Mesh, skip: &[bool], copies: &[(u32, u32)], meter: &Meter) -> Self {
+        Self::run(mesh, skip, copies, SLAB_TRIANGLES, meter)
     }
 
-    /// As `check`, with slabs of about `per_slab` triangles (tests use small slabs to show
+    /// With slabs of about `per_slab` triangles (tests use small slabs to show
     /// that the answer does not depend on them).
     pub fn check_tiled(mesh: &Mesh, skip: &[bool], copies: &[(u32, u32)], per_slab: usize) -> Self {
+        Self::run(mesh, skip, copies, per_slab, &Meter::silent())
+    }
+
+    fn run(
+        mesh: &Mesh,
+        skip: &[bool],
+        copies: &[(u32, u32)],
+        per_slab: usize,
+        meter: &Meter,
+    ) -> Self {
         let groups = Copies::new(copies, mesh.triangles.len());
         let skip: Vec<bool> = (0..mesh.triangles.len())
             .map(|t| skip[t] || groups.is_copy(t))
@@ -134,10 +147,11 @@ impl SelfIntersection {
         let ids: Vec<u32> = (0..mesh.triangles.len() as u32)
             .filter(|&t| !skip[t as usize])
             .collect();
+        meter.add((mesh.triangles.len() - ids.len()) as u64);
         let slabs = Slabs::new(mesh, &ids, per_slab);
         let buckets = slabs.buckets(mesh, ids);
         for s in 0..slabs.count() {
-            let set = buckets.set(s);
+            let (set, owned) = buckets.set(s);
             if set.len() < 2 {
                 continue;
             }
@@ -166,11 +180,12 @@ impl SelfIntersection {
                 }
                 intersect_beyond_shared(ta, mesh.triangle_points(a), tb, mesh.triangle_points(b))
             };
-            sample.merge(bvh.self_pairs(SAMPLE, &|a, b, out: &mut PairSample| {
+            let visit = |a, b, out: &mut PairSample| {
                 if slab_pair(a, b) {
                     groups.count(a, b, out);
                 }
-            }));
+            };
+            sample.merge(bvh.self_pairs_counted(SAMPLE, &visit, Some((meter, owned))));
         }
         sample.merge(hubs.pairs(mesh, &groups));
         SelfIntersection {
@@ -190,10 +205,13 @@ struct Buckets {
 }
 
 impl Buckets {
-    fn set(&self, s: usize) -> Vec<u32> {
+    /// Slab `s`'s triangles: those it holds first, then its halo; and how many the first
+    /// are.
+    fn set(&self, s: usize) -> (Vec<u32>, usize) {
         let mut set: Vec<u32> = self.order[self.start[s]..self.start[s + 1]].to_vec();
+        let owned = set.len();
         set.extend_from_slice(&self.halo[self.halo_start[s]..self.halo_start[s + 1]]);
-        set
+        (set, owned)
     }
 }
 

@@ -1,0 +1,157 @@
+//! How far the verifier is, for a progress display: its work is a list of passes, each
+//! reading every triangle of the mesh once, so a pass is worth the mesh's triangle count
+//! and the total — passes × triangles — is known before the first one starts. A pass
+//! counts its triangles as it goes where it is long (welding by vertices sorted, the
+//! self-intersection test by BVH leaves joined, the DFAM checks by triangles judged) and
+//! at its end otherwise; a pass that does not run (a DFAM check on a mesh whose normals
+//! cannot be trusted) is counted done when the next begins. Counting changes no result
+//! (`crate::progress`).
+
+use crate::ir::Dfam;
+use crate::mesh::skeleton::Skeleton;
+use crate::mesh::Mesh;
+use crate::progress::Meter;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// The verifier's passes, in the order they run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pass {
+    /// Merging equal positions (a sort of the vertices).
+    Weld,
+    /// The sorted half-edge table the topology checks read.
+    Table,
+    /// Boundary and non-manifold edges.
+    Edges,
+    /// Non-manifold vertices (fans around each vertex).
+    Fans,
+    Orientation,
+    Components,
+    /// Solids and cavities (how the shells nest).
+    Shells,
+    Creases,
+    Degenerate,
+    Duplicates,
+    /// The signed volume that decides `outward`.
+    Volume,
+    SelfIntersection,
+    /// DFAM `self_supporting_angle`.
+    Overhang,
+    /// DFAM `min_pore` (with a skeleton only).
+    MinPore,
+}
+
+impl Pass {
+    /// The name a display shows.
+    pub fn name(self) -> &'static str {
+        match self {
+            Pass::Weld => "welding",
+            Pass::Table => "half-edge table",
+            Pass::Edges => "edges",
+            Pass::Fans => "vertex fans",
+            Pass::Orientation => "orientation",
+            Pass::Components => "components",
+            Pass::Shells => "shells",
+            Pass::Creases => "creases",
+            Pass::Degenerate => "degenerate triangles",
+            Pass::Duplicates => "duplicate triangles",
+            Pass::Volume => "volume",
+            Pass::SelfIntersection => "self-intersection",
+            Pass::Overhang => "overhang",
+            Pass::MinPore => "min_pore",
+        }
+    }
+}
+
+/// The passes one run makes and the triangles each reads.
+pub struct Passes {
+    pub triangles: u64,
+    pub list: Vec<Pass>,
+}
+
+impl Passes {
+    /// The passes `verify` makes on `input` with these limits.
+    pub fn of(input: &Mesh, dfam: Option<&Dfam>, skeleton: Option<&Skeleton>) -> Passes {
+        use Pass::*;
+        let mut list = vec![
+            Weld,
+            Table,
+            Edges,
+            Fans,
+            Orientation,
+            Components,
+            Shells,
+            Creases,
+            Degenerate,
+            Duplicates,
+            Volume,
+            SelfIntersection,
+        ];
+        if dfam.is_some_and(|d| d.self_supporting_angle.is_some()) {
+            list.push(Overhang);
+        }
+        if dfam.is_some_and(|d| d.min_pore.is_some()) && skeleton.is_some() {
+            list.push(MinPore);
+        }
+        Passes {
+            triangles: input.triangles.len() as u64,
+            list,
+        }
+    }
+
+    /// Units of the whole run: triangles × passes.
+    pub fn total(&self) -> u64 {
+        self.triangles * self.list.len() as u64
+    }
+}
+
+/// The passes of one run and the meter that counts them.
+pub struct Progress<'p> {
+    pub passes: &'p Passes,
+    pub meter: &'p Meter<'p>,
+}
+
+impl<'p> Progress<'p> {
+    pub fn new(passes: &'p Passes, meter: &'p Meter<'p>) -> Self {
+        Progress { passes, meter }
+    }
+
+    /// `pass` begins: whatever the passes before it left uncounted (triangles a pass
+    /// skipped or counts only at its end, a pass that did not run) is done now.
+    pub fn start(&self, pass: Pass) {
+        let Some(k) = self.passes.list.iter().position(|&p| p == pass) else {
+            return;
+        };
+        let before = k as u64 * self.passes.triangles;
+        self.meter.add(before.saturating_sub(self.meter.done()));
+        self.meter.phase(pass.name());
+    }
+
+    /// A pass that counts in other parts (vertices sorted, struts measured): `of` of them
+    /// make the pass's triangles.
+    pub fn share(&self, of: u64) -> Share<'_> {
+        Share {
+            meter: self.meter,
+            triangles: self.passes.triangles,
+            of: of.max(1),
+            parts: AtomicU64::new(0),
+        }
+    }
+}
+
+/// The current pass counted in parts: after `p` of `of` parts, `p · triangles / of`
+/// (rounded down) of its triangles are done, so the shares add up exactly.
+pub struct Share<'p> {
+    meter: &'p Meter<'p>,
+    triangles: u64,
+    of: u64,
+    parts: AtomicU64,
+}
+
+impl Share<'_> {
+    /// `n` more parts are done (from any thread).
+    pub fn add(&self, n: u64) {
+        let before = self.parts.fetch_add(n, Ordering::Relaxed);
+        let at = |p: u64| (p.min(self.of) as u128 * self.triangles as u128 / self.of as u128) as u64;
+        self.meter.add(at(before + n) - at(before));
+    }
+}
