@@ -468,6 +468,8 @@ fn on_a_terminal(args: &[&str], env: &[(&str, &str)]) -> Option<(i32, String)> {
         cmd.push(' ');
         cmd.push_str(&format!("'{a}'"));
     }
+    // A wide terminal, so that no bar wraps.
+    let cmd = format!("stty cols 200 rows 50 2>/dev/null; {cmd}");
     let mut c = Command::new(script);
     c.args(["-qec", &cmd, "/dev/null"]).stdin(Stdio::null());
     c.env_remove("NO_COLOR")
@@ -545,6 +547,7 @@ fn progress_shows_on_a_terminal_only() {
             })
         };
         assert!(sgr(&shown), "coloured bars on a terminal");
+        advances(&shown, "verify");
         let (_, plain) = on_a_terminal(&["build", s], &[("NO_COLOR", "1")]).expect("script");
         assert!(plain.contains(" ETA "), "{plain:?}");
         assert!(!sgr(&plain), "NO_COLOR: no colour in the bars: {plain:?}");
@@ -581,5 +584,85 @@ fn quiet_still_says_why_it_failed() {
     assert!(
         lines[0].starts_with("fglc build small: WARNING: ") && lines[0].contains("outside"),
         "{err}"
+    );
+}
+
+/// The `(done, total)` of every frame of `stage`'s bar that a terminal showed
+/// (`STAGE [====>   ] DONE/TOTAL RATE ETA …`), escapes removed.
+fn bar_counts(shown: &str, stage: &str) -> Vec<(String, String)> {
+    let mut plain = String::new();
+    let mut chars = shown.chars();
+    while let Some(c) = chars.next() {
+        if c == '\u{1b}' {
+            // CSI: `ESC [` parameters, then one final letter.
+            if chars.next() == Some('[') {
+                for c in chars.by_ref() {
+                    if c.is_ascii_alphabetic() {
+                        break;
+                    }
+                }
+            }
+        } else {
+            plain.push(c);
+        }
+    }
+    plain
+        .split(['\r', '\n'])
+        .filter_map(|line| {
+            let rest = line.trim_start().strip_prefix(stage)?.strip_prefix(" [")?;
+            let after = &rest[rest.find("] ")? + 2..];
+            let (done, total) = after.split_whitespace().next()?.split_once('/')?;
+            Some((done.to_string(), total.to_string()))
+        })
+        .collect()
+}
+
+/// `stage`'s bar was shown with one total and moved: at least two distinct done values,
+/// and a frame with done = total.
+fn advances(shown: &str, stage: &str) {
+    let counts = bar_counts(shown, stage);
+    assert!(!counts.is_empty(), "no {stage} bar: {shown:?}");
+    let total = &counts[0].1;
+    assert!(counts.iter().all(|c| &c.1 == total), "{stage}: {counts:?}");
+    let done: std::collections::BTreeSet<&String> = counts.iter().map(|c| &c.0).collect();
+    assert!(done.len() >= 2, "{stage} did not move: {counts:?}");
+    assert!(done.contains(total), "{stage} never reached {total}: {counts:?}");
+}
+
+/// Issue 19 item 1: the verifier's and the analysis' bars count real work on a terminal,
+/// in `fglc build` and in `fglc verify`; piped, `fglc verify` shows nothing on stderr.
+#[test]
+fn verify_and_analyze_progress_advance_on_a_terminal() {
+    let dir = tempfile::tempdir().expect("dir");
+    let p = spec(dir.path(), r#"mesh = "small.stl""#, true);
+    let text = std::fs::read_to_string(&p).expect("spec").replace(
+        "  output {",
+        "  analyze { resolution = 0.25 mm }\n  dfam { self_supporting_angle = 30 deg }\n  output {",
+    );
+    std::fs::write(&p, text).expect("spec");
+    let s = p.to_str().expect("utf-8");
+    let mesh = dir.path().join("small.stl");
+    let m = mesh.to_str().expect("utf-8");
+    if let Some((code, shown)) = on_a_terminal(&["build", s], &[("NO_COLOR", "1")]) {
+        assert!(code == 0 || code == 1, "{shown}");
+        advances(&shown, "verify");
+        advances(&shown, "analyze");
+        assert!(shown.contains("self-intersection"), "pass names: {shown:?}");
+        assert!(shown.contains("lattice: CG iteration"), "solver steps: {shown:?}");
+        let (code, shown) =
+            on_a_terminal(&["verify", m, "--spec", s], &[("NO_COLOR", "1")]).expect("script");
+        assert!(code == 0 || code == 1, "{shown}");
+        advances(&shown, "verify");
+        assert!(shown.contains("overhang"), "the DFAM pass: {shown:?}");
+    } else {
+        eprintln!("no `script`: the terminal half of this test did not run");
+        assert_eq!(fglc(&["build", s, "--quiet"]).status.code(), Some(0));
+    }
+    let o = fglc(&["verify", m]);
+    assert!(o.status.code() == Some(0) || o.status.code() == Some(1));
+    assert!(
+        o.stderr.is_empty(),
+        "piped: no progress: {:?}",
+        String::from_utf8_lossy(&o.stderr)
     );
 }

@@ -1490,3 +1490,47 @@ fn failed_checks_list_their_places() {
     assert_eq!(list.len(), 3, "{j}");
     assert_eq!(list[0]["what"], "edge");
 }
+
+/// Issue 19 item 1: progress reporting changes no answer. A mesh of two shifted copies of
+/// a corpus part, unwelded (STL), so the welding pass sorts in buckets: `verify` and
+/// `verify_reporting` with a sink agree under 1 and 3 threads; the reports never go down,
+/// count triangles × passes, and end at that total.
+#[test]
+fn progress_reports_change_no_answer() {
+    let path = corpus().join("thingi10k/908460.stl");
+    let bytes = std::fs::read(&path).expect("corpus file");
+    let part = read_mesh(&bytes, "908460.stl").expect("reads");
+    let mut m = part.clone();
+    let n = part.positions.len() as u32;
+    m.positions
+        .extend(part.positions.iter().map(|p| [p[0] + 1000.0, p[1], p[2]]));
+    m.triangles
+        .extend(part.triangles.iter().map(|t| t.map(|i| i + n)));
+    assert!(m.positions.len() > 2 * 65536, "enough vertices for buckets");
+    let plain = verify(&m, None);
+    let passes = fglc::verify::passes::Passes::of(&m, None, None);
+    for threads in [1, 3] {
+        let seen = std::sync::Mutex::new(Vec::new());
+        let sink = |d: u64, t: u64, pass: &str| {
+            seen.lock().unwrap().push((d, t, pass.to_string()));
+        };
+        let reported = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| fglc::verify::verify_reporting(&m, None, None, Some(&sink)));
+        assert_eq!(reported, plain, "{threads} threads");
+        let seen = seen.into_inner().unwrap();
+        let total = m.triangles.len() as u64 * passes.list.len() as u64;
+        assert!(seen.iter().all(|s| s.1 == total));
+        assert!(seen.windows(2).all(|w| w[0].0 <= w[1].0), "monotone");
+        assert_eq!(seen.last().map(|s| s.0), Some(total));
+        // Inside the welding and self-intersection passes too, not only between passes.
+        for pass in ["welding", "self-intersection"] {
+            let inside: std::collections::BTreeSet<u64> =
+                seen.iter().filter(|s| s.2 == pass).map(|s| s.0).collect();
+            assert!(inside.len() > 3, "{pass}: {inside:?}");
+        }
+        assert!(seen.len() <= fglc::progress::STEPS as usize + 2 * passes.list.len());
+    }
+}

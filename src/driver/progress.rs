@@ -57,7 +57,7 @@ impl Bars {
         }
     }
 
-    fn bar(&self, stage: Stage, kind: Kind, total: u64) -> ProgressBar {
+    fn bar(&self, stage: Stage, kind: Kind, total: u64, note: &str) -> ProgressBar {
         let target = ProgressDrawTarget::stderr();
         let bar = match kind {
             Kind::Spinner => ProgressBar::with_draw_target(None, target),
@@ -77,6 +77,7 @@ impl Bars {
             bar.set_style(style.progress_chars("=> "));
         }
         bar.set_prefix(stage.name());
+        bar.set_message(note.to_string());
         // Redrawn on its own too, so the elapsed time and the ETA move during a long step.
         bar.enable_steady_tick(TICK);
         bar
@@ -148,7 +149,7 @@ impl Observer for Bars {
             if let Some((_, _, old)) = current.take() {
                 old.finish_and_clear();
             }
-            *current = Some((stage, kind, self.bar(stage, kind, total)));
+            *current = Some((stage, kind, self.bar(stage, kind, total, note)));
         }
         if let Some((_, kind, bar)) = current.as_ref() {
             // The note first: a fresh bar's first frame names its pass.
