@@ -155,7 +155,10 @@ mod tests {
         assert!(seen.len() > 10, "{} reports", seen.len());
         assert!(seen.windows(2).all(|w| w[0].0 <= w[1].0), "monotone");
         assert_eq!(seen.first().map(|s| (s.0, s.2.as_str())), Some((0, "a")));
-        assert_eq!(seen.last().map(|s| (s.0, s.1)), Some((1_000_000, 1_000_000)));
+        assert_eq!(
+            seen.last().map(|s| (s.0, s.1)),
+            Some((1_000_000, 1_000_000))
+        );
         assert!(seen.iter().any(|s| s.0 == 500_000 && s.2 == "b"));
     }
 

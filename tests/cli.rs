@@ -626,7 +626,10 @@ fn advances(shown: &str, stage: &str) {
     assert!(counts.iter().all(|c| &c.1 == total), "{stage}: {counts:?}");
     let done: std::collections::BTreeSet<&String> = counts.iter().map(|c| &c.0).collect();
     assert!(done.len() >= 2, "{stage} did not move: {counts:?}");
-    assert!(done.contains(total), "{stage} never reached {total}: {counts:?}");
+    assert!(
+        done.contains(total),
+        "{stage} never reached {total}: {counts:?}"
+    );
 }
 
 /// Issue 19 item 1: the verifier's and the analysis' bars count real work on a terminal,
@@ -648,7 +651,10 @@ fn verify_and_analyze_progress_advance_on_a_terminal() {
         advances(&shown, "verify");
         advances(&shown, "analyze");
         assert!(shown.contains("self-intersection"), "pass names: {shown:?}");
-        assert!(shown.contains("lattice: CG iteration"), "solver steps: {shown:?}");
+        assert!(
+            shown.contains("lattice: CG iteration"),
+            "solver steps: {shown:?}"
+        );
         let (code, shown) =
             on_a_terminal(&["verify", m, "--spec", s], &[("NO_COLOR", "1")]).expect("script");
         assert!(code == 0 || code == 1, "{shown}");

@@ -39,8 +39,8 @@ use crate::diag::Diagnostic;
 use crate::ir::{Compare, Design, VoxelKind};
 use crate::mesh::Mesh;
 pub use model::{CaseResults, FineGrid, Solution};
-pub use steps::Steps;
 use serde::Serialize;
+pub use steps::Steps;
 
 /// Two volume fractions (mesh volume over the non-void voxels' volume) count as equal when
 /// they differ by less than this, absolute: 0.01 %, a tenth of the last digit the paper
@@ -278,8 +278,14 @@ fn comparison(
     let t0 = std::time::Instant::now();
     let design = job.design;
     let (nref, reference) = reference_volume(design);
-    let (mesh, f, matched) =
-        match_volume_reporting(job.builder, cells, target, reference, nref.max(1), job.steps)?;
+    let (mesh, f, matched) = match_volume_reporting(
+        job.builder,
+        cells,
+        target,
+        reference,
+        nref.max(1),
+        job.steps,
+    )?;
     let sol = analyze_case(
         design,
         &mesh,

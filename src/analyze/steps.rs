@@ -54,10 +54,14 @@ impl<'a> Steps<'a> {
     /// The next case begins: `name`, with lattice builds when it is a comparison.
     pub fn case(&self, name: &'static str, comparison: bool) {
         if self.case.get() != name {
-            self.base.set(self.base.get() + self.builds.get() + SOLVE_CASE);
+            self.base
+                .set(self.base.get() + self.builds.get() + SOLVE_CASE);
         }
-        self.builds
-            .set(if comparison { MAX_MATCH_BUILDS as u64 } else { 0 });
+        self.builds.set(if comparison {
+            MAX_MATCH_BUILDS as u64
+        } else {
+            0
+        });
         self.case.set(name);
         self.at(0, "");
     }
@@ -98,8 +102,7 @@ impl<'a> Steps<'a> {
     /// Step `k` of the current case, with its note.
     fn at(&self, k: u64, what: &str) {
         let target = self.base.get() + k;
-        self.meter
-            .add(target.saturating_sub(self.meter.done()));
+        self.meter.add(target.saturating_sub(self.meter.done()));
         let case = self.case.get();
         if what.is_empty() {
             self.meter.phase(case);
@@ -146,7 +149,10 @@ mod tests {
         assert!(seen.windows(2).all(|w| w[0].0 <= w[1].0));
         assert_eq!(seen.last().map(|s| s.0), Some(total));
         let at = |note: &str| seen.iter().find(|s| s.2 == note).map(|s| s.0);
-        assert_eq!(at("lattice: CG iteration 3, residual 5.0e-8"), Some(2 + CG_STEPS));
+        assert_eq!(
+            at("lattice: CG iteration 3, residual 5.0e-8"),
+            Some(2 + CG_STEPS)
+        );
         assert_eq!(at("uniform: lattice build 2"), Some(2 + CG_STEPS + 1));
         assert_eq!(
             at("uniform: voxel model"),

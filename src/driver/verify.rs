@@ -3,9 +3,9 @@
 //! passes, 1 when it fails, 2 when the input cannot be read. On a terminal, stderr shows
 //! the verifier's progress as `fglc build` does (`super::progress`).
 
+use super::progress::Bars;
 use crate::diag::{Diagnostic, Failure};
 use crate::mesh::io::read_mesh;
-use super::progress::Bars;
 use crate::pipeline::{Observer, Stage};
 use crate::verify::{verify_reporting, Verification};
 use std::fmt::Write as _;

@@ -42,11 +42,15 @@ pub fn weld_cow_counted<'m>(mesh: &'m Mesh, sorted: &(dyn Fn(u64) + Sync)) -> Co
     }
     let order: Vec<u32> = (0..n as u32).filter(|&i| used[i as usize]).collect();
     // Ties broken by index: the first of each run is the smallest original index.
-    let order = sample_sort(order, &|a, b| {
-        key(&mesh.positions[a as usize])
-            .cmp(&key(&mesh.positions[b as usize]))
-            .then(a.cmp(&b))
-    }, sorted);
+    let order = sample_sort(
+        order,
+        &|a, b| {
+            key(&mesh.positions[a as usize])
+                .cmp(&key(&mesh.positions[b as usize]))
+                .then(a.cmp(&b))
+        },
+        sorted,
+    );
     let all_used = order.len() == n;
     let distinct = order
         .windows(2)

@@ -65,10 +65,12 @@ impl Stage {
 /// Progress of the pipeline, for a display. Calls may come from worker threads (cells
 /// are built in parallel); an observer changes no result.
 pub trait Observer: Sync {
-    /// `stage` has done `done` of `total` units (optimizer iterations, cells, bytes
-    /// written); `total = 0` says the stage runs without a known amount of work (a
-    /// display shows that it is alive and for how long). `note` is a short status (the
-    /// optimizer's compliance and change, the file being written), or empty.
+    /// `stage` has done `done` of `total` units (optimizer iterations, cells, triangles
+    /// through the verifier's passes — `verify::passes` —, the analysis' steps —
+    /// `analyze::steps` —, bytes written); `total = 0` says the stage runs without a
+    /// known amount of work (a display shows that it is alive and for how long). `note`
+    /// is a short status (the optimizer's compliance and change, the verifier's pass, the
+    /// analysis' case and step, the file being written), or empty.
     fn progress(&self, stage: Stage, done: u64, total: u64, note: &str) {
         let _ = (stage, done, total, note);
     }

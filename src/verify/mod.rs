@@ -248,15 +248,7 @@ fn verify_metered(
         boundary.edges.is_empty() && nm_edges.edges.is_empty() && nm_vertices.vertices.is_empty();
     let consistently_oriented = nm_edges.edges.is_empty() && orient.inconsistent_edges.is_empty();
     let is_outward = watertight && consistently_oriented && volume_sign > 0.0;
-    let condition = if !nm_edges.edges.is_empty() || !nm_vertices.vertices.is_empty() {
-        ShellCondition::Irregular
-    } else if !orient.inconsistent_edges.is_empty() {
-        ShellCondition::Manifold
-    } else if !boundary.edges.is_empty() {
-        ShellCondition::Oriented
-    } else {
-        ShellCondition::Closed
-    };
+    let condition = ShellCondition::of(&boundary, &nm_edges, &nm_vertices, &orient);
     let bbox = mesh.bbox().unwrap_or([[0.0; 3]; 2]);
     let (dfam_results, dfam_not_checked) = match dfam {
         Some(d) => dfam_checks(
@@ -278,16 +270,7 @@ fn verify_metered(
         && degenerate.count() == 0
         && duplicates.copies.is_empty()
         && dfam_results.iter().all(|r| r.passed);
-    let examples = si
-        .sample
-        .iter()
-        .take(SI_EXAMPLES)
-        .map(|&(a, b)| PairExample {
-            triangles: [a, b],
-            a: mesh.triangle_points(a as usize),
-            b: mesh.triangle_points(b as usize),
-        })
-        .collect();
+    let examples = PairExample::first(&mesh, &si.sample);
     triangle_places(&mesh, &degenerate, &duplicates, &si, &shells, &mut places);
     let area = crate::mesh::stats::area_in_blocks(&mesh);
     Verification {
@@ -332,6 +315,40 @@ fn verify_metered(
             places,
         },
         self_intersection_sample: si.sample,
+    }
+}
+
+impl ShellCondition {
+    fn of(
+        boundary: &boundary_edges::BoundaryEdges,
+        nm_edges: &nonmanifold_edges::NonmanifoldEdges,
+        nm_vertices: &nonmanifold_vertices::NonmanifoldVertices,
+        orient: &orientation::Orientation,
+    ) -> ShellCondition {
+        if !nm_edges.edges.is_empty() || !nm_vertices.vertices.is_empty() {
+            ShellCondition::Irregular
+        } else if !orient.inconsistent_edges.is_empty() {
+            ShellCondition::Manifold
+        } else if !boundary.edges.is_empty() {
+            ShellCondition::Oriented
+        } else {
+            ShellCondition::Closed
+        }
+    }
+}
+
+impl PairExample {
+    /// The first [`SI_EXAMPLES`] of the (ascending) intersecting pairs, with coordinates.
+    fn first(mesh: &Mesh, sample: &[(u32, u32)]) -> Vec<PairExample> {
+        sample
+            .iter()
+            .take(SI_EXAMPLES)
+            .map(|&(a, b)| PairExample {
+                triangles: [a, b],
+                a: mesh.triangle_points(a as usize),
+                b: mesh.triangle_points(b as usize),
+            })
+            .collect()
     }
 }
 

@@ -151,7 +151,8 @@ impl Share<'_> {
     /// `n` more parts are done (from any thread).
     pub fn add(&self, n: u64) {
         let before = self.parts.fetch_add(n, Ordering::Relaxed);
-        let at = |p: u64| (p.min(self.of) as u128 * self.triangles as u128 / self.of as u128) as u64;
+        let at =
+            |p: u64| (p.min(self.of) as u128 * self.triangles as u128 / self.of as u128) as u64;
         self.meter.add(at(before + n) - at(before));
     }
 }
