@@ -261,7 +261,7 @@ fn verify_metered(
                 shells: &shells,
             },
             d,
-            &progress,
+            progress,
         ),
         None => (Vec::new(), Vec::new()),
     };
