@@ -87,9 +87,14 @@ impl<'a> Meter<'a> {
 
     /// A batching counter for one worker's loop.
     pub fn tally(&self) -> Tally<'_, 'a> {
-        Tally {
+        self.weighted(1).tally()
+    }
+
+    /// This meter in larger units: each one added counts `weight`.
+    pub fn weighted(&self, weight: u64) -> Weighted<'_, 'a> {
+        Weighted {
             meter: self,
-            pending: 0,
+            weight,
         }
     }
 
@@ -109,16 +114,40 @@ impl<'a> Meter<'a> {
     }
 }
 
+/// A meter seen in larger units (a pass whose units each stand for several of the
+/// meter's).
+#[derive(Clone, Copy)]
+pub struct Weighted<'m, 'a> {
+    meter: &'m Meter<'a>,
+    weight: u64,
+}
+
+impl<'m, 'a> Weighted<'m, 'a> {
+    pub fn add(&self, n: u64) {
+        self.meter.add(n * self.weight);
+    }
+
+    /// A batching counter for one worker's loop.
+    pub fn tally(&self) -> Tally<'m, 'a> {
+        Tally {
+            meter: self.meter,
+            weight: self.weight,
+            pending: 0,
+        }
+    }
+}
+
 /// Units counted locally and added to the meter every [`BATCH`] and when dropped, so a
 /// tight loop touches the shared counter rarely.
 pub struct Tally<'m, 'a> {
     meter: &'m Meter<'a>,
+    weight: u64,
     pending: u64,
 }
 
 impl Tally<'_, '_> {
     pub fn add(&mut self, n: u64) {
-        self.pending += n;
+        self.pending += n * self.weight;
         if self.pending >= BATCH {
             self.meter.add(std::mem::take(&mut self.pending));
         }

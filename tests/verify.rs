@@ -1494,7 +1494,7 @@ fn failed_checks_list_their_places() {
 /// Issue 19 item 1: progress reporting changes no answer. A mesh of two shifted copies of
 /// a corpus part, unwelded (STL), so the welding pass sorts in buckets: `verify` and
 /// `verify_reporting` with a sink agree under 1 and 3 threads; the reports never go down,
-/// count triangles × passes, and end at that total.
+/// count triangles × the passes' weights, and end at that total.
 #[test]
 fn progress_reports_change_no_answer() {
     let path = corpus().join("thingi10k/908460.stl");
@@ -1521,7 +1521,9 @@ fn progress_reports_change_no_answer() {
             .install(|| fglc::verify::verify_reporting(&m, None, None, Some(&sink)));
         assert_eq!(reported, plain, "{threads} threads");
         let seen = seen.into_inner().unwrap();
-        let total = m.triangles.len() as u64 * passes.list.len() as u64;
+        let weights: u64 = passes.list.iter().map(|p| p.weight()).sum();
+        let total = m.triangles.len() as u64 * weights;
+        assert_eq!(total, passes.total());
         assert!(seen.iter().all(|s| s.1 == total));
         assert!(seen.windows(2).all(|w| w[0].0 <= w[1].0), "monotone");
         assert_eq!(seen.last().map(|s| s.0), Some(total));

@@ -8,7 +8,7 @@
 //! decision is made on the f64 coordinates.
 
 use crate::mesh::Mesh;
-use crate::progress::Meter;
+use crate::progress::Weighted;
 use glam::Vec3A;
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::Bvh2;
@@ -289,7 +289,7 @@ impl TriangleBvh {
         &self,
         cap: usize,
         visit: &(impl Fn(u32, u32, &mut PairSample) + Sync),
-        counted: Option<(&Meter, usize)>,
+        counted: Option<(Weighted, usize)>,
     ) -> PairSample {
         if self.bvh.nodes.is_empty() {
             return PairSample::new(cap);

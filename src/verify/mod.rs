@@ -212,7 +212,7 @@ fn verify_metered(
 ) -> Verification {
     progress.start(Pass::Weld);
     // Borrowed when the input is already welded (a lattice is, by construction).
-    let sorted = progress.share(input.positions.len() as u64);
+    let sorted = progress.share(Pass::Weld, input.positions.len() as u64);
     let mesh = crate::mesh::weld::weld_cow_counted(input, &|v| sorted.add(v));
     progress.start(Pass::Table);
     let topo = topology::Topology::new(&mesh);
@@ -529,7 +529,7 @@ fn exact_checks(mesh: &Mesh, progress: &Progress) -> ExactChecks {
         exact_mesh,
         &skip,
         &duplicates.copies,
-        progress.meter,
+        progress.units(Pass::SelfIntersection),
     );
     // The sign of the volume decides `outward`: on the scaled copy too, where the
     // original's volume would overflow or underflow (it is still what is reported).
@@ -632,7 +632,7 @@ pub fn dfam_checks(
         progress.start(Pass::MinPore);
         match &struts {
             Some(st) => out.push(if input.outward {
-                let measured = progress.share(st.strut_count() as u64);
+                let measured = progress.share(Pass::MinPore, st.strut_count() as u64);
                 let c = min_pore::MinPore::check(input.mesh, input.skip, st, pore, &|n| {
                     measured.add(n)
                 });

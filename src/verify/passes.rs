@@ -1,11 +1,12 @@
 //! How far the verifier is, for a progress display: its work is a list of passes, each
-//! reading every triangle of the mesh once, so a pass is worth the mesh's triangle count
-//! and the total — passes × triangles — is known before the first one starts. A pass
-//! counts its triangles as it goes where it is long (welding by vertices sorted, the
-//! self-intersection test by BVH leaves joined, the DFAM checks by triangles judged) and
-//! at its end otherwise; a pass that does not run (a DFAM check on a mesh whose normals
-//! cannot be trusted) is counted done when the next begins. Counting changes no result
-//! (`crate::progress`).
+//! reading every triangle of the mesh once, and a pass is worth the mesh's triangle count
+//! times its weight (its cost per triangle against a cheap pass, [`Pass::weight`]), so
+//! the total is known before the first pass starts and the rate stays about level from
+//! pass to pass. A pass counts its triangles as it goes where it is long (welding by
+//! vertices sorted, the self-intersection test by BVH leaves joined, `min_pore` by struts
+//! measured) and at its end otherwise; a pass that does not run (a DFAM check on a mesh
+//! whose normals cannot be trusted) is counted done when the next begins. Counting
+//! changes no result (`crate::progress`).
 
 use crate::ir::Dfam;
 use crate::mesh::skeleton::Skeleton;
@@ -60,6 +61,23 @@ impl Pass {
             Pass::MinPore => "min_pore",
         }
     }
+
+    /// Units a triangle counts for in this pass: about its cost per triangle against the
+    /// cheap passes' (one loop over the triangles or the half-edge table), so that the
+    /// rate, and with it the ETA, stays about level from pass to pass. From the passes'
+    /// times on the uniform block (bench/RESULTS.md): welding an unwelded file costs
+    /// about 24 cheap passes, a lattice from the pipeline (welded already) about 4; the
+    /// self-intersection test 50–100 (a BVH build and its self-join); `min_pore` about 23;
+    /// the overhang check 1.5–3.
+    pub fn weight(self) -> u64 {
+        match self {
+            Pass::Weld => 16,
+            Pass::SelfIntersection => 64,
+            Pass::MinPore => 16,
+            Pass::Overhang => 2,
+            _ => 1,
+        }
+    }
 }
 
 /// The passes one run makes and the triangles each reads.
@@ -98,9 +116,9 @@ impl Passes {
         }
     }
 
-    /// Units of the whole run: triangles × passes.
+    /// Units of the whole run: triangles × the passes' weights.
     pub fn total(&self) -> u64 {
-        self.triangles * self.list.len() as u64
+        self.triangles * self.list.iter().map(|p| p.weight()).sum::<u64>()
     }
 }
 
@@ -121,25 +139,31 @@ impl<'p> Progress<'p> {
         let Some(k) = self.passes.list.iter().position(|&p| p == pass) else {
             return;
         };
-        let before = k as u64 * self.passes.triangles;
+        let weights: u64 = self.passes.list[..k].iter().map(|p| p.weight()).sum();
+        let before = weights * self.passes.triangles;
         self.meter.add(before.saturating_sub(self.meter.done()));
         self.meter.phase(pass.name());
     }
 
-    /// A pass that counts in other parts (vertices sorted, struts measured): `of` of them
-    /// make the pass's triangles.
-    pub fn share(&self, of: u64) -> Share<'_> {
+    /// The meter in `pass`'s units (its triangles).
+    pub fn units(&self, pass: Pass) -> crate::progress::Weighted<'_, 'p> {
+        self.meter.weighted(pass.weight())
+    }
+
+    /// `pass` counted in other parts (vertices sorted, struts measured): `of` of them
+    /// make its triangles.
+    pub fn share(&self, pass: Pass, of: u64) -> Share<'_> {
         Share {
             meter: self.meter,
-            triangles: self.passes.triangles,
+            triangles: self.passes.triangles * pass.weight(),
             of: of.max(1),
             parts: AtomicU64::new(0),
         }
     }
 }
 
-/// The current pass counted in parts: after `p` of `of` parts, `p · triangles / of`
-/// (rounded down) of its triangles are done, so the shares add up exactly.
+/// A pass counted in parts: after `p` of `of` parts, `p · units / of` (rounded down) of
+/// its units are done, so the shares add up exactly.
 pub struct Share<'p> {
     meter: &'p Meter<'p>,
     triangles: u64,

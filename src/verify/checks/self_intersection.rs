@@ -30,7 +30,7 @@
 //! high degree, the apex of a fan, whose boxes all overlap there (see `Hubs`).
 
 use crate::mesh::Mesh;
-use crate::progress::Meter;
+use crate::progress::{Meter, Weighted};
 use crate::verify::bvh::{boxes_overlap, padded, tri_box, PairSample, TriangleBvh};
 use crate::verify::exact::{intersect_beyond_shared, shared, Shared};
 use obvhs::aabb::Aabb;
@@ -119,14 +119,19 @@ impl SelfIntersection {
     /// triangles as `(first, copy)` (`checks::duplicates`). Slabs of [`SLAB_TRIANGLES`];
     /// `meter` counts each triangle once, as its BVH leaf is done in the slab that holds
     /// it first (skipped ones at the start).
-    pub fn check_metered(mesh: &Mesh, skip: &[bool], copies: &[(u32, u32)], meter: &Meter) -> Self {
+    pub fn check_metered(
+        mesh: &Mesh,
+        skip: &[bool],
+        copies: &[(u32, u32)],
+        meter: Weighted,
+    ) -> Self {
         Self::run(mesh, skip, copies, SLAB_TRIANGLES, meter)
     }
 
     /// With slabs of about `per_slab` triangles (tests use small slabs to show
     /// that the answer does not depend on them).
     pub fn check_tiled(mesh: &Mesh, skip: &[bool], copies: &[(u32, u32)], per_slab: usize) -> Self {
-        Self::run(mesh, skip, copies, per_slab, &Meter::silent())
+        Self::run(mesh, skip, copies, per_slab, Meter::silent().weighted(1))
     }
 
     fn run(
@@ -134,7 +139,7 @@ impl SelfIntersection {
         skip: &[bool],
         copies: &[(u32, u32)],
         per_slab: usize,
-        meter: &Meter,
+        meter: Weighted,
     ) -> Self {
         let groups = Copies::new(copies, mesh.triangles.len());
         let skip: Vec<bool> = (0..mesh.triangles.len())
