@@ -8,36 +8,38 @@
 //! compared. Needs the lattice's skeleton: a bare mesh does not say which surfaces belong
 //! to which strut, and the check is then not made (`details.dfam_not_checked`).
 //!
-//! How, with a cost that depends on the mesh and the skeleton but not on the limit:
+//! How, with a cost that depends on the mesh and the skeleton but not on the limit (the
+//! limit is read only at the end, to say which struts' nearest gaps are below it):
 //! 1. Each vertex belongs to the strut whose beam surface is nearest, if it lies within
 //!    that beam's radius of the surface (farther: not a strut's surface — a solid, a
-//!    skin); each triangle to its first vertex's strut. Per strut, its triangles stand
-//!    out of its beams' surfaces by at most `M` (measured here, not assumed), so two
-//!    struts' surfaces are at least `axis distance − (r + M)₁ − (r + M)₂` apart.
+//!    skin); each triangle to its first vertex's strut (`surfaces`). Per strut, its
+//!    triangles stand out of its beams' surfaces by at most `M` (measured here, not
+//!    assumed), so two struts' surfaces are at least `axis distance − (r + M)₁ − (r + M)₂`
+//!    apart; each strut's triangles sit under a tree of boxes.
 //! 2. Per strut I, the struts that do not share a node with it are gathered from the
 //!    beams' BVH within a search radius that doubles until nothing beyond it can be
 //!    nearer than what was found; the nearest by the skeleton (axis distance less radii)
 //!    is the estimate reported when nothing is below the limit.
-//! 3. A pair whose lower bound is below the limit (and below I's smallest gap so far) is
-//!    measured on the mesh: I's and J's triangles that can be that close, nearest first,
-//!    triangle against triangle (exactly 0 where they meet, `exact::triangles_meet`),
-//!    counting only closest points where each surface faces the other (so a sheet of
-//!    surface split between two labels is not a gap). Pairs are taken in order of their
-//!    lower bound and stop at the first bound past the smallest gap: however large the
-//!    limit, only each strut's nearest neighbours are measured.
+//! 3. Branch and bound for I's nearest gap on the mesh: candidates in order of their lower
+//!    bound, each measured once, until the next bound is past the smallest gap so far;
+//!    a measurement walks both struts' trees nearest box pair first, pruning box and
+//!    triangle pairs that cannot beat the smallest gap so far (triangle against triangle:
+//!    exactly 0 where they meet, `exact::triangles_meet`; otherwise only closest points
+//!    where each surface faces the other count, so a sheet of surface split between two
+//!    labels is not a gap). The answer is the one measuring every pair would give.
 //!
 //! The gap is a floating-point measurement; it is reported to 4 decimals.
 
-use crate::mesh::{cross, dot, norm, sub, Mesh};
-use crate::verify::distance::{closest_between_triangles, segment_segment};
-use crate::verify::exact::{shared, triangles_meet, Shared};
-use crate::verify::struts::{Struts, NONE};
+use crate::mesh::{cross, norm, sub, Mesh};
+use crate::verify::distance::segment_segment;
+use crate::verify::struts::Struts;
 use crate::verify::{limit_text, Place, PLACES};
 use rayon::prelude::*;
 
-/// Vertices labelled per parallel work item (consecutive vertices are near each other in
-/// a lattice's mesh, so one BVH query serves a block).
-const VERTEX_BLOCK: usize = 256;
+mod surfaces;
+
+use surfaces::Surfaces;
+pub use surfaces::Work;
 
 /// A gap between two struts.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -64,6 +66,9 @@ pub struct MinPore {
     pub unlabelled_vertices: usize,
     /// Struts of the skeleton.
     pub struts: usize,
+    /// What the search cost (the same for every limit; read by the tests).
+    #[allow(dead_code)]
+    pub work: Work,
 }
 
 /// Triangle centroid and the radius of the ball around it that holds the triangle.
@@ -82,198 +87,6 @@ fn unit_normal(mesh: &Mesh, t: u32) -> [f64; 3] {
         n.map(|x| x / l)
     } else {
         [0.0; 3]
-    }
-}
-
-/// Which strut each vertex belongs to (`NONE`: none within a radius of its surface).
-fn label_vertices(mesh: &Mesh, st: &Struts) -> Vec<u32> {
-    let reach = st.radius_max;
-    let blocks: Vec<Vec<u32>> = mesh
-        .positions
-        .par_chunks(VERTEX_BLOCK)
-        .map(|block| {
-            let mut lo = [f64::INFINITY; 3];
-            let mut hi = [f64::NEG_INFINITY; 3];
-            for p in block {
-                for k in 0..3 {
-                    lo[k] = lo[k].min(p[k]);
-                    hi[k] = hi[k].max(p[k]);
-                }
-            }
-            let mut near = Vec::new();
-            st.beams_near([lo.map(|x| x - reach), hi.map(|x| x + reach)], |b| {
-                near.push(b);
-                true
-            });
-            near.sort_unstable();
-            block
-                .iter()
-                .map(|&p| {
-                    let mut best: Option<(f64, u32)> = None;
-                    for &b in &near {
-                        let (d, _) = st.beam_distance(b, p);
-                        if best.is_none_or(|(bd, _)| d < bd) {
-                            best = Some((d, b));
-                        }
-                    }
-                    match best {
-                        Some((d, b)) => {
-                            let beam = st.skeleton.beams[b as usize];
-                            if d <= beam.r1.max(beam.r2) {
-                                st.strut_of[b as usize]
-                            } else {
-                                NONE
-                            }
-                        }
-                        None => NONE,
-                    }
-                })
-                .collect()
-        })
-        .collect();
-    blocks.concat()
-}
-
-/// The mesh's triangles grouped by strut, and how far each strut's triangles stand out of
-/// its beams' surfaces.
-struct Surfaces<'a> {
-    mesh: &'a Mesh,
-    st: &'a Struts<'a>,
-    start: Vec<usize>,
-    order: Vec<u32>,
-    /// Per strut: the largest distance of a vertex of its triangles outside its surface
-    /// (0 when none is outside), mm.
-    stand_out: Vec<f64>,
-    stand_out_max: f64,
-}
-
-impl<'a> Surfaces<'a> {
-    fn new(mesh: &'a Mesh, skip: &[bool], st: &'a Struts<'a>, labels: &[u32]) -> Self {
-        let ns = st.strut_count();
-        let label_of = |t: usize| {
-            mesh.triangles[t]
-                .iter()
-                .map(|&v| labels[v as usize])
-                .find(|&l| l != NONE)
-                .unwrap_or(NONE)
-        };
-        let mut start = vec![0usize; ns + 1];
-        for t in 0..mesh.triangles.len() {
-            let l = label_of(t);
-            if !skip[t] && l != NONE {
-                start[l as usize + 1] += 1;
-            }
-        }
-        for s in 0..ns {
-            start[s + 1] += start[s];
-        }
-        let mut fill = start.clone();
-        let mut order = vec![0u32; start[ns]];
-        for t in 0..mesh.triangles.len() {
-            let l = label_of(t);
-            if !skip[t] && l != NONE {
-                order[fill[l as usize]] = t as u32;
-                fill[l as usize] += 1;
-            }
-        }
-        drop(fill);
-        let stand_out: Vec<f64> = (0..ns as u32)
-            .into_par_iter()
-            .map(|s| {
-                let mut m = 0.0f64;
-                for &t in &order[start[s as usize]..start[s as usize + 1]] {
-                    for &v in &mesh.triangles[t as usize] {
-                        m = m.max(st.strut_distance(s, mesh.positions[v as usize]));
-                    }
-                }
-                m
-            })
-            .collect();
-        let stand_out_max = stand_out.iter().copied().fold(0.0, f64::max);
-        Surfaces {
-            mesh,
-            st,
-            start,
-            order,
-            stand_out,
-            stand_out_max,
-        }
-    }
-
-    fn of(&self, s: u32) -> &[u32] {
-        &self.order[self.start[s as usize]..self.start[s as usize + 1]]
-    }
-
-    /// Strut `s`'s triangles that may lie closer than `cut` to strut `other`'s surface,
-    /// with that lower bound, nearest first.
-    fn facing(&self, s: u32, other: u32, cut: f64) -> Vec<(f64, u32, [f64; 3], f64)> {
-        let m = self.stand_out[other as usize];
-        let mut v: Vec<(f64, u32, [f64; 3], f64)> = self
-            .of(s)
-            .iter()
-            .filter_map(|&t| {
-                let (c, r) = ball(self.mesh, t);
-                let lb = self.st.strut_distance(other, c) - r - m;
-                (lb < cut).then_some((lb, t, c, r))
-            })
-            .collect();
-        v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        v
-    }
-
-    /// The gap between struts `i` and `j` on the mesh, if it is below `cut`.
-    fn measure(&self, i: u32, j: u32, cut: f64) -> Option<Gap> {
-        let a = self.facing(i, j, cut);
-        if a.is_empty() {
-            return None;
-        }
-        let b = self.facing(j, i, cut);
-        let mut best = cut;
-        let mut found = None;
-        for &(lb_t, t, ct, rt) in &a {
-            if lb_t >= best {
-                break;
-            }
-            let (tt, pt) = (
-                self.mesh.triangles[t as usize],
-                self.mesh.triangle_points(t as usize),
-            );
-            let nt = unit_normal(self.mesh, t);
-            for &(lb_u, u, cu, ru) in &b {
-                if lb_u >= best {
-                    break;
-                }
-                if norm(sub(ct, cu)) - rt - ru >= best {
-                    continue;
-                }
-                let tu = self.mesh.triangles[u as usize];
-                if shared(tt, tu) != Shared::Nothing {
-                    continue;
-                }
-                let pu = self.mesh.triangle_points(u as usize);
-                let (p, q, d) = if triangles_meet(pt, pu) {
-                    (ct, ct, 0.0)
-                } else {
-                    let (p, q) = closest_between_triangles(pt, pu);
-                    let w = sub(q, p);
-                    let nu = unit_normal(self.mesh, u);
-                    if dot(nt, w) <= 0.0 || dot(nu, w) >= 0.0 {
-                        continue;
-                    }
-                    (p, q, norm(w))
-                };
-                if d < best {
-                    best = d;
-                    found = Some(Gap {
-                        width: d,
-                        points: [p, q],
-                        struts: [i, j],
-                        triangles: Some([t, u]),
-                    });
-                }
-            }
-        }
-        found
     }
 }
 
@@ -312,21 +125,20 @@ fn skeleton_gap(st: &Struts, i: u32, j: u32) -> (f64, f64, [[f64; 3]; 2]) {
     (axis, est.0, est.1)
 }
 
-/// What one strut found: its nearest neighbour by the skeleton, and its smallest gap on
-/// the mesh below the limit.
+/// What one strut found: its nearest neighbour by the skeleton, its smallest gap on the
+/// mesh (whatever the limit), and what measuring it cost.
 struct Nearest {
     estimate: Option<Gap>,
     gap: Option<Gap>,
+    work: Work,
 }
 
 impl MinPore {
     /// `skip[t]` marks triangles to leave out (degenerate ones).
     pub fn check(mesh: &Mesh, skip: &[bool], st: &Struts, limit: f64) -> Self {
         let skeleton = st.skeleton;
-        let labels = label_vertices(mesh, st);
-        let unlabelled_vertices = labels.iter().filter(|&&l| l == NONE).count();
-        let surfaces = Surfaces::new(mesh, skip, st, &labels);
-        drop(labels);
+        let surfaces = Surfaces::new(mesh, skip, st);
+        let unlabelled_vertices = surfaces.unlabelled_vertices;
         let extent = {
             let mut lo = [f64::INFINITY; 3];
             let mut hi = [f64::NEG_INFINITY; 3];
@@ -341,10 +153,14 @@ impl MinPore {
         let far = st.radius_max + surfaces.stand_out_max;
         let per_strut: Vec<Nearest> = (0..st.strut_count() as u32)
             .into_par_iter()
-            .map(|i| nearest(st, &surfaces, i, limit, extent, far))
+            .map(|i| nearest(st, &surfaces, i, extent, far))
             .collect();
+        let work = per_strut.iter().fold(Work::default(), |w, n| w.add(n.work));
 
-        let mut narrow: Vec<Gap> = per_strut.iter().filter_map(|n| n.gap).collect();
+        let mut narrow: Vec<Gap> = per_strut
+            .iter()
+            .filter_map(|n| n.gap.filter(|g| g.width < limit))
+            .collect();
         let narrow_struts = narrow.len();
         for g in &mut narrow {
             if g.struts[0] > g.struts[1] {
@@ -376,6 +192,7 @@ impl MinPore {
             smallest,
             unlabelled_vertices,
             struts: st.strut_count(),
+            work,
         }
     }
 
@@ -433,8 +250,10 @@ impl MinPore {
 }
 
 /// Strut `i`'s nearest strut without a shared node by the skeleton, and its smallest gap
-/// on the mesh below `limit`. `far` bounds the radius plus stand-out of any strut.
-fn nearest(st: &Struts, surfaces: &Surfaces, i: u32, limit: f64, extent: f64, far: f64) -> Nearest {
+/// on the mesh, found without the limit: the search radius `rho` doubles until nothing
+/// beyond it can be nearer than what was found. `far` bounds the radius plus stand-out of
+/// any strut.
+fn nearest(st: &Struts, surfaces: &Surfaces, i: u32, extent: f64, far: f64) -> Nearest {
     let own = st.r_max[i as usize] + surfaces.stand_out[i as usize];
     let mut rho = st
         .beams_of(i)
@@ -445,6 +264,12 @@ fn nearest(st: &Struts, surfaces: &Surfaces, i: u32, limit: f64, extent: f64, fa
     if !rho.is_finite() || rho <= 0.0 {
         rho = 2.0 * far;
     }
+    let mut work = Work::default();
+    // Struts measured on the mesh so far (ascending), and the best gap: least width, then
+    // least lower bound, then strut number.
+    let mut measured: Vec<u32> = Vec::new();
+    let mut best: Option<(Gap, f64)> = None;
+    let surface = surfaces.has_surface(i);
     loop {
         // Every strut that shares no node with `i` and has a beam within `rho` of one of
         // its beams' axes (beyond `rho`, none is nearer than `rho − own − far`).
@@ -491,25 +316,103 @@ fn nearest(st: &Struts, surfaces: &Surfaces, i: u32, limit: f64, extent: f64, fa
         let complete = rho >= extent + 2.0 * far;
         // The estimate is the nearest only if nothing beyond `rho` could be nearer.
         let estimate_known = complete || estimate.is_some_and(|e| e.width <= beyond);
-        // Gaps below the limit: measured in order of their lower bound.
-        let mut best: Option<Gap> = None;
-        for (lb, j, _) in &cands {
-            let cut = best.map_or(limit, |g| g.width.min(limit));
-            if *lb >= cut {
-                break;
-            }
-            if let Some(g) = surfaces.measure(i, *j, cut) {
-                best = Some(g);
+        // Gaps measured in order of their lower bound, each strut once.
+        if surface {
+            for (lb, j, _) in &cands {
+                let cut = best.map_or(f64::INFINITY, |(g, _)| g.width);
+                if *lb > cut {
+                    break;
+                }
+                let k = match measured.binary_search(j) {
+                    Ok(_) => continue,
+                    Err(k) => k,
+                };
+                measured.insert(k, *j);
+                if let Some(g) = surfaces.measure(i, *j, cut, &mut work) {
+                    let wins = best.is_none_or(|(b, blb)| {
+                        g.width < b.width || (g.width == b.width && (*lb, *j) < (blb, b.struts[1]))
+                    });
+                    if wins {
+                        best = Some((g, *lb));
+                    }
+                }
             }
         }
-        let cut = best.map_or(limit, |g| g.width.min(limit));
-        let gap_known = complete || beyond >= cut;
+        let cut = best.map_or(f64::INFINITY, |(g, _)| g.width);
+        let gap_known = !surface || complete || beyond > cut;
         if (estimate_known && gap_known) || !rho.is_finite() {
             return Nearest {
                 estimate,
-                gap: best,
+                gap: best.map(|(g, _)| g),
+                work,
             };
         }
         rho *= 2.0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diag::SourceFile;
+    use crate::lower::compile_with_spans;
+    use crate::pipeline::{run, Config};
+
+    /// A 3 x 3 x 2 mm BCC block, its mesh and skeleton.
+    fn block() -> (Mesh, crate::mesh::skeleton::Skeleton) {
+        let text = "design block {
+  domain {
+    size  = [3 mm, 3 mm, 2 mm]
+    voxel = 1 mm
+  }
+  material {
+    youngs_modulus = 2 GPa
+    poisson_ratio  = 0.3
+  }
+  lattice {
+    cell    = bcc
+    grading = uniform(18 %)
+  }
+}
+";
+        let (design, spans) =
+            compile_with_spans(&SourceFile::new("block.fgl", text)).expect("the spec compiles");
+        let built = run(&design, &spans, &Config::quiet(2)).expect("builds");
+        let skeleton = built.skeleton(&design.grid);
+        (built.assembly.mesh, skeleton)
+    }
+
+    /// Issue 13 item 10: the search for each strut's nearest gap does not read the limit,
+    /// so its work (strut pairs, box pairs and triangle pairs measured) is the same for a
+    /// limit below every gap, above every gap and the largest number; only the verdict
+    /// differs, and the smallest gap is the same whenever one is below the limit.
+    #[test]
+    fn min_pore_work_does_not_depend_on_the_limit() {
+        let (mesh, skeleton) = block();
+        let st = Struts::new(&skeleton);
+        let skip = vec![false; mesh.triangles.len()];
+        let runs: Vec<MinPore> = [0.01, 0.3, 10.0, 1e300, f64::MAX]
+            .iter()
+            .map(|&l| MinPore::check(&mesh, &skip, &st, l))
+            .collect();
+        let work = runs[0].work;
+        assert!(work.triangle_pairs > 0 && work.box_pairs > 0, "{work:?}");
+        for r in &runs {
+            assert_eq!(r.work, work, "limit {}", r.limit);
+        }
+        assert!(runs[0].passed() && runs[0].narrow.is_empty());
+        let gap = runs[2].smallest.expect("a gap");
+        assert!(gap.triangles.is_some() && gap.width > 0.01 && gap.width < 10.0);
+        for r in &runs[2..] {
+            assert!(!r.passed(), "limit {}", r.limit);
+            assert_eq!(r.smallest, Some(gap), "limit {}", r.limit);
+            assert_eq!(r.narrow_struts, runs[2].narrow_struts);
+            assert_eq!(r.narrow, runs[2].narrow);
+        }
+        // The narrow struts at a limit are those whose nearest gap is below it.
+        let mid = MinPore::check(&mesh, &skip, &st, gap.width * 1.5);
+        assert_eq!(mid.work, work);
+        assert!(mid.narrow_struts > 0 && mid.narrow_struts <= runs[2].narrow_struts);
+        assert_eq!(mid.smallest, Some(gap));
     }
 }
