@@ -3,8 +3,8 @@
 //! passes, 1 when it fails, 2 when the input cannot be read.
 
 use crate::diag::{Diagnostic, Failure};
-use crate::mesh::io::read_mesh;
-use crate::verify::{verify as run_verify, Verification};
+use crate::mesh::io::read_mesh_welded;
+use crate::verify::{verify_welded, Verification};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -15,7 +15,8 @@ pub fn verify(mesh_path: &Path, spec: Option<&Path>, json: bool) -> Result<u8, F
     };
     let bytes = super::io::read_bytes(mesh_path)?;
     let name = mesh_path.display().to_string();
-    let mesh = read_mesh(&bytes, &name).map_err(|e| {
+    // Welded as it is read: the unwelded mesh is never held beside the verifier's data.
+    let (mesh, input_vertices) = read_mesh_welded(&bytes, &name).map_err(|e| {
         Failure::input(
             Diagnostic::error(
                 "fgl::mesh::unreadable",
@@ -28,7 +29,7 @@ pub fn verify(mesh_path: &Path, spec: Option<&Path>, json: bool) -> Result<u8, F
         )
     })?;
     drop(bytes);
-    let v = run_verify(&mesh, dfam.as_ref());
+    let v = verify_welded(&mesh, input_vertices, dfam.as_ref());
     let text = if json {
         let mut s =
             serde_json::to_string_pretty(&v).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));

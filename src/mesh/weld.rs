@@ -86,6 +86,78 @@ pub fn weld_cow(mesh: &Mesh) -> Cow<'_, Mesh> {
     })
 }
 
+/// Welding while a mesh is read, one corner at a time: [`Welder::vertex`] returns the
+/// number of a position, new positions numbered in the order they first come. For a mesh
+/// whose vertex list is its triangles' corners in order (an STL file), the result is what
+/// [`weld`] gives for the unwelded mesh, without ever holding the unwelded one. The table
+/// holds vertex numbers only (4 bytes a slot, at most half full), the keys are read back
+/// from the positions.
+pub struct Welder {
+    pub positions: Vec<[f64; 3]>,
+    table: Vec<u32>,
+}
+
+const EMPTY: u32 = u32::MAX;
+
+fn slot(k: &[u64; 3], mask: usize) -> usize {
+    // splitmix64's finaliser over the three words.
+    let mut h = k[0] ^ k[1].rotate_left(21) ^ k[2].rotate_left(42);
+    h ^= h >> 30;
+    h = h.wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    h ^= h >> 27;
+    h = h.wrapping_mul(0x94d0_49bb_1331_11eb);
+    h ^= h >> 31;
+    h as usize & mask
+}
+
+impl Welder {
+    /// Room for about `vertices` distinct positions before the table grows.
+    pub fn new(vertices: usize) -> Welder {
+        Welder {
+            positions: Vec::new(),
+            table: vec![EMPTY; (2 * vertices.max(8)).next_power_of_two()],
+        }
+    }
+
+    /// The number of position `p` (−0.0 stored as +0.0).
+    pub fn vertex(&mut self, p: [f64; 3]) -> u32 {
+        let k = key(&p);
+        let mask = self.table.len() - 1;
+        let mut i = slot(&k, mask);
+        loop {
+            let v = self.table[i];
+            if v == EMPTY {
+                break;
+            }
+            if key(&self.positions[v as usize]) == k {
+                return v;
+            }
+            i = (i + 1) & mask;
+        }
+        let id = self.positions.len() as u32;
+        self.table[i] = id;
+        self.positions
+            .push(p.map(|x| if x == 0.0 { 0.0 } else { x }));
+        if 2 * self.positions.len() > self.table.len() {
+            self.grow();
+        }
+        id
+    }
+
+    fn grow(&mut self) {
+        let mut table = vec![EMPTY; 2 * self.table.len()];
+        let mask = table.len() - 1;
+        for (id, p) in self.positions.iter().enumerate() {
+            let mut i = slot(&key(p), mask);
+            while table[i] != EMPTY {
+                i = (i + 1) & mask;
+            }
+            table[i] = id as u32;
+        }
+        self.table = table;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -107,5 +179,28 @@ mod tests {
         assert_eq!(w.positions.len(), 4, "{w:?}");
         assert_eq!(w.triangles, vec![[0, 1, 2], [0, 2, 3]]);
         assert_eq!(weld(&w), w);
+    }
+
+    /// Welding while reading gives what welding the unwelded mesh gives, through table
+    /// growth and −0.0.
+    #[test]
+    fn welder_matches_weld() {
+        let mut unwelded = Mesh::new();
+        let mut welder = Welder::new(1);
+        let mut tris = Vec::new();
+        for t in 0..500u32 {
+            let mut tri = [0u32; 3];
+            for (c, v) in tri.iter_mut().enumerate() {
+                let x = ((t * 7 + c as u32 * 13) % 97) as f64;
+                let p = [if x == 0.0 { -0.0 } else { x }, (t % 5) as f64, 0.5];
+                unwelded.positions.push(p);
+                *v = welder.vertex(p);
+            }
+            unwelded.triangles.push([3 * t, 3 * t + 1, 3 * t + 2]);
+            tris.push(tri);
+        }
+        let w = weld(&unwelded);
+        assert_eq!(welder.positions, w.positions);
+        assert_eq!(tris, w.triangles);
     }
 }

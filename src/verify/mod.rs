@@ -183,6 +183,22 @@ pub fn verify(input: &Mesh, dfam: Option<&Dfam>) -> Verification {
 /// Verify a mesh with the DFAM limits of a spec, reading struts from the lattice's
 /// skeleton when it is given (the build path).
 pub fn verify_with(input: &Mesh, dfam: Option<&Dfam>, skeleton: Option<&Skeleton>) -> Verification {
+    verify_counted(input, input.positions.len(), dfam, skeleton)
+}
+
+/// Verify a mesh read welded (`mesh::io::read_mesh_welded`) whose file held
+/// `input_vertices` vertices: the same answer as `verify` of the mesh as read, without
+/// holding the unwelded copy.
+pub fn verify_welded(mesh: &Mesh, input_vertices: usize, dfam: Option<&Dfam>) -> Verification {
+    verify_counted(mesh, input_vertices, dfam, None)
+}
+
+fn verify_counted(
+    input: &Mesh,
+    input_vertices: usize,
+    dfam: Option<&Dfam>,
+    skeleton: Option<&Skeleton>,
+) -> Verification {
     // Borrowed when the input is already welded (a lattice is, by construction).
     let mesh = crate::mesh::weld::weld_cow(input);
     let topo = topology::Topology::new(&mesh);
@@ -279,7 +295,7 @@ pub fn verify_with(input: &Mesh, dfam: Option<&Dfam>, skeleton: Option<&Skeleton
         },
         details: Details {
             condition,
-            input_vertices: input.positions.len(),
+            input_vertices,
             components_by_vertex: comps.by_vertex,
             euler_characteristic: euler,
             inconsistent_edges: orient.inconsistent_edges.len(),

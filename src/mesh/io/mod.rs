@@ -159,6 +159,17 @@ impl InputFormat {
 /// ASCII when it starts with `solid`). A file with no triangle is an error: there is
 /// nothing to verify or print.
 pub fn read_mesh(bytes: &[u8], file_name: &str) -> Result<Mesh, MeshError> {
+    read_mesh_as(bytes, file_name, false).map(|(m, _)| m)
+}
+
+/// As [`read_mesh`], welded (`weld::weld`), with the file's vertex count: a binary STL is
+/// welded while it is read (the unwelded mesh, 72 bytes a triangle of positions, is never
+/// held); other formats are read, welded and the unwelded mesh dropped.
+pub fn read_mesh_welded(bytes: &[u8], file_name: &str) -> Result<(Mesh, usize), MeshError> {
+    read_mesh_as(bytes, file_name, true)
+}
+
+fn read_mesh_as(bytes: &[u8], file_name: &str, welded: bool) -> Result<(Mesh, usize), MeshError> {
     let format = InputFormat::from_file_name(file_name).ok_or_else(|| {
         MeshError::new(
             "unknown mesh format: the file name should end in .stl, .obj, .ply, .off or .3mf",
@@ -168,12 +179,30 @@ pub fn read_mesh(bytes: &[u8], file_name: &str) -> Result<Mesh, MeshError> {
         return Err(MeshError::new("the file is empty"));
     }
     let mesh = match format {
+        InputFormat::Stl if welded => {
+            let (m, n) = stl::read_stl_welded(bytes)?;
+            return finish(m, n);
+        }
         InputFormat::Stl => stl::read_stl(bytes)?,
         InputFormat::Obj => obj::read_obj(bytes)?,
         InputFormat::Ply => ply::read_ply(bytes)?,
         InputFormat::Off => off::read_off(bytes)?,
         InputFormat::ThreeMf => threemf::read_3mf(bytes)?,
     };
+    let n = mesh.positions.len();
+    // Checked as read (unused vertices too), then welded.
+    let (mesh, n) = finish(mesh, n)?;
+    if welded {
+        if let std::borrow::Cow::Owned(w) = super::weld::weld_cow(&mesh) {
+            return Ok((w, n));
+        }
+    }
+    Ok((mesh, n))
+}
+
+/// The checks every mesh read passes: a triangle at least, coordinates the exact
+/// predicates can decide.
+fn finish(mesh: Mesh, input_vertices: usize) -> Result<(Mesh, usize), MeshError> {
     if mesh.triangles.is_empty() {
         return Err(MeshError::new("the file holds no triangle"));
     }
@@ -190,7 +219,7 @@ pub fn read_mesh(bytes: &[u8], file_name: &str) -> Result<Mesh, MeshError> {
         .iter()
         .flatten()
         .all(|&i| (i as usize) < mesh.positions.len()));
-    Ok(mesh)
+    Ok((mesh, input_vertices))
 }
 
 /// Write a mesh in one of the output formats of LANGUAGE.md §1 (`output.mesh`).

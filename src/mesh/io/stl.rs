@@ -71,6 +71,57 @@ fn binary_count(bytes: &[u8]) -> Option<u32> {
     Some(u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
 }
 
+/// As [`read_stl`], welded (as `weld::weld` would weld it) while it is read when the file
+/// is binary: the unwelded mesh (three vertices a triangle) is never held. With the file's
+/// vertex count (three a triangle).
+pub(crate) fn read_stl_welded(bytes: &[u8]) -> Result<(Mesh, usize), MeshError> {
+    if let Some(n) = binary_count(bytes) {
+        if HEADER + 4 + FACET * n as usize == bytes.len() {
+            return Ok((read_binary_welded(bytes, n)?, 3 * n as usize));
+        }
+    }
+    let mesh = read_stl(bytes)?;
+    let n = mesh.positions.len();
+    Ok((crate::mesh::weld::weld(&mesh), n))
+}
+
+/// A binary STL's corner `v` of triangle `t`, or the error for its first non-finite
+/// coordinate.
+fn corner(bytes: &[u8], t: usize, v: usize) -> Result<[f64; 3], MeshError> {
+    let base = HEADER + 4 + FACET * t;
+    let mut p = [0.0; 3];
+    for (k, x) in p.iter_mut().enumerate() {
+        let at = base + 12 + 12 * v + 4 * k;
+        let b = &bytes[at..at + 4];
+        *x = f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64;
+        if !x.is_finite() {
+            // Formatted only on the error path: this runs 9 times a triangle.
+            finite(
+                *x,
+                &format!("coordinate of vertex {} of triangle {t}", v + 1),
+                Location::Byte(at as u64),
+            )?;
+        }
+    }
+    Ok(p)
+}
+
+fn read_binary_welded(bytes: &[u8], n: u32) -> Result<Mesh, MeshError> {
+    let n = n as usize;
+    let mut mesh = Mesh::new();
+    reserve(&mut mesh, 0, n)?;
+    let mut welder = crate::mesh::weld::Welder::new(n / 2 + 8);
+    for t in 0..n {
+        let mut tri = [0u32; 3];
+        for (v, id) in tri.iter_mut().enumerate() {
+            *id = welder.vertex(corner(bytes, t, v)?);
+        }
+        mesh.triangles.push(tri);
+    }
+    mesh.positions = welder.positions;
+    Ok(mesh)
+}
+
 fn read_binary(bytes: &[u8], n: u32) -> Result<Mesh, MeshError> {
     let n = n as usize;
     let mut mesh = Mesh::new();

@@ -9,7 +9,8 @@
 //!
 //! Tiled, so that memory does not grow with one BVH over the whole mesh (a BVH and its
 //! build cost more than the mesh itself). The mesh's extent
-//! along its longest axis is cut into slabs of about [`SLAB_TRIANGLES`] triangles each
+//! along its longest axis is cut into slabs of about [`slab_size`] triangles each (an
+//! eighth of the mesh, within [64 Ki, 1 M])
 //! (boundaries from a histogram of the triangles' box minima, so a dense region gets thin
 //! slabs). A slab's set is every triangle whose f64 box meets the slab (a triangle across a
 //! boundary is in both: the halo); one small BVH per slab gives its candidate pairs. A pair
@@ -35,10 +36,25 @@ use crate::verify::exact::{intersect_beyond_shared, shared, Shared};
 use obvhs::aabb::Aabb;
 use std::collections::BTreeMap;
 
-/// Triangles per slab (the target; the histogram makes it approximate). 1 M triangles keep
-/// a slab's BVH and its build near 0.25 GB, while the slabs stay thick enough that the halo
-/// (triangles in two slabs) is a small fraction and each BVH keeps both cores busy.
+/// Triangles per slab at most (the target; the histogram makes it approximate). 1 M
+/// triangles keep a slab's BVH and its build near 0.25 GB, while the slabs stay thick
+/// enough that the halo (triangles in two slabs) is a small fraction and each BVH keeps
+/// both cores busy.
 pub const SLAB_TRIANGLES: usize = 1_000_000;
+
+/// A mesh is cut into at least this many slabs (when they hold [`SLAB_MIN`] or more
+/// each): a slab's BVH and its build cost about 265 bytes a triangle of the slab, so one
+/// slab over a mesh of 1 M triangles would cost more than everything else the verifier
+/// holds; an eighth of it costs about 33 bytes a triangle of the mesh.
+const SLABS_AT_LEAST: usize = 8;
+
+/// Triangles per slab at least.
+const SLAB_MIN: usize = 65_536;
+
+/// The slab size `check` uses for `n` triangles.
+pub fn slab_size(n: usize) -> usize {
+    (n / SLABS_AT_LEAST).clamp(SLAB_MIN, SLAB_TRIANGLES)
+}
 
 /// Bins of the histogram that places slab boundaries.
 const HISTOGRAM_BINS: usize = 1 << 16;
@@ -117,7 +133,7 @@ impl SelfIntersection {
     /// `skip[t]` marks triangles to leave out (degenerate ones); `copies` lists duplicate
     /// triangles as `(first, copy)` (`checks::duplicates`).
     pub fn check(mesh: &Mesh, skip: &[bool], copies: &[(u32, u32)]) -> Self {
-        Self::check_tiled(mesh, skip, copies, SLAB_TRIANGLES)
+        Self::check_tiled(mesh, skip, copies, slab_size(mesh.triangles.len()))
     }
 
     /// As `check`, with slabs of about `per_slab` triangles (tests use small slabs to show
