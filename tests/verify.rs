@@ -1118,8 +1118,10 @@ mod hostile {
         assert!(t < Duration::from_secs(30), "{t:?}");
     }
 
-    /// A sparse 1 GB binary STL (20 M triangles) under a 2.5 GB cap: the reader's
-    /// allocations are fallible, so it is an error, not an abort (item 6).
+    /// A sparse 1 GB binary STL (20 M triangles) under a 1.2 GB cap (the file's bytes and
+    /// its 240 MB of triangles do not fit; the reader welds as it reads, so the unwelded
+    /// vertices are never needed): the reader's allocations are fallible, so it is an
+    /// error, not an abort (item 6).
     #[test]
     fn sparse_stl_beyond_memory_is_an_error() {
         let dir = tempfile::tempdir().unwrap();
@@ -1133,7 +1135,7 @@ mod hostile {
             f.seek(SeekFrom::Start(80)).unwrap();
             f.write_all(&n.to_le_bytes()).unwrap();
         }
-        let (code, _, err, t) = run_path(&path, Some(2_500_000));
+        let (code, _, err, t) = run_path(&path, Some(1_200_000));
         assert_eq!(code, Some(2), "{err}");
         assert!(flat(&err).contains("not enough memory"), "{err}");
         assert!(!flat(&err).contains("memory allocation of"), "{err}");

@@ -6,6 +6,7 @@
 use super::Mesh;
 use rayon::prelude::*;
 use std::borrow::Cow;
+use std::collections::TryReserveError;
 
 /// The key of a position: its coordinates' bits, with −0.0 mapped to +0.0.
 fn key(p: &[f64; 3]) -> [u64; 3] {
@@ -91,7 +92,7 @@ pub fn weld_cow(mesh: &Mesh) -> Cow<'_, Mesh> {
 /// whose vertex list is its triangles' corners in order (an STL file), the result is what
 /// [`weld`] gives for the unwelded mesh, without ever holding the unwelded one. The table
 /// holds vertex numbers only (4 bytes a slot, at most half full), the keys are read back
-/// from the positions.
+/// from the positions. Its memory is reserved fallibly (the sizes come from the input).
 pub struct Welder {
     pub positions: Vec<[f64; 3]>,
     table: Vec<u32>,
@@ -112,15 +113,15 @@ fn slot(k: &[u64; 3], mask: usize) -> usize {
 
 impl Welder {
     /// Room for about `vertices` distinct positions before the table grows.
-    pub fn new(vertices: usize) -> Welder {
-        Welder {
+    pub fn new(vertices: usize) -> Result<Welder, TryReserveError> {
+        Ok(Welder {
             positions: Vec::new(),
-            table: vec![EMPTY; (2 * vertices.max(8)).next_power_of_two()],
-        }
+            table: empty_table((2 * vertices.max(8)).next_power_of_two())?,
+        })
     }
 
     /// The number of position `p` (−0.0 stored as +0.0).
-    pub fn vertex(&mut self, p: [f64; 3]) -> u32 {
+    pub fn vertex(&mut self, p: [f64; 3]) -> Result<u32, TryReserveError> {
         let k = key(&p);
         let mask = self.table.len() - 1;
         let mut i = slot(&k, mask);
@@ -130,22 +131,25 @@ impl Welder {
                 break;
             }
             if key(&self.positions[v as usize]) == k {
-                return v;
+                return Ok(v);
             }
             i = (i + 1) & mask;
         }
         let id = self.positions.len() as u32;
+        if self.positions.len() == self.positions.capacity() {
+            self.positions.try_reserve(self.positions.len().max(1024))?;
+        }
         self.table[i] = id;
         self.positions
             .push(p.map(|x| if x == 0.0 { 0.0 } else { x }));
         if 2 * self.positions.len() > self.table.len() {
-            self.grow();
+            self.grow()?;
         }
-        id
+        Ok(id)
     }
 
-    fn grow(&mut self) {
-        let mut table = vec![EMPTY; 2 * self.table.len()];
+    fn grow(&mut self) -> Result<(), TryReserveError> {
+        let mut table = empty_table(2 * self.table.len())?;
         let mask = table.len() - 1;
         for (id, p) in self.positions.iter().enumerate() {
             let mut i = slot(&key(p), mask);
@@ -155,7 +159,15 @@ impl Welder {
             table[i] = id as u32;
         }
         self.table = table;
+        Ok(())
     }
+}
+
+fn empty_table(n: usize) -> Result<Vec<u32>, TryReserveError> {
+    let mut t = Vec::new();
+    t.try_reserve_exact(n)?;
+    t.resize(n, EMPTY);
+    Ok(t)
 }
 
 #[cfg(test)]
@@ -186,7 +198,7 @@ mod tests {
     #[test]
     fn welder_matches_weld() {
         let mut unwelded = Mesh::new();
-        let mut welder = Welder::new(1);
+        let mut welder = Welder::new(1).unwrap();
         let mut tris = Vec::new();
         for t in 0..500u32 {
             let mut tri = [0u32; 3];
@@ -194,7 +206,7 @@ mod tests {
                 let x = ((t * 7 + c as u32 * 13) % 97) as f64;
                 let p = [if x == 0.0 { -0.0 } else { x }, (t % 5) as f64, 0.5];
                 unwelded.positions.push(p);
-                *v = welder.vertex(p);
+                *v = welder.vertex(p).unwrap();
             }
             unwelded.triangles.push([3 * t, 3 * t + 1, 3 * t + 2]);
             tris.push(tri);

@@ -110,11 +110,16 @@ fn read_binary_welded(bytes: &[u8], n: u32) -> Result<Mesh, MeshError> {
     let n = n as usize;
     let mut mesh = Mesh::new();
     reserve(&mut mesh, 0, n)?;
-    let mut welder = crate::mesh::weld::Welder::new(n / 2 + 8);
+    let fail = |_| {
+        MeshError::new(format!(
+            "not enough memory to read the vertices of {n} triangles (the size this file declares)"
+        ))
+    };
+    let mut welder = crate::mesh::weld::Welder::new(n / 2 + 8).map_err(fail)?;
     for t in 0..n {
         let mut tri = [0u32; 3];
         for (v, id) in tri.iter_mut().enumerate() {
-            *id = welder.vertex(corner(bytes, t, v)?);
+            *id = welder.vertex(corner(bytes, t, v)?).map_err(fail)?;
         }
         mesh.triangles.push(tri);
     }
