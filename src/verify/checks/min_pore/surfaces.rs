@@ -107,13 +107,16 @@ fn box_distance(a: &Node, b: &Node) -> f64 {
     s.sqrt()
 }
 
-fn triangle_box(p: &[[f64; 3]; 3]) -> ([f64; 3], [f64; 3]) {
+/// A triangle's f64 box: (minimum, maximum).
+type Aabb = ([f64; 3], [f64; 3]);
+
+fn triangle_box(p: &[[f64; 3]; 3]) -> Aabb {
     let lo = [0, 1, 2].map(|k| p[0][k].min(p[1][k]).min(p[2][k]));
     let hi = [0, 1, 2].map(|k| p[0][k].max(p[1][k]).max(p[2][k]));
     (lo, hi)
 }
 
-fn f64_box_distance(a: &([f64; 3], [f64; 3]), b: &([f64; 3], [f64; 3])) -> f64 {
+fn f64_box_distance(a: &Aabb, b: &Aabb) -> f64 {
     let mut s = 0.0f64;
     for k in 0..3 {
         let g = (a.0[k] - b.1[k]).max(b.0[k] - a.1[k]);
@@ -132,8 +135,7 @@ fn beyond(lb: f64, cut: f64) -> bool {
 /// The tree over `tris` (reordered in place; node ranges are `base +` positions in
 /// `tris`), appended to `nodes` in preorder: a node's first child follows it.
 fn build_tree(mesh: &Mesh, tris: &mut [u32], base: u32, nodes: &mut Vec<Node>) {
-    // (triangle, centroid, box)
-    let mut items: Vec<(u32, [f64; 3], ([f64; 3], [f64; 3]))> = tris
+    let mut items: Vec<(u32, [f64; 3], Aabb)> = tris
         .iter()
         .map(|&t| {
             let p = mesh.triangle_points(t as usize);
@@ -516,7 +518,7 @@ impl<'a> Surfaces<'a> {
 struct Probe {
     t: u32,
     p: [[f64; 3]; 3],
-    bx: ([f64; 3], [f64; 3]),
+    bx: Aabb,
     plane: std::cell::Cell<Option<([f64; 3], f64)>>,
 }
 
