@@ -5,9 +5,9 @@
 
 use super::progress::Bars;
 use crate::diag::{Diagnostic, Failure};
-use crate::mesh::io::read_mesh;
+use crate::mesh::io::read_mesh_welded;
 use crate::pipeline::{Observer, Stage};
-use crate::verify::{verify_reporting, Verification};
+use crate::verify::{verify_welded, Verification};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -20,7 +20,8 @@ pub fn verify(mesh_path: &Path, spec: Option<&Path>, json: bool) -> Result<u8, F
     let name = mesh_path.display().to_string();
     bars.progress(Stage::Verify, 0, 0, &format!("reading {name}"));
     let bytes = super::io::read_bytes(mesh_path)?;
-    let mesh = read_mesh(&bytes, &name).map_err(|e| {
+    // Welded as it is read: the unwelded mesh is never held beside the verifier's data.
+    let (mesh, input_vertices) = read_mesh_welded(&bytes, &name).map_err(|e| {
         Failure::input(
             Diagnostic::error(
                 "fgl::mesh::unreadable",
@@ -34,7 +35,7 @@ pub fn verify(mesh_path: &Path, spec: Option<&Path>, json: bool) -> Result<u8, F
     })?;
     drop(bytes);
     let sink = |done: u64, total: u64, pass: &str| bars.progress(Stage::Verify, done, total, pass);
-    let v = verify_reporting(&mesh, dfam.as_ref(), None, Some(&sink));
+    let v = verify_welded(&mesh, input_vertices, dfam.as_ref(), Some(&sink));
     bars.finished(Stage::Verify);
     let text = if json {
         let mut s =

@@ -197,15 +197,44 @@ pub fn verify_reporting(
     skeleton: Option<&Skeleton>,
     sink: Option<crate::progress::Sink>,
 ) -> Verification {
-    let passes = Passes::of(input, dfam, skeleton);
-    let meter = crate::progress::Meter::new(passes.total(), sink);
-    let v = verify_metered(input, dfam, skeleton, &Progress::new(&passes, &meter));
-    meter.finish();
-    v
+    verify_metered(input, input.positions.len(), dfam, skeleton, sink)
+}
+
+/// Verify a mesh read welded (`mesh::io::read_mesh_welded`) whose file held
+/// `input_vertices` vertices: the same answer as `verify` of the mesh as read, without
+/// holding the unwelded copy; `sink` as for [`verify_reporting`].
+pub fn verify_welded(
+    mesh: &Mesh,
+    input_vertices: usize,
+    dfam: Option<&Dfam>,
+    sink: Option<crate::progress::Sink>,
+) -> Verification {
+    verify_metered(mesh, input_vertices, dfam, None, sink)
 }
 
 fn verify_metered(
     input: &Mesh,
+    input_vertices: usize,
+    dfam: Option<&Dfam>,
+    skeleton: Option<&Skeleton>,
+    sink: Option<crate::progress::Sink>,
+) -> Verification {
+    let passes = Passes::of(input, dfam, skeleton);
+    let meter = crate::progress::Meter::new(passes.total(), sink);
+    let v = verify_passes(
+        input,
+        input_vertices,
+        dfam,
+        skeleton,
+        &Progress::new(&passes, &meter),
+    );
+    meter.finish();
+    v
+}
+
+fn verify_passes(
+    input: &Mesh,
+    input_vertices: usize,
     dfam: Option<&Dfam>,
     skeleton: Option<&Skeleton>,
     progress: &Progress,
@@ -299,7 +328,7 @@ fn verify_metered(
         },
         details: Details {
             condition,
-            input_vertices: input.positions.len(),
+            input_vertices,
             components_by_vertex: comps.by_vertex,
             euler_characteristic: euler,
             inconsistent_edges: orient.inconsistent_edges.len(),
