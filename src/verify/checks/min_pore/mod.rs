@@ -404,7 +404,7 @@ mod tests {
         let skip = vec![false; mesh.triangles.len()];
         let runs: Vec<MinPore> = [0.01, 0.3, 10.0, 1e300, f64::MAX]
             .iter()
-            .map(|&l| MinPore::check(&mesh, &skip, &st, l))
+            .map(|&l| MinPore::check(&mesh, &skip, &st, l, &|_| {}))
             .collect();
         let work = runs[0].work;
         assert!(work.triangle_pairs > 0 && work.box_pairs > 0, "{work:?}");
@@ -421,7 +421,7 @@ mod tests {
             assert_eq!(r.narrow, runs[2].narrow);
         }
         // The narrow struts at a limit are those whose nearest gap is below it.
-        let mid = MinPore::check(&mesh, &skip, &st, gap.width * 1.5);
+        let mid = MinPore::check(&mesh, &skip, &st, gap.width * 1.5, &|_| {});
         assert_eq!(mid.work, work);
         assert!(mid.narrow_struts > 0 && mid.narrow_struts <= runs[2].narrow_struts);
         assert_eq!(mid.smallest, Some(gap));
