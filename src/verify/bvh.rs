@@ -283,8 +283,9 @@ impl TriangleBvh {
     }
 
     /// [`Self::self_pairs`], adding to `counted.0` the primitives below position
-    /// `counted.1` of the build's list as their leaf is joined with itself (each leaf is,
-    /// once, during the walk; so the count ends at that number). It changes nothing else.
+    /// `counted.1` of the build's list as their leaf is joined with itself (every leaf is,
+    /// exactly once, during the walk, so the count ends at that number). It changes
+    /// nothing else.
     pub fn self_pairs_counted(
         &self,
         cap: usize,
