@@ -78,11 +78,7 @@ fn support(name: &str, nodes: Vec<usize>, fix: [bool; 3]) -> Support {
 }
 
 fn load(name: &str, nodes: Vec<usize>, force: [f64; 3]) -> Load {
-    Load {
-        name: name.into(),
-        nodes,
-        force,
-    }
+    Load::equal(name, nodes, force)
 }
 
 /// Supports that hold rigid motion but let a bar contract freely: x on the face x = 0,

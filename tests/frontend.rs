@@ -88,9 +88,9 @@ fn paper_example_numbers() {
         // Fixed face x = 0: (ny + 1) × (nz + 1) nodes.
         assert_eq!(d.supports[0].nodes.len(), 11 * 2, "{file}");
         assert_eq!(d.supports[0].fix, [true; 3]);
-        // The lower free edge: two nodes, 10 N shared.
+        // The lower free edge: two nodes, one segment, 10 N shared by half lengths.
         assert_eq!(d.loads[0].nodes.len(), 2, "{file}");
-        assert_eq!(d.loads[0].force_per_node(), [0.0, -5.0, 0.0]);
+        assert!(d.loads[0].node_forces().all(|(_, f)| f == [0.0, -5.0, 0.0]));
         assert_eq!(
             d.lattice.grading,
             fglc::ir::Grading::Density {
@@ -109,7 +109,8 @@ fn paper_example_numbers() {
             format!("grid {nx} x {ny} x 1 voxels of 1 mm"),
             "support root: 22 nodes".to_string(),
             "load tip: 2 nodes".to_string(),
-            "total force [0, -10, 0] N, per node [0, -5, 0] N".to_string(),
+            "total force [0, -10, 0] N, case default".to_string(),
+            "share 1/2 = [0, -5, 0] N on 2 nodes:".to_string(),
             "material: youngs_modulus 21000 MPa, poisson_ratio 0.3".to_string(),
             "grading density(min 0.2, max 0.62)".to_string(),
         ] {

@@ -4,8 +4,8 @@
 //! (included there with `#[path]`, so this file uses the library's public API only).
 
 use fglc::ir::{
-    CellKind, Design, Dfam, Grading, Grid, Lattice, Load, Material, MeshFormat, Optimize, Output,
-    Support, Trim, VoxelKind,
+    Case, CellKind, Design, Dfam, Grading, Grid, Lattice, Load, Material, MeshFormat, Optimize,
+    Output, Support, Trim, VoxelKind,
 };
 use std::path::PathBuf;
 
@@ -40,10 +40,12 @@ pub fn cantilever(nx: usize, ny: usize, nz: usize) -> Design {
             nodes: root,
             fix: [true; 3],
         }],
-        loads: vec![Load {
-            name: "tip".into(),
-            nodes: tip,
-            force: [0.0, -((nz + 1) as f64), 0.0],
+        // top3d loads every tip node fully: equal shares (a `box` selection in the
+        // specs), not the tributary lengths of an `edge`.
+        loads: vec![Load::equal("tip", tip, [0.0, -((nz + 1) as f64), 0.0])],
+        cases: vec![Case {
+            name: "default".into(),
+            weight: 1.0,
         }],
         optimize: Some(Optimize {
             target_density: 0.3,

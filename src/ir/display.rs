@@ -95,6 +95,51 @@ fn node_bounds(grid: &Grid, nodes: &[usize]) -> String {
     )
 }
 
+fn gcd(a: u64, b: u64) -> u64 {
+    if b == 0 {
+        a
+    } else {
+        gcd(b, a % b)
+    }
+}
+
+/// A load's nodes grouped by their share (ascending), each group with its share of the
+/// total as a reduced fraction, the force on each of its nodes and its node list.
+fn write_shares(f: &mut fmt::Formatter<'_>, l: &Load) -> fmt::Result {
+    let total = l.total_weight();
+    let forces: Vec<(usize, [f64; 3])> = l.node_forces().collect();
+    let mut weights: Vec<f64> = l.weights.clone();
+    weights.sort_by(f64::total_cmp);
+    weights.dedup();
+    for w in weights {
+        let nodes: Vec<usize> = l
+            .nodes
+            .iter()
+            .zip(&l.weights)
+            .filter(|(_, x)| **x == w)
+            .map(|(n, _)| *n)
+            .collect();
+        let per = forces
+            .iter()
+            .zip(&l.weights)
+            .find(|(_, x)| **x == w)
+            .map_or([0.0; 3], |(p, _)| p.1);
+        let (a, b) = (w as u64, total as u64);
+        let d = gcd(a, b).max(1);
+        writeln!(
+            f,
+            "  share {}/{} = {} N on {} node{}:",
+            a / d,
+            b / d,
+            vec3(per),
+            nodes.len(),
+            if nodes.len() == 1 { "" } else { "s" }
+        )?;
+        f.write_str(&node_list(&nodes, "    "))?;
+    }
+    Ok(())
+}
+
 impl fmt::Display for Design {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         self.write_grid(f)?;
@@ -184,16 +229,33 @@ impl Design {
             f.write_str(&node_list(&s.nodes, "    "))?;
         }
         for l in &self.loads {
+            let case = self.cases.get(l.case).map_or("?", |c| c.name.as_str());
             writeln!(
                 f,
-                "load {}: {} nodes ({}), total force {} N, per node {} N",
+                "load {}: {} nodes ({}), total force {} N, case {}",
                 l.name,
                 l.nodes.len(),
                 node_bounds(g, &l.nodes),
                 vec3(l.force),
-                vec3(l.force_per_node())
+                case
             )?;
-            f.write_str(&node_list(&l.nodes, "    "))?;
+            write_shares(f, l)?;
+        }
+        for c in &self.cases {
+            let loads: Vec<&str> = self
+                .loads
+                .iter()
+                .enumerate()
+                .filter(|(_, l)| self.cases.get(l.case) == Some(c))
+                .map(|(_, l)| l.name.as_str())
+                .collect();
+            writeln!(
+                f,
+                "case {}: weight {}, loads {}",
+                c.name,
+                num(c.weight),
+                loads.join(" ")
+            )?;
         }
         Ok(())
     }

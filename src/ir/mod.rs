@@ -24,6 +24,9 @@ pub struct Design {
     pub material: Material,
     pub supports: Vec<Support>,
     pub loads: Vec<Load>,
+    /// The load cases, sorted by name; every load names one by index, every case has a
+    /// load. A design without loads has none.
+    pub cases: Vec<Case>,
     pub optimize: Option<Optimize>,
     pub lattice: Lattice,
     pub dfam: Dfam,
@@ -203,22 +206,67 @@ pub struct Support {
     pub fix: [bool; 3],
 }
 
-/// A total force shared equally by the nodes of a selection.
+/// A total force shared by the nodes of a selection in proportion to their weights.
+///
+/// The weights are LANGUAGE.md's shares: on a `face`, the number of quarter voxel faces a
+/// node gets (each face of a non-void voxel lying on that face of the grid box gives a
+/// quarter of its area to each of its four corners: 1 at a corner of a flat face, 4
+/// inside); on an `edge`, the number of half voxel edges (each segment of the edge along a
+/// non-void voxel gives half its length to each end: 1 at an end, 2 inside); on a `point`
+/// or `box`, 1 each (equal shares). Whole numbers, so the shares are exact and a load of
+/// equal weights gives each node exactly `force / n`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Load {
     pub name: String,
     /// Node indices, ascending, no duplicates, non-empty.
     pub nodes: Vec<usize>,
+    /// One weight per node (same order), each a whole number ≥ 1.
+    pub weights: Vec<f64>,
     /// Total force on the selection, N.
     pub force: [f64; 3],
+    /// Index of the load case this load belongs to, in [`Design::cases`].
+    pub case: usize,
 }
 
 impl Load {
-    /// The force on each node of the selection, N.
-    pub fn force_per_node(&self) -> [f64; 3] {
-        let n = self.nodes.len().max(1) as f64;
-        [self.force[0] / n, self.force[1] / n, self.force[2] / n]
+    /// A load whose nodes share the force equally.
+    pub fn equal(name: &str, nodes: Vec<usize>, force: [f64; 3]) -> Load {
+        Load {
+            name: name.to_string(),
+            weights: vec![1.0; nodes.len()],
+            nodes,
+            force,
+            case: 0,
+        }
     }
+
+    /// The sum of the weights (exact: whole numbers).
+    pub fn total_weight(&self) -> f64 {
+        self.weights.iter().sum()
+    }
+
+    /// Whether every node gets the same share.
+    pub fn equal_shares(&self) -> bool {
+        self.weights.windows(2).all(|w| w[0] == w[1])
+    }
+
+    /// The force on each node of the selection (N), in node order: `force · w / Σw`.
+    pub fn node_forces(&self) -> impl Iterator<Item = (usize, [f64; 3])> + '_ {
+        let total = self.total_weight().max(1.0);
+        self.nodes
+            .iter()
+            .zip(&self.weights)
+            .map(move |(&n, &w)| (n, self.force.map(|f| f * w / total)))
+    }
+}
+
+/// A load case: the loads that act together in one elastic problem, and its weight in
+/// the optimizer's objective (the weighted sum of the cases' compliances).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Case {
+    pub name: String,
+    /// > 0; 1 unless a `case` block says otherwise.
+    pub weight: f64,
 }
 
 /// SIMP compliance minimisation settings.

@@ -1,6 +1,6 @@
 //! `support NAME` and `load NAME` blocks: the boundary conditions. Names are unique per
 //! kind; selections are resolved by `select.rs`; a load's force is the total on its
-//! selection and must not be zero.
+//! selection (shared by the nodes' weights, `select.rs`) and must not be zero.
 
 use super::table::{FIX, FORCE, LOAD_ON, MIN_FORCE_N, SUPPORT_ON};
 use super::values::{num, Dim};
@@ -52,7 +52,7 @@ impl Lowerer {
         let owner = block_title(b);
         let nodes = self.value(&keys, &SUPPORT_ON).and_then(|v| {
             let grid = self.grid?;
-            self.selection(v, &owner, grid)
+            self.selection(v, &owner, grid).map(|p| p.nodes)
         });
         let fix = self.value(&keys, &FIX).and_then(|v| self.fix(v));
         Some(Support {
@@ -149,10 +149,13 @@ impl Lowerer {
             }
             Some(f)
         });
+        let picked = nodes?;
         Some(Load {
             name: b.name.as_ref()?.name.clone(),
-            nodes: nodes?,
+            nodes: picked.nodes,
+            weights: picked.weights,
             force: force?,
+            case: 0,
         })
     }
 }

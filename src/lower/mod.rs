@@ -183,13 +183,23 @@ impl Lowerer {
                 self.held(&top, sup, grid);
             }
         }
+        let loads = loads?;
+        let cases = if loads.is_empty() {
+            Vec::new()
+        } else {
+            vec![Case {
+                name: "default".into(),
+                weight: 1.0,
+            }]
+        };
         Some(Design {
             name: spec.name.name.clone(),
             grid: self.grid?,
             voxels: std::mem::take(&mut self.kinds),
             material: material?,
             supports: supports?,
-            loads: loads?,
+            loads,
+            cases,
             optimize,
             lattice: lattice?,
             dfam: dfam?,

@@ -1,5 +1,17 @@
-//! Selections (`face`, `edge`, `point`, `box`) resolved to optimizer grid nodes, and the
-//! rule that nodes touching only void voxels are dropped.
+//! Selections (`face`, `edge`, `point`, `box`) resolved to optimizer grid nodes, the rule
+//! that nodes touching only void voxels are dropped, and each node's share of a load on
+//! the selection (LANGUAGE.md `load.force`).
+//!
+//! Shares: a `face` load is a uniform traction on the material of that face of the grid
+//! box — the faces of the non-void (design or solid) voxels that lie on it; each such
+//! voxel face gives a quarter of its area to each of its corners, so a node's weight is
+//! the number of non-void voxels around it (1 at a corner of a flat face, 2 along its
+//! rim, 4 inside; fewer beside a void). An `edge` load is a uniform line load on the
+//! segments of the edge along non-void voxels, half of each segment to each end, so a
+//! node's weight is again the number of non-void voxels around it (1 at an end, 2
+//! inside). `point` and `box` selections share equally (weight 1 each): a `box` is the
+//! way to put equal forces on the nodes of a line or a patch, as top3d does on its
+//! cantilever's tip edge.
 
 use super::values::{list_all, num, Dim};
 use super::Lowerer;
@@ -22,10 +34,18 @@ struct Face {
     max: bool,
 }
 
+/// The nodes of a selection and their load weights (see the module doc).
+pub(super) struct Picked {
+    /// Ascending, none touching only void voxels, non-empty.
+    pub nodes: Vec<usize>,
+    /// One whole number ≥ 1 per node.
+    pub weights: Vec<f64>,
+}
+
 impl Lowerer {
     /// Resolve the selection `v` of the block `key` (e.g. "support `root`") to node indices,
-    /// ascending.
-    pub(super) fn selection(&mut self, v: &Value, key: &str, grid: Grid) -> Option<Vec<usize>> {
+    /// ascending, with their load weights.
+    pub(super) fn selection(&mut self, v: &Value, key: &str, grid: Grid) -> Option<Picked> {
         let ValueKind::Call { name, args } = &v.kind else {
             self.err(
                 Diagnostic::error(
@@ -67,9 +87,24 @@ impl Lowerer {
             .filter(|&n| touches_material(grid, &self.kinds, n))
             .collect();
         if kept.is_empty() {
-            return self.empty_selection(v, key, total);
+            self.empty_selection(v, key, total);
+            return None;
         }
-        Some(kept)
+        let by_measure = matches!(name.name.as_str(), "face" | "edge");
+        let weights = kept
+            .iter()
+            .map(|&n| {
+                if by_measure {
+                    material_around(grid, &self.kinds, n) as f64
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        Some(Picked {
+            nodes: kept,
+            weights,
+        })
     }
 
     /// `face(F)`: the nodes on that face of the grid box.
@@ -157,7 +192,8 @@ impl Lowerer {
             let first = ((lo[a] - tol) / grid.voxel).ceil().max(0.0);
             let last = ((hi[a] + tol) / grid.voxel).floor().min(n[a] as f64);
             if first > last {
-                return self.empty_selection(v, key, 0);
+                self.empty_selection(v, key, 0);
+                return None;
             }
             ilo[a] = first as usize;
             ihi[a] = last as usize;
@@ -165,7 +201,7 @@ impl Lowerer {
         Some(node_range(grid, ilo, ihi))
     }
 
-    fn empty_selection(&mut self, v: &Value, key: &str, before_void: usize) -> Option<Vec<usize>> {
+    fn empty_selection(&mut self, v: &Value, key: &str, before_void: usize) {
         let (label, help) = if before_void > 0 {
             (
                 format!("all {before_void} nodes of this selection touch only void voxels"),
@@ -185,7 +221,6 @@ impl Lowerer {
             .with_label(v.span, label)
             .with_help(help),
         );
-        None
     }
 
     fn selection_arity(&mut self, v: &Value, form: &str) {
@@ -241,6 +276,20 @@ fn node_range(grid: Grid, lo: [usize; 3], hi: [usize; 3]) -> Vec<usize> {
         }
     }
     out
+}
+
+/// The number of non-void voxels around node `n` (0 to 8). For a node on a face of the
+/// grid box every voxel around it has a face on that face with the node at its corner,
+/// and for a node on an edge every voxel around it has a segment of that edge: this is
+/// the node's load weight on a `face` or an `edge`.
+fn material_around(grid: Grid, kinds: &[VoxelKind], n: usize) -> usize {
+    let (i, j, k) = grid.node_ijk(n);
+    grid.dims()
+        .voxels_around(i, j, k)
+        .into_iter()
+        .flatten()
+        .filter(|&v| kinds.get(v).is_some_and(|kd| *kd != VoxelKind::Void))
+        .count()
 }
 
 /// Does node `n` touch at least one voxel that is not void?

@@ -137,10 +137,89 @@ fn selections_resolve_to_nodes() {
     assert_eq!(d.loads[0].nodes, vec![g.node_index(20, 0, 0)]);
     // Two node columns (x = 10, 11) × 11 rows × 2 layers.
     assert_eq!(d.loads[1].nodes.len(), 2 * 11 * 2);
-    assert_eq!(d.loads[1].force_per_node(), [0.0, 0.0, 4.0 / 44.0]);
+    assert!(d.loads[1].equal_shares(), "a box shares equally");
+    assert!(d.loads[1]
+        .node_forces()
+        .all(|(_, f)| f == [0.0, 0.0, 4.0 / 44.0]));
     assert_eq!(d.loads[2].nodes.len(), 21 * 11);
     for l in &d.loads {
         assert!(l.nodes.windows(2).all(|w| w[0] < w[1]), "ascending, unique");
+    }
+}
+
+/// The force on each node of load `l`, by node `(i, j, k)`.
+fn shares(d: &Design, l: usize) -> BTreeMap<(usize, usize, usize), [f64; 3]> {
+    d.loads[l]
+        .node_forces()
+        .map(|(n, f)| (d.grid.node_ijk(n), f))
+        .collect()
+}
+
+/// A uniform traction on a 2 × 2 voxel face: the 9 nodes get their tributary areas, a
+/// quarter voxel face per voxel around them — corners 1/16 of the total, rim midpoints
+/// 2/16, the centre 4/16.
+#[test]
+fn face_loads_share_by_tributary_area() {
+    let text = spec("", "")
+        .replace("size = [20 mm, 10 mm, 1 mm]", "size = [2 mm, 2 mm, 1 mm]")
+        .replace(
+            "load tip { on = edge(x_max, y_min)  force = [0 N, -10 N, 0 N] }",
+            "load top { on = face(z_max)  force = [0 N, 3.2 N, -16 N] }",
+        );
+    let (d, _) = ok(&text);
+    let got = shares(&d, 0);
+    assert_eq!(got.len(), 9);
+    for ((i, j, k), f) in got {
+        assert_eq!(k, 1);
+        let rim = |c: usize| c == 1;
+        let share = match (rim(i), rim(j)) {
+            (false, false) => 1.0 / 16.0,
+            (true, true) => 4.0 / 16.0,
+            _ => 2.0 / 16.0,
+        };
+        assert_eq!(f, [0.0, 3.2 * share, -16.0 * share], "node ({i}, {j}, {k})");
+    }
+    let sum: f64 = d.loads[0].node_forces().map(|(_, f)| f[2]).sum();
+    assert_eq!(sum, -16.0);
+}
+
+/// A line load on an edge of 5 segments: the ends get half a segment (1/10 of the total),
+/// the 4 inner nodes a whole one (1/5).
+#[test]
+fn edge_loads_share_by_tributary_length() {
+    let text = spec("", "")
+        .replace("size = [20 mm, 10 mm, 1 mm]", "size = [4 mm, 2 mm, 5 mm]")
+        .replace("force = [0 N, -10 N, 0 N]", "force = [0 N, -10 N, 0 N]");
+    let (d, _) = ok(&text);
+    let got = shares(&d, 0);
+    let want: BTreeMap<_, _> = (0..=5)
+        .map(|k| {
+            let y = if k == 0 || k == 5 { -1.0 } else { -2.0 };
+            ((4, 0, k), [0.0, y, 0.0])
+        })
+        .collect();
+    assert_eq!(got, want);
+}
+
+/// Beside a void only the faces of material voxels carry traction: face x_max of the
+/// cantilever with voxels (19, 5..10) void keeps 5 voxel faces; the node at j = 5 is a
+/// corner of the loaded patch (1/20), the ones below it inner rim nodes (2/20).
+#[test]
+fn face_load_shares_skip_void_voxel_faces() {
+    let text = spec(
+        "void corner { box = box([19 mm, 5 mm, 0 mm], [20 mm, 10 mm, 1 mm]) }",
+        "",
+    )
+    .replace(
+        "load tip { on = edge(x_max, y_min)  force = [0 N, -10 N, 0 N] }",
+        "load side { on = face(x_max)  force = [20 N, 0 N, 0 N] }",
+    );
+    let (d, _) = ok(&text);
+    let got = shares(&d, 0);
+    assert_eq!(got.len(), 12);
+    for ((i, j, k), f) in got {
+        let want = if j == 0 || j == 5 { 1.0 } else { 2.0 };
+        assert_eq!(f, [want, 0.0, 0.0], "node ({i}, {j}, {k})");
     }
 }
 

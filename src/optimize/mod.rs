@@ -139,8 +139,7 @@ fn boundary_conditions(design: &Design) -> Result<(Vec<bool>, Vec<f64>), Vec<Dia
     }
     let mut force = vec![0.0; 3 * nodes];
     for l in &design.loads {
-        let pn = l.force_per_node();
-        for &node in l.nodes.iter().filter(|&&n| n < nodes) {
+        for (node, pn) in l.node_forces().filter(|&(n, _)| n < nodes) {
             for d in 0..3 {
                 force[3 * node + d] += pn[d];
             }
