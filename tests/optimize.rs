@@ -4,7 +4,7 @@
 use crate::common::{fglc, root};
 use crate::top3d::cantilever;
 use fglc::ir::{Design, VoxelKind};
-use fglc::optimize::{optimize, Densities};
+use fglc::optimize::{evaluate, optimize, Densities};
 use std::path::Path;
 
 fn run_with(d: &Design, threads: usize) -> Densities {
@@ -87,6 +87,79 @@ fn densities_do_not_depend_on_the_thread_count() {
     assert!(a.rho == b.rho && b.rho == c.rho);
     assert_eq!(a.history, b.history);
     assert_eq!(a.compliance.to_bits(), c.compliance.to_bits());
+}
+
+/// `design` with only the loads of case `c`, as a one-case design of weight 1.
+fn only_case(design: &Design, c: usize) -> Design {
+    let mut d = design.clone();
+    d.loads.retain(|l| l.case == c);
+    for l in &mut d.loads {
+        l.case = 0;
+    }
+    d.cases = vec![fglc::ir::Case {
+        name: design.cases[c].name.clone(),
+        weight: 1.0,
+    }];
+    d
+}
+
+/// The weighted compliance of `rho` over `design`'s cases.
+fn weighted(design: &Design, rho: &[f64]) -> f64 {
+    let c = evaluate(design, rho, 2).expect("evaluates");
+    design.cases.iter().zip(&c).map(|(k, c)| k.weight * c).sum()
+}
+
+/// The shipped two-case bracket: its design differs from each case's own optimum, and
+/// evaluated on both cases (weights 1 and 2) its weighted compliance is lower than that of
+/// either single-case design. The evaluation agrees with the optimizer's own analysis.
+#[test]
+fn two_load_cases_beat_each_single_case_design() {
+    let d = load("bracket_two_cases.fgl");
+    assert_eq!(d.cases.len(), 2);
+    let r = run(&d);
+    assert!(r.converged);
+    assert_eq!(r.case_compliances.len(), 2);
+    let both = weighted(&d, &r.rho);
+    // The reported figure is the last analysis (before the last small update).
+    assert!(
+        ((both - r.compliance) / r.compliance).abs() < 0.02,
+        "{both} vs {}",
+        r.compliance
+    );
+    for c in 0..2 {
+        let single = run(&only_case(&d, c));
+        let moved = r
+            .rho
+            .iter()
+            .zip(&single.rho)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f64, f64::max);
+        assert!(moved > 0.5, "case {c}: largest density difference {moved}");
+        let theirs = weighted(&d, &single.rho);
+        assert!(
+            both < theirs,
+            "two-case design {both} vs case `{}`'s design {theirs}",
+            d.cases[c].name
+        );
+    }
+}
+
+/// A load case's compliance from `evaluate` is the optimizer's own figure for the design
+/// it analysed: a one-iteration run analyses the initial uniform design.
+#[test]
+fn evaluate_matches_the_optimizers_analysis() {
+    let mut d = cantilever(12, 6, 2);
+    d.optimize.as_mut().unwrap().max_iterations = 1;
+    let r = run(&d);
+    let uniform: Vec<f64> = vec![0.3; d.grid.num_voxels()];
+    let c = evaluate(&d, &uniform, 1).expect("evaluates");
+    assert_eq!(c.len(), 1);
+    assert!(
+        ((c[0] - r.history[0].compliance) / c[0]).abs() < 1e-9,
+        "{c:?} vs {:?}",
+        r.history[0]
+    );
+    assert_eq!(r.case_compliances.len(), 1);
 }
 
 /// A summary of a density field for golden files: rounded figures, a histogram, the

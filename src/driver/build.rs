@@ -241,7 +241,10 @@ fn write_vti(
 /// The build report (LANGUAGE.md §3) of a pipeline result, timings left empty.
 fn report(design: &Design, built: &Built) -> BuildReport {
     let mut r = Report::new(design.name.clone());
-    r.optimizer = built.densities.as_ref().map(OptimizerReport::of);
+    r.optimizer = built
+        .densities
+        .as_ref()
+        .map(|d| OptimizerReport::of(d, &design.cases));
     r.lattice = Some(lattice_report(design, built));
     r.mesh = Some(MeshReport::of(&built.assembly.mesh));
     r.verify = Some(built.verification.verify.clone());

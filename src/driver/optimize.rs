@@ -47,7 +47,7 @@ pub fn optimize(spec: &Path, run: &RunOptions) -> Result<u8, Failure> {
     let d = &o.densities;
 
     let mut report: Report = Report::new(design.name.clone());
-    report.optimizer = Some(OptimizerReport::of(d));
+    report.optimizer = Some(OptimizerReport::of(d, &design.cases));
     report.timings_s = Timings {
         optimize: Some(o.seconds),
         ..Timings::default()

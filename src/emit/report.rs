@@ -9,8 +9,10 @@
 //! this module does not depend on those stages. The build passes the verifier's report
 //! as is (its key order kept) and the analysis as a `serde_json::Value`.
 
+use crate::ir::Case;
 use crate::optimize::Densities;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// The whole report.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -55,19 +57,47 @@ impl<V: Serialize, A: Serialize> Report<V, A> {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OptimizerReport {
     pub iterations: usize,
+    /// With load cases, the weighted sum of their compliances.
     pub compliance: f64,
     /// Mean density over the design voxels at the end.
     pub volume_fraction: f64,
     pub converged: bool,
+    /// Each load case by name: its weight and its (unweighted) compliance. Present when
+    /// the design has load cases, i.e. anything but the one implicit case `default` of
+    /// weight 1 (whose figure is `compliance` itself).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cases: Option<BTreeMap<String, CaseReport>>,
+}
+
+/// One entry of `optimizer.cases`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CaseReport {
+    pub weight: f64,
+    pub compliance: f64,
 }
 
 impl OptimizerReport {
-    pub fn of(d: &Densities) -> Self {
+    /// The report of an optimizer run on a design with these load cases.
+    pub fn of(d: &Densities, cases: &[Case]) -> Self {
+        let listed = !Case::only_the_default(cases);
         OptimizerReport {
             iterations: d.iterations,
             compliance: d.compliance,
             volume_fraction: d.volume_fraction,
             converged: d.converged,
+            cases: listed.then(|| {
+                cases
+                    .iter()
+                    .zip(&d.case_compliances)
+                    .map(|(c, &compliance)| {
+                        let r = CaseReport {
+                            weight: c.weight,
+                            compliance,
+                        };
+                        (c.name.clone(), r)
+                    })
+                    .collect()
+            }),
         }
     }
 }
@@ -145,6 +175,7 @@ mod tests {
             compliance: 1.23,
             volume_fraction: 0.3,
             converged: true,
+            cases: None,
         });
         r.lattice = Some(LatticeReport {
             central_cells: 200,
@@ -215,5 +246,43 @@ mod tests {
         assert_eq!(r.to_json(), expect);
         let back: Report = serde_json::from_str(&r.to_json()).expect("round trip");
         assert_eq!(back, r);
+    }
+
+    fn densities(compliances: Vec<f64>) -> Densities {
+        Densities {
+            grid: crate::ir::Grid::new(crate::ir::Dims::new([1, 1, 1]), 1.0),
+            rho: vec![0.3],
+            history: Vec::new(),
+            iterations: 3,
+            compliance: compliances.iter().sum(),
+            case_compliances: compliances,
+            volume_fraction: 0.3,
+            converged: true,
+        }
+    }
+
+    /// `optimizer.cases` lists each case by name with its weight and compliance; a spec
+    /// without load cases (the implicit `default` at weight 1) has no `cases` key.
+    #[test]
+    fn load_cases_are_listed_by_name() {
+        let case = |name: &str, weight: f64| Case {
+            name: name.into(),
+            weight,
+        };
+        let two = [case("braking", 2.0), case("cornering", 1.0)];
+        let o = OptimizerReport::of(&densities(vec![4.0, 1.5]), &two);
+        let json = serde_json::to_value(&o).expect("serializes");
+        assert_eq!(
+            json["cases"],
+            serde_json::json!({
+                "braking": { "weight": 2.0, "compliance": 4.0 },
+                "cornering": { "weight": 1.0, "compliance": 1.5 },
+            })
+        );
+        let one = OptimizerReport::of(&densities(vec![4.0]), &[case("default", 1.0)]);
+        let json = serde_json::to_value(&one).expect("serializes");
+        assert!(json.get("cases").is_none(), "{json}");
+        let weighted = OptimizerReport::of(&densities(vec![4.0]), &[case("default", 2.0)]);
+        assert!(weighted.cases.is_some());
     }
 }

@@ -269,6 +269,17 @@ pub struct Case {
     pub weight: f64,
 }
 
+impl Case {
+    /// The name of the case of the loads that name none.
+    pub const DEFAULT: &'static str = "default";
+
+    /// Whether `cases` is just the implicit case of a spec without load cases: `default`
+    /// alone, at weight 1.
+    pub fn only_the_default(cases: &[Case]) -> bool {
+        matches!(cases, [c] if c.name == Case::DEFAULT && c.weight == 1.0)
+    }
+}
+
 /// SIMP compliance minimisation settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Optimize {

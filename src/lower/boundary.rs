@@ -2,7 +2,8 @@
 //! kind; selections are resolved by `select.rs`; a load's force is the total on its
 //! selection (shared by the nodes' weights, `select.rs`) and must not be zero.
 
-use super::table::{FIX, FORCE, LOAD_ON, MIN_FORCE_N, SUPPORT_ON};
+use super::cases::Named;
+use super::table::{FIX, FORCE, LOAD_CASE, LOAD_ON, MIN_FORCE_N, SUPPORT_ON};
 use super::values::{num, Dim};
 use super::{block_title, Lowerer};
 use crate::diag::{Diagnostic, Span};
@@ -12,7 +13,7 @@ use std::collections::BTreeMap;
 
 impl Lowerer {
     /// Check that the names of `blocks` are unique; returns false if not.
-    fn unique_names(&mut self, blocks: &[&ast::Block]) -> bool {
+    pub(super) fn unique_names(&mut self, blocks: &[&ast::Block]) -> bool {
         let mut seen: BTreeMap<&str, Span> = BTreeMap::new();
         let mut ok = true;
         for b in blocks {
@@ -102,7 +103,9 @@ impl Lowerer {
         }
     }
 
-    pub(super) fn loads(&mut self, blocks: &[&ast::Block]) -> Option<Vec<Load>> {
+    /// The loads, each with the case it names (`None`: the case `default`); their
+    /// [`Load::case`] indices are set by `case.rs`.
+    pub(super) fn loads(&mut self, blocks: &[&ast::Block]) -> Option<Vec<(Load, Option<Named>)>> {
         let mut ok = self.unique_names(blocks);
         let mut out = Vec::new();
         for b in blocks {
@@ -114,7 +117,7 @@ impl Lowerer {
         ok.then_some(out)
     }
 
-    fn load(&mut self, b: &ast::Block) -> Option<Load> {
+    fn load(&mut self, b: &ast::Block) -> Option<(Load, Option<Named>)> {
         let keys = self.keys(b, &[]);
         let owner = block_title(b);
         let nodes = self.value(&keys, &LOAD_ON).and_then(|v| {
@@ -149,13 +152,18 @@ impl Lowerer {
             }
             Some(f)
         });
+        let case = match keys.get(LOAD_CASE.name) {
+            None => Some(None),
+            Some(v) => self.case_name(v).map(Some),
+        };
         let picked = nodes?;
-        Some(Load {
+        let load = Load {
             name: b.name.as_ref()?.name.clone(),
             nodes: picked.nodes,
             weights: picked.weights,
             force: force?,
             case: 0,
-        })
+        };
+        Some((load, case?))
     }
 }

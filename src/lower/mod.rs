@@ -15,6 +15,7 @@
 
 mod analyze;
 mod boundary;
+mod cases;
 mod dfam;
 mod domain;
 mod keys;
@@ -166,6 +167,7 @@ impl Lowerer {
         let material = top.single.get("material").and_then(|b| self.material(b));
         let supports = self.supports(&top.supports);
         let loads = self.loads(&top.loads);
+        let loads = self.cases(&top.cases, loads);
         let optimize = top.single.get("optimize").and_then(|b| self.optimize(b));
         let lattice = top.single.get("lattice").and_then(|b| self.lattice(b));
         let dfam = match top.single.get("dfam") {
@@ -183,15 +185,10 @@ impl Lowerer {
                 self.held(&top, sup, grid);
             }
         }
-        let loads = loads?;
-        let cases = if loads.is_empty() {
-            Vec::new()
-        } else {
-            vec![Case {
-                name: "default".into(),
-                weight: 1.0,
-            }]
-        };
+        let (loads, cases) = loads?;
+        if let Some(a) = top.single.get("analyze") {
+            self.analyze_one_case(a, &cases);
+        }
         Some(Design {
             name: spec.name.name.clone(),
             grid: self.grid?,

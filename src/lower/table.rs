@@ -16,7 +16,8 @@ use crate::syntax::ast::Value;
 
 /// The blocks a `design` holds.
 pub const TOP_BLOCKS: &[&str] = &[
-    "domain", "material", "support", "load", "optimize", "lattice", "dfam", "analyze", "output",
+    "domain", "material", "support", "load", "case", "optimize", "lattice", "dfam", "analyze",
+    "output",
 ];
 
 /// Most optimizer iterations a spec may ask for; a bound so that a typo (`2000000`) cannot
@@ -246,6 +247,17 @@ pub const FORCE: Key = key(
     Limit::None,
     Limit::None,
 );
+/// The name of the load's case (`case.rs`); absent: the case `default`.
+pub const LOAD_CASE: Key = other("case", Optional);
+
+// `case NAME`
+pub const CASE_WEIGHT: Key = key(
+    "weight",
+    Ty::Number,
+    Absent::Value(1.0),
+    POSITIVE,
+    Limit::None,
+);
 
 // `optimize`
 pub const TARGET_DENSITY: Key = key(
@@ -376,7 +388,8 @@ pub const TABLE: &[(&str, &[Key])] = &[
     ("solid", REGION),
     ("material", &[YOUNGS_MODULUS, POISSON_RATIO]),
     ("support", &[SUPPORT_ON, FIX]),
-    ("load", &[LOAD_ON, FORCE]),
+    ("load", &[LOAD_ON, FORCE, LOAD_CASE]),
+    ("case", &[CASE_WEIGHT]),
     (
         "optimize",
         &[

@@ -223,6 +223,37 @@ fn face_load_shares_skip_void_voxel_faces() {
     }
 }
 
+/// Cases sorted by name; a named case without a block has weight 1; loads without `case`
+/// are in `default`; each load points at its case.
+#[test]
+fn load_cases_resolve() {
+    let text = spec("", "case cornering { weight = 2.5 }").replace(
+        "load tip { on = edge(x_max, y_min)  force = [0 N, -10 N, 0 N] }",
+        "load tip { on = edge(x_max, y_min)  force = [0 N, -10 N, 0 N] }
+         load side { on = face(x_max)  force = [0 N, 0 N, 1 N]  case = cornering }
+         load brake { on = face(x_max)  force = [1 N, 0 N, 0 N]  case = braking }
+         load bump { on = face(y_max)  force = [0 N, 1 N, 0 N]  case = braking }",
+    );
+    let (d, _) = ok(&text);
+    let cases: Vec<(&str, f64)> = d
+        .cases
+        .iter()
+        .map(|c| (c.name.as_str(), c.weight))
+        .collect();
+    assert_eq!(
+        cases,
+        [("braking", 1.0), ("cornering", 2.5), ("default", 1.0)]
+    );
+    let of: Vec<usize> = d.loads.iter().map(|l| l.case).collect();
+    assert_eq!(of, [2, 1, 0, 0]);
+    let (one, _) = ok(&spec("", ""));
+    assert!(Case::only_the_default(&one.cases));
+    assert_eq!(
+        codes(&spec("", "case spare { }")),
+        ["fgl::lower::unused_case"]
+    );
+}
+
 #[test]
 fn nodes_touching_only_void_are_dropped() {
     // Void the top-right corner voxels; the face x_max keeps the nodes that still touch

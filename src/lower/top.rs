@@ -18,6 +18,7 @@ pub(super) struct TopBlocks<'a> {
     pub single: BTreeMap<&'a str, &'a ast::Block>,
     pub supports: Vec<&'a ast::Block>,
     pub loads: Vec<&'a ast::Block>,
+    pub cases: Vec<&'a ast::Block>,
 }
 
 impl Lowerer {
@@ -52,7 +53,7 @@ impl Lowerer {
     fn top_block<'a>(&mut self, top: &mut TopBlocks<'a>, b: &'a ast::Block) {
         let kind = b.kind.name.as_str();
         match kind {
-            "support" | "load" => {
+            "support" | "load" | "case" => {
                 if b.name.is_none() {
                     self.err(
                         Diagnostic::error(
@@ -62,16 +63,20 @@ impl Lowerer {
                         .with_label(b.kind.span, "no name")
                         .with_help(format!(
                             "write `{kind} {} {{ ... }}`",
-                            if kind == "support" { "root" } else { "tip" }
+                            match kind {
+                                "support" => "root",
+                                "load" => "tip",
+                                _ => "braking",
+                            }
                         )),
                     );
                     // Still listed, so that "optimize needs a load" does not follow;
                     // lowering the block fails quietly for want of the name.
                 }
-                let list = if kind == "support" {
-                    &mut top.supports
-                } else {
-                    &mut top.loads
+                let list = match kind {
+                    "support" => &mut top.supports,
+                    "load" => &mut top.loads,
+                    _ => &mut top.cases,
                 };
                 list.push(b);
             }

@@ -10,6 +10,13 @@
 //! after `max_iterations`. The compliance reported for an iteration is the one analysed in
 //! it (before its update), exactly as top3d prints it.
 //!
+//! Load cases: the objective is the weighted sum `Σ w_c c_c` of the cases' compliances.
+//! The stiffness matrix is the same for every case, so each iteration builds the
+//! operator and its multigrid hierarchy once (`Solver::set_moduli`) and solves once per
+//! case (each warm-started from that case's last displacements); the sensitivities are
+//! those of the sum, from `Σ w_c u_c,eᵀK̂_e u_c,e`. One case of weight 1 is run exactly as
+//! without cases (no sum is formed), so its densities are bit-identical.
+//!
 //! Void voxels are held at ρ = 0 (they keep the ersatz stiffness `Emin`, so the system
 //! stays regular), solid voxels at ρ = 1; both are outside the filter and the volume
 //! constraint, which is the mean density of the design voxels.
@@ -63,13 +70,14 @@ const SEQUENTIAL_OC_LEN: usize = 1 << 16;
 /// One design iteration.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Iteration {
-    /// Compliance of the design analysed in this iteration, N·mm.
+    /// Compliance of the design analysed in this iteration, N·mm (the weighted sum over
+    /// the load cases).
     pub compliance: f64,
     /// Mean filtered density of the design voxels after the update.
     pub volume_fraction: f64,
     /// Largest change of a design variable in the update.
     pub change: f64,
-    /// CG iterations of this iteration's solve.
+    /// CG iterations of this iteration's solves (all load cases).
     pub cg_iterations: usize,
 }
 
@@ -80,8 +88,11 @@ pub struct Densities {
     pub rho: Vec<f64>,
     pub history: Vec<Iteration>,
     pub iterations: usize,
-    /// Compliance of the last analysis.
+    /// Compliance of the last analysis: the weighted sum of the cases' compliances.
     pub compliance: f64,
+    /// Each load case's compliance in the last analysis (unweighted; the order of
+    /// `Design::cases`).
+    pub case_compliances: Vec<f64>,
     /// Mean density of the design voxels of `rho`.
     pub volume_fraction: f64,
     /// Stopped on `tolerance` (not on `max_iterations`).
@@ -110,9 +121,9 @@ pub fn optimize(
             design.voxels.len()
         ))]);
     }
-    let (fixed, force) = boundary_conditions(design)?;
+    let (fixed, forces) = boundary_conditions(design)?;
     check_mechanisms(design, &fixed)?;
-    let mut simp = Simp::new(design, settings, fixed, force, threads)?;
+    let mut simp = Simp::new(design, settings, fixed, forces, threads)?;
     while !simp.finished
         && simp.change > settings.tolerance
         && simp.iteration < settings.max_iterations
@@ -123,9 +134,55 @@ pub fn optimize(
     Ok(simp.finish())
 }
 
-/// The fixed DOFs and the nodal forces (3 per node) of the supports and loads; an error
-/// when no force acts on a free node.
-fn boundary_conditions(design: &Design) -> Result<(Vec<bool>, Vec<f64>), Vec<Diagnostic>> {
+/// Each load case's compliance (N·mm, the order of `Design::cases`, unweighted) of a
+/// given density field `rho` (one filtered density per voxel, IR order, as
+/// [`Densities::rho`]) under the design's supports, material and SIMP penalty: the
+/// analysis the optimizer makes of its own design, for any design — e.g. one optimized
+/// for another case. The solver runs on `threads`.
+pub fn evaluate(design: &Design, rho: &[f64], threads: usize) -> Result<Vec<f64>, Vec<Diagnostic>> {
+    let grid = design.grid;
+    if rho.len() != grid.num_voxels() || design.voxels.len() != grid.num_voxels() {
+        return Err(vec![internal(format!(
+            "{} densities and {} voxel kinds for {} voxels",
+            rho.len(),
+            design.voxels.len(),
+            grid.num_voxels()
+        ))]);
+    }
+    let (fixed, forces) = boundary_conditions(design)?;
+    check_mechanisms(design, &fixed)?;
+    let p = design.optimize.map_or(3.0, |o| o.penalty);
+    let e0 = design.material.youngs_modulus;
+    let emin = EMIN_RATIO * e0;
+    let moduli: Vec<f64> = rho
+        .par_iter()
+        .map(|r| emin + r.powf(p) * (e0 - emin))
+        .collect();
+    let nu = design.material.poisson_ratio;
+    let mut solver = Solver::new(grid.dims(), grid.voxel, nu, fixed, threads).map_err(fem_error)?;
+    solver.set_moduli(&moduli).map_err(fem_error)?;
+    let opts = SolveOptions {
+        tolerance: CG_TOLERANCE,
+        max_iterations: CG_MAX_ITERATIONS,
+    };
+    let mut out = Vec::with_capacity(forces.len());
+    for force in &forces {
+        let mut u = vec![0.0; force.len()];
+        solver.solve(force, &mut u, opts).map_err(fem_error)?;
+        let ce = solver.unit_element_energies(&u);
+        let energy: Vec<f64> = moduli
+            .par_iter()
+            .zip(ce.par_iter())
+            .map(|(e, c)| e * c)
+            .collect();
+        out.push(fem::par::sum(&energy));
+    }
+    Ok(out)
+}
+
+/// The fixed DOFs and, per load case, the nodal forces (3 per node) of its loads; an
+/// error when a case puts no force on a free node.
+fn boundary_conditions(design: &Design) -> Result<(Vec<bool>, Vec<Vec<f64>>), Vec<Diagnostic>> {
     let nodes = design.grid.num_nodes();
     let mut fixed = vec![false; 3 * nodes];
     for s in &design.supports {
@@ -137,24 +194,39 @@ fn boundary_conditions(design: &Design) -> Result<(Vec<bool>, Vec<f64>), Vec<Dia
             }
         }
     }
-    let mut force = vec![0.0; 3 * nodes];
+    let cases = design.cases.len().max(1);
+    let mut forces = vec![vec![0.0; 3 * nodes]; cases];
     for l in &design.loads {
+        let force = &mut forces[l.case.min(cases - 1)];
         for (node, pn) in l.node_forces().filter(|&(n, _)| n < nodes) {
             for d in 0..3 {
                 force[3 * node + d] += pn[d];
             }
         }
     }
-    if force.iter().zip(&fixed).all(|(f, fx)| *f == 0.0 || *fx) {
-        return Err(vec![Diagnostic::error(
-            "fgl::optimize::no_force",
-            "no load puts a force on a free node: there is nothing to optimize for",
-        )
-        .with_help(
-            "give a `load` a non-zero `force` on nodes that no support fixes",
-        )]);
+    let mut problems = Vec::new();
+    for (c, force) in forces.iter().enumerate() {
+        if force.iter().zip(&fixed).all(|(f, fx)| *f == 0.0 || *fx) {
+            let what = match design.cases.get(c) {
+                Some(case) if design.cases.len() > 1 => format!("load case `{}`", case.name),
+                _ => "no load".to_string(),
+            };
+            let msg = if design.cases.len() > 1 {
+                format!("{what} puts no force on a free node: it has nothing to optimize for")
+            } else {
+                "no load puts a force on a free node: there is nothing to optimize for".into()
+            };
+            problems.push(
+                Diagnostic::error("fgl::optimize::no_force", msg)
+                    .with_help("give a `load` a non-zero `force` on nodes that no support fixes"),
+            );
+        }
     }
-    Ok((fixed, force))
+    if problems.is_empty() {
+        Ok((fixed, forces))
+    } else {
+        Err(problems)
+    }
 }
 
 /// Mechanisms: every loaded node must be held by rigidly supported material
@@ -212,7 +284,9 @@ struct Simp {
     e0: f64,
     emin: f64,
     solver: Solver,
-    force: Vec<f64>,
+    /// Per load case: its nodal forces and its weight.
+    forces: Vec<Vec<f64>>,
+    weights: Vec<f64>,
     filter: Filter,
     /// Per voxel: a design voxel (not passive).
     design_mask: Vec<bool>,
@@ -222,10 +296,11 @@ struct Simp {
     /// The design variables and their filtered densities.
     x: Vec<f64>,
     x_phys: Vec<f64>,
-    /// The last displacements (the next solve's start).
-    u: Vec<f64>,
+    /// Per load case, the last displacements (its next solve's start).
+    u: Vec<Vec<f64>>,
     history: Vec<Iteration>,
     compliance: f64,
+    case_compliances: Vec<f64>,
     change: f64,
     iteration: usize,
     /// Nothing to update (no design voxel): the first analysis is the answer.
@@ -237,7 +312,7 @@ impl Simp {
         design: &Design,
         settings: Optimize,
         fixed: Vec<bool>,
-        force: Vec<f64>,
+        forces: Vec<Vec<f64>>,
         threads: usize,
     ) -> Result<Simp, Vec<Diagnostic>> {
         let grid = design.grid;
@@ -272,8 +347,11 @@ impl Simp {
             e0,
             emin: EMIN_RATIO * e0,
             solver,
-            u: vec![0.0; force.len()],
-            force,
+            u: forces.iter().map(|f| vec![0.0; f.len()]).collect(),
+            weights: (0..forces.len())
+                .map(|c| design.cases.get(c).map_or(1.0, |k| k.weight))
+                .collect(),
+            forces,
             filter,
             design_mask,
             n_design,
@@ -282,6 +360,7 @@ impl Simp {
             x,
             history: Vec::new(),
             compliance: 0.0,
+            case_compliances: Vec::new(),
             change: 1.0,
             iteration: 0,
             finished: false,
@@ -291,13 +370,20 @@ impl Simp {
     /// One design iteration: analysis, sensitivities, OC update; returns its record.
     fn step(&mut self) -> Result<Iteration, Vec<Diagnostic>> {
         self.iteration += 1;
-        let (moduli, ce, cg_iterations) = self.analyse()?;
-        let energy: Vec<f64> = moduli
-            .par_iter()
-            .zip(ce.par_iter())
-            .map(|(e, c)| e * c)
+        let (moduli, ces, cg_iterations) = self.analyse()?;
+        self.case_compliances = ces
+            .iter()
+            .map(|ce| {
+                let energy: Vec<f64> = moduli
+                    .par_iter()
+                    .zip(ce.par_iter())
+                    .map(|(e, c)| e * c)
+                    .collect();
+                fem::par::sum(&energy)
+            })
             .collect();
-        self.compliance = fem::par::sum(&energy);
+        self.compliance = weighted_sum(&self.weights, &self.case_compliances);
+        let ce = self.weighted_energies(ces);
         if self.n_design == 0 {
             // Nothing to update: the analysis of the passive layout is the answer.
             self.change = 0.0;
@@ -332,9 +418,11 @@ impl Simp {
         rec
     }
 
-    /// The FE analysis of the current densities: the moduli, the unit element energies
-    /// `u_eᵀK̂_e u_e` and the CG iterations.
-    fn analyse(&mut self) -> Result<(Vec<f64>, Vec<f64>, usize), Vec<Diagnostic>> {
+    /// The FE analysis of the current densities: the moduli, per load case the unit
+    /// element energies `u_eᵀK̂_e u_e`, and the CG iterations of all solves. One operator
+    /// and one multigrid hierarchy (`set_moduli`) serve every case: only the right-hand
+    /// sides differ, and each case starts from its own last displacements.
+    fn analyse(&mut self) -> Result<(Vec<f64>, Vec<Vec<f64>>, usize), Vec<Diagnostic>> {
         let (p, e0, emin) = (self.settings.penalty, self.e0, self.emin);
         let moduli: Vec<f64> = self
             .x_phys
@@ -346,12 +434,33 @@ impl Simp {
             tolerance: CG_TOLERANCE,
             max_iterations: CG_MAX_ITERATIONS,
         };
-        let stats = self
-            .solver
-            .solve(&self.force, &mut self.u, opts)
-            .map_err(fem_error)?;
-        let ce = self.solver.unit_element_energies(&self.u);
-        Ok((moduli, ce, stats.iterations))
+        let mut ces = Vec::with_capacity(self.forces.len());
+        let mut iterations = 0;
+        for (force, u) in self.forces.iter().zip(self.u.iter_mut()) {
+            let stats = self.solver.solve(force, u, opts).map_err(fem_error)?;
+            iterations += stats.iterations;
+            ces.push(self.solver.unit_element_energies(u));
+        }
+        Ok((moduli, ces, iterations))
+    }
+
+    /// `Σ_c w_c ce_c` per voxel: the energies the sensitivities of the weighted compliance
+    /// are made of. One case is passed through untouched (its weight is 1 unless a `case`
+    /// block says otherwise), so a one-case design runs exactly as before cases existed.
+    fn weighted_energies(&self, mut ces: Vec<Vec<f64>>) -> Vec<f64> {
+        if ces.len() == 1 && self.weights[0] == 1.0 {
+            return ces.pop().unwrap_or_default();
+        }
+        let n = ces.first().map_or(0, Vec::len);
+        (0..n)
+            .into_par_iter()
+            .map(|e| {
+                ces.iter()
+                    .zip(&self.weights)
+                    .map(|(ce, w)| w * ce[e])
+                    .sum::<f64>()
+            })
+            .collect()
     }
 
     /// The compliance sensitivities chained through the filter.
@@ -471,9 +580,17 @@ impl Simp {
             history: self.history,
             iterations: self.iteration,
             compliance: self.compliance,
+            case_compliances: self.case_compliances,
             volume_fraction,
         }
     }
+}
+
+/// `Σ w_c c_c` in case order; one case of weight 1 gives its compliance bit for bit.
+fn weighted_sum(weights: &[f64], values: &[f64]) -> f64 {
+    let mut terms = weights.iter().zip(values).map(|(w, c)| w * c);
+    let first = terms.next().unwrap_or(0.0);
+    terms.fold(first, |s, t| s + t)
 }
 
 fn internal(msg: String) -> Diagnostic {
