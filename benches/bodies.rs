@@ -64,6 +64,7 @@ fn main() {
         sides: 8,
         tolerance: 0.01,
         trim: Trim::None,
+        trim_box: None,
         joint_offset: assemble::joint_offset(&grid, &gr, 8).expect("fits"),
     };
     let bl = cut::body_lattice(&grid, &gr, &params, &geo.scene).expect("cuts");
@@ -84,6 +85,7 @@ fn main() {
     .expect("grades");
     let params = LatticeParams {
         trim: Trim::Boundary,
+        trim_box: None,
         joint_offset: assemble::joint_offset(&grid, &gr, 8).expect("fits"),
         ..params
     };

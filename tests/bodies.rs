@@ -54,6 +54,7 @@ pub fn build(part: &Part, n: [usize; 3], f: f64) -> Built {
         sides: 8,
         tolerance: TOL,
         trim: Trim::None,
+        trim_box: None,
         joint_offset: assemble::joint_offset(&grid, &gr, 8).expect("fits"),
     };
     let lattice = cut::body_lattice(&grid, &gr, &params, &geometry.scene).expect("cuts");
@@ -401,6 +402,7 @@ fn joint_of(grid: &Grid, v: usize, s: usize, delta: f64) -> ([f64; 3], [f64; 3])
         sides: 8,
         tolerance: TOL,
         trim: Trim::None,
+        trim_box: None,
         joint_offset: delta,
     };
     let layout = assemble::Layout::new(grid, &gr, &params);
@@ -512,6 +514,7 @@ fn face_grazing_a_strut_and_slivers() {
         sides: 8,
         tolerance: TOL,
         trim: Trim::None,
+        trim_box: None,
         joint_offset: assemble::joint_offset(&g, &gr, 8).unwrap(),
     };
     let layout = assemble::Layout::new(&g, &gr, &params);
@@ -633,6 +636,7 @@ fn booleans_are_deterministic() {
         sides: 8,
         tolerance: TOL,
         trim: Trim::Boundary,
+        trim_box: None,
         joint_offset: assemble::joint_offset(&grid, &gr, 8).unwrap(),
     };
     let a = assemble::assemble(&grid, &gr, &params, &|_| {})

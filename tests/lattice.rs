@@ -685,6 +685,7 @@ mod assembly {
             tolerance: 0.01,
             trim,
             joint_offset: assemble::joint_offset(g, gr, 8).expect("fits"),
+            trim_box: None,
         }
     }
 
@@ -697,6 +698,7 @@ mod assembly {
             sides: 8,
             tolerance: 0.01,
             trim,
+            cell_size: 1,
         };
         let (a, p) = fglc::pipeline::lattice_of(g, gr, &lat).expect("assembles");
         assert_eq!(p, params(g, gr, trim));
@@ -1613,5 +1615,48 @@ mod build {
         let out = fglc(&["build", spec.to_str().expect("utf-8")]);
         assert_eq!(out.status.code(), Some(2));
         assert!(!dir.path().join("small.stl").exists());
+    }
+
+    /// The source paper's example 1 (specs/cantilever.fgl) with `cell_size = 2 voxel`:
+    /// the optimizer on the 20 × 10 × 1 voxels, the lattice on 10 × 5 cells of 2 mm (their
+    /// one layer cut at the 1 mm domain, the cells' mid-plane). It builds, verifies, stays
+    /// in the domain box, and its volume fraction is within 1 % of its target.
+    #[test]
+    fn cell_size_two_on_example_one_builds_at_its_target() {
+        let text = std::fs::read_to_string(crate::common::root().join("specs/cantilever.fgl"))
+            .expect("spec");
+        let text = text.replace(
+            "    grading = density(min = 20 %, max = 62 %)",
+            "    grading = density(min = 20 %, max = 62 %)\n    cell_size = 2 voxel",
+        );
+        assert!(text.contains("cell_size"));
+        let dir = tempfile::tempdir().expect("temp dir");
+        let spec = dir.path().join("cantilever.fgl");
+        std::fs::write(&spec, text).expect("write spec");
+        let out = fglc(&["build", spec.to_str().expect("utf-8"), "--quiet"]);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let r = report(dir.path(), "cantilever.report.json");
+        assert_eq!(r["verify"]["passed"], true);
+        assert_eq!(r["verify"]["solids"], 1);
+        assert_eq!(r["lattice"]["central_cells"], 50);
+        assert_eq!(
+            r["mesh"]["bbox_mm"],
+            serde_json::json!([[0.0, 0.0, 0.0], [20.0, 10.0, 1.0]])
+        );
+        let achieved = r["lattice"]["volume_fraction"].as_f64().expect("number");
+        let target = r["lattice"]["target_volume_fraction"]
+            .as_f64()
+            .expect("number");
+        assert!(
+            (achieved - target).abs() < 0.01 * target,
+            "{achieved} vs {target}"
+        );
+        // The optimizer ran on the voxels: its result is the one-voxel build's.
+        assert_eq!(r["optimizer"]["iterations"], 40);
     }
 }

@@ -64,6 +64,7 @@ pub fn cantilever(nx: usize, ny: usize, nz: usize) -> Design {
             sides: 8,
             tolerance: 0.01,
             trim: Trim::Boundary,
+            cell_size: 1,
         },
         dfam: Dfam::default(),
         analyze: None,

@@ -158,7 +158,7 @@ fn emit(
     if let Some(p) = &targets.preview {
         let note = name(p);
         observer.progress(Stage::Emit, 0, 0, &format!("rendering {note}"));
-        let scene = preview::Scene::of_build(design, &built.grading, mesh);
+        let scene = preview::Scene::of_build(built.lattice_design(design), &built.grading, mesh);
         out.stage(p, |w| preview::write_preview(&scene, w))?;
     }
     if let (Some(p), Some(d)) = (&targets.density_preview, &built.densities) {
@@ -178,7 +178,7 @@ fn emit(
     if let Some(p) = &targets.skeleton {
         let note = name(p);
         observer.progress(Stage::Emit, 0, 0, &format!("skeleton {note}"));
-        let skeleton = built.skeleton(&design.grid);
+        let skeleton = built.skeleton(&built.lattice_design(design).grid);
         out.stage(p, |w| {
             crate::emit::beam3mf::write_beam_3mf(&skeleton, &design.name, w)
         })?;
@@ -215,7 +215,16 @@ fn write_vti(
 ) -> std::io::Result<()> {
     use crate::emit::vti::{kind_field, write_fields, Field, Values};
     let g = &built.grading;
-    let flat = |v: &[Option<f64>]| -> Vec<f64> { v.iter().map(|x| x.unwrap_or(0.0)).collect() };
+    // Per voxel: its cell's value (a cell of several voxels gives each of them its own).
+    let flat = |v: &[Option<f64>]| -> Vec<f64> {
+        match &built.cells {
+            Some(c) => crate::lattice::cells::on_voxels(design, c, v)
+                .into_iter()
+                .map(|x| x.flatten().unwrap_or(0.0))
+                .collect(),
+            None => v.iter().map(|x| x.unwrap_or(0.0)).collect(),
+        }
+    };
     let (fraction, diameter) = (flat(&g.volume_fraction), flat(&g.diameter));
     let mut cells = vec![
         Field::scalar("density", rho),
@@ -255,16 +264,31 @@ fn report(design: &Design, built: &Built) -> BuildReport {
     r
 }
 
+/// The report's `lattice`. Both fractions are over the design space's voxels (LANGUAGE.md
+/// §3): with cells of several voxels, each voxel counts at its cell's fraction.
 fn lattice_report(design: &Design, built: &Built) -> LatticeReport {
     let (a, grading) = (&built.assembly, &built.grading);
     let h = design.grid.voxel;
-    let cell_voxels = grading.central_cells();
     let range = grading.diameter_range();
+    let (cell_voxels, target) = match &built.cells {
+        Some(c) => {
+            let per_voxel = crate::lattice::cells::on_voxels(design, c, &grading.volume_fraction);
+            let kept: Vec<f64> = per_voxel
+                .iter()
+                .zip(&design.voxels)
+                .filter(|(_, k)| **k != crate::ir::VoxelKind::Void)
+                .filter_map(|(f, _)| f.flatten())
+                .collect();
+            let mean = kept.iter().sum::<f64>() / kept.len().max(1) as f64;
+            (kept.len(), mean)
+        }
+        None => (grading.central_cells(), grading.target_volume_fraction()),
+    };
     LatticeReport {
         central_cells: a.central_cells,
         connecting_cells: a.connecting_cells,
         volume_fraction: a.mesh.signed_volume() / (cell_voxels.max(1) as f64 * h * h * h),
-        target_volume_fraction: grading.target_volume_fraction(),
+        target_volume_fraction: target,
         min_diameter_mm: range.map_or(0.0, |r| r.0),
         max_diameter_mm: range.map_or(0.0, |r| r.1),
         joint_offset_mm: Some(built.joint_offset),

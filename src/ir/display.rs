@@ -282,10 +282,12 @@ impl Design {
         };
         writeln!(
             f,
-            "lattice: cell {}, grading {}, sides {}, tolerance {} mm, trim {}",
+            "lattice: cell {}, cell_size {} voxel ({} mm), grading {}, sides {}, tolerance {} mm, trim {}",
             match l.cell {
                 CellKind::Bcc => "bcc",
             },
+            l.cell_size,
+            num(l.cell_edge(self.grid.voxel)),
             grading,
             l.sides,
             num(l.tolerance),

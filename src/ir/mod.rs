@@ -351,6 +351,16 @@ pub struct Lattice {
     /// Largest allowed distance between triangles and the exact surface, mm.
     pub tolerance: f64,
     pub trim: Trim,
+    /// Voxels per edge of one unit cell (`lattice.cell_size`), ≥ 1: the lattice is built
+    /// on cells of `cell_size³` voxels (see `lattice::cells`), the optimizer on voxels.
+    pub cell_size: usize,
+}
+
+impl Lattice {
+    /// The edge of one unit cell, mm, on a grid of voxel edge `voxel`.
+    pub fn cell_edge(&self, voxel: f64) -> f64 {
+        self.cell_size as f64 * voxel
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -48,6 +48,10 @@ pub struct LatticeParams {
     pub trim: Trim,
     /// δ: distance from a connecting node to its joints, mm (from `joint_offset`).
     pub joint_offset: f64,
+    /// The far corner of the box `trim = boundary` cuts to (the near one is the origin);
+    /// `None`: the grid's box. Cells of several voxels reach past the domain box where it
+    /// is not whole cells (`lattice::cells`).
+    pub trim_box: Option<[f64; 3]>,
 }
 
 /// The row spacing at a joint of diameter `d` (the cell's default, which its map assumes).
@@ -470,7 +474,7 @@ pub fn assemble(
     if params.trim == Trim::Boundary {
         let bbox = Aabb {
             min: [0.0; 3],
-            max: grid.size(),
+            max: params.trim_box.unwrap_or_else(|| grid.size()),
         };
         let (trimmed, stats) = trim_to_box(mesh, &bbox).map_err(|e| vec![e.to_diagnostic()])?;
         mesh = trimmed;

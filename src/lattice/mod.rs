@@ -2,9 +2,11 @@
 //! volume fraction and strut diameter per voxel, the central and connecting cells placed
 //! on the voxel grid, G1 joints shared by vertex identity, stubs, and trimming at the
 //! domain box — everything between the optimizer's densities and the one mesh the
-//! verifier checks.
+//! verifier checks. With cells of several voxels (`cells`) these stages run on the cell
+//! grid.
 
 pub mod assemble;
+pub mod cells;
 pub mod grade;
 pub mod skeleton;
 pub mod trim;

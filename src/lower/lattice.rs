@@ -1,6 +1,6 @@
 //! The `lattice` block: the cell, its grading (cell volume fractions from the optimizer's
 //! density, or one uniform fraction), the strut polygon's sides, the chord tolerance and
-//! trimming.
+//! trimming, the cell size (`cell_size.rs`).
 //!
 //! Invariant: a grading's cell fractions lie in (0, 1] and `min ≤ max` — a strut of
 //! diameter zero is no cell.
@@ -18,8 +18,12 @@ impl Lowerer {
         let grading = self.value(&keys, &GRADING).and_then(|v| self.grading(v));
         // A whole number within the table's range, so the conversion is exact.
         let sides = self.setting(&keys, &SIDES).map(|n| n as usize);
+        let cell_size = self.cell_size(&keys);
         let tolerance = match keys.get(LATTICE_TOLERANCE.name) {
-            None => self.voxel.map(crate::ir::default_tolerance),
+            None => self
+                .voxel
+                .zip(cell_size)
+                .map(|(h, k)| crate::ir::default_tolerance(k as f64 * h)),
             Some(v) => self.scalar(&LATTICE_TOLERANCE, v),
         };
         let trim = match keys.get(TRIM.name) {
@@ -38,6 +42,7 @@ impl Lowerer {
             sides: sides?,
             tolerance: tolerance?,
             trim: trim?,
+            cell_size: cell_size?,
         })
     }
 

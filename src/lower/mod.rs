@@ -16,6 +16,7 @@
 mod analyze;
 mod boundary;
 mod cases;
+mod cell_size;
 mod dfam;
 mod domain;
 mod keys;
@@ -59,6 +60,8 @@ pub struct DesignSpans {
     pub grading_max: Option<Span>,
     /// The value of each `dfam` key that is set, by key name.
     pub dfam: BTreeMap<&'static str, Span>,
+    /// The value of `lattice.cell_size`, when given.
+    pub cell_size: Option<Span>,
     /// The `on` value of each `load` block, by the load's name (`driver::spec` fills it
     /// from the syntax tree).
     pub loads: BTreeMap<String, Span>,
@@ -180,6 +183,9 @@ impl Lowerer {
             None => Some(output::default_output(&spec.name.name)),
         };
         self.cross_rules(spec, &top, lattice.as_ref(), dfam.as_ref());
+        if let Some(l) = &lattice {
+            self.cells_fit(l.cell_size, top.single.get("analyze").copied());
+        }
         if let (Some(sup), Some(grid)) = (supports.as_ref(), self.grid) {
             if !sup.is_empty() && (optimize.is_some() || analyze.is_some()) {
                 self.held(&top, sup, grid);

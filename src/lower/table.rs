@@ -325,6 +325,8 @@ pub const LATTICE_TOLERANCE: Key = key(
     Limit::None,
 );
 pub const TRIM: Key = other("trim", Absent::Computed);
+/// Default one voxel; a whole number of voxels (`cell_size.rs`).
+pub const CELL_SIZE: Key = key("cell_size", LENGTH, Absent::Computed, POSITIVE, Limit::None);
 
 // `dfam`
 pub const MIN_STRUT_DIAMETER: Key = key(
@@ -401,7 +403,10 @@ pub const TABLE: &[(&str, &[Key])] = &[
             MOVE_LIMIT,
         ],
     ),
-    ("lattice", &[CELL, GRADING, SIDES, LATTICE_TOLERANCE, TRIM]),
+    (
+        "lattice",
+        &[CELL, GRADING, SIDES, LATTICE_TOLERANCE, TRIM, CELL_SIZE],
+    ),
     (
         "dfam",
         &[

@@ -187,9 +187,7 @@ fn face_loads_share_by_tributary_area() {
 /// the 4 inner nodes a whole one (1/5).
 #[test]
 fn edge_loads_share_by_tributary_length() {
-    let text = spec("", "")
-        .replace("size = [20 mm, 10 mm, 1 mm]", "size = [4 mm, 2 mm, 5 mm]")
-        .replace("force = [0 N, -10 N, 0 N]", "force = [0 N, -10 N, 0 N]");
+    let text = spec("", "").replace("size = [20 mm, 10 mm, 1 mm]", "size = [4 mm, 2 mm, 5 mm]");
     let (d, _) = ok(&text);
     let got = shares(&d, 0);
     let want: BTreeMap<_, _> = (0..=5)

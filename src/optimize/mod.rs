@@ -180,9 +180,12 @@ pub fn evaluate(design: &Design, rho: &[f64], threads: usize) -> Result<Vec<f64>
     Ok(out)
 }
 
+/// One vector per load case (its nodal forces, its displacements or its element energies).
+type CaseVectors = Vec<Vec<f64>>;
+
 /// The fixed DOFs and, per load case, the nodal forces (3 per node) of its loads; an
 /// error when a case puts no force on a free node.
-fn boundary_conditions(design: &Design) -> Result<(Vec<bool>, Vec<Vec<f64>>), Vec<Diagnostic>> {
+fn boundary_conditions(design: &Design) -> Result<(Vec<bool>, CaseVectors), Vec<Diagnostic>> {
     let nodes = design.grid.num_nodes();
     let mut fixed = vec![false; 3 * nodes];
     for s in &design.supports {
@@ -422,7 +425,7 @@ impl Simp {
     /// element energies `u_eᵀK̂_e u_e`, and the CG iterations of all solves. One operator
     /// and one multigrid hierarchy (`set_moduli`) serve every case: only the right-hand
     /// sides differ, and each case starts from its own last displacements.
-    fn analyse(&mut self) -> Result<(Vec<f64>, Vec<Vec<f64>>, usize), Vec<Diagnostic>> {
+    fn analyse(&mut self) -> Result<(Vec<f64>, CaseVectors, usize), Vec<Diagnostic>> {
         let (p, e0, emin) = (self.settings.penalty, self.e0, self.emin);
         let moduli: Vec<f64> = self
             .x_phys

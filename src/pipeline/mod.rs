@@ -26,6 +26,7 @@ use crate::cell::CellError;
 use crate::diag::Diagnostic;
 use crate::ir::{Design, Grading, Grid, Lattice};
 use crate::lattice::assemble::{self, Assembly, LatticeParams};
+use crate::lattice::cells;
 use crate::lattice::grade::{self, VoxelGrading};
 use crate::lower::DesignSpans;
 use crate::optimize::Densities;
@@ -199,6 +200,7 @@ pub struct Built {
     pub map: VolumeFractionMap,
     /// The (smallest, largest) cell volume fraction the lattice is built at.
     pub reach: (f64, f64),
+    /// Per cell of the lattice's grid (see `cells`).
     pub grading: VoxelGrading,
     /// δ, the distance from a connecting node to its joints, mm.
     pub joint_offset: f64,
@@ -212,6 +214,10 @@ pub struct Built {
     pub analysis: Option<analyze::Results>,
     /// The analysis' fields on the design grid (`None` without `analyze`).
     pub fields: Option<fields::AnalysisFields>,
+    /// The design on the cell grid the lattice was built on, when a cell is more than one
+    /// voxel (`lattice::cells`); the grading, the assembly and the skeleton are on its
+    /// grid. `None`: they are on the design's own.
+    pub cells: Option<Design>,
     /// The estimate made from the graded diameters before the cells were built.
     pub estimate: Estimate,
     pub timings: Timings,
@@ -227,15 +233,21 @@ impl Built {
         self.grading.clamped_voxels > 0
     }
     /// The node-and-beam skeleton of the lattice built (made on request; `grid` is the
-    /// design's).
+    /// lattice's, [`Built::lattice_design`]'s).
     pub fn skeleton(&self, grid: &Grid) -> crate::lattice::skeleton::Skeleton {
         assemble::skeleton_of(grid, &self.grading, &self.params)
+    }
+    /// The design whose grid the lattice was built on: the cell design, or `design`.
+    pub fn lattice_design<'a>(&'a self, design: &'a Design) -> &'a Design {
+        self.cells.as_ref().unwrap_or(design)
     }
 }
 
 /// The design graded, before any cell is built: what [`run`] has when the lattice starts.
 pub struct Graded {
     pub densities: Option<Densities>,
+    /// As [`Built::cells`].
+    pub cells: Option<Design>,
     pub map: VolumeFractionMap,
     pub reach: (f64, f64),
     pub grading: VoxelGrading,
@@ -290,10 +302,12 @@ pub fn graded(design: &Design, spans: &DesignSpans, config: &Config) -> Result<G
 
 fn graded_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<Graded, Error> {
     let mut timings = Timings::default();
-    let lat = design.lattice;
     // Before any work: what the spec alone says.
     let t = Instant::now();
     let (_, map) = check_in_pool(design, spans, config)?;
+    let cells = cells::cell_design(design);
+    let lattice_design = cells.as_ref().unwrap_or(design);
+    let lat = lattice_design.lattice;
     let reach = reach(&map);
     let mut grade_s = t.elapsed().as_secs_f64();
 
@@ -307,21 +321,32 @@ fn graded_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Resu
     };
 
     let t = Instant::now();
-    let grading = grade(design, densities.as_ref(), &map, reach)?;
-    let estimate = Estimate::of_grading(&design.grid, &grading, &lat, design.output.mesh_format)
+    let rho = match (&cells, &densities) {
+        (Some(c), Some(d)) => Some(cells::cell_densities(design, c, &d.rho)),
+        (None, Some(d)) => Some(d.rho.clone()),
+        (_, None) => None,
+    };
+    let grading = grade(lattice_design, rho.as_deref(), &map, reach)?;
+    let grid = &lattice_design.grid;
+    let estimate = Estimate::of_grading(grid, &grading, &lat, design.output.mesh_format)
         .map_err(Error::Map)?
         .fits(config.memory_limit)?;
     let joint_offset =
-        assemble::joint_offset(&design.grid, &grading, lat.sides).map_err(Error::JointOffset)?;
+        assemble::joint_offset(grid, &grading, lat.sides).map_err(Error::JointOffset)?;
+    let mut params = lattice_params(&lat, joint_offset);
+    if cells.is_some() {
+        params.trim_box = Some(cells::trim_box(design));
+    }
     grade_s += t.elapsed().as_secs_f64();
     timings.grade = grade_s;
     config.observer.finished(Stage::Grade);
     Ok(Graded {
         densities,
+        cells,
         map,
         reach,
         grading,
-        params: lattice_params(&lat, joint_offset),
+        params,
         estimate,
         timings,
     })
@@ -331,6 +356,7 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
     let design = &*effective_design(design, config);
     let Graded {
         densities,
+        cells,
         map,
         reach,
         grading,
@@ -339,15 +365,16 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
         mut timings,
     } = graded_in_pool(design, spans, config)?;
 
+    let lattice_design = cells.as_ref().unwrap_or(design);
     let t = Instant::now();
-    let assembly = assemble_lattice(&design.grid, &grading, &params, config.observer)?;
+    let assembly = assemble_lattice(&lattice_design.grid, &grading, &params, config.observer)?;
     let lattice_s = t.elapsed().as_secs_f64();
     timings.cells = assembly.cells_s;
     timings.lattice = (lattice_s - assembly.cells_s).max(0.0);
 
     let t = Instant::now();
     config.observer.progress(Stage::Verify, 0, 0, "");
-    let verification = verify(design, &grading, &assembly, &params);
+    let verification = verify(lattice_design, &grading, &assembly, &params);
     config.observer.finished(Stage::Verify);
     timings.verify = t.elapsed().as_secs_f64();
 
@@ -388,6 +415,7 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
         verification,
         analysis,
         fields,
+        cells,
         estimate,
         timings,
     })
@@ -411,8 +439,11 @@ fn check_in_pool(
     spans: &DesignSpans,
     config: &Config,
 ) -> Result<(Estimate, VolumeFractionMap), Error> {
-    let lat = &design.lattice;
     let mut errors = loads_on_fixed_nodes(design, spans);
+    // The lattice's own checks on the grid it is built on: the cells'.
+    let cells = cells::cell_design(design);
+    let design = cells.as_ref().unwrap_or(design);
+    let lat = &design.lattice;
     let (estimate, probe_map) = estimate_in_pool(design, config)?;
     let map = if probe_map.tolerance == lat.tolerance {
         probe_map
@@ -477,7 +508,9 @@ fn loads_on_fixed_nodes(design: &Design, spans: &DesignSpans) -> Vec<Diagnostic>
 /// makes this and the other checks before work.
 pub fn estimate(design: &Design, config: &Config) -> Result<Estimate, Error> {
     let design = effective_design(design, config);
-    in_pool(config.threads, || estimate_in_pool(&design, config))?.map(|(e, _)| e)
+    let cells = cells::cell_design(&design);
+    let design = cells.as_ref().unwrap_or(&design);
+    in_pool(config.threads, || estimate_in_pool(design, config))?.map(|(e, _)| e)
 }
 
 /// The estimate, and the map it used: measured at the probe tolerance, which is the
@@ -600,12 +633,12 @@ fn dfam_against_map(
 /// Volume fraction and diameter per voxel from the spec's grading.
 fn grade(
     design: &Design,
-    densities: Option<&Densities>,
+    densities: Option<&[f64]>,
     map: &VolumeFractionMap,
     reach: (f64, f64),
 ) -> Result<VoxelGrading, Error> {
     let rho = match design.lattice.grading {
-        Grading::Density { .. } => densities.map(|d| d.rho.as_slice()),
+        Grading::Density { .. } => densities,
         Grading::Uniform(_) => None,
     };
     grade::grade(
@@ -628,6 +661,7 @@ fn lattice_params(lat: &Lattice, joint_offset: f64) -> LatticeParams {
         tolerance: lat.tolerance,
         trim: lat.trim,
         joint_offset,
+        trim_box: None,
     }
 }
 
