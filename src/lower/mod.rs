@@ -15,6 +15,8 @@
 
 mod analyze;
 mod boundary;
+mod cases;
+mod cell_size;
 mod dfam;
 mod domain;
 mod keys;
@@ -58,6 +60,8 @@ pub struct DesignSpans {
     pub grading_max: Option<Span>,
     /// The value of each `dfam` key that is set, by key name.
     pub dfam: BTreeMap<&'static str, Span>,
+    /// The value of `lattice.cell_size`, when given.
+    pub cell_size: Option<Span>,
     /// The `on` value of each `load` block, by the load's name (`driver::spec` fills it
     /// from the syntax tree).
     pub loads: BTreeMap<String, Span>,
@@ -166,6 +170,7 @@ impl Lowerer {
         let material = top.single.get("material").and_then(|b| self.material(b));
         let supports = self.supports(&top.supports);
         let loads = self.loads(&top.loads);
+        let loads = self.cases(&top.cases, loads);
         let optimize = top.single.get("optimize").and_then(|b| self.optimize(b));
         let lattice = top.single.get("lattice").and_then(|b| self.lattice(b));
         let dfam = match top.single.get("dfam") {
@@ -178,10 +183,17 @@ impl Lowerer {
             None => Some(output::default_output(&spec.name.name)),
         };
         self.cross_rules(spec, &top, lattice.as_ref(), dfam.as_ref());
+        if let Some(l) = &lattice {
+            self.cells_fit(l.cell_size, top.single.get("analyze").copied());
+        }
         if let (Some(sup), Some(grid)) = (supports.as_ref(), self.grid) {
             if !sup.is_empty() && (optimize.is_some() || analyze.is_some()) {
                 self.held(&top, sup, grid);
             }
+        }
+        let (loads, cases) = loads?;
+        if let Some(a) = top.single.get("analyze") {
+            self.analyze_one_case(a, &cases);
         }
         Some(Design {
             name: spec.name.name.clone(),
@@ -189,7 +201,8 @@ impl Lowerer {
             voxels: std::mem::take(&mut self.kinds),
             material: material?,
             supports: supports?,
-            loads: loads?,
+            loads,
+            cases,
             optimize,
             lattice: lattice?,
             dfam: dfam?,
