@@ -424,7 +424,11 @@ fn exported_cells_verify_after_reading_back() {
             assert_eq!(v.mesh.triangles, own.mesh.triangles.len(), "{what}");
             // The verifier counts every edge, the cap rims (90° by design) included: it
             // finds the cell's own figure over all edges, and the smooth surface's figure
-            // (rims left out) is far below the rims.
+            // (rims left out) is far below the rims. The vertex placement moves a rim
+            // vertex within its cap plane and the tube's next ring by its own offset, which
+            // tilts the wall by a few hundredths of a degree: the rim stays 90° to 0.1°.
+            // The smooth surface stays below 60° (a level-1 node of 4 sides, 52°, at the
+            // extraordinary points).
             let vo = fglc::verify::verify(&own.mesh, None);
             let all = cell::max_crease_deg(&own.mesh, &[]);
             let mine = own.summary(1.0, d).max_crease_deg;
@@ -434,7 +438,7 @@ fn exported_cells_verify_after_reading_back() {
                 vo.verify.max_crease_deg
             );
             assert!(
-                (all - 90.0).abs() < 1e-6 && mine < 45.0,
+                (all - 90.0).abs() < 0.1 && mine < 60.0,
                 "{what}: {all} {mine}"
             );
         }
@@ -1099,17 +1103,46 @@ fn volume_converges_with_tolerance() {
             (v - vf).abs()
         );
     }
-    // The node's level and the tubes' counts step at different tolerances, so two
-    // neighbouring rows can tie; the error must never grow and must fall overall.
+    // With the vertex placement the mesh is not inscribed, so the error is not monotone
+    // in the tolerance (it was, when every facet lay inside): it stays within the 0.5 %
+    // LANGUAGE.md promises at every tolerance and must fall overall.
     let err: Vec<f64> = vols.iter().map(|v| (v.0 - vf).abs()).collect();
-    for w in err.windows(2).take(tols.len() - 2) {
-        assert!(w[1] <= 1.01 * w[0], "volume converges: {err:?}");
+    for e in &err {
+        assert!(*e <= 0.005 * vf, "volume within 0.5 %: {err:?}");
     }
     assert!(
         err[tols.len() - 2] < 0.05 * err[0],
         "volume converges: {err:?}"
     );
     let _ = af;
+}
+
+/// LANGUAGE.md `lattice.tolerance`: the mesh's volume stays within 0.5 % of the exact
+/// surface's at any tolerance, for the default 8 sides over the map's diameters and
+/// tolerances from 1 % to 20 % of the cell. The exact volume is the same cell's at a
+/// tolerance 14 to 280 times finer (itself converged to well below 0.05 %,
+/// `volume_converges_with_tolerance`).
+#[test]
+fn placed_volume_is_exact_over_diameters_and_tolerances() {
+    for p in [8] {
+        for d in [0.15, 0.25, 0.35, 0.45] {
+            let exact = cell::standalone(1.0, d, p, 0.0007)
+                .expect("fine")
+                .mesh
+                .signed_volume();
+            for tol in [0.01, 0.02, 0.05, 0.1, 0.2] {
+                let c = cell::standalone(1.0, d, p, tol).expect("builds");
+                let err = c.mesh.signed_volume() / exact - 1.0;
+                println!(
+                    "P={p} D={d} tol={tol}: {} triangles, volume error {:+.3} %",
+                    c.mesh.triangles.len(),
+                    100.0 * err
+                );
+                assert!(err.abs() <= 0.005, "P={p} D={d} tol={tol}: {err:+.5}");
+                assert_valid_closed(&c.mesh, &format!("P={p} D={d} tol={tol}"));
+            }
+        }
+    }
 }
 
 fn round_sig(x: f64, sig: i32) -> f64 {
@@ -1237,8 +1270,10 @@ fn default_tolerance_table() {
                 crease_away_from(&c, 0.03),
             );
             // Where the tolerance is a fifth of the diameter the tubes themselves are
-            // 8-sided prisms (45° creases): hold the figure only for tol ≤ D/10.
-            if p >= 4 && d >= 0.1 {
+            // 8-sided prisms (45° creases). Since the node's level follows its measured
+            // error, a node at tol = D/10 may be level 1 (52° to 63° at its extraordinary
+            // points): hold the figure for tol ≤ D/20.
+            if p >= 4 && d >= 0.2 {
                 assert!(crease < 45.0, "P={p} D={d}: crease {crease}");
             }
         }
@@ -1340,8 +1375,12 @@ fn general_node_reduces_to_the_bcc_node() {
             assert_eq!(fa.len(), 6);
             let (va, vb) = (general.mesh.signed_volume(), legacy.mesh.signed_volume());
             assert!((va - vb).abs() < 1e-12 * vb, "P={p} D={d}: {va} vs {vb}");
+            // The surface points agree to rounding; the vertex placement then averages
+            // over each vertex's triangles, and the never-mirrored general frames split a
+            // tube quad along its other diagonal, so the placed vertices agree to a small
+            // share of the tolerance (0.01 here), not to rounding.
             assert!(
-                same_point_sets(&general.mesh, &legacy.mesh, 1e-12),
+                same_point_sets(&general.mesh, &legacy.mesh, 0.1 * 0.01),
                 "P={p} D={d}"
             );
         }

@@ -346,7 +346,9 @@ fn fglc_capped(kb: u64, args: &[&str]) -> std::process::Output {
 #[test]
 fn a_build_too_large_for_memory_is_refused_before_the_work() {
     let dir = tempfile::tempdir().expect("dir");
-    let big = block(dir.path(), 30);
+    // 60³ cells: at the printing default tolerance a cell has about a tenth of the
+    // triangles it had at 1 % of the voxel, so 30³ now fits under the 4 GB cap.
+    let big = block(dir.path(), 60);
     for cmd in ["build", "check"] {
         let t = Instant::now();
         let o = fglc_capped(4_000_000, &[cmd, big.to_str().expect("utf-8")]);

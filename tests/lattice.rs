@@ -792,6 +792,7 @@ mod assembly {
     #[test]
     fn joints_are_g1_exactly_and_in_the_mesh() {
         let mut last = f64::INFINITY;
+        let mut first = f64::INFINITY;
         for tol in [0.02, 0.01, 0.005, 0.0025, 0.00125] {
             let (exact, mesh) = joint_normal_deviation(tol);
             eprintln!("tolerance {tol}: joint normals differ by {exact:.3e} deg exact, {mesh:.3} deg in the mesh");
@@ -803,13 +804,21 @@ mod assembly {
                     "mesh normals differ by {mesh} deg"
                 );
             }
-            // And the mesh converges to it (a kink would not shrink with refinement). The
-            // slack is rounding: with the Doo–Sabin node the two one-sided fans at a joint
-            // ring agree to ~1e-6 deg at every tolerance.
-            assert!(mesh <= last + 1e-5, "{mesh} after {last}");
+            // And the mesh stays within the bound at every tolerance and converges to it
+            // overall (a kink would not shrink with refinement). Not row by row: the
+            // vertex placement offsets the joint ring by its own in-plane rule and the
+            // neighbouring rows by theirs, so two tolerances can swap (1.45° at 0.01,
+            // 1.54° at 0.005, against 7.9° for both before the placement).
+            assert!(mesh < MESH_JOINT_NORMAL_DEG, "{mesh} deg at {tol}");
+            if first.is_infinite() {
+                first = mesh;
+            }
             last = mesh;
         }
-        assert!(last < 0.6 * MESH_JOINT_NORMAL_DEG);
+        assert!(
+            last < 0.6 * MESH_JOINT_NORMAL_DEG && last < first,
+            "{last} after {first}"
+        );
     }
 
     /// The stated bound on the one-sided mesh vertex normals at a joint ring at the default

@@ -276,6 +276,99 @@ pub fn max_second_difference(m: &PolyMesh) -> f64 {
     worst
 }
 
+/// The measured chord error of the centroid mesh of `coarse` (triangulated as
+/// `triangulate` does), at the limit points `fine = subdivide(coarse)` gives for free: the
+/// centroid of the E-face of a coarse edge is the limit point at the middle of the centroid
+/// mesh's edge between the edge's two faces, the centroid of the V-face of a coarse vertex
+/// the limit point inside that vertex's polygon. Returns the largest distance from those
+/// points to the centroid mesh's edge midpoints and polygons: the error where a facet is
+/// farthest from its corners (its corners are exact limit points).
+pub fn measured_dual_error(coarse: &PolyMesh, fine: &PolyMesh) -> f64 {
+    // Which coarse face every fine point comes from (the points are per face, in order).
+    let mut parent = Vec::with_capacity(fine.pos.len());
+    for (f, face) in coarse.faces.iter().enumerate() {
+        parent.extend(std::iter::repeat_n(f as u32, face.len()));
+    }
+    let cen: Vec<[f64; 3]> = (0..coarse.faces.len())
+        .map(|f| centroid(coarse, f))
+        .collect();
+    let mut worst: f64 = 0.0;
+    let mut tris = Vec::new();
+    for (g, face) in fine.faces.iter().enumerate() {
+        let ps: Vec<u32> = face.iter().map(|&v| parent[v as usize]).collect();
+        if ps.iter().all(|&p| p == ps[0]) {
+            continue; // an F-face: its centroid is the coarse face's, a mesh vertex
+        }
+        let q = centroid(fine, g);
+        if face.len() == 4 && ps[0] == ps[1] && ps[2] == ps[3] {
+            // An E-face: the midpoint of the dual edge between its two faces.
+            let (a, b) = (cen[ps[0] as usize], cen[ps[2] as usize]);
+            let mid = [
+                0.5 * (a[0] + b[0]),
+                0.5 * (a[1] + b[1]),
+                0.5 * (a[2] + b[2]),
+            ];
+            worst = worst.max(norm(sub(q, mid)));
+        } else {
+            // A V-face: its corners' faces are the vertex's dual polygon, in order.
+            tris.clear();
+            triangulate(&cen, &ps, &mut tris);
+            let d = tris
+                .iter()
+                .map(|t| point_triangle_distance(q, t.map(|v| cen[v as usize])))
+                .fold(f64::INFINITY, f64::min);
+            worst = worst.max(d);
+        }
+    }
+    worst
+}
+
+/// Distance from `q` to the triangle `t` (Ericson, Real-Time Collision Detection 5.1.5).
+pub fn point_triangle_distance(q: [f64; 3], t: [[f64; 3]; 3]) -> f64 {
+    let d = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    let [a, b, c] = t;
+    let (ab, ac, aq) = (sub(b, a), sub(c, a), sub(q, a));
+    let at = |s: f64, u: f64| {
+        norm(sub(
+            q,
+            [
+                a[0] + s * ab[0] + u * ac[0],
+                a[1] + s * ab[1] + u * ac[1],
+                a[2] + s * ab[2] + u * ac[2],
+            ],
+        ))
+    };
+    let (d1, d2) = (d(ab, aq), d(ac, aq));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return at(0.0, 0.0);
+    }
+    let bq = sub(q, b);
+    let (d3, d4) = (d(ab, bq), d(ac, bq));
+    if d3 >= 0.0 && d4 <= d3 {
+        return at(1.0, 0.0);
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return at(d1 / (d1 - d3), 0.0);
+    }
+    let cq = sub(q, c);
+    let (d5, d6) = (d(ab, cq), d(ac, cq));
+    if d6 >= 0.0 && d5 <= d6 {
+        return at(0.0, 1.0);
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return at(0.0, d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return at(1.0 - w, w);
+    }
+    let den = 1.0 / (va + vb + vc);
+    at(vb * den, vc * den)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -37,12 +37,16 @@
 //!
 //! Tessellation (`tess`): the tubes by the exact second-derivative bounds of their nets,
 //! the node by `k` Doo–Sabin steps and the centroid mesh (every face centroid at every
-//! level is a limit point; an n-gon face gives a vertex of valence n). `k` is the fewest
-//! steps for which `tess::DS_ERROR_FACTOR`·M₁/4^(k−1) ≤ tolerance, M₁ the largest second
-//! difference after one step; the tube's last ring samples the interface at the same 2^k
-//! points per span, and each node rim centroid is replaced by the tube vertex at its point
-//! (`Cell::interface_gap_mm`). The bound is the regular-grid one and is not tight; its
-//! margin is kept on purpose, because the crease at a node falls only with its level.
+//! level is a limit point; an n-gon face gives a vertex of valence n). `k` starts at the
+//! fewest steps for which `tess::DS_ERROR_FACTOR`·M₁/4^(k−1) ≤ tolerance, M₁ the largest
+//! second difference after one step (the regular-grid bound, far from tight where the node
+//! is gently curved), and steps down while the next coarser centroid mesh, measured at the
+//! limit points of the level above it (`ds::measured_dual_error`), stays within
+//! `tess::NODE_MEASURED_SHARE` of the tolerance; the tube's last ring samples the interface
+//! at the same 2^k points per span, and each node rim centroid is replaced by the tube
+//! vertex at its point (`Cell::interface_gap_mm`). Then every vertex is moved off the
+//! surface along its normal so that the mesh encloses the exact volume (`place`,
+//! docs/tessellation.md).
 //!
 //! Measured figures (chord errors, creases under refinement, maps, thin-strut checks, the
 //! independent mesh checks) are in `bench/RESULTS.md`, with the tests that produce them.
@@ -107,6 +111,7 @@ pub mod kinds;
 pub mod map;
 pub mod net;
 pub mod node;
+pub mod place;
 pub mod tess;
 
 use crate::diag::Diagnostic;
@@ -435,6 +440,7 @@ fn finish(
 ) -> Result<Cell, CellError> {
     let t = tess::tessellate(&net, tolerance)?;
     let mut mesh = t.mesh;
+    place::place(&net, &mut mesh, &t.tri_params, &t.node_normals, tolerance);
     let mut ring_snap_mm: f64 = 0.0;
     for (s, ring) in t.rings.iter().enumerate() {
         if let (Some(ring), StrutEnd::Joint { at, diameter, .. }) = (ring, ends[s]) {

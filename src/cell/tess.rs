@@ -14,7 +14,8 @@
 //! diameter), as the lattice needs, and the interface ring carry the node's 2^k.
 //!
 //! Node. `k` Doo–Sabin steps (`node_level`, from the node mesh's second differences and the
-//! tolerance), then the centroid mesh (`ds::dual`): its vertices lie exactly on the limit
+//! tolerance, then stepped down by the measured error, `measured_node_level`), then the
+//! centroid mesh (`ds::dual`): its vertices lie exactly on the limit
 //! surface, and its rim — the centroids of the faces along each strut's row 3 — samples the
 //! interface knot line at the same 2^k points per span as the tube's last ring. Each rim
 //! centroid is matched to the tube's ring vertex at the same point (they agree to
@@ -74,6 +75,9 @@ pub struct Tessellation {
     /// Largest distance between a node rim centroid and the tube ring vertex that replaced
     /// it (rounding-sized).
     pub interface_gap_mm: f64,
+    /// The exact limit normal (`place::limit_normal`) of every node vertex that is not a
+    /// tube vertex, for the vertex placement.
+    pub node_normals: Vec<(u32, [f64; 3])>,
 }
 
 /// Samples per polygon span of the end ring of a strut of diameter `d` with P sides at
@@ -336,6 +340,34 @@ impl Builder<'_> {
     }
 }
 
+/// A level is accepted when its centroid mesh's measured error is at most this share of
+/// the tolerance: the measurement samples each facet at its edge midpoints and centre
+/// (`ds::measured_dual_error`), and the rest of the tolerance covers a maximum between the
+/// samples (tests/cell.rs checks 16 limit points per face, `chord_error_meets_tolerance`).
+pub const NODE_MEASURED_SHARE: f64 = 0.5;
+
+/// The node's level and its mesh (`m1` is level 1): from the bound's level `k_bound` down,
+/// while the next coarser centroid mesh, measured against the limit points of the level
+/// above it, is within `NODE_MEASURED_SHARE` of the tolerance. The bound is the
+/// regular-grid one and far from tight where the node is gently curved; the measurement
+/// spends the node's triangles where its curvature needs them.
+fn measured_node_level(m1: PolyMesh, k_bound: u32, tol: f64) -> (u32, PolyMesh) {
+    let mut levels = vec![m1];
+    while levels.len() < k_bound as usize {
+        let next = ds::subdivide(&levels[levels.len() - 1]);
+        levels.push(next);
+    }
+    let mut k = levels.len();
+    while k > 1
+        && ds::measured_dual_error(&levels[k - 2], &levels[k - 1]) <= NODE_MEASURED_SHARE * tol
+    {
+        k -= 1;
+    }
+    levels.truncate(k);
+    let mk = levels.swap_remove(k - 1);
+    (k as u32, mk)
+}
+
 /// Subdivide the node mesh to level `k`.
 pub fn node_at_level(m0: &PolyMesh, k: u32) -> PolyMesh {
     let mut m = m0.clone();
@@ -347,18 +379,20 @@ pub fn node_at_level(m0: &PolyMesh, k: u32) -> PolyMesh {
 
 pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
     let ns = net.struts.len();
-    // Node level from the second differences after one step.
+    // Node level from the second differences after one step: an upper bound.
     let m1 = ds::subdivide(&net.node_mesh);
-    let k = node_level(ds::max_second_difference(&m1), tol);
-    let n_iface = 1usize << k;
+    let k_bound = node_level(ds::max_second_difference(&m1), tol);
 
     // Sample counts first, to refuse absurd sizes before allocating.
-    let (plans, mut est) = tube_plans(net, tol, n_iface);
+    let (_, mut est) = tube_plans(net, tol, 1usize << k_bound);
     let node_faces: u64 = m1.faces.len() as u64;
-    est = est.saturating_add(2 * node_faces.saturating_mul(1u64 << (2 * (k - 1))));
+    est = est.saturating_add(2 * node_faces.saturating_mul(1u64 << (2 * (k_bound - 1))));
     if est > MAX_CELL_TRIANGLES {
         return Err(CellError::TooManyTriangles { estimate: est });
     }
+    let (k, mk) = measured_node_level(m1, k_bound, tol);
+    let n_iface = 1usize << k;
+    let (plans, _) = tube_plans(net, tol, n_iface);
 
     let mut parts = Parts {
         pos: Vec::new(),
@@ -381,13 +415,13 @@ pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
     } = parts;
 
     // Node: level k, centroid mesh, rim matched onto the interface rings.
-    let mk = if k == 1 {
-        m1
-    } else {
-        node_at_level(&m1, k - 1)
-    };
     let dual = ds::dual(&mk);
+    let n_tube = pos.len() as u32;
     let (map, gap) = stitch_node(&mk, &dual, &iface, &mut pos)?;
+    let node_normals = (0..dual.pos.len())
+        .filter(|&f| map[f] >= n_tube)
+        .map(|f| (map[f], super::place::limit_normal(&mk, f)))
+        .collect();
     let nan = [[f64::NAN; 2]; 3];
     let mut node_tris = Vec::new();
     for poly in &dual.polys {
@@ -419,6 +453,7 @@ pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
         tri_params,
         node_level: k,
         interface_gap_mm: gap,
+        node_normals,
     })
 }
 
@@ -623,7 +658,8 @@ fn canonical_order(
     keyed.into_iter().map(|(_, id)| id).collect()
 }
 
-/// Move a joint ring's vertices onto the canonical positions (done after ordering).
+/// Move a joint ring's vertices onto the canonical positions (done after ordering), each
+/// offset along its in-plane normal by `place::ring_offset`.
 pub(crate) fn snap_ring(
     mesh: &mut Mesh,
     ring: &[u32],
@@ -638,7 +674,24 @@ pub(crate) fn snap_ring(
     for (m, &id) in ring.iter().enumerate() {
         let c = line_ring_point(at, line, diameter, sides, n, m);
         worst = worst.max(norm(sub(c, mesh.positions[id as usize])));
-        mesh.positions[id as usize] = c;
+        mesh.positions[id as usize] = placed_ring_point(at, line, diameter, sides, n, m, tol);
     }
     worst
+}
+
+/// `line_ring_point` moved off the surface by `place::ring_offset` along the ring's
+/// in-plane normal: where the welded ring of a joint is, in both cells.
+pub fn placed_ring_point(
+    at: [f64; 3],
+    line: [f64; 3],
+    diameter: f64,
+    sides: usize,
+    n: usize,
+    m: usize,
+    tol: f64,
+) -> [f64; 3] {
+    let c = line_ring_point(at, line, diameter, sides, n, m);
+    let (delta, nn) = super::place::ring_offset(diameter, sides, n, m, tol);
+    let (_, fa, ft) = line_frame(line);
+    add(c, add(scale(fa, delta * nn[0]), scale(ft, delta * nn[1])))
 }

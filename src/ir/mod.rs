@@ -275,12 +275,33 @@ pub const MIN_SIDES: usize = 3;
 /// round to 1e-4 D) and only multiplies the control net and the triangles.
 pub const MAX_SIDES: usize = 64;
 
-/// The default chord tolerance of the lattice surface (LANGUAGE.md `lattice.tolerance`:
-/// chosen for printing) for a unit cell of edge `cell` (mm): one hundredth of the edge,
-/// far below a printer's resolution at the cell sizes fglc builds. The one place this
-/// default is decided; `fglc cell` uses it too.
+/// The default chord tolerance of a standalone cell (`fglc cell`, LANGUAGE.md: T = L/100)
+/// of edge `cell` (mm): one hundredth of the edge, for looking at one cell closely.
 pub fn default_tolerance(cell: f64) -> f64 {
     cell / 100.0
+}
+
+/// Largest printing default of `lattice.tolerance`, mm: a tenth of a typical 0.4 mm nozzle
+/// line and a fraction of a resin printer's 0.05 mm pixel — finer facets print the same.
+pub const PRINT_TOLERANCE_MM: f64 = 0.05;
+
+/// The printing default as a share of the voxel, for parts so small that 0.05 mm would
+/// be a visible fraction of a strut.
+pub const PRINT_TOLERANCE_REL: f64 = 0.05;
+
+/// The finest printing default as a share of the voxel: a part of 5 mm voxels and up gets
+/// 1 % of the voxel, so its triangles per cell stay what they are at 1 mm.
+pub const PRINT_TOLERANCE_FLOOR_REL: f64 = 0.01;
+
+/// The default `lattice.tolerance` (LANGUAGE.md: chosen for printing) for a grid of voxel
+/// edge `voxel` (mm): min(`PRINT_TOLERANCE_MM`, `PRINT_TOLERANCE_REL` · voxel), but never
+/// below `PRINT_TOLERANCE_FLOOR_REL` · voxel. The vertex placement (`cell::place`) keeps
+/// the volume exact at any tolerance, so the default is set by what a printer resolves,
+/// not by volume. The one place this default is decided (docs/tessellation.md).
+pub fn printing_tolerance(voxel: f64) -> f64 {
+    PRINT_TOLERANCE_MM
+        .min(PRINT_TOLERANCE_REL * voxel)
+        .max(PRINT_TOLERANCE_FLOOR_REL * voxel)
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

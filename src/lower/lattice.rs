@@ -19,7 +19,7 @@ impl Lowerer {
         // A whole number within the table's range, so the conversion is exact.
         let sides = self.setting(&keys, &SIDES).map(|n| n as usize);
         let tolerance = match keys.get(LATTICE_TOLERANCE.name) {
-            None => self.voxel.map(crate::ir::default_tolerance),
+            None => self.voxel.map(crate::ir::printing_tolerance),
             Some(v) => self.scalar(&LATTICE_TOLERANCE, v),
         };
         let trim = match keys.get(TRIM.name) {

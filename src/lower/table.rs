@@ -304,7 +304,7 @@ pub const SIDES: Key = key(
     Closed(Abs(crate::ir::MIN_SIDES as f64)),
     Closed(Abs(crate::ir::MAX_SIDES as f64)),
 );
-/// The default is [`crate::ir::default_tolerance`] of the cell edge.
+/// The default is [`crate::ir::printing_tolerance`] of the voxel.
 pub const LATTICE_TOLERANCE: Key = key(
     "tolerance",
     LENGTH,

@@ -46,7 +46,8 @@ fn defaults_are_filled_in() {
     assert_eq!(o.tolerance, 0.01);
     assert_eq!(o.move_limit, 0.2);
     assert_eq!(d.lattice.sides, 8);
-    assert_eq!(d.lattice.tolerance, 0.01);
+    // The printing default: min(0.05 mm, 5 % of the 1 mm voxel).
+    assert_eq!(d.lattice.tolerance, 0.05);
     assert_eq!(d.lattice.trim, Trim::Boundary);
     assert_eq!(d.dfam, Dfam::default());
     assert_eq!(d.analyze, None);
