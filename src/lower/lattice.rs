@@ -23,7 +23,7 @@ impl Lowerer {
             None => self
                 .voxel
                 .zip(cell_size)
-                .map(|(h, k)| crate::ir::default_tolerance(k as f64 * h)),
+                .map(|(h, k)| crate::ir::printing_tolerance(k as f64 * h)),
             Some(v) => self.scalar(&LATTICE_TOLERANCE, v),
         };
         let trim = match keys.get(TRIM.name) {
