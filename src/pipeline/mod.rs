@@ -375,7 +375,13 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
     timings.lattice = (lattice_s - assembly.cells_s).max(0.0);
 
     let t = Instant::now();
-    let verification = verify(lattice_design, &grading, &assembly, &params, config.observer);
+    let verification = verify(
+        lattice_design,
+        &grading,
+        &assembly,
+        &params,
+        config.observer,
+    );
     config.observer.finished(Stage::Verify);
     timings.verify = t.elapsed().as_secs_f64();
 
