@@ -68,52 +68,10 @@ pub fn build(part: &Part, n: [usize; 3], f: f64) -> Built {
     }
 }
 
-/// Distance from `p` to the closest point of triangle `t`.
+/// Distance from `p` to the closest point of triangle `t` (found by `verify::distance`).
 fn point_triangle_distance(p: [f64; 3], t: [[f64; 3]; 3]) -> f64 {
-    // Ericson, Real-Time Collision Detection, 5.1.5.
-    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let add_s =
-        |a: [f64; 3], b: [f64; 3], s: f64| [a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2]];
-    let [a, b, c] = t;
-    let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
-    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
-    let q = if d1 <= 0.0 && d2 <= 0.0 {
-        a
-    } else {
-        let bp = sub(p, b);
-        let (d3, d4) = (dot(ab, bp), dot(ac, bp));
-        if d3 >= 0.0 && d4 <= d3 {
-            b
-        } else {
-            let vc = d1 * d4 - d3 * d2;
-            if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-                add_s(a, ab, d1 / (d1 - d3))
-            } else {
-                let cp = sub(p, c);
-                let (d5, d6) = (dot(ab, cp), dot(ac, cp));
-                if d6 >= 0.0 && d5 <= d6 {
-                    c
-                } else {
-                    let vb = d5 * d2 - d1 * d6;
-                    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-                        add_s(a, ac, d2 / (d2 - d6))
-                    } else {
-                        let va = d3 * d6 - d5 * d4;
-                        if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-                            add_s(b, sub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6)))
-                        } else {
-                            let den = 1.0 / (va + vb + vc);
-                            let (v, w) = (vb * den, vc * den);
-                            add_s(add_s(a, ab, v), ac, w)
-                        }
-                    }
-                }
-            }
-        }
-    };
-    let d = sub(p, q);
-    dot(d, d).sqrt()
+    let q = fglc::verify::distance::closest_on_triangle(p, t);
+    (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt()
 }
 
 pub fn distance_to(m: &Mesh, p: [f64; 3]) -> f64 {

@@ -836,48 +836,10 @@ fn chord_error(c: &cell::Cell) -> f64 {
     worst
 }
 
-/// Distance from point q to triangle abc (Ericson, Real-Time Collision Detection 5.1.5).
+/// Distance from point q to triangle abc (its closest point by `verify::distance`).
 fn point_triangle_distance(q: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
-    let d = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
-    let (ab, ac, aq) = (sub(b, a), sub(c, a), sub(q, a));
-    let (d1, d2) = (d(ab, aq), d(ac, aq));
-    let at = |s: f64, t: f64| {
-        let p = [
-            a[0] + s * ab[0] + t * ac[0],
-            a[1] + s * ab[1] + t * ac[1],
-            a[2] + s * ab[2] + t * ac[2],
-        ];
-        let e = sub(q, p);
-        d(e, e).sqrt()
-    };
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return at(0.0, 0.0);
-    }
-    let bq = sub(q, b);
-    let (d3, d4) = (d(ab, bq), d(ac, bq));
-    if d3 >= 0.0 && d4 <= d3 {
-        return at(1.0, 0.0);
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        return at(d1 / (d1 - d3), 0.0);
-    }
-    let cq = sub(q, c);
-    let (d5, d6) = (d(ab, cq), d(ac, cq));
-    if d6 >= 0.0 && d5 <= d6 {
-        return at(0.0, 1.0);
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        return at(0.0, d2 / (d2 - d6));
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return at(1.0 - w, w);
-    }
-    let den = 1.0 / (va + vb + vc);
-    at(vb * den, vc * den)
+    let e = sub(q, fglc::verify::distance::closest_on_triangle(q, [a, b, c]));
+    (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
 }
 
 /// The node's chord error: the largest distance from the limit points of a level `k + 2`

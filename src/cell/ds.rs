@@ -323,50 +323,9 @@ pub fn measured_dual_error(coarse: &PolyMesh, fine: &PolyMesh) -> f64 {
     worst
 }
 
-/// Distance from `q` to the triangle `t` (Ericson, Real-Time Collision Detection 5.1.5).
+/// Distance from `q` to the triangle `t` (its closest point by `verify::distance`).
 pub fn point_triangle_distance(q: [f64; 3], t: [[f64; 3]; 3]) -> f64 {
-    let d = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
-    let [a, b, c] = t;
-    let (ab, ac, aq) = (sub(b, a), sub(c, a), sub(q, a));
-    let at = |s: f64, u: f64| {
-        norm(sub(
-            q,
-            [
-                a[0] + s * ab[0] + u * ac[0],
-                a[1] + s * ab[1] + u * ac[1],
-                a[2] + s * ab[2] + u * ac[2],
-            ],
-        ))
-    };
-    let (d1, d2) = (d(ab, aq), d(ac, aq));
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return at(0.0, 0.0);
-    }
-    let bq = sub(q, b);
-    let (d3, d4) = (d(ab, bq), d(ac, bq));
-    if d3 >= 0.0 && d4 <= d3 {
-        return at(1.0, 0.0);
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        return at(d1 / (d1 - d3), 0.0);
-    }
-    let cq = sub(q, c);
-    let (d5, d6) = (d(ab, cq), d(ac, cq));
-    if d6 >= 0.0 && d5 <= d6 {
-        return at(0.0, 1.0);
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        return at(0.0, d2 / (d2 - d6));
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return at(1.0 - w, w);
-    }
-    let den = 1.0 / (va + vb + vc);
-    at(vb * den, vc * den)
+    norm(sub(q, crate::verify::distance::closest_on_triangle(q, t)))
 }
 
 #[cfg(test)]
