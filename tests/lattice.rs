@@ -1094,6 +1094,17 @@ mod build {
         }
     }
 
+    /// `fglc build SPEC --quiet`, which must exit 0 (its stderr is the failure message).
+    fn build_quiet_ok(spec: &Path) {
+        let out = fglc(&["build", spec.to_str().expect("utf-8"), "--quiet"]);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+
     fn report(dir: &Path, name: &str) -> serde_json::Value {
         let text = std::fs::read_to_string(dir.join(name)).expect("report written");
         serde_json::from_str(&text).expect("report is JSON")
@@ -1209,13 +1220,7 @@ mod build {
         use fglc::emit::preview::{palette, LOAD_RGB, SUPPORT_RGB};
         let dir = tempfile::tempdir().expect("temp dir");
         let spec = small_spec(dir.path(), "small.stl", "", true);
-        let out = fglc(&["build", spec.to_str().expect("utf-8"), "--quiet"]);
-        assert_eq!(
-            out.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        build_quiet_ok(&spec);
         let (w, h, rgb) = read_png(&dir.path().join("small.png"));
         let pixels = |c: [u8; 3]| -> Vec<(u32, u32)> {
             (0..w * h)
@@ -1401,13 +1406,7 @@ mod build {
     fn small_spec_report_golden() {
         let dir = tempfile::tempdir().expect("temp dir");
         let spec = small_spec(dir.path(), "small.stl", "", false);
-        let out = fglc(&["build", spec.to_str().expect("utf-8"), "--quiet"]);
-        assert_eq!(
-            out.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        build_quiet_ok(&spec);
         let mut r = report(dir.path(), "small.json");
         normalise(&mut r, None);
         r["mesh_fnv1a64"] =
@@ -1594,13 +1593,7 @@ mod build {
             "preview = \"small.png\"\n    skeleton = \"small.beams.3mf\"",
         );
         std::fs::write(&spec, text).expect("spec written");
-        let out = fglc(&["build", spec.to_str().expect("utf-8"), "--quiet"]);
-        assert_eq!(
-            out.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        build_quiet_ok(&spec);
         let file = std::fs::File::open(dir.path().join("small.beams.3mf")).expect("written");
         let mut zip = zip::ZipArchive::new(file).expect("a zip package");
         let mut model = String::new();
@@ -1642,13 +1635,7 @@ mod build {
         let dir = tempfile::tempdir().expect("temp dir");
         let spec = dir.path().join("cantilever.fgl");
         std::fs::write(&spec, text).expect("write spec");
-        let out = fglc(&["build", spec.to_str().expect("utf-8"), "--quiet"]);
-        assert_eq!(
-            out.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        build_quiet_ok(&spec);
         let r = report(dir.path(), "cantilever.report.json");
         assert_eq!(r["verify"]["passed"], true);
         assert_eq!(r["verify"]["solids"], 1);
