@@ -340,8 +340,8 @@ pub fn default_tolerance(cell: f64) -> f64 {
     cell / 100.0
 }
 
-/// Largest printing default of `lattice.tolerance`, mm: a tenth of a typical 0.4 mm nozzle
-/// line and a fraction of a resin printer's 0.05 mm pixel — finer facets print the same.
+/// Largest printing default of `lattice.tolerance`, mm: an eighth of a typical 0.4 mm
+/// nozzle line and about one pixel of a typical resin printer — finer facets print the same.
 pub const PRINT_TOLERANCE_MM: f64 = 0.05;
 
 /// The printing default as a share of the lattice cell's edge, for parts so small that
