@@ -1075,7 +1075,7 @@ mod build {
         }
     }
 
-    /// FNV-1a of a file, streamed (the largest shipped mesh is 4.5 GB).
+    /// FNV-1a of a file, streamed (the largest shipped mesh is about 0.45 GB).
     fn fnv1a64(path: &Path) -> u64 {
         use std::io::Read;
         let mut f =
@@ -1112,7 +1112,7 @@ mod build {
 
     /// The report of every shipped spec, timings redacted, floats rounded, with a hash of
     /// the emitted mesh file: what `fglc build` ships, checked in the default test run.
-    /// top3d_60x20x4 is the long one (about 90 M triangles, a 4.5 GB STL).
+    /// top3d_60x20x4 is the long one (about 9 M triangles, a 0.45 GB STL).
     #[test]
     fn shipped_specs_report_goldens() {
         insta::with_settings!({snapshot_path => "../golden/report", prepend_module_to_snapshot => false}, {
