@@ -42,6 +42,24 @@ pub enum Pass {
 }
 
 impl Pass {
+    /// Every pass, in the order they run (the enum's order; a test holds the two equal).
+    pub const ALL: [Pass; 14] = [
+        Pass::Weld,
+        Pass::Table,
+        Pass::Edges,
+        Pass::Fans,
+        Pass::Orientation,
+        Pass::Components,
+        Pass::Shells,
+        Pass::Creases,
+        Pass::Degenerate,
+        Pass::Duplicates,
+        Pass::Volume,
+        Pass::SelfIntersection,
+        Pass::Overhang,
+        Pass::MinPore,
+    ];
+
     /// The name a display shows.
     pub fn name(self) -> &'static str {
         match self {
@@ -89,27 +107,16 @@ pub struct Passes {
 impl Passes {
     /// The passes `verify` makes on `input` with these limits.
     pub fn of(input: &Mesh, dfam: Option<&Dfam>, skeleton: Option<&Skeleton>) -> Passes {
-        use Pass::*;
-        let mut list = vec![
-            Weld,
-            Table,
-            Edges,
-            Fans,
-            Orientation,
-            Components,
-            Shells,
-            Creases,
-            Degenerate,
-            Duplicates,
-            Volume,
-            SelfIntersection,
-        ];
-        if dfam.is_some_and(|d| d.self_supporting_angle.is_some()) {
-            list.push(Overhang);
-        }
-        if dfam.is_some_and(|d| d.min_pore.is_some()) && skeleton.is_some() {
-            list.push(MinPore);
-        }
+        let overhang = dfam.is_some_and(|d| d.self_supporting_angle.is_some());
+        let min_pore = dfam.is_some_and(|d| d.min_pore.is_some()) && skeleton.is_some();
+        let list = Pass::ALL
+            .into_iter()
+            .filter(|p| match p {
+                Pass::Overhang => overhang,
+                Pass::MinPore => min_pore,
+                _ => true,
+            })
+            .collect();
         Passes {
             triangles: input.triangles.len() as u64,
             list,
@@ -178,5 +185,17 @@ impl Share<'_> {
         let at =
             |p: u64| (p.min(self.of) as u128 * self.triangles as u128 / self.of as u128) as u64;
         self.meter.add(at(before + n) - at(before));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Pass;
+
+    #[test]
+    fn all_lists_the_passes_in_declaration_order() {
+        for (i, p) in Pass::ALL.into_iter().enumerate() {
+            assert_eq!(p as usize, i, "{p:?} is not at its place in Pass::ALL");
+        }
     }
 }

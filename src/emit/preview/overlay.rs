@@ -79,25 +79,18 @@ pub(super) fn draw_plate(frame: &mut Frame, screen: &Screen, cam: &Camera, corne
     let step = grid_step(lu.max(lv));
     let bias = |p: V3| comb(p, 1.0, cam.toward, 1e-6 * (lu + lv), [0.0; 3], 0.0);
     let lines = |len: f64| (0..=(len / step).floor() as usize).map(move |i| i as f64 * step / len);
-    for t in lines(lu) {
-        let a = comb(corners[0], 1.0, u, t, [0.0; 3], 0.0);
-        let b = comb(a, 1.0, v, 1.0, [0.0; 3], 0.0);
-        frame.line(
-            screen.at(cam, bias(a)),
-            screen.at(cam, bias(b)),
-            2,
-            PLATE_LINE,
-        );
-    }
-    for t in lines(lv) {
-        let a = comb(corners[0], 1.0, v, t, [0.0; 3], 0.0);
-        let b = comb(a, 1.0, u, 1.0, [0.0; 3], 0.0);
-        frame.line(
-            screen.at(cam, bias(a)),
-            screen.at(cam, bias(b)),
-            2,
-            PLATE_LINE,
-        );
+    // Lines across v at steps along u, then across u at steps along v.
+    for (along, across, len) in [(u, v, lu), (v, u, lv)] {
+        for t in lines(len) {
+            let a = comb(corners[0], 1.0, along, t, [0.0; 3], 0.0);
+            let b = comb(a, 1.0, across, 1.0, [0.0; 3], 0.0);
+            frame.line(
+                screen.at(cam, bias(a)),
+                screen.at(cam, bias(b)),
+                2,
+                PLATE_LINE,
+            );
+        }
     }
 }
 
