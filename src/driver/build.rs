@@ -412,13 +412,7 @@ fn verify_lines(s: &mut String, v: &crate::verify::Report) {
         v.max_crease_deg
     );
     for d in &v.dfam {
-        let _ = writeln!(
-            s,
-            "    dfam {:<22} {} — {}",
-            d.limit,
-            if d.passed { "ok" } else { "FAILED" },
-            d.detail
-        );
+        let _ = writeln!(s, "    {}", d.line());
     }
 }
 

@@ -124,13 +124,7 @@ fn summary(name: &str, v: &Verification) -> String {
     );
     let _ = writeln!(s, "  max crease  {:.3} deg", r.max_crease_deg);
     for f in &r.dfam {
-        let _ = writeln!(
-            s,
-            "  dfam {:<22} {}  {}",
-            f.limit,
-            if f.passed { "ok  " } else { "FAIL" },
-            f.detail
-        );
+        let _ = writeln!(s, "  {}", f.line());
     }
     for n in &d.dfam_not_checked {
         let _ = writeln!(s, "  dfam not checked: {n}");

@@ -92,6 +92,19 @@ pub struct DfamResult {
     pub places: Vec<Place>,
 }
 
+impl DfamResult {
+    /// The one line a summary shows for this limit (`fglc build` and `fglc verify` alike):
+    /// the limit, `ok` or `FAILED`, and the measured detail.
+    pub fn line(&self) -> String {
+        format!(
+            "dfam {:<22} {} — {}",
+            self.limit,
+            if self.passed { "ok" } else { "FAILED" },
+            self.detail
+        )
+    }
+}
+
 /// The report's `verify` object (LANGUAGE.md §3); its field names are the contract.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Report {
