@@ -648,8 +648,9 @@ fn verify_and_analyze_progress_advance_on_a_terminal() {
     let s = p.to_str().expect("utf-8");
     let mesh = dir.path().join("small.stl");
     let m = mesh.to_str().expect("utf-8");
+    // BCC's struts rise 35.26°, above the 30° limit: the part passes, so every run exits 0.
     if let Some((code, shown)) = on_a_terminal(&["build", s], &[("NO_COLOR", "1")]) {
-        assert!(code == 0 || code == 1, "{shown}");
+        assert_eq!(code, 0, "{shown}");
         advances(&shown, "verify");
         advances(&shown, "analyze");
         assert!(shown.contains("self-intersection"), "pass names: {shown:?}");
@@ -659,7 +660,7 @@ fn verify_and_analyze_progress_advance_on_a_terminal() {
         );
         let (code, shown) =
             on_a_terminal(&["verify", m, "--spec", s], &[("NO_COLOR", "1")]).expect("script");
-        assert!(code == 0 || code == 1, "{shown}");
+        assert_eq!(code, 0, "{shown}");
         advances(&shown, "verify");
         assert!(shown.contains("overhang"), "the DFAM pass: {shown:?}");
     } else {
@@ -667,7 +668,7 @@ fn verify_and_analyze_progress_advance_on_a_terminal() {
         assert_eq!(fglc(&["build", s, "--quiet"]).status.code(), Some(0));
     }
     let o = fglc(&["verify", m]);
-    assert!(o.status.code() == Some(0) || o.status.code() == Some(1));
+    assert_eq!(o.status.code(), Some(0));
     assert!(
         o.stderr.is_empty(),
         "piped: no progress: {:?}",
