@@ -103,7 +103,7 @@ fn check_slab<T>(lay: &Soa, scale: &[T], ek: usize, x: &[T], ys: &[T]) {
 /// AVX-512 kernel, the AVX2+FMA build of the lane loops, or the portable lane loops,
 /// whichever the CPU has (all give the same bits).
 macro_rules! element_slab {
-    ($(#[$doc:meta])* $name:ident, $t:ty, $w:expr, $avx512:ident) => {
+    ($(#[$doc:meta])* $name:ident, $t:ty, $w:expr, $avx512:ident, $avx2:ident) => {
         $(#[$doc])*
         pub fn $name(
             ke: &Matrix<$t>,
@@ -131,7 +131,7 @@ macro_rules! element_slab {
                     // SAFETY: the CPU supports AVX2 and FMA (checked above).
                     #[allow(unsafe_code)]
                     unsafe {
-                        x86::element_slab_avx2::<$t, { $w }>(ke, lay, scale, ek, x, ys)
+                        x86::$avx2(ke, lay, scale, ek, x, ys)
                     };
                     return;
                 }
@@ -148,7 +148,8 @@ element_slab!(
     element_slab_f32,
     f32,
     LANES,
-    element_slab_f32
+    element_slab_f32,
+    element_slab_f32_avx2
 );
 
 element_slab!(
@@ -156,7 +157,8 @@ element_slab!(
     element_slab_f64,
     f64,
     LANES_F64,
-    element_slab_f64
+    element_slab_f64,
+    element_slab_f64_avx2
 );
 
 /// The element product lane by lane in blocks of `W` (the reference every build matches).
@@ -325,23 +327,134 @@ mod x86 {
     use super::*;
     use std::arch::x86_64::*;
 
-    /// The lane loops compiled for AVX2+FMA (the compiler vectorises them; same
-    /// operations, same order).
-    #[target_feature(enable = "avx2,fma")]
-    pub fn element_slab_avx2<T: Scalar, const W: usize>(
-        ke: &Matrix<T>,
-        lay: &Soa,
-        scale: &[T],
-        ek: usize,
-        x: &[T],
-        ys: &mut [T],
-    ) {
-        element_slab_lanes::<T, W>(ke, lay, scale, ek, x, ys)
+    /// The AVX2+FMA element kernel for one precision: a block of `$w` lanes is two ymm
+    /// registers (halves of `$v` lanes), so its 24 outputs run in groups of [`GROUP`]:
+    /// `2·GROUP` accumulators, the two input halves and a broadcast fit in the 16
+    /// registers, and each group re-reads the 24 inputs (from L1). Every output's chain
+    /// over `q` is the lane loop's, and the groups store their outputs in the order
+    /// `r = 0, 1, …, 23`, so each node receives its contributions in the same order.
+    macro_rules! element_slab_avx2 {
+        ($name:ident, $t:ty, $w:expr, $v:expr, $load:ident, $store:ident, $fmadd:ident,
+         $set1:ident, $zero:ident) => {
+            #[target_feature(enable = "avx2,fma")]
+            pub fn $name(
+                ke: &Matrix<$t>,
+                lay: &Soa,
+                scale: &[$t],
+                ek: usize,
+                x: &[$t],
+                ys: &mut [$t],
+            ) {
+                let ny = lay.dims.n[1];
+                let first = lay.row(0, ek);
+                let k = ke.as_ptr() as *const $t;
+                for ej in 0..ny {
+                    let srow = scale_row(lay, scale, ej, ek);
+                    let row_offs = element_offsets(lay, ej, 0);
+                    for blk in 0..lay.element_stride() / $w {
+                        let i0 = $w * blk;
+                        let sb = &srow[i0..i0 + $w];
+                        if sb.iter().all(|v| *v == 0.0) {
+                            continue;
+                        }
+                        // SAFETY (all loads and stores below): as in the AVX-512 kernel,
+                        // every offset is `lay.at(i, j, k, d)` with `i ≤ i0 + $w ≤ p`,
+                        // `j ≤ ny`, `k ≤ ek + 1 ≤ nz`, inside `x` and, relative to plane
+                        // `ek`, inside `ys`, as `check_slab` checked; `sb` has `$w` lanes;
+                        // `k` is a 24×24 array.
+                        unsafe {
+                            let xp = x.as_ptr().add(first + i0);
+                            let yp = ys.as_mut_ptr().add(i0);
+                            for g in 0..DOFS / GROUP {
+                                let mut acc = [[$zero(); 2]; GROUP];
+                                for q in 0..DOFS {
+                                    let up = xp.add(row_offs[q]);
+                                    let u = [$load(up), $load(up.add($v))];
+                                    let kq = k.add(DOFS * q + GROUP * g);
+                                    for (r, ar) in acc.iter_mut().enumerate() {
+                                        let kb = $set1(*kq.add(r));
+                                        ar[0] = $fmadd(kb, u[0], ar[0]);
+                                        ar[1] = $fmadd(kb, u[1], ar[1]);
+                                    }
+                                }
+                                for (r, ar) in acc.iter().enumerate() {
+                                    let py = yp.add(row_offs[GROUP * g + r]);
+                                    for (h, ah) in ar.iter().enumerate() {
+                                        let s = $load(sb.as_ptr().add(h * $v));
+                                        let ph = py.add(h * $v);
+                                        $store(ph, $fmadd(s, *ah, $load(ph)));
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        };
     }
 
+    /// Outputs per group of the AVX2 element kernel (divides 24).
+    const GROUP: usize = 6;
+
+    element_slab_avx2!(
+        element_slab_f32_avx2,
+        f32,
+        LANES,
+        8,
+        _mm256_loadu_ps,
+        _mm256_storeu_ps,
+        _mm256_fmadd_ps,
+        _mm256_set1_ps,
+        _mm256_setzero_ps
+    );
+    element_slab_avx2!(
+        element_slab_f64_avx2,
+        f64,
+        LANES_F64,
+        4,
+        _mm256_loadu_pd,
+        _mm256_storeu_pd,
+        _mm256_fmadd_pd,
+        _mm256_set1_pd,
+        _mm256_setzero_pd
+    );
+
+    /// The AVX2+FMA stencil product: each half (8 lanes) of a block on its own, nine
+    /// accumulators (three outputs × three `dk` chains) and the input in registers, the
+    /// coefficients memory operands. Every lane's chains are the lane loop's.
     #[target_feature(enable = "avx2,fma")]
     pub fn stencil_row_avx2(lay: &Soa, st: &[f32], xh: &Haloed, row: usize, yr: &mut [f32]) {
-        stencil_row_lanes(lay, st, xh, row, yr)
+        let p = lay.p;
+        let sy = lay.dims.nodes()[1];
+        let (j, k) = (row % sy, row / sy);
+        let base = row * stencil_row_len(lay);
+        for half in 0..lay.node_blocks() * 2 {
+            let i0 = 8 * half;
+            // SAFETY: as in the AVX-512 kernel, with `i0 + 8 ≤ p` for every half.
+            unsafe {
+                let sp = st.as_ptr().add(base + i0);
+                let xp = xh.data.as_ptr();
+                let mut acc = [[_mm256_setzero_ps(); 3]; 3];
+                for dj in 0..3 {
+                    for di in 0..3 {
+                        for c in 0..3 {
+                            for (dk, ak) in acc.iter_mut().enumerate() {
+                                let slot = di + 3 * dj + 9 * dk;
+                                let xv = _mm256_loadu_ps(xp.add(xh.at(i0 + di, j + dj, k + dk, c)));
+                                for (r, ar) in ak.iter_mut().enumerate() {
+                                    let sv = _mm256_loadu_ps(sp.add((9 * slot + 3 * r + c) * p));
+                                    *ar = _mm256_fmadd_ps(sv, xv, *ar);
+                                }
+                            }
+                        }
+                    }
+                }
+                for r in 0..3 {
+                    let s = _mm256_add_ps(_mm256_add_ps(acc[0][r], acc[1][r]), acc[2][r]);
+                    _mm256_storeu_ps(yr.as_mut_ptr().add(r * p + i0), s);
+                }
+            }
+        }
     }
 
     /// The AVX-512 element kernel for one precision: one block of `$w` lanes per
@@ -510,7 +623,7 @@ mod tests {
                 // SAFETY: AVX2 and FMA checked on the line above.
                 #[allow(unsafe_code)]
                 unsafe {
-                    x86::element_slab_avx2::<f32, LANES>(&ke32, &lay, &scale, ek, &x, &mut c)
+                    x86::element_slab_f32_avx2(&ke32, &lay, &scale, ek, &x, &mut c)
                 };
                 assert_eq!(a, c);
             }
@@ -530,7 +643,7 @@ mod tests {
                 // SAFETY: AVX2 and FMA checked on the line above.
                 #[allow(unsafe_code)]
                 unsafe {
-                    x86::element_slab_avx2::<f64, LANES_F64>(&ke, &lay, &s64, ek, &x64, &mut c64)
+                    x86::element_slab_f64_avx2(&ke, &lay, &s64, ek, &x64, &mut c64)
                 };
                 assert_eq!(a64, c64);
             }
