@@ -138,7 +138,7 @@ fn assemble(d: Dims, st: &[f64]) -> Vec<f64> {
 /// fixed order the compiler can vectorise (one chain of dependent multiply-adds would
 /// make the factorisation latency-bound). The same operations run in every build (Rust
 /// never contracts `x·y + z` into a fused multiply-add), so the AVX-512 copy gives the
-/// same bits as the portable one.
+/// same bits as the portable one, and so does the AVX2 copy.
 pub(crate) fn dot8(a: &[f64], b: &[f64]) -> f64 {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx512f") {
@@ -146,6 +146,18 @@ pub(crate) fn dot8(a: &[f64], b: &[f64]) -> f64 {
         #[allow(unsafe_code)]
         return unsafe { dot8_avx512(a, b) };
     }
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked on the line above).
+        #[allow(unsafe_code)]
+        return unsafe { dot8_avx2(a, b) };
+    }
+    dot8_lanes(a, b)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn dot8_avx2(a: &[f64], b: &[f64]) -> f64 {
     dot8_lanes(a, b)
 }
 

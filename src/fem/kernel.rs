@@ -420,11 +420,15 @@ mod x86 {
     );
 
     /// The AVX2+FMA stencil product: each half (8 lanes) of a block on its own, nine
-    /// accumulators (three outputs × three `dk` chains) and the input in registers, the
-    /// coefficients memory operands. Every lane's chains are the lane loop's.
+    /// accumulators (three outputs × three `dk` chains) and three inputs in registers,
+    /// the coefficients memory operands. Per `(dj, di)` the three `dk` slots run one after
+    /// the other, each output over `c`; every chain still visits `(dj, di, c)` in order.
+    /// Every address is a base pointer plus `p` or `2p` (coefficients) or the halo row
+    /// `pp` times `c`, so no offset table is spilled.
     #[target_feature(enable = "avx2,fma")]
     pub fn stencil_row_avx2(lay: &Soa, st: &[f32], xh: &Haloed, row: usize, yr: &mut [f32]) {
         let p = lay.p;
+        let pp = xh.pp;
         let sy = lay.dims.nodes()[1];
         let (j, k) = (row % sy, row / sy);
         let base = row * stencil_row_len(lay);
@@ -433,17 +437,23 @@ mod x86 {
             // SAFETY: as in the AVX-512 kernel, with `i0 + 8 ≤ p` for every half.
             unsafe {
                 let sp = st.as_ptr().add(base + i0);
-                let xp = xh.data.as_ptr();
+                let xp = xh.data.as_ptr().add(i0);
                 let mut acc = [[_mm256_setzero_ps(); 3]; 3];
                 for dj in 0..3 {
                     for di in 0..3 {
-                        for c in 0..3 {
-                            for (dk, ak) in acc.iter_mut().enumerate() {
-                                let slot = di + 3 * dj + 9 * dk;
-                                let xv = _mm256_loadu_ps(xp.add(xh.at(i0 + di, j + dj, k + dk, c)));
-                                for (r, ar) in ak.iter_mut().enumerate() {
-                                    let sv = _mm256_loadu_ps(sp.add((9 * slot + 3 * r + c) * p));
-                                    *ar = _mm256_fmadd_ps(sv, xv, *ar);
+                        for (dk, ak) in acc.iter_mut().enumerate() {
+                            let slot = di + 3 * dj + 9 * dk;
+                            let xb = xp.add(xh.at(di, j + dj, k + dk, 0));
+                            let xv = [
+                                _mm256_loadu_ps(xb),
+                                _mm256_loadu_ps(xb.add(pp)),
+                                _mm256_loadu_ps(xb.add(2 * pp)),
+                            ];
+                            for (r, ar) in ak.iter_mut().enumerate() {
+                                let sb = sp.add((9 * slot + 3 * r) * p);
+                                for (c, xc) in xv.iter().enumerate() {
+                                    let sv = _mm256_loadu_ps(sb.add(c * p));
+                                    *ar = _mm256_fmadd_ps(sv, *xc, *ar);
                                 }
                             }
                         }
