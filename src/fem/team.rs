@@ -475,16 +475,14 @@ impl<'a> Team<'a> {
         out.resize_with(count, std::mem::MaybeUninit::uninit);
         let results = SharedMut::new(&mut out[..]);
         self.run(parts, &|p| {
-            wide(|| {
-                for i in share(count, p, parts) {
-                    let r = f(i);
-                    // SAFETY: entry `i` belongs to exactly one part's share.
-                    #[allow(unsafe_code)]
-                    unsafe {
-                        results.range(i, i + 1)[0].write(r);
-                    }
+            for i in share(count, p, parts) {
+                let r = f(i);
+                // SAFETY: entry `i` belongs to exactly one part's share.
+                #[allow(unsafe_code)]
+                unsafe {
+                    results.range(i, i + 1)[0].write(r);
                 }
-            })
+            }
         });
         // SAFETY: every entry `0..count` was written exactly once above (each index lies
         // in exactly one part's share, every part ran; a panic would have propagated).
@@ -493,29 +491,6 @@ impl<'a> Team<'a> {
             .map(|v| unsafe { v.assume_init() })
             .collect()
     }
-}
-
-/// `f()`, compiled with AVX2 and FMA enabled where the CPU has both (the job bodies of
-/// [`Team::collect`] inline into it, so their vector passes run in ymm registers rather
-/// than the baseline's xmm). Same bits either way: Rust never contracts `x·y + z` into a
-/// fused multiply-add nor reassociates a sum, so wider vectors only do the same
-/// operations several at a time.
-#[inline(always)]
-fn wide<R>(f: impl FnOnce() -> R) -> R {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-    {
-        // SAFETY: the CPU supports AVX2 and FMA (checked on the line above).
-        #[allow(unsafe_code)]
-        return unsafe { wide_avx2(f) };
-    }
-    f()
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn wide_avx2<R>(f: impl FnOnce() -> R) -> R {
-    f()
 }
 
 /// Part `p` of `parts` of the items `0..count`: contiguous, sizes differing by at most one.

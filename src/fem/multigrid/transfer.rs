@@ -13,6 +13,21 @@ use crate::fem::team::Team;
 /// Fine nodes along x accumulated at once by the prolongation (a stack buffer).
 const BLOCK: usize = 64;
 
+/// Fine nodes along x of one vector chunk of the AVX2 prolongation.
+const WIDTH: usize = 8;
+
+/// One chunk of [`WIDTH`] fine nodes along x whose coarse nodes all lie in
+/// `base..base + WIDTH`: lane `l`'s two coarse nodes are `base + i0[l]`, `base + i1[l]`
+/// (lanes past the row: node `base`, weights 0).
+#[derive(Clone, Copy)]
+struct Chunk {
+    base: usize,
+    i0: [i32; WIDTH],
+    i1: [i32; WIDTH],
+    w0: [f32; WIDTH],
+    w1: [f32; WIDTH],
+}
+
 /// The x tables of one pair of levels.
 pub(crate) struct Transfer {
     fine: Soa,
@@ -23,6 +38,9 @@ pub(crate) struct Transfer {
     /// Per fine node along x: its two coarse nodes and weights (the second weight 0 where
     /// there is one).
     prolong_x: Vec<[(usize, f32); 2]>,
+    /// `prolong_x` in chunks of [`WIDTH`] fine nodes, when every chunk's coarse nodes fit
+    /// in one vector of the coarse row (always for factors 1 and 2).
+    prolong_chunks: Option<Vec<Chunk>>,
 }
 
 impl Transfer {
@@ -40,13 +58,14 @@ impl Transfer {
                 t
             })
             .collect();
-        let prolong_x = (0..fsx)
+        let prolong_x: Vec<_> = (0..fsx)
             .map(|fi| fine_to_coarse(fi, f[0]).map(|(c, w)| (c, w as f32)))
             .collect();
         Transfer {
             fine: *fine,
             coarse: *coarse,
             restrict_x,
+            prolong_chunks: chunks(&prolong_x, coarse.p),
             prolong_x,
         }
     }
@@ -107,6 +126,17 @@ impl Transfer {
                 }
             }
             let mr = &mask[row * 3 * pf..][..3 * pf];
+            #[cfg(target_arch = "x86_64")]
+            if let Some(ch) = &self.prolong_chunks {
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU supports AVX2 (checked on the line above).
+                    #[allow(unsafe_code)]
+                    unsafe {
+                        prolong_row_avx2(ch, &rows[..nrows], xc, pc, pf, xr, mr)
+                    };
+                    return;
+                }
+            }
             for d in 0..3 {
                 for lo in (0..fsx).step_by(BLOCK) {
                     let hi = (lo + BLOCK).min(fsx);
@@ -127,5 +157,85 @@ impl Transfer {
                 }
             }
         });
+    }
+}
+
+/// `prolong_x` in chunks of [`WIDTH`] fine nodes, or `None` if some chunk's coarse nodes
+/// do not fit in one vector inside a coarse row of `pc` entries.
+fn chunks(px: &[[(usize, f32); 2]], pc: usize) -> Option<Vec<Chunk>> {
+    if pc < WIDTH {
+        return None;
+    }
+    px.chunks(WIDTH)
+        .map(|c| {
+            let lo = c.iter().map(|t| t[0].0.min(t[1].0)).min()?;
+            let hi = c.iter().map(|t| t[0].0.max(t[1].0)).max()?;
+            let base = lo.min(pc - WIDTH);
+            if hi >= base + WIDTH {
+                return None;
+            }
+            let mut ch = Chunk {
+                base,
+                i0: [0; WIDTH],
+                i1: [0; WIDTH],
+                w0: [0.0; WIDTH],
+                w1: [0.0; WIDTH],
+            };
+            for (l, &[(c0, w0), (c1, w1)]) in c.iter().enumerate() {
+                ch.i0[l] = (c0 - base) as i32;
+                ch.i1[l] = (c1 - base) as i32;
+                ch.w0[l] = w0;
+                ch.w1[l] = w1;
+            }
+            Some(ch)
+        })
+        .collect()
+}
+
+/// One fine row of `prolong_add` in vectors of [`WIDTH`] fine nodes: each lane's two
+/// coarse values come from one load of the coarse row and a permutation (the same values
+/// the scalar loop reads), then the scalar loop's operations in its order — `w0·s0 +
+/// w1·s1`, times the row weight, summed over `rows` in order, added where the mask is
+/// non-zero — unfused, so the bits are the scalar loop's.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn prolong_row_avx2(
+    chunks: &[Chunk],
+    rows: &[(usize, f32)],
+    xc: &[f32],
+    pc: usize,
+    pf: usize,
+    xr: &mut [f32],
+    mr: &[f32],
+) {
+    use std::arch::x86_64::*;
+    for d in 0..3 {
+        for (n, ch) in chunks.iter().enumerate() {
+            let lo = d * pf + WIDTH * n;
+            let xo = &mut xr[lo..lo + WIDTH];
+            let mo = &mr[lo..lo + WIDTH];
+            // SAFETY: every load and store is of `WIDTH` entries from a slice of exactly
+            // that length (bounds checked by the slicing).
+            #[allow(unsafe_code)]
+            unsafe {
+                let i0 = _mm256_loadu_si256(ch.i0.as_ptr().cast());
+                let i1 = _mm256_loadu_si256(ch.i1.as_ptr().cast());
+                let w0 = _mm256_loadu_ps(ch.w0.as_ptr());
+                let w1 = _mm256_loadu_ps(ch.w1.as_ptr());
+                let mut acc = _mm256_setzero_ps();
+                for &(crow, w) in rows {
+                    let o = crow + d * pc + ch.base;
+                    let v = _mm256_loadu_ps(xc[o..o + WIDTH].as_ptr());
+                    let s0 = _mm256_permutevar8x32_ps(v, i0);
+                    let s1 = _mm256_permutevar8x32_ps(v, i1);
+                    let t = _mm256_add_ps(_mm256_mul_ps(w0, s0), _mm256_mul_ps(w1, s1));
+                    acc = _mm256_add_ps(acc, _mm256_mul_ps(_mm256_set1_ps(w), t));
+                }
+                let x = _mm256_loadu_ps(xo.as_ptr());
+                let keep = _mm256_cmp_ps(_mm256_loadu_ps(mo.as_ptr()), _mm256_setzero_ps(), _CMP_NEQ_UQ);
+                let sum = _mm256_blendv_ps(x, _mm256_add_ps(x, acc), keep);
+                _mm256_storeu_ps(xo.as_mut_ptr(), sum);
+            }
+        }
     }
 }
