@@ -232,10 +232,68 @@ fn prolong_row_avx2(
                     acc = _mm256_add_ps(acc, _mm256_mul_ps(_mm256_set1_ps(w), t));
                 }
                 let x = _mm256_loadu_ps(xo.as_ptr());
-                let keep = _mm256_cmp_ps(_mm256_loadu_ps(mo.as_ptr()), _mm256_setzero_ps(), _CMP_NEQ_UQ);
+                let keep = _mm256_cmp_ps(
+                    _mm256_loadu_ps(mo.as_ptr()),
+                    _mm256_setzero_ps(),
+                    _CMP_NEQ_UQ,
+                );
                 let sum = _mm256_blendv_ps(x, _mm256_add_ps(x, acc), keep);
                 _mm256_storeu_ps(xo.as_mut_ptr(), sum);
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fem::grid::Dims;
+
+    fn pseudo(i: usize) -> f32 {
+        ((i * 7919) % 113) as f32 / 57.0 - 1.0
+    }
+
+    /// The vector prolongation (where the CPU runs it) gives the scalar loop's bits, on
+    /// even and odd grids, a factor-1 axis, and a mask with holes; padding is untouched.
+    #[test]
+    fn prolongation_chunks_match_the_scalar_loop() {
+        for n in [[4, 2, 2], [7, 3, 1], [33, 5, 3], [1, 4, 2]] {
+            let fd = Dims { n };
+            let (fine, coarse) = (Soa::new(fd), Soa::new(fd.coarsen()));
+            let vector = Transfer::new(&fine, &coarse);
+            if n[0] >= 2 {
+                assert!(
+                    vector.prolong_chunks.is_some(),
+                    "{n:?}: factor-2 chunks fit"
+                );
+            }
+            let scalar = Transfer {
+                prolong_chunks: None,
+                ..Transfer::new(&fine, &coarse)
+            };
+            let xc: Vec<f32> = (0..coarse.len()).map(|i| pseudo(3 * i + 1)).collect();
+            let mut mask = vec![0.0f32; fine.len()];
+            for dof in 0..3 * fd.num_nodes() {
+                if dof % 7 != 2 {
+                    mask[fine.from_dof(dof)] = 1.0;
+                }
+            }
+            let start: Vec<f32> = (0..fine.len()).map(|i| pseudo(i) * 0.5).collect();
+            let (mut a, mut b) = (start.clone(), start.clone());
+            let team = Team::solo();
+            vector.prolong_add(&team, &xc, &mut a, &mask);
+            scalar.prolong_add(&team, &xc, &mut b, &mask);
+            assert_eq!(
+                a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                b.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                "{n:?}"
+            );
+            for (i, (v, s)) in a.iter().zip(&start).enumerate() {
+                if mask[i] == 0.0 {
+                    assert_eq!(v.to_bits(), s.to_bits(), "{n:?}: masked entry {i} changed");
+                }
+            }
+            assert_ne!(a, start, "{n:?}: the prolongation added something");
         }
     }
 }
