@@ -6,9 +6,12 @@
 //! Both work on blocks of consecutive elements (or nodes) along x — 16 lanes in f32
 //! ([`LANES`]), 8 in f64 ([`LANES_F64`]), one block per AVX-512 register: lane `l` of a
 //! block is element (node) `i0 + l`. Every lane performs the same fused multiply-adds in
-//! the same order whatever the build, so the AVX-512 build, the AVX2+FMA build (the same
-//! lane loops compiled for AVX2) and the portable one give bit-identical results; the
-//! block widths are fixed, not the machine's.
+//! the same order whatever the build, so the AVX-512 kernels, the AVX2+FMA ones and the
+//! portable lane loops give bit-identical results; the block widths are fixed, not the
+//! machine's. A block is two AVX2 registers, so the AVX2 kernels split the work to fit 16
+//! registers without spilling: the element product's 24 outputs in groups (each group
+//! re-reading the inputs, each output's chain unchanged, outputs stored in the same
+//! order), the stencil product by half blocks.
 //!
 //! * Element product: per block, the 24 gathered inputs `u_q` (component `d` of local node
 //!   `b`, `q = 3b + d`) are 24 contiguous loads, and output `r` accumulates `K̂[q][r]·u_q`
