@@ -65,6 +65,7 @@ fn main() {
     let kinds = cut::lattice_voxels(&grid, &geo.scene);
     let gr = uniform(&kinds);
     let params = LatticeParams {
+        cell: fglc::cell::CellType::Bcc,
         sides: 8,
         tolerance: 0.01,
         trim: Trim::None,
@@ -80,6 +81,7 @@ fn main() {
     let (t, c) = (Instant::now(), cpu_seconds());
     let gr = uniform(&kinds);
     let params = LatticeParams {
+        cell: fglc::cell::CellType::Bcc,
         trim: Trim::Boundary,
         trim_box: None,
         joint_offset: assemble::joint_offset(&grid, &gr, 8).expect("fits"),

@@ -51,6 +51,7 @@ pub fn build(part: &Part, n: [usize; 3], f: f64) -> Built {
     )
     .expect("grades");
     let params = LatticeParams {
+        cell: fglc::cell::CellType::Bcc,
         sides: 8,
         tolerance: TOL,
         trim: Trim::None,
@@ -357,6 +358,7 @@ fn uniform_grading(grid: &Grid) -> grade::VoxelGrading {
 fn joint_of(grid: &Grid, v: usize, s: usize, delta: f64) -> ([f64; 3], [f64; 3]) {
     let gr = uniform_grading(grid);
     let params = LatticeParams {
+        cell: fglc::cell::CellType::Bcc,
         sides: 8,
         tolerance: TOL,
         trim: Trim::None,
@@ -469,6 +471,7 @@ fn face_grazing_a_strut_and_slivers() {
     let g = grid_of([4, 4, 3]);
     let gr = uniform_grading(&g);
     let params = LatticeParams {
+        cell: fglc::cell::CellType::Bcc,
         sides: 8,
         tolerance: TOL,
         trim: Trim::None,
@@ -591,6 +594,7 @@ fn booleans_are_deterministic() {
     let grid = grid_of([2, 2, 2]);
     let gr = uniform_grading(&grid);
     let params = LatticeParams {
+        cell: fglc::cell::CellType::Bcc,
         sides: 8,
         tolerance: TOL,
         trim: Trim::Boundary,

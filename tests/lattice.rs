@@ -681,6 +681,7 @@ mod assembly {
 
     fn params(g: &Grid, gr: &VoxelGrading, trim: Trim) -> LatticeParams {
         LatticeParams {
+            cell: fglc::cell::CellType::Bcc,
             sides: 8,
             tolerance: 0.01,
             trim,

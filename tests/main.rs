@@ -9,6 +9,7 @@ mod common;
 mod fem;
 mod frontend;
 mod lattice;
+mod lattice_cells;
 mod optimize;
 mod top3d;
 mod verify;

@@ -29,7 +29,8 @@ pub struct CellLattice {
 impl CellLattice {
     /// Measure the map for the design's voxel and cell settings.
     pub fn new(design: &Design) -> Result<CellLattice, Diagnostic> {
-        let map = VolumeFractionMap::new(
+        let map = VolumeFractionMap::for_cell(
+            design.lattice.cell.into(),
             design.grid.voxel,
             design.lattice.sides,
             design.lattice.tolerance,

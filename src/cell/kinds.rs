@@ -66,6 +66,19 @@ pub enum CellType {
 /// An integer site or direction, in half-cell units.
 pub type Site = [i32; 3];
 
+impl From<crate::ir::CellKind> for CellType {
+    fn from(k: crate::ir::CellKind) -> Self {
+        use crate::ir::CellKind as K;
+        match k {
+            K::Bcc => CellType::Bcc,
+            K::Bccz => CellType::Bccz,
+            K::Fcc => CellType::Fcc,
+            K::Fccz => CellType::Fccz,
+            K::Octet => CellType::Octet,
+        }
+    }
+}
+
 impl CellType {
     pub const ALL: [CellType; 5] = [
         CellType::Bcc,

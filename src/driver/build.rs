@@ -390,7 +390,7 @@ fn lattice_lines(s: &mut String, l: &LatticeReport, void_cut: &VoidCutStats) {
         if n > 0 {
             let _ = writeln!(
                 s,
-                "  WARNING          {n} cells asked for a volume fraction outside {:.2}–{:.2} %, what a BCC cell of this voxel size reaches, and were built at the nearest; the spec asked for {:.2} % on average",
+                "  WARNING          {n} cells asked for a volume fraction outside {:.2}–{:.2} %, what the lattice's cell type reaches at this voxel size, and were built at the nearest; the spec asked for {:.2} % on average",
                 100.0 * reach[0],
                 100.0 * reach[1],
                 100.0 * req

@@ -283,9 +283,7 @@ impl Design {
         writeln!(
             f,
             "lattice: cell {}, cell_size {} voxel ({} mm), grading {}, sides {}, tolerance {} mm, trim {}",
-            match l.cell {
-                CellKind::Bcc => "bcc",
-            },
+            l.cell.name(),
             l.cell_size,
             num(l.cell_edge(self.grid.voxel)),
             grading,

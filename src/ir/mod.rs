@@ -298,6 +298,32 @@ pub struct Optimize {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CellKind {
     Bcc,
+    Bccz,
+    Fcc,
+    Fccz,
+    Octet,
+}
+
+impl CellKind {
+    /// Every cell, in LANGUAGE.md's order.
+    pub const ALL: [CellKind; 5] = [
+        CellKind::Bcc,
+        CellKind::Bccz,
+        CellKind::Fcc,
+        CellKind::Fccz,
+        CellKind::Octet,
+    ];
+
+    /// The spec's name of the cell (`lattice.cell`).
+    pub fn name(self) -> &'static str {
+        match self {
+            CellKind::Bcc => "bcc",
+            CellKind::Bccz => "bccz",
+            CellKind::Fcc => "fcc",
+            CellKind::Fccz => "fccz",
+            CellKind::Octet => "octet",
+        }
+    }
 }
 
 /// How each design cell's volume fraction (its material volume over its own volume) is

@@ -30,7 +30,7 @@ use super::grade::VoxelGrading;
 use super::skeleton::Skeleton;
 use super::trim::{trim_to_box, Aabb, TrimStats, SNAP_REL};
 use super::voidcut::{self, VoidCutStats};
-use crate::cell::{self, CellSpec, NodeGeom, StrutEnd};
+use crate::cell::{self, CellSpec, CellType, NodeGeom, StrutEnd};
 use crate::diag::Diagnostic;
 use crate::ir::{Grid, Trim};
 use crate::mesh::Mesh;
@@ -43,6 +43,9 @@ const BATCH: usize = 512;
 /// Settings of one assembly.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LatticeParams {
+    /// The cell type: BCC is this module's central and connecting cells, every other type
+    /// `sites`' node per lattice site.
+    pub cell: CellType,
     pub sides: usize,
     pub tolerance: f64,
     pub trim: Trim,
@@ -123,6 +126,20 @@ pub fn joint_offset(grid: &Grid, grading: &VoxelGrading, sides: usize) -> Result
         "the largest strut diameter this voxel size allows is {:.4} mm: lower the grading's largest volume fraction, or use larger voxels",
         max_diameter(h, sides)
     )))
+}
+
+/// δ for the lattice of `params.cell`: BCC's [`joint_offset`]; the other types place a
+/// joint per strut (`sites`), so this checks that every strut holds its two nodes and
+/// returns 0 (δ is not used).
+pub fn joint_offset_of(
+    grid: &Grid,
+    grading: &VoxelGrading,
+    params: &LatticeParams,
+) -> Result<f64, Diagnostic> {
+    match params.cell {
+        CellType::Bcc => joint_offset(grid, grading, params.sides),
+        _ => super::sites::check_fit(grid, grading, params).map(|_| 0.0),
+    }
 }
 
 /// Length of a capped stub (skeleton distance from its node): the node's shortest capped
@@ -441,6 +458,9 @@ pub fn assemble(
     params: &LatticeParams,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Assembly, Vec<Diagnostic>> {
+    if params.cell != CellType::Bcc {
+        return super::sites::assemble(grid, grading, params, progress);
+    }
     let layout = Layout::new(grid, grading, params);
     let centrals = layout.centrals();
     let nodes = layout.nodes();
@@ -472,11 +492,7 @@ pub fn assemble(
     let mut trim_stats = None;
     let t_trim = std::time::Instant::now();
     if params.trim == Trim::Boundary {
-        let bbox = Aabb {
-            min: [0.0; 3],
-            max: params.trim_box.unwrap_or_else(|| grid.size()),
-        };
-        let (trimmed, stats) = trim_to_box(mesh, &bbox).map_err(|e| vec![e.to_diagnostic()])?;
+        let (trimmed, stats) = trim_box(mesh, grid, params)?;
         mesh = trimmed;
         trim_stats = Some(stats);
         joint_rings.clear();
@@ -498,9 +514,25 @@ pub fn assemble(
     })
 }
 
+/// The box trim of `trim = boundary`: to `params.trim_box`, or the grid's box.
+pub(super) fn trim_box(
+    mesh: Mesh,
+    grid: &Grid,
+    params: &LatticeParams,
+) -> Result<(Mesh, TrimStats), Vec<Diagnostic>> {
+    let bbox = Aabb {
+        min: [0.0; 3],
+        max: params.trim_box.unwrap_or_else(|| grid.size()),
+    };
+    trim_to_box(mesh, &bbox).map_err(|e| vec![e.to_diagnostic()])
+}
+
 /// The node-and-beam skeleton of the lattice that [`assemble`] builds with the same
 /// arguments (built on request: the mesh does not need it).
 pub fn skeleton_of(grid: &Grid, grading: &VoxelGrading, params: &LatticeParams) -> Skeleton {
+    if params.cell != CellType::Bcc {
+        return super::sites::skeleton(grid, grading, params);
+    }
     let layout = Layout::new(grid, grading, params);
     super::skeleton::of_layout(&layout, &layout.centrals(), &layout.nodes())
 }

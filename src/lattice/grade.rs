@@ -183,7 +183,7 @@ pub fn grade_fractions(
                     return Err(Diagnostic::error(
                         "fgl::lattice::fraction_out_of_map",
                         format!(
-                            "voxel ({x}, {y}, {z}) asks for a cell volume fraction of {:.2} %, outside what a BCC cell can reach",
+                            "voxel ({x}, {y}, {z}) asks for a cell volume fraction of {:.2} %, outside what the lattice's cell type can reach",
                             100.0 * f
                         ),
                     )

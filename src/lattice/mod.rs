@@ -8,6 +8,7 @@
 pub mod assemble;
 pub mod cells;
 pub mod grade;
+pub mod sites;
 pub mod skeleton;
 pub mod trim;
 pub mod voidcut;

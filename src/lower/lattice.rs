@@ -48,12 +48,21 @@ impl Lowerer {
 
     fn cell(&mut self, v: &Value) -> Option<CellKind> {
         match &v.kind {
-            ValueKind::Word(w) if w == "bcc" => Some(CellKind::Bcc),
             ValueKind::Word(w) => {
+                if let Some(c) = CellKind::ALL.into_iter().find(|c| c.name() == w) {
+                    return Some(c);
+                }
+                let names: Vec<&str> = CellKind::ALL.iter().map(|c| c.name()).collect();
+                let help = match suggest::did_you_mean(w, &names) {
+                    Some(s) => format!("did you mean `{s}`? "),
+                    None => String::new(),
+                };
                 self.err(
                     Diagnostic::error("fgl::lower::unknown_cell", format!("unknown cell `{w}`"))
                         .with_label(v.span, "not a supported cell")
-                        .with_help("the supported cells are: `bcc` (body-centred cubic, the source paper's cell)"),
+                        .with_help(format!(
+                            "{help}the supported cells are: `bcc` (body-centred cubic, the source paper's cell), `bccz`, `fcc`, `fccz`, `octet` (docs/cells.md)"
+                        )),
                 );
                 None
             }

@@ -373,7 +373,7 @@ fn all_errors_of_a_file_in_one_run() {
         .replace("youngs_modulus = 21 GPa", "youngs_modulus = 21")
         .replace("poisson_ratio = 0.3", "poisson_ratio = 0.7")
         .replace("face(x_min)", "face(x_mid)")
-        .replace("cell = bcc", "cell = octet");
+        .replace("cell = bcc", "cell = kelvin");
     assert_eq!(
         codes(&text),
         vec![

@@ -333,9 +333,9 @@ fn graded_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Resu
     let estimate = Estimate::of_grading(grid, &grading, &lat, design.output.mesh_format)
         .map_err(Error::Map)?
         .fits(config.memory_limit)?;
-    let joint_offset =
-        assemble::joint_offset(grid, &grading, lat.sides).map_err(Error::JointOffset)?;
-    let mut params = lattice_params(&lat, joint_offset);
+    let mut params = lattice_params(&lat, 0.0);
+    params.joint_offset =
+        assemble::joint_offset_of(grid, &grading, &params).map_err(Error::JointOffset)?;
     if cells.is_some() {
         params.trim_box = Some(cells::trim_box(design));
     }
@@ -463,7 +463,8 @@ fn check_in_pool(
     let map = if probe_map.tolerance == lat.tolerance {
         probe_map
     } else {
-        VolumeFractionMap::new(design.grid.voxel, lat.sides, lat.tolerance).map_err(Error::Map)?
+        VolumeFractionMap::for_cell(lat.cell.into(), design.grid.voxel, lat.sides, lat.tolerance)
+            .map_err(Error::Map)?
     };
     errors.extend(dfam_against_map(design, spans, &map, reach(&map)));
     if errors.is_empty() {
@@ -536,7 +537,8 @@ fn estimate_in_pool(
 ) -> Result<(Estimate, VolumeFractionMap), Error> {
     let lat = &design.lattice;
     let probe = estimate::probe_tolerance(design.grid.voxel, lat.tolerance);
-    let map = VolumeFractionMap::new(design.grid.voxel, lat.sides, probe).map_err(Error::Map)?;
+    let map = VolumeFractionMap::for_cell(lat.cell.into(), design.grid.voxel, lat.sides, probe)
+        .map_err(Error::Map)?;
     let e = Estimate::of_design(design, &map)
         .map_err(Error::Map)?
         .fits(config.memory_limit)?;
@@ -705,6 +707,7 @@ fn grade(
 
 fn lattice_params(lat: &Lattice, joint_offset: f64) -> LatticeParams {
     LatticeParams {
+        cell: lat.cell.into(),
         sides: lat.sides,
         tolerance: lat.tolerance,
         trim: lat.trim,
@@ -742,9 +745,9 @@ pub fn lattice_of(
     grading: &VoxelGrading,
     lat: &Lattice,
 ) -> Result<(Assembly, LatticeParams), Error> {
-    let joint_offset =
-        assemble::joint_offset(grid, grading, lat.sides).map_err(Error::JointOffset)?;
-    let params = lattice_params(lat, joint_offset);
+    let mut params = lattice_params(lat, 0.0);
+    params.joint_offset =
+        assemble::joint_offset_of(grid, grading, &params).map_err(Error::JointOffset)?;
     Ok((assemble_lattice(grid, grading, &params, &Silent)?, params))
 }
 
