@@ -1,7 +1,9 @@
 //! `cargo bench --bench cell`: cells per second and triangles per second — the standalone
 //! B-spline BCC cell on 1 thread and on all cores (rayon) at two tolerances, then per cell
 //! type (`fglc cell --cell NAME`) the standalone cell and the repeating unit's nodes (what
-//! a lattice builds per cell), P = 8, tolerance L/100.
+//! a lattice builds per cell), P = 8, tolerance L/100; last, per cell type the lattice
+//! (`lattice::assemble`: nodes, welding and the box trim) of a uniform 15 % block, in
+//! lattice cells (voxels) per second.
 //!
 //! `FGLC_BENCH_SMOKE=1` runs every row with a tenth of the cells (a check that the bench
 //! works, not a measurement).
@@ -86,6 +88,37 @@ fn run_type(kind: CellType, threads: usize, cells: usize) -> [f64; 4] {
     ]
 }
 
+/// One type's uniform 15 % lattice on an n × n × n grid of 1 mm voxels, P = 8, tolerance
+/// 0.01 mm, trimmed: (cells/s, triangles/s), cells being voxels.
+fn run_lattice(kind: CellType, threads: usize, n: usize) -> (f64, f64) {
+    use fglc::ir::{Grid, Trim};
+    use fglc::lattice::{assemble, grade};
+    let g = Grid {
+        nx: n,
+        ny: n,
+        nz: n,
+        voxel: 1.0,
+    };
+    let m = cell::map::VolumeFractionMap::for_cell(kind, 1.0, 8, 0.01).expect("map");
+    let f = vec![Some(0.15); g.num_voxels()];
+    let gr = grade::grade_fractions(&g, &f, m.vf_range(), &|f| m.diameter(f).ok()).expect("grades");
+    let mut p = assemble::LatticeParams {
+        cell: kind,
+        sides: 8,
+        tolerance: 0.01,
+        trim: Trim::Boundary,
+        joint_offset: 0.0,
+        trim_box: None,
+    };
+    p.joint_offset = assemble::joint_offset_of(&g, &gr, &p).expect("fits");
+    let t0 = Instant::now();
+    let a = pool(threads)
+        .install(|| assemble::assemble(&g, &gr, &p, &|_| {}))
+        .expect("lattice builds");
+    let s = t0.elapsed().as_secs_f64();
+    (g.num_voxels() as f64 / s, a.mesh.triangles.len() as f64 / s)
+}
+
 fn main() {
     let smoke = std::env::var_os("FGLC_BENCH_SMOKE").is_some();
     let scale = |n: usize| if smoke { (n / 10).max(2) } else { n };
@@ -125,6 +158,23 @@ fn main() {
                 r[1],
                 r[2],
                 r[3]
+            );
+        }
+    }
+    println!();
+    println!("lattices, uniform 15 %, P = 8, tolerance 0.01 mm, 1 mm voxels, trim = boundary");
+    println!(
+        "{:>6} {:>8} {:>6} {:>12} {:>14}",
+        "cell", "threads", "cells", "cells/s", "triangles/s"
+    );
+    let n = if smoke { 2 } else { 5 };
+    for kind in CellType::ALL {
+        for threads in [1, all] {
+            let (c, t) = run_lattice(kind, threads, n);
+            println!(
+                "{:>6} {threads:>8} {:>6} {c:>12.1} {t:>14.0}",
+                kind.name(),
+                n * n * n
             );
         }
     }

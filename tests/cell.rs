@@ -1600,8 +1600,8 @@ fn thin_struts_match_the_estimate_per_type() {
 }
 
 /// The maps of the cell types: strictly increasing (the constructor refuses otherwise),
-/// a reachable range, and the inverse inverts the forward map. Default: P = 8 for FCC and
-/// octet; heavy: every type and P, with the ranges in a snapshot.
+/// a reachable range, and the inverse inverts the forward map. Default: every type at
+/// P = 8; heavy: every type and P, with the ranges in a snapshot.
 #[test]
 fn cell_type_maps() {
     use fglc::cell::map::VolumeFractionMap;
@@ -1609,7 +1609,7 @@ fn cell_type_maps() {
     let mut ranges = Vec::new();
     for k in CellType::ALL {
         for p in [4, 6, 8] {
-            if !(heavy || p == 8 && matches!(k, CellType::Fcc | CellType::Octet)) {
+            if !(heavy || p == 8) {
                 continue;
             }
             let m = VolumeFractionMap::for_cell(k, 1.0, p, 0.01).expect("map");

@@ -186,3 +186,142 @@ fn lattices_are_the_same_bytes_on_any_thread_count() {
         assert_eq!(a.triangles, b.triangles, "{kind:?}");
     }
 }
+
+fn report(dir: &std::path::Path, name: &str) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join(name)).expect("report written");
+    serde_json::from_str(&text).expect("report is JSON")
+}
+
+/// `fglc build` of `text` in a temporary folder: exit code and report.
+fn build_spec(text: &str, name: &str) -> (Option<i32>, serde_json::Value, String) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let spec = dir.path().join(format!("{name}.fgl"));
+    std::fs::write(&spec, text).expect("write spec");
+    let out = crate::common::fglc(&["build", spec.to_str().expect("utf-8"), "--quiet"]);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    let code = out.status.code();
+    assert!(matches!(code, Some(0) | Some(1)), "{name}: {stderr}");
+    (
+        code,
+        report(dir.path(), &format!("{name}.report.json")),
+        stderr,
+    )
+}
+
+/// The source paper's example 1 (specs/cantilever.fgl: 20 × 10 × 1 voxels, optimized,
+/// graded 20–62 %) with `cell = NAME` for every non-BCC type (the thinnest-strut limit
+/// lowered to 0.1 mm: octet's 20 % struts are 0.134 mm): it builds, verifies as one
+/// solid, stays in the domain box, and its volume fraction is within 1 % of its target
+/// (the grading's fractions clamped to what the type reaches, as the report says).
+#[test]
+fn example_one_builds_graded_for_every_cell_type() {
+    let text =
+        std::fs::read_to_string(crate::common::root().join("specs/cantilever.fgl")).expect("spec");
+    for kind in OTHERS {
+        let t = text
+            .replace("cell    = bcc", &format!("cell    = {}", kind.name()))
+            .replace(
+                "min_strut_diameter = 0.15 mm",
+                "min_strut_diameter = 0.1 mm",
+            );
+        assert!(t.contains(&format!("cell    = {}", kind.name())));
+        let (_, r, stderr) = build_spec(&t, "cantilever");
+        assert_eq!(r["verify"]["passed"], true, "{kind:?}: {stderr}");
+        assert_eq!(r["verify"]["watertight"], true);
+        assert_eq!(r["verify"]["outward"], true);
+        assert_eq!(r["verify"]["self_intersections"], 0);
+        assert_eq!(r["verify"]["solids"], 1);
+        assert_eq!(r["verify"]["components"], 1);
+        assert_eq!(r["lattice"]["central_cells"], 200);
+        assert_eq!(
+            r["mesh"]["bbox_mm"],
+            serde_json::json!([[0.0, 0.0, 0.0], [20.0, 10.0, 1.0]])
+        );
+        let achieved = r["lattice"]["volume_fraction"].as_f64().expect("number");
+        let target = r["lattice"]["target_volume_fraction"]
+            .as_f64()
+            .expect("number");
+        eprintln!(
+            "example 1, {}: vf {achieved:.5} target {target:.5}",
+            kind.name()
+        );
+        assert!(
+            (achieved - target).abs() < 0.01 * target,
+            "{kind:?}: {achieved} vs {target}"
+        );
+    }
+}
+
+/// docs/cells.md's overhang rule, checked by the DFAM check on a built 2 × 2 × 2 lattice
+/// with `self_supporting_angle = 45 deg` (build direction +z): BCC's and BCCZ's diagonals
+/// (35.26°) are flagged, BCCZ's verticals are not; FCC's and FCCZ's horizontal-face
+/// diagonals (0°) are flagged, their vertical-face diagonals (exactly 45°) and verticals
+/// are not; octet's flat struts (horizontal-face diagonals and equatorial octahedron
+/// edges) are flagged, its 45° ones are not. The flagged count is the number of skeleton
+/// beams of the flagged kinds, classified by their exact elevation.
+#[test]
+fn overhang_rule_per_cell_type_is_what_the_dfam_check_flags() {
+    let g = grid(2, 2, 2);
+    for kind in CellType::ALL {
+        let text = format!(
+            "design u {{
+  domain {{ size = [2 mm, 2 mm, 2 mm] voxel = 1 mm }}
+  material {{ youngs_modulus = 21 GPa poisson_ratio = 0.3 }}
+  support root {{ on = face(x_min) fix = all }}
+  load tip {{ on = edge(x_max, y_min) force = [0 N, -10 N, 0 N] }}
+  lattice {{ cell = {} grading = uniform(20 %) }}
+  dfam {{ self_supporting_angle = 45 deg }}
+  output {{ mesh = \"u.stl\" report = \"u.report.json\" }}
+}}
+",
+            kind.name()
+        );
+        let (code, r, _) = build_spec(&text, "u");
+        assert_eq!(code, Some(1), "{kind:?}: the overhang check fails the part");
+        let d = r["verify"]["dfam"]
+            .as_array()
+            .expect("dfam")
+            .iter()
+            .find(|d| d["limit"] == "self_supporting_angle")
+            .expect("overhang entry")
+            .clone();
+        let detail = d["detail"].as_str().expect("detail");
+        let flagged: usize = detail
+            .split(" struts rise less than")
+            .next()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("{kind:?}: {detail}"));
+        // The same lattice's skeleton, beams classified by elevation.
+        let m = map(kind);
+        let f = vec![Some(0.2); 8];
+        let gr =
+            grade::grade_fractions(&g, &f, m.vf_range(), &|f| m.diameter(f).ok()).expect("grades");
+        let mut p = params(kind, Trim::Boundary);
+        if kind == CellType::Bcc {
+            p.joint_offset = assemble::joint_offset(&g, &gr, 8).expect("fits");
+        }
+        let sk = assemble::skeleton_of(&g, &gr, &p);
+        let mut by_angle: BTreeMap<i64, usize> = BTreeMap::new();
+        for b in &sk.beams {
+            let (a, c) = (sk.nodes[b.a as usize], sk.nodes[b.b as usize]);
+            let u = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+            let l = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+            let deg = (u[2].abs() / l).asin().to_degrees();
+            *by_angle.entry((deg * 100.0).round() as i64).or_default() += 1;
+        }
+        let flat_kinds: &[i64] = match kind {
+            CellType::Bcc | CellType::Bccz => &[3526],
+            CellType::Fcc | CellType::Fccz | CellType::Octet => &[0],
+        };
+        for a in by_angle.keys() {
+            assert!(
+                [0, 3526, 4500, 9000].contains(a),
+                "{kind:?}: a beam at {a} hundredths of a degree"
+            );
+        }
+        let expect: usize = flat_kinds.iter().filter_map(|a| by_angle.get(a)).sum();
+        eprintln!("{kind:?}: beams by elevation {by_angle:?}, flagged {flagged}");
+        assert!(expect > 0, "{kind:?}");
+        assert_eq!(flagged, expect, "{kind:?}: {detail}");
+    }
+}

@@ -65,6 +65,11 @@ fn inclination(a: [f64; 3], b: [f64; 3], d: [f64; 3]) -> f64 {
     }
 }
 
+/// Rounding allowance of the strut-angle check, radians: a strut whose exact elevation
+/// equals the limit comes out within about 1e-15 of it; 1e-9 rad (6e-8°) is far above
+/// that and far below any angle a printer distinguishes.
+pub const AT_LIMIT_RAD: f64 = 1e-9;
+
 impl StrutAngles {
     pub fn check(st: &Struts, d: [f64; 3], limit: f64) -> Self {
         let skeleton = st.skeleton;
@@ -77,7 +82,9 @@ impl StrutAngles {
             .collect();
         all.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
         let flattest = all.first().copied();
-        let n_flat = all.partition_point(|x| x.0 < limit);
+        // A strut at the limit passes: FCC's vertical-face diagonals rise exactly 45°,
+        // which the beam's coordinates give up to rounding.
+        let n_flat = all.partition_point(|x| x.0 < limit - AT_LIMIT_RAD);
         all.truncate(n_flat);
         let ends = all
             .iter()
