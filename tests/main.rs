@@ -4,6 +4,7 @@
 mod analyze;
 mod bodies;
 mod cell;
+mod cell_crease;
 mod cli;
 mod common;
 mod fem;

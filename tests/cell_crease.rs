@@ -1,0 +1,119 @@
+//! Where the largest crease of each cell type sits, per P and refinement level: the
+//! standalone cell's interior edges split by place — edges touching an extraordinary
+//! point of the node, the rest of the node, the interface where the node meets the tubes
+//! (one node and one tube triangle), and the tubes — with each place's largest dihedral
+//! angle. The table is a snapshot (golden/cell/cell_types_crease_by_place.snap); a G1
+//! surface's creases shrink under refinement wherever they sit, so a place whose crease
+//! stays put is where the defect is.
+
+use fglc::cell::{self, CellType};
+use fglc::mesh::Mesh;
+use std::collections::{BTreeMap, BTreeSet};
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+fn round1(x: f64) -> f64 {
+    (x * 10.0).round() / 10.0
+}
+
+fn unit_normal(m: &Mesh, t: usize) -> [f64; 3] {
+    let [a, b, c] = m.triangle_points(t);
+    let n = cross(sub(b, a), sub(c, a));
+    let l = norm(n);
+    if l > 0.0 {
+        [n[0] / l, n[1] / l, n[2] / l]
+    } else {
+        [0.0; 3]
+    }
+}
+
+/// Largest dihedral angle (degrees) per place: [extraordinary, node, interface, tube].
+fn crease_by_place(c: &cell::Cell) -> [f64; 4] {
+    let m = &c.mesh;
+    let extraordinary: BTreeSet<u32> = c.extraordinary.iter().copied().collect();
+    let rims: BTreeSet<(u32, u32)> = c
+        .rim_edges
+        .iter()
+        .map(|e| (e[0].min(e[1]), e[0].max(e[1])))
+        .collect();
+    let is_node = |t: usize| c.tri_params.get(t).is_none_or(|p| p[0][0].is_nan());
+    let mut edges: BTreeMap<(u32, u32), Vec<usize>> = BTreeMap::new();
+    for (t, tri) in m.triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            edges.entry((a.min(b), a.max(b))).or_default().push(t);
+        }
+    }
+    let mut worst = [0.0f64; 4];
+    for (e, ts) in &edges {
+        if ts.len() != 2 || rims.contains(e) {
+            continue;
+        }
+        let ang = dot(unit_normal(m, ts[0]), unit_normal(m, ts[1]))
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees();
+        let (n0, n1) = (is_node(ts[0]), is_node(ts[1]));
+        let place = if extraordinary.contains(&e.0) || extraordinary.contains(&e.1) {
+            0
+        } else if n0 && n1 {
+            1
+        } else if n0 != n1 {
+            2
+        } else {
+            3
+        };
+        worst[place] = worst[place].max(ang);
+    }
+    worst
+}
+
+#[test]
+fn cell_types_crease_by_place_under_refinement() {
+    let tols = [0.02, 0.01, 0.005];
+    let mut out = Vec::new();
+    for k in CellType::ALL {
+        for p in [4, 6, 8] {
+            let (lo, hi) = cell::map::diameter_range_of(k, 1.0, p).expect("range");
+            let d = ((0.5 * (lo + hi)) * 1000.0).round() / 1000.0;
+            let mut by: [Vec<f64>; 4] = Default::default();
+            for &tol in &tols {
+                let c = cell::standalone_of(k, 1.0, d, p, tol).expect("builds");
+                let w = crease_by_place(&c);
+                // The places cover every interior edge: their largest is the cell's.
+                let all = cell::max_crease_deg(&c.mesh, &c.rim_edges);
+                assert!((w.iter().fold(0.0f64, |a, &b| a.max(b)) - all).abs() < 1e-9);
+                for (i, x) in w.iter().enumerate() {
+                    by[i].push(round1(*x));
+                }
+            }
+            eprintln!("{} P={p} D={d}: {by:?}", k.name());
+            out.push(serde_json::json!({
+                "cell": k.name(), "sides": p, "diameter": d, "tolerances": tols,
+                "extraordinary_deg": by[0], "node_deg": by[1],
+                "interface_deg": by[2], "tube_deg": by[3],
+            }));
+        }
+    }
+    insta::with_settings!({snapshot_path => "../golden/cell", prepend_module_to_snapshot => false}, {
+        insta::assert_json_snapshot!("cell_types_crease_by_place", out);
+    });
+}
