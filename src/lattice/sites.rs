@@ -480,6 +480,8 @@ fn weld_one(
 }
 
 /// Build, weld and (with `trim = boundary`) trim the lattice of a non-BCC cell type.
+/// `progress` counts in the grading's cells (central plus connecting, as the caller of
+/// `assemble` expects): the nodes built, scaled so that the last one reports that total.
 pub fn assemble(
     grid: &Grid,
     grading: &VoxelGrading,
@@ -487,7 +489,10 @@ pub fn assemble(
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Assembly, Vec<Diagnostic>> {
     let plan = Plan::new(grid, grading, params.cell, params).map_err(|e| vec![e])?;
-    let w = weld_nodes(&plan, progress)?;
+    let expected = grading.central_cells() + grading.connecting_cells();
+    let nodes = plan.nodes.len().max(1);
+    let scaled = |k: usize| progress(k * expected / nodes);
+    let w = weld_nodes(&plan, &scaled)?;
     let t_crease = std::time::Instant::now();
     let max_joint_crease_deg = super::assemble::max_dihedral_deg(&w.mesh, &w.ring_edges);
     let crease_s = t_crease.elapsed().as_secs_f64();
@@ -546,7 +551,7 @@ pub fn skeleton(grid: &Grid, grading: &VoxelGrading, params: &LatticeParams) -> 
             });
         }
     }
-    let size = grid.size();
+    let size = params.trim_box.unwrap_or_else(|| grid.size());
     let in_box = |p: [f64; 3]| (0..3).all(|k| p[k] >= 0.0 && p[k] <= size[k]);
     for n in &plan.nodes {
         let p = plan.position(n.site);
