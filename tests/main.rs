@@ -4,11 +4,13 @@
 mod analyze;
 mod bodies;
 mod cell;
+mod cell_crease;
 mod cli;
 mod common;
 mod fem;
 mod frontend;
 mod lattice;
+mod lattice_cells;
 mod optimize;
 mod top3d;
 mod verify;
