@@ -9,6 +9,7 @@ mod common;
 mod fem;
 mod frontend;
 mod lattice;
+mod offset;
 mod optimize;
 mod top3d;
 mod verify;

@@ -14,6 +14,7 @@
 
 pub mod boolean;
 pub mod check;
+pub mod offset;
 pub mod cut;
 pub mod parts;
 pub mod scene;

@@ -37,12 +37,12 @@ fn minus_voids(base: Mesh, voids: &[Shape], grow: f64, tol: f64) -> Result<Mesh,
     let mut d = base;
     for (i, v) in voids.iter().enumerate() {
         let v = if grow != 0.0 {
-            v.offset(grow)
-                .ok_or_else(|| format!("void {i} has no offset surface at {grow} mm"))?
+            v.offset_mesh(grow, tol, Fit::Outer)
+                .map_err(|e| format!("void {i} grown by {grow} mm: {e}"))?
         } else {
-            v.clone()
+            v.mesh(tol, Fit::Outer)
         };
-        d = boolean::boolean(&d, &v.mesh(tol, Fit::Outer), Op::Difference)?;
+        d = boolean::boolean(&d, &v, Op::Difference)?;
     }
     Ok(d)
 }
@@ -53,9 +53,9 @@ pub fn geometry(part: &Part, tol: f64) -> Result<PartGeometry, String> {
     let shrunk = |d: f64| -> Result<Mesh, String> {
         let b = part
             .body
-            .offset(-d)
-            .ok_or_else(|| format!("the body has no inward offset surface at {d} mm"))?;
-        minus_voids(b.mesh(tol, Fit::Inner), &part.voids, d, tol)
+            .offset_mesh(-d, tol, Fit::Inner)
+            .map_err(|e| format!("the body shrunk by {d} mm: {e}"))?;
+        minus_voids(b, &part.voids, d, tol)
     };
     let (cut, skin) = match part.skin {
         Some(t) => {

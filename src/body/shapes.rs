@@ -10,8 +10,9 @@
 //! (convex outlines, fan caps from the centre).
 //!
 //! `offset` is the exact parallel shape at signed distance `d` (outward for d > 0) for the
-//! analytic shapes; a mesh shape has none here (offsetting a general triangle mesh is a
-//! distance-field job, not an analytic one).
+//! analytic shapes; a mesh shape has no exact one. `offset_mesh` meshes the offset of any
+//! shape within a tolerance on a chosen side: the analytic offset meshed, or for a mesh
+//! shape `body::offset` (a distance-field contour proven to lie in the tolerance band).
 
 use crate::mesh::Mesh;
 use crate::mesh::{cross, sub};
@@ -193,8 +194,21 @@ impl Shape {
         }
     }
 
+    /// The mesh of the parallel shape at signed distance `d` (outward for d > 0), within
+    /// `tol` on the `fit` side of the exact offset surface; an error says why there is
+    /// none (empty offset, or too fine a grid for a mesh shape).
+    pub fn offset_mesh(&self, d: f64, tol: f64, fit: Fit) -> Result<Mesh, String> {
+        match self {
+            Shape::Mesh(m) => super::offset::offset(m, d, tol, fit).map_err(|e| e.to_string()),
+            _ => self
+                .offset(d)
+                .map(|s| s.mesh(tol, fit))
+                .ok_or_else(|| "the offset surface is empty".to_string()),
+        }
+    }
+
     /// The exact parallel shape at signed distance `d` (outward for d > 0), or `None` when
-    /// there is none here (a mesh) or it is empty.
+    /// it is empty or not analytic (a mesh: see `offset_mesh`).
     pub fn offset(&self, d: f64) -> Option<Shape> {
         let grow = |lo: &[f64; 3], hi: &[f64; 3]| {
             let lo = lo.map(|x| x - d);
