@@ -586,6 +586,61 @@ fn rounded_block_with_skin_is_one_solid_with_a_cavity() {
 }
 
 #[test]
+fn rounded_block_mesh_body_with_skin_is_one_solid_with_a_cavity() {
+    // The same block as above given as a mesh (what a user's STL is): its skin is built
+    // from `body::offset`.
+    let t = 0.3;
+    let body = Shape::RoundedBox {
+        lo: [0.0; 3],
+        hi: [6.0, 5.0, 3.0],
+        r: 1.5,
+    }
+    .mesh(TOL, Fit::Inner);
+    let part = Part {
+        body: Shape::Mesh(body.clone()),
+        voids: vec![],
+        solids: vec![],
+        skin: Some(t),
+    };
+    let b = check_case("mesh skin", &part, [6, 5, 3]);
+    let (solids, cavities, _) = solids_and_cavities(&b.written);
+    assert_eq!((solids, cavities), (1, 1));
+    // Skin thickness ≥ t − tol: points below the body's surface at depths up to t − tol
+    // (measured to the body mesh) are material.
+    let out = InsideTest::new(&b.written);
+    let inside = InsideTest::new(&body);
+    let mut tested = 0;
+    for (k, tri) in body.triangles.iter().enumerate() {
+        let [p0, p1, p2] = tri.map(|i| body.positions[i as usize]);
+        let (e1, e2) = (
+            [0, 1, 2].map(|j| p1[j] - p0[j]),
+            [0, 1, 2].map(|j| p2[j] - p0[j]),
+        );
+        let n = [
+            e1[1] * e2[2] - e1[2] * e2[1],
+            e1[2] * e2[0] - e1[0] * e2[2],
+            e1[0] * e2[1] - e1[1] * e2[0],
+        ];
+        let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        let n = n.map(|x| x / l);
+        for (s, w) in [(0.2, 0.3), (0.45, 0.1), (0.33, 0.33), (0.1, 0.6)] {
+            let depth = 0.02 + (t - TOL - 0.02) * ((k * 37 % 11) as f64 / 10.0);
+            let c: [f64; 3] =
+                std::array::from_fn(|j| p0[j] + s * (p1[j] - p0[j]) + w * (p2[j] - p0[j]));
+            let p: [f64; 3] = std::array::from_fn(|j| c[j] - depth * n[j]);
+            let u = distance_to(&body, p);
+            if inside.side(p) != Side::Inside || u > t - TOL {
+                continue;
+            }
+            tested += 1;
+            assert_eq!(out.side(p), Side::Inside, "depth {u} at {p:?}");
+        }
+    }
+    eprintln!("mesh skin: {tested} points at depth below t - tol are material");
+    assert!(tested > 200);
+}
+
+#[test]
 fn booleans_are_deterministic() {
     // Before ordered ties in the vendored boolmesh, three runs gave three triangulations.
     let grid = grid_of([2, 2, 2]);

@@ -25,8 +25,9 @@ fn check(what: &str, m: &Mesh, d: f64, tol: f64, fit: Fit, n: usize) -> Mesh {
     let secs = t.elapsed().as_secs_f64();
     let r = fglc::verify::verify(&out, None);
     eprintln!(
-        "{what}: d {d} tol {tol} {fit:?}: {} triangles (input {}), h {:.4}, attempts {}, band blocks {}, proven [{:.4}, {:.4}], {secs:.2}s; verify passed {} components {} euler {}",
+        "{what}: d {d} tol {tol} {fit:?}: {} triangles (contour {}, input {}), h {:.4}, attempts {}, band blocks {}, proven [{:.4}, {:.4}], {secs:.2}s; verify passed {} components {} euler {}",
         out.triangles.len(),
+        stats.contour_triangles,
         m.triangles.len(),
         stats.spacing,
         stats.attempts,
@@ -80,4 +81,105 @@ fn offset_cube_matches_the_analytic_box() {
     let v = outer.signed_volume();
     eprintln!("cube out: volume {v:.4} in [{:.4}, {:.4}]", mink(d), mink(d + tol));
     assert!(v >= mink(d) && v <= mink(d + tol));
+}
+
+#[test]
+fn offset_of_the_shipped_parts_in_and_out() {
+    use fglc::body::parts;
+    let tol = 0.25;
+    let block = parts::body_mesh(&parts::skinned_block(), 0.05);
+    check("rounded block in", &block, -1.0, tol, Fit::Inner, 1500);
+    let pad = parts::body_mesh(&parts::pad(), 0.05);
+    check("puck in", &pad, -1.0, tol, Fit::Inner, 1500);
+    let bracket = parts::bracket().unwrap();
+    let bore = bracket.voids[0].mesh(0.05, Fit::Outer);
+    let body = boolean(&parts::body_mesh(&bracket, 0.05), &bore, Op::Difference).unwrap();
+    check("bracket in", &body, -1.0, tol, Fit::Inner, 1500);
+    check("bracket out", &body, 1.0, tol, Fit::Outer, 1500);
+}
+
+/// An L-shaped block: base 4 × 2 × 1, upright 1 × 2 × 3 (one concave edge).
+fn l_block() -> Mesh {
+    let base = Mesh::cuboid([0.0; 3], [4.0, 2.0, 1.0]);
+    let upright = Mesh::cuboid([0.0; 3], [1.0, 2.0, 3.0]);
+    boolean(&base, &upright, Op::Union).unwrap()
+}
+
+#[test]
+fn offset_of_a_concave_l_block_in_and_out() {
+    let m = l_block();
+    let inner = check("L in", &m, -0.3, 0.05, Fit::Inner, 3000);
+    let outer = check("L out", &m, 0.3, 0.05, Fit::Outer, 3000);
+    // Inward the concave edge is rounded: the point 0.3 from both faces of the inner corner
+    // (at distance 0.3√2 from the edge) is in the offset; outward the edge stays sharp:
+    // the point 0.3 off both faces is inside, and one a hair beyond the crease is not.
+    let t_in = InsideTest::new(&inner);
+    assert_eq!(t_in.side([1.3 + 0.02, 1.0, 1.3 + 0.02]), Side::Outside);
+    assert_eq!(t_in.side([1.3 + 0.3, 1.0, 1.3 + 0.3]), Side::Inside);
+    let t_out = InsideTest::new(&outer);
+    assert_eq!(t_out.side([1.3 - 0.06, 1.0, 1.3 - 0.06]), Side::Inside);
+    assert_eq!(t_out.side([1.3 + 0.01, 1.0, 1.3 + 0.01]), Side::Outside);
+}
+
+#[test]
+fn inward_offset_of_a_plate_grows_its_bore() {
+    let plate = Mesh::cuboid([0.0; 3], [6.0, 6.0, 2.0]);
+    let bore = Shape::Cylinder {
+        a: [3.0, 3.0, -1.0],
+        b: [3.0, 3.0, 3.0],
+        r: 1.2,
+    }
+    .mesh(0.03, Fit::Outer);
+    let m = boolean(&plate, &bore, Op::Difference).unwrap();
+    let (d, tol) = (-0.3, 0.05);
+    let out = check("plate with bore in", &m, d, tol, Fit::Inner, 3000);
+    let r = fglc::verify::verify(&out, None);
+    assert_eq!(r.details.euler_characteristic, 0, "a ring (genus 1)");
+    let t = InsideTest::new(&out);
+    for k in 0..24 {
+        let a = k as f64 * std::f64::consts::TAU / 24.0;
+        let at = |rho: f64| [3.0 + rho * a.cos(), 3.0 + rho * a.sin(), 1.0];
+        // The bore's mesh lies outside the exact circle by at most 0.03.
+        assert_eq!(t.side(at(1.2 + 0.3 - 0.01)), Side::Outside);
+        assert_eq!(t.side(at(1.2 + 0.03 + 0.3 + tol + 0.01)), Side::Inside);
+    }
+}
+
+#[test]
+fn inward_offset_past_half_a_thin_plate_is_empty() {
+    let plate = Mesh::cuboid([0.0; 3], [4.0, 4.0, 0.4]);
+    let e = offset_with_stats(&plate, -0.25, 0.05, Fit::Inner).unwrap_err();
+    assert_eq!(e, OffsetError::Empty);
+    check("thin plate in", &plate, -0.15, 0.04, Fit::Inner, 2000);
+}
+
+#[test]
+fn offset_refuses_absurd_tolerances_and_bad_numbers() {
+    let e = offset_with_stats(&cube(2.0), -0.3, 1e-5, Fit::Inner).unwrap_err();
+    assert!(matches!(e, OffsetError::TooFine { .. }), "{e:?}");
+    eprintln!("{e}");
+    let e = offset_with_stats(&cube(2.0), 1e12, 0.05, Fit::Outer).unwrap_err();
+    assert!(matches!(e, OffsetError::TooFine { .. }), "{e:?}");
+    for (d, tol) in [(f64::NAN, 0.05), (0.3, 0.0), (0.3, f64::INFINITY)] {
+        let e = offset_with_stats(&cube(2.0), d, tol, Fit::Inner).unwrap_err();
+        assert!(matches!(e, OffsetError::Input(_)), "{e:?}");
+    }
+    let e = offset_with_stats(&Mesh::new(), -0.3, 0.05, Fit::Inner).unwrap_err();
+    assert!(matches!(e, OffsetError::Input(_)), "{e:?}");
+}
+
+#[test]
+fn offset_is_the_same_at_any_thread_count() {
+    let m = l_block();
+    let run = || offset_with_stats(&m, -0.3, 0.05, Fit::Inner).unwrap().0;
+    let first = run();
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(run);
+    let again = run();
+    for other in [&one, &again] {
+        assert!(other.positions == first.positions && other.triangles == first.triangles);
+    }
 }

@@ -43,7 +43,7 @@ use super::shapes::Fit;
 use super::winding::InsideTest;
 use crate::mesh::{dot, norm, sub, Mesh};
 use crate::verify::bvh::TriangleBvh;
-use crate::verify::distance::closest_on_triangle;
+use crate::verify::distance::{closest_between_triangles, closest_on_triangle};
 use rayon::prelude::*;
 use std::fmt;
 
@@ -96,6 +96,8 @@ pub struct OffsetStats {
     /// Grids tried.
     pub attempts: usize,
     pub band_blocks: usize,
+    /// Triangles of the contour, and of the result after decimation.
+    pub contour_triangles: usize,
     pub triangles: usize,
     /// The band `[lo, hi]` of distances every output point is proven to lie in.
     pub proven: [f64; 2],
@@ -137,19 +139,32 @@ pub fn offset_with_stats(
         if cells > MAX_CELLS || !cells.is_finite() {
             return Err(OffsetError::TooFine { cells });
         }
-        let grid = Grid::new(bbox, d, tol, h, lo);
-        let (out, proven, band_blocks) = contour(&field, &grid);
-        if out.triangles.is_empty() {
+        let grid = Grid::new(bbox, d, tol, h, (lo, hi));
+        let cont = contour(&field, &grid);
+        if cont.triangles.is_empty() {
             return Err(OffsetError::Empty);
         }
-        let excess = (lo - proven[0]).max(proven[1] - hi);
+        let proven_band = proven(&field, &cont.verts, &cont.triangles);
+        let excess = (lo - proven_band[0]).max(proven_band[1] - hi);
         if excess <= 0.0 {
+            // Fewer triangles where the band allows; kept only if the verifier accepts it
+            // (collapses keep every triangle in the band, but only the verifier sees
+            // sheets that meet).
+            let contour_triangles = cont.triangles.len();
+            let fewer = decimate::decimate(&field, &cont.verts, &cont.triangles, (lo, hi));
+            let m = compact(&cont.verts, &fewer);
+            let (out, tris) = if crate::verify::verify(&m, None).verify.passed {
+                (m, fewer)
+            } else {
+                (compact(&cont.verts, &cont.triangles), cont.triangles)
+            };
             let stats = OffsetStats {
                 spacing: h,
                 attempts: attempt,
-                band_blocks,
+                band_blocks: cont.blocks,
+                contour_triangles,
                 triangles: out.triangles.len(),
-                proven,
+                proven: proven(&field, &cont.verts, &tris),
             };
             return Ok((out, stats));
         }
@@ -168,6 +183,13 @@ fn band(d: f64, tol: f64, fit: Fit) -> (f64, f64) {
         (true, Fit::Outer) | (false, Fit::Inner) => ((a - tol).max(0.0), a),
     };
     (lo.max(0.5 * hi), hi)
+}
+
+/// The level contoured in the band `[lo, hi]` on a grid of spacing h: above the sagitta
+/// of the grid's triangles on the low side (`c² ≥ lo² + h²`), a little way into the band
+/// so that larger triangles fit after decimation, most of the band left for creases.
+fn level(lo: f64, hi: f64, h: f64) -> f64 {
+    (lo * lo + 1.02 * h * h).sqrt().max(lo + 0.3 * (hi - lo))
 }
 
 /// The input surface prepared for distance and inside queries.
@@ -214,6 +236,27 @@ impl Field {
         best
     }
 
+    /// The least distance from the triangle `t` (which must not meet the surface) to the
+    /// surface, or `r` if that is less.
+    fn least_distance(&self, t: [[f64; 3]; 3], r: f64) -> f64 {
+        let mut lo = t[0];
+        let mut hi = t[0];
+        for p in &t[1..] {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        let mut best = r;
+        self.bvh
+            .for_each_candidate([lo.map(|x| x - r), hi.map(|x| x + r)], |i| {
+                let (p, q) = closest_between_triangles(t, self.tris[i as usize]);
+                best = best.min(norm(sub(p, q)));
+                true
+            });
+        best
+    }
+
     fn is_inside(&self, p: [f64; 3]) -> bool {
         self.inside.winding(p).is_some_and(|w| w != 0)
     }
@@ -233,7 +276,7 @@ struct Grid {
 }
 
 impl Grid {
-    fn new(bbox: [[f64; 3]; 2], d: f64, tol: f64, h: f64, lo: f64) -> Grid {
+    fn new(bbox: [[f64; 3]; 2], d: f64, tol: f64, h: f64, (lo, hi): (f64, f64)) -> Grid {
         let pad = d.max(0.0) + tol + 2.0 * h;
         let origin = bbox[0].map(|x| x - pad);
         let blocks: [usize; 3] = std::array::from_fn(|k| {
@@ -245,7 +288,7 @@ impl Grid {
             h,
             blocks,
             nodes: blocks.map(|b| b * BLOCK + 1),
-            c: (lo * lo + 1.001 * h * h).sqrt(),
+            c: level(lo, hi, h),
             near_in: d > 0.0,
         }
     }
@@ -527,9 +570,10 @@ fn triangle_band(field: &Field, v: [&Vertex; 3]) -> [f64; 2] {
     let spread = l2 / 3.0;
     let umin = v.iter().map(|w| w.at.u).fold(f64::INFINITY, f64::min);
     let umax = v.iter().map(|w| w.at.u).fold(0.0, f64::max);
-    let lo2 = umin * umin - spread;
-    let lo = if v.iter().all(|w| w.side_ok) && lo2 > 0.0 {
-        lo2.sqrt()
+    // The concave bound proves the triangle misses the surface; then its distance to the
+    // surface is the least distance to the input triangles near it.
+    let lo = if v.iter().all(|w| w.side_ok) && umin * umin - spread > 0.0 {
+        field.least_distance(v.map(|w| w.x), umin)
     } else {
         f64::NEG_INFINITY
     };
@@ -556,8 +600,43 @@ fn triangle_band(field: &Field, v: [&Vertex; 3]) -> [f64; 2] {
     [lo - eps, hi1.min(hi2) + eps]
 }
 
-/// Contour the level `c` on `grid`: the mesh and the band its triangles are proven in.
-fn contour(field: &Field, grid: &Grid) -> (Mesh, [f64; 2], usize) {
+/// A contour: its vertices, triangles, and how many band blocks it took.
+struct Contour {
+    verts: Vec<Vertex>,
+    triangles: Vec<[u32; 3]>,
+    blocks: usize,
+}
+
+/// The band `[lo, hi]` the triangles are proven in.
+fn proven(field: &Field, verts: &[Vertex], triangles: &[[u32; 3]]) -> [f64; 2] {
+    triangles
+        .par_iter()
+        .map(|t| triangle_band(field, t.map(|i| &verts[i as usize])))
+        .reduce(
+            || [f64::INFINITY, f64::NEG_INFINITY],
+            |a, b| [a[0].min(b[0]), a[1].max(b[1])],
+        )
+}
+
+/// The mesh of some of the vertices (those the triangles use, in their order).
+fn compact(verts: &[Vertex], triangles: &[[u32; 3]]) -> Mesh {
+    let mut id = vec![u32::MAX; verts.len()];
+    let mut m = Mesh::new();
+    for t in triangles {
+        let t = t.map(|i| {
+            if id[i as usize] == u32::MAX {
+                id[i as usize] = m.positions.len() as u32;
+                m.positions.push(verts[i as usize].x);
+            }
+            id[i as usize]
+        });
+        m.triangles.push(t);
+    }
+    m
+}
+
+/// Contour the level `c` on `grid`.
+fn contour(field: &Field, grid: &Grid) -> Contour {
     let blocks = grid.band(field);
     let pieces: Vec<Vec<[Key; 4]>> = blocks
         .par_iter()
@@ -593,16 +672,174 @@ fn contour(field: &Field, grid: &Grid) -> (Mesh, [f64; 2], usize) {
             }
         }
     }
-    let proven = triangles
-        .par_iter()
-        .map(|t| triangle_band(field, t.map(|i| &verts[i as usize])))
-        .reduce(
-            || [f64::INFINITY, f64::NEG_INFINITY],
-            |a, b| [a[0].min(b[0]), a[1].max(b[1])],
-        );
-    let mesh = Mesh {
-        positions: verts.iter().map(|v| v.x).collect(),
+    Contour {
+        verts,
         triangles,
-    };
-    (mesh, proven, blocks.len())
+        blocks: blocks.len(),
+    }
+}
+
+/// Half-edge collapses that keep every triangle in the band: a vertex merges into a
+/// neighbour when the edge's link is just its two opposite corners (the surface stays a
+/// 2-manifold), each moved triangle keeps its orientation against the old one and against
+/// the distance gradient at its corners, and each is proven in the band as the contour's
+/// are. Edges are tried shortest first, in passes, sequentially (deterministic).
+mod decimate {
+    use super::{triangle_band, Field, Vertex};
+    use crate::mesh::{cross, dot, norm, sub};
+
+    const PASSES: usize = 6;
+
+    struct State<'a> {
+        field: &'a Field,
+        v: &'a [Vertex],
+        band: (f64, f64),
+        /// +1 when the outward normal points away from the input surface (d > 0).
+        sign: f64,
+        t: Vec<[u32; 3]>,
+        alive: Vec<bool>,
+        inc: Vec<Vec<u32>>,
+        dead: Vec<bool>,
+    }
+
+    pub fn decimate(
+        field: &Field,
+        v: &[Vertex],
+        tris: &[[u32; 3]],
+        band: (f64, f64),
+    ) -> Vec<[u32; 3]> {
+        let mut inc = vec![Vec::new(); v.len()];
+        for (i, t) in tris.iter().enumerate() {
+            for &x in t {
+                inc[x as usize].push(i as u32);
+            }
+        }
+        let sign = if field.is_inside(v[tris[0][0] as usize].x) {
+            -1.0
+        } else {
+            1.0
+        };
+        let mut s = State {
+            field,
+            v,
+            band,
+            sign,
+            t: tris.to_vec(),
+            alive: vec![true; tris.len()],
+            inc,
+            dead: vec![false; v.len()],
+        };
+        for _ in 0..PASSES {
+            let mut edges: Vec<(f64, u32, u32)> = Vec::new();
+            for (i, t) in s.t.iter().enumerate() {
+                if !s.alive[i] {
+                    continue;
+                }
+                for k in 0..3 {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    if a < b {
+                        edges.push((norm(sub(v[a as usize].x, v[b as usize].x)), a, b));
+                    }
+                }
+            }
+            edges.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+            let mut done = 0usize;
+            for &(_, a, b) in &edges {
+                if s.collapse(a, b) || s.collapse(b, a) {
+                    done += 1;
+                }
+            }
+            if done * 50 < edges.len() {
+                break;
+            }
+        }
+        (0..s.t.len())
+            .filter(|&i| s.alive[i])
+            .map(|i| s.t[i])
+            .collect()
+    }
+
+    impl State<'_> {
+        fn normal(&self, t: [u32; 3]) -> [f64; 3] {
+            let [a, b, c] = t.map(|i| self.v[i as usize].x);
+            cross(sub(b, a), sub(c, a))
+        }
+
+        /// Merge `a` into `b` if that keeps the surface manifold, oriented and in the band.
+        fn collapse(&mut self, a: u32, b: u32) -> bool {
+            if self.dead[a as usize] || self.dead[b as usize] {
+                return false;
+            }
+            let ta = &self.inc[a as usize];
+            let shared: Vec<u32> = ta
+                .iter()
+                .copied()
+                .filter(|&i| self.t[i as usize].contains(&b))
+                .collect();
+            if shared.len() != 2 {
+                return false;
+            }
+            let third = |i: u32| {
+                self.t[i as usize]
+                    .iter()
+                    .copied()
+                    .find(|&x| x != a && x != b)
+                    .unwrap_or(a)
+            };
+            let opp = [third(shared[0]), third(shared[1])];
+            if opp[0] == opp[1] || opp.iter().any(|&o| self.inc[o as usize].len() < 4) {
+                return false;
+            }
+            // Link condition: the common neighbours of a and b are the two opposite corners.
+            let nb: Vec<u32> = self.inc[b as usize]
+                .iter()
+                .flat_map(|&i| self.t[i as usize])
+                .collect();
+            for &i in ta {
+                for x in self.t[i as usize] {
+                    if x != a && x != b && !opp.contains(&x) && nb.contains(&x) {
+                        return false;
+                    }
+                }
+            }
+            let moved: Vec<u32> = ta.iter().copied().filter(|i| !shared.contains(i)).collect();
+            for &i in &moved {
+                let old = self.t[i as usize];
+                let new = old.map(|x| if x == a { b } else { x });
+                let (no, nn) = (self.normal(old), self.normal(new));
+                let ln = norm(nn);
+                if !(dot(no, nn) > 0.0 && ln > 0.0) {
+                    return false;
+                }
+                for x in new {
+                    let w = &self.v[x as usize];
+                    if self.sign * dot(nn, sub(w.x, w.at.q)) <= 0.0 {
+                        return false;
+                    }
+                }
+                let [l, h] = triangle_band(self.field, new.map(|x| &self.v[x as usize]));
+                if l < self.band.0 || h > self.band.1 {
+                    return false;
+                }
+            }
+            for &i in &shared {
+                self.alive[i as usize] = false;
+                for x in self.t[i as usize] {
+                    self.inc[x as usize].retain(|&j| j != i);
+                }
+            }
+            for &i in &moved {
+                let t = &mut self.t[i as usize];
+                for x in t.iter_mut() {
+                    if *x == a {
+                        *x = b;
+                    }
+                }
+                self.inc[b as usize].push(i);
+            }
+            self.inc[a as usize].clear();
+            self.dead[a as usize] = true;
+            true
+        }
+    }
 }
