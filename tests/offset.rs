@@ -50,7 +50,10 @@ fn check(what: &str, m: &Mesh, d: f64, tol: f64, fit: Fit, n: usize) -> Mesh {
         umax = umax.max(u);
     }
     eprintln!("{what}: sampled distances [{umin:.5}, {umax:.5}] in [{lo}, {hi}]");
-    assert!(umin >= lo - 1e-9 && umax <= hi + 1e-9, "{what}: [{umin}, {umax}] not in [{lo}, {hi}]");
+    assert!(
+        umin >= lo - 1e-9 && umax <= hi + 1e-9,
+        "{what}: [{umin}, {umax}] not in [{lo}, {hi}]"
+    );
     out
 }
 
@@ -67,19 +70,40 @@ fn offset_cube_matches_the_analytic_box() {
     let (vmin, vmax) = ((s - 2.0 * (d + tol)).powi(3), (s - 2.0 * d).powi(3));
     eprintln!("cube in: volume {v:.4} in [{vmin:.4}, {vmax:.4}]");
     assert!((vmin..=vmax).contains(&v));
-    let exact = Shape::Box { lo: [0.0; 3], hi: [s; 3] }.offset(-d).unwrap();
+    let exact = Shape::Box {
+        lo: [0.0; 3],
+        hi: [s; 3],
+    }
+    .offset(-d)
+    .unwrap();
     let bb = inner.bbox().unwrap();
-    let Shape::Box { lo, hi } = exact else { unreachable!() };
+    let Shape::Box { lo, hi } = exact else {
+        unreachable!()
+    };
     for k in 0..3 {
-        assert!(bb[0][k] >= lo[k] - 1e-9 && bb[0][k] <= lo[k] + tol, "{bb:?}");
-        assert!(bb[1][k] <= hi[k] + 1e-9 && bb[1][k] >= hi[k] - tol, "{bb:?}");
+        assert!(
+            bb[0][k] >= lo[k] - 1e-9 && bb[0][k] <= lo[k] + tol,
+            "{bb:?}"
+        );
+        assert!(
+            bb[1][k] <= hi[k] + 1e-9 && bb[1][k] >= hi[k] - tol,
+            "{bb:?}"
+        );
     }
     // Outward: the box with rounded edges and corners (volume of the Minkowski sum).
     let outer = check("cube out", &cube(s), d, tol, Fit::Outer, 3000);
-    let mink = |r: f64| s.powi(3) + 6.0 * s * s * r + 3.0 * std::f64::consts::PI * r * r * s
-        + 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let mink = |r: f64| {
+        s.powi(3)
+            + 6.0 * s * s * r
+            + 3.0 * std::f64::consts::PI * r * r * s
+            + 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
+    };
     let v = outer.signed_volume();
-    eprintln!("cube out: volume {v:.4} in [{:.4}, {:.4}]", mink(d), mink(d + tol));
+    eprintln!(
+        "cube out: volume {v:.4} in [{:.4}, {:.4}]",
+        mink(d),
+        mink(d + tol)
+    );
     assert!(v >= mink(d) && v <= mink(d + tol));
 }
 
@@ -110,15 +134,33 @@ fn offset_of_a_concave_l_block_in_and_out() {
     let m = l_block();
     let inner = check("L in", &m, -0.3, 0.05, Fit::Inner, 3000);
     let outer = check("L out", &m, 0.3, 0.05, Fit::Outer, 3000);
-    // Inward the concave edge is rounded: the point 0.3 from both faces of the inner corner
-    // (at distance 0.3√2 from the edge) is in the offset; outward the edge stays sharp:
-    // the point 0.3 off both faces is inside, and one a hair beyond the crease is not.
+    // Inward the concave edge (x = 1, z = 1) is rounded: a point at (0.72, 0.72) is 0.40
+    // from the edge, in the offset although 0.28 from both faces' planes; one at
+    // (0.8, 0.8) is 0.28 from the edge, not in it.
     let t_in = InsideTest::new(&inner);
-    assert_eq!(t_in.side([1.3 + 0.02, 1.0, 1.3 + 0.02]), Side::Outside);
-    assert_eq!(t_in.side([1.3 + 0.3, 1.0, 1.3 + 0.3]), Side::Inside);
+    assert_eq!(t_in.side([0.72, 1.0, 0.72]), Side::Inside);
+    assert_eq!(t_in.side([0.8, 1.0, 0.8]), Side::Outside);
+    // Outward it stays sharp: (1.28, 1.28) is 0.28 from both faces, in the offset; a
+    // fillet of the crease would cut it off. (1.36, 1.36) is past the band.
     let t_out = InsideTest::new(&outer);
-    assert_eq!(t_out.side([1.3 - 0.06, 1.0, 1.3 - 0.06]), Side::Inside);
-    assert_eq!(t_out.side([1.3 + 0.01, 1.0, 1.3 + 0.01]), Side::Outside);
+    assert_eq!(t_out.side([1.28, 1.0, 1.28]), Side::Inside);
+    assert_eq!(t_out.side([1.36, 1.0, 1.36]), Side::Outside);
+    // And the convex edges the other way round: inward the corner of the base (x = 4,
+    // z = 1) moves in sharp, outward it is rounded.
+    assert_eq!(t_in.side([3.7 - 0.06, 1.0, 0.7 - 0.06]), Side::Inside);
+    assert_eq!(t_out.side([4.0 + 0.25, 1.0, 1.0 + 0.25]), Side::Outside);
+}
+
+/// The block of `tests/bodies.rs`' skin case, as a mesh, shrunk by its skin.
+#[test]
+fn offset_of_the_skin_block_mesh() {
+    let m = Shape::RoundedBox {
+        lo: [0.0; 3],
+        hi: [6.0, 5.0, 3.0],
+        r: 1.5,
+    }
+    .mesh(0.03, Fit::Inner);
+    check("skin block in", &m, -0.3, 0.03, Fit::Inner, 2000);
 }
 
 #[test]

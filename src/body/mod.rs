@@ -14,8 +14,8 @@
 
 pub mod boolean;
 pub mod check;
-pub mod offset;
 pub mod cut;
+pub mod offset;
 pub mod parts;
 pub mod scene;
 pub mod shapes;

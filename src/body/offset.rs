@@ -130,8 +130,12 @@ pub fn offset_with_stats(
     let field = Field::new(mesh);
     let area = mesh.area();
     // The grid must be fine enough that an edge never spans both sides of M at the level
-    // (h√3 < c) and that the smooth-region bounds fit in the band; creases refine further.
-    let mut h = (0.5 * lo).min(0.6 * (hi * hi - lo * lo).sqrt()).min(tol);
+    // (h√3 < c) and that the smooth-region bounds fit in the band; creases need h of about
+    // the tolerance, and an inward offset has them at every convex edge.
+    let crease = if d < 0.0 { 1.0 / REFINE } else { 1.0 };
+    let mut h = (0.5 * lo)
+        .min(0.6 * (hi * hi - lo * lo).sqrt())
+        .min(crease * tol);
     let mut worst = f64::INFINITY;
     for attempt in 1..=ATTEMPTS {
         let reach = (area.sqrt() + 4.0 * d.max(0.0)).powi(2);
@@ -304,7 +308,11 @@ impl Grid {
     fn node_of(&self, i: u64) -> [usize; 3] {
         let nx = self.nodes[0] as u64;
         let ny = self.nodes[1] as u64;
-        [(i % nx) as usize, ((i / nx) % ny) as usize, (i / (nx * ny)) as usize]
+        [
+            (i % nx) as usize,
+            ((i / nx) % ny) as usize,
+            (i / (nx * ny)) as usize,
+        ]
     }
 
     /// Whether a point at distance `u` (with the inside test to ask) is in the solid.
@@ -384,7 +392,14 @@ type Key = u64;
 /// The Freudenthal tetrahedra of a unit cube as corner offsets (bits x 1, y 2, z 4), each
 /// positively oriented.
 fn kuhn_tets() -> [[u8; 4]; 6] {
-    let perms = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
+    let perms = [
+        [0, 1, 2],
+        [0, 2, 1],
+        [1, 0, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [2, 1, 0],
+    ];
     perms.map(|p| {
         let v1 = 1u8 << p[0];
         let v2 = v1 | (1u8 << p[1]);
@@ -510,7 +525,11 @@ struct Vertex {
 fn edge_vertex(field: &Field, grid: &Grid, key: Key) -> Vertex {
     let a = grid.node_of(key / 8);
     let bits = (key % 8) as usize;
-    let b = [a[0] + (bits & 1), a[1] + ((bits >> 1) & 1), a[2] + ((bits >> 2) & 1)];
+    let b = [
+        a[0] + (bits & 1),
+        a[1] + ((bits >> 1) & 1),
+        a[2] + ((bits >> 2) & 1),
+    ];
     let (pa, pb) = (grid.point(a), grid.point(b));
     let cap = grid.c + 2.0 * grid.h * 3f64.sqrt();
     let g = |t: f64| -> f64 {
