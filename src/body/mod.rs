@@ -4,6 +4,8 @@
 //!
 //! - `shapes`: exact shapes (box, cylinder, rounded block, mesh) and their meshes within a
 //!   tolerance, on the chosen side of the exact surface; analytic offsets.
+//! - `offset`: the offset of a closed mesh by a signed distance, meshed within a tolerance
+//!   on a chosen side (a skin or a grown void on a mesh body or region).
 //! - `winding`: exact winding-number inside test (voxel centres, region membership).
 //! - `check`: a body's validity, decided by the verifier, as a diagnostic naming the file.
 //! - `boolean`: mesh Booleans (boolmesh) with canonical output order.

@@ -36,6 +36,13 @@
 //! - a positive lower bound means the triangle does not meet `M`, so it stays on the side
 //!   of its corners, each tested exactly (`winding`).
 //!
+//! Decimation (`decimate`): the contour has triangles of the grid's size everywhere, most
+//! of them on flat or gently curved parts where the band allows far larger ones. Half-edge
+//! collapses merge vertices while every moved triangle stays proven in the band by the
+//! same bounds, the surface stays a 2-manifold and no triangle turns over. Collapses do
+//! not see two sheets of the surface meeting, so the decimated mesh is kept only when the
+//! verifier passes it (else the contour is returned, which is correct by construction).
+//!
 //! Deterministic: every parallel step collects in a fixed order, candidates are reduced
 //! by (distance, triangle number), and vertices are numbered by their sorted edge keys.
 
@@ -46,6 +53,8 @@ use crate::verify::bvh::TriangleBvh;
 use crate::verify::distance::{closest_between_triangles, closest_on_triangle};
 use rayon::prelude::*;
 use std::fmt;
+
+mod decimate;
 
 /// Cubes per block side: a block's nodes are evaluated together.
 const BLOCK: usize = 8;
@@ -148,7 +157,7 @@ pub fn offset_with_stats(
         if cont.triangles.is_empty() {
             return Err(OffsetError::Empty);
         }
-        let proven_band = proven(&field, &cont.verts, &cont.triangles);
+        let proven_band = proven(&field, &cont.verts, &cont.triangles, (lo, hi));
         let excess = (lo - proven_band[0]).max(proven_band[1] - hi);
         if excess <= 0.0 {
             // Fewer triangles where the band allows; kept only if the verifier accepts it
@@ -168,7 +177,7 @@ pub fn offset_with_stats(
                 band_blocks: cont.blocks,
                 contour_triangles,
                 triangles: out.triangles.len(),
-                proven: proven(&field, &cont.verts, &tris),
+                proven: proven(&field, &cont.verts, &tris, (lo, hi)),
             };
             return Ok((out, stats));
         }
@@ -578,9 +587,11 @@ fn edge_vertex(field: &Field, grid: &Grid, key: Key) -> Vertex {
     Vertex { x, at, side_ok }
 }
 
-/// The proven band `[lo, hi]` of distances over a triangle (see the module doc); `lo` is
-/// −∞ when a corner is on the wrong side.
-fn triangle_band(field: &Field, v: [&Vertex; 3]) -> [f64; 2] {
+/// A proven band `[lo, hi]` of distances over a triangle (see the module doc); `lo` is −∞
+/// when a corner is on the wrong side. The costlier bound of each side (exact least
+/// distance; farthest corner from a corner's closest triangle) is computed only when the
+/// cheap one does not already fit in `want`.
+fn triangle_band(field: &Field, v: [&Vertex; 3], want: (f64, f64)) -> [f64; 2] {
     let mut l2 = 0.0f64;
     for i in 0..3 {
         let e = sub(v[i].x, v[(i + 1) % 3].x);
@@ -589,12 +600,17 @@ fn triangle_band(field: &Field, v: [&Vertex; 3]) -> [f64; 2] {
     let spread = l2 / 3.0;
     let umin = v.iter().map(|w| w.at.u).fold(f64::INFINITY, f64::min);
     let umax = v.iter().map(|w| w.at.u).fold(0.0, f64::max);
+    // Float error of the distances: a relative hair.
+    let eps = 1e-12 * (1.0 + umax);
     // The concave bound proves the triangle misses the surface; then its distance to the
     // surface is the least distance to the input triangles near it.
-    let lo = if v.iter().all(|w| w.side_ok) && umin * umin - spread > 0.0 {
-        field.least_distance(v.map(|w| w.x), umin)
-    } else {
+    let concave = umin * umin - spread;
+    let lo = if !(v.iter().all(|w| w.side_ok) && concave > 0.0) {
         f64::NEG_INFINITY
+    } else if concave.sqrt() - eps >= want.0 {
+        concave.sqrt()
+    } else {
+        field.least_distance(v.map(|w| w.x), umin)
     };
     let mut cross = 0.0;
     for j in 0..3 {
@@ -605,18 +621,21 @@ fn triangle_band(field: &Field, v: [&Vertex; 3]) -> [f64; 2] {
         }
     }
     let hi1 = (umax * umax + spread + 0.5 * cross).sqrt();
-    let hi2 = v
-        .iter()
-        .map(|w| {
-            let t = field.tris[w.at.t as usize];
-            v.iter()
-                .map(|y| norm(sub(y.x, closest_on_triangle(y.x, t))))
-                .fold(0.0, f64::max)
-        })
-        .fold(f64::INFINITY, f64::min);
-    // Float error of the distances: a relative hair.
-    let eps = 1e-12 * (1.0 + umax);
-    [lo - eps, hi1.min(hi2) + eps]
+    let hi = if hi1 + eps <= want.1 {
+        hi1
+    } else {
+        let hi2 = v
+            .iter()
+            .map(|w| {
+                let t = field.tris[w.at.t as usize];
+                v.iter()
+                    .map(|y| norm(sub(y.x, closest_on_triangle(y.x, t))))
+                    .fold(0.0, f64::max)
+            })
+            .fold(f64::INFINITY, f64::min);
+        hi1.min(hi2)
+    };
+    [lo - eps, hi + eps]
 }
 
 /// A contour: its vertices, triangles, and how many band blocks it took.
@@ -627,10 +646,10 @@ struct Contour {
 }
 
 /// The band `[lo, hi]` the triangles are proven in.
-fn proven(field: &Field, verts: &[Vertex], triangles: &[[u32; 3]]) -> [f64; 2] {
+fn proven(field: &Field, verts: &[Vertex], triangles: &[[u32; 3]], want: (f64, f64)) -> [f64; 2] {
     triangles
         .par_iter()
-        .map(|t| triangle_band(field, t.map(|i| &verts[i as usize])))
+        .map(|t| triangle_band(field, t.map(|i| &verts[i as usize]), want))
         .reduce(
             || [f64::INFINITY, f64::NEG_INFINITY],
             |a, b| [a[0].min(b[0]), a[1].max(b[1])],
@@ -695,170 +714,5 @@ fn contour(field: &Field, grid: &Grid) -> Contour {
         verts,
         triangles,
         blocks: blocks.len(),
-    }
-}
-
-/// Half-edge collapses that keep every triangle in the band: a vertex merges into a
-/// neighbour when the edge's link is just its two opposite corners (the surface stays a
-/// 2-manifold), each moved triangle keeps its orientation against the old one and against
-/// the distance gradient at its corners, and each is proven in the band as the contour's
-/// are. Edges are tried shortest first, in passes, sequentially (deterministic).
-mod decimate {
-    use super::{triangle_band, Field, Vertex};
-    use crate::mesh::{cross, dot, norm, sub};
-
-    const PASSES: usize = 6;
-
-    struct State<'a> {
-        field: &'a Field,
-        v: &'a [Vertex],
-        band: (f64, f64),
-        /// +1 when the outward normal points away from the input surface (d > 0).
-        sign: f64,
-        t: Vec<[u32; 3]>,
-        alive: Vec<bool>,
-        inc: Vec<Vec<u32>>,
-        dead: Vec<bool>,
-    }
-
-    pub fn decimate(
-        field: &Field,
-        v: &[Vertex],
-        tris: &[[u32; 3]],
-        band: (f64, f64),
-    ) -> Vec<[u32; 3]> {
-        let mut inc = vec![Vec::new(); v.len()];
-        for (i, t) in tris.iter().enumerate() {
-            for &x in t {
-                inc[x as usize].push(i as u32);
-            }
-        }
-        let sign = if field.is_inside(v[tris[0][0] as usize].x) {
-            -1.0
-        } else {
-            1.0
-        };
-        let mut s = State {
-            field,
-            v,
-            band,
-            sign,
-            t: tris.to_vec(),
-            alive: vec![true; tris.len()],
-            inc,
-            dead: vec![false; v.len()],
-        };
-        for _ in 0..PASSES {
-            let mut edges: Vec<(f64, u32, u32)> = Vec::new();
-            for (i, t) in s.t.iter().enumerate() {
-                if !s.alive[i] {
-                    continue;
-                }
-                for k in 0..3 {
-                    let (a, b) = (t[k], t[(k + 1) % 3]);
-                    if a < b {
-                        edges.push((norm(sub(v[a as usize].x, v[b as usize].x)), a, b));
-                    }
-                }
-            }
-            edges.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
-            let mut done = 0usize;
-            for &(_, a, b) in &edges {
-                if s.collapse(a, b) || s.collapse(b, a) {
-                    done += 1;
-                }
-            }
-            if done * 50 < edges.len() {
-                break;
-            }
-        }
-        (0..s.t.len())
-            .filter(|&i| s.alive[i])
-            .map(|i| s.t[i])
-            .collect()
-    }
-
-    impl State<'_> {
-        fn normal(&self, t: [u32; 3]) -> [f64; 3] {
-            let [a, b, c] = t.map(|i| self.v[i as usize].x);
-            cross(sub(b, a), sub(c, a))
-        }
-
-        /// Merge `a` into `b` if that keeps the surface manifold, oriented and in the band.
-        fn collapse(&mut self, a: u32, b: u32) -> bool {
-            if self.dead[a as usize] || self.dead[b as usize] {
-                return false;
-            }
-            let ta = &self.inc[a as usize];
-            let shared: Vec<u32> = ta
-                .iter()
-                .copied()
-                .filter(|&i| self.t[i as usize].contains(&b))
-                .collect();
-            if shared.len() != 2 {
-                return false;
-            }
-            let third = |i: u32| {
-                self.t[i as usize]
-                    .iter()
-                    .copied()
-                    .find(|&x| x != a && x != b)
-                    .unwrap_or(a)
-            };
-            let opp = [third(shared[0]), third(shared[1])];
-            if opp[0] == opp[1] || opp.iter().any(|&o| self.inc[o as usize].len() < 4) {
-                return false;
-            }
-            // Link condition: the common neighbours of a and b are the two opposite corners.
-            let nb: Vec<u32> = self.inc[b as usize]
-                .iter()
-                .flat_map(|&i| self.t[i as usize])
-                .collect();
-            for &i in ta {
-                for x in self.t[i as usize] {
-                    if x != a && x != b && !opp.contains(&x) && nb.contains(&x) {
-                        return false;
-                    }
-                }
-            }
-            let moved: Vec<u32> = ta.iter().copied().filter(|i| !shared.contains(i)).collect();
-            for &i in &moved {
-                let old = self.t[i as usize];
-                let new = old.map(|x| if x == a { b } else { x });
-                let (no, nn) = (self.normal(old), self.normal(new));
-                let ln = norm(nn);
-                if !(dot(no, nn) > 0.0 && ln > 0.0) {
-                    return false;
-                }
-                for x in new {
-                    let w = &self.v[x as usize];
-                    if self.sign * dot(nn, sub(w.x, w.at.q)) <= 0.0 {
-                        return false;
-                    }
-                }
-                let [l, h] = triangle_band(self.field, new.map(|x| &self.v[x as usize]));
-                if l < self.band.0 || h > self.band.1 {
-                    return false;
-                }
-            }
-            for &i in &shared {
-                self.alive[i as usize] = false;
-                for x in self.t[i as usize] {
-                    self.inc[x as usize].retain(|&j| j != i);
-                }
-            }
-            for &i in &moved {
-                let t = &mut self.t[i as usize];
-                for x in t.iter_mut() {
-                    if *x == a {
-                        *x = b;
-                    }
-                }
-                self.inc[b as usize].push(i);
-            }
-            self.inc[a as usize].clear();
-            self.dead[a as usize] = true;
-            true
-        }
     }
 }

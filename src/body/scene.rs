@@ -8,7 +8,8 @@
 //! material. With a skin of thickness t, the inner surface of the skin is the body shrunk
 //! by t (meshed inside) less the voids grown by t (meshed outside), so the wall is at least
 //! t thick everywhere; the lattice is cut at half the skin (`C`), inside the wall, and
-//! joined to it by the union.
+//! joined to it by the union. Offsets go through `Shape::offset_mesh`: analytic for the
+//! exact shapes, `body::offset` for mesh bodies and mesh voids (on the same sides).
 
 use super::boolean::{self, Op};
 use super::cut::{Scene, Surface};
