@@ -11,6 +11,7 @@ mod fem;
 mod frontend;
 mod lattice;
 mod lattice_cells;
+mod offset;
 mod optimize;
 mod top3d;
 mod verify;
