@@ -37,7 +37,8 @@ fn specs_lower_to_golden_ir() {
                 "{name} lowers, but an error snapshot {} exists",
                 diag_snap.display()
             );
-            match fglc::lower::compile(&src) {
+            // Through the driver's front end, which reads the meshes a spec names.
+            match fglc::driver::spec::compile_in(&src, path.parent().expect("folder")).map(|(d, _)| d) {
                 Ok(design) => insta::assert_snapshot!("ir", design.to_string()),
                 Err(diags) => panic!("{name} fails to lower:\n{}", render(&diags, Some(&src), false)),
             }
@@ -55,7 +56,11 @@ fn invalid_specs_give_golden_diagnostics() {
             assert!(!expect.is_empty(), "{name} has no `# expect: CODE` header");
             let ir_snap = root().join("golden/ir").join(format!("ir@{name}.snap"));
             assert!(!ir_snap.exists(), "{name} is a failing input, but an IR snapshot exists");
-            match fglc::lower::compile(&src) {
+            // The folder relative to the crate root (the tests' working folder), so that
+            // a path in a message does not depend on where the checkout lives.
+            let folder = path.parent().expect("folder");
+            let folder = folder.strip_prefix(root()).unwrap_or(folder);
+            match fglc::driver::spec::compile_in(&src, folder) {
                 Ok(_) => panic!("{name} lowers, but it is in tests/ui and expects {expect:?}"),
                 Err(diags) => {
                     let codes: Vec<&str> = diags.iter().map(|d| d.code).collect();

@@ -699,6 +699,7 @@ mod assembly {
             tolerance: 0.01,
             trim,
             cell_size: 1,
+            skin: None,
         };
         let (a, p) = fglc::pipeline::lattice_of(g, gr, &lat).expect("assembles");
         assert_eq!(p, params(g, gr, trim));

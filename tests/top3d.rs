@@ -65,6 +65,7 @@ pub fn cantilever(nx: usize, ny: usize, nz: usize) -> Design {
             tolerance: 0.01,
             trim: Trim::Boundary,
             cell_size: 1,
+            skin: None,
         },
         dfam: Dfam::default(),
         analyze: None,
@@ -76,5 +77,7 @@ pub fn cantilever(nx: usize, ny: usize, nz: usize) -> Design {
             density: None,
             skeleton: None,
         },
+        origin: [0.0; 3],
+        part: None,
     }
 }

@@ -143,6 +143,7 @@ fn write_shares(f: &mut fmt::Formatter<'_>, l: &Load) -> fmt::Result {
 impl fmt::Display for Design {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         self.write_grid(f)?;
+        self.write_part(f)?;
         self.write_boundary(f)?;
         self.write_settings(f)
     }
@@ -198,6 +199,46 @@ impl Design {
                 f,
                 "voxel map: omitted (more than {MAP_MAX_VOXELS} voxels or {MAP_MAX_NX} along x)"
             )?;
+        }
+        Ok(())
+    }
+
+    /// The origin and the part's exact geometry, when there is either (box-domain specs
+    /// without them print nothing here, so their text is unchanged).
+    fn write_part(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.origin != [0.0; 3] || self.part.is_some() {
+            writeln!(f, "origin {} mm", vec3(self.origin))?;
+        }
+        let Some(p) = &self.part else {
+            return Ok(());
+        };
+        let file = |b: &BodyFile| {
+            let [lo, hi] = b.mesh.bbox().unwrap_or([[0.0; 3]; 2]);
+            format!(
+                "mesh {:?}: {} triangles, {} vertices, volume {} mm3, bbox {} to {} mm (grid frame)",
+                b.file,
+                b.mesh.triangles.len(),
+                b.mesh.positions.len(),
+                num(b.mesh.signed_volume()),
+                vec3(lo),
+                vec3(hi)
+            )
+        };
+        match &p.body {
+            Some(b) => writeln!(f, "body: {}", file(b))?,
+            None => writeln!(f, "body: the grid box")?,
+        }
+        let shape = |s: &RegionShape| match s {
+            RegionShape::Box { lo, hi } => format!("box {} to {} mm", vec3(*lo), vec3(*hi)),
+            RegionShape::Cylinder { a, b, r } => {
+                format!("cylinder {} to {} mm, radius {} mm", vec3(*a), vec3(*b), num(*r))
+            }
+            RegionShape::Mesh(b) => file(b),
+        };
+        for (what, list) in [("void", &p.voids), ("solid", &p.solids)] {
+            for (i, s) in list.iter().enumerate() {
+                writeln!(f, "{what} region {i}: {}", shape(s))?;
+            }
         }
         Ok(())
     }
@@ -296,6 +337,9 @@ impl Design {
                 Trim::None => "none",
             }
         )?;
+        if let Some(t) = l.skin {
+            writeln!(f, "lattice skin: {} mm", num(t))?;
+        }
         let d = &self.dfam;
         writeln!(
             f,

@@ -32,6 +32,44 @@ pub struct Design {
     pub dfam: Dfam,
     pub analyze: Option<Analyze>,
     pub output: Output,
+    /// The grid's minimum corner in the spec's frame (the body file's), mm. Every position
+    /// in this IR (regions, selections, the grid) is in the grid's frame, whose origin is
+    /// this point; the finished part is moved back by it (`[0, 0, 0]` for a box domain
+    /// without `origin`).
+    pub origin: [f64; 3],
+    /// The part's own geometry, when the spec has a `body`, a `cylinder` or `mesh` region
+    /// or a `skin`: what the lattice is cut by and joined to (`body::scene`). `None`: a box
+    /// domain whose regions are boxes and polygons, built by the box trim and void cuts.
+    pub part: Option<Part>,
+}
+
+/// The exact geometry of a part, in the grid's frame (mm): the body (or the grid box) less
+/// the voids is the design space; the solids are solid material. `voxels` holds the same
+/// regions as voxel kinds, decided by voxel centres.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Part {
+    /// `domain.body`; `None`: the grid box is the body.
+    pub body: Option<BodyFile>,
+    pub voids: Vec<RegionShape>,
+    pub solids: Vec<RegionShape>,
+}
+
+/// A closed mesh read from a file (`domain.body`, a `mesh` region), already checked to be a
+/// valid body (`body::check`), in the grid's frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BodyFile {
+    /// The path as the spec writes it.
+    pub file: String,
+    pub mesh: crate::mesh::Mesh,
+}
+
+/// The exact shape of a `void` or `solid` region, in the grid's frame.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RegionShape {
+    Box { lo: [f64; 3], hi: [f64; 3] },
+    /// Axis from `a` to `b`, radius `r`, flat ends.
+    Cylinder { a: [f64; 3], b: [f64; 3], r: f64 },
+    Mesh(BodyFile),
 }
 
 /// Voxel and node numbering of a box of `n[0] × n[1] × n[2]` voxels, in the convention of
@@ -376,6 +414,8 @@ pub struct Lattice {
     /// Voxels per edge of one unit cell (`lattice.cell_size`), ≥ 1: the lattice is built
     /// on cells of `cell_size³` voxels (see `lattice::cells`), the optimizer on voxels.
     pub cell_size: usize,
+    /// `lattice.skin`: the thickness of the solid wall inside every trimmed surface, mm.
+    pub skin: Option<f64>,
 }
 
 impl Lattice {

@@ -3,11 +3,13 @@
 
 use super::keys::Keys;
 use super::polygon::{self, Defect, MAX_POLYGON_VERTICES};
-use super::table::{BOX, POLYGON, SIZE, VOXEL, Z};
+use super::table::{BODY, BOX, CYLINDER, ORIGIN, POLYGON, REGION_MESH, SIZE, VOXEL, Z};
 use super::values::{num, Dim};
 use super::Lowerer;
 use crate::diag::{Diagnostic, Span};
-use crate::ir::{Grid, VoxelKind};
+use crate::body::winding::{InsideTest, Side};
+use crate::ir::{BodyFile, Grid, RegionShape, VoxelKind};
+use crate::mesh::Mesh;
 use crate::syntax::ast::{Block, Value, ValueKind};
 use std::collections::BTreeMap;
 
@@ -40,6 +42,8 @@ enum Columns {
     Rect(std::ops::Range<usize>, std::ops::Range<usize>),
     /// A mask of `nx × ny` columns (a polygon).
     Mask(Vec<bool>),
+    /// A mask of every voxel (a cylinder or a mesh); `layers` is then `0..1`.
+    Voxels(Vec<bool>),
 }
 
 impl Region {
@@ -59,6 +63,11 @@ impl Region {
                         f(grid.voxel_index(c % grid.nx, c / grid.nx, k));
                     }
                 }
+                Columns::Voxels(m) => {
+                    for (v, _) in m.iter().enumerate().filter(|(_, b)| **b) {
+                        f(v);
+                    }
+                }
             }
         }
     }
@@ -68,6 +77,7 @@ impl Region {
         let per_layer = match &self.columns {
             Columns::Rect(ri, rj) => (ri.len() * rj.len()) as u64,
             Columns::Mask(_) => (grid.nx * grid.ny) as u64,
+            Columns::Voxels(_) => grid.num_voxels() as u64,
         };
         per_layer * self.layers.len() as u64
     }
@@ -96,24 +106,157 @@ fn centre_range(lo: f64, hi: f64, h: f64, n: usize) -> std::ops::Range<usize> {
 }
 
 impl Lowerer {
-    /// Lower `domain`: sets `self.voxel`, `self.grid`, `self.kinds`.
+    /// Lower `domain`: sets `self.voxel`, `self.grid`, `self.kinds`, `self.origin` and the
+    /// part's exact geometry (`self.body`, `self.void_shapes`, `self.solid_shapes`).
     pub(super) fn domain(&mut self, block: &Block) {
         self.in_domain = true;
         let keys = self.keys(block, &["void", "solid"]);
         let voxel = self.setting(&keys, &VOXEL);
+        let body = keys.get(BODY.name).and_then(|v| {
+            self.spans.body = Some(v.span);
+            self.body_file(v)
+        });
+        let body_bad = keys.get(BODY.name).is_some() && body.is_none();
+        let origin_v = keys.get(ORIGIN.name);
+        let origin = match origin_v {
+            Some(v) => self.vec3(v, Dim::Length, ORIGIN.name),
+            None => Some(
+                body.as_ref()
+                    .and_then(|b| b.mesh.bbox())
+                    .map_or([0.0; 3], |[lo, _]| lo),
+            ),
+        };
         let size_v = self.value(&keys, &SIZE);
         if let Some(v) = size_v {
             self.spans.domain_size = Some(v.span);
+        } else if keys.get(BODY.name).is_none() {
+            self.missing_key(&keys, SIZE.name, "[20 mm, 10 mm, 1 mm]");
         }
         let size = size_v.and_then(|v| self.size(v));
         self.voxel = voxel;
-        if let (Some(h), Some(size), Some(sv)) = (voxel, size, size_v) {
-            self.grid = self.grid(h, size, sv);
+        let Some(origin) = origin else {
+            self.in_domain = false;
+            return;
+        };
+        self.origin = origin;
+        // The body in the grid's frame.
+        let body = body.map(|b| BodyFile {
+            mesh: translated(&b.mesh, origin),
+            file: b.file,
+        });
+        match (voxel, size, size_v) {
+            (Some(h), Some(size), Some(sv)) => self.grid = self.grid(h, size, sv),
+            (Some(h), None, None) => {
+                if let (Some(b), Some(bv)) = (&body, keys.get(BODY.name)) {
+                    self.grid = self.body_grid(h, b, bv.span);
+                }
+            }
+            _ => {}
         }
-        if let Some(grid) = self.grid {
+        if let (Some(grid), Some(b)) = (self.grid, &body) {
+            self.body_kinds(grid, b, keys.get(BODY.name).map_or(keys.header, |v| v.span));
+        }
+        self.body = body;
+        if let Some(grid) = self.grid.filter(|_| !body_bad) {
             self.regions(&keys, grid);
         }
         self.in_domain = false;
+    }
+
+    /// `body = "file"`: the mesh the driver read for it.
+    fn body_file(&mut self, v: &Value) -> Option<BodyFile> {
+        let file = self.string(v, BODY.name, "\"part.stl\"")?.to_string();
+        match self.files.get(&file) {
+            Some(m) => Some(BodyFile {
+                file,
+                mesh: m.clone(),
+            }),
+            None => {
+                self.err(
+                    Diagnostic::error(
+                        "fgl::io::not_read",
+                        format!("the mesh `{file}` was not read"),
+                    )
+                    .with_label(v.span, "this file")
+                    .with_help("`fglc` reads the files a spec names; the library's `compile` reads none: use `driver::spec::load_design`"),
+                );
+                None
+            }
+        }
+    }
+
+    /// The grid of a body without `size`: its box from the origin, rounded up to whole
+    /// voxels (a box that already is, within the whole-voxels tolerance, is kept).
+    fn body_grid(&mut self, h: f64, body: &BodyFile, span: Span) -> Option<Grid> {
+        let [_, hi] = body.mesh.bbox()?;
+        let mut n = [0usize; 3];
+        let mut total = 1.0f64;
+        for axis in 0..3 {
+            let r = hi[axis] / h;
+            let k = if (r - r.round()).abs() <= WHOLE_VOXELS_REL_TOL * r.abs() {
+                r.round()
+            } else {
+                r.ceil()
+            };
+            if k < 1.0 {
+                self.err(
+                    Diagnostic::error(
+                        "fgl::lower::body_below_origin",
+                        format!(
+                            "the body lies wholly below the origin along {}",
+                            ["x", "y", "z"][axis]
+                        ),
+                    )
+                    .with_label(span, "this body")
+                    .with_help("move `origin` to the body's minimum corner, or leave it out"),
+                );
+                return None;
+            }
+            total *= k;
+            n[axis] = k.min(MAX_VOXELS as f64) as usize;
+        }
+        if total > MAX_VOXELS as f64 {
+            self.err(
+                Diagnostic::error(
+                    "fgl::lower::grid_too_large",
+                    format!(
+                        "the body's box holds about {total:.3e} voxels; fglc handles at most {MAX_VOXELS} (50 million)"
+                    ),
+                )
+                .with_label(span, "too many voxels for this body and voxel")
+                .with_help("use a larger `voxel`"),
+            );
+            return None;
+        }
+        let grid = Grid {
+            nx: n[0],
+            ny: n[1],
+            nz: n[2],
+            voxel: h,
+        };
+        self.kinds = vec![VoxelKind::Design; grid.num_voxels()];
+        Some(grid)
+    }
+
+    /// The body's voxels: design where the centre is inside the body or on its surface
+    /// (exact winding number), void elsewhere.
+    fn body_kinds(&mut self, grid: Grid, body: &BodyFile, span: Span) {
+        let inside = voxels_inside(grid, &body.mesh);
+        for (k, inside) in self.kinds.iter_mut().zip(&inside) {
+            if !inside {
+                *k = VoxelKind::Void;
+            }
+        }
+        if !inside.iter().any(|b| *b) {
+            self.err(
+                Diagnostic::error(
+                    "fgl::lower::body_holds_no_voxel",
+                    format!("no voxel centre lies inside the body `{}`", body.file),
+                )
+                .with_label(span, "this body")
+                .with_help("a voxel is design space when its centre is inside the body: use a smaller `voxel`, or check `origin` and `size`"),
+            );
+        }
     }
 
     fn size(&mut self, v: &Value) -> Option<[f64; 3]> {
@@ -297,41 +440,101 @@ impl Lowerer {
             b.kind.name,
             b.name.as_ref().map_or("", |n| &n.name)
         );
-        let shape_box = keys.get(BOX.name);
-        let shape_poly = keys.get(POLYGON.name);
         let z = keys.get(Z.name);
-        let region = match (shape_box, shape_poly) {
-            (None, None) => {
+        let shapes: Vec<(&str, &Value)> = [BOX.name, CYLINDER.name, POLYGON.name, REGION_MESH.name]
+            .into_iter()
+            .filter_map(|k| keys.get(k).map(|v| (k, v)))
+            .collect();
+        let (shape, sv) = match shapes.as_slice() {
+            [] => {
                 self.err(
                     Diagnostic::error(
                         "fgl::lower::missing_shape",
                         format!("the {what} region has no shape"),
                     )
-                    .with_label(keys.header, "needs `box` or `polygon`")
+                    .with_label(keys.header, "needs `box`, `cylinder`, `polygon` or `mesh`")
                     .with_help(
-                        "add `box = box([x0, y0, z0], [x1, y1, z1])` or `polygon = [[x, y], [x, y], [x, y]]`",
+                        "add `box = box([x0, y0, z0], [x1, y1, z1])`, `cylinder = cylinder([x0, y0, z0], [x1, y1, z1], r)`, `polygon = [[x, y], [x, y], [x, y]]` or `mesh = \"keepout.stl\"`",
                     ),
                 );
                 return None;
             }
-            (Some(bv), Some(pv)) => {
+            [(k1, v1), (k2, v2), ..] => {
+                let (k1, k2) = (*k1, *k2);
                 self.err(
                     Diagnostic::error(
                         "fgl::lower::two_shapes",
-                        format!("the {what} region has both a `box` and a `polygon`"),
+                        format!("the {what} region has both a `{k1}` and a `{k2}`"),
                     )
-                    .with_label(bv.span, "a box")
-                    .with_label(pv.span, "and a polygon")
+                    .with_label(v1.span, format!("a {k1}"))
+                    .with_label(v2.span, format!("and a {k2}"))
                     .with_help("a region holds one shape; split it into two regions"),
                 );
                 return None;
             }
-            (Some(bv), None) => self.box_region(bv, z, solid, grid)?,
-            (None, Some(pv)) => self.polygon_region(pv, z, solid, grid)?,
+            [(k, v)] => (*k, *v),
         };
+        if let (Some(zv), false) = (z, shape == POLYGON.name) {
+            self.err(
+                Diagnostic::error(
+                    "fgl::lower::z_without_polygon",
+                    format!("`z` limits a polygon's extrusion; a {shape} has its own z range"),
+                )
+                .with_label(zv.span, format!("not used by a {shape}"))
+                .with_help(format!(
+                    "remove `z`, or give the {shape}'s z range in {}",
+                    match shape {
+                        "box" => "its corners",
+                        "cylinder" => "its axis points",
+                        _ => "its file",
+                    }
+                )),
+            );
+        }
+        let region = match shape {
+            "box" => self.box_region(sv, solid, grid)?,
+            "polygon" => {
+                self.polygon_spans.push(sv.span);
+                self.polygon_region(sv, z, solid, grid)?
+            }
+            "cylinder" => {
+                let [a, b, r] = self.cylinder_args(sv, "cylinder")?;
+                let (a, b) = (self.to_grid(a), self.to_grid(b));
+                let c = crate::body::shapes::Shape::Cylinder { a, b, r: r[0] };
+                let mask = (0..grid.num_voxels())
+                    .map(|v| c.contains(grid.voxel_centre(v), 0.0) == Some(true))
+                    .collect();
+                self.exact_spans.push(sv.span);
+                self.push_shape(solid, RegionShape::Cylinder { a, b, r: r[0] });
+                Region {
+                    solid,
+                    columns: Columns::Voxels(mask),
+                    layers: 0..1,
+                }
+            }
+            _ => {
+                let f = self.body_file(sv)?;
+                let f = BodyFile {
+                    mesh: translated(&f.mesh, self.origin),
+                    file: f.file,
+                };
+                let mask = voxels_inside(grid, &f.mesh);
+                self.exact_spans.push(sv.span);
+                self.push_shape(solid, RegionShape::Mesh(f));
+                Region {
+                    solid,
+                    columns: Columns::Voxels(mask),
+                    layers: 0..1,
+                }
+            }
+        };
+        let shape_box = Some(sv);
+        let shape_poly: Option<&Value> = None;
         let count = match &region.columns {
             Columns::Rect(ri, rj) => ri.len() * rj.len() * region.layers.len(),
-            Columns::Mask(m) => m.iter().filter(|b| **b).count() * region.layers.len(),
+            Columns::Mask(m) | Columns::Voxels(m) => {
+                m.iter().filter(|b| **b).count() * region.layers.len()
+            }
         };
         if count == 0 {
             self.err(
@@ -357,24 +560,9 @@ impl Lowerer {
     }
 
     /// A `box` region: the voxels whose centres lie inside the box.
-    fn box_region(
-        &mut self,
-        bv: &Value,
-        z: Option<&Value>,
-        solid: bool,
-        grid: Grid,
-    ) -> Option<Region> {
-        if let Some(zv) = z {
-            self.err(
-                Diagnostic::error(
-                    "fgl::lower::z_without_polygon",
-                    "`z` limits a polygon's extrusion; a box has its own z range",
-                )
-                .with_label(zv.span, "not used by a box")
-                .with_help("remove `z`, or give the box's z range in its corners"),
-            );
-        }
+    fn box_region(&mut self, bv: &Value, solid: bool, grid: Grid) -> Option<Region> {
         let [lo, hi] = self.box_corners(bv, "box")?;
+        self.push_shape(solid, RegionShape::Box { lo, hi });
         let h = grid.voxel;
         Some(Region {
             solid,
@@ -395,14 +583,19 @@ impl Lowerer {
         solid: bool,
         grid: Grid,
     ) -> Option<Region> {
-        let pts = self.polygon(pv)?;
+        let o = self.origin;
+        let pts: Vec<[f64; 2]> = self
+            .polygon(pv)?
+            .into_iter()
+            .map(|p| [p[0] - o[0], p[1] - o[1]])
+            .collect();
         let (z0, z1) = match z {
             None => (f64::NEG_INFINITY, f64::INFINITY),
             Some(zv) => {
                 let xs = self.vector(zv, "z", 2, "[0 mm, 1 mm]", |s, item| {
                     s.quantity(item, Dim::Length, "z")
                 })?;
-                (xs[0].min(xs[1]), xs[0].max(xs[1]))
+                (xs[0].min(xs[1]) - o[2], xs[0].max(xs[1]) - o[2])
             }
         };
         // Decide each column of voxel centres once, then extrude.
@@ -455,10 +648,65 @@ impl Lowerer {
         }
         let a = self.vec3(&args[0].value, Dim::Length, key);
         let b = self.vec3(&args[1].value, Dim::Length, key);
-        let (a, b) = (a?, b?);
+        let (a, b) = (self.to_grid(a?), self.to_grid(b?));
         let lo = [a[0].min(b[0]), a[1].min(b[1]), a[2].min(b[2])];
         let hi = [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])];
         Some([lo, hi])
+    }
+
+    /// A point of the spec's frame in the grid's.
+    pub(super) fn to_grid(&self, p: [f64; 3]) -> [f64; 3] {
+        std::array::from_fn(|k| p[k] - self.origin[k])
+    }
+
+    fn push_shape(&mut self, solid: bool, s: RegionShape) {
+        if solid {
+            self.solid_shapes.push(s);
+        } else {
+            self.void_shapes.push(s);
+        }
+    }
+
+    /// `cylinder([x0, y0, z0], [x1, y1, z1], r)` → the two axis points (spec frame) and
+    /// `[r, r, r]`; the axis must have a length and the radius must be positive.
+    pub(super) fn cylinder_args(&mut self, v: &Value, key: &str) -> Option<[[f64; 3]; 3]> {
+        let form = "cylinder([x0, y0, z0], [x1, y1, z1], r)";
+        let example = "cylinder([20 mm, 8 mm, 0 mm], [20 mm, 8 mm, 4 mm], 3.3 mm)";
+        let ValueKind::Call { name, args } = &v.kind else {
+            self.wrong_type(v.span, key, "a cylinder", v.kind.describe(), example);
+            return None;
+        };
+        if name.name != "cylinder" || args.len() != 3 || args.iter().any(|a| a.name.is_some()) {
+            self.err(
+                Diagnostic::error(
+                    "fgl::lower::bad_cylinder",
+                    format!("`{key}` needs `{form}`"),
+                )
+                .with_label(v.span, "not a cylinder with two axis points and a radius")
+                .with_help(format!("write `{form}`, e.g. `{example}`")),
+            );
+            return None;
+        }
+        let a = self.vec3(&args[0].value, Dim::Length, key);
+        let b = self.vec3(&args[1].value, Dim::Length, key);
+        let r = self.quantity(&args[2].value, Dim::Length, key);
+        let (a, b, r) = (a?, b?, r?);
+        if !(r > 0.0) || a == b {
+            self.err(
+                Diagnostic::error(
+                    "fgl::lower::bad_cylinder",
+                    if a == b {
+                        "the cylinder's axis has no length".to_string()
+                    } else {
+                        format!("the cylinder's radius must be positive, found {} mm", num(r))
+                    },
+                )
+                .with_label(if a == b { v.span } else { args[2].value.span }, "here")
+                .with_help(format!("write `{form}` with two different points and r > 0, e.g. `{example}`")),
+            );
+            return None;
+        }
+        Some([a, b, [r; 3]])
     }
 
     fn polygon(&mut self, v: &Value) -> Option<Vec<[f64; 2]>> {
@@ -541,4 +789,27 @@ impl Lowerer {
             }
         }
     }
+}
+
+/// `m` moved by `-origin` (into the grid's frame).
+fn translated(m: &Mesh, origin: [f64; 3]) -> Mesh {
+    if origin == [0.0; 3] {
+        return m.clone();
+    }
+    Mesh {
+        positions: m
+            .positions
+            .iter()
+            .map(|p| std::array::from_fn(|k| p[k] - origin[k]))
+            .collect(),
+        triangles: m.triangles.clone(),
+    }
+}
+
+/// Per voxel: is its centre inside the closed mesh or on it (exact winding number)?
+fn voxels_inside(grid: Grid, m: &Mesh) -> Vec<bool> {
+    let t = InsideTest::new(m);
+    (0..grid.num_voxels())
+        .map(|v| t.side(grid.voxel_centre(v)) != Side::Outside)
+        .collect()
 }

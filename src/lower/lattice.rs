@@ -5,7 +5,7 @@
 //! Invariant: a grading's cell fractions lie in (0, 1] and `min ≤ max` — a strut of
 //! diameter zero is no cell.
 
-use super::table::{CELL, GRADING, LATTICE_TOLERANCE, SIDES, TRIM};
+use super::table::{CELL, GRADING, LATTICE_TOLERANCE, SIDES, SKIN, TRIM};
 use super::{suggest, Lowerer};
 use crate::diag::Diagnostic;
 use crate::ir::{CellKind, Grading, Lattice, Trim};
@@ -36,7 +36,12 @@ impl Lowerer {
                 }
             }),
         };
+        let skin = self.optional(&keys, &SKIN);
+        if let Some(v) = keys.get(SKIN.name) {
+            self.spans.skin = Some(v.span);
+        }
         Some(Lattice {
+            skin: skin.ok()?,
             cell: cell?,
             grading: grading?,
             sides: sides?,

@@ -65,6 +65,46 @@ pub struct DesignSpans {
     /// The `on` value of each `load` block, by the load's name (`driver::spec` fills it
     /// from the syntax tree).
     pub loads: BTreeMap<String, Span>,
+    /// `domain.body`'s value, when given.
+    pub body: Option<Span>,
+    /// `lattice.skin`'s value, when given.
+    pub skin: Option<Span>,
+}
+
+/// The meshes a spec names (`domain.body`, `mesh` regions), by the path as written, read and
+/// checked by the driver (`driver::spec`): lowering reads no file.
+pub type Files = BTreeMap<String, crate::mesh::Mesh>;
+
+/// The files a parsed spec names, with the span of each path, in source order: the
+/// `domain.body` string and every region's `mesh` string (other values are left to
+/// lowering to report).
+pub fn referenced_files(spec: &ast::Spec) -> Vec<(String, Span)> {
+    use ast::{Item, ValueKind};
+    let mut out = Vec::new();
+    let string = |items: &[Item], key: &str, out: &mut Vec<(String, Span)>| {
+        for i in items {
+            if let Item::Assign(a) = i {
+                if let (true, ValueKind::Str { value, .. }) = (a.key.name == key, &a.value.kind) {
+                    out.push((value.clone(), a.value.span));
+                }
+            }
+        }
+    };
+    for item in &spec.items {
+        let Item::Block(d) = item else { continue };
+        if d.kind.name != "domain" {
+            continue;
+        }
+        string(&d.items, "body", &mut out);
+        for i in &d.items {
+            if let Item::Block(r) = i {
+                if r.kind.name == "void" || r.kind.name == "solid" {
+                    string(&r.items, "mesh", &mut out);
+                }
+            }
+        }
+    }
+    out
 }
 
 /// Parse and lower one spec file: the library entry point of the front end.
@@ -79,9 +119,21 @@ pub fn compile_with_spans(src: &SourceFile) -> Result<(Design, DesignSpans), Vec
     lower(&spec)
 }
 
-/// Lower a parsed spec.
+/// Lower a parsed spec that names no file (a named file is an error: see [`lower_with`]).
 pub fn lower(spec: &ast::Spec) -> Result<(Design, DesignSpans), Vec<Diagnostic>> {
-    let mut l = Lowerer::default();
+    lower_with(spec, &Files::new())
+}
+
+/// Lower a parsed spec with the meshes it names (`referenced_files`), as the driver read
+/// them.
+pub fn lower_with(
+    spec: &ast::Spec,
+    files: &Files,
+) -> Result<(Design, DesignSpans), Vec<Diagnostic>> {
+    let mut l = Lowerer {
+        files: files.clone(),
+        ..Lowerer::default()
+    };
     l.spans.design = spec.name.span;
     let design = l.design(spec);
     let mut diags = l.diags;
@@ -155,6 +207,18 @@ pub(crate) struct Lowerer {
     grid: Option<Grid>,
     kinds: Vec<VoxelKind>,
     spans: DesignSpans,
+    /// The meshes the spec names, as the driver read them.
+    files: Files,
+    /// The grid's minimum corner in the spec's frame, once `domain` is lowered.
+    origin: [f64; 3],
+    /// `domain.body` in the grid's frame.
+    body: Option<BodyFile>,
+    /// The exact shapes of the `void` and `solid` regions, in the grid's frame.
+    void_shapes: Vec<RegionShape>,
+    solid_shapes: Vec<RegionShape>,
+    /// Where `polygon` regions and exact-only (`cylinder`, `mesh`) regions are written.
+    polygon_spans: Vec<Span>,
+    exact_spans: Vec<Span>,
     /// Names that an unknown name was taken to be a misspelling of (`material`,
     /// `material.youngs_modulus`): their "missing" errors would only repeat the same fix.
     misspelt: std::collections::BTreeSet<String>,
@@ -195,6 +259,10 @@ impl Lowerer {
         if let Some(a) = top.single.get("analyze") {
             self.analyze_one_case(a, &cases);
         }
+        let part = self.part(lattice.as_ref());
+        if let (Some(l), Some(grid)) = (&lattice, self.grid) {
+            self.skin_fits(l, grid);
+        }
         Some(Design {
             name: spec.name.name.clone(),
             grid: self.grid?,
@@ -208,7 +276,57 @@ impl Lowerer {
             dfam: dfam?,
             analyze,
             output: output?,
+            origin: self.origin,
+            part,
         })
+    }
+
+    /// The part's exact geometry, when the spec needs one (a body, a `cylinder` or `mesh`
+    /// region, a skin); a `polygon` region cannot be part of it.
+    fn part(&mut self, lattice: Option<&Lattice>) -> Option<Part> {
+        let skin = lattice.and_then(|l| l.skin).is_some();
+        if self.body.is_none() && self.exact_spans.is_empty() && !skin {
+            return None;
+        }
+        for span in self.polygon_spans.clone() {
+            self.err(
+                Diagnostic::error(
+                    "fgl::lower::polygon_with_body",
+                    "a `polygon` region cannot be combined with a `body`, a `cylinder` or `mesh` region or a `skin`",
+                )
+                .with_label(span, "a polygon region")
+                .with_help("the exact cut needs a closed shape: write the region as a `box`, a `cylinder` or a `mesh` (an extruded outline exported as STL)"),
+            );
+        }
+        Some(Part {
+            body: self.body.take(),
+            voids: std::mem::take(&mut self.void_shapes),
+            solids: std::mem::take(&mut self.solid_shapes),
+        })
+    }
+
+    /// A skin must be thicker than the chord tolerance (else the facets could eat it) and
+    /// thinner than a lattice cell (else no lattice is left beside it).
+    fn skin_fits(&mut self, l: &Lattice, grid: Grid) {
+        let (Some(t), Some(span)) = (l.skin, self.spans.skin) else {
+            return;
+        };
+        let cell = l.cell_edge(grid.voxel);
+        if t <= l.tolerance || t >= cell {
+            self.err(
+                Diagnostic::error(
+                    "fgl::lower::skin_thickness",
+                    format!(
+                        "the skin of {} mm must be thicker than the tolerance ({} mm) and thinner than one lattice cell ({} mm)",
+                        values::num(t),
+                        values::num(l.tolerance),
+                        values::num(cell)
+                    ),
+                )
+                .with_label(span, "this thickness")
+                .with_help("a skin thinner than the facets cannot be made; one thicker than a cell leaves no lattice beside it: choose a thickness between the two"),
+            );
+        }
     }
 
     fn err(&mut self, d: Diagnostic) {

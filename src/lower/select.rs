@@ -1,4 +1,4 @@
-//! Selections (`face`, `edge`, `point`, `box`) resolved to optimizer grid nodes, the rule
+//! Selections (`face`, `edge`, `point`, `box`, `cylinder`) resolved to optimizer grid nodes, the rule
 //! that nodes touching only void voxels are dropped, and each node's share of a load on
 //! the selection (LANGUAGE.md `load.force`).
 //!
@@ -9,7 +9,7 @@
 //! rim, 4 inside; fewer beside a void). An `edge` load is a uniform line load on the
 //! segments of the edge along non-void voxels, half of each segment to each end, so a
 //! node's weight is again the number of non-void voxels around it (1 at an end, 2
-//! inside). `point` and `box` selections share equally (weight 1 each): a `box` is the
+//! inside). `point`, `box` and `cylinder` selections share equally (weight 1 each): a `box` is the
 //! way to put equal forces on the nodes of a line or a patch, as top3d does on its
 //! cantilever's tip edge.
 
@@ -25,7 +25,7 @@ use crate::syntax::ast::{Arg, Value, ValueKind};
 pub const SELECT_REL_TOL: f64 = 1e-9;
 
 const FACES: &[&str] = &["x_min", "x_max", "y_min", "y_max", "z_min", "z_max"];
-const SELECTIONS: &[&str] = &["face", "edge", "point", "box"];
+const SELECTIONS: &[&str] = &["face", "edge", "point", "box", "cylinder"];
 
 /// One face of the domain box: axis 0..3 and whether it is the max side.
 #[derive(Clone, Copy)]
@@ -53,7 +53,7 @@ impl Lowerer {
                     format!("`on` of {key} needs a selection, found {}", v.kind.describe()),
                 )
                 .with_label(v.span, "not a selection")
-                .with_help("a selection is `face(x_min)`, `edge(x_max, y_min)`, `point([x, y, z])` or `box([x0, y0, z0], [x1, y1, z1])`"),
+                .with_help("a selection is `face(x_min)`, `edge(x_max, y_min)`, `point([x, y, z])`, `box([x0, y0, z0], [x1, y1, z1])` or `cylinder([x0, y0, z0], [x1, y1, z1], r)`"),
             );
             return None;
         };
@@ -62,6 +62,7 @@ impl Lowerer {
             "edge" => self.edge_nodes(v, args, grid)?,
             "point" => self.point_node(v, args, grid)?,
             "box" => self.box_nodes(v, key, grid)?,
+            "cylinder" => self.cylinder_nodes(v, key, grid)?,
             other => {
                 let help = match super::suggest::did_you_mean(other, SELECTIONS) {
                     Some(s) => format!(
@@ -149,6 +150,7 @@ impl Lowerer {
             return None;
         }
         let p = self.vec3(&args[0].value, Dim::Length, "point")?;
+        let p = self.to_grid(p);
         let size = grid.size();
         let tol = SELECT_REL_TOL * grid.voxel;
         if (0..3).any(|a| p[a] < -tol || p[a] > size[a] + tol) {
@@ -199,6 +201,30 @@ impl Lowerer {
             ihi[a] = last as usize;
         }
         Some(node_range(grid, ilo, ihi))
+    }
+
+    /// `cylinder([x0, y0, z0], [x1, y1, z1], r)`: every node within `r` of the axis
+    /// segment (within [`SELECT_REL_TOL`] of the voxel), equal shares.
+    fn cylinder_nodes(&mut self, v: &Value, key: &str, grid: Grid) -> Option<Vec<usize>> {
+        let [a, b, r] = self.cylinder_args(v, "on")?;
+        let (a, b, r) = (self.to_grid(a), self.to_grid(b), r[0]);
+        let tol = SELECT_REL_TOL * grid.voxel;
+        let ab: [f64; 3] = std::array::from_fn(|k| b[k] - a[k]);
+        let len2: f64 = ab.iter().map(|x| x * x).sum();
+        let nodes: Vec<usize> = (0..grid.num_nodes())
+            .filter(|&n| {
+                let p = grid.node_position(n);
+                let ap: [f64; 3] = std::array::from_fn(|k| p[k] - a[k]);
+                let t = (ap.iter().zip(&ab).map(|(x, y)| x * y).sum::<f64>() / len2).clamp(0.0, 1.0);
+                let d2: f64 = (0..3).map(|k| (ap[k] - t * ab[k]).powi(2)).sum();
+                d2.sqrt() <= r + tol
+            })
+            .collect();
+        if nodes.is_empty() {
+            self.empty_selection(v, key, 0);
+            return None;
+        }
+        Some(nodes)
     }
 
     fn empty_selection(&mut self, v: &Value, key: &str, before_void: usize) {

@@ -195,10 +195,11 @@ const LENGTH: Ty = Ty::Quantity(Dim::Length);
 const POSITIVE: Limit = Open(Abs(0.0));
 
 // `domain`
+/// Required without a `body` (`domain.rs` reports it); with one, the body's box rounded up.
 pub const SIZE: Key = key(
     "size",
     Ty::Vec3(Dim::Length),
-    Required("[20 mm, 10 mm, 1 mm]"),
+    Absent::Computed,
     POSITIVE,
     Limit::None,
 );
@@ -211,10 +212,24 @@ pub const VOXEL: Key = key(
 )
 .why("smaller voxels underflow the exact cut geometry");
 
+/// Default: the body's bounding-box minimum, else the zero point.
+pub const ORIGIN: Key = key(
+    "origin",
+    Ty::Vec3(Dim::Length),
+    Absent::Computed,
+    Limit::None,
+    Limit::None,
+);
+/// A mesh file, read by the driver (`driver::spec`), relative to the spec's folder.
+pub const BODY: Key = other("body", Optional);
+
 // `void` and `solid` regions (each holds one shape; `domain.rs` checks which)
 pub const BOX: Key = other("box", Optional);
 pub const POLYGON: Key = other("polygon", Optional);
 pub const Z: Key = other("z", Optional);
+pub const CYLINDER: Key = other("cylinder", Optional);
+/// A mesh file, as `domain.body`.
+pub const REGION_MESH: Key = other("mesh", Optional);
 
 // `material`
 pub const YOUNGS_MODULUS: Key = key(
@@ -327,6 +342,8 @@ pub const LATTICE_TOLERANCE: Key = key(
 pub const TRIM: Key = other("trim", Absent::Computed);
 /// Default one voxel; a whole number of voxels (`cell_size.rs`).
 pub const CELL_SIZE: Key = key("cell_size", LENGTH, Absent::Computed, POSITIVE, Limit::None);
+/// The wall inside every trimmed surface; thinner than the tolerance it would not exist.
+pub const SKIN: Key = key("skin", LENGTH, Optional, POSITIVE, Limit::None);
 
 // `dfam`
 pub const MIN_STRUT_DIAMETER: Key = key(
@@ -381,11 +398,11 @@ pub const PREVIEW: Key = other("preview", Optional);
 pub const SKELETON: Key = other("skeleton", Optional);
 pub const DENSITY: Key = other("density", Optional);
 
-const REGION: &[Key] = &[BOX, POLYGON, Z];
+const REGION: &[Key] = &[BOX, CYLINDER, POLYGON, Z, REGION_MESH];
 
 /// Every block that holds keys, with its keys in message order.
 pub const TABLE: &[(&str, &[Key])] = &[
-    ("domain", &[SIZE, VOXEL]),
+    ("domain", &[SIZE, VOXEL, ORIGIN, BODY]),
     ("void", REGION),
     ("solid", REGION),
     ("material", &[YOUNGS_MODULUS, POISSON_RATIO]),
@@ -405,7 +422,7 @@ pub const TABLE: &[(&str, &[Key])] = &[
     ),
     (
         "lattice",
-        &[CELL, GRADING, SIDES, LATTICE_TOLERANCE, TRIM, CELL_SIZE],
+        &[CELL, GRADING, SIDES, LATTICE_TOLERANCE, TRIM, CELL_SIZE, SKIN],
     ),
     (
         "dfam",
