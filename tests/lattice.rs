@@ -1131,7 +1131,9 @@ mod build {
                 assert_eq!(r["verify"]["watertight"], true, "{}", path.display());
                 assert_eq!(r["verify"]["outward"], true);
                 assert_eq!(r["verify"]["self_intersections"], 0);
-                assert_eq!(r["verify"]["components"], 1);
+                // One solid; a skin that closes the lattice in adds its pores as cavities.
+                assert_eq!(r["verify"]["solids"], 1, "{}", path.display());
+                assert_eq!(r["verify"]["components"].as_u64(), r["verify"]["cavities"].as_u64().map(|c| c + 1));
                 let achieved = r["lattice"]["volume_fraction"].as_f64().expect("number");
                 let target = r["lattice"]["target_volume_fraction"].as_f64().expect("number");
                 // Within 1 % absolute (the issue), voids included: the connecting cells

@@ -10,5 +10,6 @@ mod fem;
 mod frontend;
 mod lattice;
 mod optimize;
+mod parts;
 mod top3d;
 mod verify;

@@ -254,6 +254,15 @@ fn report(design: &Design, built: &Built) -> BuildReport {
         .densities
         .as_ref()
         .map(|d| OptimizerReport::of(d, &design.cases));
+    r.body = design.part.as_ref().and_then(|p| p.body.as_ref()).map(|b| {
+        let mut m = b.mesh.clone();
+        crate::pipeline::body::moved(&mut m, design.origin);
+        crate::emit::report::BodyReport {
+            file: b.file.clone(),
+            mesh: MeshReport::of(&m),
+            verify: crate::verify::verify(&m, None).verify,
+        }
+    });
     r.lattice = Some(lattice_report(design, built));
     r.mesh = Some(MeshReport::of(&built.assembly.mesh));
     r.verify = Some(built.verification.verify.clone());
@@ -284,20 +293,34 @@ fn lattice_report(design: &Design, built: &Built) -> LatticeReport {
         }
         None => (grading.central_cells(), grading.target_volume_fraction()),
     };
+    let body = built.body.as_ref();
+    let (volume_fraction, target) = match body {
+        Some(b) => (
+            a.mesh.signed_volume() / b.design_volume.max(f64::MIN_POSITIVE),
+            b.target_volume_fraction(),
+        ),
+        None => (
+            a.mesh.signed_volume() / (cell_voxels.max(1) as f64 * h * h * h),
+            target,
+        ),
+    };
     LatticeReport {
         central_cells: a.central_cells,
         connecting_cells: a.connecting_cells,
-        volume_fraction: a.mesh.signed_volume() / (cell_voxels.max(1) as f64 * h * h * h),
+        volume_fraction,
         target_volume_fraction: target,
         min_diameter_mm: range.map_or(0.0, |r| r.0),
         max_diameter_mm: range.map_or(0.0, |r| r.1),
         joint_offset_mm: Some(built.joint_offset),
-        stubs: Some(a.stubs),
-        joints: Some(a.joints),
+        stubs: body.is_none().then_some(a.stubs),
+        joints: body.is_none().then_some(a.joints),
         trimmed: Some(design.lattice.trim == Trim::Boundary),
         requested_volume_fraction: Some(grading.requested_volume_fraction),
         clamped_voxels: Some(grading.clamped_voxels),
         reachable_volume_fraction: Some([built.reach.0, built.reach.1]),
+        design_space_mm3: body.map(|b| b.design_volume),
+        solid_mm3: body.map(|b| b.solid_volume),
+        cut_cells: body.map(|b| b.cut_cells),
     }
 }
 
@@ -355,15 +378,33 @@ fn summary(r: &BuildReport, void_cut: &VoidCutStats, written: &[PathBuf]) -> Str
 }
 
 fn lattice_lines(s: &mut String, l: &LatticeReport, void_cut: &VoidCutStats) {
-    let _ = writeln!(
-        s,
-        "  cells            {} central + {} connecting, {} joints, {} stubs, joint offset {:.4} mm",
-        l.central_cells,
-        l.connecting_cells,
-        l.joints.unwrap_or(0),
-        l.stubs.unwrap_or(0),
-        l.joint_offset_mm.unwrap_or(0.0)
-    );
+    match (l.cut_cells, l.design_space_mm3) {
+        (Some(cut), Some(v)) => {
+            let _ = writeln!(
+                s,
+                "  cells            {} central + {} connecting, {cut} cut by the part's surfaces, joint offset {:.4} mm",
+                l.central_cells,
+                l.connecting_cells,
+                l.joint_offset_mm.unwrap_or(0.0)
+            );
+            let _ = writeln!(
+                s,
+                "  design space     {v:.3} mm3, of which {:.3} mm3 solid (solid regions and skin)",
+                l.solid_mm3.unwrap_or(0.0)
+            );
+        }
+        _ => {
+            let _ = writeln!(
+                s,
+                "  cells            {} central + {} connecting, {} joints, {} stubs, joint offset {:.4} mm",
+                l.central_cells,
+                l.connecting_cells,
+                l.joints.unwrap_or(0),
+                l.stubs.unwrap_or(0),
+                l.joint_offset_mm.unwrap_or(0.0)
+            );
+        }
+    }
     if void_cut.cut_cells + void_cut.uncut > 0 {
         let _ = writeln!(
             s,

@@ -68,7 +68,9 @@ fn read_body(path: &Path, file: &str, span: Span) -> Result<Mesh, Diagnostic> {
         f.diagnostics
             .into_iter()
             .next()
-            .unwrap_or_else(|| Diagnostic::error("fgl::io::unreadable", format!("cannot read `{file}`")))
+            .unwrap_or_else(|| {
+                Diagnostic::error("fgl::io::unreadable", format!("cannot read `{file}`"))
+            })
             .with_label(span, "this file")
     })?;
     let mesh = crate::mesh::io::read_mesh(&bytes, file).map_err(|e| {

@@ -20,6 +20,10 @@ pub struct Report<V = serde_json::Value, A = serde_json::Value> {
     pub design: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub optimizer: Option<OptimizerReport>,
+    /// The design space's body file and what the verifier found in it (a spec with
+    /// `domain.body` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body: Option<BodyReport<V>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lattice: Option<LatticeReport>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -36,6 +40,7 @@ impl<V: Serialize, A: Serialize> Report<V, A> {
         Report {
             design: design.into(),
             optimizer: None,
+            body: None,
             lattice: None,
             mesh: None,
             verify: None,
@@ -102,6 +107,14 @@ impl OptimizerReport {
     }
 }
 
+/// `body`: the body file as the spec names it, its measures and its verification.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BodyReport<V = serde_json::Value> {
+    pub file: String,
+    pub mesh: MeshReport,
+    pub verify: V,
+}
+
 /// `lattice`: what the grading and assembly produced.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LatticeReport {
@@ -135,6 +148,17 @@ pub struct LatticeReport {
     /// The (smallest, largest) cell volume fraction this voxel size and cell reach.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reachable_volume_fraction: Option<[f64; 2]>,
+    /// With the part's own geometry: the volume of the design space (body less voids),
+    /// mm³, that both fractions are over.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub design_space_mm3: Option<f64>,
+    /// With the part's own geometry: the solid material (solid regions and the skin), mm³.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub solid_mm3: Option<f64>,
+    /// With the part's own geometry: cells cut by its surfaces (the rest are whole or
+    /// dropped).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cut_cells: Option<usize>,
 }
 
 /// `mesh`: measures of the emitted mesh (the type the verifier reports too).
@@ -191,6 +215,9 @@ mod tests {
             requested_volume_fraction: None,
             clamped_voxels: None,
             reachable_volume_fraction: None,
+            design_space_mm3: None,
+            solid_mm3: None,
+            cut_cells: None,
         });
         r.mesh = Some(MeshReport {
             vertices: 0,

@@ -231,7 +231,12 @@ impl Design {
         let shape = |s: &RegionShape| match s {
             RegionShape::Box { lo, hi } => format!("box {} to {} mm", vec3(*lo), vec3(*hi)),
             RegionShape::Cylinder { a, b, r } => {
-                format!("cylinder {} to {} mm, radius {} mm", vec3(*a), vec3(*b), num(*r))
+                format!(
+                    "cylinder {} to {} mm, radius {} mm",
+                    vec3(*a),
+                    vec3(*b),
+                    num(*r)
+                )
             }
             RegionShape::Mesh(b) => file(b),
         };

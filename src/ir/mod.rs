@@ -2,13 +2,16 @@
 //!
 //! This is the contract between the front end (`syntax` + `lower`) and every later stage.
 //! Everything is resolved: lengths in mm, forces in N, stresses in MPa, angles in rad,
-//! fractions in [0, 1]; selections are lists of grid node indices; regions are voxel kinds.
-//! No spans, no names that still need looking up. `fglc ir` prints it (see `display.rs`).
+//! fractions in [0, 1]; selections are lists of grid node indices; regions are voxel kinds
+//! (by voxel centre) and, for a part with its own geometry, also exact shapes (`Part`,
+//! meshes included as plain data: lowering reads no file). No spans, no names that still
+//! need looking up. `fglc ir` prints it (see `display.rs`).
 //!
 //! Indexing (used by every stage): voxel (element) `(i, j, k)` with `0 ≤ i < nx` etc. has
 //! index `i + nx·(j + ny·k)`; grid node `(i, j, k)` with `0 ≤ i ≤ nx` has index
 //! `i + (nx+1)·(j + (ny+1)·k)`. Voxel `(i, j, k)` spans `[i·h, (i+1)·h] × …` with `h` the
-//! voxel edge; the domain box is `[0, nx·h] × [0, ny·h] × [0, nz·h]`.
+//! voxel edge; the domain box is `[0, nx·h] × [0, ny·h] × [0, nz·h]`. That is the grid's
+//! frame: the spec's own (the body file's) is it moved by `Design::origin`.
 
 mod display;
 
@@ -66,9 +69,16 @@ pub struct BodyFile {
 /// The exact shape of a `void` or `solid` region, in the grid's frame.
 #[derive(Clone, Debug, PartialEq)]
 pub enum RegionShape {
-    Box { lo: [f64; 3], hi: [f64; 3] },
+    Box {
+        lo: [f64; 3],
+        hi: [f64; 3],
+    },
     /// Axis from `a` to `b`, radius `r`, flat ends.
-    Cylinder { a: [f64; 3], b: [f64; 3], r: f64 },
+    Cylinder {
+        a: [f64; 3],
+        b: [f64; 3],
+        r: f64,
+    },
     Mesh(BodyFile),
 }
 

@@ -6,8 +6,8 @@ use super::polygon::{self, Defect, MAX_POLYGON_VERTICES};
 use super::table::{BODY, BOX, CYLINDER, ORIGIN, POLYGON, REGION_MESH, SIZE, VOXEL, Z};
 use super::values::{num, Dim};
 use super::Lowerer;
-use crate::diag::{Diagnostic, Span};
 use crate::body::winding::{InsideTest, Side};
+use crate::diag::{Diagnostic, Span};
 use crate::ir::{BodyFile, Grid, RegionShape, VoxelKind};
 use crate::mesh::Mesh;
 use crate::syntax::ast::{Block, Value, ValueKind};
@@ -691,18 +691,23 @@ impl Lowerer {
         let b = self.vec3(&args[1].value, Dim::Length, key);
         let r = self.quantity(&args[2].value, Dim::Length, key);
         let (a, b, r) = (a?, b?, r?);
-        if !(r > 0.0) || a == b {
+        if r.is_nan() || r <= 0.0 || a == b {
             self.err(
                 Diagnostic::error(
                     "fgl::lower::bad_cylinder",
                     if a == b {
                         "the cylinder's axis has no length".to_string()
                     } else {
-                        format!("the cylinder's radius must be positive, found {} mm", num(r))
+                        format!(
+                            "the cylinder's radius must be positive, found {} mm",
+                            num(r)
+                        )
                     },
                 )
                 .with_label(if a == b { v.span } else { args[2].value.span }, "here")
-                .with_help(format!("write `{form}` with two different points and r > 0, e.g. `{example}`")),
+                .with_help(format!(
+                    "write `{form}` with two different points and r > 0, e.g. `{example}`"
+                )),
             );
             return None;
         }

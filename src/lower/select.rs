@@ -215,7 +215,8 @@ impl Lowerer {
             .filter(|&n| {
                 let p = grid.node_position(n);
                 let ap: [f64; 3] = std::array::from_fn(|k| p[k] - a[k]);
-                let t = (ap.iter().zip(&ab).map(|(x, y)| x * y).sum::<f64>() / len2).clamp(0.0, 1.0);
+                let t =
+                    (ap.iter().zip(&ab).map(|(x, y)| x * y).sum::<f64>() / len2).clamp(0.0, 1.0);
                 let d2: f64 = (0..3).map(|k| (ap[k] - t * ab[k]).powi(2)).sum();
                 d2.sqrt() <= r + tol
             })

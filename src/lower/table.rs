@@ -422,7 +422,15 @@ pub const TABLE: &[(&str, &[Key])] = &[
     ),
     (
         "lattice",
-        &[CELL, GRADING, SIDES, LATTICE_TOLERANCE, TRIM, CELL_SIZE, SKIN],
+        &[
+            CELL,
+            GRADING,
+            SIDES,
+            LATTICE_TOLERANCE,
+            TRIM,
+            CELL_SIZE,
+            SKIN,
+        ],
     ),
     (
         "dfam",

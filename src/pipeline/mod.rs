@@ -17,6 +17,7 @@
 //! - One thread pool, built here from [`Config::threads`]; every stage runs inside it, and
 //!   no result depends on its size (each stage's own invariant).
 
+pub mod body;
 pub mod estimate;
 pub mod fields;
 
@@ -223,6 +224,8 @@ pub struct Built {
     /// The estimate made from the graded diameters before the cells were built.
     pub estimate: Estimate,
     pub timings: Timings,
+    /// What the part's exact cut did (`None`: a box-domain build).
+    pub body: Option<body::BodyStats>,
 }
 
 impl Built {
@@ -369,10 +372,31 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
 
     let lattice_design = cells.as_ref().unwrap_or(design);
     let t = Instant::now();
-    let assembly = assemble_lattice(&lattice_design.grid, &grading, &params, config.observer)?;
+    let (grading, params, mut assembly, body) =
+        if design.part.is_some() && design.lattice.trim == crate::ir::Trim::Boundary {
+            config
+                .observer
+                .progress(Stage::Cells, 0, 0, "cells, cut by the part's surfaces");
+            let rho = match (&cells, &densities) {
+                (Some(c), Some(d)) => Some(cells::cell_densities(design, c, &d.rho)),
+                (None, Some(d)) => Some(d.rho.clone()),
+                (_, None) => None,
+            };
+            let b = body::build(design, lattice_design, rho.as_deref(), &map, reach, &params)?;
+            config.observer.finished(Stage::Cells);
+            config.observer.finished(Stage::Lattice);
+            (b.grading, b.params, b.assembly, Some(b.stats))
+        } else {
+            let a = assemble_lattice(&lattice_design.grid, &grading, &params, config.observer)?;
+            (grading, params, a, None)
+        };
     let lattice_s = t.elapsed().as_secs_f64();
     timings.cells = assembly.cells_s;
     timings.lattice = (lattice_s - assembly.cells_s).max(0.0);
+    // The part in the spec's frame; the analysis works in the grid's.
+    let grid_mesh =
+        (design.origin != [0.0; 3] && design.analyze.is_some()).then(|| assembly.mesh.clone());
+    body::moved(&mut assembly.mesh, design.origin);
 
     let t = Instant::now();
     let verification = verify(
@@ -395,7 +419,7 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
             };
             let results = analyze::run_reporting(
                 design,
-                &assembly.mesh,
+                grid_mesh.as_ref().unwrap_or(&assembly.mesh),
                 rho,
                 &builder,
                 config.threads,
@@ -433,6 +457,7 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
         cells,
         estimate,
         timings,
+        body,
     })
 }
 

@@ -1,0 +1,261 @@
+//! The shipped parts with their own geometry (issue 14's Done-when, measured on the
+//! shipped builds): their body files are what `body::parts` makes, byte for byte; each
+//! spec builds through `fglc build` to a verified part; no material lies outside the body
+//! or inside a void (sampled output points, exact inside test); the bore is round to the
+//! tolerance all around; points inside the solid boss, and inside the skin, are inside the
+//! output; bad bodies are refused with exit status 2.
+
+use crate::common::{fglc, root};
+use fglc::body::parts;
+use fglc::body::winding::{InsideTest, Side};
+use fglc::mesh::Mesh;
+
+/// The chord tolerance the shipped body files are meshed at, mm.
+const BODY_TOL: f64 = 0.01;
+
+#[test]
+fn shipped_body_files_are_generated_by_the_project() {
+    for (file, part) in [
+        ("specs/bracket_body.stl", parts::bracket().expect("bracket")),
+        ("specs/puck_body.stl", parts::pad()),
+    ] {
+        let bytes = parts::body_stl(&part, BODY_TOL);
+        let path = root().join(file);
+        if std::env::var_os("FGLC_WRITE_BODIES").is_some() {
+            std::fs::write(&path, &bytes).expect("writes");
+        }
+        let shipped = std::fs::read(&path).expect("shipped body file");
+        assert!(
+            shipped == bytes,
+            "{file} is not what body::parts makes; regenerate with FGLC_WRITE_BODIES=1"
+        );
+    }
+}
+
+/// Build a shipped spec into a temporary folder: its report and its mesh as written.
+fn build(spec: &str) -> (serde_json::Value, Mesh) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = root().join("specs").join(format!("{spec}.fgl"));
+    let out = fglc(&[
+        "build",
+        path.to_str().expect("utf-8"),
+        "-o",
+        dir.path().to_str().expect("utf-8"),
+        "--quiet",
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{spec}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let read = |name: &str| std::fs::read(dir.path().join(name)).expect("output");
+    let report: serde_json::Value =
+        serde_json::from_slice(&read(&format!("{spec}.report.json"))).expect("json");
+    let mesh = fglc::mesh::io::read_mesh(&read(&format!("{spec}.stl")), "out.stl").expect("mesh");
+    (report, fglc::mesh::weld::weld(&mesh))
+}
+
+fn assert_verified(spec: &str, r: &serde_json::Value) {
+    let v = &r["verify"];
+    assert_eq!(v["passed"], true, "{spec}: {v}");
+    assert_eq!(v["solids"], 1, "{spec}");
+    let achieved = r["lattice"]["volume_fraction"].as_f64().expect("number");
+    let target = r["lattice"]["target_volume_fraction"]
+        .as_f64()
+        .expect("number");
+    eprintln!(
+        "{spec}: volume fraction {achieved:.4} vs target {target:.4}, cut cells {}",
+        r["lattice"]["cut_cells"]
+    );
+    assert!(
+        (achieved - target).abs() < 0.01,
+        "{spec}: {achieved} vs {target}"
+    );
+}
+
+/// Every vertex and triangle centroid of `m`.
+fn samples(m: &Mesh) -> Vec<[f64; 3]> {
+    let mut s = m.positions.clone();
+    s.extend((0..m.triangles.len()).map(|t| {
+        let [a, b, c] = m.triangle_points(t);
+        std::array::from_fn(|k| (a[k] + b[k] + c[k]) / 3.0)
+    }));
+    s
+}
+
+/// Distance from the z axis through `(cx, cy)`.
+fn rho(p: [f64; 3], cx: f64, cy: f64) -> f64 {
+    ((p[0] - cx).powi(2) + (p[1] - cy).powi(2)).sqrt()
+}
+
+/// How far outside the closed mesh `body` the point is allowed to be: what rounding to
+/// f32 (STL) and the Booleans' tolerance move a vertex, at 30 mm.
+const SLACK: f64 = 1e-4;
+
+fn assert_inside_body(spec: &str, body: &Mesh, pts: &[[f64; 3]]) {
+    let t = InsideTest::new(body);
+    for &p in pts {
+        if t.side(p) == Side::Outside {
+            // Allowed only within SLACK of the surface (a vertex on it, rounded).
+            let near = (0..body.triangles.len()).any(|k| {
+                let q = fglc::verify::distance::closest_on_triangle(p, body.triangle_points(k));
+                (0..3).map(|a| (p[a] - q[a]).powi(2)).sum::<f64>().sqrt() < SLACK
+            });
+            assert!(near, "{spec}: material at {p:?}, outside the body");
+        }
+    }
+}
+
+fn read_body(file: &str) -> Mesh {
+    let bytes = std::fs::read(root().join("specs").join(file)).expect("body");
+    fglc::mesh::weld::weld(&fglc::mesh::io::read_mesh(&bytes, file).expect("mesh"))
+}
+
+#[test]
+fn bracket_bore_is_round_the_boss_solid_and_nothing_outside() {
+    let (r, m) = build("bracket_bore");
+    assert_verified("bracket_bore", &r);
+    assert_eq!(r["body"]["verify"]["passed"], true);
+    let pts = samples(&m);
+    assert_inside_body("bracket_bore", &read_body("bracket_body.stl"), &pts);
+    // No material in the bore (r = 3.3 at (20, 8)), and the bore wall within the
+    // tolerance of it all around: in each of 36 sectors, some vertex lies within the
+    // tolerance of the exact circle.
+    let (cx, cy, rb) = (20.0, 8.0, 3.3);
+    let tol = 0.05;
+    let mut closest = [f64::INFINITY; 36];
+    for &p in &pts {
+        let d = rho(p, cx, cy);
+        assert!(
+            d >= rb - SLACK,
+            "material inside the bore at {p:?} (radius {d})"
+        );
+        let sector = (((p[1] - cy).atan2(p[0] - cx) + std::f64::consts::PI)
+            / (2.0 * std::f64::consts::PI)
+            * 36.0) as usize;
+        closest[sector.min(35)] = closest[sector.min(35)].min(d);
+    }
+    for (s, d) in closest.iter().enumerate() {
+        assert!(
+            *d <= rb + tol,
+            "sector {s}: the bore wall is {d} from the axis, not {rb}"
+        );
+    }
+    // Points inside the solid boss (outside the bore) are inside the part.
+    let out = InsideTest::new(&m);
+    for k in 0..400 {
+        let a = k as f64 * 0.37;
+        let rr = 3.4 + 2.5 * ((k * 37 % 100) as f64 / 100.0);
+        let z = 0.05 + 3.9 * ((k * 53 % 100) as f64 / 100.0);
+        let p = [cx + rr * a.cos(), cy + rr * a.sin(), z];
+        assert_eq!(
+            out.side(p),
+            Side::Inside,
+            "boss point {p:?} is not material"
+        );
+    }
+}
+
+#[test]
+fn puck_is_cut_by_its_curved_surface() {
+    let (r, m) = build("puck");
+    assert_verified("puck", &r);
+    let pts = samples(&m);
+    assert_inside_body("puck", &read_body("puck_body.stl"), &pts);
+    // The cut follows the round surface: material reaches within a cell of it all around.
+    let mut far = [0.0f64; 12];
+    for &p in &pts {
+        let s = (((p[1] - 12.0).atan2(p[0] - 12.0) + std::f64::consts::PI)
+            / (2.0 * std::f64::consts::PI)
+            * 12.0) as usize;
+        far[s.min(11)] = far[s.min(11)].max(rho(p, 12.0, 12.0));
+    }
+    for (s, d) in far.iter().enumerate() {
+        assert!(*d > 11.9, "sector {s}: material reaches only {d} of 12 mm");
+    }
+}
+
+#[test]
+fn skinned_plate_has_a_wall_at_least_the_skin_thick() {
+    let (r, m) = build("skinned_plate");
+    assert_verified("skinned_plate", &r);
+    let (size, t, tol) = ([20.0, 12.0, 6.0], 0.5, 0.05);
+    let (cx, cy, rb) = (10.0, 6.0, 2.5);
+    let pts = samples(&m);
+    for &p in &pts {
+        assert!(
+            rho(p, cx, cy) >= rb - SLACK,
+            "material in the hole at {p:?}"
+        );
+        for k in 0..3 {
+            assert!(
+                p[k] >= -SLACK && p[k] <= size[k] + SLACK,
+                "material outside at {p:?}"
+            );
+        }
+    }
+    // Points between the surface and t − tol inside it are material: on the box faces and
+    // around the bore.
+    let out = InsideTest::new(&m);
+    let depth = |k: usize| 0.02 + (t - tol - 0.04) * ((k * 29 % 100) as f64 / 100.0);
+    for k in 0..300 {
+        let u = ((k * 37) % 100) as f64 / 100.0;
+        let v = ((k * 61) % 100) as f64 / 100.0;
+        let d = depth(k);
+        let p = match k % 3 {
+            0 => [
+                0.5 + 19.0 * u,
+                0.5 + 11.0 * v,
+                if k % 2 == 0 { d } else { 6.0 - d },
+            ],
+            1 => [
+                if k % 2 == 0 { d } else { 20.0 - d },
+                0.5 + 11.0 * u,
+                0.5 + 5.0 * v,
+            ],
+            _ => {
+                // The bore is meshed outside its exact circle (no material in the exact
+                // bore), so the wall starts up to the tolerance out: sample from there.
+                let a = 2.0 * std::f64::consts::PI * u;
+                let d = tol + 0.01 + (t - 2.0 * tol - 0.02) * ((k * 29 % 100) as f64 / 100.0);
+                [
+                    cx + (rb + d) * a.cos(),
+                    cy + (rb + d) * a.sin(),
+                    0.5 + 5.0 * v,
+                ]
+            }
+        };
+        if k % 3 == 0 && rho(p, cx, cy) < rb + t {
+            continue; // over the hole
+        }
+        assert_eq!(
+            out.side(p),
+            Side::Inside,
+            "skin point {p:?} (depth {d}) is not material"
+        );
+    }
+    assert!(r["verify"]["cavities"].as_u64().expect("count") >= 1);
+}
+
+#[test]
+fn bad_bodies_exit_2_naming_the_file() {
+    for (spec, file) in [
+        ("body_open", "body_open.stl"),
+        ("body_inverted", "body_inverted.stl"),
+        ("body_self_intersecting", "body_self_intersecting.stl"),
+        ("body_empty", "body_empty.stl"),
+        ("body_not_a_mesh", "body_not_a_mesh.stl"),
+        ("body_missing", "body_missing.stl"),
+    ] {
+        let path = root().join("tests/ui").join(format!("{spec}.fgl"));
+        let out = fglc(&["check", path.to_str().expect("utf-8")]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{spec}: {err}");
+        assert!(
+            err.contains(file),
+            "{spec}: the error does not name {file}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{spec}: {err}");
+    }
+}
