@@ -14,6 +14,7 @@
 //! parameter: the map belongs to the cell stage.
 
 mod analyze;
+mod body;
 mod boundary;
 mod cases;
 mod cell_size;
