@@ -13,5 +13,6 @@ mod lattice;
 mod lattice_cells;
 mod offset;
 mod optimize;
+mod parts;
 mod top3d;
 mod verify;

@@ -1,13 +1,14 @@
 //! The `domain` block: the voxel grid (size, voxel edge, the whole-number-of-voxels rule,
 //! the size limit) and the `void` / `solid` regions resolved to a kind per voxel.
 
+use super::body::translated;
 use super::keys::Keys;
 use super::polygon::{self, Defect, MAX_POLYGON_VERTICES};
-use super::table::{BOX, POLYGON, SIZE, VOXEL, Z};
+use super::table::{BODY, BOX, CYLINDER, ORIGIN, POLYGON, REGION_MESH, SIZE, VOXEL, Z};
 use super::values::{num, Dim};
 use super::Lowerer;
 use crate::diag::{Diagnostic, Span};
-use crate::ir::{Grid, VoxelKind};
+use crate::ir::{BodyFile, Grid, RegionShape, VoxelKind};
 use crate::syntax::ast::{Block, Value, ValueKind};
 use std::collections::BTreeMap;
 
@@ -29,17 +30,19 @@ pub const MAX_REGION_WORK: u64 = 10 * MAX_VOXELS as u64;
 /// A region after lowering: which voxels it holds, as a set of voxel columns `(i, j)` and
 /// a range of layers `k`. Kept in this form, not as a list of voxels, so that a region
 /// covering 50 million voxels costs no memory beyond the voxel kinds themselves.
-struct Region {
-    solid: bool,
-    columns: Columns,
-    layers: std::ops::Range<usize>,
+pub(super) struct Region {
+    pub(super) solid: bool,
+    pub(super) columns: Columns,
+    pub(super) layers: std::ops::Range<usize>,
 }
 
-enum Columns {
+pub(super) enum Columns {
     /// `i` in the first range, `j` in the second (a box).
     Rect(std::ops::Range<usize>, std::ops::Range<usize>),
     /// A mask of `nx × ny` columns (a polygon).
     Mask(Vec<bool>),
+    /// A mask of every voxel (a cylinder or a mesh); `layers` is then `0..1`.
+    Voxels(Vec<bool>),
 }
 
 impl Region {
@@ -59,6 +62,11 @@ impl Region {
                         f(grid.voxel_index(c % grid.nx, c / grid.nx, k));
                     }
                 }
+                Columns::Voxels(m) => {
+                    for (v, _) in m.iter().enumerate().filter(|(_, b)| **b) {
+                        f(v);
+                    }
+                }
             }
         }
     }
@@ -68,6 +76,7 @@ impl Region {
         let per_layer = match &self.columns {
             Columns::Rect(ri, rj) => (ri.len() * rj.len()) as u64,
             Columns::Mask(_) => (grid.nx * grid.ny) as u64,
+            Columns::Voxels(_) => grid.num_voxels() as u64,
         };
         per_layer * self.layers.len() as u64
     }
@@ -96,21 +105,58 @@ fn centre_range(lo: f64, hi: f64, h: f64, n: usize) -> std::ops::Range<usize> {
 }
 
 impl Lowerer {
-    /// Lower `domain`: sets `self.voxel`, `self.grid`, `self.kinds`.
+    /// Lower `domain`: sets `self.voxel`, `self.grid`, `self.kinds`, `self.origin` and the
+    /// part's exact geometry (`self.body`, `self.void_shapes`, `self.solid_shapes`).
     pub(super) fn domain(&mut self, block: &Block) {
         self.in_domain = true;
         let keys = self.keys(block, &["void", "solid"]);
         let voxel = self.setting(&keys, &VOXEL);
+        let body = keys.get(BODY.name).and_then(|v| {
+            self.spans.body = Some(v.span);
+            self.body_file(v)
+        });
+        let body_bad = keys.get(BODY.name).is_some() && body.is_none();
+        let origin_v = keys.get(ORIGIN.name);
+        let origin = match origin_v {
+            Some(v) => self.vec3(v, Dim::Length, ORIGIN.name),
+            None => Some(
+                body.as_ref()
+                    .and_then(|b| b.mesh.bbox())
+                    .map_or([0.0; 3], |[lo, _]| lo),
+            ),
+        };
         let size_v = self.value(&keys, &SIZE);
         if let Some(v) = size_v {
             self.spans.domain_size = Some(v.span);
+        } else if keys.get(BODY.name).is_none() {
+            self.missing_key(&keys, SIZE.name, "[20 mm, 10 mm, 1 mm]");
         }
         let size = size_v.and_then(|v| self.size(v));
         self.voxel = voxel;
-        if let (Some(h), Some(size), Some(sv)) = (voxel, size, size_v) {
-            self.grid = self.grid(h, size, sv);
+        let Some(origin) = origin else {
+            self.in_domain = false;
+            return;
+        };
+        self.origin = origin;
+        // The body in the grid's frame.
+        let body = body.map(|b| BodyFile {
+            mesh: translated(&b.mesh, origin),
+            file: b.file,
+        });
+        match (voxel, size, size_v) {
+            (Some(h), Some(size), Some(sv)) => self.grid = self.grid(h, size, sv),
+            (Some(h), None, None) => {
+                if let (Some(b), Some(bv)) = (&body, keys.get(BODY.name)) {
+                    self.grid = self.body_grid(h, b, bv.span);
+                }
+            }
+            _ => {}
         }
-        if let Some(grid) = self.grid {
+        if let (Some(grid), Some(b)) = (self.grid, &body) {
+            self.body_kinds(grid, b, keys.get(BODY.name).map_or(keys.header, |v| v.span));
+        }
+        self.body = body;
+        if let Some(grid) = self.grid.filter(|_| !body_bad) {
             self.regions(&keys, grid);
         }
         self.in_domain = false;
@@ -297,41 +343,73 @@ impl Lowerer {
             b.kind.name,
             b.name.as_ref().map_or("", |n| &n.name)
         );
-        let shape_box = keys.get(BOX.name);
-        let shape_poly = keys.get(POLYGON.name);
         let z = keys.get(Z.name);
-        let region = match (shape_box, shape_poly) {
-            (None, None) => {
+        let shapes: Vec<(&str, &Value)> = [BOX.name, CYLINDER.name, POLYGON.name, REGION_MESH.name]
+            .into_iter()
+            .filter_map(|k| keys.get(k).map(|v| (k, v)))
+            .collect();
+        let (shape, sv) = match shapes.as_slice() {
+            [] => {
                 self.err(
                     Diagnostic::error(
                         "fgl::lower::missing_shape",
                         format!("the {what} region has no shape"),
                     )
-                    .with_label(keys.header, "needs `box` or `polygon`")
+                    .with_label(keys.header, "needs `box`, `cylinder`, `polygon` or `mesh`")
                     .with_help(
-                        "add `box = box([x0, y0, z0], [x1, y1, z1])` or `polygon = [[x, y], [x, y], [x, y]]`",
+                        "add `box = box([x0, y0, z0], [x1, y1, z1])`, `cylinder = cylinder([x0, y0, z0], [x1, y1, z1], r)`, `polygon = [[x, y], [x, y], [x, y]]` or `mesh = \"keepout.stl\"`",
                     ),
                 );
                 return None;
             }
-            (Some(bv), Some(pv)) => {
+            [(k1, v1), (k2, v2), ..] => {
+                let (k1, k2) = (*k1, *k2);
                 self.err(
                     Diagnostic::error(
                         "fgl::lower::two_shapes",
-                        format!("the {what} region has both a `box` and a `polygon`"),
+                        format!("the {what} region has both a `{k1}` and a `{k2}`"),
                     )
-                    .with_label(bv.span, "a box")
-                    .with_label(pv.span, "and a polygon")
+                    .with_label(v1.span, format!("a {k1}"))
+                    .with_label(v2.span, format!("and a {k2}"))
                     .with_help("a region holds one shape; split it into two regions"),
                 );
                 return None;
             }
-            (Some(bv), None) => self.box_region(bv, z, solid, grid)?,
-            (None, Some(pv)) => self.polygon_region(pv, z, solid, grid)?,
+            [(k, v)] => (*k, *v),
         };
+        if let (Some(zv), false) = (z, shape == POLYGON.name) {
+            self.err(
+                Diagnostic::error(
+                    "fgl::lower::z_without_polygon",
+                    format!("`z` limits a polygon's extrusion; a {shape} has its own z range"),
+                )
+                .with_label(zv.span, format!("not used by a {shape}"))
+                .with_help(format!(
+                    "remove `z`, or give the {shape}'s z range in {}",
+                    match shape {
+                        "box" => "its corners",
+                        "cylinder" => "its axis points",
+                        _ => "its file",
+                    }
+                )),
+            );
+        }
+        let region = match shape {
+            "box" => self.box_region(sv, solid, grid)?,
+            "polygon" => {
+                self.polygon_spans.push(sv.span);
+                self.polygon_region(sv, z, solid, grid)?
+            }
+            "cylinder" => self.exact_region(sv, false, solid, grid)?,
+            _ => self.exact_region(sv, true, solid, grid)?,
+        };
+        let shape_box = Some(sv);
+        let shape_poly: Option<&Value> = None;
         let count = match &region.columns {
             Columns::Rect(ri, rj) => ri.len() * rj.len() * region.layers.len(),
-            Columns::Mask(m) => m.iter().filter(|b| **b).count() * region.layers.len(),
+            Columns::Mask(m) | Columns::Voxels(m) => {
+                m.iter().filter(|b| **b).count() * region.layers.len()
+            }
         };
         if count == 0 {
             self.err(
@@ -357,24 +435,9 @@ impl Lowerer {
     }
 
     /// A `box` region: the voxels whose centres lie inside the box.
-    fn box_region(
-        &mut self,
-        bv: &Value,
-        z: Option<&Value>,
-        solid: bool,
-        grid: Grid,
-    ) -> Option<Region> {
-        if let Some(zv) = z {
-            self.err(
-                Diagnostic::error(
-                    "fgl::lower::z_without_polygon",
-                    "`z` limits a polygon's extrusion; a box has its own z range",
-                )
-                .with_label(zv.span, "not used by a box")
-                .with_help("remove `z`, or give the box's z range in its corners"),
-            );
-        }
+    fn box_region(&mut self, bv: &Value, solid: bool, grid: Grid) -> Option<Region> {
         let [lo, hi] = self.box_corners(bv, "box")?;
+        self.push_shape(solid, RegionShape::Box { lo, hi });
         let h = grid.voxel;
         Some(Region {
             solid,
@@ -395,14 +458,19 @@ impl Lowerer {
         solid: bool,
         grid: Grid,
     ) -> Option<Region> {
-        let pts = self.polygon(pv)?;
+        let o = self.origin;
+        let pts: Vec<[f64; 2]> = self
+            .polygon(pv)?
+            .into_iter()
+            .map(|p| [p[0] - o[0], p[1] - o[1]])
+            .collect();
         let (z0, z1) = match z {
             None => (f64::NEG_INFINITY, f64::INFINITY),
             Some(zv) => {
                 let xs = self.vector(zv, "z", 2, "[0 mm, 1 mm]", |s, item| {
                     s.quantity(item, Dim::Length, "z")
                 })?;
-                (xs[0].min(xs[1]), xs[0].max(xs[1]))
+                (xs[0].min(xs[1]) - o[2], xs[0].max(xs[1]) - o[2])
             }
         };
         // Decide each column of voxel centres once, then extrude.
@@ -455,7 +523,7 @@ impl Lowerer {
         }
         let a = self.vec3(&args[0].value, Dim::Length, key);
         let b = self.vec3(&args[1].value, Dim::Length, key);
-        let (a, b) = (a?, b?);
+        let (a, b) = (self.to_grid(a?), self.to_grid(b?));
         let lo = [a[0].min(b[0]), a[1].min(b[1]), a[2].min(b[2])];
         let hi = [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])];
         Some([lo, hi])
