@@ -40,6 +40,9 @@ impl Lowerer {
         if let Some(v) = keys.get(SKIN.name) {
             self.spans.skin = Some(v.span);
         }
+        if let Some(v) = keys.get(CELL.name) {
+            self.spans.cell = Some(v.span);
+        }
         Some(Lattice {
             skin: skin.ok()?,
             cell: cell?,

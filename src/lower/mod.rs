@@ -70,6 +70,8 @@ pub struct DesignSpans {
     pub body: Option<Span>,
     /// `lattice.skin`'s value, when given.
     pub skin: Option<Span>,
+    /// `lattice.cell`'s value, when given.
+    pub cell: Option<Span>,
 }
 
 /// The meshes a spec names (`domain.body`, `mesh` regions), by the path as written, read and
@@ -298,6 +300,21 @@ impl Lowerer {
                 .with_label(span, "a polygon region")
                 .with_help("the exact cut needs a closed shape: write the region as a `box`, a `cylinder` or a `mesh` (an extruded outline exported as STL)"),
             );
+        }
+        if let (Some(l), Some(span)) = (lattice, self.spans.cell) {
+            if l.cell != crate::ir::CellKind::Bcc {
+                self.err(
+                    Diagnostic::error(
+                        "fgl::lower::cell_with_part",
+                        format!(
+                            "cell `{}` cannot yet be cut by a `body`, a `cylinder` or `mesh` region or a `skin`",
+                            l.cell.name()
+                        ),
+                    )
+                    .with_label(span, "this cell type")
+                    .with_help("the exact cut of a part's own surface builds `bcc` cells only so far: use `cell = bcc`, or a box domain with `box` regions for the other types"),
+                );
+            }
         }
         Some(Part {
             body: self.body.take(),
