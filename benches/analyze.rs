@@ -20,6 +20,9 @@
 //! - `cargo bench --bench analyze -- one SPEC DIV [threshold|pv]` — the child run of the
 //!   default mode (default model: `analyze::DEFAULT_MODEL`).
 //! - `cargo bench --bench analyze -- dump SPEC FILE.stl` — write the FGL mesh.
+//! - `cargo bench --bench analyze -- ccx SPEC DIV...` — hex8 against the analysis element
+//!   at each voxel/DIV, errors against the CalculiX reference of bench/ccx (its finest
+//!   mesh in bench/ccx/results/<design>.json).
 //!
 //! The shipped specs have no `analyze` block; these runs add
 //! `analyze { resolution = voxel/DIV  compare = [uniform, optimized_uniform] }`.
@@ -570,6 +573,63 @@ fn one(spec: &str, div: f64, model: analyze::Model) {
     );
 }
 
+/// `ccx SPEC DIV...`: the FGL of SPEC analysed with hex8 and with the analysis element at
+/// each voxel/DIV, against the CalculiX reference in bench/ccx/results/<design>.json
+/// (its finest mesh; bench/ccx/reference.py). One markdown row per run.
+fn ccx(spec: &str, divs: &[f64]) {
+    let f = fgl(spec, 10.0, vec![]);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("bench/ccx/results")
+        .join(format!("{}.json", f.design.name));
+    let reference: Option<serde_json::Value> = std::fs::read_to_string(&path)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    let finest = |key: &str| -> Option<f64> {
+        let meshes = reference.as_ref()?.get("meshes")?.as_array()?;
+        meshes.iter().rev().find_map(|m| m.get(key)?.as_f64())
+    };
+    let err = |v: f64, key: &str| {
+        finest(key).map_or("–".to_string(), |r| format!("{:+.2} %", 100.0 * (v / r - 1.0)))
+    };
+    println!("load average at start {}", load_average_line());
+    println!(
+        "reference (finest C3D10 mesh): max disp {:?} mm, compliance {:?} N·mm, p99 struts {:?} MPa",
+        finest("max_displacement_mm"),
+        finest("compliance"),
+        finest("von_mises_p99_struts_mpa")
+    );
+    println!("| element | resolution | free DOFs | CG | max disp mm | err | compliance | err | p99 struts MPa | err | wall s | CPU s |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for element in [fglc::fem::Element::Hex8, fglc::fem::Element::Hex8Incompatible] {
+        for &div in divs {
+            let (t, c0) = (Instant::now(), cpu_seconds());
+            let res = f.design.grid.voxel / div;
+            let a = analyze::analyze_mesh_element(
+                &f.design,
+                &f.mesh,
+                res,
+                analyze::DEFAULT_MODEL,
+                element,
+                rayon::current_num_threads(),
+            )
+            .expect("FGL");
+            let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - c0);
+            let c = &a.results;
+            println!(
+                "| {element:?} | voxel/{div} | {} | {} | {:.5} | {} | {:.5} | {} | {:.2} | {} | {wall:.2} | {cpu:.2} |",
+                c.dofs,
+                c.cg_iterations,
+                c.max_displacement_mm,
+                err(c.max_displacement_mm, "max_displacement_mm"),
+                c.compliance,
+                err(c.compliance, "compliance"),
+                c.von_mises_p99_struts_mpa,
+                err(c.von_mises_p99_struts_mpa, "von_mises_p99_struts_mpa"),
+            );
+        }
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args()
         .skip(1)
@@ -579,6 +639,7 @@ fn main() {
     match args.first().map(String::as_str) {
         Some("paper") => paper(args.get(1).map_or(10.0, num)),
         Some("convergence") => convergence(&args[1..]),
+        Some("ccx") => ccx(&args[1], &args[2..].iter().map(num).collect::<Vec<_>>()),
         Some("frame") => convergence(&[
             "specs".to_string(),
             args.get(1)

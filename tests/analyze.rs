@@ -36,6 +36,7 @@ fn problem<'a>(
         loads,
         reference_voxels,
         threads: 2,
+        element: model::ANALYSIS_ELEMENT,
     }
 }
 
@@ -682,4 +683,109 @@ fn frame_beam_matches_closed_form() {
         res.compliance
     );
     assert_eq!((res.nodes, res.beams, res.dofs), (11, 10, 60));
+}
+
+/// The report's figures against the converged CalculiX reference of bench/ccx (stored in
+/// bench/ccx/results by bench/ccx/reference.py; no CalculiX needed here): for each
+/// reference lattice, `fglc build` with the default analysis gives max displacement and
+/// compliance within 3 % and the struts' 99th-percentile von Mises within 10 % of the
+/// finest C3D10 mesh, and its own error estimate brackets the true error.
+#[test]
+fn default_analysis_matches_the_calculix_references_within_its_estimate() {
+    let dir = tempfile::tempdir().expect("dir");
+    let root = crate::common::root();
+    for name in ["uniform30", "graded", "void"] {
+        let reference = root.join(format!("bench/ccx/results/{name}.json"));
+        let reference: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&reference).expect("reference"))
+                .expect("json");
+        let finest = |key: &str| {
+            reference["meshes"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .rev()
+                .find_map(|m| m.get(key).and_then(|v| v.as_f64()))
+                .expect("a solved mesh")
+        };
+        let spec = root.join(format!("bench/ccx/specs/{name}.fgl"));
+        let out = crate::common::fglc(&[
+            "build",
+            spec.to_str().unwrap(),
+            "-o",
+            dir.path().to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let report: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join(format!("{name}.report.json"))).unwrap(),
+        )
+        .unwrap();
+        let a = &report["analyze"];
+        for (key, est, bound) in [
+            ("max_displacement_mm", "max_displacement", 0.03),
+            ("compliance", "compliance", 0.03),
+            ("von_mises_p99_struts_mpa", "von_mises_p99_struts", 0.10),
+        ] {
+            let (ours, truth) = (a[key].as_f64().unwrap(), finest(key));
+            let error = ours / truth - 1.0;
+            let e = &a["error_estimate"][est];
+            let estimate = e["relative_error"].as_f64().unwrap();
+            eprintln!("{name} {key}: {ours:.5} vs {truth:.5}: {error:+.4}, estimate ±{estimate:.4}");
+            assert_eq!(e["monotone"], serde_json::Value::Bool(true), "{name} {key}");
+            assert!(error.abs() <= bound, "{name} {key}: error {error:+.4}");
+            assert!(
+                (ours - truth).abs() <= estimate * ours,
+                "{name} {key}: error {error:+.4} outside the estimate ±{estimate:.4}"
+            );
+        }
+    }
+}
+
+/// `analyze` with two load cases (LANGUAGE.md §3): `analyze.cases` has each case's
+/// figures, and the top level is the worst case's (the largest displacement).
+#[test]
+fn analyze_reports_each_load_case_and_the_worst_on_top() {
+    let dir = tempfile::tempdir().expect("dir");
+    let spec = dir.path().join("two.fgl");
+    std::fs::write(
+        &spec,
+        "design two {
+           domain { size = [4 mm, 2 mm, 1 mm]  voxel = 1 mm }
+           material { youngs_modulus = 21 GPa  poisson_ratio = 0.3 }
+           support root { on = face(x_min)  fix = all }
+           load down { on = face(x_max)  force = [0 N, -1 N, 0 N]  case = bending }
+           load pull { on = face(x_max)  force = [1 N, 0 N, 0 N]  case = tension }
+           optimize { volume_fraction = 40 % }
+           lattice { cell = bcc  grading = density(min = 20 %, max = 62 %) }
+           analyze { compare = uniform }
+         }",
+    )
+    .unwrap();
+    let out = crate::common::fglc(&[
+        "build",
+        spec.to_str().unwrap(),
+        "-o",
+        dir.path().to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("two.report.json")).unwrap(),
+    )
+    .unwrap();
+    let a = &report["analyze"];
+    let cases = a["cases"].as_object().expect("analyze.cases");
+    assert_eq!(cases.keys().collect::<Vec<_>>(), ["bending", "tension"]);
+    let u = |v: &serde_json::Value| v["max_displacement_mm"].as_f64().unwrap();
+    let (bend, pull) = (u(&cases["bending"]), u(&cases["tension"]));
+    assert!(bend > 3.0 * pull, "bending {bend} vs tension {pull}");
+    assert_eq!(u(a), bend, "the top level is the worst case's");
+    assert_eq!(a["compliance"], cases["bending"]["compliance"]);
+    for c in cases.values() {
+        assert!(c["uniform"]["max_displacement_mm"].as_f64().unwrap() > 0.0);
+        assert!(c["error_estimate"].is_object());
+    }
+    assert!(stdout.contains("case bending"), "{stdout}");
+    assert!(stdout.contains("error estimate"), "{stdout}");
 }

@@ -21,14 +21,21 @@
 //! refinement, and on the strut and on a cantilever of non-grid depth its error has one
 //! sign and shrinks about like h. Its bias is known and one-sided: smeared surface
 //! material sits farther from a strut's axis than the real material, and trilinear
-//! hexahedra lock in bending, so it is too stiff at coarse grids. Neither voxel model is
-//! converged at the default voxel/10 on these lattices (docs/paper-reproduction.md has
-//! the tables); `frame` (a beam model of the skeleton) is the independent cross-check.
+//! hexahedra lock in bending, so it is too stiff at coarse grids. The element is the
+//! incompatible-modes hexahedron (`model::ANALYSIS_ELEMENT`), which removes the locking;
+//! the geometric bias remains, and the voxel model at the default voxel/10 is still tens
+//! of percent too stiff on a lattice. So every lattice is solved at `resolution` and at
+//! half of it, and the reported displacement, compliance and struts' stress percentile
+//! are extrapolated (`estimate`), with the spread of the extrapolation as the report's
+//! `error_estimate`; bench/ccx checks both against converged CalculiX models.
+//! `frame` (a beam model of the skeleton) is a further cross-check. With several load
+//! cases each is analysed on its own (`analyze.cases`) and the worst is reported on top.
 //!
 //! This module does not build lattices itself: the caller hands in a [`LatticeBuilder`]
 //! (the build driver wraps `crate::lattice`), so analysis depends only on the mesh and the
 //! IR, and tests can use any closed mesh.
 
+pub mod estimate;
 pub mod frame;
 pub mod lattice;
 pub mod model;
@@ -97,6 +104,11 @@ pub struct Results {
     pub uniform: Option<Comparison>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub optimized_uniform: Option<Comparison>,
+    /// With several load cases: each case's analysis by name (LANGUAGE.md §3; the
+    /// figures above are then the worst case's, the one with the largest
+    /// `max_displacement_mm`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cases: Option<std::collections::BTreeMap<String, Results>>,
 }
 
 /// Volume of the non-void voxels, mm³.
@@ -144,15 +156,68 @@ pub fn analyze_mesh_with(
     model: Model,
     threads: usize,
 ) -> Result<Solution, Diagnostic> {
-    analyze_case(design, mesh, resolution, model, threads, &Steps::silent())
+    analyze_mesh_element(design, mesh, resolution, model, model::ANALYSIS_ELEMENT, threads)
 }
 
-/// [`analyze_mesh_with`], reporting its steps to `steps` (the current case's).
+/// [`analyze_mesh_with`] with a chosen element (the benchmark compares `hex8` with the
+/// analysis element).
+pub fn analyze_mesh_element(
+    design: &Design,
+    mesh: &Mesh,
+    resolution: f64,
+    model: Model,
+    element: crate::fem::Element,
+    threads: usize,
+) -> Result<Solution, Diagnostic> {
+    let steps = Steps::silent();
+    analyze_case(design, mesh, resolution, model, element, threads, &steps)
+}
+
+/// The analysis of one lattice as `analyze` reports it: the model at `resolution` and
+/// the refined one at half of it, combined by `estimate` (the refined step is reported to
+/// `steps` as case `refined`). The solution is the model's at `resolution`, with the
+/// combined results. Without room for the refined model (`model::MAX_FINE_ELEMENTS`) the
+/// model at `resolution` alone, without an estimate.
+fn analyze_estimated(
+    design: &Design,
+    mesh: &Mesh,
+    resolution: f64,
+    threads: usize,
+    steps: &Steps,
+    refined: &'static str,
+) -> Result<Solution, Diagnostic> {
+    let element = model::ANALYSIS_ELEMENT;
+    let mut sol = analyze_case(design, mesh, resolution, DEFAULT_MODEL, element, threads, steps)?;
+    let sub = FineGrid::new(&design.grid, resolution)?.sub;
+    let half = design.grid.voxel / (2 * sub) as f64;
+    if FineGrid::new(&design.grid, half).is_err() {
+        return Ok(sol);
+    }
+    steps.case(refined, false);
+    let fine = analyze_case(design, mesh, half, DEFAULT_MODEL, element, threads, steps)?;
+    sol.results = estimate::combine(&sol.results, &fine.results);
+    Ok(sol)
+}
+
+/// The analysis of `mesh` as `analyze` reports it (two resolutions and the error
+/// estimate, [`estimate`]), at `resolution`, on a solver team of `threads`.
+pub fn analyze_mesh_estimated(
+    design: &Design,
+    mesh: &Mesh,
+    resolution: f64,
+    threads: usize,
+) -> Result<Solution, Diagnostic> {
+    let steps = Steps::silent();
+    analyze_estimated(design, mesh, resolution, threads, &steps, "refined")
+}
+
+/// [`analyze_mesh_element`], reporting its steps to `steps` (the current case's).
 fn analyze_case(
     design: &Design,
     mesh: &Mesh,
     resolution: f64,
     model: Model,
+    element: crate::fem::Element,
     threads: usize,
     steps: &Steps,
 ) -> Result<Solution, Diagnostic> {
@@ -181,6 +246,7 @@ fn analyze_case(
         loads: &design.loads,
         reference_voxels: nref,
         threads,
+        element,
     };
     model::solve_fill_reporting(&problem, &fill, steps)
 }
@@ -271,6 +337,7 @@ struct Job<'j> {
 /// Build and analyse one comparison lattice.
 fn comparison(
     job: &Job,
+    refined: &'static str,
     cells: &[bool],
     target: f64,
     fgl_displacement: f64,
@@ -286,13 +353,13 @@ fn comparison(
         nref.max(1),
         job.steps,
     )?;
-    let sol = analyze_case(
+    let sol = analyze_estimated(
         design,
         &mesh,
         job.resolution,
-        DEFAULT_MODEL,
         job.threads,
         job.steps,
+        refined,
     )
     .map_err(|d| vec![d])?;
     Ok(Comparison {
@@ -345,7 +412,7 @@ pub fn run_reporting(
     let Some(a) = &design.analyze else {
         return Ok(None);
     };
-    let steps = Steps::new(&a.compare, sink);
+    let steps = Steps::new(&a.compare, design.cases.len(), sink);
     let job = Job {
         design,
         builder,
@@ -353,9 +420,44 @@ pub fn run_reporting(
         threads,
         steps: &steps,
     };
-    let results = cases(&job, &a.compare, mesh, densities);
+    let results = if design.cases.len() > 1 {
+        load_cases(&job, &a.compare, mesh, densities)
+    } else {
+        cases(&job, &a.compare, mesh, densities)
+    };
     steps.finish();
     results.map(Some)
+}
+
+/// Several load cases: each analysed on its own (its loads only, every comparison), and
+/// the worst one's figures and solution on top.
+fn load_cases(
+    job: &Job,
+    compare: &[Compare],
+    mesh: &Mesh,
+    densities: Option<&[f64]>,
+) -> Result<(Results, Solution), Vec<Diagnostic>> {
+    let mut all = std::collections::BTreeMap::new();
+    let mut worst: Option<(Results, Solution)> = None;
+    for (c, case) in job.design.cases.iter().enumerate() {
+        let mut design = job.design.clone();
+        design.loads.retain(|l| l.case == c);
+        let case_job = Job {
+            design: &design,
+            ..*job
+        };
+        let (r, sol) = cases(&case_job, compare, mesh, densities)?;
+        let worse = worst.as_ref().is_none_or(|(w, _)| {
+            r.case.max_displacement_mm > w.case.max_displacement_mm
+        });
+        all.insert(case.name.clone(), r.clone());
+        if worse {
+            worst = Some((r, sol));
+        }
+    }
+    let (mut top, sol) = worst.expect("a design with loads has a case");
+    top.cases = Some(all);
+    Ok((top, sol))
 }
 
 /// The lattice's case, then each comparison in `compare`.
@@ -369,13 +471,13 @@ fn cases(
     let (_, reference) = reference_volume(design);
     let volume = mesh.signed_volume();
     job.steps.case("lattice", false);
-    let main = analyze_case(
+    let main = analyze_estimated(
         design,
         mesh,
         job.resolution,
-        DEFAULT_MODEL,
         job.threads,
         job.steps,
+        "lattice, refined",
     )
     .map_err(|d| vec![d])?;
     let fgl_u = main.results.max_displacement_mm;
@@ -385,6 +487,7 @@ fn cases(
         case: main.results.clone(),
         uniform: None,
         optimized_uniform: None,
+        cases: None,
     };
     for c in compare {
         match c {
@@ -395,7 +498,7 @@ fn cases(
                     .map(|k| *k != VoxelKind::Void)
                     .collect();
                 job.steps.case("uniform", true);
-                results.uniform = Some(comparison(job, &cells, volume, fgl_u)?);
+                results.uniform = Some(comparison(job, "uniform, refined", &cells, volume, fgl_u)?);
             }
             Compare::OptimizedUniform => {
                 let Some(rho) = densities else {
@@ -407,7 +510,13 @@ fn cases(
                 };
                 let cells = optimized_topology(design, rho);
                 job.steps.case("optimized_uniform", true);
-                results.optimized_uniform = Some(comparison(job, &cells, volume, fgl_u)?);
+                results.optimized_uniform = Some(comparison(
+                    job,
+                    "optimized_uniform, refined",
+                    &cells,
+                    volume,
+                    fgl_u,
+                )?);
             }
         }
     }

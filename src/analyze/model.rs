@@ -21,7 +21,7 @@
 //! an error, since no support carries it.
 
 use crate::diag::Diagnostic;
-use crate::fem::{self, Components, SolveOptions, SolveStats, Solver};
+use crate::fem::{self, Components, Element, SolveOptions, SolveStats, Solver};
 use crate::ir::{Dims, Grid, Load, Material, Support};
 use serde::Serialize;
 
@@ -68,6 +68,14 @@ pub const STRESS_MIN_FILL: f64 = 0.5;
 
 /// Percentile of element von Mises stresses reported as a singularity-free summary.
 pub const STRESS_PERCENTILE: f64 = 0.99;
+
+/// The element of the analysis model: the incompatible-modes hexahedron (`fem::hex8i`).
+/// Why: a lattice strut is only 2–4 elements across at the default resolution, and the
+/// trilinear hexahedron locks in bending there (far too stiff); the incompatible modes
+/// bend exactly, at the same solver cost (the condensed element is one 24×24 matrix).
+/// The optimizer keeps `hex8` (it matches top3d). Measured against CalculiX C3D10 in
+/// bench/RESULTS.md (bench/ccx).
+pub const ANALYSIS_ELEMENT: Element = Element::Hex8Incompatible;
 
 /// The fine grid of the FE model: its own voxel grid (the elements) nested in the design
 /// grid.
@@ -144,6 +152,8 @@ pub struct Problem<'a> {
     /// Members of the solver's thread team (`fem::team`; the result does not depend on
     /// it).
     pub threads: usize,
+    /// The element of every fine voxel ([`ANALYSIS_ELEMENT`] in `analyze`).
+    pub element: Element,
 }
 
 /// What the solve of one structure gives. Field names follow LANGUAGE.md §3 `analyze`
@@ -165,6 +175,10 @@ pub struct CaseResults {
     pub max_von_mises_all_mpa: f64,
     /// 99th percentile of the element von Mises stresses (equal-volume elements), MPa.
     pub von_mises_p99_mpa: f64,
+    /// The stress figure compared with the converged reference: the 99th percentile of
+    /// von Mises over the struts' material away from the load and the supports (elements
+    /// outside both zones of `LOAD_ZONE_VOXELS`, weighted by their fill), MPa.
+    pub von_mises_p99_struts_mpa: f64,
     /// Solid fine elements divided by the fine elements inside non-void design voxels: the
     /// volume fraction the FE model actually has (compare with the mesh's).
     pub voxel_volume_fraction: f64,
@@ -179,8 +193,12 @@ pub struct CaseResults {
     pub dofs: usize,
     pub cg_iterations: usize,
     pub relative_residual: f64,
-    /// Wall time of the solver set-up and solve, s.
+    /// Wall time of the solver set-up and solve, s (of both models with an estimate).
     pub solve_s: f64,
+    /// With the refined model: the extrapolation and its error estimate
+    /// (`super::estimate`); the three figures it names above are then extrapolated.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error_estimate: Option<super::estimate::Estimate>,
 }
 
 /// The full field of one solve, for tests and post-processing.
@@ -305,6 +323,7 @@ pub fn solve_fill_reporting(
         })
         .collect();
     let dofs = free_dofs(fine.dims(), &kept, &fixed);
+    let held = held_nodes(&fixed);
     steps.setup();
     let (solver, u, stats) = linear_solve(problem, fixed, &moduli, &force, steps)?;
     // Forces sit only on free DOFs of kept material (the selection was mapped that way,
@@ -323,7 +342,7 @@ pub fn solve_fill_reporting(
         .collect();
     let von_mises = solver.element_von_mises(&u, &full);
     drop(full);
-    let peaks = Peaks::of(fine, &loaded, &u, &von_mises, &kept, &fill);
+    let peaks = Peaks::of(fine, [&loaded, &held], &u, &von_mises, &kept, &fill);
     let solid_count = solid.iter().filter(|s| **s).count();
     let material_volume: f64 = fill.iter().sum();
     let reference = problem.reference_voxels * fine.sub.pow(3);
@@ -335,6 +354,7 @@ pub fn solve_fill_reporting(
             compliance,
             max_von_mises_all_mpa: peaks.von_mises_all,
             von_mises_p99_mpa: peaks.von_mises_p99,
+            von_mises_p99_struts_mpa: peaks.von_mises_p99_struts,
             voxel_volume_fraction: if reference > 0 {
                 material_volume / reference as f64
             } else {
@@ -347,6 +367,7 @@ pub fn solve_fill_reporting(
             cg_iterations: stats.iterations,
             relative_residual: stats.relative_residual,
             solve_s: t0.elapsed().as_secs_f64(),
+            error_estimate: None,
         },
         u,
         von_mises,
@@ -437,6 +458,13 @@ fn nodal_forces(
     Ok((force, loaded))
 }
 
+/// The fine nodes with a fixed DOF, ascending.
+fn held_nodes(fixed: &[bool]) -> Vec<usize> {
+    (0..fixed.len() / 3)
+        .filter(|&n| fixed[3 * n] || fixed[3 * n + 1] || fixed[3 * n + 2])
+        .collect()
+}
+
 /// Free DOFs of the system: the DOFs of nodes of kept elements that no support fixes.
 fn free_dofs(dims: Dims, kept: &[bool], fixed: &[bool]) -> usize {
     let mut touched = vec![false; dims.num_nodes()];
@@ -470,8 +498,15 @@ fn linear_solve(
     };
     let fine = &problem.fine;
     let nu = problem.material.poisson_ratio;
-    let mut solver =
-        Solver::new(fine.dims(), fine.h(), nu, fixed, problem.threads).map_err(fem_err)?;
+    let mut solver = Solver::with_element(
+        fine.dims(),
+        fine.h(),
+        nu,
+        problem.element,
+        fixed,
+        problem.threads,
+    )
+    .map_err(fem_err)?;
     solver.set_moduli(moduli).map_err(fem_err)?;
     let mut u = vec![0.0; force.len()];
     let opts = SolveOptions {
@@ -492,15 +527,17 @@ struct Peaks {
     von_mises: f64,
     von_mises_all: f64,
     von_mises_p99: f64,
+    von_mises_p99_struts: f64,
 }
 
 impl Peaks {
     /// The load zone is the loaded nodes dilated by `LOAD_ZONE_VOXELS` design voxels per
-    /// axis, as a node mask; an element is in it when all eight of its nodes are. Stress
+    /// axis, as a node mask; an element is in it when all eight of its nodes are (the
+    /// support zone likewise from the held nodes, for the struts' percentile). Stress
     /// summaries take kept elements at least `STRESS_MIN_FILL` full.
     fn of(
         fine: &FineGrid,
-        loaded: &[usize],
+        [loaded, held]: [&[usize]; 2],
         u: &[f64],
         von_mises: &[f64],
         kept: &[bool],
@@ -508,6 +545,7 @@ impl Peaks {
     ) -> Peaks {
         let dims = fine.dims();
         let zone_nodes = dilate(dims, loaded, LOAD_ZONE_VOXELS * fine.sub);
+        let support_nodes = dilate(dims, held, LOAD_ZONE_VOXELS * fine.sub);
         let mut displacement_all = 0.0f64;
         let mut displacement = 0.0f64;
         for n in 0..dims.num_nodes() {
@@ -520,17 +558,33 @@ impl Peaks {
         let mut von_mises_all = 0.0f64;
         let mut far = 0.0f64;
         let mut all: Vec<f64> = Vec::new();
+        let mut struts: Vec<(f64, f64)> = Vec::new();
         for e in 0..dims.num_voxels() {
             if kept[e] && fill[e] >= STRESS_MIN_FILL {
                 let s = von_mises[e];
                 von_mises_all = von_mises_all.max(s);
                 let [i, j, k] = dims.voxel_ijk(e);
-                if !dims.voxel_nodes(i, j, k).iter().all(|&n| zone_nodes[n]) {
+                let nodes = dims.voxel_nodes(i, j, k);
+                if !nodes.iter().all(|&n| zone_nodes[n]) {
                     far = far.max(s);
+                    if !nodes.iter().all(|&n| support_nodes[n]) {
+                        struts.push((s, fill[e]));
+                    }
                 }
                 all.push(s);
             }
         }
+        struts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let total: f64 = struts.iter().map(|p| p.1).sum();
+        let mut acc = 0.0;
+        let p99_struts = struts
+            .iter()
+            .find(|p| {
+                acc += p.1;
+                acc >= STRESS_PERCENTILE * total
+            })
+            .or(struts.last())
+            .map_or(0.0, |p| p.0);
         all.sort_by(f64::total_cmp);
         let p99 = all
             .get(((all.len().saturating_sub(1)) as f64 * STRESS_PERCENTILE).round() as usize)
@@ -542,6 +596,7 @@ impl Peaks {
             von_mises: far,
             von_mises_all,
             von_mises_p99: p99,
+            von_mises_p99_struts: p99_struts,
         }
     }
 }

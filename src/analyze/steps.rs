@@ -22,8 +22,12 @@ use std::cell::Cell;
 /// (`SOLVE_TOLERANCE` = 1e-7: 70; a test keeps the two together).
 pub const CG_STEPS: u64 = 70;
 
-/// Steps of a case without lattice builds.
+/// Steps of one solve (voxel model, setup, CG).
 const SOLVE_CASE: u64 = 2 + CG_STEPS;
+
+/// Solves per analysed lattice: the model at `resolution` and the refined one at half of
+/// it (`super::estimate`).
+const SOLVES: u64 = 2;
 
 /// The analysis' plan and where it stands.
 pub struct Steps<'a> {
@@ -35,9 +39,12 @@ pub struct Steps<'a> {
 }
 
 impl<'a> Steps<'a> {
-    /// The plan for the lattice and the comparisons `compare`, reported to `sink`.
-    pub fn new(compare: &[Compare], sink: Option<Sink<'a>>) -> Steps<'a> {
-        let total = SOLVE_CASE + compare.len() as u64 * (MAX_MATCH_BUILDS as u64 + SOLVE_CASE);
+    /// The plan for the lattice and the comparisons `compare`, each for `load_cases`
+    /// load cases and at two resolutions, reported to `sink`.
+    pub fn new(compare: &[Compare], load_cases: usize, sink: Option<Sink<'a>>) -> Steps<'a> {
+        let per_case = SOLVES * SOLVE_CASE
+            + compare.len() as u64 * (MAX_MATCH_BUILDS as u64 + SOLVES * SOLVE_CASE);
+        let total = load_cases.max(1) as u64 * per_case;
         Steps {
             meter: Meter::new(total, sink),
             base: Cell::new(0),
@@ -48,10 +55,11 @@ impl<'a> Steps<'a> {
 
     /// A plan of one case without builds, reporting to nobody.
     pub fn silent() -> Steps<'static> {
-        Steps::new(&[], None)
+        Steps::new(&[], 1, None)
     }
 
-    /// The next case begins: `name`, with lattice builds when it is a comparison.
+    /// The next case begins: `name`, with lattice builds when it is a comparison. (The
+    /// refined solve of a case is a case of its own, without builds.)
     pub fn case(&self, name: &'static str, comparison: bool) {
         if self.case.get() != name {
             self.base
@@ -129,13 +137,15 @@ mod tests {
     fn the_plan_is_counted_to_its_total() {
         let seen = Mutex::new(Vec::new());
         let sink = |d: u64, t: u64, n: &str| seen.lock().unwrap().push((d, t, n.to_string()));
-        let steps = Steps::new(&[Compare::Uniform], Some(&sink));
+        let steps = Steps::new(&[Compare::Uniform], 1, Some(&sink));
         steps.case("lattice", false);
         steps.voxels();
         steps.setup();
         for (it, rel) in [(1, 0.3), (2, 1e-3), (3, 5e-8)] {
             steps.iterated(it, rel);
         }
+        steps.case("lattice, refined", false);
+        steps.voxels();
         steps.case("uniform", true);
         steps.build(0);
         steps.build(1);
@@ -144,7 +154,7 @@ mod tests {
         steps.iterated(1, 0.5);
         steps.finish();
         let seen = seen.into_inner().unwrap();
-        let total = 2 * (2 + CG_STEPS) + MAX_MATCH_BUILDS as u64;
+        let total = 4 * (2 + CG_STEPS) + MAX_MATCH_BUILDS as u64;
         assert!(seen.iter().all(|s| s.1 == total));
         assert!(seen.windows(2).all(|w| w[0].0 <= w[1].0));
         assert_eq!(seen.last().map(|s| s.0), Some(total));
@@ -153,10 +163,11 @@ mod tests {
             at("lattice: CG iteration 3, residual 5.0e-8"),
             Some(2 + CG_STEPS)
         );
-        assert_eq!(at("uniform: lattice build 2"), Some(2 + CG_STEPS + 1));
+        assert_eq!(at("lattice, refined: voxel model"), Some(2 + CG_STEPS));
+        assert_eq!(at("uniform: lattice build 2"), Some(2 * (2 + CG_STEPS) + 1));
         assert_eq!(
             at("uniform: voxel model"),
-            Some(2 + CG_STEPS + MAX_MATCH_BUILDS as u64)
+            Some(2 * (2 + CG_STEPS) + MAX_MATCH_BUILDS as u64)
         );
     }
 }

@@ -472,6 +472,14 @@ fn analyze_lines(s: &mut String, a: &serde_json::Value, fgl_fraction: Option<f64
         head.push_str(&format!(" ({n} elements of {h} mm)"));
     }
     let _ = writeln!(s, "  analyze          {head}");
+    if let Some(line) = estimate_line(a) {
+        let _ = writeln!(s, "    error estimate   {line}");
+    }
+    if let Some(cases) = a.get("cases").and_then(serde_json::Value::as_object) {
+        for (name, c) in cases {
+            let _ = writeln!(s, "    case {name:<13} {}", figures(c));
+        }
+    }
     for key in ["uniform", "optimized_uniform"] {
         let Some(c) = a.get(key) else { continue };
         let mut line = figures(c);
@@ -486,6 +494,32 @@ fn analyze_lines(s: &mut String, a: &serde_json::Value, fgl_fraction: Option<f64
             let _ = writeln!(s, "  WARNING          {}", unmatched(key, c, fgl_fraction));
         }
     }
+}
+
+/// The analysis' own error estimate (`analyze::estimate`), in one line; `None` without
+/// one.
+fn estimate_line(a: &serde_json::Value) -> Option<String> {
+    let e = a.get("error_estimate")?;
+    let pct = |key: &str| {
+        let x = e.get(key)?;
+        let r = num(x, "relative_error")?;
+        let trusted = x.get("monotone") == Some(&serde_json::Value::Bool(true));
+        Some(format!(
+            "±{:.1} %{}",
+            100.0 * r,
+            if trusted { "" } else { " (not converging)" }
+        ))
+    };
+    Some(format!(
+        "max displacement {}, compliance {}, p99 von Mises of the struts {:.2} MPa {} \
+         (extrapolated from {} and {} mm elements)",
+        pct("max_displacement")?,
+        pct("compliance")?,
+        num(a, "von_mises_p99_struts_mpa")?,
+        pct("von_mises_p99_struts")?,
+        num(a, "element_size_mm")?,
+        num(e, "refined_element_size_mm")?
+    ))
 }
 
 /// Why a comparison is not at equal volume, in one sentence.

@@ -4,6 +4,8 @@
 //! What is where:
 //! * `hex8` — the 8-node hexahedron of a cube voxel: exact unit stiffness, centre strain,
 //!   stress, von Mises.
+//! * `hex8i` — the incompatible-modes hexahedron (Wilson–Taylor, C3D8I) condensed to the
+//!   same 24×24 form: the analysis element (bends without locking).
 //! * `grid` — the numbering of a level (`crate::ir::Dims`) and its coarsening, the 1D
 //!   trilinear transfer weights, and `Soa`, the solver's vector layout (by node row, x/y/z
 //!   components in separate runs, padded to whole blocks of lanes).
@@ -42,6 +44,7 @@ mod cg;
 mod dense;
 pub mod grid;
 pub mod hex8;
+pub mod hex8i;
 pub mod kernel;
 mod multigrid;
 mod operator;
@@ -50,5 +53,5 @@ pub mod solver;
 pub mod stability;
 pub mod team;
 
-pub use solver::{FemError, SolveOptions, SolveStats, Solver};
+pub use solver::{Element, FemError, SolveOptions, SolveStats, Solver};
 pub use stability::{check_supported, face_components, Components, Unsupported};

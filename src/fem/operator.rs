@@ -14,7 +14,7 @@
 //!   f32 kept at f32's smallest normal (it is material in the f64 operator).
 
 use super::grid::{Dims, Soa};
-use super::hex8::{self, ElementMatrix};
+use super::hex8::ElementMatrix;
 use super::kernel::{self, Matrix, Scalar};
 use super::team::Team;
 use super::FemError;
@@ -43,9 +43,10 @@ pub(crate) struct FineOperator {
 }
 
 impl FineOperator {
-    /// The operator before any modulus is set (every DOF inactive).
-    pub fn new(dims: Dims, h: f64, nu: f64, fixed: Vec<bool>) -> FineOperator {
-        let ke = Box::new(hex8::unit_stiffness(nu));
+    /// The operator before any modulus is set (every DOF inactive), for the element whose
+    /// unit-cube stiffness at E = 1 is `ke` (`hex8` or `hex8i`).
+    pub fn new(dims: Dims, h: f64, ke: ElementMatrix, fixed: Vec<bool>) -> FineOperator {
+        let ke = Box::new(ke);
         let ke32 = Box::new(ke.map(|row| row.map(|v| v as f32)));
         let lay = Soa::new(dims);
         FineOperator {

@@ -89,6 +89,26 @@ impl std::fmt::Display for FemError {
     }
 }
 
+/// The element every voxel of a [`Solver`] is: both are exact 24×24 matrices on the
+/// voxel's corners, scaled by `E·h` per voxel, so the solver treats them alike.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Element {
+    /// The trilinear hexahedron (`hex8`; the optimizer's, as in top3d).
+    Hex8,
+    /// The incompatible-modes hexahedron, condensed (`hex8i`; the analysis element).
+    Hex8Incompatible,
+}
+
+impl Element {
+    /// The element's unit-cube stiffness at E = 1.
+    pub fn unit_stiffness(self, nu: f64) -> hex8::ElementMatrix {
+        match self {
+            Element::Hex8 => hex8::unit_stiffness(nu),
+            Element::Hex8Incompatible => super::hex8i::unit_stiffness(nu),
+        }
+    }
+}
+
 /// Linear elasticity on a voxel grid with cube voxels of edge `h`, one isotropic
 /// material scaled per voxel, and fixed DOFs. Build once per structure with [`Solver::new`],
 /// then [`Solver::set_moduli`] for each modulus field and [`Solver::solve`] per load.
@@ -112,6 +132,18 @@ impl Solver {
         fixed: Vec<bool>,
         threads: usize,
     ) -> Result<Solver, FemError> {
+        Solver::with_element(dims, h, nu, Element::Hex8, fixed, threads)
+    }
+
+    /// [`Solver::new`] with every voxel the given `element`.
+    pub fn with_element(
+        dims: Dims,
+        h: f64,
+        nu: f64,
+        element: Element,
+        fixed: Vec<bool>,
+        threads: usize,
+    ) -> Result<Solver, FemError> {
         if dims.n.contains(&0) {
             return Err(FemError::BadInput {
                 detail: "the grid has no voxels".into(),
@@ -131,7 +163,7 @@ impl Solver {
                 detail: format!("voxel edge {h} or Poisson ratio {nu} out of range"),
             });
         }
-        let op = FineOperator::new(dims, h, nu, fixed);
+        let op = FineOperator::new(dims, h, element.unit_stiffness(nu), fixed);
         let mg = Hierarchy::new(&op);
         Ok(Solver {
             op,
@@ -292,7 +324,9 @@ impl Solver {
             .collect()
     }
 
-    /// Per voxel, the von Mises stress at its centre for the given moduli.
+    /// Per voxel, the von Mises stress at its centre for the given moduli (the centre
+    /// strain of both elements is `hex8::centre_strain`: the incompatible modes add none
+    /// there).
     pub fn element_von_mises(&self, u: &[f64], moduli: &[f64]) -> Vec<f64> {
         let dims = self.op.dims;
         (0..dims.num_voxels())

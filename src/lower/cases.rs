@@ -159,32 +159,4 @@ impl Lowerer {
         }
         self.err(d);
     }
-
-    /// The lattice analysis (`analyze`) solves one elastic problem: with several load
-    /// cases it would have to solve and report each (`analyze.cases`), which fglc does not
-    /// do yet, so such a spec is refused rather than analysed with the cases' loads added.
-    pub(super) fn analyze_one_case(&mut self, analyze: &ast::Block, cases: &[Case]) {
-        if cases.len() <= 1 {
-            return;
-        }
-        let names: Vec<&str> = cases.iter().map(|c| c.name.as_str()).collect();
-        self.err(
-            Diagnostic::error(
-                "fgl::lower::analyze_several_cases",
-                format!(
-                    "`analyze` checks one load case, and this design has {}: {}",
-                    cases.len(),
-                    list_all(&names)
-                ),
-            )
-            .with_label(
-                analyze.kind.span,
-                "the lattice analysis of several load cases is not supported",
-            )
-            .with_help(
-                "the optimizer handles the cases; remove `analyze`, or analyze each case in a \
-                 copy of the spec whose loads are that case's only",
-            ),
-        );
-    }
 }

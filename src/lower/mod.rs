@@ -192,9 +192,6 @@ impl Lowerer {
             }
         }
         let (loads, cases) = loads?;
-        if let Some(a) = top.single.get("analyze") {
-            self.analyze_one_case(a, &cases);
-        }
         Some(Design {
             name: spec.name.name.clone(),
             grid: self.grid?,
