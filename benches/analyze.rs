@@ -589,7 +589,9 @@ fn ccx(spec: &str, divs: &[f64]) {
         meshes.iter().rev().find_map(|m| m.get(key)?.as_f64())
     };
     let err = |v: f64, key: &str| {
-        finest(key).map_or("–".to_string(), |r| format!("{:+.2} %", 100.0 * (v / r - 1.0)))
+        finest(key).map_or("–".to_string(), |r| {
+            format!("{:+.2} %", 100.0 * (v / r - 1.0))
+        })
     };
     println!("load average at start {}", load_average_line());
     println!(
@@ -600,7 +602,10 @@ fn ccx(spec: &str, divs: &[f64]) {
     );
     println!("| element | resolution | free DOFs | CG | max disp mm | err | compliance | err | p99 struts MPa | err | wall s | CPU s |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
-    for element in [fglc::fem::Element::Hex8, fglc::fem::Element::Hex8Incompatible] {
+    for element in [
+        fglc::fem::Element::Hex8,
+        fglc::fem::Element::Hex8Incompatible,
+    ] {
         for &div in divs {
             let (t, c0) = (Instant::now(), cpu_seconds());
             let res = f.design.grid.voxel / div;

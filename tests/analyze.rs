@@ -716,7 +716,11 @@ fn default_analysis_matches_the_calculix_references_within_its_estimate() {
             dir.path().to_str().unwrap(),
             "--quiet",
         ]);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let report: serde_json::Value = serde_json::from_str(
             &std::fs::read_to_string(dir.path().join(format!("{name}.report.json"))).unwrap(),
         )
@@ -731,7 +735,9 @@ fn default_analysis_matches_the_calculix_references_within_its_estimate() {
             let error = ours / truth - 1.0;
             let e = &a["error_estimate"][est];
             let estimate = e["relative_error"].as_f64().unwrap();
-            eprintln!("{name} {key}: {ours:.5} vs {truth:.5}: {error:+.4}, estimate ±{estimate:.4}");
+            eprintln!(
+                "{name} {key}: {ours:.5} vs {truth:.5}: {error:+.4}, estimate ±{estimate:.4}"
+            );
             assert_eq!(e["monotone"], serde_json::Value::Bool(true), "{name} {key}");
             assert!(error.abs() <= bound, "{name} {key}: error {error:+.4}");
             assert!(
@@ -769,11 +775,14 @@ fn analyze_reports_each_load_case_and_the_worst_on_top() {
         dir.path().to_str().unwrap(),
     ]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
-    let report: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(dir.path().join("two.report.json")).unwrap(),
-    )
-    .unwrap();
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("two.report.json")).unwrap())
+            .unwrap();
     let a = &report["analyze"];
     let cases = a["cases"].as_object().expect("analyze.cases");
     assert_eq!(cases.keys().collect::<Vec<_>>(), ["bending", "tension"]);

@@ -322,6 +322,25 @@ def extrapolate(rows, key):
     return f[key] + (f[key] - c[key]) / (ratio - 1.0)
 
 
+def write_results(sv, report, rows):
+    """bench/ccx/results/<design>.json with the rows so far (rewritten after each mesh, so
+    a stopped series keeps its finished meshes)."""
+    out = dict(design=sv["design"], spec=os.path.relpath(ARGS.spec, ROOT),
+               mesh_volume_mm3=report["mesh"]["volume_mm3"],
+               mesh_triangles=report["mesh"]["triangles"],
+               youngs_modulus_mpa=sv["E"], poisson_ratio=sv["nu"], force_n=sv["force"],
+               meshes=rows,
+               extrapolated={k: extrapolate(rows, k) for k in
+                             ("max_displacement_mm", "compliance",
+                              "von_mises_p99_struts_mpa")})
+    os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
+    path = os.path.join(HERE, "results", sv["design"] + ".json")
+    with open(path, "w") as f:
+        json.dump(out, f, indent=1, sort_keys=True)
+        f.write("\n")
+    return path
+
+
 def main():
     global ARGS
     ap = argparse.ArgumentParser()
@@ -358,19 +377,9 @@ def main():
             level, a, row["tets"], row["dofs"], row["max_displacement_mm"], row["compliance"],
             row["von_mises_p99_struts_mpa"], row["ccx_wall_s"], row["ccx_cpu_s"],
             row["ccx_peak_rss_mb"]), flush=True)
-    out = dict(design=sv["design"], spec=os.path.relpath(ARGS.spec, ROOT),
-               mesh_volume_mm3=report["mesh"]["volume_mm3"],
-               mesh_triangles=report["mesh"]["triangles"],
-               youngs_modulus_mpa=sv["E"], poisson_ratio=sv["nu"], force_n=sv["force"],
-               meshes=rows,
-               extrapolated={k: extrapolate(rows, k) for k in
-                             ("max_displacement_mm", "compliance",
-                              "von_mises_p99_struts_mpa")})
-    os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
-    path = os.path.join(HERE, "results", sv["design"] + ".json")
-    with open(path, "w") as f:
-        json.dump(out, f, indent=1, sort_keys=True)
-        f.write("\n")
+        path = write_results(sv, report, rows)
+    path = write_results(sv, report, rows)
+    out = json.load(open(path))
     print("extrapolated (dofs^-2/3 on the two finest):", json.dumps(out["extrapolated"]))
     print("wrote", os.path.relpath(path, ROOT))
     if not ARGS.keep:

@@ -27,9 +27,9 @@ pub const ORDER: f64 = 1.75;
 pub const ORDER_RANGE: [f64; 2] = [1.5, 2.0];
 
 /// The range of orders the stress percentile's estimate covers: it converges more slowly
-/// (its observed order from voxel/10 over /20 to /40 is about 1 on the reference lattices,
-/// bench/RESULTS.md), so its estimate spans first to second order.
-pub const STRESS_ORDER_RANGE: [f64; 2] = [1.0, 2.0];
+/// (its observed order from voxel/10 over /20 to /40 is 0.92 on the uniform reference
+/// lattice, bench/RESULTS.md), so its estimate spans that order to second order.
+pub const STRESS_ORDER_RANGE: [f64; 2] = [0.9, 2.0];
 
 /// One figure at both resolutions and extrapolated.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]

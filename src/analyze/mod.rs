@@ -156,7 +156,14 @@ pub fn analyze_mesh_with(
     model: Model,
     threads: usize,
 ) -> Result<Solution, Diagnostic> {
-    analyze_mesh_element(design, mesh, resolution, model, model::ANALYSIS_ELEMENT, threads)
+    analyze_mesh_element(
+        design,
+        mesh,
+        resolution,
+        model,
+        model::ANALYSIS_ELEMENT,
+        threads,
+    )
 }
 
 /// [`analyze_mesh_with`] with a chosen element (the benchmark compares `hex8` with the
@@ -187,7 +194,15 @@ fn analyze_estimated(
     refined: &'static str,
 ) -> Result<Solution, Diagnostic> {
     let element = model::ANALYSIS_ELEMENT;
-    let mut sol = analyze_case(design, mesh, resolution, DEFAULT_MODEL, element, threads, steps)?;
+    let mut sol = analyze_case(
+        design,
+        mesh,
+        resolution,
+        DEFAULT_MODEL,
+        element,
+        threads,
+        steps,
+    )?;
     let sub = FineGrid::new(&design.grid, resolution)?.sub;
     let half = design.grid.voxel / (2 * sub) as f64;
     if FineGrid::new(&design.grid, half).is_err() {
@@ -447,9 +462,9 @@ fn load_cases(
             ..*job
         };
         let (r, sol) = cases(&case_job, compare, mesh, densities)?;
-        let worse = worst.as_ref().is_none_or(|(w, _)| {
-            r.case.max_displacement_mm > w.case.max_displacement_mm
-        });
+        let worse = worst
+            .as_ref()
+            .is_none_or(|(w, _)| r.case.max_displacement_mm > w.case.max_displacement_mm);
         all.insert(case.name.clone(), r.clone());
         if worse {
             worst = Some((r, sol));

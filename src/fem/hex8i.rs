@@ -174,7 +174,13 @@ mod tests {
             assert!(f.iter().all(|v| v.abs() < 1e-12), "{f:?}");
         }
         // A linear field (constant strain) excites no internal mode: same forces as hex8.
-        let lin = nodal(|p| [0.3 * p[0] + 0.1 * p[1], -0.2 * p[2], 0.05 * p[0] + 0.4 * p[2]]);
+        let lin = nodal(|p| {
+            [
+                0.3 * p[0] + 0.1 * p[1],
+                -0.2 * p[2],
+                0.05 * p[0] + 0.4 * p[2],
+            ]
+        });
         let (f, f8) = (apply(&k, &lin), apply(&k8, &lin));
         for (a, b) in f.iter().zip(&f8) {
             assert!((a - b).abs() < 1e-12, "{a} vs {b}");
