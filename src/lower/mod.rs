@@ -259,9 +259,6 @@ impl Lowerer {
             }
         }
         let (loads, cases) = loads?;
-        if let Some(a) = top.single.get("analyze") {
-            self.analyze_one_case(a, &cases);
-        }
         let part = self.part(lattice.as_ref());
         if let (Some(l), Some(grid)) = (&lattice, self.grid) {
             self.skin_fits(l, grid);
