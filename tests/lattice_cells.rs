@@ -119,6 +119,60 @@ fn graded_lattices_are_closed_verified_and_hit_their_targets() {
     }
 }
 
+/// Issue 18 follow-up: where cells clamped at the map's largest diameter meet a thinner
+/// one, a corner node (mean of its cells) is fatter than a bond it shares with the thin
+/// cell and needs nearly all of its half strut; the taper from the node's rows to the
+/// joint's rows was squeezed into the clearance and the print tolerance's coarse rings
+/// folded it (172° on this grid, the sliver of FCC's example 1). The joint now leaves the
+/// node room for a gentle taper: the largest crease off the box planes is the uniform
+/// lattice's at this tolerance (the node's coarse facets), and the mesh verifies.
+#[test]
+fn clamped_cells_beside_thin_ones_have_no_folded_taper() {
+    let g = grid(2, 2, 1);
+    let tol = 0.05;
+    let kind = CellType::Fcc;
+    let m = VolumeFractionMap::for_cell(kind, 1.0, 8, tol).expect("map");
+    let grade_at = |f: &[Option<f64>]| {
+        grade::grade_fractions(&g, f, m.vf_range(), &|x| m.diameter(x).ok()).expect("grades")
+    };
+    let p = LatticeParams {
+        tolerance: tol,
+        ..params(kind, Trim::Boundary)
+    };
+    let off_box_crease = |a: &Assembly| {
+        let size = g.size();
+        let on_box = |v: u32| {
+            let q = a.mesh.positions[v as usize];
+            (0..3).any(|k| q[k].abs() < 1e-9 || (q[k] - size[k]).abs() < 1e-9)
+        };
+        let mut cut = Vec::new();
+        for t in &a.mesh.triangles {
+            for k in 0..3 {
+                let e = [t[k], t[(k + 1) % 3]];
+                if on_box(e[0]) || on_box(e[1]) {
+                    cut.push(e);
+                }
+            }
+        }
+        fglc::cell::max_crease_deg(&a.mesh, &cut)
+    };
+    let build_at = |f: &[Option<f64>]| {
+        assemble::assemble(&g, &grade_at(f), &p, &|_| {}).unwrap_or_else(|e| panic!("{e:?}"))
+    };
+    let uniform = off_box_crease(&build_at(&[Some(0.448); 4]));
+    // Three cells clamped at the largest diameter, one just under it (example 1's corner
+    // at (11, 9, 1)).
+    let a = build_at(&[Some(0.9), Some(0.9), Some(0.9), Some(0.448)]);
+    assert_valid(kind, &a);
+    let graded = off_box_crease(&a);
+    let all = fglc::verify::verify(&a.mesh, None).verify.max_crease_deg;
+    eprintln!("fcc 2x2x1 clamped: off-box crease {graded:.2}° (uniform {uniform:.2}°), verifier {all:.2}°");
+    assert!(graded <= uniform + 1e-6, "{graded} vs uniform {uniform}");
+    assert!(graded < 110.0, "{graded}");
+    // The verifier's figure is the box cut's edge now, not a fold.
+    assert!(all < 120.0, "{all}");
+}
+
 #[test]
 fn uniform_lattices_hit_the_map() {
     let g = grid(2, 2, 2);

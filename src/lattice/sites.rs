@@ -207,8 +207,10 @@ impl Plan {
     /// Stub lengths and joint points, from each node's layout (cached per direction set).
     fn place_joints(&mut self) -> Result<(), Diagnostic> {
         let mut layouts: BTreeMap<Vec<Site>, node::Layout> = BTreeMap::new();
-        // Per bond, the room its first and second node need (skeleton lengths, mm).
+        // Per bond, the room its first and second node need (skeleton lengths, mm), and
+        // the room they want: the need plus `taper_room`.
         let mut need = vec![[f64::NAN; 2]; self.bonds.len()];
+        let mut want = vec![[f64::NAN; 2]; self.bonds.len()];
         for n in &mut self.nodes {
             let dirs: Vec<Site> = n.struts.iter().map(|s| s.0).collect();
             if !layouts.contains_key(&dirs) {
@@ -223,8 +225,9 @@ impl Plan {
                     End::Joint(b) => {
                         let bond = &self.bonds[*b];
                         let side = usize::from(bond.a != n.site);
-                        need[*b][side] =
-                            lay.min_joint_length(i, n.diameter, joint_spacing(bond.diameter));
+                        let min = lay.min_joint_length(i, n.diameter, joint_spacing(bond.diameter));
+                        need[*b][side] = min;
+                        want[*b][side] = min + taper_room(n.diameter, bond.diameter);
                     }
                     End::Stub(len) => {
                         *len = lay.min_cap_length(i, n.diameter) * (1.0 + STUB_MARGIN);
@@ -239,7 +242,13 @@ impl Plan {
             if !(na.is_finite() && nb.is_finite()) {
                 return Err(internal("a bond without its two nodes"));
             }
-            let t = if na <= 0.5 * len && nb <= 0.5 * len {
+            let [wa, wb] = want[b];
+            let t = if wa <= 0.5 * len && wb <= 0.5 * len {
+                0.5
+            } else if wa + wb < len {
+                (wa + 0.5 * (len - wa - wb)) / len
+            } else if na <= 0.5 * len && nb <= 0.5 * len {
+                // No room for both tapers: as without them.
                 0.5
             } else if na + nb < len {
                 (na + 0.5 * (len - na - nb)) / len
@@ -303,6 +312,24 @@ impl Plan {
     pub fn nodes(&self) -> usize {
         self.nodes.len()
     }
+}
+
+/// Room for a node's taper, per unit of `|D_node − D_bond|` (`taper_room`).
+const TAPER_ROOM: f64 = 3.0;
+
+/// Extra room a node wants on a joint strut beyond its bare need
+/// (`node::Layout::min_joint_length`) when its diameter differs from the bond's: the tube
+/// tapers from the node's rows (row 3, node diameter) to the joint's middle row (row 2, the
+/// bond's diameter), and at the bare need those rows are only the clearance and the twist
+/// room apart along the strut — a radius step over almost no length, which the
+/// tessellation's zipper between the nearly coincident rings folds into a sliver. With
+/// `TAPER_ROOM · |D_node − D_bond|` more, row 2 lies at least `3 |ΔD| / 2 = 3 |Δr|` past
+/// row 3 (row 2 is midway between row 3 and row 1), so the control polygon's taper is at
+/// most atan(1/3) ≈ 18° to the axis. Zero in a uniform lattice, so the volume-fraction
+/// map's lattice keeps its joints at the bond midpoints. A bond too short for both wants
+/// falls back to the bare needs (`place_joints`).
+fn taper_room(node_diameter: f64, bond_diameter: f64) -> f64 {
+    TAPER_ROOM * (node_diameter - bond_diameter).abs()
 }
 
 /// The full direction set of the site class of `site` (the class whose local site has the
