@@ -40,8 +40,10 @@
 //!   cores — the team runs solo for a while (doubling up to [`SOLO_MAX`]) and then tries
 //!   again. The state lives in a [`Pace`] that outlives a team (a `Solver` keeps one), so
 //!   the next solver call starts from what the last one learnt.
-//! * Never more members than the machine's cores ([`team_size`]): spinning members that
-//!   outnumber the cores wait for each other's time slices.
+//! * Never more members than the cores the machine can give ([`team_size`]): the cores
+//!   less the other runnable tasks at the solver call. Spinning members that outnumber
+//!   the free cores wait for each other's time slices, and a helper kept off a core by
+//!   other work holds up the job it claimed.
 
 use std::cell::{Cell, UnsafeCell};
 use std::marker::PhantomData;
@@ -73,12 +75,31 @@ const WINDOW: u32 = 64;
 /// A loss this large ends the window early.
 const LOSS_LIMIT: Duration = Duration::from_millis(1);
 
-/// The team size for a thread budget: never more than the machine's cores (spinning
-/// members beyond them wait for each other's time slices; bench/RESULTS.md) nor
-/// [`MAX_TEAM`]. The size changes no result.
+/// The team size for a thread budget: never more than the cores the machine can give
+/// now ([`free_cores`]: spinning members beyond them wait for each other's time slices,
+/// and a helper that other work keeps off a core holds up every job it has claimed;
+/// bench/RESULTS.md) nor [`MAX_TEAM`]. Asked at every solver call, so a team follows the
+/// machine's load. The size changes no result.
 pub fn team_size(threads: usize) -> usize {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    threads.min(cores).clamp(1, MAX_TEAM)
+    threads.min(free_cores(cores)).clamp(1, MAX_TEAM)
+}
+
+/// Cores not taken by other work at this moment: `cores` less the other runnable tasks
+/// (the kernel's count of runnable tasks, the fourth field of `/proc/loadavg`, counts the
+/// caller too). At least 1; all `cores` where the count cannot be read. Like
+/// `available_parallelism` (which reads the CPU set), this asks the machine, not an input.
+fn free_cores(cores: usize) -> usize {
+    let runnable = std::fs::read_to_string("/proc/loadavg").ok().and_then(|s| {
+        s.split_whitespace()
+            .nth(3)
+            .and_then(|f| f.split('/').next())
+            .and_then(|n| n.parse::<usize>().ok())
+    });
+    match runnable {
+        Some(r) => cores.saturating_sub(r.saturating_sub(1)).max(1),
+        None => cores,
+    }
 }
 
 /// What the caller has learnt about whether its helpers pay; kept between teams.
