@@ -85,20 +85,33 @@ pub fn team_size(threads: usize) -> usize {
     threads.min(free_cores(cores)).clamp(1, MAX_TEAM)
 }
 
-/// Cores not taken by other work at this moment: `cores` less the other runnable tasks
-/// (the kernel's count of runnable tasks, the fourth field of `/proc/loadavg`, counts the
-/// caller too). At least 1; all `cores` where the count cannot be read. Like
-/// `available_parallelism` (which reads the CPU set), this asks the machine, not an input.
+/// Cores not taken by other work at this moment: `cores` less the runnable tasks of other
+/// processes — the kernel's count of runnable tasks (the fourth field of `/proc/loadavg`)
+/// less this process's own runnable threads (state `R` in `/proc/self/task/*/stat`: the
+/// caller, and pool workers still spinning after their last job, are not other work). At
+/// least 1; all `cores` where the counts cannot be read. Like `available_parallelism`
+/// (which reads the CPU set), this asks the machine, not an input.
 fn free_cores(cores: usize) -> usize {
-    let runnable = std::fs::read_to_string("/proc/loadavg").ok().and_then(|s| {
+    let total = std::fs::read_to_string("/proc/loadavg").ok().and_then(|s| {
         s.split_whitespace()
             .nth(3)
             .and_then(|f| f.split('/').next())
             .and_then(|n| n.parse::<usize>().ok())
     });
-    match runnable {
-        Some(r) => cores.saturating_sub(r.saturating_sub(1)).max(1),
-        None => cores,
+    let own = std::fs::read_dir("/proc/self/task").ok().map(|tasks| {
+        tasks
+            .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("stat")).ok())
+            .filter(|stat| {
+                // The state follows the command name, which is in parentheses.
+                stat.rfind(')')
+                    .and_then(|i| stat[i + 1..].split_whitespace().next())
+                    .is_some_and(|state| state == "R")
+            })
+            .count()
+    });
+    match (total, own) {
+        (Some(t), Some(o)) => cores.saturating_sub(t.saturating_sub(o.max(1))).max(1),
+        _ => cores,
     }
 }
 
