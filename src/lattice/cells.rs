@@ -101,21 +101,29 @@ fn voxels_of(design: &Design, c: usize) -> impl Iterator<Item = usize> + '_ {
 /// voxels, 0 for a void cell.
 pub fn cell_densities(design: &Design, cells: &Design, rho: &[f64]) -> Vec<f64> {
     (0..cells.grid.num_voxels())
-        .map(|c| {
-            let (mut sum, mut n) = (0.0, 0usize);
-            for v in voxels_of(design, c) {
-                if design.voxels[v] != VoxelKind::Void {
-                    sum += rho[v];
-                    n += 1;
-                }
-            }
-            if n == 0 {
-                0.0
-            } else {
-                sum / n as f64
-            }
-        })
+        .map(|c| mean_over_non_void(design, rho, voxels_of(design, c)))
         .collect()
+}
+
+/// The mean of `rho` over the non-void voxels of `design` among `voxels` (summed in the
+/// order given), 0 when there are none.
+pub fn mean_over_non_void(
+    design: &Design,
+    rho: &[f64],
+    voxels: impl IntoIterator<Item = usize>,
+) -> f64 {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for v in voxels {
+        if design.voxels[v] != VoxelKind::Void {
+            sum += rho[v];
+            n += 1;
+        }
+    }
+    if n == 0 {
+        0.0
+    } else {
+        sum / n as f64
+    }
 }
 
 /// Per voxel of `design`, the value of its cell in `per_cell` (a field of the cell grid

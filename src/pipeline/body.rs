@@ -93,31 +93,20 @@ fn lattice_densities(lattice: &Design, kinds: &[VoxelKind], rho: &[f64]) -> Vec<
                 return rho[v];
             }
             let [i, j, k] = d.voxel_ijk(v).map(|x| x as i64);
-            let (mut sum, mut n) = (0.0, 0usize);
-            for dk in -1..=1i64 {
-                for dj in -1..=1i64 {
-                    for di in -1..=1i64 {
-                        let (a, b, c) = (i + di, j + dj, k + dk);
-                        if a < 0 || b < 0 || c < 0 {
-                            continue;
-                        }
-                        let (a, b, c) = (a as usize, b as usize, c as usize);
-                        if a >= g.nx || b >= g.ny || c >= g.nz {
-                            continue;
-                        }
-                        let w = d.voxel(a, b, c);
-                        if lattice.voxels[w] != VoxelKind::Void {
-                            sum += rho[w];
-                            n += 1;
-                        }
-                    }
-                }
-            }
-            if n == 0 {
-                0.0
-            } else {
-                sum / n as f64
-            }
+            let inside = |a: i64, n: usize| (0..n as i64).contains(&a).then_some(a as usize);
+            // The 27 neighbours (itself included) in dk, dj, di order.
+            let neighbours = (-1..=1i64).flat_map(move |dk| {
+                (-1..=1i64).flat_map(move |dj| {
+                    (-1..=1i64).filter_map(move |di| {
+                        Some(d.voxel(
+                            inside(i + di, g.nx)?,
+                            inside(j + dj, g.ny)?,
+                            inside(k + dk, g.nz)?,
+                        ))
+                    })
+                })
+            });
+            crate::lattice::cells::mean_over_non_void(lattice, rho, neighbours)
         })
         .collect()
 }
