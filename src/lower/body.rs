@@ -2,7 +2,7 @@
 //! the grid it implies without `size`, its design voxels by exact winding number, the
 //! `cylinder` and `mesh` region shapes, and moving spec coordinates into the grid's frame.
 
-use super::domain::{Columns, Region, MAX_VOXELS, WHOLE_VOXELS_REL_TOL};
+use super::domain::{Columns, GridTooLarge, Region, MAX_VOXELS, WHOLE_VOXELS_REL_TOL};
 use super::table::BODY;
 use super::values::{num, Dim};
 use super::Lowerer;
@@ -66,27 +66,10 @@ impl Lowerer {
             total *= k;
             n[axis] = k.min(MAX_VOXELS as f64) as usize;
         }
-        if total > MAX_VOXELS as f64 {
-            self.err(
-                Diagnostic::error(
-                    "fgl::lower::grid_too_large",
-                    format!(
-                        "the body's box holds about {total:.3e} voxels; fglc handles at most {MAX_VOXELS} (50 million)"
-                    ),
-                )
-                .with_label(span, "too many voxels for this body and voxel")
-                .with_help("use a larger `voxel`"),
-            );
+        if self.too_many_voxels(total, GridTooLarge::BODY, span) {
             return None;
         }
-        let grid = Grid {
-            nx: n[0],
-            ny: n[1],
-            nz: n[2],
-            voxel: h,
-        };
-        self.kinds = vec![VoxelKind::Design; grid.num_voxels()];
-        Some(grid)
+        Some(self.all_design(n, h))
     }
 
     /// The body's voxels: design where the centre is inside the body or on its surface

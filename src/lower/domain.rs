@@ -104,6 +104,26 @@ fn centre_range(lo: f64, hi: f64, h: f64, n: usize) -> std::ops::Range<usize> {
     start..end
 }
 
+/// How a `grid_too_large` error names what is too large.
+pub(super) struct GridTooLarge {
+    subject: &'static str,
+    label: &'static str,
+    help: &'static str,
+}
+
+impl GridTooLarge {
+    pub(super) const DOMAIN: GridTooLarge = GridTooLarge {
+        subject: "the domain has",
+        label: "too many voxels for this size and voxel",
+        help: "use a larger `voxel` or a smaller `size`",
+    };
+    pub(super) const BODY: GridTooLarge = GridTooLarge {
+        subject: "the body's box holds",
+        label: "too many voxels for this body and voxel",
+        help: "use a larger `voxel`",
+    };
+}
+
 impl Lowerer {
     /// Lower `domain`: sets `self.voxel`, `self.grid`, `self.kinds`, `self.origin` and the
     /// part's exact geometry (`self.body`, `self.void_shapes`, `self.solid_shapes`).
@@ -238,31 +258,38 @@ impl Lowerer {
             }
             n[axis] = k as usize;
         }
-        if total > MAX_VOXELS as f64 {
-            self.err(
-                Diagnostic::error(
-                    "fgl::lower::grid_too_large",
-                    format!(
-                        "the domain has about {:.3e} voxels; fglc handles at most {MAX_VOXELS} (50 million)",
-                        total
-                    ),
-                )
-                .with_label(size_v.span, "too many voxels for this size and voxel")
-                .with_help("use a larger `voxel` or a smaller `size`"),
-            );
+        if self.too_many_voxels(total, GridTooLarge::DOMAIN, size_v.span) || !ok {
             return None;
         }
-        if !ok {
-            return None;
+        Some(self.all_design(n, h))
+    }
+
+    /// Whether `total` (the exact voxel count, before any clamping) exceeds `MAX_VOXELS`;
+    /// if so, a `grid_too_large` error says so.
+    pub(super) fn too_many_voxels(&mut self, total: f64, what: GridTooLarge, span: Span) -> bool {
+        if total <= MAX_VOXELS as f64 {
+            return false;
         }
-        let grid = Grid {
-            nx: n[0],
-            ny: n[1],
-            nz: n[2],
-            voxel: h,
-        };
+        self.err(
+            Diagnostic::error(
+                "fgl::lower::grid_too_large",
+                format!(
+                    "{} about {total:.3e} voxels; fglc handles at most {MAX_VOXELS} (50 million)",
+                    what.subject
+                ),
+            )
+            .with_label(span, what.label)
+            .with_help(what.help),
+        );
+        true
+    }
+
+    /// The grid of `n` voxels of edge `h`, every voxel design space until regions say
+    /// otherwise.
+    pub(super) fn all_design(&mut self, n: [usize; 3], h: f64) -> Grid {
+        let grid = Grid::new(crate::ir::Dims::new(n), h);
         self.kinds = vec![VoxelKind::Design; grid.num_voxels()];
-        Some(grid)
+        grid
     }
 
     fn regions(&mut self, keys: &Keys<'_>, grid: Grid) {
