@@ -1,7 +1,7 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// Path of the `fglc` binary built for these tests.
@@ -45,4 +45,42 @@ pub fn expected_codes(text: &str) -> Vec<String> {
         .flat_map(|rest| rest.split(',').map(|c| c.trim().to_string()))
         .filter(|c| !c.is_empty())
         .collect()
+}
+
+/// The JSON report `name` written in `dir`.
+pub fn report(dir: &Path, name: &str) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join(name)).expect("report written");
+    serde_json::from_str(&text).expect("report is JSON")
+}
+
+/// What every build of the source paper's example 1 (specs/cantilever.fgl, whatever its
+/// cell type or cell size) must report: verified as one solid of one component, with
+/// `central_cells` cells, inside the 20 × 10 × 1 mm domain box, and a volume fraction
+/// within 1 % (relative) of its target. Returns (achieved, target).
+pub fn assert_example_one_report(
+    r: &serde_json::Value,
+    central_cells: u64,
+    what: &str,
+) -> (f64, f64) {
+    assert_eq!(r["verify"]["passed"], true, "{what}");
+    assert_eq!(r["verify"]["watertight"], true, "{what}");
+    assert_eq!(r["verify"]["outward"], true, "{what}");
+    assert_eq!(r["verify"]["self_intersections"], 0, "{what}");
+    assert_eq!(r["verify"]["solids"], 1, "{what}");
+    assert_eq!(r["verify"]["components"], 1, "{what}");
+    assert_eq!(r["lattice"]["central_cells"], central_cells, "{what}");
+    assert_eq!(
+        r["mesh"]["bbox_mm"],
+        serde_json::json!([[0.0, 0.0, 0.0], [20.0, 10.0, 1.0]]),
+        "{what}"
+    );
+    let achieved = r["lattice"]["volume_fraction"].as_f64().expect("number");
+    let target = r["lattice"]["target_volume_fraction"]
+        .as_f64()
+        .expect("number");
+    assert!(
+        (achieved - target).abs() < 0.01 * target,
+        "{what}: {achieved} vs {target}"
+    );
+    (achieved, target)
 }

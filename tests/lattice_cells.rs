@@ -241,11 +241,6 @@ fn lattices_are_the_same_bytes_on_any_thread_count() {
     }
 }
 
-fn report(dir: &std::path::Path, name: &str) -> serde_json::Value {
-    let text = std::fs::read_to_string(dir.join(name)).expect("report written");
-    serde_json::from_str(&text).expect("report is JSON")
-}
-
 /// `fglc build` of `text` in a temporary folder: exit code and report.
 fn build_spec(text: &str, name: &str) -> (Option<i32>, serde_json::Value, String) {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -257,7 +252,7 @@ fn build_spec(text: &str, name: &str) -> (Option<i32>, serde_json::Value, String
     assert!(matches!(code, Some(0) | Some(1)), "{name}: {stderr}");
     (
         code,
-        report(dir.path(), &format!("{name}.report.json")),
+        crate::common::report(dir.path(), &format!("{name}.report.json")),
         stderr,
     )
 }
@@ -280,28 +275,11 @@ fn example_one_builds_graded_for_every_cell_type() {
             );
         assert!(t.contains(&format!("cell    = {}", kind.name())));
         let (_, r, stderr) = build_spec(&t, "cantilever");
-        assert_eq!(r["verify"]["passed"], true, "{kind:?}: {stderr}");
-        assert_eq!(r["verify"]["watertight"], true);
-        assert_eq!(r["verify"]["outward"], true);
-        assert_eq!(r["verify"]["self_intersections"], 0);
-        assert_eq!(r["verify"]["solids"], 1);
-        assert_eq!(r["verify"]["components"], 1);
-        assert_eq!(r["lattice"]["central_cells"], 200);
-        assert_eq!(
-            r["mesh"]["bbox_mm"],
-            serde_json::json!([[0.0, 0.0, 0.0], [20.0, 10.0, 1.0]])
-        );
-        let achieved = r["lattice"]["volume_fraction"].as_f64().expect("number");
-        let target = r["lattice"]["target_volume_fraction"]
-            .as_f64()
-            .expect("number");
+        let what = format!("{kind:?}: {stderr}");
+        let (achieved, target) = crate::common::assert_example_one_report(&r, 200, &what);
         eprintln!(
             "example 1, {}: vf {achieved:.5} target {target:.5}",
             kind.name()
-        );
-        assert!(
-            (achieved - target).abs() < 0.01 * target,
-            "{kind:?}: {achieved} vs {target}"
         );
     }
 }

@@ -1,11 +1,10 @@
 //! The SIMP optimizer: agreement with top3d (Liu & Tovar 2014), passive voxels, thin
 //! domains, mechanisms, determinism, the `fglc optimize` command.
 
-use crate::common::{fglc, root};
+use crate::common::{fglc, report, root};
 use crate::top3d::cantilever;
 use fglc::ir::{Design, VoxelKind};
 use fglc::optimize::{evaluate, optimize, Densities};
-use std::path::Path;
 
 fn run_with(d: &Design, threads: usize) -> Densities {
     let pool = rayon::ThreadPoolBuilder::new()
@@ -364,11 +363,6 @@ fn mechanisms_are_diagnosed_not_iterated() {
     let mut d = cantilever(8, 4, 2);
     d.loads[0].force = [0.0; 3];
     assert_eq!(codes(&d), ["fgl::optimize::no_force"]);
-}
-
-fn report(dir: &Path, name: &str) -> serde_json::Value {
-    let text = std::fs::read_to_string(dir.join(name)).expect("report written");
-    serde_json::from_str(&text).expect("report is JSON")
 }
 
 #[test]
