@@ -1051,7 +1051,7 @@ mod assembly {
 // ---------------------------------------------------------------- fglc build
 
 mod build {
-    use crate::common::fglc;
+    use crate::common::{fglc, report};
     use std::path::Path;
 
     /// Round every float to 6 significant digits and redact the timings, so a golden
@@ -1105,11 +1105,6 @@ mod build {
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
-    }
-
-    fn report(dir: &Path, name: &str) -> serde_json::Value {
-        let text = std::fs::read_to_string(dir.join(name)).expect("report written");
-        serde_json::from_str(&text).expect("report is JSON")
     }
 
     /// The report of every shipped spec, timings redacted, floats rounded, with a hash of
@@ -1345,7 +1340,7 @@ mod build {
                 fglc::driver::spec::load_design_with_spans(&path).expect("paper spec");
             let config = fglc::pipeline::Config::quiet(2);
             let graded = fglc::pipeline::graded(&design, &spans, &config).expect("grades");
-            let sk = graded.skeleton(&design.grid);
+            let sk = graded.skeleton(&design);
             let dir = tempfile::tempdir().expect("dir");
             let out = dir.path().join("beams.3mf");
             let mut bytes = Vec::new();
@@ -1587,6 +1582,139 @@ mod build {
         }
     }
 
+    /// The 3MF model's vertex coordinates (every `<vertex x= y= z=>`), file order.
+    fn model_vertices(path: &Path) -> Vec<[f64; 3]> {
+        let file = std::fs::File::open(path).expect("written");
+        let mut zip = zip::ZipArchive::new(file).expect("a zip package");
+        let mut model = String::new();
+        std::io::Read::read_to_string(
+            &mut zip.by_name("3D/3dmodel.model").expect("the model part"),
+            &mut model,
+        )
+        .expect("utf-8 model");
+        let attr = |tag: &str, key: &str| -> f64 {
+            let at = tag.find(&format!(" {key}=\"")).expect("attribute") + key.len() + 3;
+            let end = tag[at..].find('"').expect("closing quote");
+            tag[at..at + end].parse().expect("a number")
+        };
+        model
+            .split("<vertex ")
+            .skip(1)
+            .map(|t| {
+                let t = format!(" {t}");
+                [attr(&t, "x"), attr(&t, "y"), attr(&t, "z")]
+            })
+            .collect()
+    }
+
+    /// A grid moved by `origin` moves everything with it: the mesh, the skeleton the DFAM
+    /// checks read struts from (so they judge the same struts, with the same verdicts),
+    /// the skeleton file, and the preview's marks and colours (the same picture, since
+    /// the camera frames the part).
+    #[test]
+    fn origin_moves_the_mesh_skeleton_dfam_and_preview_together() {
+        let origin = [100.0, -20.0, 5.0];
+        let build = |shift: Option<[f64; 3]>| {
+            let dir = tempfile::tempdir().expect("temp dir");
+            let spec = small_spec(dir.path(), "small.stl", "", true);
+            let mut text = std::fs::read_to_string(&spec).expect("spec");
+            if let Some(o) = shift {
+                text = text.replace(
+                    "    voxel = 1 mm\n",
+                    &format!(
+                        "    voxel = 1 mm\n    origin = [{} mm, {} mm, {} mm]\n",
+                        o[0], o[1], o[2]
+                    ),
+                );
+                assert!(text.contains("origin"));
+            }
+            let text = text
+                .replace(
+                    "preview = \"small.png\"",
+                    "preview = \"small.png\"\n    skeleton = \"small.beams.3mf\"",
+                )
+                .replace(
+                    "  output {",
+                    "  dfam {\n    min_pore = 0.05 mm\n    self_supporting_angle = 45 deg\n    min_strut_diameter = 0.1 mm\n  }\n  output {",
+                );
+            std::fs::write(&spec, text).expect("spec written");
+            let out = fglc(&["build", spec.to_str().expect("utf-8"), "--quiet"]);
+            assert!(
+                matches!(out.status.code(), Some(0) | Some(1)),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            let r = report(dir.path(), "small.json");
+            let beams = model_vertices(&dir.path().join("small.beams.3mf"));
+            let png = std::fs::read(dir.path().join("small.png")).expect("preview");
+            (dir, r, beams, png)
+        };
+        let (_d0, r0, beams0, png0) = build(None);
+        let (_d1, r1, beams1, png1) = build(Some(origin));
+        let dfam = |r: &serde_json::Value| -> Vec<(String, bool)> {
+            r["verify"]["dfam"]
+                .as_array()
+                .expect("dfam results")
+                .iter()
+                .map(|d| {
+                    (
+                        d["limit"].as_str().expect("name").to_string(),
+                        d["passed"] == true,
+                    )
+                })
+                .collect()
+        };
+        assert_eq!(dfam(&r0).len(), 3, "{}", r0["verify"]);
+        assert_eq!(dfam(&r1), dfam(&r0), "{}\n{}", r1["verify"], r0["verify"]);
+        for (a, b) in r0["verify"]["dfam"]
+            .as_array()
+            .expect("dfam")
+            .iter()
+            .zip(r1["verify"]["dfam"].as_array().expect("dfam"))
+        {
+            let places =
+                |d: &serde_json::Value| d["places"].as_array().cloned().unwrap_or_default();
+            assert_eq!(places(a).len(), places(b).len());
+            for (p, q) in places(a).iter().zip(&places(b)) {
+                for k in 0..3 {
+                    let (p, q) = (
+                        p["at"][k].as_f64().expect("at"),
+                        q["at"][k].as_f64().expect("at"),
+                    );
+                    assert!(
+                        (q - p - origin[k]).abs() < 1e-6,
+                        "{}: {p} -> {q}",
+                        a["limit"]
+                    );
+                }
+            }
+            let count = |d: &serde_json::Value| {
+                d["detail"]
+                    .as_str()
+                    .expect("detail")
+                    .contains("lie on no strut")
+            };
+            assert_eq!(count(a), count(b), "{}\n{}", a["detail"], b["detail"]);
+        }
+        let lo =
+            |r: &serde_json::Value, k: usize| r["mesh"]["bbox_mm"][0][k].as_f64().expect("number");
+        assert_eq!(beams0.len(), beams1.len());
+        assert!(!beams0.is_empty());
+        for k in 0..3 {
+            assert!(
+                (lo(&r1, k) - lo(&r0, k) - origin[k]).abs() < 1e-4,
+                "mesh axis {k}"
+            );
+            for (p, q) in beams0.iter().zip(&beams1) {
+                assert!(
+                    (q[k] - p[k] - origin[k]).abs() < 1e-4,
+                    "skeleton {p:?} -> {q:?}"
+                );
+            }
+        }
+        assert!(png0 == png1, "the preview changed with the origin");
+    }
+
     #[test]
     fn output_skeleton_writes_the_beam_lattice_3mf() {
         let dir = tempfile::tempdir().expect("temp dir");
@@ -1641,21 +1769,7 @@ mod build {
         std::fs::write(&spec, text).expect("write spec");
         build_quiet_ok(&spec);
         let r = report(dir.path(), "cantilever.report.json");
-        assert_eq!(r["verify"]["passed"], true);
-        assert_eq!(r["verify"]["solids"], 1);
-        assert_eq!(r["lattice"]["central_cells"], 50);
-        assert_eq!(
-            r["mesh"]["bbox_mm"],
-            serde_json::json!([[0.0, 0.0, 0.0], [20.0, 10.0, 1.0]])
-        );
-        let achieved = r["lattice"]["volume_fraction"].as_f64().expect("number");
-        let target = r["lattice"]["target_volume_fraction"]
-            .as_f64()
-            .expect("number");
-        assert!(
-            (achieved - target).abs() < 0.01 * target,
-            "{achieved} vs {target}"
-        );
+        crate::common::assert_example_one_report(&r, 50, "cell_size = 2 voxel");
         // The optimizer ran on the voxels: its result is the one-voxel build's.
         assert_eq!(r["optimizer"]["iterations"], 40);
     }

@@ -158,7 +158,8 @@ fn emit(
     if let Some(p) = &targets.preview {
         let note = name(p);
         observer.progress(Stage::Emit, 0, 0, &format!("rendering {note}"));
-        let scene = preview::Scene::of_build(built.lattice_design(design), &built.grading, mesh);
+        let scene =
+            preview::Scene::of_build(design, built.lattice_design(design), &built.grading, mesh);
         out.stage(p, |w| preview::write_preview(&scene, w))?;
     }
     if let (Some(p), Some(d)) = (&targets.density_preview, &built.densities) {
@@ -178,7 +179,7 @@ fn emit(
     if let Some(p) = &targets.skeleton {
         let note = name(p);
         observer.progress(Stage::Emit, 0, 0, &format!("skeleton {note}"));
-        let skeleton = built.skeleton(&built.lattice_design(design).grid);
+        let skeleton = built.skeleton(design);
         out.stage(p, |w| {
             crate::emit::beam3mf::write_beam_3mf(&skeleton, &design.name, w)
         })?;

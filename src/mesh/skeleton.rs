@@ -23,6 +23,15 @@ pub struct Skeleton {
 }
 
 impl Skeleton {
+    /// Every node moved by `by` (from the grid's frame to the spec's, as the mesh is).
+    pub fn moved(mut self, by: [f64; 3]) -> Skeleton {
+        for p in &mut self.nodes {
+            for k in 0..3 {
+                p[k] += by[k];
+            }
+        }
+        self
+    }
     /// Length of beam `i`, mm.
     pub fn beam_length(&self, i: usize) -> f64 {
         let (p, q) = (

@@ -237,10 +237,16 @@ impl Built {
     pub fn clamped(&self) -> bool {
         self.grading.clamped_voxels > 0
     }
-    /// The node-and-beam skeleton of the lattice built (made on request; `grid` is the
-    /// lattice's, [`Built::lattice_design`]'s).
-    pub fn skeleton(&self, grid: &Grid) -> crate::lattice::skeleton::Skeleton {
-        assemble::skeleton_of(grid, &self.grading, &self.params)
+    /// The node-and-beam skeleton of the lattice built from `design` (made on request), on
+    /// [`Built::lattice_design`]'s grid, in the spec's frame (moved by `origin`, as the mesh
+    /// is).
+    pub fn skeleton(&self, design: &Design) -> crate::lattice::skeleton::Skeleton {
+        assemble::skeleton_of(
+            &self.lattice_design(design).grid,
+            &self.grading,
+            &self.params,
+        )
+        .moved(design.origin)
     }
     /// The design whose grid the lattice was built on: the cell design, or `design`.
     pub fn lattice_design<'a>(&'a self, design: &'a Design) -> &'a Design {
@@ -263,9 +269,11 @@ pub struct Graded {
 }
 
 impl Graded {
-    /// The skeleton of the lattice that [`run`] would build from this grading.
-    pub fn skeleton(&self, grid: &Grid) -> crate::lattice::skeleton::Skeleton {
-        assemble::skeleton_of(grid, &self.grading, &self.params)
+    /// The skeleton of the lattice that [`run`] would build from this grading of `design`,
+    /// in the spec's frame (as [`Built::skeleton`]).
+    pub fn skeleton(&self, design: &Design) -> crate::lattice::skeleton::Skeleton {
+        let grid = &self.cells.as_ref().unwrap_or(design).grid;
+        assemble::skeleton_of(grid, &self.grading, &self.params).moved(design.origin)
     }
 }
 
@@ -401,6 +409,7 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
     let t = Instant::now();
     let verification = verify(
         lattice_design,
+        design.origin,
         &grading,
         &assembly,
         &params,
@@ -778,9 +787,11 @@ pub fn lattice_of(
 
 /// Verify the lattice's mesh with the spec's DFAM limits, reading struts from the
 /// lattice's skeleton (built here when a limit needs struts). A built part passes with
-/// one solid (LANGUAGE.md §3).
+/// one solid (LANGUAGE.md §3). The mesh is in the spec's frame, so the skeleton (built on
+/// `design`'s grid) is moved by `origin` too.
 fn verify(
     design: &Design,
+    origin: [f64; 3],
     grading: &VoxelGrading,
     assembly: &Assembly,
     params: &LatticeParams,
@@ -794,7 +805,7 @@ fn verify(
     let skeleton = needs_struts.then(|| {
         // Before the verifier's passes: a spinner (its work is not counted).
         observer.progress(Stage::Verify, 0, 0, "skeleton");
-        assemble::skeleton_of(&design.grid, grading, params)
+        assemble::skeleton_of(&design.grid, grading, params).moved(origin)
     });
     let sink = |done: u64, total: u64, pass: &str| {
         observer.progress(Stage::Verify, done, total, pass);

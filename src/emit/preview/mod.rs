@@ -290,11 +290,25 @@ pub struct Scene<'a> {
 }
 
 impl<'a> Scene<'a> {
-    /// The preview of a build: `mesh` coloured by the grading's strut diameters, the
-    /// design's supports and loads, its build direction.
-    pub fn of_build(design: &Design, grading: &'a VoxelGrading, mesh: &'a Mesh) -> Scene<'a> {
-        let g = design.grid;
-        let node = |n: usize| g.node_position(n);
+    /// The preview of a build: `mesh` (in the spec's frame) coloured by the grading's strut
+    /// diameters on `lattice`'s grid (the design's own, or its cells' with `cell_size`),
+    /// the design's supports and loads on its voxel grid's nodes, its build direction.
+    /// Grid positions are moved by the design's `origin`, as the mesh was.
+    pub fn of_build(
+        design: &Design,
+        lattice: &Design,
+        grading: &'a VoxelGrading,
+        mesh: &'a Mesh,
+    ) -> Scene<'a> {
+        let at = |g: &crate::ir::Grid, n: usize| {
+            let p = g.node_position(n);
+            [
+                p[0] + design.origin[0],
+                p[1] + design.origin[1],
+                p[2] + design.origin[2],
+            ]
+        };
+        let node = |n: usize| at(&design.grid, n);
         let mut supports: Vec<V3> = design
             .supports
             .iter()
@@ -306,8 +320,8 @@ impl<'a> Scene<'a> {
             mesh,
             name: design.name.clone(),
             colors: Some(VoxelColors {
-                grid: g,
-                origin: node(0),
+                grid: lattice.grid,
+                origin: at(&lattice.grid, 0),
                 values: &grading.diameter,
                 title: "strut diameter",
                 unit: "mm",

@@ -389,7 +389,7 @@ mod tests {
         let (design, spans) =
             compile_with_spans(&SourceFile::new("block.fgl", text)).expect("the spec compiles");
         let built = run(&design, &spans, &Config::quiet(2)).expect("builds");
-        let skeleton = built.skeleton(&design.grid);
+        let skeleton = built.skeleton(&design);
         (built.assembly.mesh, skeleton)
     }
 
