@@ -14,5 +14,6 @@ mod lattice_cells;
 mod offset;
 mod optimize;
 mod parts;
+mod parts_cells;
 mod top3d;
 mod verify;

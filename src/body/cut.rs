@@ -22,16 +22,21 @@
 //! centre) and the band welded back to the kept cells by exact position. A ring to a
 //! dropped cell lies outside `C` or inside `S`, where the Booleans remove its cap.
 //!
-//! Determinism: cells are built in parallel but classified and appended in layout order
-//! (central cells in voxel order, then connecting cells in node order); Boolean results
-//! are canonicalised (`boolean::canonical`).
+//! The cells come from the cell type's `lattice::cellset` (BCC's central and connecting
+//! cells, the other types' site nodes): each built on its own, its joint rings shared bit
+//! for bit with one partner cell. Nothing here depends on the type.
+//!
+//! Determinism: cells are built in parallel but classified and appended in the cell set's
+//! order (BCC: central cells in voxel order, then connecting cells in node order; the other
+//! types: nodes in site order); Boolean results are canonicalised (`boolean::canonical`).
 
 use super::boolean::{self, Op};
 use super::winding::{InsideTest, Side};
 use crate::cell;
 use crate::diag::Diagnostic;
 use crate::ir::{Grid, VoxelKind};
-use crate::lattice::assemble::{LatticeParams, Layout};
+use crate::lattice::assemble::LatticeParams;
+use crate::lattice::cellset::{self, CellSet};
 use crate::lattice::grade::VoxelGrading;
 use crate::mesh::Mesh;
 use crate::mesh::{cross, dot, sub};
@@ -374,27 +379,13 @@ fn cut_band(band_mesh: &Mesh, scene: &Scene, eps: f64) -> Result<Mesh, Vec<Diagn
     Ok(r)
 }
 
-/// Every cell of the layout, built in parallel batches and classified by its box against
-/// the scene: per cell id (centrals first, then nodes) its class, the kept cells' mesh, and
-/// the band cells with their ids.
+/// Every cell of the set, built in parallel batches and classified by its box against
+/// the scene: per cell id its class, the kept cells' mesh, and the band cells with their
+/// ids.
 type Classified = (Vec<Class>, Mesh, Vec<(usize, cell::Cell)>);
 
-fn build_cells(
-    layout: &Layout,
-    centrals: &[usize],
-    nodes: &[usize],
-    scene: &Scene,
-    m: f64,
-) -> Result<Classified, Vec<Diagnostic>> {
-    // Cell ids: centrals first (index into `centrals`), then nodes.
-    let specs = |id: usize| {
-        if id < centrals.len() {
-            layout.central_spec(centrals[id])
-        } else {
-            layout.node_spec(nodes[id - centrals.len()])
-        }
-    };
-    let total = centrals.len() + nodes.len();
+fn build_cells(cells: &dyn CellSet, scene: &Scene, m: f64) -> Result<Classified, Vec<Diagnostic>> {
+    let total = cells.len();
     let mut class = vec![Class::Drop; total];
     let mut kept = Mesh::new();
     let mut band: Vec<(usize, cell::Cell)> = Vec::new();
@@ -404,8 +395,7 @@ fn build_cells(
         let built: Vec<_> = chunk
             .par_iter()
             .map(|&id| {
-                let spec = specs(id);
-                cell::build(&spec).map(|c| {
+                cells.build(id).map(|c| {
                     let (lo, hi) = bbox_of(&c.mesh);
                     let k = classify(scene, lo, hi, c.mesh.positions[0], m);
                     (k, c)
@@ -422,7 +412,7 @@ fn build_cells(
                         Class::Drop => {}
                     }
                 }
-                Err(e) => errors.push(e.to_diagnostic()),
+                Err(e) => errors.push(e),
             }
         }
         if !errors.is_empty() {
@@ -432,33 +422,20 @@ fn build_cells(
     Ok((class, kept, band))
 }
 
-/// Build the lattice of `grid`/`grading` cut by and joined to `scene`.
+/// Build the lattice of `grid`/`grading` (any cell type, `params.cell`) cut by and joined
+/// to `scene`.
 pub fn body_lattice(
     grid: &Grid,
     grading: &VoxelGrading,
     params: &LatticeParams,
     scene: &Scene,
 ) -> Result<BodyLattice, Vec<Diagnostic>> {
-    let layout = Layout::new(grid, grading, params);
-    let centrals = layout.centrals();
-    let nodes = layout.nodes();
+    let cells = cellset::of(grid, grading, params).map_err(|d| vec![d])?;
     let m = MARGIN_REL * grid.voxel;
     let t_cells = std::time::Instant::now();
 
-    let (class, mut kept, band) = build_cells(&layout, &centrals, &nodes, scene, m)?;
+    let (class, mut kept, band) = build_cells(&*cells, scene, m)?;
     let cells_s = t_cells.elapsed().as_secs_f64();
-
-    // The partner cell of a joint ring.
-    let central_id = |v: usize| centrals.binary_search(&v).ok();
-    let node_id = |n: usize| nodes.binary_search(&n).ok().map(|i| i + centrals.len());
-    let partner = |id: usize, s: usize| -> Option<usize> {
-        if id < centrals.len() {
-            node_id(layout.corner_of(centrals[id], s))
-        } else {
-            let n = nodes[id - centrals.len()];
-            layout.voxel_beyond(n, s).and_then(central_id)
-        }
-    };
 
     let t_bool = std::time::Instant::now();
     // For the cost model: band triangles in the octants of their cell (split at the cell's
@@ -471,7 +448,7 @@ pub fn body_lattice(
         band_mesh.append(&c.mesh);
         for (s, ring) in c.rings.iter().enumerate() {
             let Some(ring) = ring else { continue };
-            let pc = partner(*id, s).map(|p| class[p]);
+            let pc = cells.partner(*id, s).map(|p| class[p]);
             if pc != Some(Class::Band) {
                 let centre = cap_ring(&c.mesh, ring, &mut band_mesh);
                 centres.insert(centre.map(f64::to_bits));

@@ -7,6 +7,7 @@
 
 pub mod assemble;
 pub mod cells;
+pub mod cellset;
 pub mod grade;
 pub mod sites;
 pub mod skeleton;

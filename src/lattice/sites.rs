@@ -35,6 +35,7 @@
 //! then z, of the half-voxel coordinates); the mesh does not depend on the thread count.
 
 use super::assemble::{joint_spacing, Assembly, LatticeParams, STUB_MARGIN};
+use super::cellset::CellSet;
 use super::grade::VoxelGrading;
 use super::skeleton::{Beam, Skeleton};
 use crate::cell::{self, node, CellType, NodeSpec, NodeStrut, StrutEnd};
@@ -314,6 +315,36 @@ impl Plan {
     }
 }
 
+impl CellSet for Plan {
+    fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    fn build(&self, id: usize) -> Result<cell::Cell, Diagnostic> {
+        cell::build_node(&self.spec(id)).map_err(|e| {
+            cell_failure(
+                &format!(
+                    "{} node at site {:?}",
+                    self.kind.name(),
+                    self.nodes[id].site
+                ),
+                e,
+            )
+        })
+    }
+
+    /// The other node of the strut's bond (a stub has none).
+    fn partner(&self, id: usize, s: usize) -> Option<usize> {
+        let n = &self.nodes[id];
+        let End::Joint(b) = n.struts.get(s)?.1 else {
+            return None;
+        };
+        let bond = &self.bonds[b];
+        let other = if bond.a == n.site { bond.b } else { bond.a };
+        self.nodes.binary_search_by(|m| m.site.cmp(&other)).ok()
+    }
+}
+
 /// Room for a node's taper, per unit of `|D_node − D_bond|` (`taper_room`).
 const TAPER_ROOM: f64 = 3.0;
 
@@ -411,12 +442,7 @@ fn weld_nodes(plan: &Plan, progress: &(dyn Fn(usize) + Sync)) -> Result<Welded, 
         let built: Vec<Result<cell::Cell, Diagnostic>> = chunk
             .par_iter()
             .map(|&i| {
-                let r = cell::build_node(&plan.spec(i)).map_err(|e| {
-                    cell_failure(
-                        &format!("{} node at site {:?}", plan.kind.name(), plan.nodes[i].site),
-                        e,
-                    )
-                });
+                let r = CellSet::build(plan, i);
                 progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
                 r
             })

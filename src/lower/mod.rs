@@ -298,21 +298,6 @@ impl Lowerer {
                 .with_help("the exact cut needs a closed shape: write the region as a `box`, a `cylinder` or a `mesh` (an extruded outline exported as STL)"),
             );
         }
-        if let (Some(l), Some(span)) = (lattice, self.spans.cell) {
-            if l.cell != crate::ir::CellKind::Bcc {
-                self.err(
-                    Diagnostic::error(
-                        "fgl::lower::cell_with_part",
-                        format!(
-                            "cell `{}` cannot yet be cut by a `body`, a `cylinder` or `mesh` region or a `skin`",
-                            l.cell.name()
-                        ),
-                    )
-                    .with_label(span, "this cell type")
-                    .with_help("the exact cut of a part's own surface builds `bcc` cells only so far: use `cell = bcc`, or a box domain with `box` regions for the other types"),
-                );
-            }
-        }
         Some(Part {
             body: self.body.take(),
             voids: std::mem::take(&mut self.void_shapes),

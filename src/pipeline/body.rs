@@ -1,5 +1,6 @@
 //! The lattice of a part with its own geometry (`ir::Part`: a body, `cylinder`/`mesh`
-//! regions, a skin) under `trim = boundary`: the part `(L ∩ C) ∪ S` through `body::cut`.
+//! regions, a skin) under `trim = boundary`: the part `(L ∩ C) ∪ S` through `body::cut`,
+//! for every cell type (`lattice::cellset`).
 //!
 //! The optimizer ran on the voxels whose centres are design space (`ir::Design::voxels`);
 //! the lattice needs a cell wherever the cut space reaches (`cut::lattice_voxels`: every
@@ -153,7 +154,7 @@ pub fn build(
         diagnostics: vec![e],
     })?;
     let joint_offset =
-        assemble::joint_offset(&grid, &grading, params.sides).map_err(Error::JointOffset)?;
+        assemble::joint_offset_of(&grid, &grading, params).map_err(Error::JointOffset)?;
     let params = LatticeParams {
         joint_offset,
         trim: crate::ir::Trim::None,
@@ -166,9 +167,15 @@ pub fn build(
             diagnostics: d,
         })?;
     let stats = stats_of(lattice, &grading, &geometry, &bl);
+    // BCC's connecting cells are the grid nodes; the other types' cells are their nodes,
+    // every one of the cell set (`lattice::cellset`).
+    let connecting_cells = match params.cell {
+        crate::cell::CellType::Bcc => grading.connecting_cells(),
+        _ => bl.kept_cells + bl.band_cells + bl.dropped_cells,
+    };
     let assembly = Assembly {
         central_cells: grading.central_cells(),
-        connecting_cells: grading.connecting_cells(),
+        connecting_cells,
         joints: 0,
         stubs: 0,
         max_joint_crease_deg: 0.0,

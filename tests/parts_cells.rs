@@ -1,0 +1,245 @@
+//! Parts with their own geometry for every cell type but BCC (issue 18 item 2: trimming,
+//! voids, solids and skins as for BCC): a plate with a round bore (a `cylinder` void), a
+//! solid pad (a `box` solid region) and a skin, and a body mesh (the puck) with octet
+//! cells, each built through `fglc build` to a verified part, measured as `parts.rs`
+//! measures the shipped BCC parts: no sampled output point in the bore or outside the
+//! plate, points inside the pad and inside the skin wall are material, and the volume
+//! fraction over the design space near its target.
+
+use crate::common::{fglc, root};
+use fglc::body::winding::{InsideTest, Side};
+use fglc::mesh::Mesh;
+
+/// How far a written vertex may lie past an exact surface (f32 rounding, the Booleans'
+/// tolerance), mm.
+const SLACK: f64 = 1e-4;
+
+/// The plate: size, bore axis and radius, pad box, skin, the spec's chord tolerance.
+const SIZE: [f64; 3] = [16.0, 12.0, 4.0];
+const BORE: (f64, f64, f64) = (5.0, 6.0, 2.2);
+const PAD: ([f64; 3], [f64; 3]) = ([10.7, 1.7, 0.0], [14.7, 5.7, 4.0]);
+const SKIN: f64 = 0.4;
+const TOL: f64 = 0.05;
+
+fn plate_spec(cell: &str) -> String {
+    format!(
+        r#"design plate_{cell} {{
+  domain {{
+    size  = [16 mm, 12 mm, 4 mm]
+    voxel = 2 mm
+    void bore {{
+      cylinder = cylinder([5 mm, 6 mm, -1 mm], [5 mm, 6 mm, 5 mm], 2.2 mm)
+    }}
+    solid pad {{
+      box = box([10.7 mm, 1.7 mm, 0 mm], [14.7 mm, 5.7 mm, 4 mm])
+    }}
+  }}
+  material {{
+    youngs_modulus = 2.5 GPa
+    poisson_ratio  = 0.35
+  }}
+  lattice {{
+    cell    = {cell}
+    grading = uniform(20 %)
+    skin    = 0.4 mm
+  }}
+  output {{
+    mesh   = "part.stl"
+    report = "part.report.json"
+  }}
+}}
+"#
+    )
+}
+
+/// Build `spec` (written to a temporary folder beside `files`): its report and its mesh.
+fn build(spec: &str, files: &[&str]) -> (serde_json::Value, Mesh) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for f in files {
+        std::fs::copy(root().join("specs").join(f), dir.path().join(f)).expect("copies");
+    }
+    let path = dir.path().join("part.fgl");
+    std::fs::write(&path, spec).expect("writes");
+    let out = fglc(&["build", path.to_str().expect("utf-8"), "--quiet"]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let read = |name: &str| std::fs::read(dir.path().join(name)).expect("output");
+    let report: serde_json::Value =
+        serde_json::from_slice(&read("part.report.json")).expect("json");
+    let mesh = fglc::mesh::io::read_mesh(&read("part.stl"), "part.stl").expect("mesh");
+    (report, fglc::mesh::weld::weld(&mesh))
+}
+
+/// Verified as one solid; the volume fraction within `below` under and 1 % over target.
+fn assert_verified(what: &str, r: &serde_json::Value, below: f64) {
+    let v = &r["verify"];
+    assert_eq!(v["passed"], true, "{what}: {v}");
+    assert_eq!(v["self_intersections"], 0, "{what}");
+    assert_eq!(v["solids"], 1, "{what}");
+    let achieved = r["lattice"]["volume_fraction"].as_f64().expect("number");
+    let target = r["lattice"]["target_volume_fraction"]
+        .as_f64()
+        .expect("number");
+    eprintln!("{what}: volume fraction {achieved:.4} vs target {target:.4}");
+    assert!(
+        achieved - target < 0.01 && target - achieved < below,
+        "{what}: volume fraction {achieved} vs target {target}"
+    );
+}
+
+/// Every vertex and triangle centroid of `m`.
+fn samples(m: &Mesh) -> Vec<[f64; 3]> {
+    let mut s = m.positions.clone();
+    s.extend((0..m.triangles.len()).map(|t| {
+        let [a, b, c] = m.triangle_points(t);
+        std::array::from_fn(|k| (a[k] + b[k] + c[k]) / 3.0)
+    }));
+    s
+}
+
+fn rho(p: [f64; 3], cx: f64, cy: f64) -> f64 {
+    ((p[0] - cx).powi(2) + (p[1] - cy).powi(2)).sqrt()
+}
+
+/// Nothing in the bore or outside the plate; the pad and the skin wall are material.
+fn assert_plate(cell: &str, m: &Mesh) {
+    let (cx, cy, rb) = BORE;
+    for p in samples(m) {
+        assert!(
+            rho(p, cx, cy) >= rb - SLACK,
+            "{cell}: material in the bore at {p:?}"
+        );
+        for k in 0..3 {
+            assert!(
+                p[k] >= -SLACK && p[k] <= SIZE[k] + SLACK,
+                "{cell}: material outside the plate at {p:?}"
+            );
+        }
+    }
+    let out = InsideTest::new(m);
+    let (lo, hi) = PAD;
+    for k in 0..200 {
+        let p: [f64; 3] = std::array::from_fn(|q| {
+            let u = (k * [37, 61, 29][q] % 100) as f64 / 100.0;
+            lo[q] + (hi[q] - lo[q]) * (0.02 + 0.96 * u)
+        });
+        assert_eq!(
+            out.side(p),
+            Side::Inside,
+            "{cell}: pad point {p:?} is not material"
+        );
+    }
+    // The skin: points between each face and t − tol inside it, on the box faces (away
+    // from the bore and the pad) and around the bore (meshed up to the tolerance outside
+    // its exact circle, so sampled from there).
+    let t = SKIN;
+    for k in 0..300 {
+        let u = ((k * 37) % 100) as f64 / 100.0;
+        let v = ((k * 61) % 100) as f64 / 100.0;
+        let d = 0.02 + (t - TOL - 0.04) * ((k * 29 % 100) as f64 / 100.0);
+        let p = match k % 3 {
+            0 => [
+                0.5 + 15.0 * u,
+                0.5 + 11.0 * v,
+                if k % 2 == 0 { d } else { SIZE[2] - d },
+            ],
+            1 => [
+                if k % 2 == 0 { d } else { SIZE[0] - d },
+                0.5 + 11.0 * u,
+                0.5 + 3.0 * v,
+            ],
+            _ => {
+                let a = 2.0 * std::f64::consts::PI * u;
+                let d = TOL + 0.01 + (t - 2.0 * TOL - 0.02) * ((k * 29 % 100) as f64 / 100.0);
+                [
+                    cx + (rb + d) * a.cos(),
+                    cy + (rb + d) * a.sin(),
+                    0.5 + 3.0 * v,
+                ]
+            }
+        };
+        if k % 3 == 0 && rho(p, cx, cy) < rb + t {
+            continue; // over the bore
+        }
+        assert_eq!(
+            out.side(p),
+            Side::Inside,
+            "{cell}: skin point {p:?} (depth {d}) is not material"
+        );
+    }
+}
+
+/// The plate of `cell`, verified and measured. `below`: how far under its target the
+/// volume fraction may be (see `fcc_plate`).
+fn plate(cell: &str, below: f64) {
+    let (r, m) = build(&plate_spec(cell), &[]);
+    assert_verified(cell, &r, below);
+    assert!(r["lattice"]["cut_cells"].as_u64().expect("count") > 0);
+    assert_plate(cell, &m);
+}
+
+#[test]
+fn bccz_plate_with_bore_pad_and_skin() {
+    plate("bccz", 0.01);
+}
+
+#[test]
+fn octet_plate_with_bore_pad_and_skin() {
+    plate("octet", 0.01);
+}
+
+/// FCC and FCCZ put half of every face diagonal of a boundary face inside the plate, all
+/// of it within the strut radius of the face: the skin absorbs it, so the lattice in the
+/// rest of the design space is below the cell fraction the target assumes there (2 % of
+/// the design space on this small plate, docs/cells.md).
+#[test]
+fn fcc_plate_with_bore_pad_and_skin() {
+    plate("fcc", 0.03);
+}
+
+#[test]
+fn fccz_plate_with_bore_pad_and_skin() {
+    plate("fccz", 0.03);
+}
+
+/// The puck's curved body cut with octet cells: verified, nothing outside the body, the
+/// cut reaching the round surface all around.
+#[test]
+fn octet_puck_is_cut_by_its_curved_surface() {
+    let spec = std::fs::read_to_string(root().join("specs/puck.fgl"))
+        .expect("puck spec")
+        .replace("cell    = bcc", "cell    = octet")
+        .replace("voxel = 2 mm", "voxel = 4 mm")
+        .replace("\"puck.stl\"", "\"part.stl\"")
+        .replace("\"puck.report.json\"", "\"part.report.json\"");
+    assert!(spec.contains("octet") && spec.contains("4 mm"));
+    let (r, m) = build(&spec, &["puck_body.stl"]);
+    assert_verified("octet puck", &r, 0.01);
+    let bytes = std::fs::read(root().join("specs/puck_body.stl")).expect("body");
+    let body = fglc::mesh::weld::weld(&fglc::mesh::io::read_mesh(&bytes, "b.stl").expect("mesh"));
+    let inside = InsideTest::new(&body);
+    let pts = samples(&m);
+    for &p in &pts {
+        if inside.side(p) == Side::Outside {
+            let near = (0..body.triangles.len()).any(|k| {
+                let q = fglc::verify::distance::closest_on_triangle(p, body.triangle_points(k));
+                (0..3).map(|a| (p[a] - q[a]).powi(2)).sum::<f64>().sqrt() < SLACK
+            });
+            assert!(near, "octet puck: material at {p:?}, outside the body");
+        }
+    }
+    let mut far = [0.0f64; 12];
+    for &p in &pts {
+        let s = (((p[1] - 12.0).atan2(p[0] - 12.0) + std::f64::consts::PI)
+            / (2.0 * std::f64::consts::PI)
+            * 12.0) as usize;
+        far[s.min(11)] = far[s.min(11)].max(rho(p, 12.0, 12.0));
+    }
+    for (s, d) in far.iter().enumerate() {
+        assert!(*d > 11.9, "sector {s}: material reaches only {d} of 12 mm");
+    }
+}
