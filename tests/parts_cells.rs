@@ -243,3 +243,89 @@ fn octet_puck_is_cut_by_its_curved_surface() {
         assert!(*d > 11.9, "sector {s}: material reaches only {d} of 12 mm");
     }
 }
+
+/// What `tests/ui` refused before the cut built every type (`fgl::lower::cell_with_part`):
+/// an octet plate with a round bore builds, verified, nothing in the bore.
+#[test]
+fn octet_bore_builds_and_the_bore_is_empty() {
+    let spec = r#"design octet_bore {
+  domain {
+    size  = [10 mm, 10 mm, 4 mm]
+    voxel = 1 mm
+    void bore {
+      cylinder = cylinder([5 mm, 5 mm, 0 mm], [5 mm, 5 mm, 4 mm], 2 mm)
+    }
+  }
+  material {
+    youngs_modulus = 21 GPa
+    poisson_ratio  = 0.3
+  }
+  lattice {
+    cell    = octet
+    grading = uniform(30 %)
+  }
+  output {
+    mesh   = "part.stl"
+    report = "part.report.json"
+  }
+}
+"#;
+    let (r, m) = build(spec, &[]);
+    assert_verified("octet bore", &r, 0.01);
+    for p in samples(&m) {
+        assert!(
+            rho(p, 5.0, 5.0) >= 2.0 - SLACK,
+            "material in the bore at {p:?}"
+        );
+    }
+}
+
+/// A `box` void with a type other than BCC is cut exactly (LANGUAGE.md: `trim = boundary`
+/// cuts flush with the void's surfaces): no sampled point lies in the pocket deeper than
+/// rounding, and the volume fraction is within 1 % of target. The pocket's faces are off
+/// the voxel grid, and its floor inside the plate.
+#[test]
+fn box_voids_of_every_type_are_cut_flush() {
+    let (lo, hi) = ([4.5, 3.7, 1.3], [7.5, 8.3, 5.0]);
+    for cell in ["bccz", "fcc", "fccz", "octet"] {
+        let spec = format!(
+            r#"design pocket_{cell} {{
+  domain {{
+    size  = [12 mm, 12 mm, 4 mm]
+    voxel = 2 mm
+    void pocket {{
+      box = box([4.5 mm, 3.7 mm, 1.3 mm], [7.5 mm, 8.3 mm, 5 mm])
+    }}
+  }}
+  material {{
+    youngs_modulus = 2.5 GPa
+    poisson_ratio  = 0.35
+  }}
+  lattice {{
+    cell    = {cell}
+    grading = uniform(20 %)
+  }}
+  output {{
+    mesh   = "part.stl"
+    report = "part.report.json"
+  }}
+}}
+"#
+        );
+        let (r, m) = build(&spec, &[]);
+        assert_verified(cell, &r, 0.01);
+        assert!(r["lattice"]["cut_cells"].as_u64().expect("count") > 0);
+        let mut deepest = 0.0f64;
+        for p in samples(&m) {
+            let depth = (0..3)
+                .map(|k| (p[k] - lo[k]).min(hi[k] - p[k]))
+                .fold(f64::INFINITY, f64::min);
+            deepest = deepest.max(depth);
+        }
+        eprintln!("{cell}: deepest point in the pocket {deepest:.2e} mm");
+        assert!(
+            deepest < SLACK,
+            "{cell}: material {deepest} mm deep in the pocket"
+        );
+    }
+}

@@ -282,10 +282,16 @@ impl Lowerer {
     }
 
     /// The part's exact geometry, when the spec needs one (a body, a `cylinder` or `mesh`
-    /// region, a skin); a `polygon` region cannot be part of it.
+    /// region, a skin, or a `box` void with a cell type other than `bcc` under `trim =
+    /// boundary`: those types have no flush cut of their own at a void, so the exact cut
+    /// makes them flush); a `polygon` region cannot be part of it.
     fn part(&mut self, lattice: Option<&Lattice>) -> Option<Part> {
         let skin = lattice.and_then(|l| l.skin).is_some();
-        if self.body.is_none() && self.exact_spans.is_empty() && !skin {
+        let flush_voids = lattice.is_some_and(|l| {
+            l.cell != crate::ir::CellKind::Bcc && l.trim == crate::ir::Trim::Boundary
+        }) && !self.void_shapes.is_empty()
+            && self.polygon_spans.is_empty();
+        if self.body.is_none() && self.exact_spans.is_empty() && !skin && !flush_voids {
             return None;
         }
         for span in self.polygon_spans.clone() {
