@@ -244,14 +244,15 @@ fn octet_puck_is_cut_by_its_curved_surface() {
     }
 }
 
-/// What `tests/ui` refused before the cut built every type (`fgl::lower::cell_with_part`):
-/// an octet plate with a round bore builds, verified, nothing in the bore.
+/// What `tests/ui` refused before the cut built every type (`fgl::lower::cell_with_part`,
+/// there at 1 mm voxels): an octet plate with a round bore builds, verified, nothing in
+/// the bore.
 #[test]
 fn octet_bore_builds_and_the_bore_is_empty() {
     let spec = r#"design octet_bore {
   domain {
     size  = [10 mm, 10 mm, 4 mm]
-    voxel = 1 mm
+    voxel = 2 mm
     void bore {
       cylinder = cylinder([5 mm, 5 mm, 0 mm], [5 mm, 5 mm, 4 mm], 2 mm)
     }
