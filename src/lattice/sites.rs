@@ -1,7 +1,10 @@
 //! The lattice of every cell type but BCC (`bccz`, `fcc`, `fccz`, `octet`; LANGUAGE.md v2
 //! `lattice.cell`) on the voxel grid: one node per lattice site, one strut per bond, every
 //! strut joined G1 at one joint ring shared by its two nodes, the whole welded into ONE
-//! mesh and trimmed as BCC's (`assemble`).
+//! mesh and trimmed as BCC's (`assemble`). A part with its own geometry (or a `box` void)
+//! takes the same nodes one by one as a cell set (`Plan` is a `cellset::CellSet`: a node's
+//! joint strut shares its ring with the bond's other node) and cuts them exactly
+//! (`body::cut`).
 //!
 //! Sites are in half-voxel units: voxel (i, j, k) spans sites 2i…2i+2 along x (and so on),
 //! its corners are the sites with three even coordinates, its body centre the one with
@@ -21,8 +24,8 @@
 //! allows) toward every bond whose cells all lie outside the grid — so that the box trim
 //! cuts a boundary node exactly as it cuts the full node, and the lattice's volume at the
 //! box is the uniform lattice's share — and nothing toward a bond whose cells inside the
-//! grid are all void (the node on the remaining directions; it is not cut flush with the
-//! void, `docs/cells.md`).
+//! grid are all void (the node on the remaining directions; not cut flush with the void
+//! here, `docs/cells.md`).
 //!
 //! Joints. The joint of a bond is computed once, from the bond alone, and handed to both
 //! nodes: at the bond's midpoint when both nodes fit in their half (the uniform lattice the
