@@ -1,7 +1,10 @@
 //! The lattice of every cell type but BCC (`bccz`, `fcc`, `fccz`, `octet`; LANGUAGE.md v2
 //! `lattice.cell`) on the voxel grid: one node per lattice site, one strut per bond, every
 //! strut joined G1 at one joint ring shared by its two nodes, the whole welded into ONE
-//! mesh and trimmed as BCC's (`assemble`).
+//! mesh and trimmed as BCC's (`assemble`). A part with its own geometry (or a `box` void)
+//! takes the same nodes one by one as a cell set (`Plan` is a `cellset::CellSet`: a node's
+//! joint strut shares its ring with the bond's other node) and cuts them exactly
+//! (`body::cut`).
 //!
 //! Sites are in half-voxel units: voxel (i, j, k) spans sites 2i…2i+2 along x (and so on),
 //! its corners are the sites with three even coordinates, its body centre the one with
@@ -21,8 +24,8 @@
 //! allows) toward every bond whose cells all lie outside the grid — so that the box trim
 //! cuts a boundary node exactly as it cuts the full node, and the lattice's volume at the
 //! box is the uniform lattice's share — and nothing toward a bond whose cells inside the
-//! grid are all void (the node on the remaining directions; it is not cut flush with the
-//! void, `docs/cells.md`).
+//! grid are all void (the node on the remaining directions; not cut flush with the void
+//! here, `docs/cells.md`).
 //!
 //! Joints. The joint of a bond is computed once, from the bond alone, and handed to both
 //! nodes: at the bond's midpoint when both nodes fit in their half (the uniform lattice the
@@ -35,6 +38,7 @@
 //! then z, of the half-voxel coordinates); the mesh does not depend on the thread count.
 
 use super::assemble::{joint_spacing, Assembly, LatticeParams, STUB_MARGIN};
+use super::cellset::CellSet;
 use super::grade::VoxelGrading;
 use super::skeleton::{Beam, Skeleton};
 use crate::cell::{self, node, CellType, NodeSpec, NodeStrut, StrutEnd};
@@ -314,6 +318,36 @@ impl Plan {
     }
 }
 
+impl CellSet for Plan {
+    fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    fn build(&self, id: usize) -> Result<cell::Cell, Diagnostic> {
+        cell::build_node(&self.spec(id)).map_err(|e| {
+            cell_failure(
+                &format!(
+                    "{} node at site {:?}",
+                    self.kind.name(),
+                    self.nodes[id].site
+                ),
+                e,
+            )
+        })
+    }
+
+    /// The other node of the strut's bond (a stub has none).
+    fn partner(&self, id: usize, s: usize) -> Option<usize> {
+        let n = &self.nodes[id];
+        let End::Joint(b) = n.struts.get(s)?.1 else {
+            return None;
+        };
+        let bond = &self.bonds[b];
+        let other = if bond.a == n.site { bond.b } else { bond.a };
+        self.nodes.binary_search_by(|m| m.site.cmp(&other)).ok()
+    }
+}
+
 /// Room for a node's taper, per unit of `|D_node − D_bond|` (`taper_room`).
 const TAPER_ROOM: f64 = 3.0;
 
@@ -411,12 +445,7 @@ fn weld_nodes(plan: &Plan, progress: &(dyn Fn(usize) + Sync)) -> Result<Welded, 
         let built: Vec<Result<cell::Cell, Diagnostic>> = chunk
             .par_iter()
             .map(|&i| {
-                let r = cell::build_node(&plan.spec(i)).map_err(|e| {
-                    cell_failure(
-                        &format!("{} node at site {:?}", plan.kind.name(), plan.nodes[i].site),
-                        e,
-                    )
-                });
+                let r = CellSet::build(plan, i);
                 progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
                 r
             })

@@ -282,10 +282,16 @@ impl Lowerer {
     }
 
     /// The part's exact geometry, when the spec needs one (a body, a `cylinder` or `mesh`
-    /// region, a skin); a `polygon` region cannot be part of it.
+    /// region, a skin, or a `box` void with a cell type other than `bcc` under `trim =
+    /// boundary`: those types have no flush cut of their own at a void, so the exact cut
+    /// makes them flush); a `polygon` region cannot be part of it.
     fn part(&mut self, lattice: Option<&Lattice>) -> Option<Part> {
         let skin = lattice.and_then(|l| l.skin).is_some();
-        if self.body.is_none() && self.exact_spans.is_empty() && !skin {
+        let flush_voids = lattice.is_some_and(|l| {
+            l.cell != crate::ir::CellKind::Bcc && l.trim == crate::ir::Trim::Boundary
+        }) && !self.void_shapes.is_empty()
+            && self.polygon_spans.is_empty();
+        if self.body.is_none() && self.exact_spans.is_empty() && !skin && !flush_voids {
             return None;
         }
         for span in self.polygon_spans.clone() {
@@ -297,21 +303,6 @@ impl Lowerer {
                 .with_label(span, "a polygon region")
                 .with_help("the exact cut needs a closed shape: write the region as a `box`, a `cylinder` or a `mesh` (an extruded outline exported as STL)"),
             );
-        }
-        if let (Some(l), Some(span)) = (lattice, self.spans.cell) {
-            if l.cell != crate::ir::CellKind::Bcc {
-                self.err(
-                    Diagnostic::error(
-                        "fgl::lower::cell_with_part",
-                        format!(
-                            "cell `{}` cannot yet be cut by a `body`, a `cylinder` or `mesh` region or a `skin`",
-                            l.cell.name()
-                        ),
-                    )
-                    .with_label(span, "this cell type")
-                    .with_help("the exact cut of a part's own surface builds `bcc` cells only so far: use `cell = bcc`, or a box domain with `box` regions for the other types"),
-                );
-            }
         }
         Some(Part {
             body: self.body.take(),
