@@ -133,10 +133,10 @@ fn knot_line(m: &PolyMesh, regular: &[bool], f: usize, g: usize) -> Option<KnotL
     None
 }
 
-/// A graded vertex: its offset is the placement's offsets of its chain's two ends mixed by
-/// `weight` (its share of the chain's length from `ends[0]`). A row a tiny share of its
-/// neighbours' size cannot take its own area-weighted offset: the offsets of its two
-/// sides would differ by a good share of its width and tilt it (`place`).
+/// A graded vertex: it moves by the placement's moves of its chain's two ends mixed by
+/// `weight` (toward `ends[1]`). A row a tiny share of its neighbours' size cannot take its
+/// own area-weighted offset along its own normal: across a fillet tighter than the offset
+/// the normals fan out, and the offsets of its two sides would tilt or fold it (`place`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Graded {
     pub vertex: u32,
@@ -198,7 +198,10 @@ pub fn triangulate_node(
                 id
             })
             .collect();
-        // Each point's share of the chain's length from a (the placement's weight).
+        // The placement's weight: the square of each point's share of the chain's length
+        // from a (the rim side). The fillet's rows are thinnest at the rim, where the
+        // normals turn fastest: the mix must stay near the rim's move there, or the
+        // ends' different moves tilt those rows (a linear share kept ~20° at L/200).
         let ends = [map[a as usize], map[b as usize]];
         let mut run = vec![0.0];
         let mut prev = ends[0];
@@ -209,7 +212,8 @@ pub fn triangulate_node(
         }
         let total = run[run.len() - 1];
         for (q, &v) in ids.iter().enumerate() {
-            let weight = if total > 0.0 { run[q + 1] / total } else { 0.5 };
+            let s = if total > 0.0 { run[q + 1] / total } else { 0.5 };
+            let weight = s * s;
             graded.push(Graded {
                 vertex: v,
                 ends,
