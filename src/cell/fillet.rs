@@ -26,6 +26,9 @@ use std::collections::BTreeMap;
 /// Most interior points one dual edge gets.
 pub const MAX_SPLITS: usize = 16;
 
+/// The dual rows graded, counted from the rim: the fillet sits in the first.
+pub const GRADED_LAYERS: u32 = 1;
+
 /// Largest turn (radians) of one graded row, whatever the tolerance.
 pub const MAX_ROW_TURN: f64 = 0.35;
 
@@ -316,7 +319,7 @@ fn strip_quad(p: &[u32], layer: &[u32]) -> Option<[u32; 4]> {
     let l = |k: usize| layer[p[k % 4] as usize];
     (0..4).find_map(|s| {
         let near = l(s);
-        (near != u32::MAX && l(s + 1) == near && l(s + 2) == near + 1 && l(s + 3) == near + 1)
+        (near < GRADED_LAYERS && l(s + 1) == near && l(s + 2) == near + 1 && l(s + 3) == near + 1)
             .then(|| [p[s], p[(s + 1) % 4], p[(s + 2) % 4], p[(s + 3) % 4]])
     })
 }
