@@ -106,7 +106,6 @@
 pub mod bspline;
 pub mod connector;
 pub mod ds;
-pub mod fillet;
 pub mod hull;
 pub mod kinds;
 pub mod map;
@@ -441,14 +440,7 @@ fn finish(
 ) -> Result<Cell, CellError> {
     let t = tess::tessellate(&net, tolerance)?;
     let mut mesh = t.mesh;
-    place::place(
-        &net,
-        &mut mesh,
-        &t.tri_params,
-        &t.node_normals,
-        &t.graded,
-        tolerance,
-    );
+    place::place(&net, &mut mesh, &t.tri_params, &t.node_normals, tolerance);
     let mut ring_snap_mm: f64 = 0.0;
     for (s, ring) in t.rings.iter().enumerate() {
         if let (Some(ring), StrutEnd::Joint { at, diameter, .. }) = (ring, ends[s]) {

@@ -222,7 +222,6 @@ pub fn place(
     mesh: &mut Mesh,
     tri_params: &[[[f64; 2]; 3]],
     node_normals: &[(u32, [f64; 3])],
-    graded: &[super::fillet::Graded],
     tol: f64,
 ) -> f64 {
     let (mut nrm, role) = normals_and_roles(net, mesh, tri_params, node_normals);
@@ -261,19 +260,10 @@ pub fn place(
     }
     // The mean edge at each vertex bounds its offset (`MAX_OFFSET_PER_EDGE`); every edge
     // is counted once from each of its two triangles.
-    // A graded vertex's edges are left out: they are a fillet's rows, not the mesh's size
-    // at their ends.
-    let mut is_graded = vec![false; nv];
-    for g in graded {
-        is_graded[g.vertex as usize] = true;
-    }
     let mut edges = vec![(0.0f64, 0u32); nv];
     for t in &mesh.triangles {
         for i in 0..3 {
             let (a, b) = (t[i] as usize, t[(i + 1) % 3] as usize);
-            if is_graded[a] || is_graded[b] {
-                continue;
-            }
             let l = norm(sub(mesh.positions[a], mesh.positions[b]));
             for v in [a, b] {
                 edges[v].0 += l;
@@ -281,29 +271,22 @@ pub fn place(
             }
         }
     }
-    let mut delta = vec![0.0f64; nv];
+    let mut worst: f64 = 0.0;
+    let mut moved = Vec::with_capacity(nv);
     for v in 0..nv {
         let a = acc[v];
         let cos = if a[0] > 0.0 { a[2] / a[0] } else { 0.0 };
         if role[v] != Role::Free || cos < MIN_NORMAL_COSINE || norm(nrm[v]) == 0.0 {
+            moved.push(mesh.positions[v]);
             continue;
         }
         let mean_edge = edges[v].0 / f64::from(edges[v].1.max(1));
         let limit = tol.min(MAX_OFFSET_PER_EDGE * mean_edge);
-        delta[v] = solve_offset(a[1] / a[0], cos, a[3] / a[0], a[4] / a[0], limit);
+        let delta = solve_offset(a[1] / a[0], cos, a[3] / a[0], a[4] / a[0], limit);
+        worst = worst.max(delta.abs());
+        moved.push(add(mesh.positions[v], scale(nrm[v], delta)));
     }
-    let mut shift: Vec<[f64; 3]> = (0..nv).map(|v| scale(nrm[v], delta[v])).collect();
-    for g in graded {
-        // The mix of the ends' moves, not an offset along its own normal: across a fillet
-        // tighter than the offset the normals fan out and their offsets would cross.
-        let [a, b] = g.ends.map(|e| shift[e as usize]);
-        shift[g.vertex as usize] = add(scale(a, 1.0 - g.weight), scale(b, g.weight));
-    }
-    let mut worst: f64 = 0.0;
-    for v in 0..nv {
-        worst = worst.max(norm(shift[v]));
-        mesh.positions[v] = add(mesh.positions[v], shift[v]);
-    }
+    mesh.positions = moved;
     worst
 }
 

@@ -78,8 +78,6 @@ pub struct Tessellation {
     /// The exact limit normal (`place::limit_normal`) of every node vertex that is not a
     /// tube vertex, for the vertex placement.
     pub node_normals: Vec<(u32, [f64; 3])>,
-    /// The node's graded vertices (`fillet`), placed by their chains' ends.
-    pub graded: Vec<super::fillet::Graded>,
 }
 
 /// Samples per polygon span of the end ring of a strut of diameter `d` with P sides at
@@ -420,23 +418,16 @@ pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
     let dual = ds::dual(&mk);
     let n_tube = pos.len() as u32;
     let (map, gap) = stitch_node(&mk, &dual, &iface, &mut pos)?;
-    let mut node_normals: Vec<(u32, [f64; 3])> = (0..dual.pos.len())
+    let node_normals = (0..dual.pos.len())
         .filter(|&f| map[f] >= n_tube)
         .map(|f| (map[f], super::place::limit_normal(&mk, f)))
         .collect();
     let nan = [[f64::NAN; 2]; 3];
     let mut node_tris = Vec::new();
-    // Rows where the limit turns tightly (the fillet inside the interface) are graded.
-    let max_turn = super::fillet::max_row_turn(tol, net.diameter);
-    let graded = super::fillet::triangulate_node(
-        &mk,
-        &dual,
-        &map,
-        max_turn,
-        &mut pos,
-        &mut node_normals,
-        &mut node_tris,
-    );
+    for poly in &dual.polys {
+        let ids: Vec<u32> = poly.iter().map(|&f| map[f as usize]).collect();
+        ds::triangulate(&pos, &ids, &mut node_tris);
+    }
     tri_params.extend(std::iter::repeat_n(nan, node_tris.len()));
     tris.extend(node_tris);
 
@@ -463,7 +454,6 @@ pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
         node_level: k,
         interface_gap_mm: gap,
         node_normals,
-        graded,
     })
 }
 
