@@ -117,3 +117,95 @@ fn cell_types_crease_by_place_under_refinement() {
         insta::assert_json_snapshot!("cell_types_crease_by_place", out);
     });
 }
+
+fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let c = dot(a, b) / (norm(a) * norm(b));
+    c.clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+/// The seam crease of the one-sided nodes is not a tangent mismatch: the node's exact
+/// Doo–Sabin limit normal at every rim centroid equals the tube's exact normal at u = 3
+/// (G1 by construction, `net` module doc). What the triangles see is the limit turning
+/// within the centroid mesh's first row (the node strip is `NODE_ROW_STEP`·D wide, the
+/// connector beyond it much wider and at a large angle): the exact normals across that
+/// row turn by about the crease measured at the interface, at every level the tolerance
+/// picks (printed; docs/tessellation.md, "Known gap").
+#[test]
+fn seam_is_exactly_g1_and_its_crease_is_the_first_rows_turn() {
+    use fglc::cell::{ds, place, tess, NodeSpec, NodeStrut, StrutEnd};
+    let nodes: [(&str, Vec<[f64; 3]>, f64); 3] = [
+        (
+            "fcc corner",
+            vec![[1., 1., 0.], [1., 0., 1.], [0., 1., 1.]],
+            0.17,
+        ),
+        ("bccz corner", vec![[1., 1., 1.], [0., 0., 2.]], 0.196),
+        ("straight pair", vec![[1., 1., 1.], [-1., -1., -1.]], 0.196),
+    ];
+    for (name, dirs, d) in &nodes {
+        for p in [4, 8] {
+            for tol in [0.02, 0.005] {
+                let struts = dirs
+                    .iter()
+                    .map(|&dir| {
+                        let l = norm(dir);
+                        let at = dir.map(|x| 0.7 * x / l);
+                        let end = StrutEnd::Joint {
+                            at,
+                            diameter: *d,
+                            spacing: cell::map::default_joint_spacing(*d),
+                        };
+                        NodeStrut { dir, end }
+                    })
+                    .collect();
+                let spec = NodeSpec {
+                    centre: [0.0; 3],
+                    diameter: *d,
+                    sides: p,
+                    tolerance: tol,
+                    struts,
+                };
+                let c = cell::build_node(&spec).expect("builds");
+                let mk = tess::node_at_level(&c.net.node_mesh, c.node_level);
+                let dual = ds::dual(&mk);
+                let mut mismatch: f64 = 0.0;
+                for f in (0..dual.pos.len()).filter(|&f| dual.on_boundary[f]) {
+                    let tube = &c.net.surf.tubes[mk.tags[f] as usize];
+                    let steps = 2048 * p;
+                    let v = (0..steps)
+                        .map(|q| q as f64 * p as f64 / steps as f64)
+                        .min_by(|&a, &b| {
+                            let e = |v: f64| norm(sub(tube.eval(3.0, v).p, dual.pos[f]));
+                            e(a).total_cmp(&e(b))
+                        })
+                        .expect("samples");
+                    let sp = tube.eval(3.0, v);
+                    let tn = cross(sp.su, sp.sv);
+                    let nn = place::limit_normal(&mk, f);
+                    mismatch = mismatch.max(angle_deg(nn, tn).min(180.0 - angle_deg(nn, tn)));
+                }
+                // The exact turn across the first row: along each dual edge from a rim
+                // centroid into the node (consecutive corners of a dual polygon).
+                let mut turn: f64 = 0.0;
+                let rim = |f: u32| dual.on_boundary[f as usize];
+                for poly in &dual.polys {
+                    for q in 0..poly.len() {
+                        let (a, b) = (poly[q], poly[(q + 1) % poly.len()]);
+                        if rim(a) != rim(b) {
+                            let na = place::limit_normal(&mk, a as usize);
+                            let nb = place::limit_normal(&mk, b as usize);
+                            let t = angle_deg(na, nb);
+                            turn = turn.max(t.min(180.0 - t));
+                        }
+                    }
+                }
+                let w = crease_by_place(&c);
+                eprintln!(
+                    "{name} P={p} tol={tol}: level {}, seam normal mismatch {mismatch:.2e}°, exact turn across the first row {turn:.1}°, interface crease {:.1}°",
+                    c.node_level, w[2]
+                );
+                assert!(mismatch < 1e-3, "{name} P={p} tol={tol}: {mismatch}°");
+            }
+        }
+    }
+}
