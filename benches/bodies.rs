@@ -1,8 +1,7 @@
 //! `cargo bench --bench bodies`: the cost of a body-domain lattice (cells cut by the
 //! body's surface: band cells through the Booleans, the rest untouched) against the same
 //! grid built as a plain box (`trim = boundary`), per cell built; and what the band holds
-//! (its triangles, those in octants that meet the surface, those whose own box meets it),
-//! the numbers that size a finer band.
+//! (its cells and triangles).
 //!
 //! Environment: `FGLC_BENCH_BODY_N=N` (default 8): an N×N×(N/2) grid of 1 mm voxels with a
 //! round pad (cylinder of radius 0.45 N, the grid's height) as the body; uniform cells at
@@ -100,9 +99,9 @@ fn main() {
         bl.mesh.signed_volume() / dv
     );
     println!(
-        "body: {body_cells} cells built (keep {} / band {} / drop {}), band {} triangles ({} in touching octants, {} touching), {} temporary caps, {:?}; cells {:.3} s, Booleans {:.3} s; wall {:.3} s, CPU {:.3} s; {} triangles out",
+        "body: {body_cells} cells built (keep {} / band {} / drop {}), band {} triangles, {} temporary caps, {:?}; cells {:.3} s, Booleans {:.3} s; wall {:.3} s, CPU {:.3} s; {} triangles out",
         bl.kept_cells, bl.band_cells, bl.dropped_cells, bl.band_triangles,
-        bl.band_octant_triangles, bl.band_touching, bl.temporary_caps, bl.islands,
+        bl.temporary_caps, bl.islands,
         bl.cells_s, bl.boolean_s, body_s, body_cpu, bl.mesh.triangles.len()
     );
     println!(

@@ -8,33 +8,40 @@
 //! `C ⊆ design space` and `design space − C ⊆ S`.
 //!
 //! Only the cells the surfaces cross are cut. Each cell is built on its own and classified
-//! by its bounding box against the surfaces of `C` and `S` (a conservative separating-axis
-//! test, the box grown by `MARGIN_REL` of the voxel):
-//! - `Keep`: wholly inside `C` and outside `S` — appended untouched;
-//! - `Drop`: wholly outside `C`, or wholly inside `S` (absorbed by the solid);
-//! - `Band`: the box meets either surface. Band cells are welded into one mesh, every
-//!   joint ring whose partner cell is not in the band is closed by a temporary fan cap,
-//!   and the Booleans `(band ∩ C) ∪ S` run on that mesh only.
+//! against the surfaces of `C` and `S` (`classify`): the cell closed by a fan cap on each
+//! of its joint rings (`Q`) is tested triangle by triangle against the surface triangles
+//! near it (a conservative separating-axis test, each box grown by `MARGIN_REL` of the
+//! voxel), and a whole connected part of a surface within the cell's box counts as met:
+//! - `Keep`: `Q` wholly inside `C` and outside `S` — appended untouched;
+//! - `Drop`: `Q` wholly outside `C`, or wholly inside `S` (absorbed by the solid);
+//! - `Band`: `Q` meets either surface. Band cells are welded into one mesh, every joint
+//!   ring whose partner cell is not in the band is closed by a temporary fan cap, and the
+//!   Booleans `(band ∩ C) ∪ S` run on that mesh only.
 //!
-//! A ring between a band cell and a kept cell lies in the kept cell's box, clear of every
-//! surface by the margin, so its temporary cap comes out of the Booleans untouched, with
-//! its ring vertices' bits unchanged; the caps are then removed (every triangle on a cap
-//! centre) and the band welded back to the kept cells by exact position. A ring to a
-//! dropped cell lies outside `C` or inside `S`, where the Booleans remove its cap.
+//! A ring between a band cell and a kept cell is on the kept cell's `Q`, and so is (to
+//! rounding far below the margin) the band cell's cap on it: clear of every surface by the
+//! margin, the cap comes out of the Booleans untouched, with its ring vertices' bits
+//! unchanged; the caps are then removed (every triangle on a cap centre) and the band
+//! welded back to the kept cells by exact position. A ring to a dropped cell is on that
+//! cell's `Q`, outside `C` or inside `S`, where the Booleans remove its cap. (A kept and a
+//! dropped cell never share a ring: its vertices would be on both sides.) Testing `Q`
+//! rather than the cell's box keeps out of the band the cells whose box a surface crosses
+//! between their struts.
 //!
 //! Determinism: cells are built in parallel but classified and appended in layout order
 //! (central cells in voxel order, then connecting cells in node order); Boolean results
 //! are canonicalised (`boolean::canonical`).
 
 use super::boolean::{self, Op};
-use super::winding::{InsideTest, Side};
+pub use super::surface::Surface;
+use super::winding::Side;
 use crate::cell;
 use crate::diag::Diagnostic;
 use crate::ir::{Grid, VoxelKind};
 use crate::lattice::assemble::{LatticeParams, Layout};
 use crate::lattice::grade::VoxelGrading;
 use crate::mesh::Mesh;
-use crate::mesh::{cross, dot, sub};
+use crate::mesh::{cross, dot};
 use rayon::prelude::*;
 use std::collections::HashSet;
 
@@ -49,171 +56,6 @@ const BATCH: usize = 512;
 /// place (2⁻²⁰). New edges shorter than it are collapsed and flatter triangles swapped, so
 /// that rounding the result to f32 (what STL holds) moves no vertex across a neighbour.
 pub const EPS_REL: f64 = 1.0 / (1u64 << 20) as f64;
-
-/// A closed surface prepared for the two questions the cut asks: does it meet a box, and
-/// which side of it is a point on.
-#[derive(Clone, Debug)]
-pub struct Surface {
-    pub inside: InsideTest,
-    index: BoxIndex,
-}
-
-impl Surface {
-    pub fn new(mesh: &Mesh) -> Surface {
-        Surface {
-            inside: InsideTest::new(mesh),
-            index: BoxIndex::new(mesh),
-        }
-    }
-    pub fn mesh(&self) -> &Mesh {
-        self.inside.mesh()
-    }
-    /// Whether some triangle meets the closed box `[lo − m, hi + m]` (conservative: a
-    /// `true` may be a near miss within rounding of m, a `false` is certain).
-    pub fn touches(&self, lo: [f64; 3], hi: [f64; 3], m: f64) -> bool {
-        self.index.touches(self.mesh(), lo, hi, m)
-    }
-}
-
-/// Triangles bucketed in a uniform 3-D grid over the mesh's box (each triangle in every
-/// bucket its own box overlaps).
-#[derive(Clone, Debug)]
-struct BoxIndex {
-    lo: [f64; 3],
-    size: [f64; 3],
-    n: [usize; 3],
-    start: Vec<u32>,
-    tris: Vec<u32>,
-}
-
-impl BoxIndex {
-    fn new(mesh: &Mesh) -> BoxIndex {
-        let nt = mesh.triangles.len();
-        let [lo, hi] = mesh.bbox().unwrap_or([[0.0; 3], [1.0; 3]]);
-        let side = ((nt as f64).cbrt().ceil() as usize).clamp(1, 128);
-        let n = [side; 3];
-        let size: [f64; 3] =
-            std::array::from_fn(|k| ((hi[k] - lo[k]) / side as f64).max(f64::MIN_POSITIVE));
-        let mut idx = BoxIndex {
-            lo,
-            size,
-            n,
-            start: Vec::new(),
-            tris: Vec::new(),
-        };
-        let ranges: Vec<[[usize; 3]; 2]> = (0..nt)
-            .map(|t| {
-                let p = mesh.triangle_points(t);
-                let tlo: [f64; 3] = std::array::from_fn(|k| p[0][k].min(p[1][k]).min(p[2][k]));
-                let thi: [f64; 3] = std::array::from_fn(|k| p[0][k].max(p[1][k]).max(p[2][k]));
-                [idx.cell(tlo), idx.cell(thi)]
-            })
-            .collect();
-        let nb = n[0] * n[1] * n[2];
-        let mut count = vec![0u32; nb + 1];
-        let each = |r: &[[usize; 3]; 2], f: &mut dyn FnMut(usize)| {
-            for k in r[0][2]..=r[1][2] {
-                for j in r[0][1]..=r[1][1] {
-                    for i in r[0][0]..=r[1][0] {
-                        f(i + n[0] * (j + n[1] * k));
-                    }
-                }
-            }
-        };
-        for r in &ranges {
-            each(r, &mut |b| count[b + 1] += 1);
-        }
-        for k in 1..count.len() {
-            count[k] += count[k - 1];
-        }
-        let mut fill = count.clone();
-        let mut tris = vec![0u32; count[nb] as usize];
-        for (t, r) in ranges.iter().enumerate() {
-            each(r, &mut |b| {
-                tris[fill[b] as usize] = t as u32;
-                fill[b] += 1;
-            });
-        }
-        idx.start = count;
-        idx.tris = tris;
-        idx
-    }
-
-    fn cell(&self, p: [f64; 3]) -> [usize; 3] {
-        std::array::from_fn(|k| {
-            let x = ((p[k] - self.lo[k]) / self.size[k]).floor();
-            if x.is_nan() || x < 0.0 {
-                0
-            } else {
-                (x as usize).min(self.n[k] - 1)
-            }
-        })
-    }
-
-    fn touches(&self, mesh: &Mesh, lo: [f64; 3], hi: [f64; 3], m: f64) -> bool {
-        let lo = lo.map(|x| x - m);
-        let hi = hi.map(|x| x + m);
-        let [mlo, mhi] = match mesh.bbox() {
-            Some(b) => b,
-            None => return false,
-        };
-        if (0..3).any(|k| hi[k] < mlo[k] || lo[k] > mhi[k]) {
-            return false;
-        }
-        let (a, b) = (self.cell(lo), self.cell(hi));
-        let mut seen = HashSet::new();
-        for k in a[2]..=b[2] {
-            for j in a[1]..=b[1] {
-                for i in a[0]..=b[0] {
-                    let bi = i + self.n[0] * (j + self.n[1] * k);
-                    for &t in &self.tris[self.start[bi] as usize..self.start[bi + 1] as usize] {
-                        if seen.insert(t) && tri_box(mesh.triangle_points(t as usize), lo, hi) {
-                            return true;
-                        }
-                    }
-                }
-            }
-        }
-        false
-    }
-}
-
-/// Separating-axis triangle–box overlap (Akenine-Möller), closed sets, in floating point:
-/// callers grow the box by a margin far above the rounding, so a miss is certain.
-fn tri_box(t: [[f64; 3]; 3], lo: [f64; 3], hi: [f64; 3]) -> bool {
-    let c: [f64; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
-    let h: [f64; 3] = std::array::from_fn(|k| 0.5 * (hi[k] - lo[k]));
-    let v = t.map(|p| sub(p, c));
-    for k in 0..3 {
-        let mn = v[0][k].min(v[1][k]).min(v[2][k]);
-        let mx = v[0][k].max(v[1][k]).max(v[2][k]);
-        if mn > h[k] || mx < -h[k] {
-            return false;
-        }
-    }
-    let e = [sub(v[1], v[0]), sub(v[2], v[1]), sub(v[0], v[2])];
-    let sep = |axis: [f64; 3]| {
-        let p = v.map(|q| dot(q, axis));
-        let r = h[0] * axis[0].abs() + h[1] * axis[1].abs() + h[2] * axis[2].abs();
-        let mn = p[0].min(p[1]).min(p[2]);
-        let mx = p[0].max(p[1]).max(p[2]);
-        mn > r || mx < -r
-    };
-    if sep(cross(e[0], e[1])) {
-        return false;
-    }
-    for ei in e {
-        for k in 0..3 {
-            let mut ax = [0.0; 3];
-            ax[k] = 1.0;
-            let a = cross(ei, ax);
-            if a != [0.0; 3] && sep(a) {
-                return false;
-            }
-        }
-    }
-    true
-}
 
 /// The geometry a body lattice is cut by and joined to (see the module doc).
 #[derive(Clone, Debug)]
@@ -242,23 +84,14 @@ pub struct BodyLattice {
     /// Triangles fed to the Booleans (band cells with their temporary caps).
     pub band_triangles: usize,
     pub temporary_caps: usize,
-    /// Band triangles whose box meets a surface (what a cut restricted to crossing
-    /// triangles would split; the rest of the band only needs a side).
-    pub band_touching: usize,
-    /// Band triangles in octants (of their cell, split at its centre) that meet a surface.
-    pub band_octant_triangles: usize,
     /// Loose fragments dropped and tiny sealed pockets filled (`drop_islands`).
     pub islands: Islands,
     pub cells_s: f64,
     pub boolean_s: f64,
 }
 
-/// Classify a box against the scene (`m`: the margin, mm).
-pub fn classify(scene: &Scene, lo: [f64; 3], hi: [f64; 3], probe: [f64; 3], m: f64) -> Class {
-    if scene.cut.touches(lo, hi, m) || scene.solid.as_ref().is_some_and(|s| s.touches(lo, hi, m)) {
-        return Class::Band;
-    }
-    // No surface meets the box: every point of it is on one side of each.
+/// The class of a point clear of every surface: which side of each it is on.
+fn side_class(scene: &Scene, probe: [f64; 3]) -> Class {
     if scene.cut.inside.side(probe) != Side::Inside {
         return Class::Drop;
     }
@@ -266,6 +99,41 @@ pub fn classify(scene: &Scene, lo: [f64; 3], hi: [f64; 3], probe: [f64; 3], m: f
         Some(s) if s.inside.side(probe) == Side::Inside => Class::Drop,
         _ => Class::Keep,
     }
+}
+
+/// Classify a cell against the scene (`m`: the margin, mm): `Band` when the cell closed by
+/// a fan cap on every joint ring (`Q`) comes within the margin of a surface, or a whole
+/// connected part of a surface lies in its box (it could lie inside `Q`); otherwise `Q` is
+/// wholly on one side of each surface, decided at one of its vertices.
+///
+/// Only cells whose box meets a surface are tested triangle by triangle, against the
+/// surface triangles near that box.
+pub fn classify(scene: &Scene, cell: &cell::Cell, m: f64) -> Class {
+    let (lo, hi) = bbox_of(&cell.mesh);
+    let surfaces = || std::iter::once(&scene.cut).chain(scene.solid.as_ref());
+    let near: Vec<(&Surface, Vec<u32>)> = surfaces()
+        .filter(|s| s.touches(lo, hi, m))
+        .map(|s| (s, s.near(lo, hi, m)))
+        .collect();
+    if !near.is_empty() {
+        if near.iter().any(|(s, _)| s.part_within(lo, hi, m)) {
+            return Class::Band;
+        }
+        let mut caps = Mesh::new();
+        for ring in cell.rings.iter().flatten() {
+            cap_ring(&cell.mesh, ring, &mut caps);
+        }
+        let meets = |q: &Mesh| {
+            (0..q.triangles.len()).any(|t| {
+                let p = q.triangle_points(t);
+                near.iter().any(|(s, cand)| s.near_triangle(cand, p, m))
+            })
+        };
+        if meets(&caps) || meets(&cell.mesh) {
+            return Class::Band;
+        }
+    }
+    side_class(scene, cell.mesh.positions[0])
 }
 
 /// The lattice voxels of a grid: those whose box is not wholly outside `C` (`Design`), the
@@ -319,34 +187,6 @@ fn cap_ring(cell: &Mesh, r: &[u32], out: &mut Mesh) -> [f64; 3] {
             .push(if forward { [ci, b, a] } else { [ci, a, b] });
     }
     c
-}
-
-/// For the cost model: band triangles in the octants of their cell (split at the cell's
-/// centre) whose box meets a surface — what an octant split would feed the Booleans.
-fn octant_triangles(band: &[(usize, cell::Cell)], scene: &Scene, m: f64) -> usize {
-    band.par_iter()
-        .map(|(_, c)| {
-            let (lo, hi) = bbox_of(&c.mesh);
-            let mid: [f64; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
-            let touching: Vec<bool> = (0..8)
-                .map(|o| {
-                    let olo = std::array::from_fn(|k| if o >> k & 1 == 1 { mid[k] } else { lo[k] });
-                    let ohi = std::array::from_fn(|k| if o >> k & 1 == 1 { hi[k] } else { mid[k] });
-                    scene.cut.touches(olo, ohi, m)
-                        || scene.solid.as_ref().is_some_and(|s| s.touches(olo, ohi, m))
-                })
-                .collect();
-            (0..c.mesh.triangles.len())
-                .filter(|&t| {
-                    let p = c.mesh.triangle_points(t);
-                    let o = (0..3).fold(0, |o, k| {
-                        o | (((p[0][k] + p[1][k] + p[2][k]) / 3.0 > mid[k]) as usize) << k
-                    });
-                    touching[o]
-                })
-                .count()
-        })
-        .sum()
 }
 
 /// The band cells (welded, joint rings to untouched cells capped) cut by the design
@@ -405,11 +245,7 @@ fn build_cells(
             .par_iter()
             .map(|&id| {
                 let spec = specs(id);
-                cell::build(&spec).map(|c| {
-                    let (lo, hi) = bbox_of(&c.mesh);
-                    let k = classify(scene, lo, hi, c.mesh.positions[0], m);
-                    (k, c)
-                })
+                cell::build(&spec).map(|c| (classify(scene, &c, m), c))
             })
             .collect();
         for (&id, r) in chunk.iter().zip(built) {
@@ -461,9 +297,6 @@ pub fn body_lattice(
     };
 
     let t_bool = std::time::Instant::now();
-    // For the cost model: band triangles in the octants of their cell (split at the cell's
-    // centre) whose box meets a surface — what an octant split would feed the Booleans.
-    let band_octant_triangles = octant_triangles(&band, scene, m);
     let mut band_mesh = Mesh::new();
     let mut centres: HashSet<[u64; 3]> = HashSet::new();
     let mut caps = 0;
@@ -487,7 +320,6 @@ pub fn body_lattice(
         .fold(0.0f64, |a, x| a.max(x.abs()));
     let eps = EPS_REL * extent;
     let band_triangles = band_mesh.triangles.len();
-    let band_touching = touching_triangles(&band_mesh, scene, m);
     let mut r = cut_band(&band_mesh, scene, eps)?;
     // Remove the temporary caps (every triangle on a cap centre).
     let on_centre: Vec<bool> = r
@@ -508,8 +340,6 @@ pub fn body_lattice(
         band_cells: band.len(),
         dropped_cells: class.iter().filter(|&&k| k == Class::Drop).count(),
         band_triangles,
-        band_touching,
-        band_octant_triangles,
         temporary_caps: caps,
         cells_s,
         boolean_s,
@@ -583,24 +413,6 @@ pub fn drop_islands(m: &Mesh, fill_below: f64) -> (Mesh, Islands) {
         triangles,
     });
     (out, st)
-}
-
-/// Triangles of `m` whose box (grown by `margin`) meets a surface of the scene: the ones an
-/// exact cut restricted to crossing triangles would have to split.
-pub fn touching_triangles(m: &Mesh, scene: &Scene, margin: f64) -> usize {
-    (0..m.triangles.len())
-        .into_par_iter()
-        .filter(|&t| {
-            let p = m.triangle_points(t);
-            let lo: [f64; 3] = std::array::from_fn(|k| p[0][k].min(p[1][k]).min(p[2][k]));
-            let hi: [f64; 3] = std::array::from_fn(|k| p[0][k].max(p[1][k]).max(p[2][k]));
-            scene.cut.touches(lo, hi, margin)
-                || scene
-                    .solid
-                    .as_ref()
-                    .is_some_and(|s| s.touches(lo, hi, margin))
-        })
-        .count()
 }
 
 /// Every coordinate rounded to the nearest f32 (what an STL file holds).

@@ -12,6 +12,8 @@
 //! - `cut`: the lattice of a body — cells classified against the surfaces, the boundary
 //!   band cut and joined by Booleans, the rest untouched.
 //! - `parts`: the shipped example parts (bracket, pad, skinned block), made by this code.
+//! - `surface`: a closed surface with its proximity index (box and triangle queries, whole
+//!   parts within a box) and its exact inside test.
 //! - `scene`: a body with voids, solids and a skin → the cut space and the solid material.
 
 pub mod boolean;
@@ -21,4 +23,5 @@ pub mod offset;
 pub mod parts;
 pub mod scene;
 pub mod shapes;
+pub mod surface;
 pub mod winding;

@@ -7,8 +7,9 @@
 //! solid region is meshed outside its exact surface, so every point of the exact solid is
 //! material. With a skin of thickness t, the inner surface of the skin is the body shrunk
 //! by t (meshed inside) less the voids grown by t (meshed outside), so the wall is at least
-//! t thick everywhere; the lattice is cut at half the skin (`C`), inside the wall, and
-//! joined to it by the union. Offsets go through `Shape::offset_mesh`: analytic for the
+//! t thick everywhere; the lattice is cut inside the wall (`C`: the body shrunk by half
+//! the skin, within a quarter of it, less the voids grown alike) and joined to it by the
+//! union. Offsets go through `Shape::offset_mesh`: analytic for the
 //! exact shapes, `body::offset` for mesh bodies and mesh voids (on the same sides).
 
 use super::boolean::{self, Op};
@@ -51,7 +52,7 @@ fn minus_voids(base: Mesh, voids: &[Shape], grow: f64, tol: f64) -> Result<Mesh,
 /// The part's meshes within chord tolerance `tol`.
 pub fn geometry(part: &Part, tol: f64) -> Result<PartGeometry, String> {
     let design = minus_voids(part.body.mesh(tol, Fit::Inner), &part.voids, 0.0, tol)?;
-    let shrunk = |d: f64| -> Result<Mesh, String> {
+    let shrunk = |d: f64, tol: f64| -> Result<Mesh, String> {
         let b = part
             .body
             .offset_mesh(-d, tol, Fit::Inner)
@@ -60,9 +61,12 @@ pub fn geometry(part: &Part, tol: f64) -> Result<PartGeometry, String> {
     };
     let (cut, skin) = match part.skin {
         Some(t) => {
-            let inner = shrunk(t)?;
+            let inner = shrunk(t, tol)?;
             let wall = boolean::boolean(&design, &inner, Op::Difference)?;
-            (shrunk(0.5 * t)?, Some(wall))
+            // `C` only has to lie strictly inside the wall (between `D` and `inner`): its
+            // surface at depth [t/2, 3t/4] (a tolerance of t/4, or the chord tolerance if
+            // coarser) is, and a coarser offset is far cheaper to mesh and to cut by.
+            (shrunk(0.5 * t, tol.max(0.25 * t))?, Some(wall))
         }
         None => (design.clone(), None),
     };
