@@ -18,6 +18,7 @@ fn shipped_body_files_are_generated_by_the_project() {
     for (file, part) in [
         ("specs/bracket_body.stl", parts::bracket().expect("bracket")),
         ("specs/puck_body.stl", parts::pad()),
+        ("specs/skinned_plate_body.stl", parts::skinned_plate()),
     ] {
         let bytes = parts::body_stl(&part, BODY_TOL);
         let path = root().join(file);
@@ -178,11 +179,14 @@ fn puck_is_cut_by_its_curved_surface() {
 
 #[test]
 fn skinned_plate_has_a_wall_at_least_the_skin_thick() {
+    // The body is a mesh: the skin's inner surface is `body::offset`'s, not an analytic one.
     let (r, m) = build("skinned_plate");
     assert_verified("skinned_plate", &r);
+    assert_eq!(r["body"]["verify"]["passed"], true);
     let (size, t, tol) = ([20.0, 12.0, 6.0], 0.5, 0.05);
     let (cx, cy, rb) = (10.0, 6.0, 2.5);
     let pts = samples(&m);
+    assert_inside_body("skinned_plate", &read_body("skinned_plate_body.stl"), &pts);
     for &p in &pts {
         assert!(
             rho(p, cx, cy) >= rb - SLACK,

@@ -4,7 +4,9 @@
 //! - `bracket`: an L-bracket (base plate and upright, a non-convex body), an M6 clearance
 //!   bore (6.6 mm) through the base, and a solid boss (12 mm) around it;
 //! - `pad`: a round compression pad (a cylinder: a curved outer surface);
-//! - `skinned_block`: a block with rounded vertical edges and a skin.
+//! - `skinned_block`: a block with rounded vertical edges and a skin;
+//! - `skinned_plate`: a plate with a bolt hole and a skin (its body shipped as a mesh, so
+//!   the skin is an offset of a mesh).
 //!
 //! Each is in millimetres with its minimum corner at the origin (the grid's frame when the
 //! spec's `origin` is the body's box minimum).
@@ -61,6 +63,23 @@ pub fn skinned_block() -> Part {
         voids: vec![],
         solids: vec![],
         skin: Some(0.6),
+    }
+}
+
+/// The skinned plate: 20 × 12 × 6 mm, a Ø5 hole through it at (10, 6), skin 0.5 mm.
+pub fn skinned_plate() -> Part {
+    Part {
+        body: Shape::Box {
+            lo: [0.0; 3],
+            hi: [20.0, 12.0, 6.0],
+        },
+        voids: vec![Shape::Cylinder {
+            a: [10.0, 6.0, -1.0],
+            b: [10.0, 6.0, 7.0],
+            r: 2.5,
+        }],
+        solids: vec![],
+        skin: Some(0.5),
     }
 }
 
