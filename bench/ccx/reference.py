@@ -2,29 +2,37 @@
 """Independent FE reference for fglc's analysis: fglc's STL -> TetGen -> CalculiX C3D10.
 
     bench/ccx/reference.py SPEC.fgl [--meshes 0:1e-3,0:5e-5,0:2e-5,0:1e-5] [--max-dofs 800000]
-                           [--fglc target/release/fglc] [--keep DIR]
+                           [--solver spooles] [--fglc target/release/fglc] [--keep DIR]
 
 Builds the spec with fglc (its STL is the geometry), meshes that STL with TetGen
 (`-pq1.4 -a<max tet volume> -o2 -Y`: quality tetrahedra, second order, the surface kept as
 given; for finer meshes the STL's triangles are first split in four at their edge
-midpoints, which keeps the geometry exactly and refines the surface mesh) at each level, solves each mesh with CalculiX (`ccx`, quadratic tetrahedra
-C3D10) under the spec's conditions, and writes bench/ccx/results/<design>.json with one row
-per mesh and the extrapolated value. Plain Python 3 (no numpy).
+midpoints, which keeps the geometry exactly and refines the surface mesh) at each level,
+solves each mesh with CalculiX (`ccx`, quadratic tetrahedra C3D10) under the spec's
+conditions, and writes bench/ccx/results/<design>.json with one row per mesh and the
+extrapolated value. Plain Python 3 (no numpy).
 
-The problem is the one these benchmark specs pose (bench/ccx/specs): material from the
-spec, every node on x = 0 fixed, the load's total force spread as a uniform traction over
-the material on the face x = x_max (consistent nodal forces of the 6-node faces: corners
-0, mid-side nodes a third of the face's share each). fglc shares the force equally over its
-fine nodes on that face; both are a uniform traction on the material in the limit.
+The problem is the spec's, for specs of this shape (one support, `fix = all`, one load, box
+domain; bench/ccx/specs and the shipped paper examples): material from the spec, every
+node on the support's selection (a box face or edge) fixed, and the load's total force
+* on a face selection (`face(x_max)`): a uniform traction over the material on that face
+  (consistent nodal forces of the 6-node faces: corners 0, mid-side nodes a third of the
+  face's share each);
+* on an edge selection (`edge(x_max, y_min)`): a uniform line load along the material on
+  that edge (3-node edges: ends 1/6, middle 2/3 of the edge's share).
+fglc shares the force equally over its fine nodes on the selection that touch material:
+the same load in the limit. (A line load has a logarithmically infinite compliance in
+3D elasticity; on an edge, the compliance is a mesh-dependent figure in both models.)
 
 Figures, as fglc's report defines them (src/analyze/model.rs):
-* max_displacement_mm: the largest nodal |u| outside the load zone, i.e. at nodes farther
-  than one design voxel (per axis) from the loaded face: x < x_max - voxel;
+* max_displacement_mm: the largest nodal |u| outside the load zone, the box of the loaded
+  nodes grown by one design voxel per axis (face(x_max): x < x_max - voxel);
 * compliance: f . u (N mm);
 * von_mises_p99_struts_mpa: the volume-weighted 99th percentile of the von Mises stress
-  over the material more than one voxel from the support and the loaded face
-  (voxel < x < x_max - voxel; each C3D10 integration point weighs a quarter of its
-  tetrahedron, classified by the tetrahedron's centroid).
+  over the material outside the load zone and the support zone (the support's nodes'
+  box grown by one voxel; for the x = 0 face and face(x_max): voxel < x < x_max - voxel;
+  each C3D10 integration point weighs a quarter of its tetrahedron, classified by the
+  tetrahedron's centroid).
 
 Each CalculiX run is `nice -n 10` on one thread; meshes above --max-dofs are skipped.
 """
@@ -45,8 +53,25 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 
 
+AXES = {"x": 0, "y": 1, "z": 2}
+
+
+def selection(text, block):
+    """The `on = face(..)` / `edge(.., ..)` selection of the support or load block named
+    `block`, as (axis, side) pairs: face(x_max) -> [(0, "max")], edge(x_max, y_min) ->
+    [(0, "max"), (1, "min")]. The harness handles only these two kinds."""
+    m = re.search(block + r"\s+\w+\s*\{[^}]*?on\s*=\s*(face|edge)\(([^)]*)\)", text)
+    assert m, "harness expects %s on = face(..) or edge(.., ..)" % block
+    out = []
+    for f in m.group(2).split(","):
+        axis, side = f.strip().split("_")
+        out.append((AXES[axis], side))
+    assert len(out) == (1 if m.group(1) == "face" else 2), m.group(0)
+    return out
+
+
 def spec_values(spec):
-    """The few spec numbers the harness needs (the benchmark specs' simple layout)."""
+    """The few spec numbers the harness needs (one support, one load, box domain)."""
     text = open(spec).read()
 
     def length(key):
@@ -60,9 +85,31 @@ def spec_values(spec):
     nu = float(re.search(r"poisson_ratio\s*=\s*([0-9.eE+-]+)", text).group(1))
     force = re.search(r"force\s*=\s*\[([^\]]*)\]", text).group(1)
     force = [float(v.strip().split()[0]) for v in force.split(",")]
-    assert "face(x_min)" in text and "face(x_max)" in text, "harness expects these selections"
+    assert len(re.findall(r"\bload\s+\w+\s*\{", text)) == 1, "harness expects one load"
+    assert len(re.findall(r"\bsupport\s+\w+\s*\{", text)) == 1, "harness expects one support"
+    assert re.search(r"fix\s*=\s*all", text), "harness expects fix = all"
     design = re.search(r"design\s+(\w+)", text).group(1)
-    return dict(design=design, size=size, voxel=length("voxel"), E=youngs, nu=nu, force=force)
+    return dict(design=design, size=size, voxel=length("voxel"), E=youngs, nu=nu, force=force,
+                support=selection(text, "support"), load=selection(text, "load"))
+
+
+def on_selection(p, sel, size, eps):
+    """Whether point p lies on every box face of the selection."""
+    return all(abs(p[a] - (size[a] if side == "max" else 0.0)) < eps for a, side in sel)
+
+
+def zone(points, voxel):
+    """The box of `points` grown by one design voxel per axis (inclusive, with a 1e-9 mm
+    slack): fglc's load and support zones (src/analyze/model.rs: the selected fine nodes
+    dilated by LOAD_ZONE_VOXELS = 1 design voxel; for a face or an edge of the box the
+    union of the nodes' boxes is this box)."""
+    lo = [min(p[d] for p in points) - voxel - 1e-9 for d in range(3)]
+    hi = [max(p[d] for p in points) + voxel + 1e-9 for d in range(3)]
+    return lo, hi
+
+
+def in_box(p, box):
+    return all(box[0][d] <= p[d] <= box[1][d] for d in range(3))
 
 
 def read_stl(path):
@@ -170,29 +217,50 @@ def tri_area(p, q, r):
     return 0.5 * math.sqrt(cx * cx + cy * cy + cz * cz)
 
 
-def load_faces(nodes, els, xmax, eps):
-    """Faces of the tets lying on x = xmax: (area, three mid-side nodes)."""
-    # Local faces of C3D10 as (corner, corner, corner, mid, mid, mid) positions.
-    faces = [(0, 1, 2, 4, 5, 6), (0, 1, 3, 4, 8, 7), (1, 2, 3, 5, 9, 8), (0, 2, 3, 6, 9, 7)]
-    out = []
-    for e in els:
-        for f in faces:
-            cs = [e[i] for i in f[:3]]
-            if all(abs(nodes[n][0] - xmax) < eps for n in cs):
-                out.append((tri_area(*[nodes[n] for n in cs]), [e[i] for i in f[3:]]))
-    return out
+def load_shares(nodes, els, sv, eps):
+    """Each loaded node's share of the load (shares sum to 1) and the loaded measure: a
+    face selection is a uniform traction on the material of that face (consistent nodal
+    forces of the 6-node faces: corners 0, mid-side nodes a third of the face's share
+    each), an edge selection a uniform line load on the material along that edge (3-node
+    edges: ends 1/6, middle 2/3 of the edge's share). fglc shares the force equally over
+    its fine nodes there that touch material, the same load in the limit."""
+    sel, size = sv["load"], sv["size"]
+    on = {n: on_selection(p, sel, size, eps) for n, p in nodes.items()}
+    parts = []
+    if len(sel) == 1:
+        # Local faces of C3D10 as (corner, corner, corner, mid, mid, mid) positions.
+        faces = [(0, 1, 2, 4, 5, 6), (0, 1, 3, 4, 8, 7), (1, 2, 3, 5, 9, 8),
+                 (0, 2, 3, 6, 9, 7)]
+        for e in els:
+            for f in faces:
+                cs = [e[i] for i in f[:3]]
+                if all(on[n] for n in cs):
+                    mids = [e[i] for i in f[3:]]
+                    parts.append((tri_area(*[nodes[n] for n in cs]),
+                                  [(n, 1.0 / 3.0) for n in mids]))
+    else:
+        seen = set()
+        for e in els:
+            for k, (i, j) in enumerate(EDGES):
+                a, b = e[i], e[j]
+                if on[a] and on[b] and (min(a, b), max(a, b)) not in seen:
+                    seen.add((min(a, b), max(a, b)))
+                    length = math.sqrt(sum(c * c for c in sub(nodes[a], nodes[b])))
+                    parts.append((length, [(a, 1.0 / 6.0), (b, 1.0 / 6.0),
+                                           (e[4 + k], 2.0 / 3.0)]))
+    measure = sum(m for m, _ in parts)
+    assert measure > 0, "no tetrahedron face or edge on the load's selection"
+    share = {}
+    for m, ws in parts:
+        for n, w in ws:
+            share[n] = share.get(n, 0.0) + m / measure * w
+    return share, measure
 
 
-def write_inp(path, sv, nodes, els):
+def write_inp(path, sv, nodes, els, solver):
     eps = 1e-6
-    xmax = sv["size"][0]
-    faces = load_faces(nodes, els, xmax, eps)
-    area = sum(a for a, _ in faces)
-    force = {}
-    for a, mids in faces:
-        for n in mids:
-            force[n] = force.get(n, 0.0) + a / area / 3.0
-    fixed = [n for n, p in nodes.items() if abs(p[0]) < eps]
+    force, measure = load_shares(nodes, els, sv, eps)
+    fixed = [n for n, p in sorted(nodes.items()) if on_selection(p, sv["support"], sv["size"], eps)]
     with open(path, "w") as f:
         f.write("*NODE, NSET=NALL\n")
         for n in sorted(nodes):
@@ -207,13 +275,19 @@ def write_inp(path, sv, nodes, els):
         f.write("*MATERIAL, NAME=M\n*ELASTIC\n%.9g, %.9g\n" % (sv["E"], sv["nu"]))
         f.write("*SOLID SECTION, ELSET=EALL, MATERIAL=M\n")
         f.write("*BOUNDARY\nFIX, 1, 3, 0.0\n")
-        f.write("*STEP\n*STATIC\n*CLOAD\n")
+        f.write("*STEP\n*STATIC%s\n*CLOAD\n" % SOLVERS[solver])
         for n in sorted(force):
             for d in range(3):
                 if sv["force"][d] != 0.0:
                     f.write("%d, %d, %.15g\n" % (n, d + 1, sv["force"][d] * force[n]))
         f.write("*NODE PRINT, NSET=NALL\nU\n*EL PRINT, ELSET=EALL\nS\n*END STEP\n")
-    return force, area
+    return force, fixed
+
+
+# --solver: CalculiX's *STATIC SOLVER= (SPOOLES, the default direct solver; or its
+# preconditioned CG, for meshes whose factor does not fit in memory).
+SOLVERS = {"spooles": "", "iterative-cholesky": ", SOLVER=ITERATIVE CHOLESKY",
+           "iterative-scaling": ", SOLVER=ITERATIVE SCALING"}
 
 
 def read_dat(path):
@@ -269,19 +343,34 @@ def solve(sv, stl, level, area, work):
     for ext in (".1.node", ".1.ele", ".1.face", ".1.edge"):
         if os.path.exists(base + ext):
             os.remove(base + ext)
-    t0 = time.time()
-    subprocess.run(["nice", "-n", "10", "tetgen", "-pq1.4a%gO0o2YQ" % area, base + ".smesh"],
-                   check=True, stdout=subprocess.DEVNULL)
+    t0 = t0_mesh = time.time()
+    # -O0: no mesh optimisation (the benchmark references were made so); --optimize keeps
+    # TetGen's default optimisation (flips, smoothing), which removes the flat tetrahedra
+    # that -O0 can leave between coplanar input points (strut rings) on large lattices.
+    opt = "" if ARGS.optimize else "O0"
+    subprocess.run(["nice", "-n", "10", "tetgen", "-pq1.4a%g%so2YQ" % (area, opt),
+                    base + ".smesh"], check=True, stdout=subprocess.DEVNULL)
     nodes, tets = read_tetgen(base + ".1")
     els = [c3d10(nodes, t) for t in tets]
+    flat = sum(1 for e in els if volume6(*[nodes[n] for n in e[:4]]) <= 1e-12 *
+               max(abs(c) for c in sub(nodes[e[0]], nodes[e[1]])) ** 3)
+    if flat:
+        sys.exit("%d flat tetrahedra in the TetGen mesh (CalculiX rejects them): "
+                 "rerun with --optimize" % flat)
     dofs = 3 * len(nodes)
     row = dict(surface_splits=level, surface_triangles=len(tris), max_tet_volume_mm3=area,
                tets=len(els), nodes=len(nodes), dofs=dofs,
                tetgen_s=round(time.time() - t0, 2))
+    if ARGS.optimize:
+        row["tetgen_optimize"] = True
     if dofs > ARGS.max_dofs:
         row["skipped"] = "above --max-dofs"
         return row
-    force, _ = write_inp(os.path.join(work, "job.inp"), sv, nodes, els)
+    force, fixed = write_inp(os.path.join(work, "job.inp"), sv, nodes, els, ARGS.solver)
+    if ARGS.solver != "spooles":
+        row["solver"] = ARGS.solver
+    print("tetgen + input file: %.0f s wall" % (time.time() - t0_mesh), file=sys.stderr,
+          flush=True)
     t0 = time.time()
     env = dict(os.environ, OMP_NUM_THREADS="1", CCX_NPROC_STIFFNESS="1",
                CCX_NPROC_EQUATION_SOLVER="1")
@@ -296,16 +385,19 @@ def solve(sv, stl, level, area, work):
     row.update(ccx_wall_s=round(time.time() - t0, 1), ccx_cpu_s=round(cpu, 1),
                ccx_peak_rss_mb=int(rss.group(1)) // 1024 if rss else None)
     disp, stress = read_dat(os.path.join(work, "job.dat"))
-    voxel, xmax = sv["voxel"], sv["size"][0]
-    far = [n for n, p in nodes.items() if p[0] < xmax - voxel - 1e-9]
-    row["max_displacement_mm"] = max(math.sqrt(sum(c * c for c in disp[n])) for n in far)
+    os.remove(os.path.join(work, "job.dat"))
+    voxel = sv["voxel"]
+    load_zone = zone([nodes[n] for n in force], voxel)
+    support_zone = zone([nodes[n] for n in fixed], voxel)
+    row["max_displacement_mm"] = max(math.sqrt(sum(c * c for c in disp[n]))
+                                     for n, p in nodes.items() if not in_box(p, load_zone))
     row["compliance"] = sum(sv["force"][d] * force[n] * disp[n][d]
                             for n in force for d in range(3))
     pairs = []
     for e, s in stress:
         el = els[e - 1]
-        cx = sum(nodes[n][0] for n in el[:4]) / 4
-        if voxel < cx < xmax - voxel:
+        c = [sum(nodes[n][d] for n in el[:4]) / 4 for d in range(3)]
+        if not in_box(c, load_zone) and not in_box(c, support_zone):
             w = abs(volume6(*[nodes[n] for n in el[:4]])) / 24.0
             pairs.append((von_mises(s), w))
     row["von_mises_p99_struts_mpa"] = weighted_percentile(pairs, 0.99)
@@ -333,8 +425,8 @@ def write_results(sv, report, rows):
                extrapolated={k: extrapolate(rows, k) for k in
                              ("max_displacement_mm", "compliance",
                               "von_mises_p99_struts_mpa")})
-    os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
-    path = os.path.join(HERE, "results", sv["design"] + ".json")
+    os.makedirs(ARGS.results, exist_ok=True)
+    path = os.path.join(ARGS.results, sv["design"] + ".json")
     with open(path, "w") as f:
         json.dump(out, f, indent=1, sort_keys=True)
         f.write("\n")
@@ -350,6 +442,12 @@ def main():
     ap.add_argument("--max-dofs", type=int, default=800000)
     ap.add_argument("--fglc", default=os.path.join(ROOT, "target/release/fglc"))
     ap.add_argument("--keep", default=None, help="keep the work folder here")
+    ap.add_argument("--results", default=os.path.join(HERE, "results"),
+                    help="folder for <design>.json (default bench/ccx/results)")
+    ap.add_argument("--optimize", action="store_true",
+                    help="let TetGen optimise the mesh (default -O0)")
+    ap.add_argument("--solver", default="spooles", choices=sorted(SOLVERS),
+                    help="CalculiX equation solver (default spooles, direct)")
     ARGS = ap.parse_args()
     for tool in ("tetgen", "ccx"):
         if shutil.which(tool) is None:
