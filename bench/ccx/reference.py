@@ -2,12 +2,15 @@
 """Independent FE reference for fglc's analysis: fglc's STL -> TetGen -> CalculiX C3D10.
 
     bench/ccx/reference.py SPEC.fgl [--meshes 0:1e-3,0:5e-5,0:2e-5,0:1e-5] [--max-dofs 800000]
-                           [--solver spooles] [--fglc target/release/fglc] [--keep DIR]
+                           [--solver spooles|iterative-cholesky|iterative-scaling]
+                           [--optimize] [--results DIR] [--fglc target/release/fglc]
+                           [--keep DIR]
 
 Builds the spec with fglc (its STL is the geometry), meshes that STL with TetGen
-(`-pq1.4 -a<max tet volume> -o2 -Y`: quality tetrahedra, second order, the surface kept as
-given; for finer meshes the STL's triangles are first split in four at their edge
-midpoints, which keeps the geometry exactly and refines the surface mesh) at each level,
+(`-pq1.4 -a<max tet volume> -O0 -o2 -Y`: quality tetrahedra, no mesh optimisation unless
+--optimize, second order, the surface kept as given; for finer meshes the STL's triangles
+are first split in four at their edge midpoints, which keeps the geometry exactly and
+refines the surface mesh) at each level,
 solves each mesh with CalculiX (`ccx`, quadratic tetrahedra C3D10) under the spec's
 conditions, and writes bench/ccx/results/<design>.json with one row per mesh and the
 extrapolated value. Plain Python 3 (no numpy).
@@ -260,7 +263,8 @@ def load_shares(nodes, els, sv, eps):
 def write_inp(path, sv, nodes, els, solver):
     eps = 1e-6
     force, measure = load_shares(nodes, els, sv, eps)
-    fixed = [n for n, p in sorted(nodes.items()) if on_selection(p, sv["support"], sv["size"], eps)]
+    fixed = [n for n, p in sorted(nodes.items())
+             if on_selection(p, sv["support"], sv["size"], eps)]
     with open(path, "w") as f:
         f.write("*NODE, NSET=NALL\n")
         for n in sorted(nodes):
@@ -460,8 +464,8 @@ def main():
     stl = os.path.join(work, sv["design"] + ".stl")
     report = json.load(open(os.path.join(work, sv["design"] + ".report.json")))
     rows = []
-    print("| surface splits | max tet vol mm3 | tets | DOFs | max disp mm | compliance N mm | p99 vM struts MPa "
-          "| ccx wall s | ccx CPU s | peak RSS MB |")
+    print("| surface splits | max tet vol mm3 | tets | DOFs | max disp mm | compliance N mm "
+          "| p99 vM struts MPa | ccx wall s | ccx CPU s | peak RSS MB |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for m in ARGS.meshes.split(","):
         level, a = int(m.split(":")[0]), float(m.split(":")[1])
