@@ -687,14 +687,15 @@ fn frame_beam_matches_closed_form() {
 
 /// The report's figures against the converged CalculiX reference of bench/ccx (stored in
 /// bench/ccx/results by bench/ccx/reference.py; no CalculiX needed here): for each
-/// reference lattice, `fglc build` with the default analysis gives max displacement and
-/// compliance within 3 % and the struts' 99th-percentile von Mises within 10 % of the
-/// finest C3D10 mesh, and its own error estimate brackets the true error.
+/// reference lattice (three face-loaded, one loaded on an edge as the paper examples are),
+/// `fglc build` with the default analysis gives max displacement and compliance within
+/// 3 % and the struts' 99th-percentile von Mises within 10 % of the finest C3D10 mesh, and
+/// its own error estimate brackets the true error.
 #[test]
 fn default_analysis_matches_the_calculix_references_within_its_estimate() {
     let dir = tempfile::tempdir().expect("dir");
     let root = crate::common::root();
-    for name in ["uniform30", "graded", "void"] {
+    for name in ["uniform30", "graded", "void", "graded_edge"] {
         let reference = root.join(format!("bench/ccx/results/{name}.json"));
         let reference: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&reference).expect("reference"))
