@@ -726,6 +726,17 @@ fn default_analysis_matches_the_calculix_references_within_its_estimate() {
             &std::fs::read_to_string(dir.path().join(format!("{name}.report.json"))).unwrap(),
         )
         .unwrap();
+        // The reference is for the STL it was made from: a lattice that has since changed
+        // by more than 0.1 % in volume needs a new reference, not a looser bound.
+        let (volume, reference_volume) = (
+            report["mesh"]["volume_mm3"].as_f64().unwrap(),
+            reference["mesh_volume_mm3"].as_f64().unwrap(),
+        );
+        assert!(
+            (volume / reference_volume - 1.0).abs() < 1e-3,
+            "{name}: mesh volume {volume} mm³, the reference's {reference_volume}: rerun \
+             bench/ccx/reference.py bench/ccx/specs/{name}.fgl"
+        );
         let a = &report["analyze"];
         for (key, est, bound) in [
             ("max_displacement_mm", "max_displacement", 0.03),
