@@ -459,6 +459,15 @@ def main():
     sv = spec_values(ARGS.spec)
     work = ARGS.keep or tempfile.mkdtemp(prefix="fglc-ccx-")
     os.makedirs(work, exist_ok=True)
+    try:
+        run(sv, work)
+    finally:
+        if not ARGS.keep:
+            shutil.rmtree(work)
+
+
+def run(sv, work):
+    """Build the spec, solve each mesh, write the JSON (after each mesh)."""
     subprocess.run([ARGS.fglc, "build", ARGS.spec, "-o", work, "--quiet", "--threads", "1"],
                    check=True)
     stl = os.path.join(work, sv["design"] + ".stl")
@@ -484,8 +493,6 @@ def main():
     out = json.load(open(path))
     print("extrapolated (dofs^-2/3 on the two finest):", json.dumps(out["extrapolated"]))
     print("wrote", os.path.relpath(path, ROOT))
-    if not ARGS.keep:
-        shutil.rmtree(work)
 
 
 if __name__ == "__main__":
