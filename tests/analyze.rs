@@ -687,14 +687,15 @@ fn frame_beam_matches_closed_form() {
 
 /// The report's figures against the converged CalculiX reference of bench/ccx (stored in
 /// bench/ccx/results by bench/ccx/reference.py; no CalculiX needed here): for each
-/// reference lattice, `fglc build` with the default analysis gives max displacement and
-/// compliance within 3 % and the struts' 99th-percentile von Mises within 10 % of the
-/// finest C3D10 mesh, and its own error estimate brackets the true error.
+/// reference lattice (three face-loaded, one loaded on an edge as the paper examples are),
+/// `fglc build` with the default analysis gives max displacement and compliance within
+/// 3 % and the struts' 99th-percentile von Mises within 10 % of the finest C3D10 mesh, and
+/// its own error estimate brackets the true error.
 #[test]
 fn default_analysis_matches_the_calculix_references_within_its_estimate() {
     let dir = tempfile::tempdir().expect("dir");
     let root = crate::common::root();
-    for name in ["uniform30", "graded", "void"] {
+    for name in ["uniform30", "graded", "void", "graded_edge"] {
         let reference = root.join(format!("bench/ccx/results/{name}.json"));
         let reference: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&reference).expect("reference"))
@@ -725,6 +726,17 @@ fn default_analysis_matches_the_calculix_references_within_its_estimate() {
             &std::fs::read_to_string(dir.path().join(format!("{name}.report.json"))).unwrap(),
         )
         .unwrap();
+        // The reference is for the STL it was made from: a lattice that has since changed
+        // by more than 0.1 % in volume needs a new reference, not a looser bound.
+        let (volume, reference_volume) = (
+            report["mesh"]["volume_mm3"].as_f64().unwrap(),
+            reference["mesh_volume_mm3"].as_f64().unwrap(),
+        );
+        assert!(
+            (volume / reference_volume - 1.0).abs() < 1e-3,
+            "{name}: mesh volume {volume} mm³, the reference's {reference_volume}: rerun \
+             bench/ccx/reference.py bench/ccx/specs/{name}.fgl"
+        );
         let a = &report["analyze"];
         for (key, est, bound) in [
             ("max_displacement_mm", "max_displacement", 0.03),
