@@ -84,3 +84,28 @@ pub fn assert_example_one_report(
     );
     (achieved, target)
 }
+
+/// The 3MF model's vertex coordinates (every `<vertex x= y= z=>`), file order.
+pub fn model_vertices(path: &Path) -> Vec<[f64; 3]> {
+    let file = std::fs::File::open(path).expect("written");
+    let mut zip = zip::ZipArchive::new(file).expect("a zip package");
+    let mut model = String::new();
+    std::io::Read::read_to_string(
+        &mut zip.by_name("3D/3dmodel.model").expect("the model part"),
+        &mut model,
+    )
+    .expect("utf-8 model");
+    let attr = |tag: &str, key: &str| -> f64 {
+        let at = tag.find(&format!(" {key}=\"")).expect("attribute") + key.len() + 3;
+        let end = tag[at..].find('"').expect("closing quote");
+        tag[at..at + end].parse().expect("a number")
+    };
+    model
+        .split("<vertex ")
+        .skip(1)
+        .map(|t| {
+            let t = format!(" {t}");
+            [attr(&t, "x"), attr(&t, "y"), attr(&t, "z")]
+        })
+        .collect()
+}

@@ -1582,31 +1582,6 @@ mod build {
         }
     }
 
-    /// The 3MF model's vertex coordinates (every `<vertex x= y= z=>`), file order.
-    fn model_vertices(path: &Path) -> Vec<[f64; 3]> {
-        let file = std::fs::File::open(path).expect("written");
-        let mut zip = zip::ZipArchive::new(file).expect("a zip package");
-        let mut model = String::new();
-        std::io::Read::read_to_string(
-            &mut zip.by_name("3D/3dmodel.model").expect("the model part"),
-            &mut model,
-        )
-        .expect("utf-8 model");
-        let attr = |tag: &str, key: &str| -> f64 {
-            let at = tag.find(&format!(" {key}=\"")).expect("attribute") + key.len() + 3;
-            let end = tag[at..].find('"').expect("closing quote");
-            tag[at..at + end].parse().expect("a number")
-        };
-        model
-            .split("<vertex ")
-            .skip(1)
-            .map(|t| {
-                let t = format!(" {t}");
-                [attr(&t, "x"), attr(&t, "y"), attr(&t, "z")]
-            })
-            .collect()
-    }
-
     /// A grid moved by `origin` moves everything with it: the mesh, the skeleton the DFAM
     /// checks read struts from (so they judge the same struts, with the same verdicts),
     /// the skeleton file, and the preview's marks and colours (the same picture, since
@@ -1645,7 +1620,7 @@ mod build {
                 String::from_utf8_lossy(&out.stderr)
             );
             let r = report(dir.path(), "small.json");
-            let beams = model_vertices(&dir.path().join("small.beams.3mf"));
+            let beams = crate::common::model_vertices(&dir.path().join("small.beams.3mf"));
             let png = std::fs::read(dir.path().join("small.png")).expect("preview");
             (dir, r, beams, png)
         };

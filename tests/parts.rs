@@ -158,6 +158,70 @@ fn bracket_bore_is_round_the_boss_solid_and_nothing_outside() {
     }
 }
 
+/// A part's skeleton (`output.skeleton`, and the struts the DFAM checks read) has only the
+/// struts the part has: every beam node of the bracket's beam-lattice file lies in the
+/// body, outside the bore, and not inside the solid boss (a cut end may lie on its
+/// surface); the overhang check's strut places are inside the body too.
+#[test]
+fn bracket_skeleton_has_only_the_parts_struts() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::copy(
+        root().join("specs/bracket_body.stl"),
+        dir.path().join("bracket_body.stl"),
+    )
+    .expect("body copied");
+    let text = std::fs::read_to_string(root().join("specs/bracket_bore.fgl"))
+        .expect("spec")
+        .replace(
+            "    report = \"bracket_bore.report.json\"",
+            "    report = \"bracket_bore.report.json\"\n    skeleton = \"beams.3mf\"",
+        )
+        .replace(
+            "  output {",
+            "  dfam {\n    self_supporting_angle = 45 deg\n  }\n  output {",
+        );
+    assert!(text.contains("beams.3mf") && text.contains("self_supporting_angle"));
+    let spec = dir.path().join("bracket_bore.fgl");
+    std::fs::write(&spec, text).expect("spec written");
+    let out = fglc(&["build", spec.to_str().expect("utf-8"), "--quiet"]);
+    assert!(
+        matches!(out.status.code(), Some(0) | Some(1)),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let body = read_body("bracket_body.stl");
+    let nodes = crate::common::model_vertices(&dir.path().join("beams.3mf"));
+    assert!(nodes.len() > 100, "{} beam nodes", nodes.len());
+    assert_inside_body("bracket skeleton", &body, &nodes);
+    let (cx, cy) = (20.0, 8.0);
+    let eps = 1e-3;
+    for &p in &nodes {
+        let d = rho(p, cx, cy);
+        assert!(d >= 3.3 - eps, "beam node {p:?} in the bore");
+        let in_boss = d < 6.0 - eps && p[2] > eps && p[2] < 4.0 - eps;
+        assert!(!in_boss, "beam node {p:?} inside the solid boss");
+    }
+    let r: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(dir.path().join("bracket_bore.report.json")).expect("report"),
+    )
+    .expect("json");
+    let overhang = r["verify"]["dfam"]
+        .as_array()
+        .expect("dfam")
+        .iter()
+        .find(|d| d["limit"] == "self_supporting_angle")
+        .expect("the overhang check ran");
+    let struts: Vec<[f64; 3]> = overhang["places"]
+        .as_array()
+        .expect("places")
+        .iter()
+        .filter(|p| p["what"] == "strut")
+        .map(|p| std::array::from_fn(|k| p["at"][k].as_f64().expect("at")))
+        .collect();
+    assert!(!struts.is_empty(), "{overhang}");
+    assert_inside_body("bracket overhang places", &body, &struts);
+}
+
 #[test]
 fn puck_is_cut_by_its_curved_surface() {
     let (r, m) = build("puck");

@@ -234,11 +234,7 @@ fn build_cells(cells: &dyn CellSet, scene: &Scene, m: f64) -> Result<Classified,
     for chunk in ids.chunks(BATCH) {
         let built: Vec<_> = chunk
             .par_iter()
-            .map(|&id| {
-                cells
-                    .build(id)
-                    .map(|c| (classify(scene, &c, m), c))
-            })
+            .map(|&id| cells.build(id).map(|c| (classify(scene, &c, m), c)))
             .collect();
         for (&id, r) in chunk.iter().zip(built) {
             match r {

@@ -14,6 +14,7 @@
 //! - `parts`: the shipped example parts (bracket, pad, skinned block), made by this code.
 //! - `surface`: a closed surface with its proximity index (box and triangle queries, whole
 //!   parts within a box) and its exact inside test.
+//! - `skeleton`: the lattice's skeleton cut to the struts the part has.
 //! - `scene`: a body with voids, solids and a skin → the cut space and the solid material.
 
 pub mod boolean;
@@ -23,5 +24,6 @@ pub mod offset;
 pub mod parts;
 pub mod scene;
 pub mod shapes;
+pub mod skeleton;
 pub mod surface;
 pub mod winding;

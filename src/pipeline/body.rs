@@ -10,7 +10,7 @@
 //! it has none. Solid regions are not graded: they are the solid material `S`.
 
 use super::{Error, Stage};
-use crate::body::cut::{self, BodyLattice};
+use crate::body::cut::{self, BodyLattice, Scene};
 use crate::body::scene::{self, Part};
 use crate::body::shapes::Shape;
 use crate::cell::map::VolumeFractionMap;
@@ -118,6 +118,8 @@ pub struct BodyBuilt {
     pub params: LatticeParams,
     pub assembly: Assembly,
     pub stats: BodyStats,
+    /// The surfaces the lattice was cut by and joined to (the skeleton is cut by them too).
+    pub scene: Scene,
 }
 
 /// Build the part of `design` on the lattice grid of `lattice` (the design itself, or its
@@ -192,6 +194,7 @@ pub fn build(
         params,
         assembly,
         stats,
+        scene: geometry.scene,
     })
 }
 

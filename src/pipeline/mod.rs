@@ -226,6 +226,9 @@ pub struct Built {
     pub timings: Timings,
     /// What the part's exact cut did (`None`: a box-domain build).
     pub body: Option<body::BodyStats>,
+    /// The surfaces a part's lattice was cut by (`None`: a box-domain build); its skeleton
+    /// is cut by them too (`body::skeleton`).
+    pub scene: Option<crate::body::cut::Scene>,
 }
 
 impl Built {
@@ -238,13 +241,14 @@ impl Built {
         self.grading.clamped_voxels > 0
     }
     /// The node-and-beam skeleton of the lattice built from `design` (made on request), on
-    /// [`Built::lattice_design`]'s grid, in the spec's frame (moved by `origin`, as the mesh
-    /// is).
+    /// [`Built::lattice_design`]'s grid, cut to the part's struts when it is a part, in the
+    /// spec's frame (moved by `origin`, as the mesh is).
     pub fn skeleton(&self, design: &Design) -> crate::lattice::skeleton::Skeleton {
-        assemble::skeleton_of(
+        part_skeleton(
             &self.lattice_design(design).grid,
             &self.grading,
             &self.params,
+            self.scene.as_ref(),
         )
         .moved(design.origin)
     }
@@ -270,7 +274,8 @@ pub struct Graded {
 
 impl Graded {
     /// The skeleton of the lattice that [`run`] would build from this grading of `design`,
-    /// in the spec's frame (as [`Built::skeleton`]).
+    /// in the spec's frame (as [`Built::skeleton`]); a part's is not cut to its struts
+    /// (the part's surfaces are made by [`run`]).
     pub fn skeleton(&self, design: &Design) -> crate::lattice::skeleton::Skeleton {
         let grid = &self.cells.as_ref().unwrap_or(design).grid;
         assemble::skeleton_of(grid, &self.grading, &self.params).moved(design.origin)
@@ -380,7 +385,7 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
 
     let lattice_design = cells.as_ref().unwrap_or(design);
     let t = Instant::now();
-    let (grading, params, mut assembly, body) =
+    let (grading, params, mut assembly, body, scene) =
         if design.part.is_some() && design.lattice.trim == crate::ir::Trim::Boundary {
             config
                 .observer
@@ -393,10 +398,16 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
             let b = body::build(design, lattice_design, rho.as_deref(), &map, reach, &params)?;
             config.observer.finished(Stage::Cells);
             config.observer.finished(Stage::Lattice);
-            (b.grading, b.params, b.assembly, Some(b.stats))
+            (
+                b.grading,
+                b.params,
+                b.assembly,
+                Some(b.stats),
+                Some(b.scene),
+            )
         } else {
             let a = assemble_lattice(&lattice_design.grid, &grading, &params, config.observer)?;
-            (grading, params, a, None)
+            (grading, params, a, None, None)
         };
     let lattice_s = t.elapsed().as_secs_f64();
     timings.cells = assembly.cells_s;
@@ -410,6 +421,7 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
     let verification = verify(
         lattice_design,
         design.origin,
+        scene.as_ref(),
         &grading,
         &assembly,
         &params,
@@ -467,6 +479,7 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
         estimate,
         timings,
         body,
+        scene,
     })
 }
 
@@ -785,6 +798,21 @@ pub fn lattice_of(
     Ok((assemble_lattice(grid, grading, &params, &Silent)?, params))
 }
 
+/// The skeleton of the lattice on `grid`, cut to the struts of the part when the lattice
+/// was cut by a part's `scene` (`body::skeleton::clip`), in the grid's frame.
+fn part_skeleton(
+    grid: &Grid,
+    grading: &VoxelGrading,
+    params: &LatticeParams,
+    scene: Option<&crate::body::cut::Scene>,
+) -> crate::lattice::skeleton::Skeleton {
+    let sk = assemble::skeleton_of(grid, grading, params);
+    match scene {
+        Some(s) => crate::body::skeleton::clip(&sk, s),
+        None => sk,
+    }
+}
+
 /// Verify the lattice's mesh with the spec's DFAM limits, reading struts from the
 /// lattice's skeleton (built here when a limit needs struts). A built part passes with
 /// one solid (LANGUAGE.md §3). The mesh is in the spec's frame, so the skeleton (built on
@@ -792,6 +820,7 @@ pub fn lattice_of(
 fn verify(
     design: &Design,
     origin: [f64; 3],
+    scene: Option<&crate::body::cut::Scene>,
     grading: &VoxelGrading,
     assembly: &Assembly,
     params: &LatticeParams,
@@ -805,7 +834,7 @@ fn verify(
     let skeleton = needs_struts.then(|| {
         // Before the verifier's passes: a spinner (its work is not counted).
         observer.progress(Stage::Verify, 0, 0, "skeleton");
-        assemble::skeleton_of(&design.grid, grading, params).moved(origin)
+        part_skeleton(&design.grid, grading, params, scene).moved(origin)
     });
     let sink = |done: u64, total: u64, pass: &str| {
         observer.progress(Stage::Verify, done, total, pass);
