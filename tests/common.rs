@@ -87,14 +87,7 @@ pub fn assert_example_one_report(
 
 /// The 3MF model's vertex coordinates (every `<vertex x= y= z=>`), file order.
 pub fn model_vertices(path: &Path) -> Vec<[f64; 3]> {
-    let file = std::fs::File::open(path).expect("written");
-    let mut zip = zip::ZipArchive::new(file).expect("a zip package");
-    let mut model = String::new();
-    std::io::Read::read_to_string(
-        &mut zip.by_name("3D/3dmodel.model").expect("the model part"),
-        &mut model,
-    )
-    .expect("utf-8 model");
+    let model = model_xml(path);
     let attr = |tag: &str, key: &str| -> f64 {
         let at = tag.find(&format!(" {key}=\"")).expect("attribute") + key.len() + 3;
         let end = tag[at..].find('"').expect("closing quote");
@@ -108,4 +101,71 @@ pub fn model_vertices(path: &Path) -> Vec<[f64; 3]> {
             [attr(&t, "x"), attr(&t, "y"), attr(&t, "z")]
         })
         .collect()
+}
+
+/// Sample points of a skinned plate's wall, with their depths: between each face of the
+/// box `[0, size]` and t − tol inside it (the top and bottom faces, the x faces, away from
+/// the edges), and around a z-axis bore `(cx, cy, rb)` — meshed up to `tol` outside its
+/// exact circle, so sampled from there — leaving out face points over the bore.
+pub fn skin_points(
+    size: [f64; 3],
+    (cx, cy, rb): (f64, f64, f64),
+    t: f64,
+    tol: f64,
+) -> Vec<([f64; 3], f64)> {
+    let mut out = Vec::new();
+    for k in 0..300 {
+        let u = ((k * 37) % 100) as f64 / 100.0;
+        let v = ((k * 61) % 100) as f64 / 100.0;
+        let d = 0.02 + (t - tol - 0.04) * ((k * 29 % 100) as f64 / 100.0);
+        let (p, d) = match k % 3 {
+            0 => (
+                [
+                    0.5 + (size[0] - 1.0) * u,
+                    0.5 + (size[1] - 1.0) * v,
+                    if k % 2 == 0 { d } else { size[2] - d },
+                ],
+                d,
+            ),
+            1 => (
+                [
+                    if k % 2 == 0 { d } else { size[0] - d },
+                    0.5 + (size[1] - 1.0) * u,
+                    0.5 + (size[2] - 1.0) * v,
+                ],
+                d,
+            ),
+            _ => {
+                let a = 2.0 * std::f64::consts::PI * u;
+                let d = tol + 0.01 + (t - 2.0 * tol - 0.02) * ((k * 29 % 100) as f64 / 100.0);
+                (
+                    [
+                        cx + (rb + d) * a.cos(),
+                        cy + (rb + d) * a.sin(),
+                        0.5 + (size[2] - 1.0) * v,
+                    ],
+                    d,
+                )
+            }
+        };
+        let over_bore = ((p[0] - cx).powi(2) + (p[1] - cy).powi(2)).sqrt() < rb + t;
+        if k % 3 == 0 && over_bore {
+            continue;
+        }
+        out.push((p, d));
+    }
+    out
+}
+
+/// The text of a 3MF package's model part.
+pub fn model_xml(path: &Path) -> String {
+    let file = std::fs::File::open(path).expect("written");
+    let mut zip = zip::ZipArchive::new(file).expect("a zip package");
+    let mut model = String::new();
+    std::io::Read::read_to_string(
+        &mut zip.by_name("3D/3dmodel.model").expect("the model part"),
+        &mut model,
+    )
+    .expect("utf-8 model");
+    model
 }

@@ -1701,14 +1701,7 @@ mod build {
         );
         std::fs::write(&spec, text).expect("spec written");
         build_quiet_ok(&spec);
-        let file = std::fs::File::open(dir.path().join("small.beams.3mf")).expect("written");
-        let mut zip = zip::ZipArchive::new(file).expect("a zip package");
-        let mut model = String::new();
-        std::io::Read::read_to_string(
-            &mut zip.by_name("3D/3dmodel.model").expect("the model part"),
-            &mut model,
-        )
-        .expect("utf-8 model");
+        let model = crate::common::model_xml(&dir.path().join("small.beams.3mf"));
         assert!(model.contains("<b:beamlattice "), "{model}");
         assert!(model.matches("<b:beam ").count() > 0, "no beam in {model}");
         assert!(

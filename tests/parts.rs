@@ -266,37 +266,7 @@ fn skinned_plate_has_a_wall_at_least_the_skin_thick() {
     // Points between the surface and t − tol inside it are material: on the box faces and
     // around the bore.
     let out = InsideTest::new(&m);
-    let depth = |k: usize| 0.02 + (t - tol - 0.04) * ((k * 29 % 100) as f64 / 100.0);
-    for k in 0..300 {
-        let u = ((k * 37) % 100) as f64 / 100.0;
-        let v = ((k * 61) % 100) as f64 / 100.0;
-        let d = depth(k);
-        let p = match k % 3 {
-            0 => [
-                0.5 + 19.0 * u,
-                0.5 + 11.0 * v,
-                if k % 2 == 0 { d } else { 6.0 - d },
-            ],
-            1 => [
-                if k % 2 == 0 { d } else { 20.0 - d },
-                0.5 + 11.0 * u,
-                0.5 + 5.0 * v,
-            ],
-            _ => {
-                // The bore is meshed outside its exact circle (no material in the exact
-                // bore), so the wall starts up to the tolerance out: sample from there.
-                let a = 2.0 * std::f64::consts::PI * u;
-                let d = tol + 0.01 + (t - 2.0 * tol - 0.02) * ((k * 29 % 100) as f64 / 100.0);
-                [
-                    cx + (rb + d) * a.cos(),
-                    cy + (rb + d) * a.sin(),
-                    0.5 + 5.0 * v,
-                ]
-            }
-        };
-        if k % 3 == 0 && rho(p, cx, cy) < rb + t {
-            continue; // over the hole
-        }
+    for (p, d) in crate::common::skin_points(size, (cx, cy, rb), t, tol) {
         assert_eq!(
             out.side(p),
             Side::Inside,

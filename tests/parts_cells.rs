@@ -137,34 +137,7 @@ fn assert_plate(cell: &str, m: &Mesh) {
     // from the bore and the pad) and around the bore (meshed up to the tolerance outside
     // its exact circle, so sampled from there).
     let t = SKIN;
-    for k in 0..300 {
-        let u = ((k * 37) % 100) as f64 / 100.0;
-        let v = ((k * 61) % 100) as f64 / 100.0;
-        let d = 0.02 + (t - TOL - 0.04) * ((k * 29 % 100) as f64 / 100.0);
-        let p = match k % 3 {
-            0 => [
-                0.5 + 15.0 * u,
-                0.5 + 11.0 * v,
-                if k % 2 == 0 { d } else { SIZE[2] - d },
-            ],
-            1 => [
-                if k % 2 == 0 { d } else { SIZE[0] - d },
-                0.5 + 11.0 * u,
-                0.5 + 3.0 * v,
-            ],
-            _ => {
-                let a = 2.0 * std::f64::consts::PI * u;
-                let d = TOL + 0.01 + (t - 2.0 * TOL - 0.02) * ((k * 29 % 100) as f64 / 100.0);
-                [
-                    cx + (rb + d) * a.cos(),
-                    cy + (rb + d) * a.sin(),
-                    0.5 + 3.0 * v,
-                ]
-            }
-        };
-        if k % 3 == 0 && rho(p, cx, cy) < rb + t {
-            continue; // over the bore
-        }
+    for (p, d) in crate::common::skin_points(SIZE, (cx, cy, rb), t, TOL) {
         assert_eq!(
             out.side(p),
             Side::Inside,
