@@ -125,3 +125,146 @@ pub fn canonical(m: &Mesh) -> Mesh {
         triangles,
     }
 }
+
+/// Needles flipped away: a triangle whose apex lies within `eps` of its longest edge (and
+/// projects inside it) is a sliver the Booleans' own swap left behind — it can be folded
+/// over its neighbour (a 180° crease), and rounding to f32 can flip it. The longest edge
+/// is flipped with the triangle across it, so the two become the two halves of that
+/// neighbour split at the apex: the same surface to within `eps`, no vertex moved.
+/// A flip is made only where the edge has exactly two triangles, the new edge is not in
+/// the mesh already, no vertex is `frozen`, and both new triangles are thicker than `eps`.
+/// Triangles are visited in index order, so the result depends on the input alone.
+/// Returns the number of flips.
+pub fn swap_needles(m: &mut Mesh, eps: f64, frozen: &dyn Fn(u32) -> bool) -> usize {
+    use crate::mesh::{cross, dot, sub};
+    use std::collections::HashMap;
+    let norm = |a: [f64; 3]| dot(a, a).sqrt();
+    // Distance of `r` from the line p–q, and where it projects on it (0 at p, 1 at q).
+    let height = |p: [f64; 3], q: [f64; 3], r: [f64; 3]| {
+        let e = sub(q, p);
+        let l2 = dot(e, e);
+        if l2 == 0.0 {
+            return (0.0, -1.0);
+        }
+        (
+            norm(cross(e, sub(r, p))) / l2.sqrt(),
+            dot(sub(r, p), e) / l2,
+        )
+    };
+    let mut edges: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    for (t, tri) in m.triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            edges.entry((a.min(b), a.max(b))).or_default().push(t);
+        }
+    }
+    let mut flips = 0;
+    for t in 0..m.triangles.len() {
+        let tri = m.triangles[t];
+        let pos = |v: u32| m.positions[v as usize];
+        // The longest edge p→q (in t's order) and the apex r.
+        let k = (0..3)
+            .max_by(|&i, &j| {
+                let li = norm(sub(pos(tri[(i + 1) % 3]), pos(tri[i])));
+                let lj = norm(sub(pos(tri[(j + 1) % 3]), pos(tri[j])));
+                li.total_cmp(&lj)
+            })
+            .unwrap_or(0);
+        let (p, q, r) = (tri[k], tri[(k + 1) % 3], tri[(k + 2) % 3]);
+        let (h, along) = height(pos(p), pos(q), pos(r));
+        if h >= eps || along <= 0.0 || along >= 1.0 {
+            continue;
+        }
+        let key = (p.min(q), p.max(q));
+        let Some(pair) = edges.get(&key).filter(|v| v.len() == 2) else {
+            continue;
+        };
+        let u = if pair[0] == t { pair[1] } else { pair[0] };
+        let ut = m.triangles[u];
+        // u holds q→p; s is its third vertex.
+        let Some(j) = (0..3).find(|&j| ut[j] == q && ut[(j + 1) % 3] == p) else {
+            continue;
+        };
+        let s = ut[(j + 2) % 3];
+        if s == r || [p, q, r, s].iter().any(|&v| frozen(v)) {
+            continue;
+        }
+        let new_key = (r.min(s), r.max(s));
+        if edges.contains_key(&new_key) {
+            continue;
+        }
+        let (a, b) = ([r, p, s], [r, s, q]);
+        let thick = |t: [u32; 3]| {
+            (0..3).all(|i| height(pos(t[i]), pos(t[(i + 1) % 3]), pos(t[(i + 2) % 3])).0 > eps)
+        };
+        if !thick(a) || !thick(b) {
+            continue;
+        }
+        // Edges: p–q goes and r–s comes; t keeps r–p and takes p–s from u, u keeps s–q
+        // and takes q–r from t.
+        edges.remove(&key);
+        edges.insert(new_key, vec![t, u]);
+        for (e, from, to) in [((p, s), u, t), ((q, r), t, u)] {
+            if let Some(v) = edges.get_mut(&(e.0.min(e.1), e.0.max(e.1))) {
+                for x in v.iter_mut().filter(|x| **x == from) {
+                    *x = to;
+                }
+            }
+        }
+        m.triangles[t] = a;
+        m.triangles[u] = b;
+        flips += 1;
+    }
+    flips
+}
+
+#[cfg(test)]
+mod needle_tests {
+    use super::*;
+    use crate::mesh::{cross, dot, sub};
+
+    /// A unit square A B C D whose diagonal A–C carries a needle (A, C, m) with m within
+    /// 1e-9 of it, on the folded side: the flip turns the needle and (A, B, C) into the two
+    /// halves of that triangle at m; the signed area (the surface) is the same, and every
+    /// triangle is now thicker than the tolerance. A frozen vertex blocks the flip.
+    #[test]
+    fn a_folded_needle_is_flipped_into_its_neighbour() {
+        let square = |fold: f64| Mesh {
+            positions: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.5 + fold, 0.5 - fold, 0.0],
+            ],
+            triangles: vec![[0, 1, 2], [0, 2, 4], [4, 2, 3], [0, 4, 3]],
+        };
+        let area = |m: &Mesh| -> f64 {
+            (0..m.triangles.len())
+                .map(|t| {
+                    let [a, b, c] = m.triangle_points(t);
+                    cross(sub(b, a), sub(c, a))[2] / 2.0
+                })
+                .sum()
+        };
+        let mut m = square(1e-9);
+        let before = area(&m);
+        assert_eq!(swap_needles(&mut m, 1e-6, &|_| false), 1);
+        assert!((area(&m) - before).abs() < 1e-15);
+        for t in 0..m.triangles.len() {
+            let [a, b, c] = m.triangle_points(t);
+            let twice = cross(sub(b, a), sub(c, a));
+            assert!(
+                twice[2] > 0.0,
+                "triangle {t} {:?} is folded",
+                m.triangles[t]
+            );
+            assert!(dot(twice, twice).sqrt() > 1e-6);
+        }
+        let mut frozen = square(1e-9);
+        assert_eq!(swap_needles(&mut frozen, 1e-6, &|v| v == 4), 0);
+        // A triangle thicker than the tolerance is left alone.
+        let mut thick = square(1e-3);
+        assert_eq!(swap_needles(&mut thick, 1e-6, &|_| false), 0);
+    }
+}

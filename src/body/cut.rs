@@ -296,12 +296,15 @@ pub fn body_lattice(
     let eps = EPS_REL * extent;
     let band_triangles = band_mesh.triangles.len();
     let mut r = cut_band(&band_mesh, scene, eps)?;
-    // Remove the temporary caps (every triangle on a cap centre).
     let on_centre: Vec<bool> = r
         .positions
         .iter()
         .map(|p| centres.contains(&p.map(f64::to_bits)))
         .collect();
+    // Needles the Booleans left (a cap coplanar with a solid's face) flipped away; the
+    // temporary caps are left as they are.
+    boolean::swap_needles(&mut r, eps, &|v| on_centre[v as usize]);
+    // Remove the temporary caps (every triangle on a cap centre).
     r.triangles
         .retain(|t| !t.iter().any(|&i| on_centre[i as usize]));
     let boolean_s = t_bool.elapsed().as_secs_f64();
