@@ -32,6 +32,9 @@
 //! cells, the other types' site nodes): each built on its own, its joint rings shared bit
 //! for bit with one partner cell. Nothing here depends on the type.
 //!
+//! Needles the Booleans leave in the band (a strut cap coplanar with a face of `S`) are
+//! flipped into their neighbours (`boolean::swap_needles`), the temporary caps excepted.
+//!
 //! Determinism: cells are built in parallel but classified and appended in the cell set's
 //! order (BCC: central cells in voxel order, then connecting cells in node order; the other
 //! types: nodes in site order); Boolean results are canonicalised (`boolean::canonical`).
