@@ -169,3 +169,53 @@ pub fn model_xml(path: &Path) -> String {
     .expect("utf-8 model");
     model
 }
+
+/// Every vertex and triangle centroid of `m`.
+pub fn samples(m: &fglc::mesh::Mesh) -> Vec<[f64; 3]> {
+    let mut s = m.positions.clone();
+    s.extend((0..m.triangles.len()).map(|t| {
+        let [a, b, c] = m.triangle_points(t);
+        std::array::from_fn(|k| (a[k] + b[k] + c[k]) / 3.0)
+    }));
+    s
+}
+
+/// Distance from the z axis through `(cx, cy)`.
+pub fn rho(p: [f64; 3], cx: f64, cy: f64) -> f64 {
+    ((p[0] - cx).powi(2) + (p[1] - cy).powi(2)).sqrt()
+}
+
+/// How far outside an exact surface a written point may lie: what rounding to f32 (STL)
+/// and the Booleans' tolerance move a vertex, at 30 mm.
+pub const SLACK: f64 = 1e-4;
+
+/// No point of `pts` outside the closed mesh `body` by more than [`SLACK`].
+pub fn assert_inside_body(what: &str, body: &fglc::mesh::Mesh, pts: &[[f64; 3]]) {
+    use fglc::body::winding::{InsideTest, Side};
+    let t = InsideTest::new(body);
+    for &p in pts {
+        if t.side(p) == Side::Outside {
+            // Allowed only within SLACK of the surface (a vertex on it, rounded).
+            let near = (0..body.triangles.len()).any(|k| {
+                let q = fglc::verify::distance::closest_on_triangle(p, body.triangle_points(k));
+                (0..3).map(|a| (p[a] - q[a]).powi(2)).sum::<f64>().sqrt() < SLACK
+            });
+            assert!(near, "{what}: material at {p:?}, outside the body");
+        }
+    }
+}
+
+/// The puck's cut follows its round surface (Ø24 about (12, 12)): in each of 12 sectors
+/// some point of `pts` lies within 0.1 mm of the rim.
+pub fn assert_reaches_the_puck_rim(pts: &[[f64; 3]]) {
+    let mut far = [0.0f64; 12];
+    for &p in pts {
+        let s = (((p[1] - 12.0).atan2(p[0] - 12.0) + std::f64::consts::PI)
+            / (2.0 * std::f64::consts::PI)
+            * 12.0) as usize;
+        far[s.min(11)] = far[s.min(11)].max(rho(p, 12.0, 12.0));
+    }
+    for (s, d) in far.iter().enumerate() {
+        assert!(*d > 11.9, "sector {s}: material reaches only {d} of 12 mm");
+    }
+}

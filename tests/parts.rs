@@ -5,7 +5,7 @@
 //! tolerance all around; points inside the solid boss, and inside the skin, are inside the
 //! output; bad bodies are refused with exit status 2.
 
-use crate::common::{fglc, root};
+use crate::common::{assert_inside_body, fglc, rho, root, samples, SLACK};
 use fglc::body::parts;
 use fglc::body::winding::{InsideTest, Side};
 use fglc::mesh::Mesh;
@@ -73,39 +73,6 @@ fn assert_verified(spec: &str, r: &serde_json::Value) {
         (achieved - target).abs() < 0.01,
         "{spec}: {achieved} vs {target}"
     );
-}
-
-/// Every vertex and triangle centroid of `m`.
-fn samples(m: &Mesh) -> Vec<[f64; 3]> {
-    let mut s = m.positions.clone();
-    s.extend((0..m.triangles.len()).map(|t| {
-        let [a, b, c] = m.triangle_points(t);
-        std::array::from_fn(|k| (a[k] + b[k] + c[k]) / 3.0)
-    }));
-    s
-}
-
-/// Distance from the z axis through `(cx, cy)`.
-fn rho(p: [f64; 3], cx: f64, cy: f64) -> f64 {
-    ((p[0] - cx).powi(2) + (p[1] - cy).powi(2)).sqrt()
-}
-
-/// How far outside the closed mesh `body` the point is allowed to be: what rounding to
-/// f32 (STL) and the Booleans' tolerance move a vertex, at 30 mm.
-const SLACK: f64 = 1e-4;
-
-fn assert_inside_body(spec: &str, body: &Mesh, pts: &[[f64; 3]]) {
-    let t = InsideTest::new(body);
-    for &p in pts {
-        if t.side(p) == Side::Outside {
-            // Allowed only within SLACK of the surface (a vertex on it, rounded).
-            let near = (0..body.triangles.len()).any(|k| {
-                let q = fglc::verify::distance::closest_on_triangle(p, body.triangle_points(k));
-                (0..3).map(|a| (p[a] - q[a]).powi(2)).sum::<f64>().sqrt() < SLACK
-            });
-            assert!(near, "{spec}: material at {p:?}, outside the body");
-        }
-    }
 }
 
 fn read_body(file: &str) -> Mesh {
@@ -229,16 +196,7 @@ fn puck_is_cut_by_its_curved_surface() {
     let pts = samples(&m);
     assert_inside_body("puck", &read_body("puck_body.stl"), &pts);
     // The cut follows the round surface: material reaches within a cell of it all around.
-    let mut far = [0.0f64; 12];
-    for &p in &pts {
-        let s = (((p[1] - 12.0).atan2(p[0] - 12.0) + std::f64::consts::PI)
-            / (2.0 * std::f64::consts::PI)
-            * 12.0) as usize;
-        far[s.min(11)] = far[s.min(11)].max(rho(p, 12.0, 12.0));
-    }
-    for (s, d) in far.iter().enumerate() {
-        assert!(*d > 11.9, "sector {s}: material reaches only {d} of 12 mm");
-    }
+    crate::common::assert_reaches_the_puck_rim(&pts);
 }
 
 #[test]

@@ -6,13 +6,9 @@
 //! plate, points inside the pad and inside the skin wall are material, and the volume
 //! fraction over the design space near its target.
 
-use crate::common::{fglc, root};
+use crate::common::{assert_inside_body, fglc, rho, root, samples, SLACK};
 use fglc::body::winding::{InsideTest, Side};
 use fglc::mesh::Mesh;
-
-/// How far a written vertex may lie past an exact surface (f32 rounding, the Booleans'
-/// tolerance), mm.
-const SLACK: f64 = 1e-4;
 
 /// The plate: size, bore axis and radius, pad box, skin, the spec's chord tolerance.
 const SIZE: [f64; 3] = [16.0, 12.0, 4.0];
@@ -89,20 +85,6 @@ fn assert_verified(what: &str, r: &serde_json::Value, below: f64) {
         achieved - target < 0.01 && target - achieved < below,
         "{what}: volume fraction {achieved} vs target {target}"
     );
-}
-
-/// Every vertex and triangle centroid of `m`.
-fn samples(m: &Mesh) -> Vec<[f64; 3]> {
-    let mut s = m.positions.clone();
-    s.extend((0..m.triangles.len()).map(|t| {
-        let [a, b, c] = m.triangle_points(t);
-        std::array::from_fn(|k| (a[k] + b[k] + c[k]) / 3.0)
-    }));
-    s
-}
-
-fn rho(p: [f64; 3], cx: f64, cy: f64) -> f64 {
-    ((p[0] - cx).powi(2) + (p[1] - cy).powi(2)).sqrt()
 }
 
 /// Nothing in the bore or outside the plate; the pad and the skin wall are material.
@@ -194,27 +176,9 @@ fn octet_puck_is_cut_by_its_curved_surface() {
     assert_verified("octet puck", &r, 0.01);
     let bytes = std::fs::read(root().join("specs/puck_body.stl")).expect("body");
     let body = fglc::mesh::weld::weld(&fglc::mesh::io::read_mesh(&bytes, "b.stl").expect("mesh"));
-    let inside = InsideTest::new(&body);
     let pts = samples(&m);
-    for &p in &pts {
-        if inside.side(p) == Side::Outside {
-            let near = (0..body.triangles.len()).any(|k| {
-                let q = fglc::verify::distance::closest_on_triangle(p, body.triangle_points(k));
-                (0..3).map(|a| (p[a] - q[a]).powi(2)).sum::<f64>().sqrt() < SLACK
-            });
-            assert!(near, "octet puck: material at {p:?}, outside the body");
-        }
-    }
-    let mut far = [0.0f64; 12];
-    for &p in &pts {
-        let s = (((p[1] - 12.0).atan2(p[0] - 12.0) + std::f64::consts::PI)
-            / (2.0 * std::f64::consts::PI)
-            * 12.0) as usize;
-        far[s.min(11)] = far[s.min(11)].max(rho(p, 12.0, 12.0));
-    }
-    for (s, d) in far.iter().enumerate() {
-        assert!(*d > 11.9, "sector {s}: material reaches only {d} of 12 mm");
-    }
+    assert_inside_body("octet puck", &body, &pts);
+    crate::common::assert_reaches_the_puck_rim(&pts);
 }
 
 /// What `tests/ui` refused before the cut built every type (`fgl::lower::cell_with_part`,
