@@ -151,6 +151,23 @@ pub fn swap_needles(m: &mut Mesh, eps: f64, frozen: &dyn Fn(u32) -> bool) -> usi
             dot(sub(r, p), e) / l2,
         )
     };
+    // The longest edge p→q (in t's order) and the apex r of triangle t, and whether t is a
+    // needle: r within `eps` of p–q, projecting inside it.
+    let needle = |m: &Mesh, t: usize| -> Option<(u32, u32, u32)> {
+        let tri = m.triangles[t];
+        let pos = |v: u32| m.positions[v as usize];
+        let len = |i: usize| norm(sub(pos(tri[(i + 1) % 3]), pos(tri[i])));
+        let k = (0..3)
+            .max_by(|&i, &j| len(i).total_cmp(&len(j)))
+            .unwrap_or(0);
+        let (p, q, r) = (tri[k], tri[(k + 1) % 3], tri[(k + 2) % 3]);
+        let (h, along) = height(pos(p), pos(q), pos(r));
+        (h < eps && along > 0.0 && along < 1.0).then_some((p, q, r))
+    };
+    // The edge map is built only once a needle is found.
+    let Some(first) = (0..m.triangles.len()).find(|&t| needle(m, t).is_some()) else {
+        return 0;
+    };
     let mut edges: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
     for (t, tri) in m.triangles.iter().enumerate() {
         for k in 0..3 {
@@ -159,22 +176,11 @@ pub fn swap_needles(m: &mut Mesh, eps: f64, frozen: &dyn Fn(u32) -> bool) -> usi
         }
     }
     let mut flips = 0;
-    for t in 0..m.triangles.len() {
-        let tri = m.triangles[t];
-        let pos = |v: u32| m.positions[v as usize];
-        // The longest edge p→q (in t's order) and the apex r.
-        let k = (0..3)
-            .max_by(|&i, &j| {
-                let li = norm(sub(pos(tri[(i + 1) % 3]), pos(tri[i])));
-                let lj = norm(sub(pos(tri[(j + 1) % 3]), pos(tri[j])));
-                li.total_cmp(&lj)
-            })
-            .unwrap_or(0);
-        let (p, q, r) = (tri[k], tri[(k + 1) % 3], tri[(k + 2) % 3]);
-        let (h, along) = height(pos(p), pos(q), pos(r));
-        if h >= eps || along <= 0.0 || along >= 1.0 {
+    for t in first..m.triangles.len() {
+        let Some((p, q, r)) = needle(m, t) else {
             continue;
-        }
+        };
+        let pos = |v: u32| m.positions[v as usize];
         let key = (p.min(q), p.max(q));
         let Some(pair) = edges.get(&key).filter(|v| v.len() == 2) else {
             continue;
