@@ -7,7 +7,6 @@
 //! stays put is where the defect is.
 
 use fglc::cell::{self, CellType};
-use fglc::mesh::Mesh;
 use std::collections::{BTreeMap, BTreeSet};
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -34,17 +33,6 @@ fn round1(x: f64) -> f64 {
     (x * 10.0).round() / 10.0
 }
 
-fn unit_normal(m: &Mesh, t: usize) -> [f64; 3] {
-    let [a, b, c] = m.triangle_points(t);
-    let n = cross(sub(b, a), sub(c, a));
-    let l = norm(n);
-    if l > 0.0 {
-        [n[0] / l, n[1] / l, n[2] / l]
-    } else {
-        [0.0; 3]
-    }
-}
-
 /// Largest dihedral angle (degrees) per place: [extraordinary, node, interface, tube].
 fn crease_by_place(c: &cell::Cell) -> [f64; 4] {
     let m = &c.mesh;
@@ -67,7 +55,7 @@ fn crease_by_place(c: &cell::Cell) -> [f64; 4] {
         if ts.len() != 2 || rims.contains(e) {
             continue;
         }
-        let ang = dot(unit_normal(m, ts[0]), unit_normal(m, ts[1]))
+        let ang = dot(m.unit_normal(ts[0]), m.unit_normal(ts[1]))
             .clamp(-1.0, 1.0)
             .acos()
             .to_degrees();

@@ -219,3 +219,8 @@ pub fn assert_reaches_the_puck_rim(pts: &[[f64; 3]]) {
         assert!(*d > 11.9, "sector {s}: material reaches only {d} of 12 mm");
     }
 }
+
+/// A grid of `nx × ny × nz` voxels of 1 mm.
+pub fn unit_grid(nx: usize, ny: usize, nz: usize) -> fglc::ir::Grid {
+    fglc::ir::Grid::new(fglc::ir::Dims::new([nx, ny, nz]), 1.0)
+}

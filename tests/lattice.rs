@@ -651,12 +651,7 @@ mod assembly {
     }
 
     fn grid(nx: usize, ny: usize, nz: usize) -> Grid {
-        Grid {
-            nx,
-            ny,
-            nz,
-            voxel: 1.0,
-        }
+        crate::common::unit_grid(nx, ny, nz)
     }
 
     /// A graded 2×2×2 grid: densities 0, 1/7, …, 1 in voxel order over 5 %–33 %.

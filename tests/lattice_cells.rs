@@ -31,12 +31,7 @@ fn map(kind: CellType) -> VolumeFractionMap {
 }
 
 fn grid(nx: usize, ny: usize, nz: usize) -> Grid {
-    Grid {
-        nx,
-        ny,
-        nz,
-        voxel: 1.0,
-    }
+    crate::common::unit_grid(nx, ny, nz)
 }
 
 /// Grade `fractions` (`None`: void) with `kind`'s map.

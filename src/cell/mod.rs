@@ -115,7 +115,7 @@ pub mod place;
 pub mod tess;
 
 use crate::diag::Diagnostic;
-use crate::mesh::{cross, dot, norm, sub, Mesh};
+use crate::mesh::{dot, Mesh};
 pub use kinds::CellType;
 pub use net::{strut_direction, NodeGeom};
 pub use tess::{canonical_ring_point, line_ring_point, ring_samples_per_span};
@@ -583,16 +583,7 @@ pub fn max_crease_deg(mesh: &Mesh, exclude: &[[u32; 2]]) -> f64 {
         .collect();
     ex.sort_unstable();
     let normals: Vec<[f64; 3]> = (0..mesh.triangles.len())
-        .map(|t| {
-            let [a, b, c] = mesh.triangle_points(t);
-            let n = cross(sub(b, a), sub(c, a));
-            let l = norm(n);
-            if l > 0.0 {
-                [n[0] / l, n[1] / l, n[2] / l]
-            } else {
-                [0.0; 3]
-            }
-        })
+        .map(|t| mesh.unit_normal(t))
         .collect();
     let mut edges: Vec<(u32, u32, u32)> = Vec::with_capacity(mesh.triangles.len() * 3);
     for (t, tri) in mesh.triangles.iter().enumerate() {

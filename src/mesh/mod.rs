@@ -56,6 +56,18 @@ impl Mesh {
         ]
     }
 
+    /// The unit normal of triangle `t` by the right-hand rule (zero for a degenerate one).
+    pub fn unit_normal(&self, t: usize) -> [f64; 3] {
+        let [a, b, c] = self.triangle_points(t);
+        let n = cross(sub(b, a), sub(c, a));
+        let l = norm(n);
+        if l > 0.0 {
+            n.map(|x| x / l)
+        } else {
+            [0.0; 3]
+        }
+    }
+
     /// Signed volume by the divergence theorem (positive for a closed, outward mesh).
     /// Summed in triangle order, so the result is deterministic.
     pub fn signed_volume(&self) -> f64 {

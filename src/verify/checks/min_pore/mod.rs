@@ -30,7 +30,7 @@
 //!
 //! The gap is a floating-point measurement; it is reported to 4 decimals.
 
-use crate::mesh::{cross, norm, sub, Mesh};
+use crate::mesh::{norm, sub, Mesh};
 use crate::verify::distance::segment_segment;
 use crate::verify::struts::Struts;
 use crate::verify::{limit_text, Place, PLACES};
@@ -77,17 +77,6 @@ fn ball(mesh: &Mesh, t: u32) -> ([f64; 3], f64) {
     let c = [0, 1, 2].map(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0);
     let r = p.iter().map(|&q| norm(sub(q, c))).fold(0.0, f64::max);
     (c, r)
-}
-
-fn unit_normal(mesh: &Mesh, t: u32) -> [f64; 3] {
-    let [a, b, c] = mesh.triangle_points(t as usize);
-    let n = cross(sub(b, a), sub(c, a));
-    let l = norm(n);
-    if l > 0.0 {
-        n.map(|x| x / l)
-    } else {
-        [0.0; 3]
-    }
 }
 
 /// Skeleton distances of two struts: the least axis distance, and the estimate of the

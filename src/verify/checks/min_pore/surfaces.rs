@@ -15,7 +15,7 @@
 //!   skeleton, then its number). The trees only prune: a pair of boxes farther apart than
 //!   the best distance so far holds no better pair.
 
-use super::{ball, unit_normal, Gap};
+use super::{ball, Gap};
 use crate::mesh::{dot, norm, sub, Mesh};
 use crate::verify::bvh::{f32_down, f32_up};
 use crate::verify::distance::closest_between_triangles;
@@ -527,7 +527,7 @@ impl Probe {
         if let Some(p) = self.plane.get() {
             return p;
         }
-        let n = unit_normal(mesh, self.t);
+        let n = mesh.unit_normal(self.t as usize);
         let p = (n, dot(n, self.p[0]));
         self.plane.set(Some(p));
         p
