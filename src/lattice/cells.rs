@@ -11,8 +11,12 @@
 //! - a cell's density is the mean filtered density of its non-void voxels (solid voxels
 //!   count at their density 1), summed in voxel order; its volume fraction follows from it
 //!   by the grading as a voxel's does;
-//! - a cell is void when all its voxels are (lowering refuses cells that are partly void),
-//!   solid when all its non-void voxels are solid, and a design cell otherwise;
+//! - for a part's exact cut the density is the mean over the cell's design voxels only
+//!   ([`part_cell_densities`]): the cut keeps the cell's struts inside the design space
+//!   and outside the solids, so its other voxels carry no lattice;
+//! - a cell is void when all its voxels are, solid when all its non-void voxels are solid,
+//!   and a design cell otherwise (lowering refuses a cell partly void unless a part's
+//!   exact cut builds it, `lower::cell_size`);
 //! - supports and loads move to the nearest cell-grid node (they only mark the preview:
 //!   no stage after the optimizer solves on the cell grid).
 //!
@@ -102,6 +106,31 @@ fn voxels_of(design: &Design, c: usize) -> impl Iterator<Item = usize> + '_ {
 pub fn cell_densities(design: &Design, cells: &Design, rho: &[f64]) -> Vec<f64> {
     (0..cells.grid.num_voxels())
         .map(|c| mean_over_non_void(design, rho, voxels_of(design, c)))
+        .collect()
+}
+
+/// Each cell's density for a part's exact cut (`pipeline::body`), where a cell may reach
+/// past the body or into a void and solid regions are built solid whatever the cells: the
+/// mean of `rho` over the cell's design voxels (centre in the design space, not in a
+/// solid region), summed in voxel order; a cell with none takes the mean over its non-void
+/// voxels (its solid ones, at 1), and a cell with no non-void voxel 0 (`pipeline::body`
+/// then gives a cell the cut space reaches the mean of its neighbours').
+pub fn part_cell_densities(design: &Design, cells: &Design, rho: &[f64]) -> Vec<f64> {
+    (0..cells.grid.num_voxels())
+        .map(|c| {
+            let (mut sum, mut n) = (0.0, 0usize);
+            for v in voxels_of(design, c) {
+                if design.voxels[v] == VoxelKind::Design {
+                    sum += rho[v];
+                    n += 1;
+                }
+            }
+            if n == 0 {
+                mean_over_non_void(design, rho, voxels_of(design, c))
+            } else {
+                sum / n as f64
+            }
+        })
         .collect()
 }
 

@@ -1,19 +1,22 @@
 //! `lattice.cell_size` (LANGUAGE.md: the edge of one unit cell, a whole number of voxels,
 //! default one voxel) and the rules it brings: the lattice is built on cells of
-//! `cell_size³` voxels while the optimizer runs on the voxels, so every cell must be all
-//! void or all material (a void region is removed with its cells; a cell half in a void
-//! would put struts into it), and `analyze`, whose model is the voxel grid's, takes one
-//! voxel per cell.
+//! `cell_size³` voxels while the optimizer runs on the voxels. A cell partly void (the
+//! body's or a void's surface crosses it) is built only by the part's exact cut (a part
+//! under `trim = boundary`, `pipeline::body`), which cuts it by those surfaces as it cuts
+//! a cell of one voxel; elsewhere — `trim = none`, which builds cells whole, or a
+//! `polygon` void, which has no exact surface — it would put struts into the void and is
+//! refused. `analyze`, whose model is the voxel grid's, takes one voxel per cell.
 //!
 //! Cells start at the grid's minimum corner; a domain that is not a whole number of cells
-//! along an axis ends in a layer of partial cells, cut by the box trim (`lattice::cells`).
+//! along an axis ends in a layer of partial cells, cut by the box trim or the part's cut
+//! (`lattice::cells`).
 
 use super::keys::Keys;
 use super::table::CELL_SIZE;
 use super::values::num;
 use super::Lowerer;
 use crate::diag::Diagnostic;
-use crate::ir::VoxelKind;
+use crate::ir::{Lattice, Trim, VoxelKind};
 use crate::syntax::ast;
 
 /// Relative tolerance of the whole-number-of-voxels rule, as for the domain's sizes.
@@ -66,9 +69,51 @@ impl Lowerer {
         None
     }
 
-    /// With cells of more than one voxel: each cell all void or all material, and no
-    /// `analyze`.
-    pub(super) fn cells_fit(&mut self, k: usize, analyze: Option<&ast::Block>) {
+    /// With cells of more than one voxel, the first cell (in cell order: x fastest) that
+    /// has both void and material voxels, with its count of void voxels; `None` when every
+    /// cell is all void or all material, or a cell is one voxel.
+    pub(super) fn partly_void_cell(&self, k: usize) -> Option<([usize; 3], usize)> {
+        let grid = self.grid?;
+        if k <= 1 {
+            return None;
+        }
+        let n = [grid.nx, grid.ny, grid.nz];
+        let cells = n.map(|c| c.div_ceil(k));
+        for ck in 0..cells[2] {
+            for cj in 0..cells[1] {
+                for ci in 0..cells[0] {
+                    let (mut void, mut material) = (0usize, 0usize);
+                    for k2 in ck * k..((ck + 1) * k).min(n[2]) {
+                        for j2 in cj * k..((cj + 1) * k).min(n[1]) {
+                            for i2 in ci * k..((ci + 1) * k).min(n[0]) {
+                                match self.kinds.get(grid.voxel_index(i2, j2, k2)) {
+                                    Some(VoxelKind::Void) => void += 1,
+                                    _ => material += 1,
+                                }
+                            }
+                        }
+                    }
+                    if void > 0 && material > 0 {
+                        return Some(([ci, cj, ck], void));
+                    }
+                }
+            }
+        }
+        None
+    }
+
+    /// With cells of more than one voxel: no `analyze`, and a cell partly void
+    /// (`partly_void`, from [`Self::partly_void_cell`]) only where the part's exact cut
+    /// builds it (`cut`: a part under `trim = boundary`, which cuts the whole cell by the
+    /// body's and voids' surfaces as it cuts a cell of one voxel).
+    pub(super) fn cells_fit(
+        &mut self,
+        l: &Lattice,
+        analyze: Option<&ast::Block>,
+        partly_void: Option<([usize; 3], usize)>,
+        cut: bool,
+    ) {
+        let k = l.cell_size;
         if k <= 1 {
             return;
         }
@@ -89,28 +134,13 @@ impl Lowerer {
                 .with_help("remove `analyze`, or `cell_size` to build cells of one voxel"),
             );
         }
-        let n = [grid.nx, grid.ny, grid.nz];
-        let cells = n.map(|c| c.div_ceil(k));
-        for ck in 0..cells[2] {
-            for cj in 0..cells[1] {
-                for ci in 0..cells[0] {
-                    let (mut void, mut material) = (0usize, 0usize);
-                    for k2 in ck * k..((ck + 1) * k).min(n[2]) {
-                        for j2 in cj * k..((cj + 1) * k).min(n[1]) {
-                            for i2 in ci * k..((ci + 1) * k).min(n[0]) {
-                                match self.kinds.get(grid.voxel_index(i2, j2, k2)) {
-                                    Some(VoxelKind::Void) => void += 1,
-                                    _ => material += 1,
-                                }
-                            }
-                        }
-                    }
-                    if void > 0 && material > 0 {
-                        self.partly_void(span, k, [ci, cj, ck], void, grid.voxel);
-                        return;
-                    }
-                }
-            }
+        if let (Some((c, void)), false) = (partly_void, cut) {
+            let why = if l.trim == Trim::None {
+                PartlyVoid::TrimNone
+            } else {
+                PartlyVoid::Polygon
+            };
+            self.partly_void(span, k, c, void, grid.voxel, why);
         }
     }
 
@@ -121,8 +151,18 @@ impl Lowerer {
         c: [usize; 3],
         void: usize,
         h: f64,
+        why: PartlyVoid,
     ) {
         let lo = c.map(|x| num((x * k) as f64 * h));
+        let whole = num(k as f64 * h);
+        let help = match why {
+            PartlyVoid::TrimNone => format!(
+                "with `trim = none` a cell is built whole, so a cell partly outside the body or in a void would put struts there: use `trim = boundary` (the cells are then cut by the body's and the voids' surfaces), make the void regions cover whole cells (multiples of {whole} mm from the grid's corner), or use a smaller `cell_size`"
+            ),
+            PartlyVoid::Polygon => format!(
+                "a `polygon` region has no exact surface to cut a larger cell by: write it as a `box`, a `cylinder` or a `mesh` (an extruded outline exported as STL), make it cover whole cells (multiples of {whole} mm from the grid's corner), or use a smaller `cell_size`"
+            ),
+        };
         self.err(
             Diagnostic::error(
                 "fgl::lower::cell_partly_void",
@@ -132,10 +172,16 @@ impl Lowerer {
                 ),
             )
             .with_label(span, "cells of several voxels")
-            .with_help(format!(
-                "a cell is built whole or not at all: make the void regions cover whole cells (multiples of {} mm from the grid's corner), or use a smaller `cell_size`",
-                num(k as f64 * h)
-            )),
+            .with_help(help),
         );
     }
+}
+
+/// Why a partly void cell cannot be built.
+#[derive(Clone, Copy)]
+enum PartlyVoid {
+    /// `trim = none`: cells are built whole.
+    TrimNone,
+    /// A `polygon` region: no exact surface to cut by.
+    Polygon,
 }

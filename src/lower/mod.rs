@@ -250,16 +250,20 @@ impl Lowerer {
             None => Some(output::default_output(&spec.name.name)),
         };
         self.cross_rules(spec, &top, lattice.as_ref(), dfam.as_ref());
-        if let Some(l) = &lattice {
-            self.cells_fit(l.cell_size, top.single.get("analyze").copied());
-        }
+        let partly_void = lattice
+            .as_ref()
+            .and_then(|l| self.partly_void_cell(l.cell_size));
         if let (Some(sup), Some(grid)) = (supports.as_ref(), self.grid) {
             if !sup.is_empty() && (optimize.is_some() || analyze.is_some()) {
                 self.held(&top, sup, grid);
             }
         }
         let (loads, cases) = loads?;
-        let part = self.part(lattice.as_ref());
+        let part = self.part(lattice.as_ref(), partly_void.is_some());
+        if let Some(l) = &lattice {
+            let cut = part.is_some() && l.trim == crate::ir::Trim::Boundary;
+            self.cells_fit(l, top.single.get("analyze").copied(), partly_void, cut);
+        }
         if let (Some(l), Some(grid)) = (&lattice, self.grid) {
             self.skin_fits(l, grid);
         }
@@ -282,13 +286,15 @@ impl Lowerer {
     }
 
     /// The part's exact geometry, when the spec needs one (a body, a `cylinder` or `mesh`
-    /// region, a skin, or a `box` void with a cell type other than `bcc` under `trim =
-    /// boundary`: those types have no flush cut of their own at a void, so the exact cut
-    /// makes them flush); a `polygon` region cannot be part of it.
-    fn part(&mut self, lattice: Option<&Lattice>) -> Option<Part> {
+    /// region, a skin, or a `box` void under `trim = boundary` with a cell type other than
+    /// `bcc` or with a cell of several voxels that the void cuts through (`partly_void`):
+    /// neither has a flush cut of its own at a void, so the exact cut makes them flush); a
+    /// `polygon` region cannot be part of it.
+    fn part(&mut self, lattice: Option<&Lattice>, partly_void: bool) -> Option<Part> {
         let skin = lattice.and_then(|l| l.skin).is_some();
         let flush_voids = lattice.is_some_and(|l| {
-            l.cell != crate::ir::CellKind::Bcc && l.trim == crate::ir::Trim::Boundary
+            (l.cell != crate::ir::CellKind::Bcc || partly_void)
+                && l.trim == crate::ir::Trim::Boundary
         }) && !self.void_shapes.is_empty()
             && self.polygon_spans.is_empty();
         if self.body.is_none() && self.exact_spans.is_empty() && !skin && !flush_voids {

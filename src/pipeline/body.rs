@@ -15,7 +15,7 @@ use crate::body::scene::{self, Part};
 use crate::body::shapes::Shape;
 use crate::cell::map::VolumeFractionMap;
 use crate::diag::Diagnostic;
-use crate::ir::{Design, Grading, Grid, RegionShape, VoxelKind};
+use crate::ir::{Design, Grading, RegionShape, VoxelKind};
 use crate::lattice::assemble::{self, Assembly, LatticeParams};
 use crate::lattice::grade::{self, VoxelGrading};
 use crate::mesh::Mesh;
@@ -48,8 +48,9 @@ impl BodyStats {
     }
 }
 
-/// The exact part in the grid's frame.
-pub fn part_of(design: &Design, grid: &Grid) -> Option<Part> {
+/// The exact part in the grid's frame. Without a body the design space is the domain box
+/// (the voxel grid's, which a cell grid may reach past).
+pub fn part_of(design: &Design) -> Option<Part> {
     let p = design.part.as_ref()?;
     let shape = |r: &RegionShape| match r {
         RegionShape::Box { lo, hi } => Shape::Box { lo: *lo, hi: *hi },
@@ -65,7 +66,7 @@ pub fn part_of(design: &Design, grid: &Grid) -> Option<Part> {
             Some(b) => Shape::Mesh(b.mesh.clone()),
             None => Shape::Box {
                 lo: [0.0; 3],
-                hi: grid.size(),
+                hi: design.grid.size(),
             },
         },
         voids: p.voids.iter().map(shape).collect(),
@@ -133,7 +134,7 @@ pub fn build(
     params: &LatticeParams,
 ) -> Result<BodyBuilt, Error> {
     let grid = lattice.grid;
-    let Some(part) = part_of(design, &grid) else {
+    let Some(part) = part_of(design) else {
         return Err(failed(
             "fgl::body::internal",
             "the body route needs a part",
@@ -168,7 +169,7 @@ pub fn build(
             stage: Stage::Lattice,
             diagnostics: d,
         })?;
-    let stats = stats_of(lattice, &grading, &geometry, &bl);
+    let stats = stats_of(design, lattice, &grading, &geometry, &bl);
     // BCC's connecting cells are the grid nodes; the other types' cells are their nodes,
     // every one of the cell set (`lattice::cellset`).
     let connecting_cells = match params.cell {
@@ -198,16 +199,29 @@ pub fn build(
     })
 }
 
+/// The body route's measures. The lattice fraction is the mean, over the optimizer's
+/// design voxels, of the fraction of the cell each lies in (with cells of one voxel, its
+/// own): a cell counts by the design voxels it holds, so a cell mostly outside the body
+/// counts little.
 fn stats_of(
+    design: &Design,
     lattice: &Design,
     grading: &VoxelGrading,
     geometry: &scene::PartGeometry,
     bl: &BodyLattice,
 ) -> BodyStats {
-    let fractions: Vec<f64> = lattice
+    let per_voxel: Vec<Option<f64>> = if design.lattice.cell_size > 1 {
+        crate::lattice::cells::on_voxels(design, lattice, &grading.volume_fraction)
+            .into_iter()
+            .map(Option::flatten)
+            .collect()
+    } else {
+        grading.volume_fraction.clone()
+    };
+    let fractions: Vec<f64> = design
         .voxels
         .iter()
-        .zip(&grading.volume_fraction)
+        .zip(&per_voxel)
         .filter(|(k, _)| **k == VoxelKind::Design)
         .filter_map(|(_, f)| *f)
         .collect();
