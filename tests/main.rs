@@ -14,6 +14,7 @@ mod lattice_cells;
 mod offset;
 mod optimize;
 mod parts;
+mod parts_cell_size;
 mod parts_cells;
 mod top3d;
 mod verify;

@@ -209,4 +209,26 @@ mod tests {
         assert_eq!(back[19], Some(m[5]));
         assert!(cell_design(&block([5, 4, 1], 1)).is_none());
     }
+
+    /// For a part's cut a cell averages its design voxels only: void and solid voxels
+    /// leave it; a cell without design voxels averages its solid ones, and one without
+    /// either is 0.
+    #[test]
+    fn part_cells_average_their_design_voxels() {
+        let mut d = block([4, 2, 1], 2);
+        // Cell 0: voxels 0, 1, 4, 5; cell 1: voxels 2, 3, 6, 7.
+        d.voxels[1] = VoxelKind::Void;
+        d.voxels[4] = VoxelKind::Solid;
+        let c = cell_design(&d).expect("cells of 2 voxels");
+        let rho: Vec<f64> = (0..8).map(|v| v as f64 / 10.0).collect();
+        let m = part_cell_densities(&d, &c, &rho);
+        assert_eq!(m[0], (0.0 + 0.5) / 2.0);
+        assert_eq!(m[1], (0.2 + 0.3 + 0.6 + 0.7) / 4.0);
+        for v in [0, 5] {
+            d.voxels[v] = VoxelKind::Void;
+        }
+        assert_eq!(part_cell_densities(&d, &c, &rho)[0], 0.4);
+        d.voxels[4] = VoxelKind::Void;
+        assert_eq!(part_cell_densities(&d, &c, &rho)[0], 0.0);
+    }
 }

@@ -384,3 +384,30 @@ fn all_errors_of_a_file_in_one_run() {
         ]
     );
 }
+
+/// Cells of two voxels that a `box` void cuts through: a part (the exact cut builds them)
+/// under `trim = boundary`, even with BCC, whose flush void cut works on whole cells; with
+/// `trim = none` refused, and a `polygon` void (no exact surface) refused either way.
+#[test]
+fn partly_void_cells_need_the_parts_cut() {
+    let with = |region: &str, lattice: &str| {
+        spec(region, "")
+            .replace(
+                "grading = density(min = 20 %, max = 62 %)",
+                &format!("grading = density(min = 20 %, max = 62 %)  cell_size = 2 voxel {lattice}"),
+            )
+            .replace("size = [20 mm, 10 mm, 1 mm]", "size = [20 mm, 10 mm, 4 mm]")
+    };
+    let boxed = "void v { box = box([5 mm, 3 mm, 0 mm], [9 mm, 7 mm, 4 mm]) }";
+    let (d, _) = ok(&with(boxed, ""));
+    assert!(d.part.is_some(), "a box void through cells makes a part");
+    let whole = "void v { box = box([4 mm, 2 mm, 0 mm], [8 mm, 6 mm, 4 mm]) }";
+    let (d, _) = ok(&with(whole, ""));
+    assert!(d.part.is_none(), "a box void on whole cells keeps the flush void cut");
+    assert_eq!(
+        codes(&with(boxed, "trim = none")),
+        ["fgl::lower::cell_partly_void"]
+    );
+    let polygon = "void v { polygon = [[5 mm, 3 mm], [9 mm, 3 mm], [9 mm, 7 mm]] }";
+    assert_eq!(codes(&with(polygon, "")), ["fgl::lower::cell_partly_void"]);
+}

@@ -1,0 +1,268 @@
+//! Parts in cells of several voxels (`lattice.cell_size = 2 voxel`, LANGUAGE.md): a cell
+//! the body's or a void's surface crosses is built whole and cut exactly by that surface,
+//! as a cell of one voxel is, and its volume fraction follows from the mean density of its
+//! design voxels. Measured on the shipped bracket (BCC, graded by the optimizer, 1 mm
+//! voxels in cells of 2) and on a plate with a round bore, a box pocket off the cell grid
+//! and a solid pad, in a domain that is not a whole number of cells (every type): each
+//! built through `fglc build`, verified by the build and again by `fglc verify` on the
+//! written file, one component, no sampled output point outside the body, in the bore or
+//! in the pocket, the pad material, and the volume fraction within 1 % of its target.
+//! Refused only where it is undefined: `trim = none` (cells are built whole).
+
+use crate::common::{assert_inside_body, fglc, rho, root, samples, SLACK};
+use fglc::body::winding::{InsideTest, Side};
+use fglc::mesh::Mesh;
+use std::path::Path;
+
+/// The plate: size (not whole cells of 2 mm on any axis), bore axis and radius, pocket and
+/// pad boxes.
+const SIZE: [f64; 3] = [15.0, 11.0, 3.0];
+const BORE: (f64, f64, f64) = (5.0, 6.0, 2.2);
+const POCKET: ([f64; 3], [f64; 3]) = ([9.5, 6.3, 1.3], [13.2, 9.7, 4.0]);
+const PAD: ([f64; 3], [f64; 3]) = ([10.7, 1.7, 0.0], [14.7, 5.7, 3.0]);
+
+fn plate_spec(cell: &str, trim: &str) -> String {
+    format!(
+        r#"design plate_{cell} {{
+  domain {{
+    size  = [15 mm, 11 mm, 3 mm]
+    voxel = 1 mm
+    void bore {{
+      cylinder = cylinder([5 mm, 6 mm, -1 mm], [5 mm, 6 mm, 4 mm], 2.2 mm)
+    }}
+    void pocket {{
+      box = box([9.5 mm, 6.3 mm, 1.3 mm], [13.2 mm, 9.7 mm, 4 mm])
+    }}
+    solid pad {{
+      box = box([10.7 mm, 1.7 mm, 0 mm], [14.7 mm, 5.7 mm, 3 mm])
+    }}
+  }}
+  material {{
+    youngs_modulus = 2.5 GPa
+    poisson_ratio  = 0.35
+  }}
+  support wall {{
+    on  = face(x_min)
+    fix = all
+  }}
+  load tip {{
+    on    = face(x_max)
+    force = [0 N, 0 N, -10 N]
+  }}
+  optimize {{
+    volume_fraction = 40 %
+    max_iterations  = 10
+  }}
+  lattice {{
+    cell      = {cell}
+    grading   = density(min = 20 %, max = 50 %)
+    cell_size = 2 voxel{trim}
+  }}
+  output {{
+    mesh   = "part.stl"
+    report = "part.report.json"
+  }}
+}}
+"#
+    )
+}
+
+/// Build `spec` in a temporary folder (with `files` from specs/ beside it): its report and
+/// its mesh as written, after `fglc verify` passed the written file.
+fn build(spec: &str, files: &[&str]) -> (serde_json::Value, Mesh) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for f in files {
+        std::fs::copy(root().join("specs").join(f), dir.path().join(f)).expect("copies");
+    }
+    let path = dir.path().join("part.fgl");
+    std::fs::write(&path, spec).expect("writes");
+    let out = fglc(&["build", path.to_str().expect("utf-8"), "--quiet"]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stl = dir.path().join("part.stl");
+    assert_written_file_verifies(&stl);
+    let read = |p: &Path| std::fs::read(p).expect("output");
+    let report: serde_json::Value =
+        serde_json::from_slice(&read(&dir.path().join("part.report.json"))).expect("json");
+    let mesh = fglc::mesh::io::read_mesh(&read(&stl), "part.stl").expect("mesh");
+    (report, fglc::mesh::weld::weld(&mesh))
+}
+
+/// `fglc verify` on the file as written (f32 coordinates) passes.
+fn assert_written_file_verifies(stl: &Path) {
+    let out = fglc(&["verify", stl.to_str().expect("utf-8")]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "fglc verify on the written part: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+}
+
+/// Verified as one solid of one component, with cut cells; the volume fraction within 1 %
+/// (relative) of its target.
+fn assert_verified(what: &str, r: &serde_json::Value) {
+    let v = &r["verify"];
+    assert_eq!(v["passed"], true, "{what}: {v}");
+    assert_eq!(v["self_intersections"], 0, "{what}");
+    assert_eq!(v["solids"], 1, "{what}");
+    assert_eq!(v["components"], 1, "{what}");
+    assert!(r["lattice"]["cut_cells"].as_u64().expect("count") > 0, "{what}");
+    let achieved = r["lattice"]["volume_fraction"].as_f64().expect("number");
+    let target = r["lattice"]["target_volume_fraction"]
+        .as_f64()
+        .expect("number");
+    eprintln!("{what}: volume fraction {achieved:.4} vs target {target:.4}");
+    assert!(
+        (achieved - target).abs() < 0.01 * target,
+        "{what}: volume fraction {achieved} vs target {target}"
+    );
+}
+
+/// Nothing outside the plate (whose last cells reach past it), in the bore or in the
+/// pocket; points inside the pad are material.
+fn assert_plate(cell: &str, m: &Mesh) {
+    let (cx, cy, rb) = BORE;
+    let (lo, hi) = POCKET;
+    for p in samples(m) {
+        assert!(
+            rho(p, cx, cy) >= rb - SLACK,
+            "{cell}: material in the bore at {p:?}"
+        );
+        let depth = (0..3)
+            .map(|k| (p[k] - lo[k]).min(hi[k] - p[k]))
+            .fold(f64::INFINITY, f64::min);
+        assert!(depth < SLACK, "{cell}: material {depth} mm deep in the pocket");
+        for k in 0..3 {
+            assert!(
+                p[k] >= -SLACK && p[k] <= SIZE[k] + SLACK,
+                "{cell}: material outside the plate at {p:?}"
+            );
+        }
+    }
+    let out = InsideTest::new(m);
+    let (lo, hi) = PAD;
+    for k in 0..200 {
+        let p: [f64; 3] = std::array::from_fn(|q| {
+            let u = (k * [37, 61, 29][q] % 100) as f64 / 100.0;
+            lo[q] + (hi[q] - lo[q]) * (0.02 + 0.96 * u)
+        });
+        assert_eq!(
+            out.side(p),
+            Side::Inside,
+            "{cell}: pad point {p:?} is not material"
+        );
+    }
+}
+
+#[test]
+fn plate_in_cells_of_two_voxels_is_cut_by_its_bore_and_pocket() {
+    for cell in ["bcc", "fcc", "fccz", "octet"] {
+        let (r, m) = build(&plate_spec(cell, ""), &[]);
+        assert_verified(cell, &r);
+        assert_plate(cell, &m);
+    }
+}
+
+/// The shipped bracket (its body mesh, a round bore, a solid boss, graded by the
+/// optimizer) on 1 mm voxels in cells of 2: nothing outside the body or in the bore, the
+/// boss material.
+#[test]
+fn bracket_in_cells_of_two_voxels_is_cut_by_its_body_and_bore() {
+    let spec = std::fs::read_to_string(root().join("specs/bracket_bore.fgl"))
+        .expect("bracket spec")
+        .replace("voxel = 2 mm", "voxel = 1 mm")
+        .replace(
+            "grading = density(min = 20 %, max = 50 %)",
+            "grading = density(min = 20 %, max = 50 %)\n    cell_size = 2 voxel",
+        )
+        .replace("\"bracket_bore.stl\"", "\"part.stl\"")
+        .replace("\"bracket_bore.report.json\"", "\"part.report.json\"");
+    assert!(spec.contains("cell_size = 2 voxel") && spec.contains("voxel = 1 mm"));
+    let (r, m) = build(&spec, &["bracket_body.stl"]);
+    assert_verified("bracket", &r);
+    let bytes = std::fs::read(root().join("specs/bracket_body.stl")).expect("body");
+    let body = fglc::mesh::weld::weld(&fglc::mesh::io::read_mesh(&bytes, "b.stl").expect("mesh"));
+    let pts = samples(&m);
+    assert_inside_body("bracket", &body, &pts);
+    let (cx, cy, rb) = (20.0, 8.0, 3.3);
+    for &p in &pts {
+        assert!(rho(p, cx, cy) >= rb - SLACK, "material in the bore at {p:?}");
+    }
+    let out = InsideTest::new(&m);
+    for k in 0..200 {
+        let a = k as f64 * 0.37;
+        let rr = 3.4 + 2.5 * ((k * 37 % 100) as f64 / 100.0);
+        let z = 0.05 + 3.9 * ((k * 53 % 100) as f64 / 100.0);
+        let p = [cx + rr * a.cos(), cy + rr * a.sin(), z];
+        assert_eq!(out.side(p), Side::Inside, "boss point {p:?} is not material");
+    }
+}
+
+/// A BCC block with only a `box` void off the cell grid: with cells of one voxel the void
+/// cut makes it flush; in cells of two the void cuts through cells, so the part's exact
+/// cut builds it (it was refused, `fgl::lower::cell_partly_void`), nothing in the pocket.
+#[test]
+fn bcc_box_void_through_cells_is_cut_flush() {
+    let spec = r#"design pocket {
+  domain {
+    size  = [10 mm, 8 mm, 4 mm]
+    voxel = 1 mm
+    void pocket {
+      box = box([3 mm, 2.5 mm, 1 mm], [7 mm, 5.5 mm, 5 mm])
+    }
+  }
+  material {
+    youngs_modulus = 2.5 GPa
+    poisson_ratio  = 0.35
+  }
+  lattice {
+    cell      = bcc
+    grading   = uniform(25 %)
+    cell_size = 2 voxel
+  }
+  output {
+    mesh   = "part.stl"
+    report = "part.report.json"
+  }
+}
+"#;
+    let (r, m) = build(spec, &[]);
+    assert_verified("bcc pocket", &r);
+    let (lo, hi) = ([3.0, 2.5, 1.0], [7.0, 5.5, 5.0]);
+    for p in samples(&m) {
+        let depth = (0..3)
+            .map(|k| (p[k] - lo[k]).min(hi[k] - p[k]))
+            .fold(f64::INFINITY, f64::min);
+        assert!(depth < SLACK, "material {depth} mm deep in the pocket at {p:?}");
+    }
+}
+
+/// With `trim = none` a cell is built whole, so one partly in a void is refused (exit 2,
+/// `fgl::lower::cell_partly_void`, pointing to `trim = boundary`); a cell of one voxel
+/// is not.
+#[test]
+fn trim_none_refuses_a_partly_void_cell() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("part.fgl");
+    std::fs::write(&path, plate_spec("octet", "\n    trim      = none")).expect("writes");
+    let out = fglc(&["check", path.to_str().expect("utf-8")]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("fgl::lower::cell_partly_void"), "{err}");
+    assert!(err.contains("trim = boundary"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let one = plate_spec("octet", "\n    trim      = none").replace("cell_size = 2 voxel", "");
+    std::fs::write(&path, one).expect("writes");
+    let out = fglc(&["check", path.to_str().expect("utf-8")]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
