@@ -125,7 +125,10 @@ fn assert_verified(what: &str, r: &serde_json::Value) {
     assert_eq!(v["self_intersections"], 0, "{what}");
     assert_eq!(v["solids"], 1, "{what}");
     assert_eq!(v["components"], 1, "{what}");
-    assert!(r["lattice"]["cut_cells"].as_u64().expect("count") > 0, "{what}");
+    assert!(
+        r["lattice"]["cut_cells"].as_u64().expect("count") > 0,
+        "{what}"
+    );
     let achieved = r["lattice"]["volume_fraction"].as_f64().expect("number");
     let target = r["lattice"]["target_volume_fraction"]
         .as_f64()
@@ -150,7 +153,10 @@ fn assert_plate(cell: &str, m: &Mesh) {
         let depth = (0..3)
             .map(|k| (p[k] - lo[k]).min(hi[k] - p[k]))
             .fold(f64::INFINITY, f64::min);
-        assert!(depth < SLACK, "{cell}: material {depth} mm deep in the pocket");
+        assert!(
+            depth < SLACK,
+            "{cell}: material {depth} mm deep in the pocket"
+        );
         for k in 0..3 {
             assert!(
                 p[k] >= -SLACK && p[k] <= SIZE[k] + SLACK,
@@ -205,7 +211,10 @@ fn bracket_in_cells_of_two_voxels_is_cut_by_its_body_and_bore() {
     assert_inside_body("bracket", &body, &pts);
     let (cx, cy, rb) = (20.0, 8.0, 3.3);
     for &p in &pts {
-        assert!(rho(p, cx, cy) >= rb - SLACK, "material in the bore at {p:?}");
+        assert!(
+            rho(p, cx, cy) >= rb - SLACK,
+            "material in the bore at {p:?}"
+        );
     }
     let out = InsideTest::new(&m);
     for k in 0..200 {
@@ -213,7 +222,11 @@ fn bracket_in_cells_of_two_voxels_is_cut_by_its_body_and_bore() {
         let rr = 3.4 + 2.5 * ((k * 37 % 100) as f64 / 100.0);
         let z = 0.05 + 3.9 * ((k * 53 % 100) as f64 / 100.0);
         let p = [cx + rr * a.cos(), cy + rr * a.sin(), z];
-        assert_eq!(out.side(p), Side::Inside, "boss point {p:?} is not material");
+        assert_eq!(
+            out.side(p),
+            Side::Inside,
+            "boss point {p:?} is not material"
+        );
     }
 }
 
@@ -252,7 +265,10 @@ fn bcc_box_void_through_cells_is_cut_flush() {
         let depth = (0..3)
             .map(|k| (p[k] - lo[k]).min(hi[k] - p[k]))
             .fold(f64::INFINITY, f64::min);
-        assert!(depth < SLACK, "material {depth} mm deep in the pocket at {p:?}");
+        assert!(
+            depth < SLACK,
+            "material {depth} mm deep in the pocket at {p:?}"
+        );
     }
 }
 
@@ -316,7 +332,12 @@ fn cells_of_two_voxels_cut_as_cells_of_one() {
         let path = dir.path().join("part.fgl");
         std::fs::write(&path, text).expect("writes");
         let out = fglc(&["build", path.to_str().expect("utf-8"), "--quiet"]);
-        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         std::fs::read(dir.path().join("part.stl")).expect("written")
     };
     let two = stl(spec("1 mm", "\n    cell_size = 2 voxel"));

@@ -394,7 +394,9 @@ fn partly_void_cells_need_the_parts_cut() {
         spec(region, "")
             .replace(
                 "grading = density(min = 20 %, max = 62 %)",
-                &format!("grading = density(min = 20 %, max = 62 %)  cell_size = 2 voxel {lattice}"),
+                &format!(
+                    "grading = density(min = 20 %, max = 62 %)  cell_size = 2 voxel {lattice}"
+                ),
             )
             .replace("size = [20 mm, 10 mm, 1 mm]", "size = [20 mm, 10 mm, 4 mm]")
     };
@@ -403,7 +405,10 @@ fn partly_void_cells_need_the_parts_cut() {
     assert!(d.part.is_some(), "a box void through cells makes a part");
     let whole = "void v { box = box([4 mm, 2 mm, 0 mm], [8 mm, 6 mm, 4 mm]) }";
     let (d, _) = ok(&with(whole, ""));
-    assert!(d.part.is_none(), "a box void on whole cells keeps the flush void cut");
+    assert!(
+        d.part.is_none(),
+        "a box void on whole cells keeps the flush void cut"
+    );
     assert_eq!(
         codes(&with(boxed, "trim = none")),
         ["fgl::lower::cell_partly_void"]

@@ -8,6 +8,11 @@
 //! not missing. Those cells are graded like the others; a lattice voxel the optimizer did
 //! not have takes the mean density of its non-void neighbours (26-neighbourhood), 0 when
 //! it has none. Solid regions are not graded: they are the solid material `S`.
+//!
+//! With cells of several voxels the lattice grid is the cell design's (`lattice::cells`):
+//! a cell the surfaces cross is built whole and cut as a cell of one voxel is, its density
+//! the mean over its design voxels (`cells::part_cell_densities`), and a cell without
+//! design voxels that the cut space reaches takes its neighbour cells' mean.
 
 use super::{Error, Stage};
 use crate::body::cut::{self, BodyLattice, Scene};

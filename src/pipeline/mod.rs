@@ -403,26 +403,25 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
 
     let lattice_design = cells.as_ref().unwrap_or(design);
     let t = Instant::now();
-    let (grading, params, mut assembly, body, scene) =
-        if is_part_cut(design) {
-            config
-                .observer
-                .progress(Stage::Cells, 0, 0, "cells, cut by the part's surfaces");
-            let rho = lattice_rho(design, cells.as_ref(), densities.as_ref());
-            let b = body::build(design, lattice_design, rho.as_deref(), &map, reach, &params)?;
-            config.observer.finished(Stage::Cells);
-            config.observer.finished(Stage::Lattice);
-            (
-                b.grading,
-                b.params,
-                b.assembly,
-                Some(b.stats),
-                Some(b.scene),
-            )
-        } else {
-            let a = assemble_lattice(&lattice_design.grid, &grading, &params, config.observer)?;
-            (grading, params, a, None, None)
-        };
+    let (grading, params, mut assembly, body, scene) = if is_part_cut(design) {
+        config
+            .observer
+            .progress(Stage::Cells, 0, 0, "cells, cut by the part's surfaces");
+        let rho = lattice_rho(design, cells.as_ref(), densities.as_ref());
+        let b = body::build(design, lattice_design, rho.as_deref(), &map, reach, &params)?;
+        config.observer.finished(Stage::Cells);
+        config.observer.finished(Stage::Lattice);
+        (
+            b.grading,
+            b.params,
+            b.assembly,
+            Some(b.stats),
+            Some(b.scene),
+        )
+    } else {
+        let a = assemble_lattice(&lattice_design.grid, &grading, &params, config.observer)?;
+        (grading, params, a, None, None)
+    };
     let lattice_s = t.elapsed().as_secs_f64();
     timings.cells = assembly.cells_s;
     timings.lattice = (lattice_s - assembly.cells_s).max(0.0);
