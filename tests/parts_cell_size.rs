@@ -344,3 +344,69 @@ fn cells_of_two_voxels_cut_as_cells_of_one() {
     let one = stl(spec("2 mm", ""));
     assert!(two.len() > 84 && two == one, "the two parts differ");
 }
+
+/// A skin, an origin and every other output in cells of two voxels: the octet plate with a
+/// 0.4 mm skin (thinner than the 2 mm cell), moved to `origin`, builds to one solid with
+/// its sealed lattice as a cavity, writes its preview, skeleton and density field, and
+/// has no material outside the plate or in the bore (the mesh in the spec's frame).
+#[test]
+fn skinned_plate_in_cells_of_two_voxels_with_an_origin() {
+    let o = [10.0, -5.0, 2.0];
+    let spec = plate_spec("octet", "\n    skin      = 0.4 mm")
+        .replace(
+            "    voxel = 1 mm\n",
+            "    voxel = 1 mm\n    origin = [10 mm, -5 mm, 2 mm]\n",
+        )
+        .replace(
+            "cylinder([5 mm, 6 mm, -1 mm], [5 mm, 6 mm, 4 mm], 2.2 mm)",
+            "cylinder([15 mm, 1 mm, 1 mm], [15 mm, 1 mm, 6 mm], 2.2 mm)",
+        )
+        .replace(
+            "      box = box([9.5 mm, 6.3 mm, 1.3 mm], [13.2 mm, 9.7 mm, 4 mm])",
+            "      box = box([19.5 mm, 1.3 mm, 3.3 mm], [23.2 mm, 4.7 mm, 6 mm])",
+        )
+        .replace(
+            "box([10.7 mm, 1.7 mm, 0 mm], [14.7 mm, 5.7 mm, 3 mm])",
+            "box([20.7 mm, -3.3 mm, 2 mm], [24.7 mm, 0.7 mm, 5 mm])",
+        )
+        .replace(
+            "    report = \"part.report.json\"",
+            "    report = \"part.report.json\"\n    preview = \"part.png\"\n    skeleton = \"beams.3mf\"\n    density = \"part.vti\"",
+        );
+    assert!(spec.contains("origin") && spec.contains("skeleton") && spec.contains("19.5 mm"));
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("part.fgl");
+    std::fs::write(&path, spec).expect("writes");
+    let out = fglc(&["build", path.to_str().expect("utf-8"), "--quiet"]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in ["part.png", "beams.3mf", "part.vti"] {
+        assert!(dir.path().join(f).is_file(), "{f} written");
+    }
+    let stl = dir.path().join("part.stl");
+    assert_written_file_verifies(&stl);
+    let r = crate::common::report(dir.path(), "part.report.json");
+    assert_eq!(r["verify"]["passed"], true, "{}", r["verify"]);
+    assert_eq!(r["verify"]["solids"], 1);
+    assert!(r["verify"]["cavities"].as_u64().expect("count") >= 1);
+    let achieved = r["lattice"]["volume_fraction"].as_f64().expect("number");
+    let target = r["lattice"]["target_volume_fraction"]
+        .as_f64()
+        .expect("number");
+    assert!(
+        (achieved - target).abs() < 0.01 * target,
+        "volume fraction {achieved} vs target {target}"
+    );
+    let bytes = std::fs::read(&stl).expect("written");
+    let mut m = fglc::mesh::weld::weld(&fglc::mesh::io::read_mesh(&bytes, "p.stl").expect("mesh"));
+    for p in &mut m.positions {
+        for k in 0..3 {
+            p[k] -= o[k];
+        }
+    }
+    assert_plate("skinned octet", &m);
+}
