@@ -53,6 +53,30 @@ impl BodyStats {
     }
 }
 
+/// Whether `design`'s lattice is the part's exact cut (`body::build`) rather than the
+/// box-domain assembly.
+pub(super) fn is_part_cut(design: &Design) -> bool {
+    design.part.is_some() && design.lattice.trim == crate::ir::Trim::Boundary
+}
+
+/// The optimizer's densities on the lattice's grid: per voxel, or per cell of the cell
+/// design (the mean over its design voxels for a part's cut, over its non-void voxels
+/// otherwise: `lattice::cells`); `None` without an optimizer.
+pub(super) fn lattice_rho(
+    design: &Design,
+    cells: Option<&Design>,
+    densities: Option<&crate::optimize::Densities>,
+) -> Option<Vec<f64>> {
+    let d = densities?;
+    Some(match cells {
+        Some(c) if is_part_cut(design) => {
+            crate::lattice::cells::part_cell_densities(design, c, &d.rho)
+        }
+        Some(c) => crate::lattice::cells::cell_densities(design, c, &d.rho),
+        None => d.rho.clone(),
+    })
+}
+
 /// The exact part in the grid's frame. Without a body the design space is the domain box
 /// (the voxel grid's, which a cell grid may reach past).
 pub fn part_of(design: &Design) -> Option<Part> {

@@ -339,7 +339,7 @@ fn graded_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Resu
     };
 
     let t = Instant::now();
-    let rho = lattice_rho(design, cells.as_ref(), densities.as_ref());
+    let rho = body::lattice_rho(design, cells.as_ref(), densities.as_ref());
     let grading = grade(lattice_design, rho.as_deref(), &map, reach)?;
     let grid = &lattice_design.grid;
     let estimate = Estimate::of_grading(grid, &grading, &lat, design.output.mesh_format)
@@ -366,28 +366,6 @@ fn graded_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Resu
     })
 }
 
-/// Whether `design`'s lattice is the part's exact cut (`body::build`) rather than the
-/// box-domain assembly.
-fn is_part_cut(design: &Design) -> bool {
-    design.part.is_some() && design.lattice.trim == crate::ir::Trim::Boundary
-}
-
-/// The optimizer's densities on the lattice's grid: per voxel, or per cell of the cell
-/// design (the mean over its design voxels for a part's cut, over its non-void voxels
-/// otherwise: `lattice::cells`); `None` without an optimizer.
-fn lattice_rho(
-    design: &Design,
-    cells: Option<&Design>,
-    densities: Option<&Densities>,
-) -> Option<Vec<f64>> {
-    let d = densities?;
-    Some(match cells {
-        Some(c) if is_part_cut(design) => cells::part_cell_densities(design, c, &d.rho),
-        Some(c) => cells::cell_densities(design, c, &d.rho),
-        None => d.rho.clone(),
-    })
-}
-
 fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<Built, Error> {
     let design = &*effective_design(design, config);
     let Graded {
@@ -403,11 +381,11 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
 
     let lattice_design = cells.as_ref().unwrap_or(design);
     let t = Instant::now();
-    let (grading, params, mut assembly, body, scene) = if is_part_cut(design) {
+    let (grading, params, mut assembly, body, scene) = if body::is_part_cut(design) {
         config
             .observer
             .progress(Stage::Cells, 0, 0, "cells, cut by the part's surfaces");
-        let rho = lattice_rho(design, cells.as_ref(), densities.as_ref());
+        let rho = body::lattice_rho(design, cells.as_ref(), densities.as_ref());
         let b = body::build(design, lattice_design, rho.as_deref(), &map, reach, &params)?;
         config.observer.finished(Stage::Cells);
         config.observer.finished(Stage::Lattice);
