@@ -11,8 +11,12 @@
 //! - a cell's density is the mean filtered density of its non-void voxels (solid voxels
 //!   count at their density 1), summed in voxel order; its volume fraction follows from it
 //!   by the grading as a voxel's does;
-//! - a cell is void when all its voxels are (lowering refuses cells that are partly void),
-//!   solid when all its non-void voxels are solid, and a design cell otherwise;
+//! - for a part's exact cut the density is the mean over the cell's design voxels only
+//!   ([`part_cell_densities`]): the cut keeps the cell's struts inside the design space
+//!   and outside the solids, so its other voxels carry no lattice;
+//! - a cell is void when all its voxels are, solid when all its non-void voxels are solid,
+//!   and a design cell otherwise (lowering refuses a cell partly void unless a part's
+//!   exact cut builds it, `lower::cell_size`);
 //! - supports and loads move to the nearest cell-grid node (they only mark the preview:
 //!   no stage after the optimizer solves on the cell grid).
 //!
@@ -105,6 +109,31 @@ pub fn cell_densities(design: &Design, cells: &Design, rho: &[f64]) -> Vec<f64> 
         .collect()
 }
 
+/// Each cell's density for a part's exact cut (`pipeline::body`), where a cell may reach
+/// past the body or into a void and solid regions are built solid whatever the cells: the
+/// mean of `rho` over the cell's design voxels (centre in the design space, not in a
+/// solid region), summed in voxel order; a cell with none takes the mean over its non-void
+/// voxels (its solid ones, at 1), and a cell with no non-void voxel 0 (`pipeline::body`
+/// then gives a cell the cut space reaches the mean of its neighbours').
+pub fn part_cell_densities(design: &Design, cells: &Design, rho: &[f64]) -> Vec<f64> {
+    (0..cells.grid.num_voxels())
+        .map(|c| {
+            let (mut sum, mut n) = (0.0, 0usize);
+            for v in voxels_of(design, c) {
+                if design.voxels[v] == VoxelKind::Design {
+                    sum += rho[v];
+                    n += 1;
+                }
+            }
+            if n == 0 {
+                mean_over_non_void(design, rho, voxels_of(design, c))
+            } else {
+                sum / n as f64
+            }
+        })
+        .collect()
+}
+
 /// The mean of `rho` over the non-void voxels of `design` among `voxels` (summed in the
 /// order given), 0 when there are none.
 pub fn mean_over_non_void(
@@ -179,5 +208,27 @@ mod tests {
         assert!(back.iter().all(Option::is_some));
         assert_eq!(back[19], Some(m[5]));
         assert!(cell_design(&block([5, 4, 1], 1)).is_none());
+    }
+
+    /// For a part's cut a cell averages its design voxels only: void and solid voxels
+    /// leave it; a cell without design voxels averages its solid ones, and one without
+    /// either is 0.
+    #[test]
+    fn part_cells_average_their_design_voxels() {
+        let mut d = block([4, 2, 1], 2);
+        // Cell 0: voxels 0, 1, 4, 5; cell 1: voxels 2, 3, 6, 7.
+        d.voxels[1] = VoxelKind::Void;
+        d.voxels[4] = VoxelKind::Solid;
+        let c = cell_design(&d).expect("cells of 2 voxels");
+        let rho: Vec<f64> = (0..8).map(|v| v as f64 / 10.0).collect();
+        let m = part_cell_densities(&d, &c, &rho);
+        assert_eq!(m[0], (0.0 + 0.5) / 2.0);
+        assert_eq!(m[1], (0.2 + 0.3 + 0.6 + 0.7) / 4.0);
+        for v in [0, 5] {
+            d.voxels[v] = VoxelKind::Void;
+        }
+        assert_eq!(part_cell_densities(&d, &c, &rho)[0], 0.4);
+        d.voxels[4] = VoxelKind::Void;
+        assert_eq!(part_cell_densities(&d, &c, &rho)[0], 0.0);
     }
 }
