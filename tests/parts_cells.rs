@@ -17,7 +17,7 @@ const PAD: ([f64; 3], [f64; 3]) = ([10.7, 1.7, 0.0], [14.7, 5.7, 4.0]);
 const SKIN: f64 = 0.4;
 const TOL: f64 = 0.05;
 
-fn plate_spec(cell: &str) -> String {
+fn plate_spec(cell: &str, skin: f64) -> String {
     format!(
         r#"design plate_{cell} {{
   domain {{
@@ -37,7 +37,7 @@ fn plate_spec(cell: &str) -> String {
   lattice {{
     cell    = {cell}
     grading = uniform(20 %)
-    skin    = 0.4 mm
+    skin    = {skin} mm
   }}
   output {{
     mesh   = "part.stl"
@@ -88,7 +88,7 @@ fn assert_verified(what: &str, r: &serde_json::Value, below: f64) {
 }
 
 /// Nothing in the bore or outside the plate; the pad and the skin wall are material.
-fn assert_plate(cell: &str, m: &Mesh) {
+fn assert_plate(cell: &str, t: f64, m: &Mesh) {
     let (cx, cy, rb) = BORE;
     for p in samples(m) {
         assert!(
@@ -118,7 +118,6 @@ fn assert_plate(cell: &str, m: &Mesh) {
     // The skin: points between each face and t − tol inside it, on the box faces (away
     // from the bore and the pad) and around the bore (meshed up to the tolerance outside
     // its exact circle, so sampled from there).
-    let t = SKIN;
     for (p, d) in crate::common::skin_points(SIZE, (cx, cy, rb), t, TOL) {
         assert_eq!(
             out.side(p),
@@ -131,10 +130,14 @@ fn assert_plate(cell: &str, m: &Mesh) {
 /// The plate of `cell`, verified and measured. `below`: how far under its target the
 /// volume fraction may be (see `fcc_plate`).
 fn plate(cell: &str, below: f64) {
-    let (r, m) = build(&plate_spec(cell), &[]);
+    plate_with_skin(cell, SKIN, below);
+}
+
+fn plate_with_skin(cell: &str, skin: f64, below: f64) {
+    let (r, m) = build(&plate_spec(cell, skin), &[]);
     assert_verified(cell, &r, below);
     assert!(r["lattice"]["cut_cells"].as_u64().expect("count") > 0);
-    assert_plate(cell, &m);
+    assert_plate(cell, skin, &m);
 }
 
 #[test]
@@ -159,6 +162,14 @@ fn fcc_plate_with_bore_pad_and_skin() {
 #[test]
 fn fccz_plate_with_bore_pad_and_skin() {
     plate("fccz", 0.03);
+}
+
+/// Issue 14's surface through a joint ring: with a 0.5 mm skin on 2 mm voxels, the skin's
+/// inner wall z = 0.5 holds vertices of the rings the vertical struts' joints have there,
+/// exactly; the union with the wall must still be a verified part.
+#[test]
+fn fccz_plate_whose_skin_wall_passes_through_joint_rings() {
+    plate_with_skin("fccz", 0.5, 0.03);
 }
 
 /// The puck's curved body cut with octet cells: verified, nothing outside the body, the

@@ -40,6 +40,7 @@
 //! types: nodes in site order); Boolean results are canonicalised (`boolean::canonical`).
 
 use super::boolean::{self, Op};
+use super::nudge;
 pub use super::surface::Surface;
 use super::winding::Side;
 use crate::cell;
@@ -277,6 +278,8 @@ pub fn body_lattice(
     let t_bool = std::time::Instant::now();
     let mut band_mesh = Mesh::new();
     let mut centres: HashSet<[u64; 3]> = HashSet::new();
+    // The capped rings' vertices and the caps' centres: what the band keeps bit for bit.
+    let mut frozen: HashSet<[u64; 3]> = HashSet::new();
     let mut caps = 0;
     for (id, c) in &band {
         band_mesh.append(&c.mesh);
@@ -286,6 +289,8 @@ pub fn body_lattice(
             if pc != Some(Class::Band) {
                 let centre = cap_ring(&c.mesh, ring, &mut band_mesh);
                 centres.insert(centre.map(f64::to_bits));
+                frozen.insert(centre.map(f64::to_bits));
+                frozen.extend(ring.iter().map(|&i| c.mesh.positions[i as usize].map(f64::to_bits)));
                 caps += 1;
             }
         }
@@ -298,18 +303,23 @@ pub fn body_lattice(
         .fold(0.0f64, |a, x| a.max(x.abs()));
     let eps = EPS_REL * extent;
     let band_triangles = band_mesh.triangles.len();
-    let mut r = cut_band(&band_mesh, scene, eps)?;
-    let on_centre: Vec<bool> = r
-        .positions
-        .iter()
-        .map(|p| centres.contains(&p.map(f64::to_bits)))
-        .collect();
-    // Needles the Booleans left (a cap coplanar with a solid's face) flipped away; the
-    // temporary caps are left as they are.
-    boolean::swap_needles(&mut r, eps, &|v| on_centre[v as usize]);
-    // Remove the temporary caps (every triangle on a cap centre).
-    r.triangles
-        .retain(|t| !t.iter().any(|&i| on_centre[i as usize]));
+    let finish = |mut r: Mesh| {
+        let on_centre: Vec<bool> = r
+            .positions
+            .iter()
+            .map(|p| centres.contains(&p.map(f64::to_bits)))
+            .collect();
+        // Needles the Booleans left (a cap coplanar with a solid's face) flipped away; the
+        // temporary caps are left as they are.
+        boolean::swap_needles(&mut r, eps, &|v| on_centre[v as usize]);
+        // Remove the temporary caps (every triangle on a cap centre).
+        r.triangles
+            .retain(|t| !t.iter().any(|&i| on_centre[i as usize]));
+        r
+    };
+    let cut = |b: &Mesh| cut_band(b, scene, eps);
+    let surfaces: Vec<&Surface> = std::iter::once(&scene.cut).chain(scene.solid.as_ref()).collect();
+    let r = nudge::robust(&band_mesh, &frozen, &surfaces, (eps, m), &cut, &finish)?.mesh;
     let boolean_s = t_bool.elapsed().as_secs_f64();
     kept.append(&r);
     let fill_below = FILL_REL * grid.voxel.powi(3);

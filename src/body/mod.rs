@@ -20,6 +20,7 @@
 pub mod boolean;
 pub mod check;
 pub mod cut;
+pub mod nudge;
 pub mod offset;
 pub mod parts;
 pub mod scene;

@@ -1,0 +1,274 @@
+//! The band's Booleans made robust where a surface holds lattice vertices exactly.
+//!
+//! A surface of the scene can pass exactly through vertices of the band: a skin's inner
+//! wall through the vertices of joint rings that lie in it (fccz, 2 mm voxels, skin
+//! 0.5 mm: the face diagonals' rings are centred at z = 0.5 and hold vertices there), a
+//! void through a node, a face coplanar with a strut cap. The Booleans' symbolic
+//! perturbation keeps the topology of such a result consistent, but the face
+//! triangulation can then cover a face's holes with triangles crossing the struts that
+//! enter it (self-intersecting pairs on that face).
+//!
+//! So every band result is checked where it is made: its self-intersecting pairs and
+//! degenerate triangles after rounding to f32 (what the output holds), the check the
+//! verifier runs. A result with none is taken as it is — the first attempt has the band as
+//! built, so every part that cuts cleanly keeps its bytes. Otherwise the Booleans are run
+//! again on the band translated by a small fixed vector (`offset`): a rigid shift of the
+//! lattice by a few times the Booleans' tolerance, far below the classification margin
+//! and the chord tolerance, moves every lattice vertex off the surfaces it lay on (the
+//! vector has no zero and no equal components, so no axis plane or diagonal plane keeps a
+//! coincidence). Vertices that must keep their bits are not moved (`frozen`: the rings
+//! where the band is welded back to kept cells, and the temporary caps' centres); they lie
+//! on cells clear of every surface by the margin, so the triangles beside them are sheared
+//! by far less than their size. The surfaces are never moved: the part stays exact.
+//!
+//! Attempts are tried in a fixed order and the first clean one wins (failing all, the one
+//! with the fewest flaws, the earliest on ties, which the verifier then reports): the
+//! result depends on the inputs alone.
+
+use super::cut::round_f32;
+use super::surface::Surface;
+use crate::mesh::{dot, sub, Mesh};
+use crate::verify::distance::closest_on_triangle;
+use rayon::prelude::*;
+use std::borrow::Cow;
+use std::collections::HashSet;
+
+/// Attempts after the first (the band as built).
+pub const RETRIES: usize = 3;
+
+/// The shift of attempt `k` (≥ 1) is `k · NUDGE_EPS` tolerances long (bounded by half the
+/// margin): long enough that no new edge it makes is collapsed, short enough to be
+/// invisible at the chord tolerance.
+pub const NUDGE_EPS: f64 = 4.0;
+
+/// The clearance of the first retry, in tolerances: new edges the surfaces make on the
+/// band are then some tens of tolerances long, not one or two.
+pub const PUSH_EPS: f64 = 32.0;
+
+/// The direction of every shift: components in the ratios 1 : ρ⁻¹ : ρ⁻² of the plastic
+/// number ρ (no two equal, none zero, no small rational relation between them), signs
+/// alternating with the attempt.
+const DIRECTION: [f64; 3] = [1.0, 0.754_877_666_246_692_7, 0.569_840_290_998_053_3];
+
+/// The translation of attempt `k` (0: none), `eps` the Booleans' tolerance, `margin` the
+/// classification margin (mm).
+pub fn offset(k: usize, eps: f64, margin: f64) -> [f64; 3] {
+    if k == 0 {
+        return [0.0; 3];
+    }
+    let len = (k as f64 * NUDGE_EPS * eps).min(0.5 * margin);
+    let n = DIRECTION.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let sign = [1.0, if k % 2 == 0 { -1.0 } else { 1.0 }, if k % 3 == 0 { -1.0 } else { 1.0 }];
+    std::array::from_fn(|i| sign[i] * DIRECTION[i] * len / n)
+}
+
+fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// How far attempt `k` (≥ 1) keeps the band's vertices from the surfaces: `PUSH_EPS · 2^(k−1)`
+/// tolerances.
+pub fn clearance(k: usize, eps: f64) -> f64 {
+    PUSH_EPS * eps * (1u64 << (k.max(1) - 1)) as f64
+}
+
+/// Self-intersecting pairs and degenerate triangles of `m` rounded to f32.
+pub fn flaws(m: &Mesh) -> usize {
+    let r = round_f32(m);
+    let w = crate::mesh::weld::weld_cow(&r);
+    let degenerate = crate::verify::checks::degenerate::Degenerate::check(&w).count();
+    degenerate + crate::verify::self_intersections_tiled(&w, 1 << 20).0
+}
+
+/// A number in [-1, 1) from the bits of `p` and `salt` (splitmix64 of their mix): the same
+/// position gives the same number in every run.
+fn jitter(p: &[f64; 3], salt: u64) -> [f64; 3] {
+    let mut h = salt.wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    for x in p {
+        h ^= x.to_bits();
+        h = h.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        h = (h ^ (h >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        h = (h ^ (h >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        h ^= h >> 31;
+    }
+    std::array::from_fn(|i| {
+        let b = (h >> (21 * i)) & ((1 << 21) - 1);
+        b as f64 / (1u64 << 20) as f64 - 1.0
+    })
+}
+
+/// `band` with every vertex whose position bits are not in `frozen` moved by `d` and by a
+/// jitter of up to `|d|/2` per component (a function of its position), and then, if it is
+/// within `h` of a triangle of `surfaces`, pushed away from the nearest one to distance `h`
+/// on the side it is on (along that triangle's normal when it lies on it).
+fn shifted(
+    band: &Mesh,
+    frozen: &HashSet<[u64; 3]>,
+    surfaces: &[&Surface],
+    (d, h): ([f64; 3], f64),
+    salt: u64,
+) -> Mesh {
+    let len = norm(d);
+    let positions = band
+        .positions
+        .par_iter()
+        .map(|p| {
+            if frozen.contains(&p.map(f64::to_bits)) {
+                return *p;
+            }
+            let j = jitter(p, salt);
+            let mut q: [f64; 3] = std::array::from_fn(|i| p[i] + d[i] + 0.5 * len * j[i]);
+            for s in surfaces {
+                q = pushed_off(s, q, h);
+            }
+            q
+        })
+        .collect();
+    Mesh {
+        positions,
+        triangles: band.triangles.clone(),
+    }
+}
+
+/// `p`, or if it is within `h` of `s`, the point at distance `h` from the nearest point of
+/// `s`, away from it.
+fn pushed_off(s: &Surface, p: [f64; 3], h: f64) -> [f64; 3] {
+    let m = s.mesh();
+    let (mut best, mut at) = (f64::INFINITY, None);
+    for t in s.near(p, p, h) {
+        let c = closest_on_triangle(p, m.triangle_points(t as usize));
+        let dist = norm(sub(p, c));
+        if dist < best {
+            (best, at) = (dist, Some((t, c)));
+        }
+    }
+    let Some((t, c)) = at.filter(|_| best < h) else {
+        return p;
+    };
+    let away = if best > 1e-6 * h {
+        sub(p, c).map(|x| x / best)
+    } else {
+        m.unit_normal(t as usize)
+    };
+    std::array::from_fn(|i| c[i] + h * away[i])
+}
+
+/// What `robust` returns: the band's result (`finish` applied), its flaws, and the
+/// attempt it came from (0: the band as built).
+pub struct Outcome {
+    pub mesh: Mesh,
+    pub flaws: usize,
+    pub attempt: usize,
+}
+
+/// Run `cut` (the band's Booleans) and then `finish` (what follows them on the result:
+/// needle flips, removing the temporary caps) on `band`, and on `band` shifted as the
+/// module doc says while the result has flaws.
+pub fn robust<E>(
+    band: &Mesh,
+    frozen: &HashSet<[u64; 3]>,
+    surfaces: &[&Surface],
+    (eps, margin): (f64, f64),
+    cut: &dyn Fn(&Mesh) -> Result<Mesh, E>,
+    finish: &dyn Fn(Mesh) -> Mesh,
+) -> Result<Outcome, E> {
+    let run = |k: usize| -> Result<Outcome, E> {
+        let input = if k == 0 {
+            Cow::Borrowed(band)
+        } else {
+            Cow::Owned(shifted(
+                band,
+                frozen,
+                surfaces,
+                (offset(k, eps, margin), clearance(k, eps)),
+                k as u64,
+            ))
+        };
+        let mesh = finish(cut(&input)?);
+        if std::env::var_os("NUDGE_DEBUG").is_some() {
+            eprintln!("attempt {k}: flaws {} offset {:?} eps {eps} margin {margin}", flaws(&mesh), offset(k, eps, margin));
+        }
+        Ok(Outcome {
+            flaws: flaws(&mesh),
+            mesh,
+            attempt: k,
+        })
+    };
+    let mut best = run(0)?;
+    for k in 1..=RETRIES {
+        if best.flaws == 0 || band.triangles.is_empty() {
+            break;
+        }
+        let next = run(k)?;
+        if next.flaws < best.flaws {
+            best = next;
+        }
+    }
+    Ok(best)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::boolean;
+
+    /// The shifts: none first, then growing, each off every axis and diagonal plane,
+    /// within half the margin.
+    #[test]
+    fn shifts_are_small_generic_and_fixed() {
+        assert_eq!(offset(0, 1e-5, 1e-4), [0.0; 3]);
+        for k in 1..=RETRIES {
+            let d = offset(k, 1e-5, 1e-4);
+            let len = d.iter().map(|x| x * x).sum::<f64>().sqrt();
+            assert!(len > 1e-5 && len <= 0.5e-4 + 1e-18, "{k}: {len}");
+            for i in 0..3 {
+                assert!(d[i] != 0.0);
+                for j in 0..i {
+                    assert!(d[i].abs() != d[j].abs());
+                }
+            }
+            assert_eq!(d, offset(k, 1e-5, 1e-4));
+        }
+        assert_ne!(offset(1, 1e-5, 1e-4), offset(2, 1e-5, 1e-4));
+    }
+
+    /// A frozen vertex keeps its bits; the others move by the shift.
+    #[test]
+    fn frozen_vertices_keep_their_bits() {
+        let m = Mesh::cuboid([0.0; 3], [1.0; 3]);
+        let frozen: HashSet<[u64; 3]> = [m.positions[0].map(f64::to_bits)].into();
+        let d = offset(1, 1e-5, 1e-4);
+        let s = shifted(&m, &frozen, d);
+        assert_eq!(s.positions[0], m.positions[0]);
+        for (p, q) in m.positions.iter().zip(&s.positions).skip(1) {
+            assert_eq!(*q, [p[0] + d[0], p[1] + d[1], p[2] + d[2]]);
+        }
+        assert_eq!(s.triangles, m.triangles);
+    }
+
+    /// A clean cut is taken at the first attempt; a flawed one is retried on the shifted
+    /// band, and the first clean attempt wins.
+    #[test]
+    fn a_flawed_result_is_redone_on_the_shifted_band() {
+        let band = Mesh::cuboid([0.0; 3], [1.0; 3]);
+        let cutter = Mesh::cuboid([0.5, -1.0, -1.0], [2.0, 2.0, 2.0]);
+        let frozen = HashSet::new();
+        let cut = |m: &Mesh| boolean::boolean(m, &cutter, boolean::Op::Intersection);
+        let clean = robust(&band, &frozen, (1e-6, 1e-4), &cut, &|m| m).expect("cuts");
+        assert_eq!((clean.attempt, clean.flaws), (0, 0));
+        // A result that overlaps itself while the band is where it was built.
+        let fold = |m: Mesh| {
+            if m.positions.iter().any(|p| p[1] == 0.0) {
+                let mut twice = m.clone();
+                twice.append(&Mesh::cuboid([0.6, 0.2, 0.2], [0.9, 0.8, 1.5]));
+                twice
+            } else {
+                m
+            }
+        };
+        let redone = robust(&band, &frozen, (1e-6, 1e-4), &cut, &fold).expect("cuts");
+        assert_eq!(redone.flaws, 0);
+        assert_eq!(redone.attempt, 1);
+        assert!(redone.mesh.positions.iter().all(|p| p[1] != 0.0));
+    }
+}
