@@ -148,13 +148,27 @@ pub fn build(
         Grading::Density { .. } => rho.as_deref(),
         Grading::Uniform(_) => None,
     };
-    let grading = grade::grade(&grid, &kinds, &lattice.lattice.grading, rho, reach, &|f| {
+    let mut grading = grade::grade(&grid, &kinds, &lattice.lattice.grading, rho, reach, &|f| {
         map.diameter(f).ok()
     })
     .map_err(|e| Error::Stage {
         stage: Stage::Grade,
         diagnostics: vec![e],
     })?;
+    // The cells the solid material swallows beyond its share are made up for.
+    let untrimmed = LatticeParams {
+        trim: crate::ir::Trim::None,
+        trim_box: None,
+        ..*params
+    };
+    super::absorbed::compensate(
+        &grid,
+        &mut grading,
+        &untrimmed,
+        map,
+        reach,
+        (&geometry.design, &geometry.scene),
+    );
     let joint_offset =
         assemble::joint_offset_of(&grid, &grading, params).map_err(Error::JointOffset)?;
     let params = LatticeParams {

@@ -17,6 +17,7 @@
 //! - One thread pool, built here from [`Config::threads`]; every stage runs inside it, and
 //!   no result depends on its size (each stage's own invariant).
 
+pub mod absorbed;
 pub mod body;
 pub mod estimate;
 pub mod fields;
