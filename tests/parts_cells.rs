@@ -128,7 +128,7 @@ fn assert_plate(cell: &str, t: f64, m: &Mesh) {
 }
 
 /// The plate of `cell`, verified and measured. `below`: how far under its target the
-/// volume fraction may be (see `fcc_plate`).
+/// volume fraction may be.
 fn plate(cell: &str, below: f64) {
     plate_with_skin(cell, SKIN, below);
 }
@@ -151,17 +151,17 @@ fn octet_plate_with_bore_pad_and_skin() {
 }
 
 /// FCC and FCCZ put half of every face diagonal of a boundary face inside the plate, all
-/// of it within the strut radius of the face: the skin absorbs it, so the lattice in the
-/// rest of the design space is below the cell fraction the target assumes there (2 % of
-/// the design space on this small plate, docs/cells.md).
+/// of it within the strut radius of the face: the skin absorbs it, and the cells meeting
+/// the skin are built thicker to make up for it (`pipeline::absorbed`), so the volume
+/// fraction is within 1 % of target as for the other types.
 #[test]
 fn fcc_plate_with_bore_pad_and_skin() {
-    plate("fcc", 0.03);
+    plate("fcc", 0.01);
 }
 
 #[test]
 fn fccz_plate_with_bore_pad_and_skin() {
-    plate("fccz", 0.03);
+    plate("fccz", 0.01);
 }
 
 /// Issue 14's surface through a joint ring: with a 0.5 mm skin on 2 mm voxels, the skin's
@@ -169,7 +169,7 @@ fn fccz_plate_with_bore_pad_and_skin() {
 /// exactly; the union with the wall must still be a verified part.
 #[test]
 fn fccz_plate_whose_skin_wall_passes_through_joint_rings() {
-    plate_with_skin("fccz", 0.5, 0.03);
+    plate_with_skin("fccz", 0.5, 0.01);
 }
 
 /// The puck's curved body cut with octet cells: verified, nothing outside the body, the
@@ -277,4 +277,73 @@ fn box_voids_of_every_type_are_cut_flush() {
             "{cell}: material {deepest} mm deep in the pocket"
         );
     }
+}
+
+/// Issue 14's surface through a joint ring, at the cut itself: the fccz plate with a
+/// 0.5 mm skin built through `body::cut` on the grading as it is (every cell at 20 %, no
+/// make-up for the skin, so the diameters are those the defect showed on), whose first
+/// attempt at the band's Booleans leaves triangles across the wall's holes: the cut redoes
+/// it on the band moved off the surfaces (`body::nudge`), and the part as written (f32)
+/// verifies.
+#[test]
+fn a_band_through_joint_rings_is_cut_again_off_the_surfaces() {
+    use fglc::body::{cut, scene, shapes::Shape};
+    use fglc::cell::{map::VolumeFractionMap, CellType};
+    use fglc::ir::{Grading, Grid, Trim};
+    use fglc::lattice::{assemble, assemble::LatticeParams, grade};
+    let (lo, hi) = PAD;
+    let (cx, cy, rb) = BORE;
+    let part = scene::Part {
+        body: Shape::Box {
+            lo: [0.0; 3],
+            hi: SIZE,
+        },
+        voids: vec![Shape::Cylinder {
+            a: [cx, cy, -1.0],
+            b: [cx, cy, 5.0],
+            r: rb,
+        }],
+        solids: vec![Shape::Box { lo, hi }],
+        skin: Some(0.5),
+    };
+    let grid = Grid {
+        nx: 8,
+        ny: 6,
+        nz: 2,
+        voxel: 2.0,
+    };
+    let map = VolumeFractionMap::for_cell(CellType::Fccz, 2.0, 8, TOL).expect("map");
+    let geometry = scene::geometry(&part, TOL).expect("scene");
+    let kinds = cut::lattice_voxels(&grid, &geometry.scene);
+    let gr = grade::grade(
+        &grid,
+        &kinds,
+        &Grading::Uniform(0.2),
+        None,
+        (0.0, 1.0),
+        &|f| map.diameter(f).ok(),
+    )
+    .expect("grades");
+    let mut params = LatticeParams {
+        cell: CellType::Fccz,
+        sides: 8,
+        tolerance: TOL,
+        trim: Trim::None,
+        trim_box: None,
+        joint_offset: 0.0,
+    };
+    params.joint_offset = assemble::joint_offset_of(&grid, &gr, &params).expect("fits");
+    let bl = cut::body_lattice(&grid, &gr, &params, &geometry.scene).expect("cuts");
+    let written = cut::round_f32(&bl.mesh);
+    let v = fglc::verify::verify(&written, None).verify;
+    eprintln!(
+        "band attempt {}, flaws {}; verify {v:?}",
+        bl.band_attempt, bl.band_flaws
+    );
+    // The first attempt is the one that failed on main (812 self-intersecting pairs).
+    assert!(bl.band_attempt > 0, "the band cut cleanly at once");
+    assert_eq!(bl.band_flaws, 0);
+    assert!(v.passed, "{v:?}");
+    assert_eq!(v.self_intersections, 0);
+    assert_eq!(v.degenerate_triangles, 0);
 }

@@ -93,6 +93,11 @@ pub struct BodyLattice {
     /// Triangles fed to the Booleans (band cells with their temporary caps).
     pub band_triangles: usize,
     pub temporary_caps: usize,
+    /// Which attempt of the band's Booleans was taken (`nudge`: 0 the band as built, k ≥ 1
+    /// the band moved off the surfaces) and the flaws its result kept (0 unless every
+    /// attempt had some).
+    pub band_attempt: usize,
+    pub band_flaws: usize,
     /// Loose fragments dropped and tiny sealed pockets filled (`drop_islands`).
     pub islands: Islands,
     pub cells_s: f64,
@@ -290,7 +295,10 @@ pub fn body_lattice(
                 let centre = cap_ring(&c.mesh, ring, &mut band_mesh);
                 centres.insert(centre.map(f64::to_bits));
                 frozen.insert(centre.map(f64::to_bits));
-                frozen.extend(ring.iter().map(|&i| c.mesh.positions[i as usize].map(f64::to_bits)));
+                frozen.extend(
+                    ring.iter()
+                        .map(|&i| c.mesh.positions[i as usize].map(f64::to_bits)),
+                );
                 caps += 1;
             }
         }
@@ -318,8 +326,11 @@ pub fn body_lattice(
         r
     };
     let cut = |b: &Mesh| cut_band(b, scene, eps);
-    let surfaces: Vec<&Surface> = std::iter::once(&scene.cut).chain(scene.solid.as_ref()).collect();
-    let r = nudge::robust(&band_mesh, &frozen, &surfaces, (eps, m), &cut, &finish)?.mesh;
+    let surfaces: Vec<&Surface> = std::iter::once(&scene.cut)
+        .chain(scene.solid.as_ref())
+        .collect();
+    let outcome = nudge::robust(&band_mesh, &frozen, &surfaces, (eps, m), &cut, &finish)?;
+    let r = outcome.mesh;
     let boolean_s = t_bool.elapsed().as_secs_f64();
     kept.append(&r);
     let fill_below = FILL_REL * grid.voxel.powi(3);
@@ -332,6 +343,8 @@ pub fn body_lattice(
         dropped_cells: class.iter().filter(|&&k| k == Class::Drop).count(),
         band_triangles,
         temporary_caps: caps,
+        band_attempt: outcome.attempt,
+        band_flaws: outcome.flaws,
         cells_s,
         boolean_s,
     })

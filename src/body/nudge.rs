@@ -12,14 +12,19 @@
 //! degenerate triangles after rounding to f32 (what the output holds), the check the
 //! verifier runs. A result with none is taken as it is — the first attempt has the band as
 //! built, so every part that cuts cleanly keeps its bytes. Otherwise the Booleans are run
-//! again on the band translated by a small fixed vector (`offset`): a rigid shift of the
-//! lattice by a few times the Booleans' tolerance, far below the classification margin
-//! and the chord tolerance, moves every lattice vertex off the surfaces it lay on (the
-//! vector has no zero and no equal components, so no axis plane or diagonal plane keeps a
-//! coincidence). Vertices that must keep their bits are not moved (`frozen`: the rings
-//! where the band is welded back to kept cells, and the temporary caps' centres); they lie
-//! on cells clear of every surface by the margin, so the triangles beside them are sheared
-//! by far less than their size. The surfaces are never moved: the part stays exact.
+//! again on the band moved (`shifted`): every vertex by a small fixed vector (`offset`, no
+//! zero and no two equal components) plus a jitter of half its length that is a function
+//! of the vertex's position bits (so vertices that lined up along a coordinate line — a
+//! strut's generators in a grid plane — no longer do), and then every vertex within the
+//! clearance `h` of a surface (`clearance`: some tens of the Booleans' tolerance, doubling
+//! with the attempt) pushed away from its nearest surface point to distance `h`, on the side
+//! it was on. The surfaces then meet the band only at points some tens of tolerances from
+//! its vertices, so the face polygons the Booleans triangulate have no edge near the
+//! tolerance. Nothing crosses a surface (a vertex stays on its side), the lattice moves by
+//! far less than the chord tolerance, and the surfaces themselves never move: the part stays
+//! exact. Vertices that must keep their bits are not moved (`frozen`: the rings where the
+//! band is welded back to kept cells, and the temporary caps' centres); they lie on cells
+//! clear of every surface by the margin.
 //!
 //! Attempts are tried in a fixed order and the first clean one wins (failing all, the one
 //! with the fewest flaws, the earliest on ties, which the verifier then reports): the
@@ -58,7 +63,11 @@ pub fn offset(k: usize, eps: f64, margin: f64) -> [f64; 3] {
     }
     let len = (k as f64 * NUDGE_EPS * eps).min(0.5 * margin);
     let n = DIRECTION.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let sign = [1.0, if k % 2 == 0 { -1.0 } else { 1.0 }, if k % 3 == 0 { -1.0 } else { 1.0 }];
+    let sign = [
+        1.0,
+        if k % 2 == 0 { -1.0 } else { 1.0 },
+        if k % 3 == 0 { -1.0 } else { 1.0 },
+    ];
     std::array::from_fn(|i| sign[i] * DIRECTION[i] * len / n)
 }
 
@@ -185,9 +194,6 @@ pub fn robust<E>(
             ))
         };
         let mesh = finish(cut(&input)?);
-        if std::env::var_os("NUDGE_DEBUG").is_some() {
-            eprintln!("attempt {k}: flaws {} offset {:?} eps {eps} margin {margin}", flaws(&mesh), offset(k, eps, margin));
-        }
         Ok(Outcome {
             flaws: flaws(&mesh),
             mesh,
@@ -232,18 +238,43 @@ mod tests {
         assert_ne!(offset(1, 1e-5, 1e-4), offset(2, 1e-5, 1e-4));
     }
 
-    /// A frozen vertex keeps its bits; the others move by the shift.
+    /// A frozen vertex keeps its bits; the others move by the shift and their jitter (the
+    /// same for the same salt); a vertex on a surface is pushed off it to the clearance.
     #[test]
-    fn frozen_vertices_keep_their_bits() {
+    fn frozen_vertices_keep_their_bits_and_the_others_clear_the_surfaces() {
         let m = Mesh::cuboid([0.0; 3], [1.0; 3]);
         let frozen: HashSet<[u64; 3]> = [m.positions[0].map(f64::to_bits)].into();
         let d = offset(1, 1e-5, 1e-4);
-        let s = shifted(&m, &frozen, d);
+        let s = shifted(&m, &frozen, &[], (d, 0.0), 1);
         assert_eq!(s.positions[0], m.positions[0]);
         for (p, q) in m.positions.iter().zip(&s.positions).skip(1) {
-            assert_eq!(*q, [p[0] + d[0], p[1] + d[1], p[2] + d[2]]);
+            let moved = norm(sub(*q, *p));
+            assert!(moved > 0.0 && moved <= 2.0 * norm(d), "{moved}");
         }
         assert_eq!(s.triangles, m.triangles);
+        assert_eq!(
+            s.positions,
+            shifted(&m, &frozen, &[], (d, 0.0), 1).positions
+        );
+        assert_ne!(
+            s.positions,
+            shifted(&m, &frozen, &[], (d, 0.0), 2).positions
+        );
+        // The band's corner (1, 1, 1) lies on the cutter's corner; pushed off it.
+        let cutter = Surface::new(&Mesh::cuboid([1.0; 3], [2.0; 3]));
+        let h = 1e-3;
+        let p = shifted(&m, &HashSet::new(), &[&cutter], ([0.0; 3], h), 1);
+        for q in &p.positions {
+            let c = (0..cutter.mesh().triangles.len())
+                .map(|t| {
+                    norm(sub(
+                        *q,
+                        closest_on_triangle(*q, cutter.mesh().triangle_points(t)),
+                    ))
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(c >= h * (1.0 - 1e-9), "{q:?} is {c} from the cutter");
+        }
     }
 
     /// A clean cut is taken at the first attempt; a flawed one is retried on the shifted
@@ -254,7 +285,7 @@ mod tests {
         let cutter = Mesh::cuboid([0.5, -1.0, -1.0], [2.0, 2.0, 2.0]);
         let frozen = HashSet::new();
         let cut = |m: &Mesh| boolean::boolean(m, &cutter, boolean::Op::Intersection);
-        let clean = robust(&band, &frozen, (1e-6, 1e-4), &cut, &|m| m).expect("cuts");
+        let clean = robust(&band, &frozen, &[], (1e-6, 1e-4), &cut, &|m| m).expect("cuts");
         assert_eq!((clean.attempt, clean.flaws), (0, 0));
         // A result that overlaps itself while the band is where it was built.
         let fold = |m: Mesh| {
@@ -266,7 +297,7 @@ mod tests {
                 m
             }
         };
-        let redone = robust(&band, &frozen, (1e-6, 1e-4), &cut, &fold).expect("cuts");
+        let redone = robust(&band, &frozen, &[], (1e-6, 1e-4), &cut, &fold).expect("cuts");
         assert_eq!(redone.flaws, 0);
         assert_eq!(redone.attempt, 1);
         assert!(redone.mesh.positions.iter().all(|p| p[1] != 0.0));

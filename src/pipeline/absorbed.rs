@@ -82,8 +82,8 @@ fn beam_samples(a: [f64; 3], b: [f64; 3], r1: f64, r2: f64, out: &mut Vec<([f64;
         for ring in 0..RINGS {
             let rho = r * ((2 * ring + 1) as f64 / (2 * RINGS) as f64).sqrt();
             for j in 0..SPOKES {
-                let th = std::f64::consts::TAU * (j as f64 + ring as f64 / RINGS as f64)
-                    / SPOKES as f64;
+                let th =
+                    std::f64::consts::TAU * (j as f64 + ring as f64 / RINGS as f64) / SPOKES as f64;
                 let (cs, sn) = (rho * th.cos(), rho * th.sin());
                 out.push((std::array::from_fn(|k| c[k] + cs * u[k] + sn * v[k]), w));
             }
@@ -191,9 +191,6 @@ pub fn compensate(
     let d = Surface::new(design);
     let s = shares(grid, grading, params, &d, solid);
     let g = gain(&s, design.signed_volume(), solid.mesh().signed_volume());
-    if std::env::var_os("NUDGE_DEBUG").is_some() {
-        eprintln!("absorbed: {s:?} g {g}");
-    }
     if g == 1.0 {
         return g;
     }
@@ -246,7 +243,16 @@ mod tests {
         let g = gain(&greedy, 1000.0, 100.0);
         // The lattice outside S comes back to its share: 100·((1 − β) + g(β − ρ)) = 90.
         assert!((70.0 + g * 15.0 - 90.0).abs() < 1e-9, "{g}");
-        assert!(gain(&Shares { in_solid: 5.0, ..fair }, 1000.0, 100.0) < 1.0);
+        assert!(
+            gain(
+                &Shares {
+                    in_solid: 5.0,
+                    ..fair
+                },
+                1000.0,
+                100.0
+            ) < 1.0
+        );
         assert_eq!(gain(&Shares::default(), 1000.0, 100.0), 1.0);
     }
 }
