@@ -65,8 +65,8 @@ pub fn offset(k: usize, eps: f64, margin: f64) -> [f64; 3] {
     let n = DIRECTION.iter().map(|x| x * x).sum::<f64>().sqrt();
     let sign = [
         1.0,
-        if k % 2 == 0 { -1.0 } else { 1.0 },
-        if k % 3 == 0 { -1.0 } else { 1.0 },
+        if k.is_multiple_of(2) { -1.0 } else { 1.0 },
+        if k.is_multiple_of(3) { -1.0 } else { 1.0 },
     ];
     std::array::from_fn(|i| sign[i] * DIRECTION[i] * len / n)
 }
