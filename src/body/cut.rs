@@ -329,7 +329,14 @@ pub fn body_lattice(
     let surfaces: Vec<&Surface> = std::iter::once(&scene.cut)
         .chain(scene.solid.as_ref())
         .collect();
-    let outcome = nudge::robust(&band_mesh, &frozen, &surfaces, (eps, m), &cut, &finish)?;
+    let outcome = nudge::robust(
+        &band_mesh,
+        &frozen,
+        &surfaces,
+        (eps, m, 0.1 * params.tolerance),
+        &cut,
+        &finish,
+    )?;
     let r = outcome.mesh;
     let boolean_s = t_bool.elapsed().as_secs_f64();
     kept.append(&r);

@@ -6,25 +6,26 @@
 //! void through a node, a face coplanar with a strut cap. The Booleans' symbolic
 //! perturbation keeps the topology of such a result consistent, but the face
 //! triangulation can then cover a face's holes with triangles crossing the struts that
-//! enter it (self-intersecting pairs on that face).
+//! enter it (self-intersecting pairs on that face) — as it can when the surface passes
+//! within a few tolerances of such vertices, not only exactly through them.
 //!
 //! So every band result is checked where it is made: its self-intersecting pairs and
 //! degenerate triangles after rounding to f32 (what the output holds), the check the
 //! verifier runs. A result with none is taken as it is — the first attempt has the band as
 //! built, so every part that cuts cleanly keeps its bytes. Otherwise the Booleans are run
 //! again on the band moved (`shifted`): every vertex by a small fixed vector (`offset`, no
-//! zero and no two equal components) plus a jitter of half its length that is a function
-//! of the vertex's position bits (so vertices that lined up along a coordinate line — a
+//! zero and no two equal components) plus a jitter of half its length that is a function of
+//! the vertex's position bits (so vertices that lined up along a coordinate line — a
 //! strut's generators in a grid plane — no longer do), and then every vertex within the
 //! clearance `h` of a surface (`clearance`: some tens of the Booleans' tolerance, doubling
-//! with the attempt) pushed away from its nearest surface point to distance `h`, on the side
-//! it was on. The surfaces then meet the band only at points some tens of tolerances from
-//! its vertices, so the face polygons the Booleans triangulate have no edge near the
-//! tolerance. Nothing crosses a surface (a vertex stays on its side), the lattice moves by
-//! far less than the chord tolerance, and the surfaces themselves never move: the part stays
-//! exact. Vertices that must keep their bits are not moved (`frozen`: the rings where the
-//! band is welded back to kept cells, and the temporary caps' centres); they lie on cells
-//! clear of every surface by the margin.
+//! with the attempt, at most a tenth of the chord tolerance) pushed away from its nearest
+//! surface point to distance `h`, on the side it was on. The surfaces then cross the band's
+//! edges only at points at least `h` from its vertices (measured along the edge), so the
+//! Booleans make no new edge shorter than about `h` there. Nothing crosses a surface (a
+//! vertex stays on its side), the lattice moves by far less than the chord tolerance, and
+//! the surfaces themselves never move: the part stays exact. Vertices that must keep their
+//! bits are not moved (`frozen`: the rings where the band is welded back to kept cells, and
+//! the temporary caps' centres); they lie on cells clear of every surface by the margin.
 //!
 //! Attempts are tried in a fixed order and the first clean one wins (failing all, the one
 //! with the fewest flaws, the earliest on ties, which the verifier then reports): the
@@ -172,12 +173,14 @@ pub struct Outcome {
 
 /// Run `cut` (the band's Booleans) and then `finish` (what follows them on the result:
 /// needle flips, removing the temporary caps) on `band`, and on `band` shifted as the
-/// module doc says while the result has flaws.
+/// module doc says while the result has flaws. `eps`: the Booleans' tolerance; `margin`:
+/// the classification margin (bounds the shift); `most`: the largest clearance (a tenth of
+/// the chord tolerance, so that a large part's tolerance cannot push the lattice visibly).
 pub fn robust<E>(
     band: &Mesh,
     frozen: &HashSet<[u64; 3]>,
     surfaces: &[&Surface],
-    (eps, margin): (f64, f64),
+    (eps, margin, most): (f64, f64, f64),
     cut: &dyn Fn(&Mesh) -> Result<Mesh, E>,
     finish: &dyn Fn(Mesh) -> Mesh,
 ) -> Result<Outcome, E> {
@@ -189,7 +192,7 @@ pub fn robust<E>(
                 band,
                 frozen,
                 surfaces,
-                (offset(k, eps, margin), clearance(k, eps)),
+                (offset(k, eps, margin), clearance(k, eps).min(most)),
                 k as u64,
             ))
         };
@@ -285,7 +288,7 @@ mod tests {
         let cutter = Mesh::cuboid([0.5, -1.0, -1.0], [2.0, 2.0, 2.0]);
         let frozen = HashSet::new();
         let cut = |m: &Mesh| boolean::boolean(m, &cutter, boolean::Op::Intersection);
-        let clean = robust(&band, &frozen, &[], (1e-6, 1e-4), &cut, &|m| m).expect("cuts");
+        let clean = robust(&band, &frozen, &[], (1e-6, 1e-4, 1e-3), &cut, &|m| m).expect("cuts");
         assert_eq!((clean.attempt, clean.flaws), (0, 0));
         // A result that overlaps itself while the band is where it was built.
         let fold = |m: Mesh| {
@@ -297,7 +300,7 @@ mod tests {
                 m
             }
         };
-        let redone = robust(&band, &frozen, &[], (1e-6, 1e-4), &cut, &fold).expect("cuts");
+        let redone = robust(&band, &frozen, &[], (1e-6, 1e-4, 1e-3), &cut, &fold).expect("cuts");
         assert_eq!(redone.flaws, 0);
         assert_eq!(redone.attempt, 1);
         assert!(redone.mesh.positions.iter().all(|p| p[1] != 0.0));
