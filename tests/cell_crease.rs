@@ -74,36 +74,55 @@ fn crease_by_place(c: &cell::Cell) -> [f64; 4] {
     worst
 }
 
+/// Refinement steps of the crease table: the tolerance falls by 4 per step, one
+/// Doo–Sabin level and half the facet size (chord error ∝ h²); a factor 2 is half a level,
+/// which a dyadic node cannot take, so its level (and crease) may stay put across it.
+const REFINEMENT: [f64; 3] = [4.0, 16.0, 64.0];
+
+/// Every type × P × {smallest, mid-range, largest} diameter of the map, at tolerances
+/// D/4, D/16, D/64: the largest crease per place, and the cell's largest crease falls at
+/// every step (a G1 surface's creases shrink under refinement; a place whose crease
+/// stays put is where a defect is).
 #[test]
 fn cell_types_crease_by_place_under_refinement() {
-    let tols = [0.02, 0.01, 0.005];
     let mut out = Vec::new();
+    let mut stuck = Vec::new();
     for k in CellType::ALL {
         for p in [4, 6, 8] {
             let (lo, hi) = cell::map::diameter_range_of(k, 1.0, p).expect("range");
-            let d = ((0.5 * (lo + hi)) * 1000.0).round() / 1000.0;
-            let mut by: [Vec<f64>; 4] = Default::default();
-            for &tol in &tols {
-                let c = cell::standalone_of(k, 1.0, d, p, tol).expect("builds");
-                let w = crease_by_place(&c);
-                // The places cover every interior edge: their largest is the cell's.
-                let all = cell::max_crease_deg(&c.mesh, &c.rim_edges);
-                assert!((w.iter().fold(0.0f64, |a, &b| a.max(b)) - all).abs() < 1e-9);
-                for (i, x) in w.iter().enumerate() {
-                    by[i].push(round1(*x));
+            let mid = ((0.5 * (lo + hi)) * 1000.0).round() / 1000.0;
+            for d in [lo, mid, hi] {
+                let tols: Vec<f64> = REFINEMENT.iter().map(|r| d / r).collect();
+                let mut by: [Vec<f64>; 4] = Default::default();
+                let mut largest = Vec::new();
+                for &tol in &tols {
+                    let c = cell::standalone_of(k, 1.0, d, p, tol).expect("builds");
+                    let w = crease_by_place(&c);
+                    // The places cover every interior edge: their largest is the cell's.
+                    let all = cell::max_crease_deg(&c.mesh, &c.rim_edges);
+                    assert!((w.iter().fold(0.0f64, |a, &b| a.max(b)) - all).abs() < 1e-9);
+                    largest.push(all);
+                    for (i, x) in w.iter().enumerate() {
+                        by[i].push(round1(*x));
+                    }
                 }
+                eprintln!("{} P={p} D={d}: {by:?}", k.name());
+                if largest.windows(2).any(|w| w[1] >= w[0]) {
+                    stuck.push(format!("{} P={p} D={d}: {largest:?}", k.name()));
+                }
+                out.push(serde_json::json!({
+                    "cell": k.name(), "sides": p, "diameter": d,
+                    "tolerance_per_diameter": REFINEMENT.map(|r| 1.0 / r),
+                    "extraordinary_deg": by[0], "node_deg": by[1],
+                    "interface_deg": by[2], "tube_deg": by[3],
+                }));
             }
-            eprintln!("{} P={p} D={d}: {by:?}", k.name());
-            out.push(serde_json::json!({
-                "cell": k.name(), "sides": p, "diameter": d, "tolerances": tols,
-                "extraordinary_deg": by[0], "node_deg": by[1],
-                "interface_deg": by[2], "tube_deg": by[3],
-            }));
         }
     }
     insta::with_settings!({snapshot_path => "../golden/cell", prepend_module_to_snapshot => false}, {
         insta::assert_json_snapshot!("cell_types_crease_by_place", out);
     });
+    assert!(stuck.is_empty(), "largest crease not shrinking: {stuck:#?}");
 }
 
 fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {

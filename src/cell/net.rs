@@ -259,6 +259,11 @@ pub struct Net {
     pub apex_faces: Vec<usize>,
     pub ends: Vec<EndRows>,
     pub centre: [f64; 3],
+    /// The paper's BCC node (`build_net`): tessellated and placed by the chord rules alone,
+    /// so that BCC output stays bit for bit. Every other node (`node::layout`) is also
+    /// refined until its facets turn no more than a strut's (`tess::node_crease_limit_deg`)
+    /// and its vertex offsets are capped by their shortest edge (`place`).
+    pub paper_node: bool,
 }
 
 /// One strut's place in the node: its section frame, whether the frame is mirrored
@@ -373,7 +378,9 @@ pub fn build_net(
         })
         .collect();
     let conn = bcc_connector(sides)?;
-    assemble_net(centre, sides, diameter, &geoms, ends, &conn)
+    let mut net = assemble_net(centre, sides, diameter, &geoms, ends, &conn)?;
+    net.paper_node = true;
+    Ok(net)
 }
 
 /// Polygon rows of a tube net, each P points.
@@ -535,6 +542,7 @@ pub fn assemble_net(
         apex_faces,
         ends: end_rows,
         centre,
+        paper_node: false,
     })
 }
 

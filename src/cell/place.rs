@@ -47,6 +47,15 @@ pub const MAX_TILT_SINE: f64 = 0.95;
 /// cannot fold a triangle over its neighbour.
 pub const MAX_OFFSET_PER_EDGE: f64 = 0.25;
 
+/// No vertex of a general node moves farther than this share of its shortest edge. Where
+/// the centroid mesh has thin rows (the node rows' strip, the narrow bridges between
+/// neighbouring rings) the mean-edge cap still lets neighbouring rows move by a good part
+/// of the row width, which tilts the thin triangles: their crease then grew with every
+/// Doo–Sabin level instead of shrinking. At this share a tilt stays below about 11°
+/// (2·0.1 rad) however thin the row; on well-shaped triangles the area-preserving offset,
+/// about 2/3 of the sagitta, is far below it.
+pub const MAX_OFFSET_PER_SHORT_EDGE: f64 = 0.1;
+
 /// How a vertex may move.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Role {
@@ -261,6 +270,7 @@ pub fn place(
     // The mean edge at each vertex bounds its offset (`MAX_OFFSET_PER_EDGE`); every edge
     // is counted once from each of its two triangles.
     let mut edges = vec![(0.0f64, 0u32); nv];
+    let mut shortest = vec![f64::INFINITY; nv];
     for t in &mesh.triangles {
         for i in 0..3 {
             let (a, b) = (t[i] as usize, t[(i + 1) % 3] as usize);
@@ -268,9 +278,17 @@ pub fn place(
             for v in [a, b] {
                 edges[v].0 += l;
                 edges[v].1 += 1;
+                shortest[v] = shortest[v].min(l);
             }
         }
     }
+    // The general node's cap by the shortest edge (`MAX_OFFSET_PER_SHORT_EDGE`); the
+    // paper's BCC node keeps the mean-edge cap alone (`Net::paper_node`).
+    let short_share = if net.paper_node {
+        f64::INFINITY
+    } else {
+        MAX_OFFSET_PER_SHORT_EDGE
+    };
     let mut worst: f64 = 0.0;
     let mut moved = Vec::with_capacity(nv);
     for v in 0..nv {
@@ -281,7 +299,9 @@ pub fn place(
             continue;
         }
         let mean_edge = edges[v].0 / f64::from(edges[v].1.max(1));
-        let limit = tol.min(MAX_OFFSET_PER_EDGE * mean_edge);
+        let limit = tol
+            .min(MAX_OFFSET_PER_EDGE * mean_edge)
+            .min(short_share * shortest[v]);
         let delta = solve_offset(a[1] / a[0], cos, a[3] / a[0], a[4] / a[0], limit);
         worst = worst.max(delta.abs());
         moved.push(add(mesh.positions[v], scale(nrm[v], delta)));

@@ -368,6 +368,61 @@ fn measured_node_level(m1: PolyMesh, k_bound: u32, tol: f64) -> (u32, PolyMesh) 
     (k as u32, mk)
 }
 
+/// Most levels the crease rule (`crease_node_level`) adds to the chord rule's.
+pub const NODE_CREASE_EXTRA_LEVELS: u32 = 2;
+
+/// The largest turn (degrees) between neighbouring facets of a circle of radius `r`
+/// sampled to chord tolerance `tol`: 2·acos(1 − tol/r); 180° when the tolerance reaches
+/// the radius. A strut of diameter D sampled to `tol` shows at most this crease around
+/// its section, and a node is held to the same.
+pub fn node_crease_limit_deg(tol: f64, r: f64) -> f64 {
+    if tol >= r {
+        180.0
+    } else {
+        2.0 * (1.0 - tol / r).acos().to_degrees()
+    }
+}
+
+/// Largest crease (degrees) of a node's centroid mesh at level k (`mk`): the dual
+/// polygons triangulated as the tessellation does, every edge with two triangles.
+pub fn node_mesh_crease_deg(mk: &PolyMesh) -> f64 {
+    let dual = ds::dual(mk);
+    let mut tris = Vec::new();
+    for poly in &dual.polys {
+        ds::triangulate(&dual.pos, poly, &mut tris);
+    }
+    super::max_crease_deg(
+        &Mesh {
+            positions: dual.pos,
+            triangles: tris,
+        },
+        &[],
+    )
+}
+
+/// The crease rule of a general node (not the paper's BCC node, `Net::paper_node`): from
+/// the chord rule's level, one more Doo–Sabin step while the centroid mesh's largest
+/// crease exceeds `node_crease_limit_deg(tol, D/2)`, at most `NODE_CREASE_EXTRA_LEVELS`
+/// more, never past `MAX_NODE_LEVEL` or `MAX_CELL_TRIANGLES`. The chord rule alone picks
+/// a level per factor of about 4 in tolerance, so where a node turns sharply (one-sided
+/// corners, struts 60° apart) its crease would stay put while the tolerance halves; held
+/// to the strut's facet turn, which falls with √tol, the node refines with its struts.
+fn crease_node_level(net: &Net, mut k: u32, mut mk: PolyMesh, tol: f64) -> (u32, PolyMesh) {
+    let limit = node_crease_limit_deg(tol, 0.5 * net.diameter);
+    let k_max = (k + NODE_CREASE_EXTRA_LEVELS).min(MAX_NODE_LEVEL);
+    while k < k_max && node_mesh_crease_deg(&mk) > limit {
+        // Each step makes about 4× the faces; stop before the cell could exceed the cap.
+        let (_, tubes) = tube_plans(net, tol, 1usize << (k + 1));
+        let node = 2 * 4 * mk.faces.len() as u64;
+        if tubes.saturating_add(node) > MAX_CELL_TRIANGLES {
+            break;
+        }
+        mk = ds::subdivide(&mk);
+        k += 1;
+    }
+    (k, mk)
+}
+
 /// Subdivide the node mesh to level `k`.
 pub fn node_at_level(m0: &PolyMesh, k: u32) -> PolyMesh {
     let mut m = m0.clone();
@@ -390,7 +445,10 @@ pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
     if est > MAX_CELL_TRIANGLES {
         return Err(CellError::TooManyTriangles { estimate: est });
     }
-    let (k, mk) = measured_node_level(m1, k_bound, tol);
+    let (mut k, mut mk) = measured_node_level(m1, k_bound, tol);
+    if !net.paper_node {
+        (k, mk) = crease_node_level(net, k, mk, tol);
+    }
     let n_iface = 1usize << k;
     let (plans, _) = tube_plans(net, tol, n_iface);
 
