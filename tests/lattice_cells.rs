@@ -162,8 +162,11 @@ fn clamped_cells_beside_thin_ones_have_no_folded_taper() {
     let graded = off_box_crease(&a);
     let all = fglc::verify::verify(&a.mesh, None).verify.max_crease_deg;
     eprintln!("fcc 2x2x1 clamped: off-box crease {graded:.2}° (uniform {uniform:.2}°), verifier {all:.2}°");
-    assert!(graded <= uniform + 1e-6, "{graded} vs uniform {uniform}");
-    assert!(graded < 110.0, "{graded}");
+    // The clamped nodes are larger than the uniform ones, so the crease rule
+    // (`tess::crease_node_level`) holds them to another limit: within a few degrees of the
+    // uniform lattice's, far from a fold.
+    assert!(graded <= uniform + 10.0, "{graded} vs uniform {uniform}");
+    assert!(graded < 70.0, "{graded}");
     // The verifier's figure is the box cut's edge now, not a fold.
     assert!(all < 120.0, "{all}");
 }
