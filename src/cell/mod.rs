@@ -42,7 +42,9 @@
 //! second difference after one step (the regular-grid bound, far from tight where the node
 //! is gently curved), and steps down while the next coarser centroid mesh, measured at the
 //! limit points of the level above it (`ds::measured_dual_error`), stays within
-//! `tess::NODE_MEASURED_SHARE` of the tolerance; the tube's last ring samples the interface
+//! `tess::NODE_MEASURED_SHARE` of the tolerance; a general node (not BCC's paper node,
+//! `net::Net::paper_node`) then refines further while its facets turn more than a strut's
+//! at that tolerance (`tess::crease_node_level`); the tube's last ring samples the interface
 //! at the same 2^k points per span, and each node rim centroid is replaced by the tube
 //! vertex at its point (`Cell::interface_gap_mm`). Then every vertex is moved off the
 //! surface along its normal so that the mesh encloses the exact volume (`place`,
