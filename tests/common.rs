@@ -224,3 +224,35 @@ pub fn assert_reaches_the_puck_rim(pts: &[[f64; 3]]) {
 pub fn unit_grid(nx: usize, ny: usize, nz: usize) -> fglc::ir::Grid {
     fglc::ir::Grid::new(fglc::ir::Dims::new([nx, ny, nz]), 1.0)
 }
+
+/// Build `spec` in a temporary folder (with `files` from specs/ beside it) and return its
+/// report and its mesh as written; the build must succeed and `fglc verify` must pass the
+/// written STL (f32 coordinates) as well.
+pub fn build_part(spec: &str, files: &[&str]) -> (serde_json::Value, fglc::mesh::Mesh) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for f in files {
+        std::fs::copy(root().join("specs").join(f), dir.path().join(f)).expect("copies");
+    }
+    let path = dir.path().join("part.fgl");
+    std::fs::write(&path, spec).expect("writes");
+    let out = fglc(&["build", path.to_str().expect("utf-8"), "--quiet"]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stl = dir.path().join("part.stl");
+    let verified = fglc(&["verify", stl.to_str().expect("utf-8")]);
+    assert_eq!(
+        verified.status.code(),
+        Some(0),
+        "fglc verify on the written part: {}",
+        String::from_utf8_lossy(&verified.stdout)
+    );
+    let read = |p: &Path| std::fs::read(p).expect("output");
+    let report: serde_json::Value =
+        serde_json::from_slice(&read(&dir.path().join("part.report.json"))).expect("json");
+    let mesh = fglc::mesh::io::read_mesh(&read(&stl), "part.stl").expect("mesh");
+    (report, fglc::mesh::weld::weld(&mesh))
+}

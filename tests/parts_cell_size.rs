@@ -9,7 +9,7 @@
 //! in the pocket, the pad material, and the volume fraction within 1 % of its target.
 //! Refused only where it is undefined: `trim = none` (cells are built whole).
 
-use crate::common::{assert_inside_body, fglc, rho, root, samples, SLACK};
+use crate::common::{assert_inside_body, build_part, fglc, rho, root, samples, SLACK};
 use fglc::body::winding::{InsideTest, Side};
 use fglc::mesh::Mesh;
 use std::path::Path;
@@ -79,31 +79,6 @@ fn plate_spec(cell: &str, trim: &str) -> String {
 }}
 "#
     )
-}
-
-/// Build `spec` in a temporary folder (with `files` from specs/ beside it): its report and
-/// its mesh as written, after `fglc verify` passed the written file.
-fn build(spec: &str, files: &[&str]) -> (serde_json::Value, Mesh) {
-    let dir = tempfile::tempdir().expect("temp dir");
-    for f in files {
-        std::fs::copy(root().join("specs").join(f), dir.path().join(f)).expect("copies");
-    }
-    let path = dir.path().join("part.fgl");
-    std::fs::write(&path, spec).expect("writes");
-    let out = fglc(&["build", path.to_str().expect("utf-8"), "--quiet"]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let stl = dir.path().join("part.stl");
-    assert_written_file_verifies(&stl);
-    let read = |p: &Path| std::fs::read(p).expect("output");
-    let report: serde_json::Value =
-        serde_json::from_slice(&read(&dir.path().join("part.report.json"))).expect("json");
-    let mesh = fglc::mesh::io::read_mesh(&read(&stl), "part.stl").expect("mesh");
-    (report, fglc::mesh::weld::weld(&mesh))
 }
 
 /// `fglc verify` on the file as written (f32 coordinates) passes.
@@ -182,7 +157,7 @@ fn assert_plate(cell: &str, m: &Mesh) {
 #[test]
 fn plate_in_cells_of_two_voxels_is_cut_by_its_bore_and_pocket() {
     for cell in ["bcc", "bccz", "fcc", "fccz", "octet"] {
-        let (r, m) = build(&plate_spec(cell, ""), &[]);
+        let (r, m) = build_part(&plate_spec(cell, ""), &[]);
         assert_verified(cell, &r);
         assert_plate(cell, &m);
     }
@@ -203,7 +178,7 @@ fn bracket_in_cells_of_two_voxels_is_cut_by_its_body_and_bore() {
         .replace("\"bracket_bore.stl\"", "\"part.stl\"")
         .replace("\"bracket_bore.report.json\"", "\"part.report.json\"");
     assert!(spec.contains("cell_size = 2 voxel") && spec.contains("voxel = 1 mm"));
-    let (r, m) = build(&spec, &["bracket_body.stl"]);
+    let (r, m) = build_part(&spec, &["bracket_body.stl"]);
     assert_verified("bracket", &r);
     let bytes = std::fs::read(root().join("specs/bracket_body.stl")).expect("body");
     let body = fglc::mesh::weld::weld(&fglc::mesh::io::read_mesh(&bytes, "b.stl").expect("mesh"));
@@ -258,7 +233,7 @@ fn bcc_box_void_through_cells_is_cut_flush() {
   }
 }
 "#;
-    let (r, m) = build(spec, &[]);
+    let (r, m) = build_part(spec, &[]);
     assert_verified("bcc pocket", &r);
     let (lo, hi) = ([3.0, 2.5, 1.0], [7.0, 5.5, 5.0]);
     for p in samples(&m) {

@@ -6,7 +6,7 @@
 //! plate, points inside the pad and inside the skin wall are material, and the volume
 //! fraction over the design space near its target.
 
-use crate::common::{assert_inside_body, fglc, rho, root, samples, SLACK};
+use crate::common::{assert_inside_body, build_part, fglc, rho, root, samples, SLACK};
 use fglc::body::winding::{InsideTest, Side};
 use fglc::mesh::Mesh;
 
@@ -46,28 +46,6 @@ fn plate_spec(cell: &str, skin: f64) -> String {
 }}
 "#
     )
-}
-
-/// Build `spec` (written to a temporary folder beside `files`): its report and its mesh.
-fn build(spec: &str, files: &[&str]) -> (serde_json::Value, Mesh) {
-    let dir = tempfile::tempdir().expect("temp dir");
-    for f in files {
-        std::fs::copy(root().join("specs").join(f), dir.path().join(f)).expect("copies");
-    }
-    let path = dir.path().join("part.fgl");
-    std::fs::write(&path, spec).expect("writes");
-    let out = fglc(&["build", path.to_str().expect("utf-8"), "--quiet"]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let read = |name: &str| std::fs::read(dir.path().join(name)).expect("output");
-    let report: serde_json::Value =
-        serde_json::from_slice(&read("part.report.json")).expect("json");
-    let mesh = fglc::mesh::io::read_mesh(&read("part.stl"), "part.stl").expect("mesh");
-    (report, fglc::mesh::weld::weld(&mesh))
 }
 
 /// Verified as one solid; the volume fraction within `below` under and 1 % over target.
@@ -134,7 +112,7 @@ fn plate(cell: &str, below: f64) {
 }
 
 fn plate_with_skin(cell: &str, skin: f64, below: f64) {
-    let (r, m) = build(&plate_spec(cell, skin), &[]);
+    let (r, m) = build_part(&plate_spec(cell, skin), &[]);
     assert_verified(cell, &r, below);
     assert!(r["lattice"]["cut_cells"].as_u64().expect("count") > 0);
     assert_plate(cell, skin, &m);
@@ -183,7 +161,7 @@ fn octet_puck_is_cut_by_its_curved_surface() {
         .replace("\"puck.stl\"", "\"part.stl\"")
         .replace("\"puck.report.json\"", "\"part.report.json\"");
     assert!(spec.contains("octet") && spec.contains("4 mm"));
-    let (r, m) = build(&spec, &["puck_body.stl"]);
+    let (r, m) = build_part(&spec, &["puck_body.stl"]);
     assert_verified("octet puck", &r, 0.01);
     let bytes = std::fs::read(root().join("specs/puck_body.stl")).expect("body");
     let body = fglc::mesh::weld::weld(&fglc::mesh::io::read_mesh(&bytes, "b.stl").expect("mesh"));
@@ -219,7 +197,7 @@ fn octet_bore_builds_and_the_bore_is_empty() {
   }
 }
 "#;
-    let (r, m) = build(spec, &[]);
+    let (r, m) = build_part(spec, &[]);
     assert_verified("octet bore", &r, 0.01);
     for p in samples(&m) {
         assert!(
@@ -261,7 +239,7 @@ fn box_voids_of_every_type_are_cut_flush() {
 }}
 "#
         );
-        let (r, m) = build(&spec, &[]);
+        let (r, m) = build_part(&spec, &[]);
         assert_verified(cell, &r, 0.01);
         assert!(r["lattice"]["cut_cells"].as_u64().expect("count") > 0);
         let mut deepest = 0.0f64;

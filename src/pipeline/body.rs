@@ -185,20 +185,26 @@ pub fn build(
         stage: Stage::Grade,
         diagnostics: vec![e],
     })?;
-    // The cells the solid material swallows beyond its share are made up for.
-    let untrimmed = LatticeParams {
-        trim: crate::ir::Trim::None,
-        trim_box: None,
-        ..*params
-    };
-    super::absorbed::compensate(
-        &grid,
-        &mut grading,
-        &untrimmed,
-        map,
-        reach,
-        (&geometry.design, &geometry.scene),
-    );
+    // The cells the solid material swallows beyond its share are made up for. Not with
+    // cells of several voxels: there the target weights each cell by its design voxels
+    // (`per_voxel` in `stats_of`), not the module's |D − S| at the mean fraction, and the
+    // band `B` is whole cells; the estimate over-compensated (a BCCZ plate with a solid pad
+    // in 2-voxel cells came out 0.95 points over target, within 1 % without it).
+    if design.lattice.cell_size == 1 {
+        let untrimmed = LatticeParams {
+            trim: crate::ir::Trim::None,
+            trim_box: None,
+            ..*params
+        };
+        super::absorbed::compensate(
+            &grid,
+            &mut grading,
+            &untrimmed,
+            map,
+            reach,
+            (&geometry.design, &geometry.scene),
+        );
+    }
     let joint_offset =
         assemble::joint_offset_of(&grid, &grading, params).map_err(Error::JointOffset)?;
     let params = LatticeParams {
