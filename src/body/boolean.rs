@@ -12,7 +12,7 @@
 //! the bits it went in with (the cut module relies on this to weld the band back).
 
 use crate::mesh::Mesh;
-use boolmesh::prelude::{compute_boolean, Manifold, OpType};
+use boolmesh::prelude::{compute_boolean_triangles, Manifold, OpType};
 
 /// A Boolean operation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -70,8 +70,35 @@ pub fn boolean_eps(a: &Mesh, b: &Mesh, op: Op, eps: Option<f64>) -> Result<Mesh,
         Op::Difference => OpType::Subtract,
         Op::Intersection => OpType::Intersect,
     };
-    let r = compute_boolean(&ma, &mb, op)?;
-    Ok(to_mesh(&r))
+    let (ps, tris) = compute_boolean_triangles(&ma, &mb, op)?;
+    let mesh = Mesh {
+        positions: ps.iter().map(|p| [p.x, p.y, p.z]).collect(),
+        triangles: tris
+            .iter()
+            .filter(|t| t.iter().all(|&v| v < ps.len()))
+            .map(|t| t.map(|v| v as u32))
+            .collect(),
+    };
+    if !closed_manifold(&mesh) {
+        return Err("the result is not a closed manifold".into());
+    }
+    Ok(canonical(&mesh))
+}
+
+/// Whether every directed edge of `m` is used once and its reverse once (what boolmesh
+/// checks of a manifold it builds; the result is taken as triangles without building one).
+fn closed_manifold(m: &Mesh) -> bool {
+    let mut e: Vec<u64> = m
+        .triangles
+        .iter()
+        .flat_map(|t| (0..3).map(move |k| (t[k] as u64) << 32 | t[(k + 1) % 3] as u64))
+        .collect();
+    e.sort_unstable();
+    let unique = e.windows(2).all(|w| w[0] != w[1]);
+    let paired = e
+        .iter()
+        .all(|&d| d >> 32 != d & 0xffff_ffff && e.binary_search(&(d << 32 | d >> 32)).is_ok());
+    unique && paired
 }
 
 fn key(p: &[f64; 3]) -> [u64; 3] {

@@ -40,6 +40,7 @@
 //! types: nodes in site order); Boolean results are canonicalised (`boolean::canonical`).
 
 use super::boolean::{self, Op};
+use super::piece::{self, Piece};
 pub use super::surface::Surface;
 use super::winding::Side;
 use crate::cell;
@@ -51,7 +52,7 @@ use crate::lattice::grade::VoxelGrading;
 use crate::mesh::Mesh;
 use crate::mesh::{cross, dot};
 use rayon::prelude::*;
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 
 /// A cell's box is grown by this fraction of the voxel before it is tested against the
 /// surfaces: far above the rounding of the test (1e-16 relative) and of the Booleans'
@@ -89,6 +90,10 @@ pub struct BodyLattice {
     pub kept_cells: usize,
     pub band_cells: usize,
     pub dropped_cells: usize,
+    /// Pieces of the band cells (`piece`) that went through the Booleans.
+    pub band_pieces: usize,
+    /// Dropped cells decided by their bound alone (`CellSet::bound`), never built.
+    pub unbuilt_cells: usize,
     /// Triangles fed to the Booleans (band cells with their temporary caps).
     pub band_triangles: usize,
     pub temporary_caps: usize,
@@ -117,7 +122,17 @@ fn side_class(scene: &Scene, probe: [f64; 3]) -> Class {
 /// Only cells whose box meets a surface are tested triangle by triangle, against the
 /// surface triangles near that box.
 pub fn classify(scene: &Scene, cell: &cell::Cell, m: f64) -> Class {
-    let (lo, hi) = bbox_of(&cell.mesh);
+    classify_closed(scene, &cell.mesh, cell.rings.iter().flatten(), m)
+}
+
+/// `classify` for any mesh closed by fan caps on `rings` (a cell, or a piece of one).
+fn classify_closed<'a>(
+    scene: &Scene,
+    mesh: &Mesh,
+    rings: impl Iterator<Item = &'a Vec<u32>>,
+    m: f64,
+) -> Class {
+    let (lo, hi) = bbox_of(mesh);
     let surfaces = || std::iter::once(&scene.cut).chain(scene.solid.as_ref());
     let near: Vec<(&Surface, Vec<u32>)> = surfaces()
         .filter(|s| s.touches(lo, hi, m))
@@ -128,8 +143,8 @@ pub fn classify(scene: &Scene, cell: &cell::Cell, m: f64) -> Class {
             return Class::Band;
         }
         let mut caps = Mesh::new();
-        for ring in cell.rings.iter().flatten() {
-            cap_ring(&cell.mesh, ring, &mut caps);
+        for ring in rings {
+            cap_ring(mesh, ring, &mut caps);
         }
         let meets = |q: &Mesh| {
             (0..q.triangles.len()).any(|t| {
@@ -137,11 +152,47 @@ pub fn classify(scene: &Scene, cell: &cell::Cell, m: f64) -> Class {
                 near.iter().any(|(s, cand)| s.near_triangle(cand, p, m))
             })
         };
-        if meets(&caps) || meets(&cell.mesh) {
+        if meets(&caps) || meets(mesh) {
             return Class::Band;
         }
     }
-    side_class(scene, cell.mesh.positions[0])
+    side_class(scene, mesh.positions[0])
+}
+
+/// A band cell's pieces (`piece`) classified one by one; the cell's class is `Band` if
+/// any piece is, else that of its pieces (all `Keep` or all `Drop`: two clear pieces that
+/// share a ring are on the same side of every surface). Pieces that disagree without a
+/// band piece between them (which would take rounding far below the margin) all go
+/// through the Booleans.
+fn classify_pieces(scene: &Scene, cell: &cell::Cell, m: f64) -> (Class, Vec<(Class, Piece)>) {
+    let mut ps: Vec<(Class, Piece)> = piece::pieces(cell)
+        .into_iter()
+        .map(|p| (classify_closed(scene, &p.mesh, p.rings.iter(), m), p))
+        .collect();
+    let first = ps[0].0;
+    if ps.iter().any(|(k, _)| *k == Class::Band) {
+        (Class::Band, ps)
+    } else if ps.iter().all(|(k, _)| *k == first) {
+        (first, ps)
+    } else {
+        for (k, _) in &mut ps {
+            *k = Class::Band;
+        }
+        (Class::Band, ps)
+    }
+}
+
+/// Whether the box `[lo, hi]` is clear of every surface by the margin `m`, holds no whole
+/// part of one, and is outside `C` or inside `S`: a cell inside it is dropped unbuilt.
+fn clear_outside(scene: &Scene, lo: [f64; 3], hi: [f64; 3], m: f64) -> bool {
+    let clear = |s: &Surface| !s.touches(lo, hi, m) && !s.part_within(lo, hi, m);
+    let probe: [f64; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+    let outside = clear(&scene.cut) && scene.cut.inside.side(probe) != Side::Inside;
+    let absorbed = scene
+        .solid
+        .as_ref()
+        .is_some_and(|s| clear(s) && s.inside.side(probe) == Side::Inside);
+    outside || absorbed
 }
 
 /// The lattice voxels of a grid: those whose box is not wholly outside `C` (`Design`), the
@@ -174,11 +225,7 @@ fn bbox_of(m: &Mesh) -> ([f64; 3], [f64; 3]) {
 /// traversal of the ring edges. Returns the centroid.
 fn cap_ring(cell: &Mesh, r: &[u32], out: &mut Mesh) -> [f64; 3] {
     let n = r.len();
-    let c = r.iter().fold([0.0; 3], |s, &i| {
-        let p = cell.positions[i as usize];
-        [s[0] + p[0], s[1] + p[1], s[2] + p[2]]
-    });
-    let c = c.map(|x| x / n as f64);
+    let c = piece::ring_centroid(cell, r);
     // Does the cell traverse r[0] → r[1]?
     let forward = cell
         .triangles
@@ -222,31 +269,49 @@ fn cut_band(band_mesh: &Mesh, scene: &Scene, eps: f64) -> Result<Mesh, Vec<Diagn
     Ok(r)
 }
 
-/// Every cell of the set, built in parallel batches and classified by its box against
-/// the scene: per cell id its class, the kept cells' mesh, and the band cells with their
-/// ids.
-type Classified = (Vec<Class>, Mesh, Vec<(usize, cell::Cell)>);
+/// Every cell of the set, built in parallel batches and classified against the scene,
+/// the band cells piece by piece (a cell whose bound is clear outside is dropped unbuilt):
+/// per cell id its class, the mesh of the kept cells and pieces, the band pieces (in cell
+/// order, each cell's pieces in their order), and how many cells were not built.
+type Classified = (Vec<Class>, Mesh, Vec<Piece>, usize);
 
 fn build_cells(cells: &dyn CellSet, scene: &Scene, m: f64) -> Result<Classified, Vec<Diagnostic>> {
     let total = cells.len();
     let mut class = vec![Class::Drop; total];
     let mut kept = Mesh::new();
-    let mut band: Vec<(usize, cell::Cell)> = Vec::new();
+    let mut band: Vec<Piece> = Vec::new();
     let mut errors = Vec::new();
+    let mut unbuilt = 0;
     let ids: Vec<usize> = (0..total).collect();
     for chunk in ids.chunks(BATCH) {
         let built: Vec<_> = chunk
             .par_iter()
-            .map(|&id| cells.build(id).map(|c| (classify(scene, &c, m), c)))
+            .map(|&id| {
+                if cells
+                    .bound(id)
+                    .is_some_and(|[lo, hi]| clear_outside(scene, lo, hi, m))
+                {
+                    return Ok(None);
+                }
+                cells.build(id).map(|c| {
+                    Some(match classify(scene, &c, m) {
+                        Class::Band => classify_pieces(scene, &c, m),
+                        k => (k, vec![(k, piece::whole(&c))]),
+                    })
+                })
+            })
             .collect();
         for (&id, r) in chunk.iter().zip(built) {
             match r {
-                Ok((k, c)) => {
+                Ok(None) => unbuilt += 1,
+                Ok(Some((k, pieces))) => {
                     class[id] = k;
-                    match k {
-                        Class::Keep => kept.append(&c.mesh),
-                        Class::Band => band.push((id, c)),
-                        Class::Drop => {}
+                    for (k, p) in pieces {
+                        match k {
+                            Class::Keep => kept.append(&p.mesh),
+                            Class::Band => band.push(p),
+                            Class::Drop => {}
+                        }
                     }
                 }
                 Err(e) => errors.push(e),
@@ -256,7 +321,7 @@ fn build_cells(cells: &dyn CellSet, scene: &Scene, m: f64) -> Result<Classified,
             return Err(errors);
         }
     }
-    Ok((class, kept, band))
+    Ok((class, kept, band, unbuilt))
 }
 
 /// Build the lattice of `grid`/`grading` (any cell type, `params.cell`) cut by and joined
@@ -271,20 +336,28 @@ pub fn body_lattice(
     let m = MARGIN_REL * grid.voxel;
     let t_cells = std::time::Instant::now();
 
-    let (class, mut kept, band) = build_cells(&*cells, scene, m)?;
+    let (class, mut kept, band, unbuilt_cells) = build_cells(&*cells, scene, m)?;
     let cells_s = t_cells.elapsed().as_secs_f64();
 
     let t_bool = std::time::Instant::now();
+    // A ring is named by its centroid (the same bits from both pieces on it); a band
+    // piece's ring that no other band piece has is closed by a temporary cap.
+    let mut rings_in_band: HashMap<[u64; 3], u32> = HashMap::new();
+    for p in &band {
+        for r in &p.rings {
+            let key = piece::ring_centroid(&p.mesh, r).map(f64::to_bits);
+            *rings_in_band.entry(key).or_default() += 1;
+        }
+    }
     let mut band_mesh = Mesh::new();
     let mut centres: HashSet<[u64; 3]> = HashSet::new();
     let mut caps = 0;
-    for (id, c) in &band {
-        band_mesh.append(&c.mesh);
-        for (s, ring) in c.rings.iter().enumerate() {
-            let Some(ring) = ring else { continue };
-            let pc = cells.partner(*id, s).map(|p| class[p]);
-            if pc != Some(Class::Band) {
-                let centre = cap_ring(&c.mesh, ring, &mut band_mesh);
+    for p in &band {
+        band_mesh.append(&p.mesh);
+        for r in &p.rings {
+            let key = piece::ring_centroid(&p.mesh, r).map(f64::to_bits);
+            if rings_in_band.get(&key) == Some(&1) {
+                let centre = cap_ring(&p.mesh, r, &mut band_mesh);
                 centres.insert(centre.map(f64::to_bits));
                 caps += 1;
             }
@@ -318,7 +391,9 @@ pub fn body_lattice(
         mesh,
         islands,
         kept_cells: class.iter().filter(|&&k| k == Class::Keep).count(),
-        band_cells: band.len(),
+        band_cells: class.iter().filter(|&&k| k == Class::Band).count(),
+        band_pieces: band.len(),
+        unbuilt_cells,
         dropped_cells: class.iter().filter(|&&k| k == Class::Drop).count(),
         band_triangles,
         temporary_caps: caps,

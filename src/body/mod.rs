@@ -11,6 +11,8 @@
 //! - `boolean`: mesh Booleans (boolmesh) with canonical output order.
 //! - `cut`: the lattice of a body — cells classified against the surfaces, the boundary
 //!   band cut and joined by Booleans, the rest untouched.
+//! - `piece`: a cell split into its tubes and its node, each closed by caps on its rings,
+//!   so that only the pieces a surface meets go through the Booleans.
 //! - `parts`: the shipped example parts (bracket, pad, skinned block), made by this code.
 //! - `surface`: a closed surface with its proximity index (box and triangle queries, whole
 //!   parts within a box) and its exact inside test.
@@ -22,6 +24,7 @@ pub mod check;
 pub mod cut;
 pub mod offset;
 pub mod parts;
+pub mod piece;
 pub mod scene;
 pub mod shapes;
 pub mod skeleton;

@@ -495,6 +495,7 @@ fn weld(cells: Vec<super::Cell>, ids: Vec<Vec<usize>>) -> Result<super::Cell, Ce
         tri_params,
         net,
         ring_snap_mm: snap,
+        tubes: Vec::new(),
     })
 }
 

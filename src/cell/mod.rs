@@ -173,6 +173,21 @@ pub struct Cell {
     /// Largest distance a joint-ring vertex moved when set to its canonical position (the
     /// cell's own evaluation of the same point; rounding-sized when the phases agree).
     pub ring_snap_mm: f64,
+    /// Per strut, its tube: the triangles from the strut's end to the interface ring, where
+    /// the node begins. The tubes' triangles come first in `mesh`, in strut order, and the
+    /// node's follow them. Empty for a cell merged from several nodes (`kinds`).
+    pub tubes: Vec<Tube>,
+}
+
+/// A strut's tube within its cell (`Cell::tubes`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Tube {
+    /// Its triangles, `mesh.triangles[triangles]`.
+    pub triangles: std::ops::Range<usize>,
+    /// The interface ring: the closed loop of vertices (in order around the strut) the tube
+    /// shares with the node, the tube's triangles on one side of it and the node's on the
+    /// other.
+    pub interface: Vec<u32>,
 }
 
 /// Why a cell cannot be built.
@@ -460,6 +475,7 @@ fn finish(
         tri_params: t.tri_params,
         net,
         ring_snap_mm,
+        tubes: t.tubes,
     })
 }
 

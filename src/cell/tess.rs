@@ -78,6 +78,9 @@ pub struct Tessellation {
     /// The exact limit normal (`place::limit_normal`) of every node vertex that is not a
     /// tube vertex, for the vertex placement.
     pub node_normals: Vec<(u32, [f64; 3])>,
+    /// Per strut, its tube (see `super::Tube`): the tubes' triangles come first, in strut
+    /// order, then the node's.
+    pub tubes: Vec<super::Tube>,
 }
 
 /// Samples per polygon span of the end ring of a strut of diameter `d` with P sides at
@@ -402,8 +405,11 @@ pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
         rim_edges: Vec::new(),
         iface: Vec::with_capacity(ns),
     };
+    let mut tube_triangles = Vec::with_capacity(ns);
     for (s, (req_v, n_u)) in plans.into_iter().enumerate() {
+        let first = parts.tris.len();
         tube(net, s, tol, req_v, &n_u, n_iface, &mut parts);
+        tube_triangles.push(first..parts.tris.len());
     }
     let Parts {
         mut pos,
@@ -418,6 +424,14 @@ pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
     let dual = ds::dual(&mk);
     let n_tube = pos.len() as u32;
     let (map, gap) = stitch_node(&mk, &dual, &iface, &mut pos)?;
+    let tubes = tube_triangles
+        .into_iter()
+        .zip(&iface)
+        .map(|(triangles, interface)| super::Tube {
+            triangles,
+            interface: interface.clone(),
+        })
+        .collect();
     let node_normals = (0..dual.pos.len())
         .filter(|&f| map[f] >= n_tube)
         .map(|f| (map[f], super::place::limit_normal(&mk, f)))
@@ -454,6 +468,7 @@ pub fn tessellate(net: &Net, tol: f64) -> Result<Tessellation, CellError> {
         node_level: k,
         interface_gap_mm: gap,
         node_normals,
+        tubes,
     })
 }
 

@@ -33,6 +33,37 @@ pub trait CellSet: Sync {
     fn build(&self, id: usize) -> Result<cell::Cell, Diagnostic>;
     /// The cell that shares the joint ring of `id`'s strut slot `s` (`None`: a cap).
     fn partner(&self, id: usize, s: usize) -> Option<usize>;
+    /// A box that holds cell `id`'s mesh, known without building it (`None`: not known).
+    fn bound(&self, _id: usize) -> Option<[[f64; 3]; 2]> {
+        None
+    }
+}
+
+/// A box that holds the mesh of the cell `spec` describes: the box of its centre and its
+/// struts' ends grown by 1.5 times the largest diameter, plus twice the tolerance. The
+/// tubes are B-splines and the node a Doo–Sabin limit surface, each inside the convex hull
+/// of its control points: rows of regular polygons of the cell's diameters (circumradius
+/// at most the diameter, P ≥ 3) centred on the struts between the centre and their ends;
+/// the placement moves vertices by less than the tolerance.
+pub fn spec_bound(spec: &cell::CellSpec) -> [[f64; 3]; 2] {
+    let mut lo = spec.centre;
+    let mut hi = spec.centre;
+    let mut dmax = spec.diameter;
+    for (s, end) in spec.struts.iter().enumerate() {
+        let (p, d) = match *end {
+            cell::StrutEnd::Cap { length, diameter } => {
+                (cell::strut_point(spec.centre, s, length), diameter)
+            }
+            cell::StrutEnd::Joint { at, diameter, .. } => (at, diameter),
+        };
+        dmax = dmax.max(d);
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let g = 1.5 * dmax + 2.0 * spec.tolerance;
+    [lo.map(|x| x - g), hi.map(|x| x + g)]
 }
 
 /// BCC's central and connecting cells as a cell set.
@@ -54,6 +85,14 @@ impl<'a> BccCells<'a> {
         }
     }
 
+    fn spec(&self, id: usize) -> cell::CellSpec {
+        if id < self.centrals.len() {
+            self.layout.central_spec(self.centrals[id])
+        } else {
+            self.layout.node_spec(self.nodes[id - self.centrals.len()])
+        }
+    }
+
     fn central_id(&self, v: usize) -> Option<usize> {
         self.centrals.binary_search(&v).ok()
     }
@@ -72,12 +111,11 @@ impl CellSet for BccCells<'_> {
     }
 
     fn build(&self, id: usize) -> Result<cell::Cell, Diagnostic> {
-        let spec = if id < self.centrals.len() {
-            self.layout.central_spec(self.centrals[id])
-        } else {
-            self.layout.node_spec(self.nodes[id - self.centrals.len()])
-        };
-        cell::build(&spec).map_err(|e| e.to_diagnostic())
+        cell::build(&self.spec(id)).map_err(|e| e.to_diagnostic())
+    }
+
+    fn bound(&self, id: usize) -> Option<[[f64; 3]; 2]> {
+        Some(spec_bound(&self.spec(id)))
     }
 
     fn partner(&self, id: usize, s: usize) -> Option<usize> {
