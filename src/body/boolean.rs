@@ -97,7 +97,7 @@ fn closed_manifold(m: &Mesh) -> bool {
     let unique = e.windows(2).all(|w| w[0] != w[1]);
     let paired = e
         .iter()
-        .all(|&d| d >> 32 != d & 0xffff_ffff && e.binary_search(&(d << 32 | d >> 32)).is_ok());
+        .all(|&d| d >> 32 != d & 0xffff_ffff && e.binary_search(&d.rotate_right(32)).is_ok());
     unique && paired
 }
 

@@ -14,17 +14,25 @@
 //! voxel), and a whole connected part of a surface within the cell's box counts as met:
 //! - `Keep`: `Q` wholly inside `C` and outside `S` — appended untouched;
 //! - `Drop`: `Q` wholly outside `C`, or wholly inside `S` (absorbed by the solid);
-//! - `Band`: `Q` meets either surface. Band cells are welded into one mesh, every joint
-//!   ring whose partner cell is not in the band is closed by a temporary fan cap, and the
-//!   Booleans `(band ∩ C) ∪ S` run on that mesh only.
+//! - `Band`: `Q` meets either surface (or a whole part of one lies in its box).
 //!
-//! A ring between a band cell and a kept cell is on the kept cell's `Q`, and so is (to
-//! rounding far below the margin) the band cell's cap on it: clear of every surface by the
-//! margin, the cap comes out of the Booleans untouched, with its ring vertices' bits
+//! A band cell is then split into its pieces (`piece`: each strut's tube, from its end to
+//! the interface ring where the node begins, and the node), each closed by fan caps on its
+//! rings and classified the same way, so that only the pieces a surface meets are band
+//! pieces; the others are kept or dropped whole. Band pieces are welded into one mesh,
+//! every ring no other band piece shares (named by its centroid, the same bits from both
+//! sides) is closed by a temporary fan cap, and the Booleans `(band ∩ C) ∪ S` run on that
+//! mesh only. A cell whose bound from its spec alone (`CellSet::bound`) is clear of every
+//! surface by the margin, holds no part of one, and lies outside `C` or inside `S` is
+//! dropped without being built.
+//!
+//! A ring between a band piece and a kept piece (or cell) is on the kept one's `Q`, and so
+//! is (to rounding far below the margin) the band piece's cap on it: clear of every surface
+//! by the margin, the cap comes out of the Booleans untouched, with its ring vertices' bits
 //! unchanged; the caps are then removed (every triangle on a cap centre) and the band
-//! welded back to the kept cells by exact position. A ring to a dropped cell is on that
-//! cell's `Q`, outside `C` or inside `S`, where the Booleans remove its cap. (A kept and a
-//! dropped cell never share a ring: its vertices would be on both sides.) Testing `Q`
+//! welded back to the kept pieces by exact position. A ring to a dropped piece is on that
+//! piece's `Q`, outside `C` or inside `S`, where the Booleans remove its cap. (A kept and a
+//! dropped piece never share a ring: its vertices would be on both sides.) Testing `Q`
 //! rather than the cell's box keeps out of the band the cells whose box a surface crosses
 //! between their struts.
 //!
@@ -37,7 +45,8 @@
 //!
 //! Determinism: cells are built in parallel but classified and appended in the cell set's
 //! order (BCC: central cells in voxel order, then connecting cells in node order; the other
-//! types: nodes in site order); Boolean results are canonicalised (`boolean::canonical`).
+//! types: nodes in site order), each band cell's pieces in their order; Boolean results are
+//! canonicalised (`boolean::canonical`).
 
 use super::boolean::{self, Op};
 use super::piece::{self, Piece};

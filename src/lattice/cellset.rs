@@ -7,7 +7,8 @@
 //! in a joint ring shared bit for bit with exactly one other cell of the set (`partner`)
 //! or in a cap (no ring). That is all the cut needs: it classifies each cell by its box,
 //! caps the rings whose partner is not cut with it, and welds the cut cells back to the
-//! others by exact position.
+//! others by exact position. A set may also bound a cell without building it (`bound`,
+//! BCC: `spec_bound`), so that the cut drops cells clear outside unbuilt.
 //!
 //! - BCC (`BccCells`): `assemble`'s layout, the central cells in voxel order, then the
 //!   connecting cells in node order; a central strut's partner is the connecting cell at
