@@ -396,6 +396,54 @@ fn delta_at(f: f64) -> f64 {
     assemble::joint_offset(&g, &gr, 8).unwrap()
 }
 
+/// Every cell of a BCC cell set — joints between design voxels, capped stubs toward void
+/// ones, thin and thick struts — lies inside the bound by which the cut drops a cell
+/// without building it (`CellSet::bound`), and that bound is no looser than the cell's
+/// reach plus three strut diameters.
+#[test]
+fn every_cell_lies_inside_its_unbuilt_bound() {
+    let grid = grid_of([3, 2, 2]);
+    let mut kinds = vec![fglc::ir::VoxelKind::Design; grid.num_voxels()];
+    kinds[0] = fglc::ir::VoxelKind::Void;
+    kinds[10] = fglc::ir::VoxelKind::Void;
+    for f in [0.15, 0.45] {
+        let gr = grade::grade(
+            &grid,
+            &kinds,
+            &Grading::Uniform(f),
+            None,
+            (0.0, 1.0),
+            &|x| map().diameter(x).ok(),
+        )
+        .unwrap();
+        let params = LatticeParams {
+            cell: fglc::cell::CellType::Bcc,
+            sides: 8,
+            tolerance: TOL,
+            trim: Trim::None,
+            trim_box: None,
+            joint_offset: assemble::joint_offset(&grid, &gr, 8).unwrap(),
+        };
+        let cells = fglc::lattice::cellset::of(&grid, &gr, &params).unwrap();
+        assert!(cells.len() > 20);
+        let d = map().diameter(f).unwrap();
+        for id in 0..cells.len() {
+            let [blo, bhi] = cells.bound(id).expect("BCC bounds its cells");
+            let [lo, hi] = cells.build(id).unwrap().mesh.bbox().unwrap();
+            for k in 0..3 {
+                assert!(
+                    lo[k] >= blo[k] && hi[k] <= bhi[k],
+                    "f {f}, cell {id}: {lo:?}..{hi:?} outside {blo:?}..{bhi:?}"
+                );
+                assert!(
+                    lo[k] - blo[k] < 3.0 * d && bhi[k] - hi[k] < 3.0 * d,
+                    "f {f}, cell {id}: loose bound"
+                );
+            }
+        }
+    }
+}
+
 fn box_body(hi: [f64; 3]) -> Part {
     Part {
         body: Shape::Box { lo: [0.0; 3], hi },
