@@ -49,6 +49,7 @@
 //! canonicalised (`boolean::canonical`).
 
 use super::boolean::{self, Op};
+use super::nudge;
 use super::piece::{self, Piece};
 pub use super::surface::Surface;
 use super::winding::Side;
@@ -106,6 +107,11 @@ pub struct BodyLattice {
     /// Triangles fed to the Booleans (band cells with their temporary caps).
     pub band_triangles: usize,
     pub temporary_caps: usize,
+    /// Which attempt of the band's Booleans was taken (`nudge`: 0 the band as built, k ≥ 1
+    /// the band moved off the surfaces) and the flaws its result kept (0 unless every
+    /// attempt had some).
+    pub band_attempt: usize,
+    pub band_flaws: usize,
     /// Loose fragments dropped and tiny sealed pockets filled (`drop_islands`).
     pub islands: Islands,
     pub cells_s: f64,
@@ -360,6 +366,8 @@ pub fn body_lattice(
     }
     let mut band_mesh = Mesh::new();
     let mut centres: HashSet<[u64; 3]> = HashSet::new();
+    // The capped rings' vertices and the caps' centres: what the band keeps bit for bit.
+    let mut frozen: HashSet<[u64; 3]> = HashSet::new();
     let mut caps = 0;
     for p in &band {
         band_mesh.append(&p.mesh);
@@ -368,6 +376,11 @@ pub fn body_lattice(
             if rings_in_band.get(&key) == Some(&1) {
                 let centre = cap_ring(&p.mesh, r, &mut band_mesh);
                 centres.insert(centre.map(f64::to_bits));
+                frozen.insert(centre.map(f64::to_bits));
+                frozen.extend(
+                    r.iter()
+                        .map(|&i| p.mesh.positions[i as usize].map(f64::to_bits)),
+                );
                 caps += 1;
             }
         }
@@ -380,18 +393,33 @@ pub fn body_lattice(
         .fold(0.0f64, |a, x| a.max(x.abs()));
     let eps = EPS_REL * extent;
     let band_triangles = band_mesh.triangles.len();
-    let mut r = cut_band(&band_mesh, scene, eps)?;
-    let on_centre: Vec<bool> = r
-        .positions
-        .iter()
-        .map(|p| centres.contains(&p.map(f64::to_bits)))
+    let finish = |mut r: Mesh| {
+        let on_centre: Vec<bool> = r
+            .positions
+            .iter()
+            .map(|p| centres.contains(&p.map(f64::to_bits)))
+            .collect();
+        // Needles the Booleans left (a cap coplanar with a solid's face) flipped away; the
+        // temporary caps are left as they are.
+        boolean::swap_needles(&mut r, eps, &|v| on_centre[v as usize]);
+        // Remove the temporary caps (every triangle on a cap centre).
+        r.triangles
+            .retain(|t| !t.iter().any(|&i| on_centre[i as usize]));
+        r
+    };
+    let cut = |b: &Mesh| cut_band(b, scene, eps);
+    let surfaces: Vec<&Surface> = std::iter::once(&scene.cut)
+        .chain(scene.solid.as_ref())
         .collect();
-    // Needles the Booleans left (a cap coplanar with a solid's face) flipped away; the
-    // temporary caps are left as they are.
-    boolean::swap_needles(&mut r, eps, &|v| on_centre[v as usize]);
-    // Remove the temporary caps (every triangle on a cap centre).
-    r.triangles
-        .retain(|t| !t.iter().any(|&i| on_centre[i as usize]));
+    let outcome = nudge::robust(
+        &band_mesh,
+        &frozen,
+        &surfaces,
+        (eps, m, 0.1 * params.tolerance),
+        &cut,
+        &finish,
+    )?;
+    let r = outcome.mesh;
     let boolean_s = t_bool.elapsed().as_secs_f64();
     kept.append(&r);
     let fill_below = FILL_REL * grid.voxel.powi(3);
@@ -406,6 +434,8 @@ pub fn body_lattice(
         dropped_cells: class.iter().filter(|&&k| k == Class::Drop).count(),
         band_triangles,
         temporary_caps: caps,
+        band_attempt: outcome.attempt,
+        band_flaws: outcome.flaws,
         cells_s,
         boolean_s,
     })
