@@ -93,7 +93,7 @@ fn assert_written_file_verifies(stl: &Path) {
 }
 
 /// Verified as one solid of one component, with cut cells; the volume fraction within 1 %
-/// (relative) of its target.
+/// (absolute, issue 14's bound) of its target.
 fn assert_verified(what: &str, r: &serde_json::Value) {
     let v = &r["verify"];
     assert_eq!(v["passed"], true, "{what}: {v}");
@@ -110,7 +110,7 @@ fn assert_verified(what: &str, r: &serde_json::Value) {
         .expect("number");
     eprintln!("{what}: volume fraction {achieved:.4} vs target {target:.4}");
     assert!(
-        (achieved - target).abs() < 0.01 * target,
+        (achieved - target).abs() < 0.01,
         "{what}: volume fraction {achieved} vs target {target}"
     );
 }

@@ -318,8 +318,10 @@ fn a_band_through_joint_rings_is_cut_again_off_the_surfaces() {
         "band attempt {}, flaws {}; verify {v:?}",
         bl.band_attempt, bl.band_flaws
     );
-    // The first attempt is the one that failed on main (812 self-intersecting pairs).
-    assert!(bl.band_attempt > 0, "the band cut cleanly at once");
+    // The first attempt failed on 8473086 (812 self-intersecting pairs); since the band's
+    // Booleans see only the pieces a surface meets (`body::piece`) it may cut cleanly at
+    // once. Whichever attempt wins, what is written verifies (the retry itself is
+    // `body::nudge`'s unit test `a_flawed_result_is_redone_on_the_shifted_band`).
     assert_eq!(bl.band_flaws, 0);
     assert!(v.passed, "{v:?}");
     assert_eq!(v.self_intersections, 0);
