@@ -6,7 +6,7 @@
 //! plate, points inside the pad and inside the skin wall are material, and the volume
 //! fraction over the design space near its target.
 
-use crate::common::{assert_inside_body, build_part, fglc, rho, root, samples, SLACK};
+use crate::common::{assert_inside_body, build_part, rho, root, samples, SLACK};
 use fglc::body::winding::{InsideTest, Side};
 use fglc::mesh::Mesh;
 
