@@ -18,3 +18,4 @@ mod parts_cell_size;
 mod parts_cells;
 mod top3d;
 mod verify;
+mod written;

@@ -35,7 +35,11 @@ fn bore_radius(cell: &str) -> f64 {
 }
 
 fn plate_spec(cell: &str, trim: &str) -> String {
-    let rb = bore_radius(cell);
+    plate_spec_with(cell, bore_radius(cell), trim)
+}
+
+/// The plate of [`plate_spec`] with a bore of radius `rb` mm.
+pub fn plate_spec_with(cell: &str, rb: f64, trim: &str) -> String {
     format!(
         r#"design plate_{cell} {{
   domain {{

@@ -47,6 +47,28 @@ impl Mesh {
         }
     }
 
+    /// Every coordinate rounded to the nearest f32 (ties to even), kept as f64: the
+    /// vertices a binary STL stores, exactly. Idempotent, and the same bits on every
+    /// machine. Vertices that come to coincide are merged (`weld`, first-use order), so a
+    /// welded mesh stays welded; triangles are kept as they are, even those that rounding
+    /// made degenerate (the verifier counts them). Returns how many coordinates moved.
+    pub fn round_to_f32(&mut self) -> usize {
+        let mut moved = 0;
+        for x in self.positions.iter_mut().flatten() {
+            let r = *x as f32 as f64;
+            if r.to_bits() != x.to_bits() {
+                moved += 1;
+                *x = r;
+            }
+        }
+        if moved > 0 {
+            if let std::borrow::Cow::Owned(w) = weld::weld_cow(self) {
+                *self = w;
+            }
+        }
+        moved
+    }
+
     pub fn triangle_points(&self, t: usize) -> [[f64; 3]; 3] {
         let [a, b, c] = self.triangles[t];
         [

@@ -407,6 +407,9 @@ fn run_in_pool(design: &Design, spans: &DesignSpans, config: &Config) -> Result<
     let grid_mesh =
         (design.origin != [0.0; 3] && design.analyze.is_some()).then(|| assembly.mesh.clone());
     body::moved(&mut assembly.mesh, design.origin);
+    // The vertices as the mesh file stores them (STL: f32), so that the mesh verified and
+    // reported is the one written, bit for bit.
+    assembly.mesh.round_to_f32();
 
     let t = Instant::now();
     let verification = verify(

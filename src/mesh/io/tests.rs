@@ -55,6 +55,48 @@ fn three_mf_is_deterministic_and_has_no_duplicate_vertices() {
     assert_eq!(back.positions.len(), 4);
 }
 
+/// A tetrahedron whose coordinates are not f32 values, two of its corners 1e-12 mm apart
+/// (one f32 after rounding), so that rounding moves every vertex and merges two.
+fn tetra_off_f32() -> Mesh {
+    let mut m = tetra();
+    for p in &mut m.positions {
+        *p = p.map(|x| x + 0.1);
+    }
+    m.positions.push([1.6 + 1e-12, 0.1, 0.1]);
+    m.triangles[3] = [4, 3, 2];
+    m
+}
+
+#[test]
+fn round_to_f32_is_what_stl_stores_and_merges_coinciding_vertices() {
+    let mut r = tetra_off_f32();
+    assert!(r.round_to_f32() > 0);
+    assert_eq!(r.positions.len(), 4, "the two corners one f32 apart are one vertex");
+    assert!(r.positions.iter().flatten().all(|&x| x as f32 as f64 == x));
+    let again = r.clone();
+    assert_eq!(r.round_to_f32(), 0, "idempotent");
+    assert_eq!(r, again);
+    let mut stl = Vec::new();
+    write_mesh(&tetra_off_f32(), MeshFormat::Stl, &mut stl).unwrap();
+    assert_eq!(weld(&read_mesh(&stl, "a.stl").unwrap()), r);
+}
+
+#[test]
+fn three_mf_carries_the_stl_vertices_bit_for_bit() {
+    let m = tetra_off_f32();
+    let mut stl = Vec::new();
+    let mut three = Vec::new();
+    write_mesh(&m, MeshFormat::Stl, &mut stl).unwrap();
+    write_mesh(&m, MeshFormat::ThreeMf, &mut three).unwrap();
+    let a = weld(&read_mesh(&stl, "a.stl").unwrap());
+    let b = weld(&read_mesh(&three, "a.3mf").unwrap());
+    let bits = |m: &Mesh| -> Vec<[u64; 3]> {
+        m.positions.iter().map(|p| p.map(f64::to_bits)).collect()
+    };
+    assert_eq!(bits(&a), bits(&b));
+    assert_eq!(a.triangles, b.triangles);
+}
+
 #[test]
 fn ascii_stl_and_binary_stl_starting_with_solid() {
     let text = b"solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";

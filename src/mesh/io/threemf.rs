@@ -556,12 +556,16 @@ const RELS: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
 </Relationships>
 "#;
 
-/// 3MF core: one mesh object in millimetres, built once. Vertices are welded by exact
-/// position first (the core spec forbids duplicate vertices in a mesh); coordinates use
-/// the shortest round-trip decimal form.
+/// 3MF core: one mesh object in millimetres, built once. Its vertices are the binary
+/// STL's: each coordinate rounded to f32 (`Mesh::round_to_f32`, which welds by exact
+/// position — the core spec forbids duplicate vertices in a mesh), written in the shortest
+/// decimal form that reads back as that same f64. So a reader in f64 (fglc's) gets the
+/// STL's vertices bit for bit, and one in f32 gets the STL's f32 (the decimal is within
+/// half an f64 step of an f32 value, which is therefore the nearest f32 to it).
 pub(crate) fn write_3mf(mesh: &Mesh, out: &mut dyn Write) -> std::io::Result<()> {
     use std::fmt::Write as _;
-    let welded = crate::mesh::weld::weld(mesh);
+    let mut welded = crate::mesh::weld::weld(mesh);
+    welded.round_to_f32();
     let mut model = String::with_capacity(64 * welded.triangles.len() + 1024);
     model.push_str(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<model unit=\"millimeter\" xml:lang=\"en-US\" \
