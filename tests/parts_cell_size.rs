@@ -24,7 +24,7 @@ const PAD: ([f64; 3], [f64; 3]) = ([10.7, 1.7, 0.0], [14.7, 5.7, 3.0]);
 /// The bore's radius for `cell`: 2.2 mm, but 2 mm for BCCZ, whose vertical strut at
 /// (4, 8) the 2.2 mm bore would graze (its axis 0.036 mm outside the bore): the band's
 /// Booleans leave slivers there that rounding to f32 folds into 3 crossing pairs in the
-/// written file (the build's f64 mesh passes). A robustness limit of `body::boolean`, not
+/// written file (the build verifies those f32 vertices and fails: `written`). A robustness limit of `body::boolean`, not
 /// of the cells: the same cut in cells of one voxel has it too (bench/RESULTS.md).
 fn bore_radius(cell: &str) -> f64 {
     if cell == "bccz" {

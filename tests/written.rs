@@ -70,7 +70,11 @@ fn assert_report_is_the_file(what: &str, code: i32, report: &Value, stl: &[u8]) 
     let file: Value = serde_json::from_slice(&o.stdout).expect("verify json");
     let (b, f) = (&report["verify"], &file["verify"]);
     for k in COUNTS {
-        assert_eq!(b[k], f[k], "{what}: verify.{k}: build {} vs file {}", b[k], f[k]);
+        assert_eq!(
+            b[k], f[k],
+            "{what}: verify.{k}: build {} vs file {}",
+            b[k], f[k]
+        );
     }
     let (bm, fm) = (&report["mesh"], &file["mesh"]);
     for k in ["vertices", "triangles", "bbox_mm"] {
@@ -78,7 +82,10 @@ fn assert_report_is_the_file(what: &str, code: i32, report: &Value, stl: &[u8]) 
     }
     for k in ["volume_mm3", "area_mm2"] {
         let (x, y) = (bm[k].as_f64().expect("num"), fm[k].as_f64().expect("num"));
-        assert!((x - y).abs() <= 1e-9 * x.abs(), "{what}: mesh.{k} {x} vs {y}");
+        assert!(
+            (x - y).abs() <= 1e-9 * x.abs(),
+            "{what}: mesh.{k} {x} vs {y}"
+        );
     }
     let dfam_ok = b["dfam"]
         .as_array()
@@ -91,9 +98,17 @@ fn assert_report_is_the_file(what: &str, code: i32, report: &Value, stl: &[u8]) 
         file_passed && f["solids"] == 1 && dfam_ok,
         "{what}: build {b} vs file {f}"
     );
-    assert_eq!(o.status.code(), Some(if file_passed { 0 } else { 1 }), "{what}");
+    assert_eq!(
+        o.status.code(),
+        Some(if file_passed { 0 } else { 1 }),
+        "{what}"
+    );
     let clamped = report["lattice"]["clamped_voxels"].as_u64().unwrap_or(0) > 0;
-    let want = if b["passed"] == true && !clamped { 0 } else { 1 };
+    let want = if b["passed"] == true && !clamped {
+        0
+    } else {
+        1
+    };
     assert_eq!(code, want, "{what}: build exit status");
 }
 

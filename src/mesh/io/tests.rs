@@ -71,7 +71,11 @@ fn tetra_off_f32() -> Mesh {
 fn round_to_f32_is_what_stl_stores_and_merges_coinciding_vertices() {
     let mut r = tetra_off_f32();
     assert!(r.round_to_f32() > 0);
-    assert_eq!(r.positions.len(), 4, "the two corners one f32 apart are one vertex");
+    assert_eq!(
+        r.positions.len(),
+        4,
+        "the two corners one f32 apart are one vertex"
+    );
     assert!(r.positions.iter().flatten().all(|&x| x as f32 as f64 == x));
     let again = r.clone();
     assert_eq!(r.round_to_f32(), 0, "idempotent");
@@ -90,9 +94,8 @@ fn three_mf_carries_the_stl_vertices_bit_for_bit() {
     write_mesh(&m, MeshFormat::ThreeMf, &mut three).unwrap();
     let a = weld(&read_mesh(&stl, "a.stl").unwrap());
     let b = weld(&read_mesh(&three, "a.3mf").unwrap());
-    let bits = |m: &Mesh| -> Vec<[u64; 3]> {
-        m.positions.iter().map(|p| p.map(f64::to_bits)).collect()
-    };
+    let bits =
+        |m: &Mesh| -> Vec<[u64; 3]> { m.positions.iter().map(|p| p.map(f64::to_bits)).collect() };
     assert_eq!(bits(&a), bits(&b));
     assert_eq!(a.triangles, b.triangles);
 }
