@@ -1645,6 +1645,8 @@ mod build {
             let places =
                 |d: &serde_json::Value| d["places"].as_array().cloned().unwrap_or_default();
             assert_eq!(places(a).len(), places(b).len());
+            // The mesh is verified as written, in f32: moved by 100 mm its vertices round
+            // 64 times coarser, so a surface region's centroid moves by rounding too.
             for (p, q) in places(a).iter().zip(&places(b)) {
                 for k in 0..3 {
                     let (p, q) = (
@@ -1652,7 +1654,7 @@ mod build {
                         q["at"][k].as_f64().expect("at"),
                     );
                     assert!(
-                        (q - p - origin[k]).abs() < 1e-6,
+                        (q - p - origin[k]).abs() < 1e-3,
                         "{}: {p} -> {q}",
                         a["limit"]
                     );
@@ -1682,7 +1684,28 @@ mod build {
                 );
             }
         }
-        assert!(png0 == png1, "the preview changed with the origin");
+        // The same picture: the part is drawn from its f32 vertices, which round
+        // differently 100 mm away, so a pixel on a silhouette edge may flip; no more than
+        // one in a thousand.
+        let (img0, img1) = (decode_png(&png0), decode_png(&png1));
+        assert_eq!(img0.0, img1.0, "the preview's size changed with the origin");
+        let differ = img0.1.chunks(4).zip(img1.1.chunks(4)).filter(|(a, b)| a != b).count();
+        eprintln!("preview: {differ} of {} pixels differ with the origin", img0.1.len() / 4);
+        assert!(
+            differ * 1000 <= img0.1.len() / 4,
+            "the preview changed with the origin: {differ} pixels"
+        );
+    }
+
+    /// A PNG's (width, height) and its pixels as RGBA bytes.
+    fn decode_png(bytes: &[u8]) -> ((u32, u32), Vec<u8>) {
+        let mut dec = png::Decoder::new(std::io::Cursor::new(bytes));
+        dec.set_transformations(png::Transformations::ALPHA | png::Transformations::EXPAND);
+        let mut reader = dec.read_info().expect("png");
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).expect("frame");
+        buf.truncate(info.buffer_size());
+        ((info.width, info.height), buf)
     }
 
     #[test]
