@@ -1689,8 +1689,16 @@ mod build {
         // one in a thousand.
         let (img0, img1) = (decode_png(&png0), decode_png(&png1));
         assert_eq!(img0.0, img1.0, "the preview's size changed with the origin");
-        let differ = img0.1.chunks(4).zip(img1.1.chunks(4)).filter(|(a, b)| a != b).count();
-        eprintln!("preview: {differ} of {} pixels differ with the origin", img0.1.len() / 4);
+        let differ = img0
+            .1
+            .chunks(4)
+            .zip(img1.1.chunks(4))
+            .filter(|(a, b)| a != b)
+            .count();
+        eprintln!(
+            "preview: {differ} of {} pixels differ with the origin",
+            img0.1.len() / 4
+        );
         assert!(
             differ * 1000 <= img0.1.len() / 4,
             "the preview changed with the origin: {differ} pixels"
