@@ -226,7 +226,8 @@ fn read_ascii(bytes: &[u8]) -> Result<Mesh, MeshError> {
 
 /// Binary STL: 80-byte header, triangle count, then per triangle a normal, three vertices
 /// (f32, rounded to nearest: `Mesh::round_to_f32`'s values) and a zero attribute word.
-/// Normals are computed from the rounded vertices, the triangle as stored.
+/// Normals are computed from the (f64) vertices — a build's mesh is rounded already, so
+/// its normals are those of the triangles as stored.
 pub fn write_stl_binary(mesh: &Mesh, out: &mut dyn Write) -> std::io::Result<()> {
     let mut header = [0u8; 80];
     let tag = b"fglc binary STL";
@@ -235,7 +236,7 @@ pub fn write_stl_binary(mesh: &Mesh, out: &mut dyn Write) -> std::io::Result<()>
     out.write_all(&(mesh.triangles.len() as u32).to_le_bytes())?;
     let mut facet = [0u8; FACET];
     for t in 0..mesh.triangles.len() {
-        let [a, b, c] = mesh.triangle_points(t).map(|p| p.map(|x| x as f32 as f64));
+        let [a, b, c] = mesh.triangle_points(t);
         let n = crate::mesh::cross(crate::mesh::sub(b, a), crate::mesh::sub(c, a));
         let len = crate::mesh::norm(n);
         let n = if len > 0.0 {
