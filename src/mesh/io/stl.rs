@@ -225,7 +225,9 @@ fn read_ascii(bytes: &[u8]) -> Result<Mesh, MeshError> {
 }
 
 /// Binary STL: 80-byte header, triangle count, then per triangle a normal, three vertices
-/// (f32) and a zero attribute word. Normals are computed from the (f64) vertices.
+/// (f32, rounded to nearest: `Mesh::round_to_f32`'s values) and a zero attribute word.
+/// Normals are computed from the (f64) vertices — a build's mesh is rounded already, so
+/// its normals are those of the triangles as stored.
 pub fn write_stl_binary(mesh: &Mesh, out: &mut dyn Write) -> std::io::Result<()> {
     let mut header = [0u8; 80];
     let tag = b"fglc binary STL";
