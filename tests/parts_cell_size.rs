@@ -22,10 +22,10 @@ const POCKET: ([f64; 3], [f64; 3]) = ([9.5, 6.3, 1.3], [13.2, 9.7, 4.0]);
 const PAD: ([f64; 3], [f64; 3]) = ([10.7, 1.7, 0.0], [14.7, 5.7, 3.0]);
 
 /// The bore's radius for `cell`: 2.2 mm, but 2 mm for BCCZ, whose vertical strut at
-/// (4, 8) the 2.2 mm bore would graze (its axis 0.036 mm outside the bore): the band's
-/// Booleans leave slivers there that rounding to f32 folds into 3 crossing pairs in the
-/// written file (the build verifies those f32 vertices and fails: `written`). A robustness limit of `body::boolean`, not
-/// of the cells: the same cut in cells of one voxel has it too (bench/RESULTS.md).
+/// (4, 8) the 2.2 mm bore grazes (its axis 0.036 mm outside the bore). That graze once left
+/// slivers that rounding to f32 folded into 3 crossing pairs; it now verifies and is
+/// `written::a_grazing_part_reports_on_the_file_it_writes`, so this test keeps its bore
+/// off the strut.
 fn bore_radius(cell: &str) -> f64 {
     if cell == "bccz" {
         2.0

@@ -1,11 +1,10 @@
 //! A build reports on the mesh it writes: the STL stores f32 vertices, so the pipeline
 //! rounds the mesh to f32 before verifying it (`Mesh::round_to_f32`). The written file,
 //! verified by `fglc verify` (fglc's own reader, welding as it reads), must give the
-//! build's verdict and the same counts, on a shipped spec and on a part whose f64 mesh
+//! build's verdict and the same counts, on a shipped spec and on a part whose f64 mesh once
 //! passed while its f32 file self-intersected (a BCCZ plate in cells of two voxels whose
-//! 2.2 mm bore grazes a vertical strut, `parts_cell_size`): that build now says so itself
-//! (exit 1, `verify.passed = false`), rather than writing a "passed" report. The same
-//! spec gives the same bytes at one and at two threads.
+//! 2.2 mm bore grazes a vertical strut, `parts_cell_size`). The same spec gives the same
+//! bytes at one and at two threads.
 
 use crate::common::{fglc, root};
 use crate::parts_cell_size::plate_spec_with;
@@ -139,13 +138,16 @@ fn a_shipped_spec_reports_on_the_file_it_writes() {
     assert_eq!(r["verify"]["passed"], true);
 }
 
-/// The f32 file of this plate self-intersects (3 crossing pairs when found): the build,
-/// verifying those vertices, fails and says so, its counts the file's.
+/// A BCCZ strut grazes this plate's bore (its axis 0.036 mm outside it). At 87cc95e the
+/// build reported "passed" while the f32 file it wrote had 3 crossing pairs; since then the
+/// build verifies the f32 vertices it writes, and the band's Booleans, whose f32 result is
+/// checked and cut again when flawed (`body::nudge`), leave a file that verifies. Either
+/// way the report is the file's (`check`); here both pass.
 #[test]
-fn a_part_whose_f32_file_self_intersects_fails_its_build() {
+fn a_grazing_part_reports_on_the_file_it_writes() {
     let r = check("bccz 2.2 mm bore", &plate_spec_with("bccz", 2.2, ""), &[]);
     let v = &r["verify"];
     eprintln!("bccz 2.2 mm bore: {v}");
-    assert_eq!(v["passed"], false, "{v}");
-    assert!(v["self_intersections"].as_u64().expect("count") > 0, "{v}");
+    assert_eq!(v["passed"], true, "{v}");
+    assert_eq!(v["self_intersections"], 0, "{v}");
 }
