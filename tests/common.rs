@@ -256,3 +256,16 @@ pub fn build_part(spec: &str, files: &[&str]) -> (serde_json::Value, fglc::mesh:
     let mesh = fglc::mesh::io::read_mesh(&read(&stl), "part.stl").expect("mesh");
     (report, fglc::mesh::weld::weld(&mesh))
 }
+
+/// 200 points spread through the box [lo, hi] (2 % in from each face): the points a part
+/// test expects to be material inside a solid region.
+pub fn box_points(lo: [f64; 3], hi: [f64; 3]) -> Vec<[f64; 3]> {
+    (0..200)
+        .map(|k| {
+            std::array::from_fn(|q| {
+                let u = (k * [37, 61, 29][q] % 100) as f64 / 100.0;
+                lo[q] + (hi[q] - lo[q]) * (0.02 + 0.96 * u)
+            })
+        })
+        .collect()
+}

@@ -145,11 +145,7 @@ fn assert_plate(cell: &str, m: &Mesh) {
     }
     let out = InsideTest::new(m);
     let (lo, hi) = PAD;
-    for k in 0..200 {
-        let p: [f64; 3] = std::array::from_fn(|q| {
-            let u = (k * [37, 61, 29][q] % 100) as f64 / 100.0;
-            lo[q] + (hi[q] - lo[q]) * (0.02 + 0.96 * u)
-        });
+    for p in crate::common::box_points(lo, hi) {
         assert_eq!(
             out.side(p),
             Side::Inside,
