@@ -225,10 +225,9 @@ pub fn unit_grid(nx: usize, ny: usize, nz: usize) -> fglc::ir::Grid {
     fglc::ir::Grid::new(fglc::ir::Dims::new([nx, ny, nz]), 1.0)
 }
 
-/// Build `spec` in a temporary folder (with `files` from specs/ beside it) and return its
-/// report and its mesh as written; the build must succeed and `fglc verify` must pass the
-/// written STL (f32 coordinates) as well.
-pub fn build_part(spec: &str, files: &[&str]) -> (serde_json::Value, fglc::mesh::Mesh) {
+/// Write `spec` as part.fgl in a temporary folder (with `files` from specs/ beside it) and
+/// build it; the build must exit 0. The folder holds its outputs.
+pub fn build_in_temp(spec: &str, files: &[&str]) -> tempfile::TempDir {
     let dir = tempfile::tempdir().expect("temp dir");
     for f in files {
         std::fs::copy(root().join("specs").join(f), dir.path().join(f)).expect("copies");
@@ -242,6 +241,14 @@ pub fn build_part(spec: &str, files: &[&str]) -> (serde_json::Value, fglc::mesh:
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    dir
+}
+
+/// Build `spec` in a temporary folder (with `files` from specs/ beside it) and return its
+/// report and its mesh as written; the build must succeed and `fglc verify` must pass the
+/// written STL (f32 coordinates) as well.
+pub fn build_part(spec: &str, files: &[&str]) -> (serde_json::Value, fglc::mesh::Mesh) {
+    let dir = build_in_temp(spec, files);
     let stl = dir.path().join("part.stl");
     let verified = fglc(&["verify", stl.to_str().expect("utf-8")]);
     assert_eq!(

@@ -303,16 +303,7 @@ fn cells_of_two_voxels_cut_as_cells_of_one() {
         )
     };
     let stl = |text: String| {
-        let dir = tempfile::tempdir().expect("temp dir");
-        let path = dir.path().join("part.fgl");
-        std::fs::write(&path, text).expect("writes");
-        let out = fglc(&["build", path.to_str().expect("utf-8"), "--quiet"]);
-        assert_eq!(
-            out.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        let dir = crate::common::build_in_temp(&text, &[]);
         std::fs::read(dir.path().join("part.stl")).expect("written")
     };
     let two = stl(spec("1 mm", "\n    cell_size = 2 voxel"));
@@ -349,16 +340,7 @@ fn skinned_plate_in_cells_of_two_voxels_with_an_origin() {
             "    report = \"part.report.json\"\n    preview = \"part.png\"\n    skeleton = \"beams.3mf\"\n    density = \"part.vti\"",
         );
     assert!(spec.contains("origin") && spec.contains("skeleton") && spec.contains("19.5 mm"));
-    let dir = tempfile::tempdir().expect("temp dir");
-    let path = dir.path().join("part.fgl");
-    std::fs::write(&path, spec).expect("writes");
-    let out = fglc(&["build", path.to_str().expect("utf-8"), "--quiet"]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let dir = crate::common::build_in_temp(&spec, &[]);
     for f in ["part.png", "beams.3mf", "part.vti"] {
         assert!(dir.path().join(f).is_file(), "{f} written");
     }
