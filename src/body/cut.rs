@@ -49,6 +49,7 @@
 //! canonicalised (`boolean::canonical`).
 
 use super::boolean::{self, Op};
+pub use super::islands::{drop_islands, Islands, FILL_REL};
 use super::nudge;
 use super::piece::{self, Piece};
 pub use super::surface::Surface;
@@ -60,7 +61,6 @@ use crate::lattice::assemble::LatticeParams;
 use crate::lattice::cellset::{self, CellSet};
 use crate::lattice::grade::VoxelGrading;
 use crate::mesh::Mesh;
-use crate::mesh::{cross, dot};
 use rayon::prelude::*;
 use std::collections::{HashMap, HashSet};
 
@@ -439,75 +439,6 @@ pub fn body_lattice(
         cells_s,
         boolean_s,
     })
-}
-
-/// Cavities smaller than this fraction of a voxel's volume are filled: the pockets a skin
-/// seals between itself and a node's crotch just beneath it (about 5e-5 of a voxel at
-/// 1 mm), powder or resin too little to drain and not worth a report line each.
-pub const FILL_REL: f64 = 1e-3;
-
-/// Shells dropped or filled by `drop_islands`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Islands {
-    /// Solid shells besides the largest (strut fragments a curved cut separates).
-    pub islands: usize,
-    pub island_volume: f64,
-    /// Cavity shells below `fill_below` (removed: their volume becomes solid).
-    pub filled: usize,
-    pub filled_volume: f64,
-}
-
-/// Keep the largest solid shell (by volume) and every cavity shell (negative volume: an
-/// inner shell of a valid solid faces inward) of at least `fill_below` mm³; drop the other
-/// shells. Shells are the vertex-connected triangle sets of a welded mesh.
-pub fn drop_islands(m: &Mesh, fill_below: f64) -> (Mesh, Islands) {
-    let n = m.positions.len();
-    let mut uf = crate::union_find::UnionFind::new(n);
-    for t in &m.triangles {
-        uf.union(t[0], t[1]);
-        uf.union(t[0], t[2]);
-    }
-    let roots: Vec<u32> = m.triangles.iter().map(|t| uf.find(t[0])).collect();
-    let mut volume: std::collections::BTreeMap<u32, f64> = Default::default();
-    for (t, &r) in m.triangles.iter().zip(&roots) {
-        let [a, b, c] = t.map(|i| m.positions[i as usize]);
-        *volume.entry(r).or_default() += dot(a, cross(b, c)) / 6.0;
-    }
-    let Some((&main, _)) = volume
-        .iter()
-        .filter(|(_, &v)| v > 0.0)
-        .max_by(|a, b| a.1.total_cmp(b.1).then(b.0.cmp(a.0)))
-    else {
-        return (m.clone(), Islands::default());
-    };
-    let mut st = Islands::default();
-    let mut gone: HashSet<u32> = HashSet::new();
-    for (&r, &v) in &volume {
-        if r != main && v > 0.0 {
-            st.islands += 1;
-            st.island_volume += v;
-            gone.insert(r);
-        } else if v <= 0.0 && -v < fill_below {
-            st.filled += 1;
-            st.filled_volume -= v;
-            gone.insert(r);
-        }
-    }
-    if gone.is_empty() {
-        return (m.clone(), st);
-    }
-    let triangles = m
-        .triangles
-        .iter()
-        .zip(&roots)
-        .filter(|(_, r)| !gone.contains(r))
-        .map(|(t, _)| *t)
-        .collect();
-    let out = crate::mesh::weld::weld(&Mesh {
-        positions: m.positions.clone(),
-        triangles,
-    });
-    (out, st)
 }
 
 /// Every coordinate rounded to the nearest f32 (what an STL file holds).

@@ -11,6 +11,8 @@
 //! - `boolean`: mesh Booleans (boolmesh) with canonical output order.
 //! - `cut`: the lattice of a body — cells classified against the surfaces, the boundary
 //!   band cut and joined by Booleans, the rest untouched.
+//! - `islands`: the cut's closed mesh cleaned of loose fragments, tiny sealed pockets and
+//!   slivers pinned to the part at a vertex (shells by edge, groups by vertex).
 //! - `piece`: a cell split into its tubes and its node, each closed by caps on its rings,
 //!   so that only the pieces a surface meets go through the Booleans.
 //! - `parts`: the shipped example parts (bracket, pad, skinned block), made by this code.
@@ -22,6 +24,7 @@
 pub mod boolean;
 pub mod check;
 pub mod cut;
+pub mod islands;
 pub mod nudge;
 pub mod offset;
 pub mod parts;
