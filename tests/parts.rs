@@ -255,3 +255,32 @@ fn bad_bodies_exit_2_naming_the_file() {
         assert!(!err.contains("panicked"), "{spec}: {err}");
     }
 }
+
+/// The bracket on 4 mm voxels: the Booleans left a flat tetrahedral pocket (about 3e-14
+/// mm³) on the bore's wall inside the boss, pinned to the part at the bore's corner vertex
+/// on the plate's top face (two components, a non-manifold vertex). `body::islands` fills
+/// it: the part verifies as one solid of one component, the written file too.
+#[test]
+fn bracket_on_four_mm_voxels_is_one_verified_solid() {
+    let spec = std::fs::read_to_string(root().join("specs/bracket_bore.fgl"))
+        .expect("bracket spec")
+        .replace("voxel = 2 mm", "voxel = 4 mm")
+        .replace("\"bracket_bore.stl\"", "\"part.stl\"")
+        .replace("\"bracket_bore.report.json\"", "\"part.report.json\"");
+    assert!(spec.contains("voxel = 4 mm") && spec.contains("\"part.stl\""));
+    let (r, m) = crate::common::build_part(&spec, &["bracket_body.stl"]);
+    let v = &r["verify"];
+    assert_eq!(v["passed"], true, "{v}");
+    assert_eq!(v["components"], 1, "{v}");
+    assert_eq!(v["solids"], 1, "{v}");
+    assert_eq!(v["cavities"], 0, "{v}");
+    assert_eq!(v["nonmanifold_vertices"], 0, "{v}");
+    let pts = samples(&m);
+    assert_inside_body("bracket at 4 mm", &read_body("bracket_body.stl"), &pts);
+    for &p in &pts {
+        assert!(
+            rho(p, 20.0, 8.0) >= 3.3 - SLACK,
+            "material in the bore at {p:?}"
+        );
+    }
+}

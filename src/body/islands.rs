@@ -25,7 +25,6 @@
 use crate::mesh::weld::weld;
 use crate::mesh::{cross, dot, Mesh};
 use crate::union_find::UnionFind;
-use rayon::prelude::*;
 use std::collections::{BTreeMap, HashSet};
 
 /// Cavities smaller than this fraction of a voxel's volume are filled: the pockets a skin
@@ -45,25 +44,41 @@ pub struct Islands {
     pub filled_volume: f64,
 }
 
-/// Per triangle, the root of its shell: triangles sharing an edge (sorted vertex pair)
-/// joined.
+/// Per triangle, the root of its shell: triangles sharing an edge joined. Edges are
+/// bucketed by their smaller vertex (a counting sort), each bucket searched for equal
+/// larger vertices.
 fn edge_shells(m: &Mesh) -> Vec<u32> {
-    let mut edges: Vec<(u32, u32, u32)> = m
-        .triangles
-        .iter()
-        .enumerate()
-        .flat_map(|(i, t)| {
-            (0..3).map(move |k| {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                (a.min(b), a.max(b), i as u32)
-            })
-        })
-        .collect();
-    edges.par_sort_unstable();
+    let n = m.positions.len();
+    let edge = |t: &[u32; 3], k: usize| {
+        let (a, b) = (t[k], t[(k + 1) % 3]);
+        (a.min(b), a.max(b))
+    };
+    let mut start = vec![0u32; n + 1];
+    for t in &m.triangles {
+        for k in 0..3 {
+            start[edge(t, k).0 as usize + 1] += 1;
+        }
+    }
+    for v in 0..n {
+        start[v + 1] += start[v];
+    }
+    let mut fill = start.clone();
+    let mut bucket = vec![(0u32, 0u32); 3 * m.triangles.len()];
+    for (i, t) in m.triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = edge(t, k);
+            bucket[fill[a as usize] as usize] = (b, i as u32);
+            fill[a as usize] += 1;
+        }
+    }
     let mut uf = UnionFind::new(m.triangles.len());
-    for w in edges.windows(2) {
-        if (w[0].0, w[0].1) == (w[1].0, w[1].1) {
-            uf.union(w[0].2, w[1].2);
+    for v in 0..n {
+        let es = &mut bucket[start[v] as usize..start[v + 1] as usize];
+        es.sort_unstable();
+        for w in es.windows(2) {
+            if w[0].0 == w[1].0 {
+                uf.union(w[0].1, w[1].1);
+            }
         }
     }
     (0..m.triangles.len() as u32).map(|t| uf.find(t)).collect()
@@ -191,7 +206,12 @@ mod tests {
     fn a_small_pocket_pinned_at_a_vertex_is_filled() {
         let cube = Mesh::cuboid([0.0; 3], [1.0; 3]);
         let pinned = tetra(
-            [[0.0; 3], [0.1, 0.0, 0.05], [0.0, 0.1, 0.05], [0.05, 0.05, 0.1]],
+            [
+                [0.0; 3],
+                [0.1, 0.0, 0.05],
+                [0.0, 0.1, 0.05],
+                [0.05, 0.05, 0.1],
+            ],
             true,
         );
         let m = joined(&cube, &pinned);
