@@ -163,6 +163,44 @@ pub fn canonical(m: &Mesh) -> Mesh {
 /// Triangles are visited in index order, so the result depends on the input alone.
 /// Returns the number of flips.
 pub fn swap_needles(m: &mut Mesh, eps: f64, frozen: &dyn Fn(u32) -> bool) -> usize {
+    flip_needles(m, &|h, _| h < eps, &|h, _| h > eps, frozen)
+}
+
+/// Degenerate fans flipped away: where the Booleans triangulate a face whose boundary has
+/// collinear vertices (a skin's edge subdivided finely), one edge can span several of them,
+/// stitched by a fan of triangles of zero area, which the verifier counts as degenerate and
+/// as crossing their neighbours. Such a triangle (zero area once rounded to f32, apex
+/// inside its longest edge) is flipped as `swap_needles` flips a needle, but the new
+/// triangles need only be thicker than `floor` (a few f32 units of the largest coordinate)
+/// and not degenerate once rounded: the triangle across a fan's first needle is often a
+/// sliver itself. Each flip hands the next needle of the fan a thick neighbour, so passes
+/// are repeated (at most `PASSES`) until one flips nothing. Returns the number of flips.
+pub fn swap_degenerate(m: &mut Mesh, floor: f64, frozen: &dyn Fn(u32) -> bool) -> usize {
+    const PASSES: usize = 16;
+    let flat = |t: [[f64; 3]; 3]| {
+        let [a, b, c] = t.map(|p| p.map(|x| x as f32 as f64));
+        crate::verify::exact::is_collinear(a, b, c)
+    };
+    let mut flips = 0;
+    for _ in 0..PASSES {
+        let n = flip_needles(m, &|_, t| flat(t), &|h, t| h > floor && !flat(t), frozen);
+        flips += n;
+        if n == 0 {
+            break;
+        }
+    }
+    flips
+}
+
+/// One pass of flips (see `swap_needles`): a triangle is a needle when its apex projects
+/// inside its longest edge and `needle(height, points)` holds; the flip is made when both
+/// new triangles pass `thick(smallest height, points)`.
+fn flip_needles(
+    m: &mut Mesh,
+    needle_if: &dyn Fn(f64, [[f64; 3]; 3]) -> bool,
+    thick_if: &dyn Fn(f64, [[f64; 3]; 3]) -> bool,
+    frozen: &dyn Fn(u32) -> bool,
+) -> usize {
     use crate::mesh::{cross, dot, sub};
     use std::collections::HashMap;
     let norm = |a: [f64; 3]| dot(a, a).sqrt();
@@ -179,7 +217,7 @@ pub fn swap_needles(m: &mut Mesh, eps: f64, frozen: &dyn Fn(u32) -> bool) -> usi
         )
     };
     // The longest edge p→q (in t's order) and the apex r of triangle t, and whether t is a
-    // needle: r within `eps` of p–q, projecting inside it.
+    // needle: r projecting inside p–q, `needle_if` true.
     let needle = |m: &Mesh, t: usize| -> Option<(u32, u32, u32)> {
         let tri = m.triangles[t];
         let pos = |v: u32| m.positions[v as usize];
@@ -189,7 +227,7 @@ pub fn swap_needles(m: &mut Mesh, eps: f64, frozen: &dyn Fn(u32) -> bool) -> usi
             .unwrap_or(0);
         let (p, q, r) = (tri[k], tri[(k + 1) % 3], tri[(k + 2) % 3]);
         let (h, along) = height(pos(p), pos(q), pos(r));
-        (h < eps && along > 0.0 && along < 1.0).then_some((p, q, r))
+        (along > 0.0 && along < 1.0 && needle_if(h, [pos(p), pos(q), pos(r)])).then_some((p, q, r))
     };
     // The edge map is built only once a needle is found.
     let Some(first) = (0..m.triangles.len()).find(|&t| needle(m, t).is_some()) else {
@@ -228,7 +266,10 @@ pub fn swap_needles(m: &mut Mesh, eps: f64, frozen: &dyn Fn(u32) -> bool) -> usi
         }
         let (a, b) = ([r, p, s], [r, s, q]);
         let thick = |t: [u32; 3]| {
-            (0..3).all(|i| height(pos(t[i]), pos(t[(i + 1) % 3]), pos(t[(i + 2) % 3])).0 > eps)
+            let h = (0..3)
+                .map(|i| height(pos(t[i]), pos(t[(i + 1) % 3]), pos(t[(i + 2) % 3])).0)
+                .fold(f64::INFINITY, f64::min);
+            thick_if(h, t.map(pos))
         };
         if !thick(a) || !thick(b) {
             continue;
@@ -299,5 +340,53 @@ mod needle_tests {
         // A triangle thicker than the tolerance is left alone.
         let mut thick = square(1e-3);
         assert_eq!(swap_needles(&mut thick, 1e-6, &|_| false), 0);
+    }
+
+    /// A face whose edge a0–Q is spanned by one triangle above it (apex s, a sliver of
+    /// 2e-3) and stitched below to the collinear a1, a2, a3 by a fan of three zero-area
+    /// triangles: `swap_needles` at a tolerance the flips' new triangles do not clear
+    /// leaves it; `swap_degenerate` flips the whole fan away (one flip hands the next
+    /// needle a thick neighbour), every triangle is then counter-clockwise with non-zero
+    /// area, and the area is the same.
+    #[test]
+    fn a_degenerate_fan_is_flipped_away() {
+        let fan = || Mesh {
+            positions: vec![
+                [0.0, 0.0, 0.0],    // a0
+                [0.01, 0.0, 0.0],   // a1
+                [0.02, 0.0, 0.0],   // a2
+                [0.03, 0.0, 0.0],   // a3
+                [0.04, 0.0, 0.0],   // Q
+                [0.02, 0.002, 0.0], // s
+                [0.02, -1.0, 0.0],  // b
+            ],
+            triangles: vec![
+                [0, 4, 5],
+                [0, 1, 4],
+                [1, 2, 4],
+                [2, 3, 4],
+                [0, 6, 1],
+                [1, 6, 2],
+                [2, 6, 3],
+                [3, 6, 4],
+            ],
+        };
+        let z_area = |m: &Mesh, t: usize| {
+            let [a, b, c] = m.triangle_points(t);
+            cross(sub(b, a), sub(c, a))[2] / 2.0
+        };
+        let total = |m: &Mesh| (0..m.triangles.len()).map(|t| z_area(m, t)).sum::<f64>();
+        let mut m = fan();
+        assert_eq!(swap_needles(&mut m, 1.5e-3, &|_| false), 0);
+        let before = total(&m);
+        assert_eq!(swap_degenerate(&mut m, 1e-6, &|_| false), 3);
+        assert!((total(&m) - before).abs() < 1e-15);
+        for t in 0..m.triangles.len() {
+            assert!(z_area(&m, t) > 1e-9, "triangle {t} {:?}", m.triangles[t]);
+        }
+        // Nothing left to flip; a frozen apex blocks every flip.
+        assert_eq!(swap_degenerate(&mut m, 1e-6, &|_| false), 0);
+        let mut frozen = fan();
+        assert_eq!(swap_degenerate(&mut frozen, 1e-6, &|v| v == 4), 0);
     }
 }

@@ -41,7 +41,9 @@
 //! for bit with one partner cell. Nothing here depends on the type.
 //!
 //! Needles the Booleans leave in the band (a strut cap coplanar with a face of `S`) are
-//! flipped into their neighbours (`boolean::swap_needles`), the temporary caps excepted.
+//! flipped into their neighbours (`boolean::swap_needles`), and then the fans of triangles
+//! that are flat once rounded to f32 (`boolean::swap_degenerate`, down to a quarter of the
+//! Booleans' tolerance), the temporary caps excepted.
 //!
 //! Determinism: cells are built in parallel but classified and appended in the cell set's
 //! order (BCC: central cells in voxel order, then connecting cells in node order; the other
@@ -402,6 +404,7 @@ pub fn body_lattice(
         // Needles the Booleans left (a cap coplanar with a solid's face) flipped away; the
         // temporary caps are left as they are.
         boolean::swap_needles(&mut r, eps, &|v| on_centre[v as usize]);
+        boolean::swap_degenerate(&mut r, 0.25 * eps, &|v| on_centre[v as usize]);
         // Remove the temporary caps (every triangle on a cap centre).
         r.triangles
             .retain(|t| !t.iter().any(|&i| on_centre[i as usize]));
