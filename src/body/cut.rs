@@ -114,7 +114,8 @@ pub struct BodyLattice {
     /// attempt had some).
     pub band_attempt: usize,
     pub band_flaws: usize,
-    /// Loose fragments dropped and tiny sealed pockets filled (`drop_islands`).
+    /// Loose fragments dropped, tiny sealed pockets filled and slivers pinned to the part
+    /// at a vertex removed (`body::islands`).
     pub islands: Islands,
     pub cells_s: f64,
     pub boolean_s: f64,
