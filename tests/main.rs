@@ -3,6 +3,7 @@
 
 mod analyze;
 mod bodies;
+mod bodies_planar;
 mod cell;
 mod cell_crease;
 mod cli;

@@ -51,6 +51,7 @@
 use super::boolean::{self, Op};
 use super::nudge;
 use super::piece::{self, Piece};
+use super::planar;
 pub use super::surface::Surface;
 use super::winding::Side;
 use crate::cell;
@@ -59,6 +60,7 @@ use crate::ir::{Grid, VoxelKind};
 use crate::lattice::assemble::LatticeParams;
 use crate::lattice::cellset::{self, CellSet};
 use crate::lattice::grade::VoxelGrading;
+use crate::lattice::trim::SNAP_REL;
 use crate::mesh::Mesh;
 use crate::mesh::{cross, dot};
 use rayon::prelude::*;
@@ -102,6 +104,8 @@ pub struct BodyLattice {
     pub dropped_cells: usize,
     /// Pieces of the band cells (`piece`) that went through the Booleans.
     pub band_pieces: usize,
+    /// Band pieces cut by their one nearby plane instead (`planar`).
+    pub planar_pieces: usize,
     /// Dropped cells decided by their bound alone (`CellSet::bound`), never built.
     pub unbuilt_cells: usize,
     /// Triangles fed to the Booleans (band cells with their temporary caps).
@@ -285,18 +289,57 @@ fn cut_band(band_mesh: &Mesh, scene: &Scene, eps: f64) -> Result<Mesh, Vec<Diagn
 }
 
 /// Every cell of the set, built in parallel batches and classified against the scene,
-/// the band cells piece by piece (a cell whose bound is clear outside is dropped unbuilt):
-/// per cell id its class, the mesh of the kept cells and pieces, the band pieces (in cell
-/// order, each cell's pieces in their order), and how many cells were not built.
-type Classified = (Vec<Class>, Mesh, Vec<Piece>, usize);
+/// the band cells piece by piece (a cell whose bound is clear outside is dropped unbuilt;
+/// a band piece whose only nearby surface is one axis plane is cut by it, `planar`):
+/// per cell id its class, the mesh of the kept cells and pieces (the plane-cut ones
+/// included), the band pieces (in cell order, each cell's pieces in their order), how
+/// many cells were not built and how many pieces were cut by a plane.
+struct Classified {
+    class: Vec<Class>,
+    kept: Mesh,
+    band: Vec<Piece>,
+    unbuilt: usize,
+    planar: usize,
+}
 
-fn build_cells(cells: &dyn CellSet, scene: &Scene, m: f64) -> Result<Classified, Vec<Diagnostic>> {
+/// What one cell of `build_cells` became: its class and its pieces, each kept (a mesh to
+/// append: whole or cut by a plane), in the band, or dropped.
+enum Fate {
+    Keep(Mesh),
+    Planar(Mesh),
+    Band(Piece),
+    Drop,
+}
+
+/// The fate of a classified piece: a band piece with one nearby plane is cut by it.
+fn fate(scene: &Scene, k: Class, p: Piece, m: f64, snap: f64) -> Fate {
+    match k {
+        Class::Keep => Fate::Keep(p.mesh),
+        Class::Drop => Fate::Drop,
+        Class::Band => {
+            match planar::plane_near(scene, &p, m).and_then(|pl| planar::clip(&p, &pl, snap)) {
+                Some(mesh) => Fate::Planar(mesh),
+                None => Fate::Band(p),
+            }
+        }
+    }
+}
+
+fn build_cells(
+    cells: &dyn CellSet,
+    scene: &Scene,
+    m: f64,
+    snap: f64,
+) -> Result<Classified, Vec<Diagnostic>> {
     let total = cells.len();
-    let mut class = vec![Class::Drop; total];
-    let mut kept = Mesh::new();
-    let mut band: Vec<Piece> = Vec::new();
+    let mut out = Classified {
+        class: vec![Class::Drop; total],
+        kept: Mesh::new(),
+        band: Vec::new(),
+        unbuilt: 0,
+        planar: 0,
+    };
     let mut errors = Vec::new();
-    let mut unbuilt = 0;
     let ids: Vec<usize> = (0..total).collect();
     for chunk in ids.chunks(BATCH) {
         let built: Vec<_> = chunk
@@ -309,23 +352,32 @@ fn build_cells(cells: &dyn CellSet, scene: &Scene, m: f64) -> Result<Classified,
                     return Ok(None);
                 }
                 cells.build(id).map(|c| {
-                    Some(match classify(scene, &c, m) {
+                    let (k, pieces) = match classify(scene, &c, m) {
                         Class::Band => classify_pieces(scene, &c, m),
                         k => (k, vec![(k, piece::whole(&c))]),
-                    })
+                    };
+                    let fates: Vec<Fate> = pieces
+                        .into_iter()
+                        .map(|(k, p)| fate(scene, k, p, m, snap))
+                        .collect();
+                    Some((k, fates))
                 })
             })
             .collect();
         for (&id, r) in chunk.iter().zip(built) {
             match r {
-                Ok(None) => unbuilt += 1,
-                Ok(Some((k, pieces))) => {
-                    class[id] = k;
-                    for (k, p) in pieces {
-                        match k {
-                            Class::Keep => kept.append(&p.mesh),
-                            Class::Band => band.push(p),
-                            Class::Drop => {}
+                Ok(None) => out.unbuilt += 1,
+                Ok(Some((k, fates))) => {
+                    out.class[id] = k;
+                    for f in fates {
+                        match f {
+                            Fate::Keep(mesh) => out.kept.append(&mesh),
+                            Fate::Planar(mesh) => {
+                                out.planar += 1;
+                                out.kept.append(&mesh);
+                            }
+                            Fate::Band(p) => out.band.push(p),
+                            Fate::Drop => {}
                         }
                     }
                 }
@@ -336,7 +388,7 @@ fn build_cells(cells: &dyn CellSet, scene: &Scene, m: f64) -> Result<Classified,
             return Err(errors);
         }
     }
-    Ok((class, kept, band, unbuilt))
+    Ok(out)
 }
 
 /// Build the lattice of `grid`/`grading` (any cell type, `params.cell`) cut by and joined
@@ -351,7 +403,20 @@ pub fn body_lattice(
     let m = MARGIN_REL * grid.voxel;
     let t_cells = std::time::Instant::now();
 
-    let (class, mut kept, band, unbuilt_cells) = build_cells(&*cells, scene, m)?;
+    // The box trim's snap distance (`lattice::trim`), for the pieces cut by a plane.
+    let snap = SNAP_REL
+        * grid
+            .size()
+            .iter()
+            .fold(0.0f64, |a, &b| a.max(b))
+            .max(f64::MIN_POSITIVE);
+    let Classified {
+        class,
+        mut kept,
+        band,
+        unbuilt: unbuilt_cells,
+        planar: planar_pieces,
+    } = build_cells(&*cells, scene, m, snap)?;
     let cells_s = t_cells.elapsed().as_secs_f64();
 
     let t_bool = std::time::Instant::now();
@@ -430,6 +495,7 @@ pub fn body_lattice(
         kept_cells: class.iter().filter(|&&k| k == Class::Keep).count(),
         band_cells: class.iter().filter(|&&k| k == Class::Band).count(),
         band_pieces: band.len(),
+        planar_pieces,
         unbuilt_cells,
         dropped_cells: class.iter().filter(|&&k| k == Class::Drop).count(),
         band_triangles,

@@ -90,6 +90,145 @@ pub fn flaws(m: &Mesh) -> usize {
     degenerate + crate::verify::self_intersections_tiled(&w, 1 << 20).0
 }
 
+/// `flaws` of the triangles of `m` the Booleans made from `input`: `m`'s triangles that are
+/// not `input`'s (by their corners' position bits, in cyclic order) together with every
+/// triangle of `m` whose f32 box meets one of theirs (all of `m` when the new triangles are
+/// too unequal in size for `Buckets`). A pair of `input`'s own triangles is
+/// left out of the count (it is a pair of the lattice's cells, as the box route has them,
+/// and the build's verifier checks it); any other intersecting pair, and any degenerate new
+/// triangle, is in it: two triangles that meet have boxes that meet.
+pub fn made_flaws(m: &Mesh, input: &Mesh) -> usize {
+    type Key = [[u64; 3]; 3];
+    let key = |mesh: &Mesh, t: [u32; 3]| -> Key {
+        let p = t.map(|i| mesh.positions[i as usize].map(f64::to_bits));
+        let k = (0..3).min_by_key(|&k| p[k]).unwrap_or(0);
+        std::array::from_fn(|i| p[(k + i) % 3])
+    };
+    let old: HashSet<Key> = input.triangles.iter().map(|&t| key(input, t)).collect();
+    let made: Vec<bool> = m
+        .triangles
+        .par_iter()
+        .map(|&t| !old.contains(&key(m, t)))
+        .collect();
+    drop(old);
+    if !made.contains(&true) {
+        return 0;
+    }
+    let r = round_f32(m);
+    let boxes: Vec<[[f64; 3]; 2]> = (0..r.triangles.len())
+        .map(|t| {
+            let p = r.triangle_points(t);
+            [
+                std::array::from_fn(|k| p[0][k].min(p[1][k]).min(p[2][k])),
+                std::array::from_fn(|k| p[0][k].max(p[1][k]).max(p[2][k])),
+            ]
+        })
+        .collect();
+    let made_boxes = made.iter().zip(&boxes).filter(|(&n, _)| n).map(|(_, b)| *b);
+    let Some(index) = Buckets::new(made_boxes.collect()) else {
+        return flaws(m);
+    };
+    let sub = Mesh {
+        positions: r.positions.clone(),
+        triangles: (0..r.triangles.len())
+            .filter(|&t| made[t] || index.meets(boxes[t]))
+            .map(|t| r.triangles[t])
+            .collect(),
+    };
+    flaws(&sub)
+}
+
+/// Boxes in a uniform grid of buckets (about as many as boxes, each box in every bucket it
+/// overlaps), for the question whether a box meets any of them.
+struct Buckets {
+    boxes: Vec<[[f64; 3]; 2]>,
+    lo: [f64; 3],
+    size: f64,
+    n: [usize; 3],
+    cells: std::collections::HashMap<[usize; 3], Vec<u32>>,
+}
+
+impl Buckets {
+    /// `None` when the boxes would fill more than 8 buckets each on average (a few boxes
+    /// far larger than the rest).
+    fn new(boxes: Vec<[[f64; 3]; 2]>) -> Option<Buckets> {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for b in &boxes {
+            for k in 0..3 {
+                lo[k] = lo[k].min(b[0][k]);
+                hi[k] = hi[k].max(b[1][k]);
+            }
+        }
+        let span = (0..3).map(|k| hi[k] - lo[k]).fold(0.0f64, f64::max);
+        let size = (span / (boxes.len() as f64).cbrt().max(1.0)).max(f64::MIN_POSITIVE);
+        let n = std::array::from_fn(|k| ((hi[k] - lo[k]) / size) as usize + 1);
+        let mut b = Buckets {
+            boxes: Vec::new(),
+            lo,
+            size,
+            n,
+            cells: Default::default(),
+        };
+        let fills: usize = boxes
+            .iter()
+            .map(|bx| {
+                let (a, z) = b.range(*bx);
+                (0..3).map(|k| z[k] - a[k] + 1).product::<usize>()
+            })
+            .sum();
+        if fills > 8 * boxes.len() + 4096 {
+            return None;
+        }
+        for (i, bx) in boxes.iter().enumerate() {
+            let (a, z) = b.range(*bx);
+            for x in a[0]..=z[0] {
+                for y in a[1]..=z[1] {
+                    for w in a[2]..=z[2] {
+                        b.cells.entry([x, y, w]).or_default().push(i as u32);
+                    }
+                }
+            }
+        }
+        b.boxes = boxes;
+        Some(b)
+    }
+    /// The buckets `[a, z]` (inclusive) the box overlaps, clamped to the grid.
+    fn range(&self, b: [[f64; 3]; 2]) -> ([usize; 3], [usize; 3]) {
+        let at = |x: f64, k: usize| {
+            (((x - self.lo[k]) / self.size).max(0.0) as usize).min(self.n[k] - 1)
+        };
+        (
+            std::array::from_fn(|k| at(b[0][k], k)),
+            std::array::from_fn(|k| at(b[1][k], k)),
+        )
+    }
+    fn meets(&self, b: [[f64; 3]; 2]) -> bool {
+        if (0..3)
+            .any(|k| b[1][k] < self.lo[k] || b[0][k] > self.lo[k] + self.n[k] as f64 * self.size)
+        {
+            return false;
+        }
+        let (a, z) = self.range(b);
+        for x in a[0]..=z[0] {
+            for y in a[1]..=z[1] {
+                for w in a[2]..=z[2] {
+                    let Some(list) = self.cells.get(&[x, y, w]) else {
+                        continue;
+                    };
+                    if list.iter().any(|&i| {
+                        let c = self.boxes[i as usize];
+                        (0..3).all(|k| c[0][k] <= b[1][k] && c[1][k] >= b[0][k])
+                    }) {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+}
+
 /// A number in [-1, 1) from the bits of `p` and `salt` (splitmix64 of their mix): the same
 /// position gives the same number in every run.
 fn jitter(p: &[f64; 3], salt: u64) -> [f64; 3] {
@@ -197,8 +336,14 @@ pub fn robust<E>(
             ))
         };
         let mesh = finish(cut(&input)?);
+        // The band as built holds the cells' own triangles, clean among themselves: only
+        // what the Booleans made is checked. A shifted band is checked whole.
         Ok(Outcome {
-            flaws: flaws(&mesh),
+            flaws: if k == 0 {
+                made_flaws(&mesh, band)
+            } else {
+                flaws(&mesh)
+            },
             mesh,
             attempt: k,
         })
