@@ -1,6 +1,6 @@
-//! Band pieces cut by their one nearby plane (`body::planar`) instead of the Booleans:
-//! exact where it applies (the box route's volume), and the Booleans still cut the pieces a
-//! plane and a curved surface both cross.
+//! Band pieces cut by the planes near them (`body::planar`) instead of the Booleans: exact
+//! where it applies (the box route's volume), and the Booleans still cut the pieces where a
+//! plane meets a concave curved surface (a bore's rim).
 
 use crate::bodies::{build, samples, solids_and_cavities, worst_outside};
 use fglc::body::scene::Part;
@@ -24,10 +24,10 @@ fn passes(b: &crate::bodies::Built, what: &str) {
     assert!(out < 1e-5, "{what}: material {out} mm outside the body");
 }
 
-/// A box body whose faces lie on grid planes (through the node centres there): the face
-/// pieces are cut by their plane, the pieces at the box's edges and corners by the
-/// Booleans, and the part has the volume of the same grid trimmed to the same box by the
-/// box route (`trim = boundary`, `trim_box`) to 1e-6.
+/// A box body whose faces lie on grid planes (through the node centres there): the pieces
+/// on its faces, edges and corners are cut by their planes, and the part has the volume of
+/// the same grid trimmed to the same box by the box route (`trim = boundary`, `trim_box`)
+/// to 1e-6.
 #[test]
 fn box_faces_on_grid_planes_cut_by_their_planes_match_the_box_route() {
     let hi = [3.0, 3.0, 2.0];
@@ -82,36 +82,41 @@ fn box_faces_on_grid_planes_cut_by_their_planes_match_the_box_route() {
     );
 }
 
-/// A round pad whose flat ends lie on grid planes: the nodes on the ends inside the rim are
-/// cut by their plane; the pieces at the rim, which the end plane and the curved wall both
-/// cross, go through the Booleans, which make the rim's corner — output vertices on the end
-/// plane and on the wall at once (the plane cut never sees the wall).
+/// A plate with a bore: the pieces on the plate's faces are cut by their planes; those at
+/// the bore's rims, which a face and the bore's wall both cross (concave: not an
+/// intersection of half-spaces), go through the Booleans, which make the rim — output
+/// vertices on a face's plane and on the wall at once.
 #[test]
-fn rim_pieces_crossed_by_a_plane_and_the_wall_go_through_the_booleans() {
+fn rim_pieces_of_a_bore_go_through_the_booleans() {
     let part = Part {
-        body: Shape::Cylinder {
-            a: [3.0, 3.0, 0.0],
-            b: [3.0, 3.0, 3.0],
-            r: 2.6,
+        body: Shape::Box {
+            lo: [0.0; 3],
+            hi: [6.0, 6.0, 2.0],
         },
-        voids: vec![],
+        voids: vec![Shape::Cylinder {
+            a: [3.0, 3.0, -1.0],
+            b: [3.0, 3.0, 3.0],
+            r: 1.2,
+        }],
         solids: vec![],
         skin: None,
     };
-    let b = build(&part, [6, 6, 3], 0.3);
-    passes(&b, "pad");
+    let b = build(&part, [6, 6, 2], 0.3);
+    passes(&b, "bore");
     assert!(
         b.lattice.planar_pieces > 0,
-        "no end piece was cut by its plane"
+        "no face piece was cut by its plane"
     );
     assert!(b.lattice.band_pieces > 0);
     let design = &b.geometry.design;
+    let radius = |q: [f64; 3]| ((q[0] - 3.0).powi(2) + (q[1] - 3.0).powi(2)).sqrt();
     let wall: Vec<usize> = (0..design.triangles.len())
         .filter(|&t| {
             let p = design.triangle_points(t);
-            !(p[0][2] == p[1][2] && p[1][2] == p[2][2])
+            p.iter().all(|&q| radius(q) < 1.5) && !(p[0][2] == p[1][2] && p[1][2] == p[2][2])
         })
         .collect();
+    assert!(!wall.is_empty());
     let on_wall = |q: [f64; 3]| {
         wall.iter().any(|&t| {
             let c = fglc::verify::distance::closest_on_triangle(q, design.triangle_points(t));
@@ -123,11 +128,11 @@ fn rim_pieces_crossed_by_a_plane_and_the_wall_go_through_the_booleans() {
         .mesh
         .positions
         .iter()
-        .filter(|q| (q[2] == 0.0 || q[2] == 3.0) && on_wall(**q))
+        .filter(|q| (q[2] == 0.0 || q[2] == 2.0) && on_wall(**q))
         .count();
     eprintln!(
-        "pad: {} pieces cut by their plane, {} by the Booleans, {rim} rim vertices",
+        "bore: {} pieces cut by their planes, {} by the Booleans, {rim} rim vertices",
         b.lattice.planar_pieces, b.lattice.band_pieces
     );
-    assert!(rim > 0, "no vertex on both the end plane and the wall");
+    assert!(rim > 0, "no vertex on both a face's plane and the wall");
 }

@@ -26,6 +26,18 @@
 //! surface by the margin, holds no part of one, and lies outside `C` or inside `S` is
 //! dropped without being built.
 //!
+//! A band cell near which `C` is the intersection of a few half-spaces — the surface
+//! triangles meeting its grown box on a few planes and locally convex, no solid near, each
+//! of its joint rings inside all of them or beyond one by the margin — is clipped by those
+//! planes and capped flat instead (`planar`: on axis planes the box trim's operation), and
+//! joins the kept mesh; failing that, each band piece is tried the same way. A face of the
+//! body on a grid plane passes through every node there, and those cells, the band's
+//! largest, no longer go to the Booleans, nor do most cells at a convex wall or rim (a
+//! wall crossing a cell seldom comes near its joint rings, far from its node; it often
+//! crosses an interface ring, which keeps those pieces in the Booleans). Their rings are
+//! clear of every surface by the margin, like a kept piece's, so the rule below holds for
+//! them too.
+//!
 //! A ring between a band piece and a kept piece (or cell) is on the kept one's `Q`, and so
 //! is (to rounding far below the margin) the band piece's cap on it: clear of every surface
 //! by the margin, the cap comes out of the Booleans untouched, with its ring vertices' bits
@@ -104,7 +116,7 @@ pub struct BodyLattice {
     pub dropped_cells: usize,
     /// Pieces of the band cells (`piece`) that went through the Booleans.
     pub band_pieces: usize,
-    /// Band pieces cut by their one nearby plane instead (`planar`).
+    /// Band cells (whole) and band pieces cut by the planes near them instead (`planar`).
     pub planar_pieces: usize,
     /// Dropped cells decided by their bound alone (`CellSet::bound`), never built.
     pub unbuilt_cells: usize,
@@ -317,12 +329,35 @@ fn fate(scene: &Scene, k: Class, p: Piece, m: f64, snap: f64) -> Fate {
         Class::Keep => Fate::Keep(p.mesh),
         Class::Drop => Fate::Drop,
         Class::Band => {
-            match planar::plane_near(scene, &p, m).and_then(|pl| planar::clip(&p, &pl, snap)) {
+            match planar::planes_near(scene, &p, m).and_then(|pl| planar::clip(&p, &pl, snap)) {
                 Some(mesh) => Fate::Planar(mesh),
                 None => Fate::Band(p),
             }
         }
     }
+}
+
+/// A classified cell's class and its pieces' fates: a band cell cut by planes as a whole
+/// when it qualifies (`planar`: its joint rings, far from its node, are seldom where a wall
+/// crosses it), else piece by piece.
+fn cell_fates(scene: &Scene, c: &cell::Cell, m: f64, snap: f64) -> (Class, Vec<Fate>) {
+    let (k, pieces) = match classify(scene, c, m) {
+        Class::Band => {
+            let whole = piece::whole(c);
+            if let Some(mesh) =
+                planar::planes_near(scene, &whole, m).and_then(|pl| planar::clip(&whole, &pl, snap))
+            {
+                return (Class::Band, vec![Fate::Planar(mesh)]);
+            }
+            classify_pieces(scene, c, m)
+        }
+        k => (k, vec![(k, piece::whole(c))]),
+    };
+    let fates = pieces
+        .into_iter()
+        .map(|(k, p)| fate(scene, k, p, m, snap))
+        .collect();
+    (k, fates)
 }
 
 fn build_cells(
@@ -351,17 +386,9 @@ fn build_cells(
                 {
                     return Ok(None);
                 }
-                cells.build(id).map(|c| {
-                    let (k, pieces) = match classify(scene, &c, m) {
-                        Class::Band => classify_pieces(scene, &c, m),
-                        k => (k, vec![(k, piece::whole(&c))]),
-                    };
-                    let fates: Vec<Fate> = pieces
-                        .into_iter()
-                        .map(|(k, p)| fate(scene, k, p, m, snap))
-                        .collect();
-                    Some((k, fates))
-                })
+                cells
+                    .build(id)
+                    .map(|c| Some(cell_fates(scene, &c, m, snap)))
             })
             .collect();
         for (&id, r) in chunk.iter().zip(built) {

@@ -13,8 +13,9 @@
 //!   band cut and joined by Booleans, the rest untouched.
 //! - `piece`: a cell split into its tubes and its node, each closed by caps on its rings,
 //!   so that only the pieces a surface meets go through the Booleans.
-//! - `planar`: a band piece whose only nearby surface is one axis plane, cut by that plane
-//!   and capped flat (the box trim's operation) instead of the Booleans.
+//! - `planar`: a band piece near which the cut space is the intersection of a few
+//!   half-spaces (a flat face, a convex edge, a faceted convex wall), clipped by their planes
+//!   and capped flat (on axis planes the box trim's operation) instead of the Booleans.
 //! - `parts`: the shipped example parts (bracket, pad, skinned block), made by this code.
 //! - `surface`: a closed surface with its proximity index (box and triangle queries, whole
 //!   parts within a box) and its exact inside test.

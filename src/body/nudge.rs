@@ -11,7 +11,10 @@
 //!
 //! So every band result is checked where it is made: its self-intersecting pairs and
 //! degenerate triangles after rounding to f32 (what the output holds), the check the
-//! verifier runs. A result with none is taken as it is — the first attempt has the band as
+//! verifier runs — on the band as built, over the triangles the Booleans made and those
+//! whose box meets theirs (`made_flaws`: a pair of two of the cells' own triangles is the
+//! lattice's, as the box route has it, and the build's verifier checks it), on a shifted
+//! band over all of it. A result with none is taken as it is — the first attempt has the band as
 //! built, so every part that cuts cleanly keeps its bytes. Otherwise the Booleans are run
 //! again on the band moved (`shifted`): every vertex by a small fixed vector (`offset`, no
 //! zero and no two equal components) plus a jitter of half its length that is a function of
