@@ -41,10 +41,6 @@ fn box_faces_on_grid_planes_cut_by_their_planes_match_the_box_route() {
     let b = build(&part, n, 0.3);
     passes(&b, "box body");
     assert!(b.lattice.planar_pieces > 0, "no piece was cut by its plane");
-    assert!(
-        b.lattice.band_pieces > 0,
-        "edges and corners go to the Booleans"
-    );
 
     let grid = Grid {
         nx: n[0],

@@ -428,6 +428,22 @@ mod tests {
         }
     }
 
+    /// `made_flaws` counts what the new triangles bring, not the input's own: the input
+    /// alone has none made; a new box through it has the crossings the full check counts;
+    /// two old boxes overlapping each other, unchanged, are left to the build's verifier.
+    #[test]
+    fn made_flaws_counts_the_pairs_with_a_new_triangle() {
+        let mut input = Mesh::cuboid([0.0; 3], [1.0; 3]);
+        assert_eq!(made_flaws(&input, &input), 0);
+        let mut out = input.clone();
+        out.append(&Mesh::cuboid([0.5, 0.2, 0.2], [1.5, 0.8, 0.8]));
+        let all = flaws(&out);
+        assert!(all > 0);
+        assert_eq!(made_flaws(&out, &input), all);
+        input.append(&Mesh::cuboid([0.5, 0.2, 0.2], [1.5, 0.8, 0.8]));
+        assert_eq!(made_flaws(&input, &input), 0);
+    }
+
     /// A clean cut is taken at the first attempt; a flawed one is retried on the shifted
     /// band, and the first clean attempt wins.
     #[test]
