@@ -2,7 +2,7 @@
 //! body's surface: band cells through the Booleans, the rest untouched) against the same
 //! grid built as a plain box (`trim = boundary`), per cell of each (the body's cells
 //! include those dropped, built or decided unbuilt by their bound); and what the band holds
-//! (its cells, the pieces cut by their plane, the pieces and triangles the Booleans see).
+//! (its cells, the cells or pieces cut by planes, the pieces and triangles the Booleans see).
 //!
 //! Environment: `FGLC_BENCH_BODY_N=N` (default 8): an N×N×(N/2) grid of 1 mm voxels with a
 //! round pad (cylinder of radius 0.45 N, the grid's height) as the body; uniform cells at
@@ -100,7 +100,7 @@ fn main() {
         bl.mesh.signed_volume() / dv
     );
     println!(
-        "body: {body_cells} cells (keep {} / band {} / drop {}, {} of them dropped unbuilt), {} band pieces cut by their plane, band {} pieces, {} triangles, {} temporary caps, attempt {} ({} flaws), {:?}; cells {:.3} s, Booleans {:.3} s; wall {:.3} s, CPU {:.3} s; {} triangles out",
+        "body: {body_cells} cells (keep {} / band {} / drop {}, {} of them dropped unbuilt), {} band cells or pieces cut by planes, band {} pieces, {} triangles, {} temporary caps, attempt {} ({} flaws), {:?}; cells {:.3} s, Booleans {:.3} s; wall {:.3} s, CPU {:.3} s; {} triangles out",
         bl.kept_cells, bl.band_cells, bl.dropped_cells, bl.unbuilt_cells, bl.planar_pieces,
         bl.band_pieces, bl.band_triangles, bl.temporary_caps, bl.band_attempt, bl.band_flaws,
         bl.islands,

@@ -69,7 +69,7 @@ fn box_faces_on_grid_planes_cut_by_their_planes_match_the_box_route() {
     let a = assemble::assemble(&grid, &gr, &params, &|_| {}).expect("assembles");
     let (body, plain) = (b.lattice.mesh.signed_volume(), a.mesh.signed_volume());
     eprintln!(
-        "box body: {} pieces cut by their plane, {} by the Booleans; volume {body:.9} mm³, box route {plain:.9} mm³",
+        "box body: {} cells or pieces cut by planes, {} pieces by the Booleans; volume {body:.9} mm³, box route {plain:.9} mm³",
         b.lattice.planar_pieces, b.lattice.band_pieces
     );
     assert!(
@@ -127,7 +127,7 @@ fn rim_pieces_of_a_bore_go_through_the_booleans() {
         .filter(|q| (q[2] == 0.0 || q[2] == 2.0) && on_wall(**q))
         .count();
     eprintln!(
-        "bore: {} pieces cut by their planes, {} by the Booleans, {rim} rim vertices",
+        "bore: {} cells or pieces cut by planes, {} pieces by the Booleans, {rim} rim vertices",
         b.lattice.planar_pieces, b.lattice.band_pieces
     );
     assert!(rim > 0, "no vertex on both a face's plane and the wall");
