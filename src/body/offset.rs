@@ -55,6 +55,7 @@ use rayon::prelude::*;
 use std::fmt;
 
 mod decimate;
+mod refine;
 
 /// Cubes per block side: a block's nodes are evaluated together.
 const BLOCK: usize = 8;
@@ -139,19 +140,56 @@ pub fn offset_with_stats(
     let field = Field::new(mesh);
     let area = mesh.area();
     // The grid must be fine enough that an edge never spans both sides of M at the level
-    // (h√3 < c) and that the smooth-region bounds fit in the band; creases need h of about
-    // the tolerance, and an inward offset has them at every convex edge.
+    // (h√3 < c) and that the smooth-region bounds fit in the band. Creases need h of about
+    // the tolerance (an inward offset has them at every convex edge): first a grid fitted
+    // to the smooth parts, refined locally where triangles are not proven (`refine`); if
+    // that does not settle, uniform grids fine enough for the creases.
+    let smooth = (0.5 * lo).min(0.6 * (hi * hi - lo * lo).sqrt());
     let crease = if d < 0.0 { 1.0 / REFINE } else { 1.0 };
-    let mut h = (0.5 * lo)
-        .min(0.6 * (hi * hi - lo * lo).sqrt())
-        .min(crease * tol);
-    let mut worst = f64::INFINITY;
-    for attempt in 1..=ATTEMPTS {
+    let mut h = smooth.min(crease * tol);
+    let budget = |h: f64| -> Result<(), OffsetError> {
         let reach = (area.sqrt() + 4.0 * d.max(0.0)).powi(2);
         let cells = 3.0 * reach / (h * h);
         if cells > MAX_CELLS || !cells.is_finite() {
             return Err(OffsetError::TooFine { cells });
         }
+        Ok(())
+    };
+    if smooth > LOCAL_GAIN * h && budget(smooth).is_ok() {
+        let grid = Grid::new(bbox, d, tol, smooth, (lo, hi));
+        let cont = contour(&field, &grid);
+        if cont.triangles.is_empty() {
+            return Err(OffsetError::Empty);
+        }
+        let blocks = cont.blocks;
+        let contour_triangles = cont.triangles.len();
+        let mut verts = cont.verts;
+        let grid_verts = verts.len();
+        let refined = refine::refine(
+            &field,
+            &mut verts,
+            cont.triangles,
+            (lo, hi),
+            (grid.c, grid.near_in),
+        );
+        if let Some(tris) = refined {
+            let exact = verts.len() == grid_verts;
+            if let Some((out, tris)) = settle(&field, &verts, &tris, (lo, hi), exact) {
+                let stats = OffsetStats {
+                    spacing: smooth,
+                    attempts: 1,
+                    band_blocks: blocks,
+                    contour_triangles,
+                    triangles: out.triangles.len(),
+                    proven: proven(&field, &verts, &tris, (lo, hi)),
+                };
+                return Ok((out, stats));
+            }
+        }
+    }
+    let mut worst = f64::INFINITY;
+    for attempt in 1..=ATTEMPTS {
+        budget(h)?;
         let grid = Grid::new(bbox, d, tol, h, (lo, hi));
         let cont = contour(&field, &grid);
         if cont.triangles.is_empty() {
@@ -160,16 +198,10 @@ pub fn offset_with_stats(
         let proven_band = proven(&field, &cont.verts, &cont.triangles, (lo, hi));
         let excess = (lo - proven_band[0]).max(proven_band[1] - hi);
         if excess <= 0.0 {
-            // Fewer triangles where the band allows; kept only if the verifier accepts it
-            // (collapses keep every triangle in the band, but only the verifier sees
-            // sheets that meet).
             let contour_triangles = cont.triangles.len();
-            let fewer = decimate::decimate(&field, &cont.verts, &cont.triangles, (lo, hi));
-            let m = compact(&cont.verts, &fewer);
-            let (out, tris) = if crate::verify::verify(&m, None).verify.passed {
-                (m, fewer)
-            } else {
-                (compact(&cont.verts, &cont.triangles), cont.triangles)
+            let Some((out, tris)) = settle(&field, &cont.verts, &cont.triangles, (lo, hi), true)
+            else {
+                return Err(OffsetError::NotMet { worst: 0.0 });
             };
             let stats = OffsetStats {
                 spacing: h,
@@ -185,6 +217,70 @@ pub fn offset_with_stats(
         h /= REFINE;
     }
     Err(OffsetError::NotMet { worst })
+}
+
+/// How much coarser than the crease grid the smooth grid must be to be tried first.
+const LOCAL_GAIN: f64 = 1.0;
+
+/// Times a decimation is redone with more vertices frozen before it is given up.
+const FREEZE_TRIES: usize = 3;
+
+/// The mesh of `tris` with fewer triangles where the band allows (`decimate`), kept only if
+/// the verifier passes it: collapses keep every triangle in the band, but only the verifier
+/// sees sheets that meet. Where it finds crossing triangles, the contour's vertices near
+/// them are frozen and the decimation redone. Failing that, the undecimated mesh, which is
+/// correct by construction when `exact` (a grid contour) and otherwise only if it verifies.
+fn settle(
+    field: &Field,
+    verts: &[Vertex],
+    tris: &[[u32; 3]],
+    band: (f64, f64),
+    exact: bool,
+) -> Option<(Mesh, Vec<[u32; 3]>)> {
+    let mut frozen = vec![false; verts.len()];
+    for _ in 0..FREEZE_TRIES {
+        let fewer = decimate::decimate(field, verts, tris, band, &frozen);
+        let m = compact(verts, &fewer);
+        let v = crate::verify::verify(&m, None);
+        if v.verify.passed {
+            return Some((m, fewer));
+        }
+        let boxes: Vec<[[f64; 3]; 2]> = v
+            .self_intersection_sample
+            .iter()
+            .flat_map(|&(a, b)| [a, b])
+            .filter_map(|t| fewer.get(t as usize))
+            .map(|t| grown_box(t.map(|i| verts[i as usize].x)))
+            .collect();
+        let Some(all) = boxes.iter().copied().reduce(|a, b| {
+            [
+                std::array::from_fn(|k| a[0][k].min(b[0][k])),
+                std::array::from_fn(|k| a[1][k].max(b[1][k])),
+            ]
+        }) else {
+            break;
+        };
+        let within =
+            |p: [f64; 3], b: &[[f64; 3]; 2]| (0..3).all(|k| b[0][k] <= p[k] && p[k] <= b[1][k]);
+        for (f, v) in frozen.iter_mut().zip(verts) {
+            if within(v.x, &all) && boxes.iter().any(|b| within(v.x, b)) {
+                *f = true;
+            }
+        }
+    }
+    let m = compact(verts, tris);
+    (exact || crate::verify::verify(&m, None).verify.passed).then(|| (m, tris.to_vec()))
+}
+
+/// The box of a triangle grown by its longest edge on every side.
+fn grown_box(t: [[f64; 3]; 3]) -> [[f64; 3]; 2] {
+    let l = (0..3)
+        .map(|k| norm(sub(t[k], t[(k + 1) % 3])))
+        .fold(0.0, f64::max);
+    [
+        std::array::from_fn(|k| t[0][k].min(t[1][k]).min(t[2][k]) - l),
+        std::array::from_fn(|k| t[0][k].max(t[1][k]).max(t[2][k]) + l),
+    ]
 }
 
 /// The allowed band of distances `[lo, hi]` (see the module doc), narrowed so that its low

@@ -2,7 +2,9 @@
 //! neighbour when the edge's link is just its two opposite corners (the surface stays a
 //! 2-manifold), each moved triangle keeps its orientation against the old one and against
 //! the distance gradient at its corners, and each is proven in the band as the contour's
-//! are. Edges are tried shortest first, in passes, sequentially (deterministic).
+//! are. Edges are tried shortest first, in passes, sequentially (deterministic). Frozen
+//! vertices are neither merged nor merged into (the caller freezes where an earlier
+//! decimation left sheets crossing).
 
 use super::{triangle_band, Field, Vertex};
 use crate::mesh::{cross, dot, norm, sub};
@@ -19,9 +21,16 @@ struct State<'a> {
     alive: Vec<bool>,
     inc: Vec<Vec<u32>>,
     dead: Vec<bool>,
+    frozen: &'a [bool],
 }
 
-pub fn decimate(field: &Field, v: &[Vertex], tris: &[[u32; 3]], band: (f64, f64)) -> Vec<[u32; 3]> {
+pub fn decimate(
+    field: &Field,
+    v: &[Vertex],
+    tris: &[[u32; 3]],
+    band: (f64, f64),
+    frozen: &[bool],
+) -> Vec<[u32; 3]> {
     let mut inc = vec![Vec::new(); v.len()];
     for (i, t) in tris.iter().enumerate() {
         for &x in t {
@@ -42,6 +51,7 @@ pub fn decimate(field: &Field, v: &[Vertex], tris: &[[u32; 3]], band: (f64, f64)
         alive: vec![true; tris.len()],
         inc,
         dead: vec![false; v.len()],
+        frozen,
     };
     for _ in 0..PASSES {
         let mut edges: Vec<(f64, u32, u32)> = Vec::new();
@@ -81,7 +91,11 @@ impl State<'_> {
 
     /// Merge `a` into `b` if that keeps the surface manifold, oriented and in the band.
     fn collapse(&mut self, a: u32, b: u32) -> bool {
-        if self.dead[a as usize] || self.dead[b as usize] {
+        if self.dead[a as usize]
+            || self.dead[b as usize]
+            || self.frozen[a as usize]
+            || self.frozen[b as usize]
+        {
             return false;
         }
         let ta = &self.inc[a as usize];
