@@ -56,6 +56,9 @@ use std::fmt;
 
 mod decimate;
 mod refine;
+mod shallower;
+
+pub use shallower::shallower;
 
 /// Cubes per block side: a block's nodes are evaluated together.
 const BLOCK: usize = 8;
@@ -171,6 +174,7 @@ pub fn offset_with_stats(
             cont.triangles,
             (lo, hi),
             (grid.c, grid.near_in),
+            2 * contour_triangles,
         );
         if let Some(tris) = refined {
             let exact = verts.len() == grid_verts;

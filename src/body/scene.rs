@@ -35,38 +35,50 @@ pub struct PartGeometry {
     pub scene: Scene,
 }
 
-fn minus_voids(base: Mesh, voids: &[Shape], grow: f64, tol: f64) -> Result<Mesh, String> {
+fn minus_voids(base: Mesh, voids: &[Mesh]) -> Result<Mesh, String> {
     let mut d = base;
-    for (i, v) in voids.iter().enumerate() {
-        let v = if grow != 0.0 {
-            v.offset_mesh(grow, tol, Fit::Outer)
-                .map_err(|e| format!("void {i} grown by {grow} mm: {e}"))?
-        } else {
-            v.mesh(tol, Fit::Outer)
-        };
-        d = boolean::boolean(&d, &v, Op::Difference)?;
+    for v in voids {
+        d = boolean::boolean(&d, v, Op::Difference)?;
     }
     Ok(d)
 }
 
+/// The offsets of the body by `-d` (meshed inside) and of each void by `+d` (outside) that
+/// the surfaces at depth `d` are made of, within `tol`. With `near`, the same offsets at a
+/// greater depth: each mesh shape's is then moved up from it where that is proven
+/// (`offset::shallower`), the analytic ones are meshed anew.
+fn offsets(part: &Part, d: f64, tol: f64, near: Option<&[Mesh]>) -> Result<Vec<Mesh>, String> {
+    let shapes = std::iter::once((&part.body, -d, Fit::Inner))
+        .chain(part.voids.iter().map(|v| (v, d, Fit::Outer)));
+    shapes
+        .enumerate()
+        .map(|(i, (shape, dd, fit))| {
+            let what = |e: String| match i {
+                0 => format!("the body shrunk by {d} mm: {e}"),
+                _ => format!("void {} grown by {d} mm: {e}", i - 1),
+            };
+            let from = near.and_then(|n| n.get(i));
+            shape.offset_mesh_from(from, dd, tol, fit).map_err(what)
+        })
+        .collect()
+}
+
 /// The part's meshes within chord tolerance `tol`.
 pub fn geometry(part: &Part, tol: f64) -> Result<PartGeometry, String> {
-    let design = minus_voids(part.body.mesh(tol, Fit::Inner), &part.voids, 0.0, tol)?;
-    let shrunk = |d: f64, tol: f64| -> Result<Mesh, String> {
-        let b = part
-            .body
-            .offset_mesh(-d, tol, Fit::Inner)
-            .map_err(|e| format!("the body shrunk by {d} mm: {e}"))?;
-        minus_voids(b, &part.voids, d, tol)
-    };
+    let void_meshes: Vec<Mesh> = part.voids.iter().map(|v| v.mesh(tol, Fit::Outer)).collect();
+    let design = minus_voids(part.body.mesh(tol, Fit::Inner), &void_meshes)?;
+    let surface_of = |o: &[Mesh]| minus_voids(o[0].clone(), &o[1..]);
     let (cut, skin) = match part.skin {
         Some(t) => {
-            let inner = shrunk(t, tol)?;
+            let deep = offsets(part, t, tol, None)?;
+            let inner = surface_of(&deep)?;
             let wall = boolean::boolean(&design, &inner, Op::Difference)?;
             // `C` only has to lie strictly inside the wall (between `D` and `inner`): its
             // surface at depth [t/2, 3t/4] (a tolerance of t/4, or the chord tolerance if
-            // coarser) is, and a coarser offset is far cheaper to mesh and to cut by.
-            (shrunk(0.5 * t, tol.max(0.25 * t))?, Some(wall))
+            // coarser) is, and a coarser offset is far cheaper to mesh and to cut by; a mesh
+            // shape's is moved up from its offset at depth t where that is proven.
+            let half = offsets(part, 0.5 * t, tol.max(0.25 * t), Some(&deep))?;
+            (surface_of(&half)?, Some(wall))
         }
         None => (design.clone(), None),
     };

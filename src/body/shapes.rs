@@ -207,6 +207,25 @@ impl Shape {
         }
     }
 
+    /// `offset_mesh`, given (for a mesh shape) its offset `from` by a larger |d| on the same
+    /// side: moved up from it when that is proven in the band (`offset::shallower`), else
+    /// meshed anew.
+    pub fn offset_mesh_from(
+        &self,
+        from: Option<&Mesh>,
+        d: f64,
+        tol: f64,
+        fit: Fit,
+    ) -> Result<Mesh, String> {
+        match (self, from) {
+            (Shape::Mesh(m), Some(f)) => match super::offset::shallower(m, f, d, tol, fit) {
+                Some(moved) => Ok(moved),
+                None => self.offset_mesh(d, tol, fit),
+            },
+            _ => self.offset_mesh(d, tol, fit),
+        }
+    }
+
     /// The exact parallel shape at signed distance `d` (outward for d > 0), or `None` when
     /// it is empty or not analytic (a mesh: see `offset_mesh`).
     pub fn offset(&self, d: f64) -> Option<Shape> {

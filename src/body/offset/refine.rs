@@ -24,13 +24,16 @@ pub const ROUNDS: usize = 14;
 
 /// Refine `tris` over `verts` (new vertices appended) until every triangle is proven in
 /// `want`; `c` is the contoured level and `near_in` whether points nearer than `c` are in
-/// the offset solid. `None` when the rounds run out first.
+/// the offset solid. `None` when the rounds run out first, or when the triangles would
+/// exceed `cap` (a grid too coarse for the surface rather than creases to sharpen: the
+/// caller's finer grid is then cheaper; the cap also bounds the memory).
 pub fn refine(
     field: &Field,
     verts: &mut Vec<Vertex>,
     tris: Vec<[u32; 3]>,
     want: (f64, f64),
     (c, near_in): (f64, bool),
+    cap: usize,
 ) -> Option<Vec<[u32; 3]>> {
     let fits = |b: [f64; 2]| b[0] >= want.0 && b[1] <= want.1;
     let mut tris = tris;
@@ -51,6 +54,9 @@ pub fn refine(
         }
         split.sort_unstable();
         split.dedup();
+        if tris.len() + 3 * split.len() > cap {
+            return None;
+        }
         let mids: Vec<Option<Vertex>> = split
             .par_iter()
             .map(|&(a, b)| on_level(field, &verts[a as usize], &verts[b as usize], c, near_in))
