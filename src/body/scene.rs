@@ -8,7 +8,7 @@
 //! material. With a skin of thickness t, the inner surface of the skin is the body shrunk
 //! by t (meshed inside) less the voids grown by t (meshed outside), so the wall is at least
 //! t thick everywhere; the lattice is cut inside the wall (`C`: the body shrunk by half
-//! the skin, within a quarter of it, less the voids grown alike) and joined to it by the
+//! the skin, within 0.4 of it, less the voids grown alike) and joined to it by the
 //! union. Offsets go through `Shape::offset_mesh`: analytic for the
 //! exact shapes, `body::offset` for mesh bodies and mesh voids (on the same sides).
 
@@ -74,10 +74,10 @@ pub fn geometry(part: &Part, tol: f64) -> Result<PartGeometry, String> {
             let inner = surface_of(&deep)?;
             let wall = boolean::boolean(&design, &inner, Op::Difference)?;
             // `C` only has to lie strictly inside the wall (between `D` and `inner`): its
-            // surface at depth [t/2, 3t/4] (a tolerance of t/4, or the chord tolerance if
+            // surface at depth [t/2, 9t/10] (a tolerance of 0.4 t, or the chord tolerance if
             // coarser) is, and a coarser offset is far cheaper to mesh and to cut by; a mesh
             // shape's is moved up from its offset at depth t where that is proven.
-            let half = offsets(part, 0.5 * t, tol.max(0.25 * t), Some(&deep))?;
+            let half = offsets(part, 0.5 * t, tol.max(0.4 * t), Some(&deep))?;
             (surface_of(&half)?, Some(wall))
         }
         None => (design.clone(), None),
