@@ -645,46 +645,72 @@ fn edge_vertex(field: &Field, grid: &Grid, key: Key) -> Vertex {
         let p: [f64; 3] = std::array::from_fn(|k| pa[k] + t * (pb[k] - pa[k]));
         field.closest(p, cap).map_or(cap, |c| c.u) - grid.c
     };
-    let (mut t0, mut t1) = (0.0, 1.0);
-    let (mut g0, mut g1) = (g(0.0), g(1.0));
-    let mut t = 0.5;
-    if g0 * g1 < 0.0 {
-        let mut side = 0;
-        for _ in 0..30 {
-            t = (t0 * g1 - t1 * g0) / (g1 - g0);
-            if !t.is_finite() {
-                t = 0.5 * (t0 + t1);
-            }
-            let gt = g(t);
-            if gt.abs() <= 1e-6 * grid.h {
-                break;
-            }
-            if (gt < 0.0) == (g0 < 0.0) {
-                t0 = t;
-                g0 = gt;
-                if side == -1 {
-                    g1 *= 0.5;
-                }
-                side = -1;
-            } else {
-                t1 = t;
-                g1 = gt;
-                if side == 1 {
-                    g0 *= 0.5;
-                }
-                side = 1;
-            }
-        }
-    }
+    let (g0, g1) = (g(0.0), g(1.0));
+    let t = if g0 * g1 < 0.0 {
+        illinois(&g, (0.0, g0), (1.0, g1), (1e-6 * grid.h, -1.0), 30)
+    } else {
+        0.5
+    };
     let t = t.clamp(1e-4, 1.0 - 1e-4);
     let x: [f64; 3] = std::array::from_fn(|k| pa[k] + t * (pb[k] - pa[k]));
-    let at = field.closest(x, f64::INFINITY).unwrap_or(Closest {
-        u: f64::INFINITY,
-        q: x,
-        t: 0,
-    });
-    let side_ok = field.is_inside(x) != grid.near_in;
-    Vertex { x, at, side_ok }
+    Vertex::at(field, x, grid.near_in)
+}
+
+impl Vertex {
+    /// The vertex at `x`: its closest point, and whether it is on the offset's side
+    /// (`near_in`: points near the surface are in the offset solid).
+    fn at(field: &Field, x: [f64; 3], near_in: bool) -> Vertex {
+        let at = field.closest(x, f64::INFINITY).unwrap_or(Closest {
+            u: f64::INFINITY,
+            q: x,
+            t: 0,
+        });
+        Vertex {
+            x,
+            at,
+            side_ok: field.is_inside(x) != near_in,
+        }
+    }
+}
+
+/// A root of `f` between `a` and `b` (each `(s, f(s))`, of opposite signs) by regula falsi
+/// with the Illinois step: the last iterate once `|f| ≤ ftol`, the bracket is no wider
+/// than `xtol` (checked before each update), or after `iters` steps.
+fn illinois(
+    f: &dyn Fn(f64) -> f64,
+    (mut s0, mut g0): (f64, f64),
+    (mut s1, mut g1): (f64, f64),
+    (ftol, xtol): (f64, f64),
+    iters: usize,
+) -> f64 {
+    let mut s = 0.5 * (s0 + s1);
+    let mut side = 0;
+    for _ in 0..iters {
+        s = (s0 * g1 - s1 * g0) / (g1 - g0);
+        if !s.is_finite() {
+            s = 0.5 * (s0 + s1);
+        }
+        let gs = f(s);
+        if gs.abs() <= ftol || (s1 - s0).abs() <= xtol {
+            break;
+        }
+        if (gs < 0.0) == (g0 < 0.0) {
+            s0 = s;
+            g0 = gs;
+            if side == -1 {
+                g1 *= 0.5;
+            }
+            side = -1;
+        } else {
+            s1 = s;
+            g1 = gs;
+            if side == 1 {
+                g0 *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    s
 }
 
 /// A proven band `[lo, hi]` of distances over a triangle (see the module doc); `lo` is −∞

@@ -14,7 +14,7 @@
 //! Deterministic: split edges are sorted, their vertices computed in parallel and collected
 //! in that order, triangles rebuilt in their order.
 
-use super::{triangle_band, Closest, Field, Vertex};
+use super::{triangle_band, Field, Vertex};
 use crate::mesh::{dot, norm, sub};
 use rayon::prelude::*;
 use std::collections::{HashMap, HashSet};
@@ -70,7 +70,7 @@ pub fn refine(
                 let x = std::array::from_fn(|k| {
                     0.5 * (verts[a as usize].x[k] + verts[b as usize].x[k])
                 });
-                vertex_at(field, x, near_in)
+                Vertex::at(field, x, near_in)
             };
             let v = v
                 .filter(|v| !seen.contains(&v.x.map(f64::to_bits)))
@@ -224,67 +224,25 @@ fn on_level(field: &Field, a: &Vertex, b: &Vertex, c: f64, near_in: bool) -> Opt
         let p: [f64; 3] = std::array::from_fn(|k| at.q[k] + s * dir[k]);
         field.closest(p, reach).map_or(reach, |x| x.u) - c
     };
-    let (mut s0, mut s1) = if at.u >= c {
+    let (s0, s1) = if at.u >= c {
         (c, at.u)
     } else {
         (at.u, c + 2.0 * (c - at.u))
     };
-    let (mut g0, mut g1) = (u_at(s0), u_at(s1));
+    let (g0, g1) = (u_at(s0), u_at(s1));
     let tol = 1e-9 * (1.0 + c);
-    let mut s = if g0.abs() <= tol {
+    let s = if g0.abs() <= tol {
         s0
     } else if g1.abs() <= tol {
         s1
     } else if g0 * g1 > 0.0 {
         return None;
     } else {
-        f64::NAN
+        super::illinois(&u_at, (s0, g0), (s1, g1), (tol, tol), 40)
     };
-    let mut side = 0;
-    while s.is_nan() {
-        for _ in 0..40 {
-            s = (s0 * g1 - s1 * g0) / (g1 - g0);
-            if !s.is_finite() {
-                s = 0.5 * (s0 + s1);
-            }
-            let gs = u_at(s);
-            if gs.abs() <= tol || (s1 - s0).abs() <= tol {
-                break;
-            }
-            if (gs < 0.0) == (g0 < 0.0) {
-                s0 = s;
-                g0 = gs;
-                if side == -1 {
-                    g1 *= 0.5;
-                }
-                side = -1;
-            } else {
-                s1 = s;
-                g1 = gs;
-                if side == 1 {
-                    g0 *= 0.5;
-                }
-                side = 1;
-            }
-        }
-    }
     let x: [f64; 3] = std::array::from_fn(|k| at.q[k] + s * dir[k]);
     if dot(sub(x, m), sub(x, m)).sqrt() > norm(sub(a.x, b.x)) {
         return None;
     }
-    Some(vertex_at(field, x, near_in))
-}
-
-/// The vertex at `x`: its closest point and its side (whether it is on the offset's side).
-fn vertex_at(field: &Field, x: [f64; 3], near_in: bool) -> Vertex {
-    let at = field.closest(x, f64::INFINITY).unwrap_or(Closest {
-        u: f64::INFINITY,
-        q: x,
-        t: 0,
-    });
-    Vertex {
-        x,
-        at,
-        side_ok: field.is_inside(x) != near_in,
-    }
+    Some(Vertex::at(field, x, near_in))
 }

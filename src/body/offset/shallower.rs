@@ -7,7 +7,7 @@
 //! the verifier passes it. A coarse band (the cut surface inside a skin wall) is met this way at the
 //! cost of a few queries per vertex instead of a contour.
 
-use super::{band, Closest, Field, Vertex};
+use super::{band, Field, Vertex};
 use crate::body::shapes::Fit;
 use crate::mesh::{cross, norm, sub, Mesh};
 use rayon::prelude::*;
@@ -79,48 +79,13 @@ fn moved(field: &Field, x: [f64; 3], dir: [f64; 3], target: f64, near_in: bool) 
     if g0 <= 0.0 {
         return None;
     }
-    let (mut s0, mut s1) = (0.0, 2.0 * g0);
-    let (mut f0, mut f1) = (g0, u(s1));
+    let s1 = 2.0 * g0;
+    let f1 = u(s1);
     if f1 > 0.0 {
         return None;
     }
     let tol = 1e-9 * (1.0 + target);
-    let mut s = s1;
-    let mut side = 0;
-    for _ in 0..60 {
-        s = (s0 * f1 - s1 * f0) / (f1 - f0);
-        if !s.is_finite() {
-            s = 0.5 * (s0 + s1);
-        }
-        let fs = u(s);
-        if fs.abs() <= tol || (s1 - s0).abs() <= tol {
-            break;
-        }
-        if fs > 0.0 {
-            s0 = s;
-            f0 = fs;
-            if side == -1 {
-                f1 *= 0.5;
-            }
-            side = -1;
-        } else {
-            s1 = s;
-            f1 = fs;
-            if side == 1 {
-                f0 *= 0.5;
-            }
-            side = 1;
-        }
-    }
+    let s = super::illinois(&u, (0.0, g0), (s1, f1), (tol, tol), 60);
     let p: [f64; 3] = std::array::from_fn(|k| x[k] + s * dir[k]);
-    let at = field.closest(p, f64::INFINITY).unwrap_or(Closest {
-        u: f64::INFINITY,
-        q: p,
-        t: 0,
-    });
-    Some(Vertex {
-        x: p,
-        at,
-        side_ok: field.is_inside(p) != near_in,
-    })
+    Some(Vertex::at(field, p, near_in))
 }
