@@ -225,3 +225,50 @@ fn offset_is_the_same_at_any_thread_count() {
         assert!(other.positions == first.positions && other.triangles == first.triangles);
     }
 }
+
+/// An inward offset of a box is contoured on the grid its flat faces allow and refined at
+/// its creases only (the uniform grid the creases would need is 4× finer here): the
+/// spacing taken is the coarse one, and `check` verifies it and samples it in the band.
+#[test]
+fn creases_are_refined_locally_not_by_a_finer_grid() {
+    let (d, tol) = (-0.5, 0.05);
+    check(
+        "plate in, local",
+        &Mesh::cuboid([0.0; 3], [8.0, 5.0, 3.0]),
+        d,
+        tol,
+        Fit::Inner,
+        3000,
+    );
+    let (_, stats) =
+        offset_with_stats(&Mesh::cuboid([0.0; 3], [8.0, 5.0, 3.0]), d, tol, Fit::Inner)
+            .expect("offset");
+    let (lo, hi) = (0.5f64, 0.55f64);
+    let smooth = (0.5 * lo).min(0.6 * (hi * hi - lo * lo).sqrt());
+    assert_eq!(stats.spacing, smooth, "{stats:?}");
+    assert!(stats.spacing > 3.0 * tol / 1.5, "{stats:?}");
+}
+
+/// The cut surface inside a skin wall, moved up from the skin's inner surface
+/// (`offset::shallower`): proven in its band, verified, and on the inside of the body.
+#[test]
+fn a_shallower_offset_is_moved_up_from_a_deeper_one() {
+    use fglc::body::offset::shallower;
+    let m = l_block();
+    let deep = check("L in, deep", &m, -0.4, 0.04, Fit::Inner, 500);
+    let (d, tol) = (-0.2, 0.16);
+    let up = shallower(&m, &deep, d, tol, Fit::Inner).expect("moved up");
+    assert!(fglc::verify::verify(&up, None).verify.passed);
+    let (lo, hi) = allowed(d, tol, Fit::Inner);
+    let inside = InsideTest::new(&m);
+    for p in samples(&up, 3000) {
+        assert_eq!(inside.side(p), Side::Inside, "{p:?}");
+        let u = distance_to(&m, p);
+        assert!(
+            u >= lo - 1e-9 && u <= hi + 1e-9,
+            "{p:?} at {u} not in [{lo}, {hi}]"
+        );
+    }
+    // Moving the wrong way (the "deeper" mesh shallower than asked) is refused.
+    assert!(shallower(&m, &deep, -0.6, 0.04, Fit::Inner).is_none());
+}
