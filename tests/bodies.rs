@@ -254,7 +254,7 @@ fn generated_shapes_are_valid_bodies() {
 
 // ---------------------------------------------------------------- cuts
 
-fn plate_with_bore() -> Part {
+pub fn plate_with_bore() -> Part {
     Part {
         body: Shape::Box {
             lo: [0.0; 3],

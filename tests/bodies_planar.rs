@@ -2,7 +2,7 @@
 //! where it applies (the box route's volume), and the Booleans still cut the pieces where a
 //! plane meets a concave curved surface (a bore's rim).
 
-use crate::bodies::{build, samples, solids_and_cavities, worst_outside};
+use crate::bodies::{build, plate_with_bore, samples, solids_and_cavities, worst_outside};
 use fglc::body::scene::Part;
 use fglc::body::shapes::Shape;
 use fglc::cell::map::VolumeFractionMap;
@@ -84,19 +84,7 @@ fn box_faces_on_grid_planes_cut_by_their_planes_match_the_box_route() {
 /// vertices on a face's plane and on the wall at once.
 #[test]
 fn rim_pieces_of_a_bore_go_through_the_booleans() {
-    let part = Part {
-        body: Shape::Box {
-            lo: [0.0; 3],
-            hi: [6.0, 6.0, 2.0],
-        },
-        voids: vec![Shape::Cylinder {
-            a: [3.0, 3.0, -1.0],
-            b: [3.0, 3.0, 3.0],
-            r: 1.2,
-        }],
-        solids: vec![],
-        skin: None,
-    };
+    let part = plate_with_bore();
     let b = build(&part, [6, 6, 2], 0.3);
     passes(&b, "bore");
     assert!(
