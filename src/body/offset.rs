@@ -158,7 +158,7 @@ pub fn offset_with_stats(
         }
         Ok(())
     };
-    if smooth > LOCAL_GAIN * h && budget(smooth).is_ok() {
+    if smooth > h && budget(smooth).is_ok() {
         let grid = Grid::new(bbox, d, tol, smooth, (lo, hi));
         let cont = contour(&field, &grid);
         if cont.triangles.is_empty() {
@@ -222,9 +222,6 @@ pub fn offset_with_stats(
     }
     Err(OffsetError::NotMet { worst })
 }
-
-/// How much coarser than the crease grid the smooth grid must be to be tried first.
-const LOCAL_GAIN: f64 = 1.0;
 
 /// Times a decimation is redone with more vertices frozen before it is given up.
 const FREEZE_TRIES: usize = 3;

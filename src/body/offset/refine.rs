@@ -15,7 +15,7 @@
 //! in that order, triangles rebuilt in their order.
 
 use super::{triangle_band, Field, Vertex};
-use crate::mesh::{dot, norm, sub};
+use crate::mesh::{norm, sub};
 use rayon::prelude::*;
 use std::collections::{HashMap, HashSet};
 
@@ -241,7 +241,7 @@ fn on_level(field: &Field, a: &Vertex, b: &Vertex, c: f64, near_in: bool) -> Opt
         super::illinois(&u_at, (s0, g0), (s1, g1), (tol, tol), 40)
     };
     let x: [f64; 3] = std::array::from_fn(|k| at.q[k] + s * dir[k]);
-    if dot(sub(x, m), sub(x, m)).sqrt() > norm(sub(a.x, b.x)) {
+    if norm(sub(x, m)) > norm(sub(a.x, b.x)) {
         return None;
     }
     Some(Vertex::at(field, x, near_in))
