@@ -74,15 +74,39 @@ pub fn assert_example_one_report(
         serde_json::json!([[0.0, 0.0, 0.0], [20.0, 10.0, 1.0]]),
         "{what}"
     );
+    assert_fraction_on_target(r, what)
+}
+
+/// A report's achieved `lattice.volume_fraction` within 1 % (relative) of its target.
+/// Returns (achieved, target).
+pub fn assert_fraction_on_target(r: &serde_json::Value, what: &str) -> (f64, f64) {
     let achieved = r["lattice"]["volume_fraction"].as_f64().expect("number");
     let target = r["lattice"]["target_volume_fraction"]
         .as_f64()
         .expect("number");
     assert!(
         (achieved - target).abs() < 0.01 * target,
-        "{what}: {achieved} vs {target}"
+        "{what}: volume fraction {achieved} vs target {target}"
     );
     (achieved, target)
+}
+
+/// Points of the bracket's solid boss around its bore (axis at (cx, cy), radii 3.4–5.9 mm,
+/// heights 0.05–3.95 mm), `n` of them spread by fixed strides: each must be inside `m`.
+pub fn assert_boss_is_material(m: &fglc::mesh::Mesh, (cx, cy): (f64, f64), n: usize) {
+    use fglc::body::winding::{InsideTest, Side};
+    let out = InsideTest::new(m);
+    for k in 0..n {
+        let a = k as f64 * 0.37;
+        let rr = 3.4 + 2.5 * ((k * 37 % 100) as f64 / 100.0);
+        let z = 0.05 + 3.9 * ((k * 53 % 100) as f64 / 100.0);
+        let p = [cx + rr * a.cos(), cy + rr * a.sin(), z];
+        assert_eq!(
+            out.side(p),
+            Side::Inside,
+            "boss point {p:?} is not material"
+        );
+    }
 }
 
 /// The 3MF model's vertex coordinates (every `<vertex x= y= z=>`), file order.

@@ -111,18 +111,7 @@ fn bracket_bore_is_round_the_boss_solid_and_nothing_outside() {
         );
     }
     // Points inside the solid boss (outside the bore) are inside the part.
-    let out = InsideTest::new(&m);
-    for k in 0..400 {
-        let a = k as f64 * 0.37;
-        let rr = 3.4 + 2.5 * ((k * 37 % 100) as f64 / 100.0);
-        let z = 0.05 + 3.9 * ((k * 53 % 100) as f64 / 100.0);
-        let p = [cx + rr * a.cos(), cy + rr * a.sin(), z];
-        assert_eq!(
-            out.side(p),
-            Side::Inside,
-            "boss point {p:?} is not material"
-        );
-    }
+    crate::common::assert_boss_is_material(&m, (cx, cy), 400);
 }
 
 /// A part's skeleton (`output.skeleton`, and the struts the DFAM checks read) has only the

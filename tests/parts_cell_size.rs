@@ -191,18 +191,7 @@ fn bracket_in_cells_of_two_voxels_is_cut_by_its_body_and_bore() {
             "material in the bore at {p:?}"
         );
     }
-    let out = InsideTest::new(&m);
-    for k in 0..200 {
-        let a = k as f64 * 0.37;
-        let rr = 3.4 + 2.5 * ((k * 37 % 100) as f64 / 100.0);
-        let z = 0.05 + 3.9 * ((k * 53 % 100) as f64 / 100.0);
-        let p = [cx + rr * a.cos(), cy + rr * a.sin(), z];
-        assert_eq!(
-            out.side(p),
-            Side::Inside,
-            "boss point {p:?} is not material"
-        );
-    }
+    crate::common::assert_boss_is_material(&m, (cx, cy), 200);
 }
 
 /// A BCC block with only a `box` void off the cell grid: with cells of one voxel the void
@@ -350,14 +339,7 @@ fn skinned_plate_in_cells_of_two_voxels_with_an_origin() {
     assert_eq!(r["verify"]["passed"], true, "{}", r["verify"]);
     assert_eq!(r["verify"]["solids"], 1);
     assert!(r["verify"]["cavities"].as_u64().expect("count") >= 1);
-    let achieved = r["lattice"]["volume_fraction"].as_f64().expect("number");
-    let target = r["lattice"]["target_volume_fraction"]
-        .as_f64()
-        .expect("number");
-    assert!(
-        (achieved - target).abs() < 0.01 * target,
-        "volume fraction {achieved} vs target {target}"
-    );
+    crate::common::assert_fraction_on_target(&r, "skinned plate in 2-voxel cells");
     let bytes = std::fs::read(&stl).expect("written");
     let mut m = fglc::mesh::weld::weld(&fglc::mesh::io::read_mesh(&bytes, "p.stl").expect("mesh"));
     for p in &mut m.positions {
